@@ -1,0 +1,1 @@
+# client/: the `gallop` command line.

@@ -1,0 +1,36 @@
+# core/: pure computation. Links Eigen, absl and (in io/ only) Draco; never gRPC, protobuf or SQLite.
+
+add_library(gallop_types
+  types.cc
+  mesh_topology.cc
+)
+target_include_directories(gallop_types PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(gallop_types PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings absl::span)
+
+# File and bitstream formats <-> DeformingMesh. The only library that includes Draco.
+add_library(gallop_io
+  io/obj.cc
+  io/pc2.cc
+  io/draco_frames.cc
+  io/ply.cc
+  io/read_any.cc
+)
+target_link_libraries(gallop_io PUBLIC gallop_types PRIVATE draco::draco)
+target_include_directories(gallop_io PRIVATE ${DRACO_INCLUDE_DIRS})
+
+# SPEC.md sections 1-3: strain, temporal and spatio-temporal segmentation, evolving graph.
+add_library(gallop_analysis
+  strain.cc
+  temporal_segmentation.cc
+  spatiotemporal_segmentation.cc
+  evolving_graph.cc
+)
+target_link_libraries(gallop_analysis PUBLIC gallop_types PRIVATE OpenMP::OpenMP_CXX)
+
+# Deterministic synthetic animations: jointed tube and skinned quadruped.
+add_library(gallop_synthetic
+  synthetic/tube.cc
+  synthetic/quadruped.cc
+  synthetic/library.cc
+)
+target_link_libraries(gallop_synthetic PUBLIC gallop_types)

@@ -1,0 +1,39 @@
+// Key frames and the evolving graph (SPEC.md section 3, thesis section 5.3.2): at frame p each
+// active segment is one 'deformed' node; the remaining triangles split into connected components,
+// each a 'rigid' node; an edge joins nodes holding adjacent triangles. Key frames are frame 0 and
+// every frame whose set of active segments differs from the previous frame's.
+#ifndef GALLOP_CORE_EVOLVING_GRAPH_H_
+#define GALLOP_CORE_EVOLVING_GRAPH_H_
+
+#include <cstdint>
+#include <vector>
+
+#include "core/graph.h"
+#include "core/mesh_topology.h"
+#include "core/spatiotemporal_segmentation.h"
+
+namespace gallop {
+
+struct KeyFrame {
+  // The subsequence [first_frame, last_frame] this key frame's graph stands for.
+  int first_frame = 0;
+  int last_frame = 0;
+  // Indices into SpatioTemporalSegmentation::segments active over the subsequence, ascending.
+  std::vector<int32_t> active_segments;
+  // Nodes: deformed ones first (in active_segments order), then rigid components ordered by
+  // their smallest triangle index.
+  Graph graph;
+  // Node of each triangle (N entries), for colouring the key frame's spatial segmentation.
+  std::vector<int32_t> node_of_triangle;
+};
+
+struct EvolvingGraph {
+  std::vector<KeyFrame> key_frames;
+};
+
+EvolvingGraph BuildEvolvingGraph(const SpatioTemporalSegmentation& segmentation,
+                                 const TriangleAdjacency& adjacency);
+
+}  // namespace gallop
+
+#endif  // GALLOP_CORE_EVOLVING_GRAPH_H_

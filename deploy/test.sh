@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Installs the dependencies, builds Gallop and runs every test:
+#   1. Release build, all tests (unit + integration);
+#   2. ASan + UBSan build, the unit tests.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash deploy/install-deps.sh
+
+bash deploy/build.sh build/release
+(cd build/release && ctest --output-on-failure -j "$(nproc)" --timeout 900)
+
+bash deploy/build.sh build/asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGALLOP_SANITIZE=ON \
+  -DGALLOP_BUILD_BENCHMARKS=OFF
+(cd build/asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+  ctest --output-on-failure -j "$(nproc)" -L unit --timeout 900)

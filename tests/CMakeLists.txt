@@ -1,0 +1,27 @@
+include(GoogleTest)
+
+# One test executable per unit under tests/, discovered by CTest. Label "unit" tests run in the
+# sanitizer configuration; "integration" tests start real processes.
+function(gallop_add_test name)
+  cmake_parse_arguments(ARG "" "LABEL" "SOURCES;LIBS" ${ARGN})
+  if(NOT ARG_LABEL)
+    set(ARG_LABEL unit)
+  endif()
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} gallop_test_support GTest::gtest GTest::gtest_main GTest::gmock)
+  gtest_discover_tests(${name}
+    PROPERTIES LABELS ${ARG_LABEL}
+    ENVIRONMENT "GALLOP_SOURCE_DIR=${PROJECT_SOURCE_DIR};GALLOP_BINARY_DIR=${PROJECT_BINARY_DIR}"
+    DISCOVERY_TIMEOUT 60)
+endfunction()
+
+add_library(gallop_test_support test_support.cc)
+target_include_directories(gallop_test_support PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(gallop_test_support PUBLIC gallop_types)
+target_compile_definitions(gallop_test_support PRIVATE GALLOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_subdirectory(core)
+
+if(GALLOP_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,37 @@
+// Helpers shared by the tests: where the real animations live, and temporary directories.
+#ifndef GALLOP_TESTS_TEST_SUPPORT_H_
+#define GALLOP_TESTS_TEST_SUPPORT_H_
+
+#include <filesystem>
+#include <optional>
+#include <vector>
+
+namespace gallop::testing {
+
+// The folder of real animations: $GALLOP_DATA_DIR if set, else ../shared/data beside the source
+// tree; nullopt when neither holds horse-gallop.obj (tests then GTEST_SKIP with a message).
+std::optional<std::filesystem::path> SharedDataDir();
+
+// A fresh, empty directory under the system temp dir, removed when the object dies.
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+}  // namespace gallop::testing
+
+#define GALLOP_REQUIRE_SHARED_DATA(var)                                      \
+  const auto var##_opt = ::gallop::testing::SharedDataDir();                 \
+  if (!var##_opt)                                                            \
+    GTEST_SKIP() << "real animations not found: set GALLOP_DATA_DIR or put " \
+                    "them in ../shared/data";                                \
+  const std::filesystem::path var = *var##_opt
+
+#endif  // GALLOP_TESTS_TEST_SUPPORT_H_
