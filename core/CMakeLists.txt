@@ -34,3 +34,11 @@ add_library(gallop_synthetic
   synthetic/library.cc
 )
 target_link_libraries(gallop_synthetic PUBLIC gallop_types)
+
+# SPEC.md sections 4-6: graph edit distance, cluster model, alignment and similarity.
+add_library(gallop_similarity
+  graph_edit_distance.cc
+  alignment.cc
+  motion_model.cc
+)
+target_link_libraries(gallop_similarity PUBLIC gallop_types absl::synchronization PRIVATE OpenMP::OpenMP_CXX)
