@@ -29,8 +29,13 @@ find_package(spdlog REQUIRED)
 find_package(GTest REQUIRED)
 find_package(SQLite3 REQUIRED)
 find_package(Threads REQUIRED)
+# FindProtobuf module (protobuf_generate, protobuf::libprotobuf); gRPC's CMake config.
+find_package(Protobuf REQUIRED)
+find_package(gRPC CONFIG REQUIRED)
 
 add_subdirectory(core)
+add_subdirectory(proto)
+add_subdirectory(storage)
 add_subdirectory(client)
 
 enable_testing()

@@ -1,1 +1,19 @@
 # client/: the `gallop` command line.
+
+# Everything but main(), so the tests can link the commands, the report and the picture writers.
+add_library(gallop_client
+  analysis_report.cc
+  analyze_command.cc
+  command_status.cc
+  heatmap_png.cc
+  segmentation_ply.cc
+  synth_command.cc
+)
+target_link_libraries(gallop_client
+  PUBLIC gallop_pipeline gallop_io gallop_synthetic CLI11::CLI11 nlohmann_json::nlohmann_json
+         absl::status absl::statusor absl::strings absl::str_format absl::cord
+  PRIVATE PNG::PNG)
+target_compile_definitions(gallop_client PRIVATE GALLOP_VERSION="${PROJECT_VERSION}")
+
+add_executable(gallop main.cc)
+target_link_libraries(gallop PRIVATE gallop_client)

@@ -9,13 +9,14 @@ target_link_libraries(gallop_types PUBLIC Eigen3::Eigen absl::status absl::statu
 
 # File and bitstream formats <-> DeformingMesh. The only library that includes Draco.
 add_library(gallop_io
+  io/file_util.cc
   io/obj.cc
   io/pc2.cc
   io/draco_frames.cc
   io/ply.cc
   io/read_any.cc
 )
-target_link_libraries(gallop_io PUBLIC gallop_types PRIVATE draco::draco)
+target_link_libraries(gallop_io PUBLIC gallop_types PRIVATE draco::draco OpenMP::OpenMP_CXX)
 target_include_directories(gallop_io PRIVATE ${DRACO_INCLUDE_DIRS})
 
 # SPEC.md sections 1-3: strain, temporal and spatio-temporal segmentation, evolving graph.
@@ -32,13 +33,27 @@ add_library(gallop_synthetic
   synthetic/tube.cc
   synthetic/quadruped.cc
   synthetic/library.cc
+  synthetic/skinning.cc
 )
-target_link_libraries(gallop_synthetic PUBLIC gallop_types)
+target_link_libraries(gallop_synthetic PUBLIC gallop_types PRIVATE OpenMP::OpenMP_CXX)
 
 # SPEC.md sections 4-6: graph edit distance, cluster model, alignment and similarity.
 add_library(gallop_similarity
   graph_edit_distance.cc
+  graph_canonical.cc
+  linear_assignment.cc
   alignment.cc
   motion_model.cc
+  kmeans.cc
+  pca.cc
 )
 target_link_libraries(gallop_similarity PUBLIC gallop_types absl::synchronization PRIVATE OpenMP::OpenMP_CXX)
+# The edit distance searches count bits in their inner loops; without -mpopcnt std::popcount is a
+# libgcc call. Every x86-64 CPU since 2008 (Nehalem, Barcelona) has the instruction.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  set_source_files_properties(graph_edit_distance.cc PROPERTIES COMPILE_OPTIONS "-mpopcnt")
+endif()
+
+# The analysis chain of SPEC.md sections 1-3 as one call, shared by the command line and the server.
+add_library(gallop_pipeline analysis_pipeline.cc)
+target_link_libraries(gallop_pipeline PUBLIC gallop_analysis)

@@ -1,1 +1,197 @@
-// placeholder: implemented in progress
+// Key frames and the evolving graph, SPEC.md section 3 (thesis section 5.3.2, Figure 5-6(d)).
+// The active set only changes where a segment starts (t0) or has just ended (t1 + 1), so the key
+// frames are those event frames plus frame 0. Every key frame's graph is built on 'atoms':
+// connected sets of triangles lying in exactly the same segment footprints. An atom is wholly
+// inside a deformed node or wholly rigid at every frame, so each key frame needs only a
+// union-find over the atom graph plus one O(N) pass to write node_of_triangle, instead of a
+// flood fill and an edge scan over the whole mesh. Atoms cost O(N + E + F) once (E adjacency
+// entries, F footprint entries); key frames run in parallel.
+#include "core/evolving_graph.h"
+
+#include <algorithm>
+#include <cassert>
+#include <numeric>
+#include <utility>
+#include <vector>
+
+namespace gallop {
+namespace {
+
+// The triangles of the mesh grouped by footprint membership.
+struct Atoms {
+  std::vector<int32_t> atom_of_triangle;  // N entries
+  std::vector<int32_t> size;              // triangles per atom
+  // Segments whose footprint holds the atom: segments[seg_offsets[a] .. seg_offsets[a+1]).
+  std::vector<int32_t> seg_offsets;
+  std::vector<int32_t> segments;
+  // Atom pairs (a < b) holding adjacent triangles, sorted, unique.
+  std::vector<std::pair<int32_t, int32_t>> edges;
+  int num_atoms() const { return static_cast<int>(size.size()); }
+};
+
+Atoms BuildAtoms(const SpatioTemporalSegmentation& segmentation,
+                 const TriangleAdjacency& adjacency) {
+  const int n = segmentation.num_triangles;
+  const int num_segments = static_cast<int>(segmentation.segments.size());
+  // Per triangle, the segments holding it, ascending (CSR).
+  std::vector<int32_t> offsets(static_cast<size_t>(n) + 1, 0);
+  for (const SpatioTemporalSegment& seg : segmentation.segments) {
+    for (int32_t t : seg.triangles) ++offsets[t + 1];
+  }
+  for (int t = 0; t < n; ++t) offsets[t + 1] += offsets[t];
+  std::vector<int32_t> members(static_cast<size_t>(offsets[n]));
+  {
+    std::vector<int32_t> fill(offsets.begin(), offsets.end() - 1);
+    for (int32_t s = 0; s < num_segments; ++s) {
+      for (int32_t t : segmentation.segments[s].triangles) members[fill[t]++] = s;
+    }
+  }
+  auto same_membership = [&](int32_t t, int32_t u) {
+    return std::equal(members.begin() + offsets[t], members.begin() + offsets[t + 1],
+                      members.begin() + offsets[u], members.begin() + offsets[u + 1]);
+  };
+
+  Atoms atoms;
+  atoms.atom_of_triangle.assign(static_cast<size_t>(n), -1);
+  atoms.seg_offsets.push_back(0);
+  std::vector<int32_t> stack;
+  for (int seed = 0; seed < n; ++seed) {
+    if (atoms.atom_of_triangle[seed] >= 0) continue;
+    const int32_t id = atoms.num_atoms();
+    int32_t size = 0;
+    atoms.atom_of_triangle[seed] = id;
+    stack.push_back(seed);
+    while (!stack.empty()) {
+      const int32_t t = stack.back();
+      stack.pop_back();
+      ++size;
+      for (int32_t u : adjacency.of(t)) {
+        if (atoms.atom_of_triangle[u] < 0 && same_membership(seed, u)) {
+          atoms.atom_of_triangle[u] = id;
+          stack.push_back(u);
+        }
+      }
+    }
+    atoms.size.push_back(size);
+    atoms.segments.insert(atoms.segments.end(), members.begin() + offsets[seed],
+                          members.begin() + offsets[seed + 1]);
+    atoms.seg_offsets.push_back(static_cast<int32_t>(atoms.segments.size()));
+  }
+  for (int t = 0; t < n; ++t) {
+    const int32_t a = atoms.atom_of_triangle[t];
+    for (int32_t u : adjacency.of(t)) {
+      const int32_t b = atoms.atom_of_triangle[u];
+      if (u > t && a != b) atoms.edges.emplace_back(std::min(a, b), std::max(a, b));
+    }
+  }
+  std::sort(atoms.edges.begin(), atoms.edges.end());
+  atoms.edges.erase(std::unique(atoms.edges.begin(), atoms.edges.end()), atoms.edges.end());
+  return atoms;
+}
+
+int32_t Find(std::vector<int32_t>& parent, int32_t x) {
+  while (parent[x] != x) {
+    parent[x] = parent[parent[x]];
+    x = parent[x];
+  }
+  return x;
+}
+
+void BuildKeyFrameGraph(const SpatioTemporalSegmentation& segmentation, const Atoms& atoms,
+                        KeyFrame* key) {
+  const int num_atoms = atoms.num_atoms();
+  Graph& g = key->graph;
+  std::vector<int32_t> deformed_node(segmentation.segments.size(), -1);
+  for (int32_t s : key->active_segments) {
+    deformed_node[s] = g.num_nodes();
+    g.kinds.push_back(NodeKind::kDeformed);
+    g.sizes.push_back(static_cast<int32_t>(segmentation.segments[s].triangles.size()));
+  }
+
+  // node_of_atom: a deformed node, or (for now) -1 for rigid.
+  std::vector<int32_t> node_of_atom(static_cast<size_t>(num_atoms), -1);
+  for (int a = 0; a < num_atoms; ++a) {
+    for (int32_t x = atoms.seg_offsets[a]; x < atoms.seg_offsets[a + 1]; ++x) {
+      const int32_t node = deformed_node[atoms.segments[x]];
+      if (node < 0) continue;
+      // Two segments active at the same frame whose footprints met would share a voxel, and
+      // overlapping rectangles were merged, so active footprints are disjoint.
+      assert(node_of_atom[a] < 0 && "footprints of simultaneously active segments overlap");
+      node_of_atom[a] = node;
+    }
+  }
+  // Rigid nodes: components of the rigid atoms, ordered by smallest triangle. Atoms are numbered
+  // by their smallest triangle, so a component's smallest atom holds its smallest triangle.
+  std::vector<int32_t> parent(static_cast<size_t>(num_atoms));
+  std::iota(parent.begin(), parent.end(), 0);
+  for (const auto& [a, b] : atoms.edges) {
+    if (node_of_atom[a] >= 0 || node_of_atom[b] >= 0) continue;
+    const int32_t ra = Find(parent, a), rb = Find(parent, b);
+    if (ra < rb) {
+      parent[rb] = ra;
+    } else if (rb < ra) {
+      parent[ra] = rb;
+    }
+  }
+  for (int a = 0; a < num_atoms; ++a) {
+    if (node_of_atom[a] >= 0) continue;
+    const int32_t root = Find(parent, a);
+    if (root == a) {
+      node_of_atom[a] = g.num_nodes();
+      g.kinds.push_back(NodeKind::kRigid);
+      g.sizes.push_back(0);
+    } else {
+      node_of_atom[a] = node_of_atom[root];  // root < a was labelled already
+    }
+    g.sizes[node_of_atom[a]] += atoms.size[a];
+  }
+  for (const auto& [a, b] : atoms.edges) {
+    const int32_t u = node_of_atom[a], v = node_of_atom[b];
+    if (u != v) g.edges.emplace_back(std::min(u, v), std::max(u, v));
+  }
+  std::sort(g.edges.begin(), g.edges.end());
+  g.edges.erase(std::unique(g.edges.begin(), g.edges.end()), g.edges.end());
+
+  const int n = segmentation.num_triangles;
+  key->node_of_triangle.resize(static_cast<size_t>(n));
+  for (int t = 0; t < n; ++t) key->node_of_triangle[t] = node_of_atom[atoms.atom_of_triangle[t]];
+}
+
+}  // namespace
+
+EvolvingGraph BuildEvolvingGraph(const SpatioTemporalSegmentation& segmentation,
+                                 const TriangleAdjacency& adjacency) {
+  assert(adjacency.num_triangles() == segmentation.num_triangles &&
+         "adjacency built from another mesh");
+  const int m = segmentation.num_frames;
+  std::vector<int> starts = {0};
+  for (const SpatioTemporalSegment& s : segmentation.segments) {
+    starts.push_back(s.first_frame);
+    if (s.last_frame + 1 < m) starts.push_back(s.last_frame + 1);
+  }
+  std::sort(starts.begin(), starts.end());
+  starts.erase(std::unique(starts.begin(), starts.end()), starts.end());
+
+  EvolvingGraph result;
+  result.key_frames.resize(starts.size());
+  for (size_t k = 0; k < starts.size(); ++k) {
+    KeyFrame& key = result.key_frames[k];
+    key.first_frame = starts[k];
+    key.last_frame = k + 1 < starts.size() ? starts[k + 1] - 1 : m - 1;
+    for (size_t s = 0; s < segmentation.segments.size(); ++s) {
+      const SpatioTemporalSegment& seg = segmentation.segments[s];
+      if (seg.first_frame <= key.first_frame && key.first_frame <= seg.last_frame) {
+        key.active_segments.push_back(static_cast<int32_t>(s));
+      }
+    }
+  }
+  const Atoms atoms = BuildAtoms(segmentation, adjacency);
+  const int num_keys = static_cast<int>(result.key_frames.size());
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int k = 0; k < num_keys; ++k) {
+    BuildKeyFrameGraph(segmentation, atoms, &result.key_frames[k]);
+  }
+  return result;
+}
+
+}  // namespace gallop

@@ -28,9 +28,13 @@ struct KeyFrame {
 };
 
 struct EvolvingGraph {
+  // Ascending by first_frame; together they cover [0, M) without gaps. key_frames[0] starts at 0.
   std::vector<KeyFrame> key_frames;
 };
 
+// The key frames of `segmentation` and the graph of each. `adjacency` must be built from the
+// same mesh (asserted). The footprints of segments active at one frame are disjoint by
+// construction of SegmentSpatioTemporally (asserted). Deterministic; thread-safe.
 EvolvingGraph BuildEvolvingGraph(const SpatioTemporalSegmentation& segmentation,
                                  const TriangleAdjacency& adjacency);
 

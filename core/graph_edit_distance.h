@@ -34,20 +34,40 @@ struct GedOptions {
 };
 
 struct GedResult {
+  // The cost of an edit path from a to b (an integer): the optimum in kExact mode, an upper
+  // bound otherwise.
   double distance = 0;
-  // The algorithm that produced `distance` (never kAuto).
+  // The algorithm that produced `distance` (never kAuto). Graphs of more than 512 nodes are
+  // beyond the searches and always get kBipartite.
   GedMode mode = GedMode::kExact;
-  // True when `distance` is proven optimal.
+  // True when `distance` is proven optimal: always in kExact mode; in the other modes when the
+  // upper bound met `lower_bound`.
   bool exact = true;
+  // A proven lower bound on the optimum (node counts plus sorted degree sequences); equals
+  // `distance` when `exact`.
+  double lower_bound = 0;
+  // Search tree nodes expanded (branch and bound or beam, both directions); 0 when the
+  // bipartite bound was already optimal. For benchmarks.
+  int64_t nodes_expanded = 0;
 };
 
+// Edit distance between a and b under `options`. Symmetric: the distance, mode, exactness and
+// lower bound of (a, b) equal those of (b, a). Deterministic. Kinds are used only with
+// options.node_kind_cost; sizes never. Graphs must satisfy the Graph invariants (edges u < v,
+// sorted, unique). Time: bipartite O((n + m)^3); exact worst case exponential, microseconds for
+// typical key-frame graphs of <= 10 nodes; beam O(w (n + m) n^2 / 64) per direction. Thread-safe.
 GedResult GraphEditDistance(const Graph& a, const Graph& b, const GedOptions& options = {});
 
 // A string equal for two graphs iff they are isomorphic (node kinds included when
-// `with_kinds`), used as the key of the distance cache. Node sizes are ignored.
+// `with_kinds`), used as the key of the distance cache. Node sizes are ignored. See
+// core/graph_canonical.h for the form and its one documented exception (search budget).
 std::string CanonicalForm(const Graph& g, bool with_kinds);
 
-// Memoises GraphEditDistance by the canonical forms of the two graphs. Thread-safe.
+// Memoises GraphEditDistance by the unordered pair of canonical forms of the two graphs
+// (kinds part of the form iff options.node_kind_cost). Distances are computed on the canonical
+// relabellings, so a cached value never depends on which member of an isomorphism class was
+// asked first, even in the approximate modes. Thread-safe: any method may be called from several
+// threads at once.
 class GedCache {
  public:
   explicit GedCache(GedOptions options = {});
@@ -55,13 +75,19 @@ class GedCache {
   GedCache(const GedCache&) = delete;
   GedCache& operator=(const GedCache&) = delete;
 
+  // GraphEditDistance(a, b, options()).distance, from the cache when the pair is known.
   double Distance(const Graph& a, const Graph& b);
-  // |a| x |b| distances, rows computed in parallel.
+  // |a| x |b| matrix of Distance(a[i], b[j]). Each distinct pair of classes is computed once,
+  // the missing ones in parallel (OpenMP, dynamic schedule); deterministic.
   Eigen::MatrixXd Matrix(absl::Span<const Graph> a, absl::Span<const Graph> b);
 
   const GedOptions& options() const { return options_; }
+  // Requested distances served without computing (hits) and computed ones (misses); one per
+  // Distance() call, |a| * |b| per Matrix() call in total.
   int64_t hits() const;
   int64_t misses() const;
+  // Distinct unordered pairs of classes stored.
+  int64_t size() const;
 
  private:
   struct State;

@@ -1,6 +1,7 @@
 // Edge adjacency between triangles: two triangles are adjacent when they share an edge (two
-// vertices). Built once per mesh in O(N log N) by sorting half-edge keys; stored as CSR so that
-// the per-voxel loops of the segmentation stages read it without indirection through containers.
+// vertices). Built once per mesh in O(N + V) by bucketing edges by their smaller vertex; stored
+// as CSR so that the per-voxel loops of the segmentation stages read it without indirection
+// through containers.
 #ifndef GALLOP_CORE_MESH_TOPOLOGY_H_
 #define GALLOP_CORE_MESH_TOPOLOGY_H_
 
@@ -25,6 +26,8 @@ struct TriangleAdjacency {
   }
 };
 
+// Adjacency of `triangles` (0-based vertex indices >= 0, as DeformingMesh guarantees). Triangles
+// sharing two or three vertex pairs are neighbours once. Deterministic; thread-safe.
 TriangleAdjacency BuildTriangleAdjacency(const TriangleMatrix& triangles);
 
 }  // namespace gallop

@@ -2,7 +2,9 @@
 // previous-pose strain is >= tau_s are 'deformed'; connected components of deformed voxels
 // (adjacent triangles in one frame, the same triangle in consecutive frames) are found with
 // union-find in O(M N alpha); each component becomes a segment footprint x frame span, and
-// segments whose rectangles share a voxel are merged until none overlap.
+// segments whose rectangles share a voxel are merged until none overlap (rounds of a sweep over
+// each triangle's segments sorted by first frame, O(F log F) for F footprint entries per round).
+// Optional hole filling costs O(B h) per footprint for B boundary triangles and holes of <= h.
 #ifndef GALLOP_CORE_SPATIOTEMPORAL_SEGMENTATION_H_
 #define GALLOP_CORE_SPATIOTEMPORAL_SEGMENTATION_H_
 
@@ -20,6 +22,13 @@ struct SpatioTemporalOptions {
   // Components with fewer voxels than this are dropped before rectangles are formed (noise).
   // Default 0 (thesis: keep all).
   int64_t min_segment_voxels = 0;
+  // Extension, off by default (0 = the SPEC). Each footprint's holes -- connected components of
+  // the remaining triangles -- holding at most this fraction of the mesh's triangles are added to
+  // the footprint before rectangles are merged, making the segment the 'solid' region the thesis
+  // draws (Figure 5-6(c)). Without it a triangle whose strain stays low inside a deforming
+  // region becomes a rigid node of its own: on a skinned joint the neutral axis at the pivot
+  // scales almost uniformly, which s = lmax + 1/lmin - 2 sees only at second order. In [0, 1).
+  double fill_holes_fraction = 0;
 };
 
 struct SpatioTemporalSegment {
@@ -43,10 +52,19 @@ struct SpatioTemporalSegmentation {
   int num_components = 0;
   int dropped_components = 0;
   int64_t dropped_voxels = 0;
+  // Voxels of each component found (num_components entries, dropped ones included), in the
+  // order of each component's first voxel (frame, then triangle).
+  std::vector<int64_t> component_voxels;
+  // Rounds of rectangle merging that changed something.
+  int merge_rounds = 0;
+  // Triangles added to footprints by fill_holes_fraction, counted once per footprint they joined.
+  int64_t filled_triangles = 0;
   SpatioTemporalOptions options;
 };
 
-// `strain` must hold previous-pose strains; `adjacency` must be built from the same mesh.
+// Segments the voxels of strain.normalized (M x N); `strain` should hold previous-pose strains
+// (SPEC 3). `adjacency` must be built from the same mesh (N triangles, asserted). Requires
+// M * N < 2^31. Deterministic; thread-safe.
 SpatioTemporalSegmentation SegmentSpatioTemporally(const StrainField& strain,
                                                    const TriangleAdjacency& adjacency,
                                                    const SpatioTemporalOptions& options = {});

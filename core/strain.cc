@@ -1,1 +1,261 @@
-// placeholder: implemented in progress
+// Per-voxel strain, SPEC.md section 1 (thesis section 3.2, after Sumner & Popovic's deformation
+// gradient). The reference triangle is expressed in its own orthonormal in-plane frame (first
+// edge along x), V2 = [[l1, p], [0, h]]; the deformed one enters only through its edge Gram
+// matrix G = U2^T U2 (frame-free, no square root), so C2 = F2^T F2 = V2^-T G V2^-1 with
+// F2 = U2 V2^-1. Its two eigenvalues (the in-plane ones; the unit-normal eigenvalue 1 of the 3-D
+// construction is never formed) follow in closed form from a cancellation-free discriminant.
+// Cost: one pass to precompute the rest pose's V2^-1, then O(M N) with no allocation per voxel
+// and one sqrt + one division per voxel (three more per voxel for the previous pose, whose V2^-1
+// changes every frame). Frames run in parallel and every sum is taken per frame, in frame
+// order, so results do not depend on the thread count.
+#include "core/strain.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cassert>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <utility>
+#include <vector>
+
+namespace gallop {
+namespace {
+
+// Edge Gram matrices [[a, b], [b, c]] of one frame's triangles (e1 = x1 - x0, e2 = x2 - x0:
+// a = e1.e1, b = e1.e2, c = e2.e2) and d = |e1 x e2|^2 = (2 area)^2, taken from the cross
+// product rather than a c - b^2 to stay accurate for thin triangles. Structure of arrays, so the
+// strain of a whole frame is one vectorized Eigen expression. A degenerate triangle is flagged
+// and its entries replaced by a unit right triangle's, which keeps that expression finite.
+struct GramFrame {
+  Eigen::ArrayXd a, b, c, d;
+  std::vector<uint8_t> degenerate;
+  explicit GramFrame(int n) : a(n), b(n), c(n), d(n), degenerate(static_cast<size_t>(n)) {}
+};
+
+// V2^-1 = [[r11, r12], [0, r22]] per triangle, V2 = [[l1, p], [0, h]], l1 = sqrt(a),
+// p = b / l1, h = sqrt(d) / l1: the reference triangle in its own orthonormal in-plane frame.
+struct ReferenceFrame {
+  Eigen::ArrayXd r11, r12, r22;
+  explicit ReferenceFrame(int n) : r11(n), r12(n), r22(n) {}
+};
+
+// One frame's triangles. `min_d` = (2 * minimum area)^2; d == 0 is degenerate too, which
+// catches min_d == 0 (a frame 0 without area).
+void FillGram(const DeformingMesh& mesh, int frame, double min_d, GramFrame* g) {
+  const int32_t* tri = mesh.triangles().data();
+  const float* base =
+      mesh.positions().data() + static_cast<size_t>(frame) * mesh.num_vertices() * 3;
+  const int n = mesh.num_triangles();
+  // Raw pointers in locals: the uint8_t stores may alias anything, which would otherwise make the
+  // compiler reload every container's data pointer after each one.
+  double* const ga = g->a.data();
+  double* const gb = g->b.data();
+  double* const gc = g->c.data();
+  double* const gd = g->d.data();
+  uint8_t* const flag = g->degenerate.data();
+  for (int i = 0; i < n; ++i) {
+    const float* x0 = base + static_cast<size_t>(tri[3 * i]) * 3;
+    const float* x1 = base + static_cast<size_t>(tri[3 * i + 1]) * 3;
+    const float* x2 = base + static_cast<size_t>(tri[3 * i + 2]) * 3;
+    const double e1[3] = {double{x1[0]} - x0[0], double{x1[1]} - x0[1], double{x1[2]} - x0[2]};
+    const double e2[3] = {double{x2[0]} - x0[0], double{x2[1]} - x0[1], double{x2[2]} - x0[2]};
+    const double cx = e1[1] * e2[2] - e1[2] * e2[1];
+    const double cy = e1[2] * e2[0] - e1[0] * e2[2];
+    const double cz = e1[0] * e2[1] - e1[1] * e2[0];
+    const double d = cx * cx + cy * cy + cz * cz;
+    const bool degenerate = d < min_d || d <= 0;
+    ga[i] = degenerate ? 1 : e1[0] * e1[0] + e1[1] * e1[1] + e1[2] * e1[2];
+    gb[i] = degenerate ? 0 : e1[0] * e2[0] + e1[1] * e2[1] + e1[2] * e2[2];
+    gc[i] = degenerate ? 1 : e2[0] * e2[0] + e2[1] * e2[1] + e2[2] * e2[2];
+    gd[i] = degenerate ? 1 : d;
+    flag[i] = degenerate;
+  }
+}
+
+void FillReference(const GramFrame& g, ReferenceFrame* r) {
+  r->r11 = g.a.rsqrt();
+  r->r22 = (g.d.sqrt() * r->r11).inverse();
+  r->r12 = -(g.b * r->r11) * r->r11 * r->r22;
+}
+
+struct FrameStats {
+  int64_t degenerate = 0;  // voxels
+  double sum = 0;          // of the stored raw strains
+};
+
+// Raw strains of the current frame `u` against the reference `v_gram` / `v` into out[0, n);
+// flags the degenerate voxels' triangles in `triangle_degenerate`.
+FrameStats FrameStrain(const GramFrame& u, const GramFrame& v_gram, const ReferenceFrame& v,
+                       Eigen::ArrayXd* scratch, float* out, uint8_t* triangle_degenerate) {
+  // C2 = V2^-T G V2^-1 with G = [[a, b], [b, c]]; w = (G V2^-1)(0, 1).
+  const auto w = u.a * v.r12 + u.b * v.r22;
+  const auto c11 = u.a * v.r11 * v.r11;
+  const auto c12 = v.r11 * w;
+  const auto c22 = v.r12 * w + v.r22 * (u.b * v.r12 + u.c * v.r22);
+  // ((c11 - c22) / 2)^2 + c12^2 equals (tr/2)^2 - det without its cancellation, so a rigid
+  // triangle reads O(epsilon) instead of O(sqrt(epsilon)).
+  const auto half_diff = 0.5 * (c11 - c22);
+  const auto lambda_max = 0.5 * (c11 + c22) + (half_diff.square() + c12.square()).sqrt();
+  const auto det = u.d * (v.r11 * v.r22).square();
+  // 1 / lambda_min = lambda_max / det avoids the cancellation in tr/2 - r under large stretch.
+  *scratch = lambda_max + lambda_max / det - 2;
+  const double* s = scratch->data();
+  const int n = static_cast<int>(u.a.size());
+  const double *ua = u.a.data(), *ub = u.b.data(), *uc = u.c.data();
+  const double *va = v_gram.a.data(), *vb = v_gram.b.data(), *vc = v_gram.c.data();
+  const uint8_t* u_flag = u.degenerate.data();
+  const uint8_t* v_flag = v_gram.degenerate.data();
+  constexpr double kMax = std::numeric_limits<float>::max();
+  FrameStats stats;
+  for (int i = 0; i < n; ++i) {
+    if (u_flag[i] | v_flag[i]) {
+      out[i] = 0;
+      ++stats.degenerate;
+      // Several frames may flag one triangle at once; the store is idempotent.
+      std::atomic_ref<uint8_t>(triangle_degenerate[i]).store(1, std::memory_order_relaxed);
+    } else if (ua[i] == va[i] && ub[i] == vb[i] && uc[i] == vc[i]) {
+      out[i] = 0;  // an unchanged Gram matrix means C2 = I: exactly 0, not rounding
+    } else {
+      // Extreme (but non-degenerate) area ratios must not become inf when stored as float.
+      out[i] = static_cast<float>(std::clamp(s[i], 0.0, kMax));
+      stats.sum += out[i];
+    }
+  }
+  return stats;
+}
+
+// 1 - exp(-x) for x >= 0 to float accuracy. Float exp is several times faster than double expm1
+// and the output is float; the series covers small x, where 1 - expf(-x) would cancel.
+inline float OneMinusExpNeg(float x) {
+  if (x < 1e-2f) return x * (1 - 0.5f * x * (1 - x * (1.0f / 3)));
+  return 1 - std::exp(-x);
+}
+
+// Fills field->normalized and field->sigma from field->raw, whose entries sum to `total`.
+void ApplyNormalization(StrainNormalization normalization, double total, StrainField* field) {
+  field->options.normalization = normalization;
+  const Eigen::Index rows = field->raw.rows();
+  const Eigen::Index cols = field->raw.cols();
+  field->normalized.resize(rows, cols);
+  const double count = static_cast<double>(rows) * static_cast<double>(cols);
+  field->sigma = count > 0 ? 2 * total / count : 0;
+  if (field->sigma <= 0) {
+    field->sigma = 0;
+    field->normalized.setZero();
+    return;
+  }
+  const double sigma = field->sigma;
+  const double inv_two_sigma2 = 1 / (2 * sigma * sigma);
+#pragma omp parallel for schedule(static)
+  for (Eigen::Index p = 0; p < rows; ++p) {
+    const float* in = field->raw.data() + p * cols;
+    float* out = field->normalized.data() + p * cols;
+    switch (normalization) {
+      case StrainNormalization::kGaussian:
+        for (Eigen::Index i = 0; i < cols; ++i) {
+          const double s = in[i];
+          out[i] = OneMinusExpNeg(static_cast<float>(s * s * inv_two_sigma2));
+        }
+        break;
+      case StrainNormalization::kThesisPrinted:
+        for (Eigen::Index i = 0; i < cols; ++i) {
+          out[i] = std::exp(static_cast<float>(-double{in[i]} * inv_two_sigma2));
+        }
+        break;
+      case StrainNormalization::kNone:
+        for (Eigen::Index i = 0; i < cols; ++i) out[i] = in[i];
+        break;
+    }
+  }
+}
+
+}  // namespace
+
+void NormalizeStrain(StrainNormalization normalization, StrainField* field) {
+  const Eigen::Index rows = field->raw.rows();
+  const Eigen::Index cols = field->raw.cols();
+  // Per-row sums in row order keep the mean independent of the thread count.
+  std::vector<double> row_sum(static_cast<size_t>(rows), 0.0);
+#pragma omp parallel for schedule(static)
+  for (Eigen::Index p = 0; p < rows; ++p) {
+    double sum = 0;
+    const float* row = field->raw.data() + p * cols;
+    for (Eigen::Index i = 0; i < cols; ++i) sum += row[i];
+    row_sum[static_cast<size_t>(p)] = sum;
+  }
+  double total = 0;
+  for (double s : row_sum) total += s;
+  ApplyNormalization(normalization, total, field);
+}
+
+StrainField ComputeStrain(const DeformingMesh& mesh, const StrainOptions& options) {
+  const int m = mesh.num_frames();
+  const int n = mesh.num_triangles();
+  assert(options.rest_frame >= 0 && options.rest_frame < m && "rest_frame outside [0, M)");
+  StrainField field;
+  field.options = options;
+  field.raw.resize(m, n);
+
+  GramFrame first(n);
+  FillGram(mesh, 0, -1, &first);  // min_d < 0: nothing is flagged yet
+  double area_sum = 0;
+  for (int i = 0; i < n; ++i) area_sum += first.degenerate[i] ? 0 : 0.5 * std::sqrt(first.d[i]);
+  const double min_area = options.degenerate_area_ratio * area_sum / n;
+  field.degenerate_area = min_area;
+  const double min_d = 4 * min_area * min_area;
+
+  const bool rest = options.reference == ReferencePose::kRest;
+  GramFrame rest_gram(rest ? n : 0);
+  ReferenceFrame rest_reference(rest ? n : 0);
+  if (rest) {
+    FillGram(mesh, options.rest_frame, min_d, &rest_gram);
+    FillReference(rest_gram, &rest_reference);
+  }
+
+  std::vector<FrameStats> frame_stats(static_cast<size_t>(m));
+  std::vector<uint8_t> triangle_degenerate(static_cast<size_t>(n), 0);
+  // Each thread takes a contiguous run of frames, so under the previous pose every frame's Gram
+  // matrices are computed once and then serve as the next frame's reference.
+#pragma omp parallel
+  {
+    const int threads = omp_get_num_threads();
+    const int t = omp_get_thread_num();
+    const int begin = static_cast<int>(static_cast<int64_t>(m) * t / threads);
+    const int end = static_cast<int>(static_cast<int64_t>(m) * (t + 1) / threads);
+    GramFrame current(n), previous(rest ? 0 : n);
+    ReferenceFrame reference(rest ? 0 : n);
+    Eigen::ArrayXd scratch(n);
+    for (int p = begin; p < end; ++p) {
+      float* out = field.raw.data() + static_cast<Eigen::Index>(p) * n;
+      if (!rest && p == 0) {  // no reference: 0 by definition, and not counted as degenerate
+        std::fill(out, out + n, 0.0f);
+        FillGram(mesh, 0, min_d, &previous);
+        continue;
+      }
+      if (!rest && p == begin) FillGram(mesh, p - 1, min_d, &previous);
+      FillGram(mesh, p, min_d, &current);
+      if (rest) {
+        frame_stats[static_cast<size_t>(p)] = FrameStrain(
+            current, rest_gram, rest_reference, &scratch, out, triangle_degenerate.data());
+      } else {
+        FillReference(previous, &reference);
+        frame_stats[static_cast<size_t>(p)] =
+            FrameStrain(current, previous, reference, &scratch, out, triangle_degenerate.data());
+        std::swap(current, previous);
+      }
+    }
+  }
+  double total = 0;  // in frame order: independent of the thread count
+  for (const FrameStats& f : frame_stats) {
+    field.degenerate_voxels += f.degenerate;
+    total += f.sum;
+  }
+  for (uint8_t d : triangle_degenerate) field.degenerate_triangles += d;
+  ApplyNormalization(options.normalization, total, &field);
+  return field;
+}
+
+}  // namespace gallop

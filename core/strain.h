@@ -4,7 +4,7 @@
 // computed in closed form from the 2x2 in-plane problem. s >= 0 and s == 0 exactly for rigid
 // motion; invariant to rigid motion and to one uniform scale of the whole animation.
 // Normalisation: sigma = 2 mean(s), s_hat = 1 - exp(-s^2 / (2 sigma^2)) in [0, 1).
-// Cost O(M N), frames processed in parallel.
+// Cost O(M N) with O(N) extra memory, frames processed in parallel (OpenMP).
 #ifndef GALLOP_CORE_STRAIN_H_
 #define GALLOP_CORE_STRAIN_H_
 
@@ -45,14 +45,25 @@ struct StrainField {
   // The Gaussian width: 2 * mean(raw). 0 when every strain is 0 (then normalized is all 0).
   double sigma = 0;
   // Voxels at which the triangle was degenerate (strain forced to 0), and distinct triangles
-  // degenerate at one voxel or more.
+  // degenerate at one voxel or more. A voxel with no reference (frame 0 under kPrevious) is
+  // never counted.
   int64_t degenerate_voxels = 0;
   int degenerate_triangles = 0;
+  // The absolute area below which a triangle is degenerate: degenerate_area_ratio times the
+  // mean triangle area of frame 0, in squared source units.
+  double degenerate_area = 0;
   StrainOptions options;
 };
 
-// Requires options.rest_frame in [0, mesh.num_frames()) (asserted).
+// Strain of every voxel of `mesh` against options.reference, normalized as options say.
+// Requires options.rest_frame in [0, mesh.num_frames()) (asserted). Deterministic: the result
+// does not depend on the number of threads. Thread-safe (reads only `mesh`).
 StrainField ComputeStrain(const DeformingMesh& mesh, const StrainOptions& options = {});
+
+// Recomputes `field->normalized` and `field->sigma` from `field->raw` with `normalization`
+// (and records it in field->options). Lets a caller compare normalizations without recomputing
+// strains; ComputeStrain calls it.
+void NormalizeStrain(StrainNormalization normalization, StrainField* field);
 
 }  // namespace gallop
 

@@ -3,6 +3,7 @@
 // dissimilarity Ds(p,q) (mean of A over all pairs inside [p,q]) comes from 2-D prefix sums in
 // O(M^2); windows are taken longest first under rho = theta1 * max Ds, recursively, and segments
 // shorter than theta2 * M frames are merged into the neighbour giving the smaller merged Ds.
+// Cost: the Gram matrix O(M^2 N) (Eigen GEMM), everything else O(M^2) time and memory.
 #ifndef GALLOP_CORE_TEMPORAL_SEGMENTATION_H_
 #define GALLOP_CORE_TEMPORAL_SEGMENTATION_H_
 
@@ -28,16 +29,30 @@ struct TemporalSegmentation {
   std::vector<double> segment_ds;
   // M x M within-segment dissimilarity, Ds(p,q) for p < q mirrored to q > p; diagonal 0.
   Eigen::MatrixXd ds;
-  // The threshold rho used.
+  // The threshold rho used, and max Ds over all windows of two frames or more.
   double threshold = 0;
+  double max_ds = 0;
+  // Segments the window search produced, before the theta2 merging.
+  int num_segments_before_merge = 0;
   TemporalOptions options;
 
   int num_segments() const { return static_cast<int>(boundaries.size()); }
 };
 
-// `strain` must hold rest-pose strains (its normalized matrix is used).
+// Segments the frames of strain.normalized (M x N, M >= 1); `strain` should hold rest-pose
+// strains (SPEC 2). Decisions beyond the SPEC: when max Ds == 0 (every frame alike) the result is
+// one segment, since no window can satisfy Ds < rho = 0; the theta2 merging takes the shortest
+// short segment first (ties: the earliest) and, when both merged Ds are equal, the left
+// neighbour. Squared frame distances below the Gram product's rounding level
+// (8 N epsilon (|x|^2 + |y|^2)) read 0, so repeated frames have A == 0 exactly.
+// Deterministic; thread-safe.
 TemporalSegmentation SegmentTemporally(const StrainField& strain,
                                        const TemporalOptions& options = {});
+
+// The M x M within-segment dissimilarity of SPEC 2 for frame vectors `frames` (M x N, one row per
+// frame): Ds(p,q) = mean of ||x_n - x_m|| over p <= n < m <= q, mirrored, diagonal 0.
+// SegmentTemporally uses it; exposed for inspection and tests.
+Eigen::MatrixXd WithinSegmentDissimilarity(const VoxelMatrix& frames);
 
 }  // namespace gallop
 

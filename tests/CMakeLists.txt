@@ -21,6 +21,8 @@ target_link_libraries(gallop_test_support PUBLIC gallop_types)
 target_compile_definitions(gallop_test_support PRIVATE GALLOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_subdirectory(core)
+add_subdirectory(client)
+add_subdirectory(storage)
 
 if(GALLOP_BUILD_BENCHMARKS)
   add_subdirectory(bench)

@@ -24,6 +24,14 @@ std::optional<std::filesystem::path> SharedDataDir() {
   return std::nullopt;
 }
 
+std::filesystem::path TestDataPath(const std::string& name) {
+  const char* env = std::getenv("GALLOP_SOURCE_DIR");
+  const std::filesystem::path source = env != nullptr && *env != '\0'
+                                           ? std::filesystem::path(env)
+                                           : std::filesystem::path(GALLOP_SOURCE_DIR);
+  return source / "tests" / "testdata" / name;
+}
+
 TempDir::TempDir() {
   static std::atomic<int> counter{0};
   path_ = std::filesystem::temp_directory_path() /

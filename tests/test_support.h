@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <optional>
+#include <string>
 #include <vector>
 
 namespace gallop::testing {
@@ -11,6 +12,10 @@ namespace gallop::testing {
 // The folder of real animations: $GALLOP_DATA_DIR if set, else ../shared/data beside the source
 // tree; nullopt when neither holds horse-gallop.obj (tests then GTEST_SKIP with a message).
 std::optional<std::filesystem::path> SharedDataDir();
+
+// tests/testdata/<name> in the source tree: $GALLOP_SOURCE_DIR (set by ctest) if set, else the
+// source directory this library was built from.
+std::filesystem::path TestDataPath(const std::string& name);
 
 // A fresh, empty directory under the system temp dir, removed when the object dies.
 class TempDir {

@@ -1,1 +1,119 @@
-// placeholder: implemented in progress
+// POINTCACHE2 reading and writing: a 32-byte little-endian header, then samples x points x 3
+// float32. Reading validates every header field against the OBJ and the file size before copying
+// the payload once; O(file size).
+#include "core/io/pc2.h"
+
+#include <bit>
+#include <cstdint>
+#include <cstring>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "core/io/file_util.h"
+#include "core/io/obj.h"
+#include "core/status_macros.h"
+
+namespace gallop {
+namespace {
+
+static_assert(std::endian::native == std::endian::little,
+              "PC2 is little-endian; this reader copies the payload without swapping");
+
+constexpr char kMagic[12] = {'P', 'O', 'I', 'N', 'T', 'C', 'A', 'C', 'H', 'E', '2', '\0'};
+constexpr size_t kHeaderBytes = 32;
+
+struct Pc2Header {
+  char magic[12];
+  int32_t version;
+  int32_t points;
+  float start_frame;
+  float sample_rate;
+  int32_t samples;
+};
+static_assert(sizeof(Pc2Header) == kHeaderBytes);
+
+struct PairPaths {
+  std::filesystem::path obj;
+  std::filesystem::path pc2;
+};
+
+absl::StatusOr<PairPaths> PairOf(const std::filesystem::path& obj_or_pc2) {
+  if (!io_internal::HasExtension(obj_or_pc2, ".obj") &&
+      !io_internal::HasExtension(obj_or_pc2, ".pc2")) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(obj_or_pc2.string(), ": expected an .obj or .pc2 file"));
+  }
+  PairPaths paths{obj_or_pc2, obj_or_pc2};
+  paths.obj.replace_extension(".obj");
+  paths.pc2.replace_extension(".pc2");
+  return paths;
+}
+
+}  // namespace
+
+absl::StatusOr<DeformingMesh> ReadObjPc2(const std::filesystem::path& obj_or_pc2) {
+  ASSIGN_OR_RETURN(const PairPaths paths, PairOf(obj_or_pc2));
+  ASSIGN_OR_RETURN(ObjMesh obj, ReadObjFile(paths.obj));
+  ASSIGN_OR_RETURN(const std::string data, io_internal::ReadFileToString(paths.pc2));
+  const std::string where = paths.pc2.string();
+  if (data.size() < kHeaderBytes) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(where, ": ", data.size(), " bytes, shorter than the 32-byte header"));
+  }
+  Pc2Header header;
+  std::memcpy(&header, data.data(), kHeaderBytes);
+  if (std::memcmp(header.magic, kMagic, sizeof(kMagic)) != 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(where, ": field magic is not \"POINTCACHE2\\0\""));
+  }
+  if (header.version != 1) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(where, ": field version is ", header.version, ", expected 1"));
+  }
+  if (header.points != obj.num_vertices()) {
+    return absl::InvalidArgumentError(absl::StrCat(where, ": field points is ", header.points,
+                                                   ", but ", paths.obj.string(), " has ",
+                                                   obj.num_vertices(), " vertices"));
+  }
+  if (header.samples < 1) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(where, ": field samples is ", header.samples, ", expected at least 1"));
+  }
+  const uint64_t floats =
+      static_cast<uint64_t>(header.samples) * static_cast<uint64_t>(header.points) * 3;
+  const uint64_t expected_bytes = kHeaderBytes + floats * sizeof(float);
+  if (data.size() != expected_bytes) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(where, ": ", data.size(), " bytes, but field samples = ", header.samples,
+                     " and points = ", header.points, " need ", expected_bytes,
+                     data.size() < expected_bytes ? " (truncated)" : " (trailing data)"));
+  }
+  std::vector<float> positions(static_cast<size_t>(floats));
+  std::memcpy(positions.data(), data.data() + kHeaderBytes, positions.size() * sizeof(float));
+  const int num_vertices = obj.num_vertices();
+  return DeformingMesh::Create(std::move(obj.triangles), num_vertices, std::move(positions), where);
+}
+
+absl::Status WriteObjPc2(const DeformingMesh& mesh, const std::filesystem::path& obj_or_pc2) {
+  ASSIGN_OR_RETURN(const PairPaths paths, PairOf(obj_or_pc2));
+  const size_t frame_floats = static_cast<size_t>(mesh.num_vertices()) * 3;
+  RETURN_IF_ERROR(io_internal::WriteStringToFile(
+      paths.obj,
+      FormatObj(absl::MakeConstSpan(mesh.positions().data(), frame_floats), mesh.triangles())));
+  Pc2Header header;
+  std::memcpy(header.magic, kMagic, sizeof(kMagic));
+  header.version = 1;
+  header.points = mesh.num_vertices();
+  header.start_frame = 0.0f;
+  header.sample_rate = 1.0f;
+  header.samples = mesh.num_frames();
+  std::string data(kHeaderBytes + mesh.positions().size() * sizeof(float), '\0');
+  std::memcpy(data.data(), &header, kHeaderBytes);
+  std::memcpy(data.data() + kHeaderBytes, mesh.positions().data(),
+              mesh.positions().size() * sizeof(float));
+  return io_internal::WriteStringToFile(paths.pc2, data);
+}
+
+}  // namespace gallop

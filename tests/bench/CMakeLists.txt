@@ -1,1 +1,20 @@
 find_package(benchmark REQUIRED)
+
+# Smith-Waterman scan of one query against 100 000 stored label sequences.
+add_executable(alignment_bench alignment_bench.cc)
+target_link_libraries(alignment_bench PRIVATE gallop_similarity benchmark::benchmark OpenMP::OpenMP_CXX)
+
+# Draco decode/encode of the 48-frame horse-gallop animation (shared data; skips when absent).
+add_executable(draco_decode_bench draco_decode_bench.cc)
+target_link_libraries(draco_decode_bench PRIVATE gallop_io gallop_test_support benchmark::benchmark)
+
+# Graph edit distance: exact / beam / bipartite on random graphs; --matrix runs the key-frame GED
+# matrix of the real and synthetic animations; --dump-pairs feeds ged_networkx.py.
+add_executable(ged_bench ged_bench.cc)
+target_link_libraries(ged_bench PRIVATE gallop_similarity gallop_pipeline gallop_io gallop_synthetic benchmark::benchmark)
+target_compile_definitions(ged_bench PRIVATE GALLOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# Analysis stages: strain, spatio-temporal segmentation and evolving graph on horse-gallop (shared
+# data; skips when absent), temporal segmentation of a synthetic 1500 x 1200 sequence.
+add_executable(analysis_bench analysis_bench.cc)
+target_link_libraries(analysis_bench PRIVATE gallop_analysis gallop_io gallop_test_support benchmark::benchmark)

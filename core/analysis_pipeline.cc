@@ -1,0 +1,114 @@
+#include "core/analysis_pipeline.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+#include "core/mesh_topology.h"
+
+namespace gallop {
+namespace {
+
+double MillisecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+      .count();
+}
+
+absl::Status CheckUnitInterval(const char* name, double value) {
+  if (!(value >= 0.0 && value <= 1.0)) {
+    return absl::OutOfRangeError(absl::StrCat(name, " = ", value, " is outside [0, 1]"));
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::Status ValidateAnalysisOptions(const AnalysisOptions& options, int num_frames) {
+  if (options.strain.rest_frame < 0 || options.strain.rest_frame >= num_frames) {
+    return absl::OutOfRangeError(absl::StrCat("rest_frame = ", options.strain.rest_frame,
+                                              " is outside [0, ", num_frames - 1, "] for ",
+                                              num_frames, " frames"));
+  }
+  if (!(std::isfinite(options.strain.degenerate_area_ratio) &&
+        options.strain.degenerate_area_ratio >= 0.0)) {
+    return absl::OutOfRangeError(
+        absl::StrCat("degenerate_area_ratio = ", options.strain.degenerate_area_ratio,
+                     " must be finite and >= 0"));
+  }
+  if (absl::Status s = CheckUnitInterval("theta1", options.temporal.theta1); !s.ok()) return s;
+  if (absl::Status s = CheckUnitInterval("theta2", options.temporal.theta2); !s.ok()) return s;
+  if (absl::Status s = CheckUnitInterval("tau_s", options.spatiotemporal.tau_s); !s.ok()) {
+    return s;
+  }
+  if (options.spatiotemporal.min_segment_voxels < 0) {
+    return absl::OutOfRangeError(absl::StrCat(
+        "min_segment_voxels = ", options.spatiotemporal.min_segment_voxels, " must be >= 0"));
+  }
+  return absl::OkStatus();
+}
+
+Analysis AnalyzeMesh(const DeformingMesh& mesh, const AnalysisOptions& options,
+                     const AnalysisStageCallback& on_stage_done) {
+  auto report = [&](std::string_view stage, double ms) {
+    if (on_stage_done) on_stage_done(stage, ms);
+  };
+
+  Analysis analysis;
+  analysis.frames = mesh.num_frames();
+  analysis.triangles = mesh.num_triangles();
+  analysis.vertices = mesh.num_vertices();
+  analysis.options = options;
+
+  StrainOptions rest_options = options.strain;
+  rest_options.reference = ReferencePose::kRest;
+  StrainOptions previous_options = options.strain;
+  previous_options.reference = ReferencePose::kPrevious;
+
+  // The rest-pose field is dropped once the temporal stage has used it, so that only one M x N
+  // field pair is alive at a time.
+  {
+    auto start = std::chrono::steady_clock::now();
+    StrainField rest = ComputeStrain(mesh, rest_options);
+    const double rest_ms = MillisecondsSince(start);
+    analysis.timings.strain_ms += rest_ms;
+    analysis.degenerate_triangles = rest.degenerate_triangles;
+    analysis.degenerate_voxels = rest.degenerate_voxels;
+    analysis.rest_sigma = rest.sigma;
+
+    start = std::chrono::steady_clock::now();
+    analysis.temporal = SegmentTemporally(rest, options.temporal);
+    analysis.timings.temporal_ms = MillisecondsSince(start);
+    report("strain (rest pose)", rest_ms);
+    report("temporal", analysis.timings.temporal_ms);
+  }
+
+  auto start = std::chrono::steady_clock::now();
+  StrainField previous = ComputeStrain(mesh, previous_options);
+  const double previous_ms = MillisecondsSince(start);
+  analysis.timings.strain_ms += previous_ms;
+  analysis.degenerate_triangles =
+      std::max(analysis.degenerate_triangles, previous.degenerate_triangles);
+  analysis.previous_sigma = previous.sigma;
+  report("strain (previous pose)", previous_ms);
+
+  start = std::chrono::steady_clock::now();
+  const TriangleAdjacency adjacency = BuildTriangleAdjacency(mesh.triangles());
+  analysis.timings.adjacency_ms = MillisecondsSince(start);
+  report("adjacency", analysis.timings.adjacency_ms);
+
+  start = std::chrono::steady_clock::now();
+  analysis.spatiotemporal = SegmentSpatioTemporally(previous, adjacency, options.spatiotemporal);
+  analysis.timings.spatiotemporal_ms = MillisecondsSince(start);
+  report("spatiotemporal", analysis.timings.spatiotemporal_ms);
+  previous = StrainField();
+
+  start = std::chrono::steady_clock::now();
+  analysis.graph = BuildEvolvingGraph(analysis.spatiotemporal, adjacency);
+  analysis.timings.graph_ms = MillisecondsSince(start);
+  report("graph", analysis.timings.graph_ms);
+  return analysis;
+}
+
+}  // namespace gallop

@@ -1,0 +1,81 @@
+// The offline analysis of one deforming mesh (SPEC.md sections 1-3): rest-pose strain -> temporal
+// segmentation, previous-pose strain -> spatio-temporal segmentation -> evolving graph. The one
+// place that chains the stages, shared by the `gallop` command line and the server. Cost is that
+// of the stages: O(M N) for strain, segmentation and graphs, O(M^2 N) for the temporal Gram matrix.
+#ifndef GALLOP_CORE_ANALYSIS_PIPELINE_H_
+#define GALLOP_CORE_ANALYSIS_PIPELINE_H_
+
+#include <functional>
+#include <string_view>
+
+#include "absl/status/status.h"
+#include "core/evolving_graph.h"
+#include "core/spatiotemporal_segmentation.h"
+#include "core/strain.h"
+#include "core/temporal_segmentation.h"
+#include "core/types.h"
+
+namespace gallop {
+
+struct AnalysisOptions {
+  // Shared by both strain fields: rest_frame, degenerate_area_ratio and normalization apply to
+  // both. `reference` is ignored: the temporal stage always uses the rest pose (SPEC section 2),
+  // the spatio-temporal stage always the previous pose (SPEC section 3).
+  StrainOptions strain;
+  TemporalOptions temporal;
+  SpatioTemporalOptions spatiotemporal;
+};
+
+// Wall-clock time of each stage, in milliseconds.
+struct AnalysisTimings {
+  double strain_ms = 0;          // both strain fields (rest and previous pose)
+  double temporal_ms = 0;        // Gram matrix, Ds and the recursive windows
+  double adjacency_ms = 0;       // triangle edge adjacency
+  double spatiotemporal_ms = 0;  // labelling, components, rectangle merging
+  double graph_ms = 0;           // key frames and their graphs
+
+  double total_ms() const {
+    return strain_ms + temporal_ms + adjacency_ms + spatiotemporal_ms + graph_ms;
+  }
+};
+
+// Everything the analysis found. The M x N strain matrices are not kept (they are the largest
+// intermediate values); temporal.ds (M x M) is kept for the dissimilarity picture.
+struct Analysis {
+  int frames = 0;
+  int triangles = 0;
+  int vertices = 0;
+  // Triangles degenerate at one frame or more (strain forced to 0), the larger of the rest- and
+  // previous-pose counts (with M >= 2 both see every degenerate pose, so they normally agree).
+  int degenerate_triangles = 0;
+  // Voxels forced to 0 in the rest-pose field.
+  int64_t degenerate_voxels = 0;
+  // Gaussian widths (StrainField::sigma) of the rest- and previous-pose fields.
+  double rest_sigma = 0;
+  double previous_sigma = 0;
+  TemporalSegmentation temporal;
+  SpatioTemporalSegmentation spatiotemporal;
+  EvolvingGraph graph;
+  AnalysisTimings timings;
+  AnalysisOptions options;
+};
+
+// Checks what the stages assert: rest_frame in [0, num_frames), theta1, theta2 in [0, 1],
+// tau_s in [0, 1], min_segment_voxels >= 0, degenerate_area_ratio >= 0 and finite.
+// OUT_OF_RANGE naming the field and its value otherwise.
+absl::Status ValidateAnalysisOptions(const AnalysisOptions& options, int num_frames);
+
+// Called after each stage with its name ("strain (rest pose)", "temporal", "strain (previous
+// pose)", "adjacency", "spatiotemporal", "graph", in that order) and its time in ms, on the
+// calling thread; for progress display only.
+using AnalysisStageCallback = std::function<void(std::string_view stage, double ms)>;
+
+// Runs every stage on `mesh`. Requires ValidateAnalysisOptions(options, mesh.num_frames()) to be
+// OK (asserted by the stages). Deterministic: the same mesh and options give the same result.
+// Peak memory is about two M x N float matrices plus the M x M Ds matrix.
+Analysis AnalyzeMesh(const DeformingMesh& mesh, const AnalysisOptions& options = {},
+                     const AnalysisStageCallback& on_stage_done = nullptr);
+
+}  // namespace gallop
+
+#endif  // GALLOP_CORE_ANALYSIS_PIPELINE_H_

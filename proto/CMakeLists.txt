@@ -1,0 +1,24 @@
+# proto/: the public gRPC API. gallop_proto holds the generated messages and the Motion stubs;
+# code includes "gallop/v1/gallop.pb.h" and "gallop/v1/gallop.grpc.pb.h".
+#
+# The import root is this folder, so protoc sees the file as "gallop/v1/gallop.proto" (its name
+# in descriptors and server reflection) and writes the outputs to gallop/v1/ under the binary
+# dir. APPEND_PATH is deliberately not used: in CMake 3.25 it puts proto/gallop/v1 first on the
+# import path, which renames the file to "gallop.proto" and the outputs to ./gallop.pb.h.
+
+add_library(gallop_proto gallop/v1/gallop.proto)
+target_include_directories(gallop_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+target_link_libraries(gallop_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
+
+protobuf_generate(TARGET gallop_proto LANGUAGE cpp
+  IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR})
+protobuf_generate(TARGET gallop_proto LANGUAGE grpc
+  IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}
+  GENERATE_EXTENSIONS .grpc.pb.h .grpc.pb.cc
+  PLUGIN protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin>)
+
+# Generated code is not ours to keep warning-free.
+set_source_files_properties(
+  ${CMAKE_CURRENT_BINARY_DIR}/gallop/v1/gallop.pb.cc
+  ${CMAKE_CURRENT_BINARY_DIR}/gallop/v1/gallop.grpc.pb.cc
+  PROPERTIES COMPILE_OPTIONS "-Wno-unused-parameter")

@@ -1,0 +1,15 @@
+# storage/: persistence behind the Store interface (store.h), implemented on SQLite. Depends on
+# core/ value types only; no protobuf or gRPC. sqlite3.h stays inside the .cc files.
+add_library(gallop_storage
+  blob_codec.cc
+  content_hash.cc
+  migrations.cc
+  sqlite_connection.cc
+  sqlite_status.cc
+  sqlite_store.cc
+)
+target_include_directories(gallop_storage PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(gallop_storage
+  PUBLIC gallop_types absl::status absl::statusor absl::synchronization absl::time absl::span
+  PRIVATE SQLite::SQLite3 absl::flat_hash_map absl::flat_hash_set absl::strings
+          nlohmann_json::nlohmann_json)

@@ -1,0 +1,115 @@
+// Store on SQLite 3: one database file (or a private in-memory database for tests), schema
+// versioned with PRAGMA user_version and migrated on open (storage/migrations.h).
+//
+// Durability: WAL journal with synchronous=FULL. Each commit fsyncs the WAL, so an ingest that
+// returned OK survives a process crash and a power cut; NORMAL would only survive a crash of
+// the process. The cost is one fsync per write transaction, small next to the analysis an
+// ingest runs first.
+//
+// Concurrency: one writer connection behind a mutex (SQLite allows one writer at a time anyway)
+// and, for file databases, a pool of reader connections: with WAL, readers see the last
+// committed state and neither block nor are blocked by the writer. Multi-statement reads run in
+// one read transaction, so they see a single snapshot. An in-memory database is private to its
+// connection, so there all reads share the writer connection and its mutex.
+// busy_timeout covers other processes on the same file (e.g. the sqlite3 shell).
+#ifndef GALLOP_STORAGE_SQLITE_STORE_H_
+#define GALLOP_STORAGE_SQLITE_STORE_H_
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "absl/base/thread_annotations.h"
+#include "absl/synchronization/mutex.h"
+#include "storage/migrations.h"
+#include "storage/store.h"
+
+namespace gallop::storage {
+
+namespace internal {
+class Connection;
+}  // namespace internal
+
+struct SqliteStoreOptions {
+  // Reader connections of a file database, >= 0; 0 makes reads share the writer. Ignored for
+  // ":memory:". Default 4 (the server's worker count is small; each connection costs its page
+  // cache, about 2 MB).
+  int read_connections = 4;
+  // How long a statement waits for a lock held by another process before UNAVAILABLE.
+  // Default 5000 ms.
+  int busy_timeout_ms = 5000;
+  // The schema steps; empty means SchemaMigrations(). Tests pass their own list to exercise
+  // upgrades and failed upgrades.
+  std::vector<Migration> migrations;
+};
+
+class SqliteStore final : public Store {
+ public:
+  // Opens or creates the database at `path` (parent directories are created), or a fresh private
+  // in-memory database for ":memory:", and brings its schema up to date.
+  // Errors: FAILED_PRECONDITION when the directory or file cannot be created or opened, when
+  // the file is an SQLite database of another application, or when its schema version is newer
+  // than this build knows (nothing is changed; run a newer build); DATA_LOSS when the file is
+  // not a database or is corrupt; a failed migration's own error (the database stays at its
+  // previous version).
+  static absl::StatusOr<std::unique_ptr<SqliteStore>> Open(const std::string& path,
+                                                           const SqliteStoreOptions& options = {});
+  // Closes every connection; the last close checkpoints the WAL into the database file.
+  ~SqliteStore() override;
+
+  // PRAGMA user_version of the open database.
+  int schema_version() const { return schema_version_; }
+
+  // Test hook: the next InsertAnimation fails with INTERNAL just before it writes to `table`
+  // ("animations", "animation_tags", "frames", "analyses", "temporal_segments",
+  // "spatiotemporal_segments", "key_frames", "label_sequences"), after the earlier tables were
+  // written in the same transaction. Empty disarms. One-shot.
+  void FailNextInsertBeforeTableForTesting(std::string table);
+
+  absl::StatusOr<InsertedAnimation> InsertAnimation(const NewAnimation& animation) override;
+  absl::StatusOr<std::optional<int64_t>> FindByContentHash(
+      const std::string& content_hash) override;
+  absl::StatusOr<AnimationRecord> GetAnimation(int64_t id) override;
+  absl::StatusOr<AnimationPage> ListAnimations(const ListRequest& request) override;
+  absl::Status DeleteAnimation(int64_t id) override;
+  absl::StatusOr<int64_t> CountAnimations() override;
+  absl::StatusOr<std::vector<std::string>> GetFrames(int64_t id) override;
+  absl::StatusOr<std::string> GetFrame(int64_t id, int frame_index) override;
+  absl::StatusOr<AnalysisRecord> GetAnalysis(int64_t id) override;
+  absl::StatusOr<EvolvingGraph> GetEvolvingGraph(int64_t id, Detail detail) override;
+  absl::StatusOr<InsertedModel> InsertModel(const NewModel& model,
+                                            absl::Span<const AnimationLabels> labels,
+                                            bool activate) override;
+  absl::Status ActivateModel(int64_t version) override;
+  absl::StatusOr<ModelRecord> GetActiveModel() override;
+  absl::StatusOr<ModelRecord> GetModel(int64_t version) override;
+  absl::StatusOr<int64_t> PutLabelSequences(int64_t version,
+                                            absl::Span<const AnimationLabels> labels) override;
+  absl::StatusOr<std::vector<IndexedAnimation>> LoadLabelSequences(int64_t version) override;
+  absl::StatusOr<std::vector<int64_t>> ListUnlabelled(int64_t version) override;
+  absl::StatusOr<std::map<std::string, int64_t>> CountRows() override;
+
+ private:
+  SqliteStore() = default;
+
+  // Runs `fn(connection)` on an idle reader connection (waiting for one if all are busy), or
+  // on the writer under writer_mu_ when there are no readers.
+  template <typename Fn>
+  auto WithReader(Fn&& fn);
+
+  std::string path_;
+  int schema_version_ = 0;
+
+  absl::Mutex writer_mu_;
+  std::unique_ptr<internal::Connection> writer_ ABSL_GUARDED_BY(writer_mu_);
+  std::string fail_before_table_ ABSL_GUARDED_BY(writer_mu_);
+
+  // Owned reader connections; fixed after Open. Empty for in-memory databases.
+  std::vector<std::unique_ptr<internal::Connection>> readers_;
+  absl::Mutex pool_mu_;
+  std::vector<internal::Connection*> idle_readers_ ABSL_GUARDED_BY(pool_mu_);
+};
+
+}  // namespace gallop::storage
+
+#endif  // GALLOP_STORAGE_SQLITE_STORE_H_

@@ -1,0 +1,10 @@
+# Tests of the gallop command line (client/).
+gallop_add_test(heatmap_png_test SOURCES heatmap_png_test.cc LIBS gallop_client)
+gallop_add_test(segmentation_ply_test SOURCES segmentation_ply_test.cc LIBS gallop_client)
+gallop_add_test(analysis_report_test SOURCES analysis_report_test.cc LIBS gallop_client)
+gallop_add_test(command_status_test SOURCES command_status_test.cc LIBS gallop_client)
+
+# Starts the real binary: integration.
+gallop_add_test(gallop_cli_test SOURCES gallop_cli_test.cc LIBS gallop_client LABEL integration)
+target_compile_definitions(gallop_cli_test PRIVATE GALLOP_CLI_BINARY="$<TARGET_FILE:gallop>")
+add_dependencies(gallop_cli_test gallop)

@@ -1,0 +1,283 @@
+// Runs the real `gallop` binary as a subprocess (path from the GALLOP_CLI_BINARY compile
+// definition) on tubes written to a temporary folder.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "core/io/draco_frames.h"
+#include "core/io/obj.h"
+#include "core/io/pc2.h"
+#include "core/synthetic/tube.h"
+#include "tests/test_support.h"
+
+namespace gallop {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+struct RunResult {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+
+std::string ReadText(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Single-quoted for /bin/sh.
+std::string Quote(const std::string& arg) {
+  std::string q = "'";
+  for (char c : arg) {
+    if (c == '\'') {
+      q.append("'\\''");
+    } else {
+      q.push_back(c);
+    }
+  }
+  q.push_back('\'');
+  return q;
+}
+
+// Runs `gallop args...`, stdout captured through the pipe and stderr through a file in `scratch`.
+RunResult RunGallop(const fs::path& scratch, const std::vector<std::string>& args) {
+  const fs::path err = scratch / "stderr.txt";
+  std::string command = Quote(GALLOP_CLI_BINARY);
+  for (const std::string& a : args) {
+    command.push_back(' ');
+    command.append(Quote(a));
+  }
+  command.append(" 2>");
+  command.append(Quote(err.string()));
+  RunResult result;
+  FILE* pipe = ::popen(command.c_str(), "r");
+  if (pipe == nullptr) return result;
+  char buffer[4096];
+  size_t n;
+  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) result.out.append(buffer, n);
+  const int status = ::pclose(pipe);
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  result.err = ReadText(err);
+  return result;
+}
+
+// Key frames in a form that does not depend on triangle order (Draco's edgebreaker reorders
+// triangles, which renumbers rigid nodes): frame range, sorted (kind, size) list, edge count.
+std::string CanonicalKeyFrames(const nlohmann::json& report) {
+  std::string out;
+  for (const auto& kf : report["key_frames"]) {
+    std::vector<std::string> nodes;
+    for (const auto& node : kf["nodes"]) {
+      nodes.push_back(node["kind"].get<std::string>() + ":" +
+                      std::to_string(node["size"].get<int>()));
+    }
+    std::sort(nodes.begin(), nodes.end());
+    out += std::to_string(kf["first_frame"].get<int>()) + "-" +
+           std::to_string(kf["last_frame"].get<int>()) + " [";
+    for (const auto& n : nodes) out += n + " ";
+    out += "] edges " + std::to_string(kf["edges"].size()) + "\n";
+  }
+  return out;
+}
+
+class GallopCliTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { tube_ = new DeformingMesh(synthetic::Figure520Tube()); }
+  static void TearDownTestSuite() {
+    delete tube_;
+    tube_ = nullptr;
+  }
+  static const DeformingMesh& tube() { return *tube_; }
+
+  testing::TempDir dir_;
+
+ private:
+  static DeformingMesh* tube_;
+};
+
+DeformingMesh* GallopCliTest::tube_ = nullptr;
+
+TEST_F(GallopCliTest, EveryInputFormGivesTheSameKeyFrames) {
+  const fs::path pc2 = dir_.path() / "tube.pc2";
+  const fs::path objdir = dir_.path() / "objdir";
+  const fs::path drcdir = dir_.path() / "drcdir";
+  ASSERT_TRUE(WriteObjPc2(tube(), pc2).ok());
+  ASSERT_TRUE(WriteObjFolder(tube(), objdir).ok());
+  ASSERT_TRUE(WriteDracoFolder(tube(), drcdir).ok());
+
+  const RunResult from_pc2 = RunGallop(dir_.path(), {"analyze", "--json", pc2.string()});
+  ASSERT_EQ(from_pc2.exit_code, 0) << from_pc2.err;
+  const nlohmann::json reference = nlohmann::json::parse(from_pc2.out);
+  ASSERT_EQ(reference["key_frames"].size(), 5u) << from_pc2.out;
+  EXPECT_EQ(reference["frames"], 60);
+  EXPECT_EQ(reference["triangles"], tube().num_triangles());
+
+  const RunResult from_obj = RunGallop(dir_.path(), {"analyze", "--json", objdir.string()});
+  ASSERT_EQ(from_obj.exit_code, 0) << from_obj.err;
+  const nlohmann::json obj = nlohmann::json::parse(from_obj.out);
+  // Same triangle order as the OBJ + PC2 pair: the graphs match exactly.
+  EXPECT_EQ(obj["key_frames"], reference["key_frames"]);
+
+  const RunResult from_drc = RunGallop(dir_.path(), {"analyze", "--json", drcdir.string()});
+  ASSERT_EQ(from_drc.exit_code, 0) << from_drc.err;
+  EXPECT_EQ(CanonicalKeyFrames(nlohmann::json::parse(from_drc.out)), CanonicalKeyFrames(reference));
+
+  std::vector<std::string> list_args = {"analyze", "--json"};
+  for (int p = 0; p < tube().num_frames(); ++p) {
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%04d.drc", p);
+    list_args.push_back((drcdir / name).string());
+  }
+  const RunResult from_list = RunGallop(dir_.path(), list_args);
+  ASSERT_EQ(from_list.exit_code, 0) << from_list.err;
+  EXPECT_EQ(CanonicalKeyFrames(nlohmann::json::parse(from_list.out)),
+            CanonicalKeyFrames(reference));
+}
+
+TEST_F(GallopCliTest, TextSummaryListsTheEvolvingGraph) {
+  const fs::path pc2 = dir_.path() / "tube.pc2";
+  ASSERT_TRUE(WriteObjPc2(tube(), pc2).ok());
+  const RunResult r = RunGallop(dir_.path(), {"analyze", "-v", pc2.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("Evolving graph: 5 key frames"));
+  EXPECT_THAT(r.out, HasSubstr("Timings (ms)"));
+  // -v logs the stages even though stderr is a file here.
+  EXPECT_THAT(r.err, HasSubstr("spatiotemporal"));
+}
+
+TEST_F(GallopCliTest, MissingInputExitsWithOneNamingThePath) {
+  const std::string missing = (dir_.path() / "no-such-animation.obj").string();
+  const RunResult r = RunGallop(dir_.path(), {"analyze", missing});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.err, HasSubstr("no-such-animation.obj"));
+  EXPECT_TRUE(r.out.empty());
+}
+
+TEST_F(GallopCliTest, CorruptPc2ExitsWithOneNamingTheFile) {
+  const fs::path pc2 = dir_.path() / "broken.pc2";
+  ASSERT_TRUE(WriteObjPc2(tube(), pc2).ok());
+  fs::resize_file(pc2, fs::file_size(pc2) - 7);  // truncated mid-frame
+  const RunResult r = RunGallop(dir_.path(), {"analyze", "--json", pc2.string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.err, HasSubstr("broken.pc2"));
+  EXPECT_TRUE(r.out.empty());
+}
+
+TEST_F(GallopCliTest, UsageErrorsExitWithTwo) {
+  const fs::path pc2 = dir_.path() / "tube.pc2";
+  ASSERT_TRUE(WriteObjPc2(tube(), pc2).ok());
+  EXPECT_EQ(RunGallop(dir_.path(), {"analyze", "--theta1", "1.5", pc2.string()}).exit_code, 2);
+  EXPECT_EQ(RunGallop(dir_.path(), {"analyze", "--normalization", "cubic", pc2.string()}).exit_code,
+            2);
+  EXPECT_EQ(RunGallop(dir_.path(), {"frobnicate"}).exit_code, 2);
+  EXPECT_EQ(RunGallop(dir_.path(), {"analyze"}).exit_code, 2);
+  // Only known once the mesh is read: 60 frames have no frame 60.
+  const RunResult r = RunGallop(dir_.path(), {"analyze", "--rest-frame", "60", pc2.string()});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("rest_frame"));
+}
+
+TEST_F(GallopCliTest, PlyOutWritesOneColouredPlyPerKeyFrame) {
+  const fs::path pc2 = dir_.path() / "tube.pc2";
+  const fs::path plys = dir_.path() / "plys";
+  ASSERT_TRUE(WriteObjPc2(tube(), pc2).ok());
+  const RunResult r =
+      RunGallop(dir_.path(), {"analyze", "--json", "--ply-out", plys.string(), pc2.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json report = nlohmann::json::parse(r.out);
+  std::vector<fs::path> files;
+  for (const auto& entry : fs::directory_iterator(plys)) files.push_back(entry.path());
+  std::sort(files.begin(), files.end());
+  ASSERT_EQ(files.size(), report["key_frames"].size());
+  for (size_t k = 0; k < files.size(); ++k) {
+    const auto& kf = report["key_frames"][k];
+    char name[64];
+    std::snprintf(name, sizeof name, "keyframe_%03zu_frames_%04d-%04d.ply", k,
+                  kf["first_frame"].get<int>(), kf["last_frame"].get<int>());
+    EXPECT_EQ(files[k].filename(), name);
+    const std::string text = ReadText(files[k]);
+    EXPECT_EQ(text.rfind("ply\n", 0), 0u) << files[k];
+    EXPECT_THAT(text, HasSubstr("element face " + std::to_string(tube().num_triangles())));
+    EXPECT_THAT(text, HasSubstr("element vertex " + std::to_string(tube().num_vertices())));
+  }
+}
+
+TEST_F(GallopCliTest, PngOutWritesTheDissimilarityPicture) {
+  const fs::path pc2 = dir_.path() / "tube.pc2";
+  const fs::path png = dir_.path() / "ds.png";
+  ASSERT_TRUE(WriteObjPc2(tube(), pc2).ok());
+  const RunResult r = RunGallop(dir_.path(), {"analyze", "--png-out", png.string(), pc2.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string bytes = ReadText(png);
+  ASSERT_GT(bytes.size(), 8u);
+  EXPECT_EQ(bytes.substr(1, 3), "PNG");
+}
+
+TEST_F(GallopCliTest, SynthWritesAnimationsThatAnalyzeReads) {
+  const fs::path out = dir_.path() / "syn";
+  const RunResult synth =
+      RunGallop(dir_.path(), {"synth", "--out", out.string(), "--format", "drc", "--frames", "6",
+                              "--bodies", "pony", "--motions", "walk,stand"});
+  ASSERT_EQ(synth.exit_code, 0) << synth.err;
+  EXPECT_THAT(synth.out, HasSubstr("pony-walk-syn"));
+  EXPECT_THAT(synth.out, HasSubstr("pony-stand-syn"));
+  EXPECT_THAT(synth.out, HasSubstr("tube-figure-5-20"));
+  EXPECT_THAT(synth.out, HasSubstr("tube-figure-5-22"));
+  int drc_files = 0;
+  for (const auto& entry : fs::directory_iterator(out / "pony-walk-syn")) {
+    drc_files += entry.path().extension() == ".drc";
+  }
+  EXPECT_EQ(drc_files, 6);
+
+  const RunResult walk =
+      RunGallop(dir_.path(), {"analyze", "--json", (out / "pony-walk-syn").string()});
+  ASSERT_EQ(walk.exit_code, 0) << walk.err;
+  EXPECT_EQ(nlohmann::json::parse(walk.out)["frames"], 6);
+  // Standing still: no voxel is deformed, one key frame holding the whole body as one rigid node.
+  const RunResult stand =
+      RunGallop(dir_.path(), {"analyze", "--json", (out / "pony-stand-syn").string()});
+  ASSERT_EQ(stand.exit_code, 0) << stand.err;
+  const nlohmann::json still = nlohmann::json::parse(stand.out);
+  ASSERT_EQ(still["key_frames"].size(), 1u);
+  ASSERT_EQ(still["key_frames"][0]["nodes"].size(), 1u);
+  EXPECT_EQ(still["key_frames"][0]["nodes"][0]["kind"], "rigid");
+}
+
+TEST_F(GallopCliTest, SynthRejectsUnknownNamesWithTwo) {
+  const fs::path out = dir_.path() / "syn";
+  const RunResult body =
+      RunGallop(dir_.path(), {"synth", "--out", out.string(), "--bodies", "unicorn"});
+  EXPECT_EQ(body.exit_code, 2);
+  EXPECT_THAT(body.err, HasSubstr("unicorn"));
+  const RunResult motion =
+      RunGallop(dir_.path(), {"synth", "--out", out.string(), "--motions", "moonwalk"});
+  EXPECT_EQ(motion.exit_code, 2);
+  EXPECT_THAT(motion.err, HasSubstr("moonwalk"));
+}
+
+TEST_F(GallopCliTest, BriefPrintsOneRowNamedAfterTheFile) {
+  const fs::path pc2 = dir_.path() / "tube520.pc2";
+  ASSERT_TRUE(WriteObjPc2(tube(), pc2).ok());
+  const RunResult r =
+      RunGallop(dir_.path(), {"analyze", "--brief", "--brief-header", pc2.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("keyframes"));
+  EXPECT_THAT(r.out, HasSubstr("tube520"));
+  EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 2);
+}
+
+}  // namespace
+}  // namespace gallop

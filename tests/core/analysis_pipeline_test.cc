@@ -1,0 +1,134 @@
+#include "core/analysis_pipeline.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <string>
+#include <vector>
+
+#include "core/mesh_topology.h"
+#include "core/synthetic/tube.h"
+
+namespace gallop {
+namespace {
+
+using ::testing::ElementsAre;
+using ::testing::HasSubstr;
+
+const DeformingMesh& Tube() {
+  static const DeformingMesh* tube = new DeformingMesh(synthetic::Figure522Tube());
+  return *tube;
+}
+
+AnalysisOptions NonDefaultOptions() {
+  AnalysisOptions options;
+  options.strain.rest_frame = 3;
+  options.strain.reference = ReferencePose::kPrevious;  // must be overridden per stage
+  options.temporal.theta1 = 0.5;
+  options.spatiotemporal.tau_s = 0.4;
+  options.spatiotemporal.min_segment_voxels = 5;
+  return options;
+}
+
+// The oracle: the stages called by hand as SPEC.md prescribes (rest pose for the temporal
+// stage, previous pose for the spatio-temporal one).
+TEST(AnalysisPipelineTest, ChainsTheStagesWithTheReferencePoseEachOneNeeds) {
+  const AnalysisOptions options = NonDefaultOptions();
+  const Analysis analysis = AnalyzeMesh(Tube(), options);
+
+  StrainOptions rest = options.strain;
+  rest.reference = ReferencePose::kRest;
+  StrainOptions previous = options.strain;
+  previous.reference = ReferencePose::kPrevious;
+  const StrainField rest_strain = ComputeStrain(Tube(), rest);
+  const StrainField previous_strain = ComputeStrain(Tube(), previous);
+  const TemporalSegmentation temporal = SegmentTemporally(rest_strain, options.temporal);
+  const TriangleAdjacency adjacency = BuildTriangleAdjacency(Tube().triangles());
+  const SpatioTemporalSegmentation st =
+      SegmentSpatioTemporally(previous_strain, adjacency, options.spatiotemporal);
+  const EvolvingGraph graph = BuildEvolvingGraph(st, adjacency);
+
+  EXPECT_EQ(analysis.frames, Tube().num_frames());
+  EXPECT_EQ(analysis.triangles, Tube().num_triangles());
+  EXPECT_EQ(analysis.vertices, Tube().num_vertices());
+  EXPECT_EQ(analysis.temporal.boundaries, temporal.boundaries);
+  EXPECT_EQ(analysis.temporal.segment_ds, temporal.segment_ds);
+  EXPECT_TRUE(analysis.temporal.ds.isApprox(temporal.ds));
+  EXPECT_DOUBLE_EQ(analysis.rest_sigma, rest_strain.sigma);
+  EXPECT_DOUBLE_EQ(analysis.previous_sigma, previous_strain.sigma);
+  ASSERT_EQ(analysis.spatiotemporal.segments.size(), st.segments.size());
+  for (size_t k = 0; k < st.segments.size(); ++k) {
+    EXPECT_EQ(analysis.spatiotemporal.segments[k].triangles, st.segments[k].triangles);
+    EXPECT_EQ(analysis.spatiotemporal.segments[k].first_frame, st.segments[k].first_frame);
+    EXPECT_EQ(analysis.spatiotemporal.segments[k].last_frame, st.segments[k].last_frame);
+  }
+  EXPECT_EQ(analysis.spatiotemporal.dropped_components, st.dropped_components);
+  ASSERT_EQ(analysis.graph.key_frames.size(), graph.key_frames.size());
+  for (size_t k = 0; k < graph.key_frames.size(); ++k) {
+    EXPECT_EQ(analysis.graph.key_frames[k].first_frame, graph.key_frames[k].first_frame);
+    EXPECT_EQ(analysis.graph.key_frames[k].graph, graph.key_frames[k].graph);
+  }
+  EXPECT_EQ(analysis.options.temporal.theta1, 0.5);
+  EXPECT_EQ(analysis.options.spatiotemporal.min_segment_voxels, 5);
+}
+
+TEST(AnalysisPipelineTest, ReportsEveryStageInOrderAndTimesThem) {
+  std::vector<std::string> stages;
+  const Analysis analysis = AnalyzeMesh(Tube(), {}, [&](std::string_view stage, double ms) {
+    EXPECT_GE(ms, 0.0);
+    stages.emplace_back(stage);
+  });
+  EXPECT_THAT(stages, ElementsAre("strain (rest pose)", "temporal", "strain (previous pose)",
+                                  "adjacency", "spatiotemporal", "graph"));
+  EXPECT_GE(analysis.timings.strain_ms, 0.0);
+  EXPECT_DOUBLE_EQ(analysis.timings.total_ms(),
+                   analysis.timings.strain_ms + analysis.timings.temporal_ms +
+                       analysis.timings.adjacency_ms + analysis.timings.spatiotemporal_ms +
+                       analysis.timings.graph_ms);
+}
+
+TEST(AnalysisPipelineTest, SameInputGivesTheSameResult) {
+  const Analysis a = AnalyzeMesh(Tube());
+  const Analysis b = AnalyzeMesh(Tube());
+  EXPECT_EQ(a.temporal.boundaries, b.temporal.boundaries);
+  ASSERT_EQ(a.graph.key_frames.size(), b.graph.key_frames.size());
+  for (size_t k = 0; k < a.graph.key_frames.size(); ++k) {
+    EXPECT_EQ(a.graph.key_frames[k].graph, b.graph.key_frames[k].graph);
+    EXPECT_EQ(a.graph.key_frames[k].node_of_triangle, b.graph.key_frames[k].node_of_triangle);
+  }
+}
+
+struct InvalidOptionsCase {
+  const char* name;
+  void (*mutate)(AnalysisOptions&);
+  const char* message;
+};
+
+TEST(AnalysisPipelineTest, ValidationRejectsEachOutOfRangeOption) {
+  const InvalidOptionsCase cases[] = {
+      {"negative rest frame", [](AnalysisOptions& o) { o.strain.rest_frame = -1; }, "rest_frame"},
+      {"rest frame past the end", [](AnalysisOptions& o) { o.strain.rest_frame = 10; },
+       "rest_frame = 10"},
+      {"negative degenerate ratio", [](AnalysisOptions& o) { o.strain.degenerate_area_ratio = -1; },
+       "degenerate_area_ratio"},
+      {"theta1 above 1", [](AnalysisOptions& o) { o.temporal.theta1 = 1.5; }, "theta1"},
+      {"theta2 below 0", [](AnalysisOptions& o) { o.temporal.theta2 = -0.1; }, "theta2"},
+      {"tau_s above 1", [](AnalysisOptions& o) { o.spatiotemporal.tau_s = 2; }, "tau_s"},
+      {"negative min voxels", [](AnalysisOptions& o) { o.spatiotemporal.min_segment_voxels = -3; },
+       "min_segment_voxels"},
+  };
+  for (const InvalidOptionsCase& c : cases) {
+    AnalysisOptions options;
+    c.mutate(options);
+    const absl::Status status = ValidateAnalysisOptions(options, 10);
+    EXPECT_EQ(status.code(), absl::StatusCode::kOutOfRange) << c.name;
+    EXPECT_THAT(status.message(), HasSubstr(c.message)) << c.name;
+  }
+  EXPECT_TRUE(ValidateAnalysisOptions({}, 10).ok());
+  AnalysisOptions last;
+  last.strain.rest_frame = 9;
+  EXPECT_TRUE(ValidateAnalysisOptions(last, 10).ok());
+}
+
+}  // namespace
+}  // namespace gallop

@@ -1,0 +1,3 @@
+foreach(unit file_util obj pc2 draco_frames ply read_any)
+  gallop_add_test(${unit}_test SOURCES ${unit}_test.cc LIBS gallop_io)
+endforeach()

@@ -1,0 +1,186 @@
+#include "core/io/obj.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <string>
+
+#include "core/io/file_util.h"
+#include "tests/core/io/test_meshes.h"
+#include "tests/test_support.h"
+
+namespace gallop {
+namespace {
+
+using ::testing::HasSubstr;
+
+void WriteText(const std::filesystem::path& file, const std::string& text) {
+  ASSERT_TRUE(io_internal::WriteStringToFile(file, text).ok()) << file;
+}
+
+TEST(ObjTest, ParsesEveryFaceCornerFormAndNegativeIndices) {
+  const std::string text =
+      "# comment\n"
+      "mtllib m.mtl\n"
+      "v 0 0 0\n"
+      "v 1.5 0 0 1.0\n"  // w is ignored
+      "vt 0 0\n"
+      "vn 0 0 1\n"
+      "v 0 +2 0 0.5 0.5 0.5\n"  // vertex colour is ignored, '+' accepted
+      "v 1 1 -1e-1\r\n"
+      "g part\n"
+      "f 1 2 3\n"
+      "f 2/1 4/1 3/1\n"
+      "f 1//1 2//1 4//1\n"
+      "f -4/1/1 -3/1/1 -1/1/1\n";
+  auto mesh = ParseObj(text, "forms.obj");
+  ASSERT_TRUE(mesh.ok()) << mesh.status();
+  ASSERT_EQ(mesh->num_vertices(), 4);
+  EXPECT_EQ(mesh->positions[3], 1.5f);
+  EXPECT_EQ(mesh->positions[7], 2.0f);
+  EXPECT_EQ(mesh->positions[11], -0.1f);
+  TriangleMatrix expected(4, 3);
+  expected << 0, 1, 2, 1, 3, 2, 0, 1, 3, 0, 1, 3;
+  EXPECT_EQ(mesh->triangles, expected);
+  EXPECT_THAT(mesh->triangle_lines, ::testing::ElementsAre(10, 11, 12, 13));
+}
+
+TEST(ObjTest, FanTriangulatesPolygons) {
+  auto mesh = ParseObj("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0.5 2 0\nv 0 1 0\nf 1 2 3 4 5\n", "pent.obj");
+  ASSERT_TRUE(mesh.ok()) << mesh.status();
+  TriangleMatrix expected(3, 3);
+  expected << 0, 1, 2, 0, 2, 3, 0, 3, 4;
+  EXPECT_EQ(mesh->triangles, expected);
+}
+
+TEST(ObjTest, PositiveIndicesMayNameVerticesDefinedLater) {
+  auto mesh = ParseObj("f 1 2 3\nv 0 0 0\nv 1 0 0\nv 0 1 0\n", "late.obj");
+  ASSERT_TRUE(mesh.ok()) << mesh.status();
+  EXPECT_EQ(mesh->triangles.rows(), 1);
+}
+
+struct BadObj {
+  const char* name;
+  const char* text;
+  const char* message;
+};
+
+TEST(ObjTest, RejectsEachMalformedInputNamingFileAndLine) {
+  const BadObj cases[] = {
+      {"index out of range", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n",
+       "bad.obj:4: face refers to vertex 4 but the file has 3 vertices"},
+      {"index zero", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n", "bad.obj:4: face uses vertex index 0"},
+      {"negative before first", "v 0 0 0\nv 1 0 0\nf -1 -2 -3\nv 0 1 0\n",
+       "bad.obj:3: face corner -3 refers before the first vertex"},
+      {"bad coordinate", "v 0 0 0\nv 1 x 0\n", "bad.obj:2: bad coordinate 'x'"},
+      {"too few coordinates", "v 0 0\n", "bad.obj:1: vertex has fewer than 3 coordinates"},
+      {"too few corners", "v 0 0 0\nv 1 0 0\nf 1 2\n", "bad.obj:3: face has 2 corners"},
+      {"bad corner", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 a/1\n", "bad.obj:4: bad face corner 'a/1'"},
+      {"repeated vertex", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 2\n",
+       "bad.obj:4: face repeats vertex 2"},
+      {"coordinate overflow", "v 1e99 0 0\n", "bad.obj:1: bad coordinate '1e99'"},
+  };
+  for (const BadObj& c : cases) {
+    auto mesh = ParseObj(c.text, "bad.obj");
+    ASSERT_FALSE(mesh.ok()) << c.name;
+    EXPECT_EQ(mesh.status().code(), absl::StatusCode::kInvalidArgument) << c.name;
+    EXPECT_THAT(std::string(mesh.status().message()), HasSubstr(c.message)) << c.name;
+  }
+}
+
+TEST(ObjTest, FolderRoundTripIsBitExact) {
+  const DeformingMesh mesh = testing::WavyGrid();
+  testing::TempDir dir;
+  ASSERT_TRUE(WriteObjFolder(mesh, dir.path() / "anim").ok());
+  auto read = ReadObjFolder(dir.path() / "anim");
+  ASSERT_TRUE(read.ok()) << read.status();
+  EXPECT_EQ(read->num_frames(), mesh.num_frames());
+  EXPECT_EQ(read->triangles(), mesh.triangles());
+  EXPECT_EQ(read->positions(), mesh.positions());
+  EXPECT_EQ(read->source(), (dir.path() / "anim").string());
+}
+
+TEST(ObjTest, FolderFramesAreOrderedByTheLastNumberInTheirNames) {
+  const DeformingMesh mesh = testing::WavyGrid(3, 3, 3);
+  testing::TempDir dir;
+  // Written out of lexicographic order: "run7_f10" < "run7_f2" as strings.
+  const char* names[] = {"run7_f1.obj", "run7_f2.OBJ", "run7_f10.obj"};
+  const size_t frame_floats = static_cast<size_t>(mesh.num_vertices()) * 3;
+  for (int p = 0; p < 3; ++p) {
+    WriteText(
+        dir.path() / names[p],
+        FormatObj(absl::MakeConstSpan(mesh.positions().data() + p * frame_floats, frame_floats),
+                  mesh.triangles()));
+  }
+  WriteText(dir.path() / "notes.txt", "not a frame");
+  auto read = ReadObjFolder(dir.path());
+  ASSERT_TRUE(read.ok()) << read.status();
+  EXPECT_EQ(read->positions(), mesh.positions());
+}
+
+TEST(ObjTest, FolderRejectsAFrameWithOtherConnectivityNamingFileAndFace) {
+  const DeformingMesh mesh = testing::WavyGrid(3, 3, 2);
+  testing::TempDir dir;
+  const size_t frame_floats = static_cast<size_t>(mesh.num_vertices()) * 3;
+  TriangleMatrix other = mesh.triangles();
+  std::swap(other(5, 1), other(5, 2));  // same vertices, opposite orientation
+  WriteText(
+      dir.path() / "frame_0.obj",
+      FormatObj(absl::MakeConstSpan(mesh.positions().data(), frame_floats), mesh.triangles()));
+  WriteText(
+      dir.path() / "frame_1.obj",
+      FormatObj(absl::MakeConstSpan(mesh.positions().data() + frame_floats, frame_floats), other));
+  auto read = ReadObjFolder(dir.path());
+  ASSERT_FALSE(read.ok());
+  EXPECT_EQ(read.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(read.status().message()), HasSubstr("frame_1.obj:"));
+  EXPECT_THAT(std::string(read.status().message()), HasSubstr("face 5 is"));
+  EXPECT_THAT(std::string(read.status().message()), HasSubstr("as in frame_0.obj"));
+}
+
+struct BadFolder {
+  const char* name;
+  std::vector<std::pair<const char*, const char*>> files;
+  const char* message;
+};
+
+TEST(ObjTest, FolderRejectsEachInvalidLayout) {
+  const char* tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+  const BadFolder cases[] = {
+      {"vertex count differs",
+       {{"a_0.obj", tri}, {"a_1.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\n"}},
+       "a_1.obj: has 4 vertices, expected 3 as in a_0.obj"},
+      {"face count differs",
+       {{"a_0.obj", tri}, {"a_1.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 3 2 1\n"}},
+       "a_1.obj: has 2 faces, expected 1"},
+      {"no number", {{"a_0.obj", tri}, {"rest.obj", tri}}, "rest.obj: no frame number"},
+      {"same number", {{"a_1.obj", tri}, {"b_01.obj", tri}}, "both carry frame number 1"},
+      {"parse error in a later frame", {{"a_0.obj", tri}, {"a_1.obj", "v 0 0\n"}}, "a_1.obj:1:"},
+      {"one frame", {{"a_0.obj", tri}}, "1 frame(s)"},
+      {"no obj files", {{"a_0.txt", tri}}, "holds no .obj files"},
+  };
+  for (const BadFolder& c : cases) {
+    testing::TempDir dir;
+    for (const auto& [name, text] : c.files) WriteText(dir.path() / name, text);
+    auto read = ReadObjFolder(dir.path());
+    ASSERT_FALSE(read.ok()) << c.name;
+    EXPECT_EQ(read.status().code(), absl::StatusCode::kInvalidArgument) << c.name;
+    EXPECT_THAT(std::string(read.status().message()), HasSubstr(c.message)) << c.name;
+  }
+}
+
+TEST(ObjTest, MissingFolderIsNotFound) {
+  testing::TempDir dir;
+  EXPECT_EQ(ReadObjFolder(dir.path() / "absent").status().code(), absl::StatusCode::kNotFound);
+}
+
+TEST(ObjTest, WriteRefusesAFolderThatAlreadyHoldsFrames) {
+  const DeformingMesh mesh = testing::WavyGrid(3, 3, 2);
+  testing::TempDir dir;
+  ASSERT_TRUE(WriteObjFolder(mesh, dir.path()).ok());
+  EXPECT_EQ(WriteObjFolder(mesh, dir.path()).code(), absl::StatusCode::kFailedPrecondition);
+}
+
+}  // namespace
+}  // namespace gallop

@@ -1,0 +1,135 @@
+#include "core/io/pc2.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <functional>
+#include <string>
+
+#include "core/io/file_util.h"
+#include "core/io/obj.h"
+#include "tests/core/io/test_meshes.h"
+#include "tests/test_support.h"
+
+namespace gallop {
+namespace {
+
+using ::testing::HasSubstr;
+
+TEST(Pc2Test, RoundTripIsBitExactFromEitherFileName) {
+  const DeformingMesh mesh = testing::WavyGrid();
+  testing::TempDir dir;
+  ASSERT_TRUE(WriteObjPc2(mesh, dir.path() / "wave.pc2").ok());
+  EXPECT_TRUE(std::filesystem::exists(dir.path() / "wave.obj"));
+  for (const char* name : {"wave.obj", "wave.pc2"}) {
+    auto read = ReadObjPc2(dir.path() / name);
+    ASSERT_TRUE(read.ok()) << read.status();
+    EXPECT_EQ(read->num_frames(), mesh.num_frames());
+    EXPECT_EQ(read->triangles(), mesh.triangles());
+    EXPECT_EQ(read->positions(), mesh.positions()) << name;
+    EXPECT_EQ(read->source(), (dir.path() / "wave.pc2").string());
+  }
+}
+
+TEST(Pc2Test, WritesTheDocumentedHeader) {
+  const DeformingMesh mesh = testing::WavyGrid(3, 3, 2);
+  testing::TempDir dir;
+  ASSERT_TRUE(WriteObjPc2(mesh, dir.path() / "h.obj").ok());
+  auto data = io_internal::ReadFileToString(dir.path() / "h.pc2");
+  ASSERT_TRUE(data.ok());
+  ASSERT_EQ(data->size(), 32u + 2 * 9 * 12);
+  EXPECT_EQ(std::memcmp(data->data(), "POINTCACHE2\0", 12), 0);
+  int32_t ints[2];
+  std::memcpy(ints, data->data() + 12, 8);
+  EXPECT_EQ(ints[0], 1);
+  EXPECT_EQ(ints[1], 9);
+  int32_t samples;
+  std::memcpy(&samples, data->data() + 28, 4);
+  EXPECT_EQ(samples, 2);
+  float first;
+  std::memcpy(&first, data->data() + 32, 4);
+  EXPECT_EQ(first, mesh.positions()[0]);
+}
+
+struct BadPc2 {
+  const char* name;
+  std::function<void(std::string*)> corrupt;
+  const char* message;
+};
+
+TEST(Pc2Test, RejectsEachBadHeaderFieldNamingIt) {
+  const DeformingMesh mesh = testing::WavyGrid(3, 3, 2);  // 9 points, 2 samples
+  auto set_int = [](size_t offset, int32_t value) {
+    return [=](std::string* d) { std::memcpy(d->data() + offset, &value, 4); };
+  };
+  const BadPc2 cases[] = {
+      {"bad magic", [](std::string* d) { (*d)[0] = 'X'; }, "field magic"},
+      {"bad version", set_int(12, 2), "field version is 2, expected 1"},
+      {"wrong point count", set_int(16, 8), "field points is 8, but"},
+      {"zero samples", set_int(28, 0), "field samples is 0"},
+      {"more samples than data", set_int(28, 3), "(truncated)"},
+      {"truncated payload", [](std::string* d) { d->resize(d->size() - 4); }, "(truncated)"},
+      {"trailing bytes", [](std::string* d) { d->append("xy"); }, "(trailing data)"},
+      {"shorter than the header", [](std::string* d) { d->resize(20); }, "32-byte header"},
+  };
+  for (const BadPc2& c : cases) {
+    testing::TempDir dir;
+    ASSERT_TRUE(WriteObjPc2(mesh, dir.path() / "m.obj").ok());
+    auto data = io_internal::ReadFileToString(dir.path() / "m.pc2");
+    ASSERT_TRUE(data.ok());
+    c.corrupt(&*data);
+    ASSERT_TRUE(io_internal::WriteStringToFile(dir.path() / "m.pc2", *data).ok());
+    auto read = ReadObjPc2(dir.path() / "m.obj");
+    ASSERT_FALSE(read.ok()) << c.name;
+    EXPECT_EQ(read.status().code(), absl::StatusCode::kInvalidArgument) << c.name;
+    EXPECT_THAT(std::string(read.status().message()), HasSubstr("m.pc2")) << c.name;
+    EXPECT_THAT(std::string(read.status().message()), HasSubstr(c.message)) << c.name;
+  }
+}
+
+TEST(Pc2Test, OneSampleIsRejectedAsTooFewFrames) {
+  const DeformingMesh mesh = testing::WavyGrid(3, 3, 2);
+  testing::TempDir dir;
+  ASSERT_TRUE(WriteObjPc2(mesh, dir.path() / "m.obj").ok());
+  auto data = io_internal::ReadFileToString(dir.path() / "m.pc2");
+  ASSERT_TRUE(data.ok());
+  const int32_t one = 1;
+  std::memcpy(data->data() + 28, &one, 4);
+  data->resize(32 + 9 * 12);
+  ASSERT_TRUE(io_internal::WriteStringToFile(dir.path() / "m.pc2", *data).ok());
+  auto read = ReadObjPc2(dir.path() / "m.pc2");
+  ASSERT_FALSE(read.ok());
+  EXPECT_THAT(std::string(read.status().message()), HasSubstr("1 frame(s)"));
+}
+
+TEST(Pc2Test, MissingPartnerIsNotFoundAndOtherExtensionsAreInvalid) {
+  const DeformingMesh mesh = testing::WavyGrid(3, 3, 2);
+  testing::TempDir dir;
+  ASSERT_TRUE(WriteObjPc2(mesh, dir.path() / "m.obj").ok());
+  std::filesystem::remove(dir.path() / "m.pc2");
+  auto read = ReadObjPc2(dir.path() / "m.obj");
+  EXPECT_EQ(read.status().code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(std::string(read.status().message()), HasSubstr("m.pc2"));
+  EXPECT_EQ(ReadObjPc2(dir.path() / "m.txt").status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(WriteObjPc2(mesh, dir.path() / "m.txt").code(), absl::StatusCode::kInvalidArgument);
+}
+
+TEST(Pc2Test, ReadsHorseGallop) {
+  GALLOP_REQUIRE_SHARED_DATA(data);
+  auto mesh = ReadObjPc2(data / "horse-gallop.obj");
+  ASSERT_TRUE(mesh.ok()) << mesh.status();
+  EXPECT_EQ(mesh->num_frames(), 48);
+  EXPECT_EQ(mesh->num_vertices(), 8431);
+  EXPECT_EQ(mesh->num_triangles(), 16843);
+  // The OBJ prints frame 0 with 7 significant digits; the PC2 holds it as float32.
+  auto obj = ReadObjFile(data / "horse-gallop.obj");
+  ASSERT_TRUE(obj.ok());
+  for (size_t i = 0; i < obj->positions.size(); ++i) {
+    ASSERT_NEAR(obj->positions[i], mesh->positions()[i], 1e-6 * (1 + std::abs(obj->positions[i])))
+        << i;
+  }
+}
+
+}  // namespace
+}  // namespace gallop

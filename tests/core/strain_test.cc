@@ -1,0 +1,308 @@
+#include "core/strain.h"
+
+#include <gtest/gtest.h>
+#include <omp.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <random>
+#include <utility>
+#include <vector>
+
+#include "core/synthetic/tube.h"
+
+namespace gallop {
+namespace {
+
+using Frames = std::vector<std::vector<Eigen::Vector3d>>;
+
+DeformingMesh MakeMesh(const TriangleMatrix& triangles, const Frames& frames) {
+  std::vector<float> positions;
+  for (const auto& frame : frames) {
+    for (const Eigen::Vector3d& v : frame) {
+      for (int c = 0; c < 3; ++c) positions.push_back(static_cast<float>(v[c]));
+    }
+  }
+  absl::StatusOr<DeformingMesh> mesh = DeformingMesh::Create(
+      triangles, static_cast<int>(frames.front().size()), std::move(positions), "strain test");
+  EXPECT_TRUE(mesh.ok()) << mesh.status();
+  return *std::move(mesh);
+}
+
+TriangleMatrix OneTriangle() {
+  TriangleMatrix t(1, 3);
+  t << 0, 1, 2;
+  return t;
+}
+
+// A triangle with a random orientation in space, and an orthonormal basis (u, v) of its plane.
+struct PlanarTriangle {
+  std::vector<Eigen::Vector3d> vertices;
+  Eigen::Vector3d origin, u, v;
+};
+
+PlanarTriangle RandomPlanarTriangle(std::mt19937& rng) {
+  std::uniform_real_distribution<double> unit(-1, 1);
+  PlanarTriangle t;
+  const Eigen::Quaterniond q = Eigen::Quaterniond::UnitRandom();
+  t.u = q * Eigen::Vector3d::UnitX();
+  t.v = q * Eigen::Vector3d::UnitY();
+  t.origin = Eigen::Vector3d(unit(rng), unit(rng), unit(rng));
+  t.vertices = {t.origin, t.origin + 1.3 * t.u + 0.2 * t.v, t.origin - 0.4 * t.u + 0.9 * t.v};
+  return t;
+}
+
+// Applies the in-plane map diag(a, b) in the (u, v) frame rotated by `angle` within the plane,
+// then a rigid motion, to every vertex of `t`.
+std::vector<Eigen::Vector3d> Stretch(const PlanarTriangle& t, double a, double b, double angle,
+                                     const Eigen::Isometry3d& rigid) {
+  const Eigen::Vector3d p = std::cos(angle) * t.u + std::sin(angle) * t.v;
+  const Eigen::Vector3d q = -std::sin(angle) * t.u + std::cos(angle) * t.v;
+  std::vector<Eigen::Vector3d> out;
+  for (const Eigen::Vector3d& x : t.vertices) {
+    const Eigen::Vector3d d = x - t.origin;
+    out.push_back(rigid * (t.origin + a * d.dot(p) * p + b * d.dot(q) * q));
+  }
+  return out;
+}
+
+Eigen::Isometry3d RandomRigid(std::mt19937& rng) {
+  std::uniform_real_distribution<double> unit(-5, 5);
+  Eigen::Isometry3d m = Eigen::Isometry3d::Identity();
+  m.translate(Eigen::Vector3d(unit(rng), unit(rng), unit(rng)));
+  m.rotate(Eigen::Quaterniond::UnitRandom());
+  return m;
+}
+
+StrainOptions Previous() {
+  StrainOptions o;
+  o.reference = ReferencePose::kPrevious;
+  return o;
+}
+
+TEST(StrainTest, RigidMotionGivesZeroStrainAgainstRestAndPreviousPose) {
+  std::srand(7);  // Eigen's UnitRandom draws from std::rand
+  std::mt19937 rng(7);
+  const DeformingMesh tube = synthetic::Figure520Tube();
+  Frames frames;
+  const auto rest = tube.frame(0);
+  for (int f = 0; f < 6; ++f) {
+    const Eigen::Isometry3d m = RandomRigid(rng);
+    std::vector<Eigen::Vector3d> frame;
+    for (int v = 0; v < tube.num_vertices(); ++v) {
+      frame.push_back(m * rest.row(v).transpose().cast<double>());
+    }
+    frames.push_back(std::move(frame));
+  }
+  const DeformingMesh mesh = MakeMesh(tube.triangles(), frames);
+  for (const StrainOptions& options : {StrainOptions{}, Previous()}) {
+    const StrainField field = ComputeStrain(mesh, options);
+    // Float coordinates of magnitude ~10 carry ~1e-6 rounding against edges of ~0.2, i.e. a
+    // relative edge error of ~5e-6; the tube's real deformations read 1e-2 and more.
+    EXPECT_LT(field.raw.maxCoeff(), 1e-4);
+    EXPECT_GE(field.raw.minCoeff(), 0.0f);
+    EXPECT_EQ(field.degenerate_voxels, 0);
+  }
+}
+
+TEST(StrainTest, StretchAlongOneInPlaneAxisGivesKSquaredMinusOne) {
+  std::srand(11);
+  std::mt19937 rng(11);
+  for (double k : {1.1, 1.5, 2.0, 3.0}) {
+    const PlanarTriangle t = RandomPlanarTriangle(rng);
+    const DeformingMesh mesh =
+        MakeMesh(OneTriangle(), {t.vertices, Stretch(t, k, 1, 0.7, RandomRigid(rng))});
+    const StrainField field = ComputeStrain(mesh, {.normalization = StrainNormalization::kNone});
+    EXPECT_NEAR(field.raw(1, 0), k * k + 1 - 2, 1e-5 * k * k) << "k = " << k;
+    EXPECT_EQ(field.raw(0, 0), 0.0f);
+  }
+}
+
+TEST(StrainTest, GeneralInPlaneStretchGivesASquaredPlusOneOverBSquaredMinusTwo) {
+  std::srand(13);
+  std::mt19937 rng(13);
+  // (a, b) with a >= b: lambda_max = a^2, lambda_min = b^2 whatever the in-plane angle.
+  const std::vector<std::pair<double, double>> stretches = {{1.5, 0.8}, {2.0, 1.2}, {0.9, 0.5},
+                                                            {1.0, 0.7}, {1.3, 1.3}, {0.6, 0.6}};
+  for (const auto& [a, b] : stretches) {
+    for (double angle : {0.0, 0.4, 1.9}) {
+      const PlanarTriangle t = RandomPlanarTriangle(rng);
+      const DeformingMesh mesh =
+          MakeMesh(OneTriangle(), {t.vertices, Stretch(t, a, b, angle, RandomRigid(rng))});
+      const double expected = a * a + 1 / (b * b) - 2;
+      const StrainField field = ComputeStrain(mesh);
+      EXPECT_NEAR(field.raw(1, 0), expected, 1e-5 * (1 + expected))
+          << "a = " << a << " b = " << b << " angle = " << angle;
+      // Swapping the axes is the same stretch: the order of (a, b) must not matter.
+      const DeformingMesh swapped =
+          MakeMesh(OneTriangle(), {t.vertices, Stretch(t, b, a, angle, RandomRigid(rng))});
+      EXPECT_NEAR(ComputeStrain(swapped).raw(1, 0), expected, 1e-5 * (1 + expected));
+    }
+  }
+}
+
+TEST(StrainTest, RigidMotionAndUniformScaleOfTheWholeAnimationChangeNoStrain) {
+  std::srand(17);
+  std::mt19937 rng(17);
+  const DeformingMesh tube = synthetic::Figure522Tube();
+  const StrainField base_rest = ComputeStrain(tube);
+  const StrainField base_prev = ComputeStrain(tube, Previous());
+  for (int trial = 0; trial < 3; ++trial) {
+    const Eigen::Isometry3d m = RandomRigid(rng);
+    const double scale = std::uniform_real_distribution<double>(0.1, 10)(rng);
+    Frames frames;
+    for (int f = 0; f < tube.num_frames(); ++f) {
+      std::vector<Eigen::Vector3d> frame;
+      for (int v = 0; v < tube.num_vertices(); ++v) {
+        frame.push_back(m * (scale * tube.frame(f).row(v).transpose().cast<double>()));
+      }
+      frames.push_back(std::move(frame));
+    }
+    const DeformingMesh moved = MakeMesh(tube.triangles(), frames);
+    for (const auto& [options, base] :
+         {std::pair(StrainOptions{}, &base_rest), std::pair(Previous(), &base_prev)}) {
+      const StrainField field = ComputeStrain(moved, options);
+      const Eigen::ArrayXXf diff = (field.raw - base->raw).array().abs();
+      const Eigen::ArrayXXf bound = 1e-4f * (1 + base->raw.array());
+      EXPECT_TRUE((diff <= bound).all()) << "max difference " << diff.maxCoeff();
+      EXPECT_NEAR(field.sigma, base->sigma, 1e-4 * base->sigma);
+      EXPECT_LT((field.normalized - base->normalized).cwiseAbs().maxCoeff(), 1e-3);
+    }
+  }
+}
+
+TEST(StrainTest, PreviousPoseStrainIsZeroWhileTheMeshHoldsStill) {
+  // Figure 5-20 tube: still over frames 0-10, bent and held over 25-35.
+  const DeformingMesh tube = synthetic::Figure520Tube();
+  const StrainField prev = ComputeStrain(tube, Previous());
+  for (int p = 0; p <= 10; ++p) EXPECT_EQ(prev.raw.row(p).maxCoeff(), 0.0f) << "frame " << p;
+  for (int p = 26; p <= 35; ++p) EXPECT_EQ(prev.raw.row(p).maxCoeff(), 0.0f) << "frame " << p;
+  EXPECT_GT(prev.raw.row(18).maxCoeff(), 0.05f);  // bending
+  // Against the rest pose the held bend stays deformed (thesis Figure 3-11).
+  const StrainField rest = ComputeStrain(tube);
+  EXPECT_GT(rest.raw.row(30).maxCoeff(), 0.5f);
+  EXPECT_EQ(rest.raw.row(0).maxCoeff(), 0.0f);
+}
+
+TEST(StrainTest, RestFrameOptionMeasuresAgainstThatFrame) {
+  const DeformingMesh tube = synthetic::Figure520Tube();
+  StrainOptions options;
+  options.rest_frame = 30;
+  const StrainField field = ComputeStrain(tube, options);
+  EXPECT_EQ(field.raw.row(30).maxCoeff(), 0.0f);
+  EXPECT_EQ(field.raw.row(27).maxCoeff(), 0.0f);  // same held pose
+  EXPECT_GT(field.raw.row(0).maxCoeff(), 0.5f);
+}
+
+TEST(StrainTest, DegenerateTrianglesGiveZeroAndAreCounted) {
+  TriangleMatrix triangles(3, 3);
+  triangles << 0, 1, 2, 3, 4, 5, 6, 7, 8;
+  const std::vector<Eigen::Vector3d> good = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  const std::vector<Eigen::Vector3d> line = {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}};
+  auto at = [](std::vector<Eigen::Vector3d> tri, double dx) {
+    for (auto& v : tri) v.x() += dx;
+    return tri;
+  };
+  auto frame = [&](bool collapse_first) {
+    std::vector<Eigen::Vector3d> f;
+    for (const auto& v : collapse_first ? at(line, 0) : at(good, 0)) f.push_back(v);
+    for (const auto& v : at(line, 5)) f.push_back(v);  // degenerate in every pose
+    for (const auto& v : at(good, 10)) f.push_back(v);
+    return f;
+  };
+  // Triangle 0 collapses to a segment at frame 1 and recovers at frame 2.
+  const DeformingMesh mesh = MakeMesh(triangles, {frame(false), frame(true), frame(false)});
+  const StrainField rest = ComputeStrain(mesh);
+  EXPECT_TRUE(rest.raw.allFinite());
+  EXPECT_TRUE(rest.normalized.allFinite());
+  EXPECT_EQ(rest.raw(1, 0), 0.0f);
+  EXPECT_EQ(rest.raw.col(1).maxCoeff(), 0.0f);
+  EXPECT_EQ(rest.degenerate_voxels, 1 + 3);  // (1, 0) and triangle 1 at every frame
+  EXPECT_EQ(rest.degenerate_triangles, 2);
+  // Against the previous pose, frame 2 compares with the collapsed frame 1 too; frame 0 has no
+  // reference and is not counted.
+  const StrainField prev = ComputeStrain(mesh, Previous());
+  EXPECT_TRUE(prev.raw.allFinite());
+  EXPECT_EQ(prev.degenerate_voxels, 2 + 2);
+  EXPECT_EQ(prev.degenerate_triangles, 2);
+}
+
+TEST(StrainTest, GaussianNormalizationIsMonotoneInUnitRangeAndHalfAtItsWidth) {
+  const DeformingMesh tube = synthetic::Figure520Tube();
+  StrainField field = ComputeStrain(tube, Previous());
+  const double mean = field.raw.cast<double>().mean();
+  EXPECT_NEAR(field.sigma, 2 * mean, 1e-9 * mean);
+  EXPECT_GE(field.normalized.minCoeff(), 0.0f);
+  EXPECT_LT(field.normalized.maxCoeff(), 1.0f + 1e-7f);
+  for (Eigen::Index k = 0; k < field.raw.size(); ++k) {
+    const double s = field.raw.data()[k];
+    const double expected = 1 - std::exp(-s * s / (2 * field.sigma * field.sigma));
+    ASSERT_NEAR(field.normalized.data()[k], expected, 2e-7 + 1e-6 * expected);
+    if (s == 0) ASSERT_EQ(field.normalized.data()[k], 0.0f);
+  }
+  // s = sigma sqrt(2 ln 2) is the 'deformed' threshold tau_s = 0.5.
+  StrainField probe;
+  probe.raw.resize(1, 3);
+  probe.raw << 0, 1, 2;  // sigma = 2
+  NormalizeStrain(StrainNormalization::kGaussian, &probe);
+  EXPECT_DOUBLE_EQ(probe.sigma, 2.0);
+  EXPECT_EQ(probe.normalized(0, 0), 0.0f);
+  EXPECT_LT(probe.normalized(0, 1), probe.normalized(0, 2));
+  probe.raw(0, 1) = static_cast<float>(2 * std::sqrt(2 * std::log(2.0)));
+  probe.raw(0, 2) = 3 - probe.raw(0, 1);  // keeps sigma = 2
+  NormalizeStrain(StrainNormalization::kGaussian, &probe);
+  EXPECT_NEAR(probe.normalized(0, 1), 0.5f, 1e-6);
+}
+
+TEST(StrainTest, ThesisPrintedNormalizationMapsRigidToOne) {
+  StrainField probe;
+  probe.raw.resize(1, 4);
+  probe.raw << 0, 0.5f, 1, 2.5f;  // sigma = 2
+  NormalizeStrain(StrainNormalization::kThesisPrinted, &probe);
+  EXPECT_EQ(probe.options.normalization, StrainNormalization::kThesisPrinted);
+  EXPECT_EQ(probe.normalized(0, 0), 1.0f);
+  EXPECT_NEAR(probe.normalized(0, 3), std::exp(-2.5 / 8), 1e-7);
+  EXPECT_GT(probe.normalized(0, 1), probe.normalized(0, 2));
+  NormalizeStrain(StrainNormalization::kNone, &probe);
+  EXPECT_EQ(probe.normalized, probe.raw);
+}
+
+TEST(StrainTest, AllZeroStrainNormalizesToZeroForEveryForm) {
+  const DeformingMesh tube = synthetic::Figure520Tube();
+  StrainOptions options = Previous();
+  for (StrainNormalization form :
+       {StrainNormalization::kGaussian, StrainNormalization::kThesisPrinted,
+        StrainNormalization::kNone}) {
+    StrainField field;
+    field.raw = Eigen::MatrixXf::Zero(5, 7);
+    NormalizeStrain(form, &field);
+    EXPECT_EQ(field.sigma, 0);
+    EXPECT_TRUE(field.normalized.isZero());
+  }
+  // A still animation: frames 0..10 of the tube are identical.
+  options.normalization = StrainNormalization::kThesisPrinted;
+  Frames still(2);
+  for (int v = 0; v < tube.num_vertices(); ++v) {
+    still[0].push_back(tube.frame(0).row(v).transpose().cast<double>());
+  }
+  still[1] = still[0];
+  const StrainField field = ComputeStrain(MakeMesh(tube.triangles(), still), options);
+  EXPECT_EQ(field.sigma, 0);
+  EXPECT_TRUE(field.normalized.isZero());
+}
+
+TEST(StrainTest, ResultDoesNotDependOnTheThreadCount) {
+  const DeformingMesh tube = synthetic::Figure522Tube();
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(1);
+  const StrainField a = ComputeStrain(tube, Previous());
+  omp_set_num_threads(3);
+  const StrainField b = ComputeStrain(tube, Previous());
+  omp_set_num_threads(threads);
+  EXPECT_EQ(a.raw, b.raw);
+  EXPECT_EQ(a.normalized, b.normalized);
+  EXPECT_EQ(a.sigma, b.sigma);
+}
+
+}  // namespace
+}  // namespace gallop

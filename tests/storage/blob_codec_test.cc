@@ -1,0 +1,101 @@
+#include "storage/blob_codec.h"
+
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "gtest/gtest.h"
+
+namespace gallop::storage {
+namespace {
+
+TEST(BlobCodecTest, IntListRoundTripsIncludingExtremes) {
+  const std::vector<int32_t> values = {
+      0, 1, 127, 128, 300, 16383, 16384, std::numeric_limits<int32_t>::max(), 5};
+  auto decoded = DecodeIntList(EncodeIntList(values), "test");
+  ASSERT_TRUE(decoded.ok()) << decoded.status();
+  EXPECT_EQ(*decoded, values);
+
+  auto empty = DecodeIntList(EncodeIntList({}), "test");
+  ASSERT_TRUE(empty.ok());
+  EXPECT_TRUE(empty->empty());
+}
+
+TEST(BlobCodecTest, AscendingListStoresGapsCompactly) {
+  std::vector<int32_t> values;
+  for (int32_t v = 100000; v < 101000; v += 2) values.push_back(v);
+  const std::string blob = EncodeAscendingList(values);
+  // Version, a 2-byte count, a 3-byte first value, then one byte per gap.
+  EXPECT_EQ(blob.size(), 1u + 2u + 3u + (values.size() - 1));
+  auto decoded = DecodeAscendingList(blob, "test");
+  ASSERT_TRUE(decoded.ok()) << decoded.status();
+  EXPECT_EQ(*decoded, values);
+}
+
+TEST(BlobCodecTest, GraphRoundTrips) {
+  Graph g;
+  g.kinds = {NodeKind::kDeformed, NodeKind::kDeformed, NodeKind::kRigid, NodeKind::kRigid};
+  g.sizes = {10, 0, 400, 3};
+  g.edges = {{0, 2}, {0, 3}, {1, 2}, {2, 3}};
+  const std::vector<int32_t> active = {4, 9};
+  auto decoded = DecodeGraph(EncodeGraph(g, active), "test");
+  ASSERT_TRUE(decoded.ok()) << decoded.status();
+  EXPECT_EQ(decoded->graph, g);
+  EXPECT_EQ(decoded->active_segments, active);
+
+  auto empty = DecodeGraph(EncodeGraph(Graph{}, {}), "test");
+  ASSERT_TRUE(empty.ok()) << empty.status();
+  EXPECT_EQ(empty->graph, Graph{});
+}
+
+TEST(BlobCodecTest, EveryTruncationIsDataLossNamingTheBlob) {
+  Graph g;
+  g.kinds = {NodeKind::kRigid, NodeKind::kDeformed};
+  g.sizes = {1000, 2};
+  g.edges = {{0, 1}};
+  const std::string graph_blob = EncodeGraph(g, {3});
+  const std::string list_blob = EncodeIntList({1, 1000, 100000});
+  for (size_t n = 0; n < graph_blob.size(); ++n) {
+    auto decoded = DecodeGraph(graph_blob.substr(0, n), "animation 7 key frame 2 graph");
+    ASSERT_FALSE(decoded.ok()) << "prefix " << n;
+    EXPECT_EQ(decoded.status().code(), absl::StatusCode::kDataLoss);
+    EXPECT_NE(decoded.status().message().find("animation 7 key frame 2 graph"),
+              absl::string_view::npos);
+  }
+  for (size_t n = 0; n < list_blob.size(); ++n) {
+    EXPECT_EQ(DecodeIntList(list_blob.substr(0, n), "x").status().code(),
+              absl::StatusCode::kDataLoss)
+        << "prefix " << n;
+  }
+}
+
+TEST(BlobCodecTest, MalformedBlobsAreDataLoss) {
+  enum Kind { kIntList, kAscending, kGraph };
+  struct Case {
+    const char* name;
+    std::string blob;
+    Kind kind;
+  };
+  const Case cases[] = {
+      {"unknown version", std::string("\x02\x00", 2), kIntList},
+      {"trailing bytes", EncodeIntList({1}) + "x", kIntList},
+      {"value above int32", std::string("\x01\x01\xff\xff\xff\xff\x0f", 7), kIntList},
+      {"count larger than the blob", std::string("\x01\x7f\x01", 3), kIntList},
+      {"zero gap in ascending list", std::string("\x01\x02\x05\x00", 4), kAscending},
+      // One node, an edge (0, 1): v out of range.
+      {"edge out of range", std::string("\x01\x00\x01\x00\x01\x01\x00\x01", 8), kGraph},
+      // Two nodes, edges (0, 1) twice: not strictly sorted.
+      {"repeated edge", std::string("\x01\x00\x02\x00\x00\x01\x01\x02\x00\x01\x00\x01", 12),
+       kGraph},
+      {"unknown node kind", std::string("\x01\x00\x01\x07\x01\x00", 6), kGraph},
+  };
+  for (const Case& c : cases) {
+    const absl::Status status = c.kind == kGraph       ? DecodeGraph(c.blob, "x").status()
+                                : c.kind == kAscending ? DecodeAscendingList(c.blob, "x").status()
+                                                       : DecodeIntList(c.blob, "x").status();
+    EXPECT_EQ(status.code(), absl::StatusCode::kDataLoss) << c.name << ": " << status;
+  }
+}
+
+}  // namespace
+}  // namespace gallop::storage

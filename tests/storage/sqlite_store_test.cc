@@ -1,0 +1,896 @@
+#include "storage/sqlite_store.h"
+
+#include <sqlite3.h>
+
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "gtest/gtest.h"
+#include "storage/content_hash.h"
+#include "tests/test_support.h"
+
+namespace gallop::storage {
+namespace {
+
+constexpr int kTriangles = 12;
+
+// A small, fully populated record. Frames are arbitrary bytes (storage never decodes them), with
+// a NUL inside to prove they are kept as blobs. Distinct seeds give distinct content hashes.
+NewAnimation MakeAnimation(int seed, std::vector<std::string> tags = {"walk", "horse"}) {
+  NewAnimation a;
+  a.name = "animation " + std::to_string(seed);
+  a.tags = std::move(tags);
+  a.frame_rate = 24 + seed;
+  a.num_vertices = 10;
+  a.num_triangles = kTriangles;
+  const int frames = 8;
+  for (int p = 0; p < frames; ++p) {
+    a.frames.push_back(std::string("drc") + std::string(1, '\0') + std::to_string(seed) + "/" +
+                       std::to_string(p));
+  }
+  TemporalSegmentation& t = a.analysis.temporal;
+  t.boundaries = {0, 4};
+  t.segment_ds = {0.25, 0.5};
+  t.threshold = 0.375;
+  t.options.theta1 = 0.55;
+  t.options.theta2 = 0.03;
+  SpatioTemporalSegmentation& st = a.analysis.spatiotemporal;
+  st.segments = {{{1, 2, 3}, 3, 5, 7}, {{8, 9, 11}, 6, 7, 3 + seed}};
+  st.num_frames = frames;
+  st.num_triangles = kTriangles;
+  st.deformed_voxels = 10 + seed;
+  st.num_components = 3;
+  st.dropped_components = 1;
+  st.dropped_voxels = 2;
+  st.options.tau_s = 0.4;
+  st.options.min_segment_voxels = 1;
+  a.analysis.degenerate_voxels = 4;
+  a.analysis.degenerate_triangles = 2;
+  a.analysis.options_json = R"({"theta1":0.55,"rest_frame":0})";
+  a.analysis.timings = {{"decode", 0.5}, {"strain", 0.25}};
+
+  KeyFrame k0;
+  k0.first_frame = 0;
+  k0.last_frame = 2;
+  k0.graph.kinds = {NodeKind::kRigid};
+  k0.graph.sizes = {kTriangles};
+  k0.node_of_triangle.assign(kTriangles, 0);
+  KeyFrame k1;
+  k1.first_frame = 3;
+  k1.last_frame = 5;
+  k1.active_segments = {0};
+  k1.graph.kinds = {NodeKind::kDeformed, NodeKind::kRigid, NodeKind::kRigid};
+  k1.graph.sizes = {3, 5, 4};
+  k1.graph.edges = {{0, 1}, {0, 2}};
+  k1.node_of_triangle = {1, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2};
+  KeyFrame k2;
+  k2.first_frame = 6;
+  k2.last_frame = 7;
+  k2.active_segments = {1};
+  k2.graph.kinds = {NodeKind::kDeformed, NodeKind::kRigid};
+  k2.graph.sizes = {3, 9};
+  k2.graph.edges = {{0, 1}};
+  k2.node_of_triangle = {1, 1, 1, 1, 1, 1, 1, 1, 0, 0, 1, 0};
+  a.evolving_graph.key_frames = {k0, k1, k2};
+  return a;
+}
+
+void ExpectSameAnalysis(const AnalysisRecord& got, const AnalysisRecord& want) {
+  EXPECT_EQ(got.temporal.boundaries, want.temporal.boundaries);
+  EXPECT_EQ(got.temporal.segment_ds, want.temporal.segment_ds);
+  EXPECT_EQ(got.temporal.threshold, want.temporal.threshold);
+  EXPECT_EQ(got.temporal.options.theta1, want.temporal.options.theta1);
+  EXPECT_EQ(got.temporal.options.theta2, want.temporal.options.theta2);
+  const auto& gs = got.spatiotemporal;
+  const auto& ws = want.spatiotemporal;
+  ASSERT_EQ(gs.segments.size(), ws.segments.size());
+  for (size_t k = 0; k < ws.segments.size(); ++k) {
+    EXPECT_EQ(gs.segments[k].triangles, ws.segments[k].triangles) << "segment " << k;
+    EXPECT_EQ(gs.segments[k].first_frame, ws.segments[k].first_frame) << "segment " << k;
+    EXPECT_EQ(gs.segments[k].last_frame, ws.segments[k].last_frame) << "segment " << k;
+    EXPECT_EQ(gs.segments[k].deformed_voxels, ws.segments[k].deformed_voxels) << "segment " << k;
+  }
+  EXPECT_EQ(gs.num_frames, ws.num_frames);
+  EXPECT_EQ(gs.num_triangles, ws.num_triangles);
+  EXPECT_EQ(gs.deformed_voxels, ws.deformed_voxels);
+  EXPECT_EQ(gs.num_components, ws.num_components);
+  EXPECT_EQ(gs.dropped_components, ws.dropped_components);
+  EXPECT_EQ(gs.dropped_voxels, ws.dropped_voxels);
+  EXPECT_EQ(gs.options.tau_s, ws.options.tau_s);
+  EXPECT_EQ(gs.options.min_segment_voxels, ws.options.min_segment_voxels);
+  EXPECT_EQ(got.degenerate_voxels, want.degenerate_voxels);
+  EXPECT_EQ(got.degenerate_triangles, want.degenerate_triangles);
+  EXPECT_EQ(got.options_json, want.options_json);
+  EXPECT_EQ(got.timings, want.timings);
+}
+
+void ExpectSameGraph(const EvolvingGraph& got, const EvolvingGraph& want, bool with_node_map) {
+  ASSERT_EQ(got.key_frames.size(), want.key_frames.size());
+  for (size_t k = 0; k < want.key_frames.size(); ++k) {
+    const KeyFrame& g = got.key_frames[k];
+    const KeyFrame& w = want.key_frames[k];
+    EXPECT_EQ(g.first_frame, w.first_frame) << "key frame " << k;
+    EXPECT_EQ(g.last_frame, w.last_frame) << "key frame " << k;
+    EXPECT_EQ(g.active_segments, w.active_segments) << "key frame " << k;
+    EXPECT_EQ(g.graph, w.graph) << "key frame " << k;
+    if (with_node_map) {
+      EXPECT_EQ(g.node_of_triangle, w.node_of_triangle) << "key frame " << k;
+    } else {
+      EXPECT_TRUE(g.node_of_triangle.empty()) << "key frame " << k;
+    }
+  }
+}
+
+AnimationLabels Labels(int64_t id, std::vector<int32_t> labels, double self_score) {
+  return AnimationLabels{id, std::move(labels), self_score};
+}
+
+// Sets PRAGMA user_version (and optionally creates a table) behind the store's back.
+void RawExec(const std::filesystem::path& path, const std::string& sql) {
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+  char* error = nullptr;
+  const int rc = sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &error);
+  const std::string message = error ? error : "";
+  sqlite3_free(error);
+  sqlite3_close(db);
+  ASSERT_EQ(rc, SQLITE_OK) << message;
+}
+
+int64_t RawQueryInt(const std::filesystem::path& path, const std::string& sql) {
+  sqlite3* db = nullptr;
+  EXPECT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+  sqlite3_stmt* stmt = nullptr;
+  EXPECT_EQ(sqlite3_prepare_v2(db, sql.c_str(), -1, &stmt, nullptr), SQLITE_OK);
+  EXPECT_EQ(sqlite3_step(stmt), SQLITE_ROW);
+  const int64_t v = sqlite3_column_int64(stmt, 0);
+  sqlite3_finalize(stmt);
+  sqlite3_close(db);
+  return v;
+}
+
+// Every behaviour of the store runs on both backings the service and the tests use.
+enum class Backing { kMemory, kFile };
+
+class SqliteStoreTest : public ::testing::TestWithParam<Backing> {
+ protected:
+  void SetUp() override {
+    path_ =
+        GetParam() == Backing::kMemory ? ":memory:" : (dir_.path() / "db" / "gallop.db").string();
+    auto store = SqliteStore::Open(path_);
+    ASSERT_TRUE(store.ok()) << store.status();
+    store_ = *std::move(store);
+  }
+
+  int64_t Insert(const NewAnimation& a) {
+    auto inserted = store_->InsertAnimation(a);
+    EXPECT_TRUE(inserted.ok()) << inserted.status();
+    if (!inserted.ok()) return 0;
+    EXPECT_FALSE(inserted->already_existed);
+    return inserted->id;
+  }
+
+  std::map<std::string, int64_t> Rows() {
+    auto rows = store_->CountRows();
+    EXPECT_TRUE(rows.ok()) << rows.status();
+    return rows.ok() ? *rows : std::map<std::string, int64_t>{};
+  }
+
+  // A model with labels for `ids` (each with the fixture's three key frames).
+  int64_t TrainModel(const std::vector<int64_t>& ids, int32_t label, bool activate) {
+    std::vector<AnimationLabels> labels;
+    for (int64_t id : ids) labels.push_back(Labels(id, {label, label + 1, label}, 3.0 + label));
+    auto model = store_->InsertModel(NewModel{"model-blob-" + std::to_string(label),
+                                              static_cast<int64_t>(ids.size()), R"({"k":8})"},
+                                     labels, activate);
+    EXPECT_TRUE(model.ok()) << model.status();
+    return model.ok() ? model->version : 0;
+  }
+
+  gallop::testing::TempDir dir_;
+  std::string path_;
+  std::unique_ptr<SqliteStore> store_;
+};
+
+INSTANTIATE_TEST_SUITE_P(Backings, SqliteStoreTest,
+                         ::testing::Values(Backing::kMemory, Backing::kFile), [](const auto& info) {
+                           return info.param == Backing::kMemory ? "Memory" : "File";
+                         });
+
+TEST_P(SqliteStoreTest, InsertedAnimationReadsBackIntact) {
+  const NewAnimation a = MakeAnimation(1, {"walk", "horse", "walk"});
+  const absl::Time before = absl::Now() - absl::Seconds(1);
+  const int64_t id = Insert(a);
+  ASSERT_GT(id, 0);
+
+  auto record = store_->GetAnimation(id);
+  ASSERT_TRUE(record.ok()) << record.status();
+  EXPECT_EQ(record->id, id);
+  EXPECT_EQ(record->name, a.name);
+  EXPECT_EQ(record->tags, (std::vector<std::string>{"horse", "walk"}));
+  EXPECT_EQ(record->frame_rate, a.frame_rate);
+  EXPECT_EQ(record->num_frames, 8);
+  EXPECT_EQ(record->num_vertices, 10);
+  EXPECT_EQ(record->num_triangles, kTriangles);
+  EXPECT_EQ(record->num_key_frames, 3);
+  EXPECT_EQ(record->num_temporal_segments, 2);
+  EXPECT_EQ(record->num_spatiotemporal_segments, 2);
+  EXPECT_EQ(record->content_hash, ContentHash(a.frames));
+  int64_t bytes = 0;
+  for (const auto& f : a.frames) bytes += static_cast<int64_t>(f.size());
+  EXPECT_EQ(record->draco_bytes, bytes);
+  EXPECT_GT(record->created_at, before);
+  EXPECT_LT(record->created_at, absl::Now() + absl::Seconds(1));
+
+  auto frames = store_->GetFrames(id);
+  ASSERT_TRUE(frames.ok()) << frames.status();
+  EXPECT_EQ(*frames, a.frames);
+  auto frame5 = store_->GetFrame(id, 5);
+  ASSERT_TRUE(frame5.ok()) << frame5.status();
+  EXPECT_EQ(*frame5, a.frames[5]);
+
+  auto analysis = store_->GetAnalysis(id);
+  ASSERT_TRUE(analysis.ok()) << analysis.status();
+  ExpectSameAnalysis(*analysis, a.analysis);
+  EXPECT_EQ(analysis->temporal.ds.size(), 0) << "the M x M matrix is not stored";
+
+  auto full = store_->GetEvolvingGraph(id, Detail::kFull);
+  ASSERT_TRUE(full.ok()) << full.status();
+  ExpectSameGraph(*full, a.evolving_graph, /*with_node_map=*/true);
+  auto summary = store_->GetEvolvingGraph(id, Detail::kSummary);
+  ASSERT_TRUE(summary.ok()) << summary.status();
+  ExpectSameGraph(*summary, a.evolving_graph, /*with_node_map=*/false);
+}
+
+TEST_P(SqliteStoreTest, EmptyOptionalFieldsReadBackEmpty) {
+  NewAnimation a = MakeAnimation(2, {});
+  a.analysis.options_json.clear();
+  a.analysis.timings.clear();
+  a.analysis.spatiotemporal.segments.clear();
+  for (KeyFrame& kf : a.evolving_graph.key_frames) {
+    kf.active_segments.clear();
+    kf.node_of_triangle.clear();
+  }
+  const int64_t id = Insert(a);
+  auto record = store_->GetAnimation(id);
+  ASSERT_TRUE(record.ok()) << record.status();
+  EXPECT_TRUE(record->tags.empty());
+  auto analysis = store_->GetAnalysis(id);
+  ASSERT_TRUE(analysis.ok()) << analysis.status();
+  a.analysis.options_json = "{}";
+  ExpectSameAnalysis(*analysis, a.analysis);
+  auto graph = store_->GetEvolvingGraph(id, Detail::kFull);
+  ASSERT_TRUE(graph.ok()) << graph.status();
+  ExpectSameGraph(*graph, a.evolving_graph, /*with_node_map=*/true);
+}
+
+TEST_P(SqliteStoreTest, UnknownIdsAreNotFound) {
+  const int64_t id = Insert(MakeAnimation(1));
+  const int64_t missing = id + 100;
+  EXPECT_EQ(store_->GetAnimation(missing).status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(store_->GetFrames(missing).status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(store_->GetFrame(missing, 0).status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(store_->GetFrame(id, 8).status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(store_->GetFrame(id, -1).status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(store_->GetAnalysis(missing).status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(store_->GetEvolvingGraph(missing, Detail::kFull).status().code(),
+            absl::StatusCode::kNotFound);
+  const absl::Status deleted = store_->DeleteAnimation(missing);
+  EXPECT_EQ(deleted.code(), absl::StatusCode::kNotFound);
+  EXPECT_NE(deleted.message().find(std::to_string(missing)), absl::string_view::npos) << deleted;
+  auto found = store_->FindByContentHash(ContentHash({"nothing"}));
+  ASSERT_TRUE(found.ok()) << found.status();
+  EXPECT_FALSE(found->has_value());
+}
+
+TEST_P(SqliteStoreTest, ListPagesInIdOrderUntilTheLastPage) {
+  std::vector<int64_t> ids;
+  for (int i = 0; i < 7; ++i) ids.push_back(Insert(MakeAnimation(i)));
+  std::vector<int64_t> seen;
+  ListRequest request;
+  request.page_size = 3;
+  int pages = 0;
+  for (;;) {
+    auto page = store_->ListAnimations(request);
+    ASSERT_TRUE(page.ok()) << page.status();
+    ++pages;
+    EXPECT_LE(page->animations.size(), 3u);
+    for (const AnimationRecord& r : page->animations) {
+      seen.push_back(r.id);
+      EXPECT_EQ(r.tags, (std::vector<std::string>{"horse", "walk"}));
+    }
+    if (page->next_after_id == 0) break;
+    EXPECT_EQ(page->next_after_id, page->animations.back().id);
+    request.after_id = page->next_after_id;
+  }
+  EXPECT_EQ(seen, ids);
+  EXPECT_EQ(pages, 3);
+  auto count = store_->CountAnimations();
+  ASSERT_TRUE(count.ok());
+  EXPECT_EQ(*count, 7);
+
+  // Exactly one full page: no empty page after it.
+  request = ListRequest{};
+  request.page_size = 7;
+  auto page = store_->ListAnimations(request);
+  ASSERT_TRUE(page.ok());
+  EXPECT_EQ(page->animations.size(), 7u);
+  EXPECT_EQ(page->next_after_id, 0);
+}
+
+TEST_P(SqliteStoreTest, ListFiltersByEveryRequiredTag) {
+  const int64_t a = Insert(MakeAnimation(1, {"horse", "gallop"}));
+  const int64_t b = Insert(MakeAnimation(2, {"horse", "walk"}));
+  const int64_t c = Insert(MakeAnimation(3, {"camel", "gallop"}));
+  auto ids_with = [&](std::vector<std::string> tags) {
+    ListRequest request;
+    request.required_tags = std::move(tags);
+    auto page = store_->ListAnimations(request);
+    EXPECT_TRUE(page.ok()) << page.status();
+    std::vector<int64_t> ids;
+    if (page.ok()) {
+      for (const auto& r : page->animations) ids.push_back(r.id);
+    }
+    return ids;
+  };
+  EXPECT_EQ(ids_with({"horse"}), (std::vector<int64_t>{a, b}));
+  EXPECT_EQ(ids_with({"gallop"}), (std::vector<int64_t>{a, c}));
+  EXPECT_EQ(ids_with({"gallop", "horse"}), (std::vector<int64_t>{a}));
+  EXPECT_EQ(ids_with({"horse", "horse"}), (std::vector<int64_t>{a, b}));
+  EXPECT_EQ(ids_with({"zebra"}), (std::vector<int64_t>{}));
+  EXPECT_EQ(ids_with({}), (std::vector<int64_t>{a, b, c}));
+}
+
+TEST_P(SqliteStoreTest, ListRejectsPageSizesOutOfRange) {
+  for (int size : {0, -1, 10001}) {
+    ListRequest request;
+    request.page_size = size;
+    EXPECT_EQ(store_->ListAnimations(request).status().code(), absl::StatusCode::kInvalidArgument)
+        << size;
+  }
+  ListRequest negative;
+  negative.after_id = -5;
+  EXPECT_EQ(store_->ListAnimations(negative).status().code(), absl::StatusCode::kInvalidArgument);
+}
+
+TEST_P(SqliteStoreTest, SameFramesReturnTheExistingIdAndWriteNothing) {
+  const NewAnimation a = MakeAnimation(1);
+  const int64_t id = Insert(a);
+  const auto rows = Rows();
+
+  NewAnimation again = MakeAnimation(1, {"other"});
+  again.name = "renamed upload";
+  auto second = store_->InsertAnimation(again);
+  ASSERT_TRUE(second.ok()) << second.status();
+  EXPECT_TRUE(second->already_existed);
+  EXPECT_EQ(second->id, id);
+  EXPECT_EQ(Rows(), rows);
+  auto record = store_->GetAnimation(id);
+  ASSERT_TRUE(record.ok());
+  EXPECT_EQ(record->name, a.name) << "the first upload's metadata is kept";
+
+  auto found = store_->FindByContentHash(ContentHash(a.frames));
+  ASSERT_TRUE(found.ok()) << found.status();
+  ASSERT_TRUE(found->has_value());
+  EXPECT_EQ(**found, id);
+
+  // A hash computed by the caller (while frames streamed in) finds the same animation.
+  NewAnimation prehashed = MakeAnimation(1);
+  prehashed.content_hash = ContentHash(prehashed.frames);
+  auto fourth = store_->InsertAnimation(prehashed);
+  ASSERT_TRUE(fourth.ok()) << fourth.status();
+  EXPECT_TRUE(fourth->already_existed);
+  EXPECT_EQ(fourth->id, id);
+
+  // One byte more in one frame is a different animation.
+  NewAnimation changed = MakeAnimation(1);
+  changed.frames[3] += "x";
+  auto third = store_->InsertAnimation(changed);
+  ASSERT_TRUE(third.ok()) << third.status();
+  EXPECT_FALSE(third->already_existed);
+  EXPECT_NE(third->id, id);
+}
+
+TEST_P(SqliteStoreTest, FailureBeforeAnyTableOfTheIngestLeavesNothingBehind) {
+  const int64_t model = TrainModel({}, 0, /*activate=*/true);
+  Insert(MakeAnimation(100));  // rows already present must survive too
+  const auto rows = Rows();
+  NewAnimation a = MakeAnimation(1);
+  a.model_version = model;
+  a.labels = Labels(0, {1, 2, 1}, 4.5);
+  for (const char* table :
+       {"animations", "animation_tags", "frames", "analyses", "temporal_segments",
+        "spatiotemporal_segments", "key_frames", "label_sequences"}) {
+    store_->FailNextInsertBeforeTableForTesting(table);
+    auto inserted = store_->InsertAnimation(a);
+    EXPECT_EQ(inserted.status().code(), absl::StatusCode::kInternal) << table;
+    EXPECT_NE(inserted.status().message().find(table), absl::string_view::npos)
+        << inserted.status();
+    EXPECT_EQ(Rows(), rows) << "after a fault before " << table;
+    auto found = store_->FindByContentHash(ContentHash(a.frames));
+    ASSERT_TRUE(found.ok());
+    EXPECT_FALSE(found->has_value()) << table;
+  }
+  // The hook is one-shot and the store still works.
+  auto inserted = store_->InsertAnimation(a);
+  ASSERT_TRUE(inserted.ok()) << inserted.status();
+  EXPECT_FALSE(inserted->already_existed);
+  EXPECT_EQ(Rows()["label_sequences"], rows.at("label_sequences") + 1);
+}
+
+TEST_P(SqliteStoreTest, ConstraintViolationInTheLastInsertRollsBackTheWholeIngest) {
+  Insert(MakeAnimation(100));
+  const auto rows = Rows();
+  NewAnimation a = MakeAnimation(1);
+  a.model_version = 42;  // no such model: the label_sequences foreign key fails, last of all
+  a.labels = Labels(0, {1, 2, 1}, 4.5);
+  auto inserted = store_->InsertAnimation(a);
+  EXPECT_EQ(inserted.status().code(), absl::StatusCode::kInvalidArgument) << inserted.status();
+  EXPECT_NE(inserted.status().message().find("model version 42"), absl::string_view::npos)
+      << inserted.status();
+  EXPECT_NE(inserted.status().message().find("FOREIGN KEY"), absl::string_view::npos)
+      << inserted.status();
+  EXPECT_EQ(Rows(), rows);
+}
+
+TEST_P(SqliteStoreTest, InvalidRecordsAreRejectedNamingTheField) {
+  struct Case {
+    const char* name;
+    void (*mutate)(NewAnimation&);
+    const char* message;
+  };
+  const Case cases[] = {
+      {"empty name", [](NewAnimation& a) { a.name.clear(); }, "name is empty"},
+      {"empty tag",
+       [](NewAnimation& a) {
+         a.tags = {"ok", ""};
+       },
+       "tag 1 is empty"},
+      {"zero frame rate", [](NewAnimation& a) { a.frame_rate = 0; }, "frame_rate"},
+      {"nan frame rate", [](NewAnimation& a) { a.frame_rate = std::nan(""); }, "frame_rate"},
+      {"no frames", [](NewAnimation& a) { a.frames.clear(); }, "no frames"},
+      {"empty frame", [](NewAnimation& a) { a.frames[2].clear(); }, "frame 2 is empty"},
+      {"uppercase content hash",
+       [](NewAnimation& a) {
+         a.content_hash = ContentHash(a.frames);
+         a.content_hash[0] = 'A';
+       },
+       "content_hash"},
+      {"short content hash", [](NewAnimation& a) { a.content_hash = "abc"; }, "content_hash"},
+      {"no triangles", [](NewAnimation& a) { a.num_triangles = 0; }, "num_triangles"},
+      {"boundary not at 0",
+       [](NewAnimation& a) {
+         a.analysis.temporal.boundaries = {1, 4};
+       },
+       "start at frame 0"},
+      {"boundary past the end",
+       [](NewAnimation& a) {
+         a.analysis.temporal.boundaries = {0, 8};
+       },
+       "temporal boundary 1"},
+      {"ds count", [](NewAnimation& a) { a.analysis.temporal.segment_ds = {0.1}; }, "segment_ds"},
+      {"segment span",
+       [](NewAnimation& a) { a.analysis.spatiotemporal.segments[1].last_frame = 8; },
+       "spatio-temporal segment 1 spans"},
+      {"footprint order",
+       [](NewAnimation& a) {
+         a.analysis.spatiotemporal.segments[0].triangles = {3, 2};
+       },
+       "spatio-temporal segment 0 triangle 1"},
+      {"footprint range",
+       [](NewAnimation& a) { a.analysis.spatiotemporal.segments[0].triangles = {12}; },
+       "spatio-temporal segment 0 triangle 0"},
+      {"no key frames", [](NewAnimation& a) { a.evolving_graph.key_frames.clear(); },
+       "no key frames"},
+      {"key frame gap", [](NewAnimation& a) { a.evolving_graph.key_frames[1].first_frame = 4; },
+       "key frame 1 spans"},
+      {"last key frame short",
+       [](NewAnimation& a) { a.evolving_graph.key_frames[2].last_frame = 6; }, "last key frame"},
+      {"kinds vs sizes", [](NewAnimation& a) { a.evolving_graph.key_frames[1].graph.sizes = {1}; },
+       "key frame 1 graph: 3 node kinds but 1 node sizes"},
+      {"edge order",
+       [](NewAnimation& a) {
+         a.evolving_graph.key_frames[1].graph.edges = {{0, 2}, {0, 1}};
+       },
+       "key frame 1 graph: edge 1"},
+      {"edge range",
+       [](NewAnimation& a) {
+         a.evolving_graph.key_frames[1].graph.edges = {{1, 3}};
+       },
+       "key frame 1 graph: edge 0"},
+      {"active segment range",
+       [](NewAnimation& a) { a.evolving_graph.key_frames[1].active_segments = {2}; },
+       "key frame 1 active segment 0"},
+      {"node map size",
+       [](NewAnimation& a) { a.evolving_graph.key_frames[0].node_of_triangle = {0}; },
+       "key frame 0 node_of_triangle"},
+      {"node map range",
+       [](NewAnimation& a) { a.evolving_graph.key_frames[2].node_of_triangle[4] = 2; },
+       "key frame 2 triangle 4"},
+      {"bad options json", [](NewAnimation& a) { a.analysis.options_json = "{theta1"; },
+       "options_json"},
+      {"negative timing", [](NewAnimation& a) { a.analysis.timings[1].seconds = -1; }, "timing 1"},
+      {"labels without model",
+       [](NewAnimation& a) {
+         a.labels = AnimationLabels{0, {0, 0, 0}, 1};
+       },
+       "without a model_version"},
+      {"label count",
+       [](NewAnimation& a) {
+         a.model_version = 1;
+         a.labels = AnimationLabels{0, {0, 0}, 1};
+       },
+       "2 labels for 3 key frames"},
+      {"negative self score",
+       [](NewAnimation& a) {
+         a.model_version = 1;
+         a.labels = AnimationLabels{0, {0, 0, 0}, -1};
+       },
+       "self_score"},
+  };
+  Insert(MakeAnimation(100));
+  const auto rows = Rows();
+  for (const Case& c : cases) {
+    NewAnimation a = MakeAnimation(1);
+    c.mutate(a);
+    auto inserted = store_->InsertAnimation(a);
+    EXPECT_EQ(inserted.status().code(), absl::StatusCode::kInvalidArgument) << c.name;
+    EXPECT_NE(inserted.status().message().find(c.message), absl::string_view::npos)
+        << c.name << ": " << inserted.status();
+  }
+  EXPECT_EQ(Rows(), rows);
+}
+
+TEST_P(SqliteStoreTest, DeleteCascadesToEveryTableAndKeepsOtherAnimations) {
+  const auto empty = Rows();
+  const int64_t keep = Insert(MakeAnimation(1));
+  const auto one = Rows();
+  const int64_t gone = Insert(MakeAnimation(2));
+  const int64_t v1 = TrainModel({keep, gone}, 0, /*activate=*/false);
+  const int64_t v2 = TrainModel({keep, gone}, 3, /*activate=*/true);
+  EXPECT_EQ(Rows()["label_sequences"], 4);
+
+  ASSERT_TRUE(store_->DeleteAnimation(gone).ok());
+  auto rows = Rows();
+  EXPECT_EQ(rows["label_sequences"], 2) << "labels of the deleted animation, under both models";
+  rows["label_sequences"] = 0;
+  rows["models"] = 0;
+  EXPECT_EQ(rows, one) << "every other table is back to one animation's rows";
+  EXPECT_EQ(store_->GetAnimation(gone).status().code(), absl::StatusCode::kNotFound);
+  for (int64_t v : {v1, v2}) {
+    auto index = store_->LoadLabelSequences(v);
+    ASSERT_TRUE(index.ok()) << index.status();
+    ASSERT_EQ(index->size(), 1u);
+    EXPECT_EQ((*index)[0].animation_id, keep);
+  }
+  ASSERT_TRUE(store_->GetFrames(keep).ok());
+  ASSERT_TRUE(store_->DeleteAnimation(keep).ok());
+  rows = Rows();
+  EXPECT_EQ(rows["label_sequences"], 0);
+  rows["models"] = 0;
+  EXPECT_EQ(rows, empty);
+}
+
+TEST_P(SqliteStoreTest, IdsAreNotReusedAfterDelete) {
+  const int64_t first = Insert(MakeAnimation(1));
+  const int64_t second = Insert(MakeAnimation(2));
+  ASSERT_TRUE(store_->DeleteAnimation(second).ok());
+  const int64_t third = Insert(MakeAnimation(3));
+  EXPECT_GT(third, second);
+  EXPECT_GT(second, first);
+}
+
+TEST_P(SqliteStoreTest, NoModelIsActiveBeforeTheFirstOneIsTrained) {
+  auto active = store_->GetActiveModel();
+  EXPECT_EQ(active.status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(store_->GetModel(1).status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(store_->LoadLabelSequences(1).status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(store_->ListUnlabelled(1).status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(store_->PutLabelSequences(1, {}).status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(store_->ActivateModel(1).code(), absl::StatusCode::kNotFound);
+}
+
+TEST_P(SqliteStoreTest, InsertModelWithActivateSwitchesVersionAndLabelsTogether) {
+  const int64_t a = Insert(MakeAnimation(1, {"gallop"}));
+  const int64_t b = Insert(MakeAnimation(2, {}));
+  const int64_t v1 = TrainModel({a, b}, 0, /*activate=*/true);
+  auto active = store_->GetActiveModel();
+  ASSERT_TRUE(active.ok()) << active.status();
+  EXPECT_EQ(active->version, v1);
+  EXPECT_TRUE(active->is_active);
+  EXPECT_EQ(active->blob, "model-blob-0");
+  EXPECT_EQ(active->trained_on_animations, 2);
+  EXPECT_EQ(active->metadata_json, R"({"k":8})");
+
+  // An inactive insert does not switch.
+  const int64_t v2 = TrainModel({a, b}, 5, /*activate=*/false);
+  EXPECT_GT(v2, v1);
+  ASSERT_TRUE(store_->GetActiveModel().ok());
+  EXPECT_EQ(store_->GetActiveModel()->version, v1);
+
+  const int64_t v3 = TrainModel({a, b}, 2, /*activate=*/true);
+  active = store_->GetActiveModel();
+  ASSERT_TRUE(active.ok());
+  EXPECT_EQ(active->version, v3);
+  for (int64_t v : {v1, v2}) {
+    auto m = store_->GetModel(v);
+    ASSERT_TRUE(m.ok()) << m.status();
+    EXPECT_FALSE(m->is_active) << "version " << v;
+  }
+
+  // Each version keeps its own labels.
+  auto index1 = store_->LoadLabelSequences(v1);
+  auto index3 = store_->LoadLabelSequences(v3);
+  ASSERT_TRUE(index1.ok() && index3.ok());
+  ASSERT_EQ(index3->size(), 2u);
+  const IndexedAnimation want_a{a, "animation 1", {"gallop"}, 8, {0, 3, 6}, {2, 3, 2}, 5.0};
+  const IndexedAnimation want_b{b, "animation 2", {}, 8, {0, 3, 6}, {2, 3, 2}, 5.0};
+  EXPECT_EQ((*index3)[0], want_a);
+  EXPECT_EQ((*index3)[1], want_b);
+  ASSERT_EQ(index1->size(), 2u);
+  EXPECT_EQ((*index1)[0].labels, (std::vector<int32_t>{0, 1, 0}));
+  EXPECT_EQ((*index1)[0].self_score, 3.0);
+
+  // Rolling back to an old version is one call.
+  ASSERT_TRUE(store_->ActivateModel(v1).ok());
+  EXPECT_EQ(store_->GetActiveModel()->version, v1);
+  EXPECT_EQ(store_->ActivateModel(v3 + 10).code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(store_->GetActiveModel()->version, v1) << "a failed activation changes nothing";
+}
+
+TEST_P(SqliteStoreTest, InvalidLabelsAbortTheModelInsertAndKeepTheActiveModel) {
+  const int64_t a = Insert(MakeAnimation(1));
+  const int64_t b = Insert(MakeAnimation(2));
+  const int64_t v1 = TrainModel({a, b}, 0, /*activate=*/true);
+  const auto rows = Rows();
+  const std::vector<std::vector<AnimationLabels>> bad = {
+      {Labels(a, {1, 1, 1}, 1), Labels(b, {1, 1}, 1)},     // too few labels for b
+      {Labels(a, {1, -1, 1}, 1)},                          // negative label
+      {Labels(a, {1, 1, 1}, std::nan(""))},                // non-finite self-score
+      {Labels(a, {1, 1, 1}, 1), Labels(a, {1, 1, 1}, 1)},  // the same animation twice
+  };
+  for (size_t i = 0; i < bad.size(); ++i) {
+    auto model = store_->InsertModel(NewModel{"blob", 2, ""}, bad[i], /*activate=*/true);
+    EXPECT_EQ(model.status().code(), absl::StatusCode::kInvalidArgument) << "case " << i;
+    EXPECT_EQ(Rows(), rows) << "case " << i;
+    EXPECT_EQ(store_->GetActiveModel()->version, v1) << "case " << i;
+  }
+  EXPECT_EQ(store_->InsertModel(NewModel{"blob", 2, "[1]"}, {}, true).status().code(),
+            absl::StatusCode::kInvalidArgument);
+}
+
+TEST_P(SqliteStoreTest, LabelsOfAnimationsDeletedDuringTrainingAreSkipped) {
+  const int64_t a = Insert(MakeAnimation(1));
+  const int64_t b = Insert(MakeAnimation(2));
+  ASSERT_TRUE(store_->DeleteAnimation(b).ok());
+  auto model = store_->InsertModel(NewModel{"blob", 2, ""},
+                                   {Labels(a, {0, 1, 2}, 2), Labels(b, {0, 1, 2}, 2)}, true);
+  ASSERT_TRUE(model.ok()) << model.status();
+  EXPECT_EQ(model->labelled_animations, 1);
+  auto index = store_->LoadLabelSequences(model->version);
+  ASSERT_TRUE(index.ok());
+  ASSERT_EQ(index->size(), 1u);
+  EXPECT_EQ((*index)[0].animation_id, a);
+}
+
+TEST_P(SqliteStoreTest, AnimationsIngestedAfterTrainingAreListedUnlabelledUntilPut) {
+  const int64_t a = Insert(MakeAnimation(1));
+  const int64_t v = TrainModel({a}, 0, /*activate=*/true);
+  const int64_t late = Insert(MakeAnimation(2));
+  NewAnimation labelled = MakeAnimation(3);
+  labelled.model_version = v;
+  labelled.labels = Labels(0, {4, 4, 1}, 7);
+  const int64_t with_labels = Insert(labelled);
+
+  auto unlabelled = store_->ListUnlabelled(v);
+  ASSERT_TRUE(unlabelled.ok()) << unlabelled.status();
+  EXPECT_EQ(*unlabelled, (std::vector<int64_t>{late}));
+
+  auto written = store_->PutLabelSequences(v, {Labels(late, {2, 2, 2}, 6)});
+  ASSERT_TRUE(written.ok()) << written.status();
+  EXPECT_EQ(*written, 1);
+  EXPECT_TRUE(store_->ListUnlabelled(v)->empty());
+
+  // Put replaces an existing sequence rather than adding a second one.
+  ASSERT_TRUE(store_->PutLabelSequences(v, {Labels(late, {3, 3, 3}, 9)}).ok());
+  auto index = store_->LoadLabelSequences(v);
+  ASSERT_TRUE(index.ok()) << index.status();
+  ASSERT_EQ(index->size(), 3u);
+  EXPECT_EQ((*index)[0].animation_id, a);
+  EXPECT_EQ((*index)[1].animation_id, late);
+  EXPECT_EQ((*index)[1].labels, (std::vector<int32_t>{3, 3, 3}));
+  EXPECT_EQ((*index)[1].self_score, 9);
+  EXPECT_EQ((*index)[2].animation_id, with_labels);
+  EXPECT_EQ((*index)[2].labels, (std::vector<int32_t>{4, 4, 1}));
+  EXPECT_EQ(Rows()["label_sequences"], 3);
+  EXPECT_EQ(store_->PutLabelSequences(v, {Labels(late, {1}, 1)}).status().code(),
+            absl::StatusCode::kInvalidArgument);
+}
+
+TEST_P(SqliteStoreTest, ConcurrentReadersSeeConsistentStateWhileOneThreadWrites) {
+  constexpr int kWrites = 12;
+  std::atomic<bool> done{false};
+  std::atomic<int> errors{0};
+  std::vector<std::thread> readers;
+  for (int r = 0; r < 3; ++r) {
+    readers.emplace_back([&] {
+      while (!done.load()) {
+        auto page = store_->ListAnimations(ListRequest{});
+        if (!page.ok()) {
+          ++errors;
+          continue;
+        }
+        for (const AnimationRecord& rec : page->animations) {
+          // Every visible animation is complete: its frames and graph are there too.
+          auto frames = store_->GetFrames(rec.id);
+          auto graph = store_->GetEvolvingGraph(rec.id, Detail::kSummary);
+          if (!frames.ok() || frames->size() != 8u || !graph.ok() ||
+              graph->key_frames.size() != 3u) {
+            ++errors;
+          }
+        }
+      }
+    });
+  }
+  for (int i = 0; i < kWrites; ++i) Insert(MakeAnimation(i));
+  done = true;
+  for (auto& t : readers) t.join();
+  EXPECT_EQ(errors.load(), 0);
+  EXPECT_EQ(*store_->CountAnimations(), kWrites);
+}
+
+// ---- file-only behaviour -----------------------------------------------------------------
+
+class SqliteStoreFileTest : public ::testing::Test {
+ protected:
+  std::filesystem::path DbPath() const { return dir_.path() / "nested" / "dir" / "gallop.db"; }
+  gallop::testing::TempDir dir_;
+};
+
+TEST_F(SqliteStoreFileTest, ReopeningKeepsEverythingThatWasAcknowledged) {
+  const NewAnimation a = MakeAnimation(1);
+  int64_t id = 0, version = 0;
+  std::map<std::string, int64_t> rows;
+  {
+    auto store = SqliteStore::Open(DbPath().string());
+    ASSERT_TRUE(store.ok()) << store.status();
+    auto inserted = (*store)->InsertAnimation(a);
+    ASSERT_TRUE(inserted.ok()) << inserted.status();
+    id = inserted->id;
+    auto model = (*store)->InsertModel(NewModel{std::string("bl\0b", 4), 1, ""},
+                                       {Labels(id, {1, 0, 1}, 2.5)}, true);
+    ASSERT_TRUE(model.ok()) << model.status();
+    version = model->version;
+    rows = *(*store)->CountRows();
+  }
+  EXPECT_EQ(RawQueryInt(DbPath(), "PRAGMA user_version"), 1);
+  EXPECT_EQ(RawQueryInt(DbPath(), "PRAGMA application_id"), kGallopApplicationId);
+
+  auto store = SqliteStore::Open(DbPath().string());
+  ASSERT_TRUE(store.ok()) << store.status();
+  EXPECT_EQ((*store)->schema_version(), 1);
+  EXPECT_EQ(*(*store)->CountRows(), rows);
+  auto frames = (*store)->GetFrames(id);
+  ASSERT_TRUE(frames.ok());
+  EXPECT_EQ(*frames, a.frames);
+  auto analysis = (*store)->GetAnalysis(id);
+  ASSERT_TRUE(analysis.ok());
+  ExpectSameAnalysis(*analysis, a.analysis);
+  auto graph = (*store)->GetEvolvingGraph(id, Detail::kFull);
+  ASSERT_TRUE(graph.ok());
+  ExpectSameGraph(*graph, a.evolving_graph, true);
+  auto model = (*store)->GetActiveModel();
+  ASSERT_TRUE(model.ok()) << model.status();
+  EXPECT_EQ(model->version, version);
+  EXPECT_EQ(model->blob, std::string("bl\0b", 4));
+  auto index = (*store)->LoadLabelSequences(version);
+  ASSERT_TRUE(index.ok());
+  ASSERT_EQ(index->size(), 1u);
+  EXPECT_EQ((*index)[0].labels, (std::vector<int32_t>{1, 0, 1}));
+  // The duplicate check works across restarts.
+  auto again = (*store)->InsertAnimation(a);
+  ASSERT_TRUE(again.ok());
+  EXPECT_TRUE(again->already_existed);
+  EXPECT_EQ(again->id, id);
+}
+
+TEST_F(SqliteStoreFileTest, FileDatabasesUseTheWriteAheadLog) {
+  auto store = SqliteStore::Open(DbPath().string());
+  ASSERT_TRUE(store.ok()) << store.status();
+  store->reset();
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(DbPath().c_str(), &db), SQLITE_OK);
+  sqlite3_stmt* stmt = nullptr;
+  ASSERT_EQ(sqlite3_prepare_v2(db, "PRAGMA journal_mode", -1, &stmt, nullptr), SQLITE_OK);
+  ASSERT_EQ(sqlite3_step(stmt), SQLITE_ROW);
+  EXPECT_STREQ(reinterpret_cast<const char*>(sqlite3_column_text(stmt, 0)), "wal");
+  sqlite3_finalize(stmt);
+  sqlite3_close(db);
+}
+
+TEST_F(SqliteStoreFileTest, NewerSchemaVersionFailsWithoutChangingTheFile) {
+  { ASSERT_TRUE(SqliteStore::Open(DbPath().string()).ok()); }
+  RawExec(DbPath(), "PRAGMA user_version = 7");
+  auto store = SqliteStore::Open(DbPath().string());
+  ASSERT_FALSE(store.ok());
+  EXPECT_EQ(store.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_NE(store.status().message().find("schema version 7"), absl::string_view::npos)
+      << store.status();
+  EXPECT_EQ(RawQueryInt(DbPath(), "PRAGMA user_version"), 7);
+}
+
+TEST_F(SqliteStoreFileTest, ForeignSqliteDatabaseIsRefused) {
+  std::filesystem::create_directories(DbPath().parent_path());
+  RawExec(DbPath(), "CREATE TABLE accounts (id INTEGER PRIMARY KEY)");
+  auto store = SqliteStore::Open(DbPath().string());
+  ASSERT_FALSE(store.ok());
+  EXPECT_EQ(store.status().code(), absl::StatusCode::kFailedPrecondition) << store.status();
+  EXPECT_EQ(RawQueryInt(DbPath(), "SELECT COUNT(*) FROM sqlite_schema"), 1);
+}
+
+TEST_F(SqliteStoreFileTest, FileThatIsNotADatabaseIsDataLoss) {
+  std::filesystem::create_directories(DbPath().parent_path());
+  std::ofstream(DbPath()) << std::string(4096, 'z');
+  auto store = SqliteStore::Open(DbPath().string());
+  ASSERT_FALSE(store.ok());
+  EXPECT_EQ(store.status().code(), absl::StatusCode::kDataLoss) << store.status();
+}
+
+TEST_F(SqliteStoreFileTest, UnwritableDirectoryIsFailedPrecondition) {
+  std::filesystem::create_directories(dir_.path());
+  std::ofstream(dir_.path() / "plain-file") << "x";
+  auto store = SqliteStore::Open((dir_.path() / "plain-file" / "gallop.db").string());
+  ASSERT_FALSE(store.ok());
+  EXPECT_EQ(store.status().code(), absl::StatusCode::kFailedPrecondition) << store.status();
+}
+
+TEST_F(SqliteStoreFileTest, PendingMigrationsRunInOrderOnTheNextOpen) {
+  int64_t id = 0;
+  {
+    auto store = SqliteStore::Open(DbPath().string());
+    ASSERT_TRUE(store.ok());
+    id = (*store)->InsertAnimation(MakeAnimation(1))->id;
+  }
+  SqliteStoreOptions options;
+  options.migrations = SchemaMigrations();
+  options.migrations.push_back({2, "notes table", "CREATE TABLE notes (body TEXT NOT NULL);"});
+  options.migrations.push_back({3, "a first note", "INSERT INTO notes VALUES ('from 3');"});
+  auto store = SqliteStore::Open(DbPath().string(), options);
+  ASSERT_TRUE(store.ok()) << store.status();
+  EXPECT_EQ((*store)->schema_version(), 3);
+  EXPECT_TRUE((*store)->GetAnimation(id).ok());
+  store->reset();
+  EXPECT_EQ(RawQueryInt(DbPath(), "PRAGMA user_version"), 3);
+  EXPECT_EQ(RawQueryInt(DbPath(), "SELECT COUNT(*) FROM notes"), 1);
+}
+
+TEST_F(SqliteStoreFileTest, FailedMigrationLeavesThePreviousVersionIntact) {
+  int64_t id = 0;
+  {
+    auto store = SqliteStore::Open(DbPath().string());
+    ASSERT_TRUE(store.ok());
+    id = (*store)->InsertAnimation(MakeAnimation(1))->id;
+  }
+  SqliteStoreOptions options;
+  options.migrations = SchemaMigrations();
+  options.migrations.push_back({2, "notes table", "CREATE TABLE notes (body TEXT);"});
+  options.migrations.push_back({3, "broken", "ALTER TABLE no_such_table ADD COLUMN x;"});
+  auto failed = SqliteStore::Open(DbPath().string(), options);
+  ASSERT_FALSE(failed.ok());
+  EXPECT_NE(failed.status().message().find("schema migration 3 (broken)"), absl::string_view::npos)
+      << failed.status();
+  EXPECT_EQ(RawQueryInt(DbPath(), "PRAGMA user_version"), 1);
+  EXPECT_EQ(RawQueryInt(DbPath(), "SELECT COUNT(*) FROM sqlite_schema WHERE name = 'notes'"), 0)
+      << "step 2 was rolled back with step 3";
+  auto store = SqliteStore::Open(DbPath().string());
+  ASSERT_TRUE(store.ok()) << store.status();
+  EXPECT_TRUE((*store)->GetAnimation(id).ok());
+}
+
+}  // namespace
+}  // namespace gallop::storage
