@@ -36,6 +36,7 @@ find_package(gRPC CONFIG REQUIRED)
 add_subdirectory(core)
 add_subdirectory(proto)
 add_subdirectory(storage)
+add_subdirectory(server)
 add_subdirectory(client)
 
 enable_testing()

@@ -107,6 +107,8 @@ nlohmann::ordered_json AnalysisToJson(const Analysis& a, const ReportContext& co
                          {"components", a.spatiotemporal.num_components},
                          {"dropped_components", a.spatiotemporal.dropped_components},
                          {"dropped_voxels", a.spatiotemporal.dropped_voxels},
+                         {"filled_triangles", a.spatiotemporal.filled_triangles},
+                         {"merge_rounds", a.spatiotemporal.merge_rounds},
                          {"tiny_segments", CountTinySegments(a.spatiotemporal)}};
 
   Json key_frames = Json::array();
@@ -140,7 +142,8 @@ nlohmann::ordered_json AnalysisToJson(const Analysis& a, const ReportContext& co
                   {"theta1", a.options.temporal.theta1},
                   {"theta2", a.options.temporal.theta2},
                   {"tau_s", a.options.spatiotemporal.tau_s},
-                  {"min_segment_voxels", a.options.spatiotemporal.min_segment_voxels}};
+                  {"min_segment_voxels", a.options.spatiotemporal.min_segment_voxels},
+                  {"fill_holes_fraction", a.options.spatiotemporal.fill_holes_fraction}};
   return j;
 }
 
@@ -185,6 +188,10 @@ std::string FormatAnalysisText(const Analysis& a, const ReportContext& context,
   if (st.dropped_components > 0) {
     absl::StrAppendFormat(&out, "; dropped %d components (%d voxels) below min_segment_voxels",
                           st.dropped_components, st.dropped_voxels);
+  }
+  if (st.filled_triangles > 0) {
+    absl::StrAppendFormat(&out, "; %d triangles added by fill_holes_fraction %g",
+                          st.filled_triangles, st.options.fill_holes_fraction);
   }
   absl::StrAppend(&out, "\n");
   if (st.segments.size() > static_cast<size_t>(tiny)) {

@@ -26,11 +26,12 @@ int CountTinySegments(const SpatioTemporalSegmentation& segmentation);
 // vertices, degenerate_triangles, degenerate_voxels, rest_sigma, previous_sigma,
 // temporal_threshold, temporal_segments[{first, last, ds}], spatiotemporal_segments[{first_frame,
 // last_frame, triangles (footprint size), voxels (deformed voxels)}],
-// spatiotemporal{deformed_voxels, components, dropped_components, dropped_voxels, tiny_segments},
+// spatiotemporal{deformed_voxels, components, dropped_components, dropped_voxels,
+// filled_triangles, merge_rounds, tiny_segments},
 // key_frames[{first_frame, last_frame, active_segments[], nodes[{kind: "deformed"|"rigid",
 // size}], edges[[u, v]]}], timings_ms{read, strain, temporal, adjacency, spatiotemporal, graph,
 // total}, options{rest_frame, degenerate_ratio, normalization: "gaussian"|"thesis"|"none",
-// theta1, theta2, tau_s, min_segment_voxels}.
+// theta1, theta2, tau_s, min_segment_voxels, fill_holes_fraction}.
 // Keys keep the order listed here when dumped.
 nlohmann::ordered_json AnalysisToJson(const Analysis& analysis, const ReportContext& context);
 

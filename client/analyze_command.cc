@@ -88,6 +88,11 @@ CLI::App* AddAnalyzeCommand(CLI::App& app, AnalyzeFlags& flags) {
                   "Drop deformed components with fewer voxels than this (0 keeps all)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  cmd->add_option("--fill-holes-fraction", o.spatiotemporal.fill_holes_fraction,
+                  "Extension (0 = SPEC): add enclosed rigid pieces up to this fraction of the "
+                  "triangles to each deformed footprint")
+      ->check(CLI::Range(0.0, 0.999999))
+      ->capture_default_str();
   cmd->add_option("--rest-frame", o.strain.rest_frame,
                   "Reference frame of the rest-pose strains (temporal segmentation)")
       ->check(CLI::NonNegativeNumber)

@@ -46,6 +46,11 @@ absl::Status ValidateAnalysisOptions(const AnalysisOptions& options, int num_fra
     return absl::OutOfRangeError(absl::StrCat(
         "min_segment_voxels = ", options.spatiotemporal.min_segment_voxels, " must be >= 0"));
   }
+  const double fill = options.spatiotemporal.fill_holes_fraction;
+  if (!(fill >= 0.0 && fill < 1.0)) {
+    return absl::OutOfRangeError(
+        absl::StrCat("fill_holes_fraction = ", fill, " is outside [0, 1)"));
+  }
   return absl::OkStatus();
 }
 

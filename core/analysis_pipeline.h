@@ -61,7 +61,8 @@ struct Analysis {
 };
 
 // Checks what the stages assert: rest_frame in [0, num_frames), theta1, theta2 in [0, 1],
-// tau_s in [0, 1], min_segment_voxels >= 0, degenerate_area_ratio >= 0 and finite.
+// tau_s in [0, 1], min_segment_voxels >= 0, fill_holes_fraction in [0, 1),
+// degenerate_area_ratio >= 0 and finite.
 // OUT_OF_RANGE naming the field and its value otherwise.
 absl::Status ValidateAnalysisOptions(const AnalysisOptions& options, int num_frames);
 

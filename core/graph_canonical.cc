@@ -127,29 +127,43 @@ class CanonicalSearch {
 
   // Colour refinement (1-dimensional Weisfeiler-Leman) to the coarsest equitable partition
   // finer than `colors`. New ranks sort by (old colour, sorted neighbour colours), so cells only
-  // split and keep their relative order. Returns the number of colours.
+  // split and keep their relative order; singleton cells are never re-sorted. Returns the
+  // number of colours.
   int Refine(std::vector<int32_t>& colors, int num_colors) {
+    cell_start_.resize(n_ + 1);
+    scratch_colors_.resize(n_);
     while (num_colors < n_) {
-      for (int v = 0; v < n_; ++v) {
-        for (int k = offsets_[v]; k < offsets_[v + 1]; ++k) {
-          neighbor_colors_[k] = colors[neighbors_[k]];
-        }
-        std::sort(neighbor_colors_.begin() + offsets_[v],
-                  neighbor_colors_.begin() + offsets_[v + 1]);
-      }
+      // Vertices grouped by colour (counting sort, ascending vertex within a cell).
+      std::fill(cell_start_.begin(), cell_start_.begin() + num_colors + 1, 0);
+      for (int v = 0; v < n_; ++v) ++cell_start_[colors[v] + 1];
+      for (int c = 0; c < num_colors; ++c) cell_start_[c + 1] += cell_start_[c];
+      for (int v = 0; v < n_; ++v) vertex_order_[cell_start_[colors[v]]++] = v;
+      for (int c = num_colors; c > 0; --c) cell_start_[c] = cell_start_[c - 1];
+      cell_start_[0] = 0;
       auto less = [&](int a, int b) {
-        if (colors[a] != colors[b]) return colors[a] < colors[b];
         return std::lexicographical_compare(
             neighbor_colors_.begin() + offsets_[a], neighbor_colors_.begin() + offsets_[a + 1],
             neighbor_colors_.begin() + offsets_[b], neighbor_colors_.begin() + offsets_[b + 1]);
       };
-      std::iota(vertex_order_.begin(), vertex_order_.end(), 0);
-      std::sort(vertex_order_.begin(), vertex_order_.end(), less);
-      scratch_colors_.resize(n_);
-      int rank = 0;
-      for (int i = 0; i < n_; ++i) {
-        if (i > 0 && less(vertex_order_[i - 1], vertex_order_[i])) ++rank;
-        scratch_colors_[vertex_order_[i]] = rank;
+      int rank = -1;
+      for (int c = 0; c < num_colors; ++c) {
+        const auto first = vertex_order_.begin() + cell_start_[c];
+        const auto last = vertex_order_.begin() + cell_start_[c + 1];
+        if (last - first > 1) {
+          for (auto it = first; it != last; ++it) {
+            const int v = *it;
+            for (int k = offsets_[v]; k < offsets_[v + 1]; ++k) {
+              neighbor_colors_[k] = colors[neighbors_[k]];
+            }
+            std::sort(neighbor_colors_.begin() + offsets_[v],
+                      neighbor_colors_.begin() + offsets_[v + 1]);
+          }
+          std::sort(first, last, less);
+        }
+        for (auto it = first; it != last; ++it) {
+          if (it == first || less(*(it - 1), *it)) ++rank;
+          scratch_colors_[*it] = rank;
+        }
       }
       if (rank + 1 == num_colors) break;
       colors.swap(scratch_colors_);
@@ -243,7 +257,10 @@ class CanonicalSearch {
     for (int v = 0; v < n_; ++v) ++cell_size[colors[v]];
     int target = -1;
     for (int c = 0; c < num_colors; ++c) {
-      if (cell_size[c] >= 2 && (target < 0 || cell_size[c] < cell_size[target])) target = c;
+      if (cell_size[c] >= 2) {
+        target = c;
+        break;
+      }
     }
     std::vector<int32_t> explored;
     std::vector<int32_t> orbit_parent;
@@ -286,7 +303,7 @@ class CanonicalSearch {
   std::vector<int32_t> offsets_, neighbors_;
   std::vector<uint64_t> adjacency_;
   std::vector<int32_t> twin_class_;
-  std::vector<int32_t> neighbor_colors_, vertex_order_, scratch_colors_, leaf_order_;
+  std::vector<int32_t> neighbor_colors_, vertex_order_, scratch_colors_, leaf_order_, cell_start_;
   std::vector<uint64_t> code_;
   bool have_best_ = false;
   std::vector<uint64_t> best_code_;

@@ -5,8 +5,8 @@
 // distance of the sorted degree sequences inside the unmapped parts, and per mapped pair the
 // difference of their degrees into the unmapped parts. Branch and bound (depth first, children
 // by g + h) is exact; beam search (Neuhaus, Riesen & Bunke 2006) keeps the w best g + h per
-// level; the bipartite bound (Riesen & Bunke 2009) solves one (n+m)^2 assignment in O((n+m)^3)
-// and improves the induced mapping by greedy swaps, O(n m deg) per pass.
+// level; the bipartite bound (Riesen & Bunke 2009) solves one assignment, max(n, m)^2 in
+// O(max(n, m)^3), and improves the induced mapping by greedy swaps, O(n m deg) per pass.
 #include "core/graph_edit_distance.h"
 
 #include <algorithm>
@@ -119,20 +119,31 @@ int ImproveBySwaps(const GraphInfo& a, const GraphInfo& b, bool kind_cost,
   for (int i = 0; i < a.n; ++i) {
     if (mapping[i] >= 0) owner[mapping[i]] = i;
   }
-  // The saving (minus the cost) carried by nodes i and j of a (j may be -1).
-  auto saving = [&](int i, int j) {
-    int s = 0;
-    for (int x : {i, j}) {
-      if (x < 0 || mapping[x] < 0) continue;
-      s += 2 - SubstitutionCost(a.g.kinds[x], b.g.kinds[mapping[x]], kind_cost);
-      for (int k = a.offsets[x]; k < a.offsets[x + 1]; ++k) {
-        const int w = a.neighbors[k];
-        if ((x == j && w == i) || mapping[w] < 0) continue;
-        if (b.Adjacent(mapping[x], mapping[w])) s += 2;
-      }
+  // The saving node x carries alone: 2 if mapped, minus its substitution cost, plus 2 per kept
+  // edge at x. The saving of a pair counts an edge kept between them once.
+  auto own_saving = [&](int x) {
+    if (mapping[x] < 0) return 0;
+    int s = 2 - SubstitutionCost(a.g.kinds[x], b.g.kinds[mapping[x]], kind_cost);
+    for (int k = a.offsets[x]; k < a.offsets[x + 1]; ++k) {
+      const int w = a.neighbors[k];
+      if (mapping[w] >= 0 && b.Adjacent(mapping[x], mapping[w])) s += 2;
     }
     return s;
   };
+  auto kept_between = [&](int i, int j) {
+    return j >= 0 && mapping[i] >= 0 && mapping[j] >= 0 && a.Adjacent(i, j) &&
+                   b.Adjacent(mapping[i], mapping[j])
+               ? 2
+               : 0;
+  };
+  // What node x mapped to y could carry at most: kept edges <= both degrees.
+  auto best_saving = [&](int x, int y) {
+    if (y < 0) return 0;
+    return 2 - SubstitutionCost(a.g.kinds[x], b.g.kinds[y], kind_cost) +
+           2 * std::min(a.degree[x], b.degree[y]);
+  };
+  std::vector<int> own(a.n);
+  for (int x = 0; x < a.n; ++x) own[x] = own_saving(x);
   bool improved = true;
   while (improved) {
     improved = false;
@@ -141,15 +152,23 @@ int ImproveBySwaps(const GraphInfo& a, const GraphInfo& b, bool kind_cost,
         const int old_target = mapping[i];
         if (y == old_target) continue;
         const int j = y >= 0 ? owner[y] : -1;
-        const int before = saving(i, j);
+        const int before = own[i] + (j >= 0 ? own[j] : 0) - kept_between(i, j);
+        if (best_saving(i, y) + (j >= 0 ? best_saving(j, old_target) : 0) <= before) continue;
         mapping[i] = y;
         if (j >= 0) mapping[j] = old_target;
-        const int after = saving(i, j);
+        const int after = own_saving(i) + (j >= 0 ? own_saving(j) : 0) - kept_between(i, j);
         if (after > before) {
           cost -= after - before;
           if (old_target >= 0) owner[old_target] = j;
           if (y >= 0) owner[y] = i;
           improved = true;
+          for (int x : {i, j}) {
+            if (x < 0) continue;
+            own[x] = own_saving(x);
+            for (int k = a.offsets[x]; k < a.offsets[x + 1]; ++k) {
+              own[a.neighbors[k]] = own_saving(a.neighbors[k]);
+            }
+          }
         } else {
           mapping[i] = old_target;
           if (j >= 0) mapping[j] = y;
@@ -162,28 +181,37 @@ int ImproveBySwaps(const GraphInfo& a, const GraphInfo& b, bool kind_cost,
 
 // Riesen & Bunke (2009): substituting i by j costs the node cost plus |deg i - deg j| (the
 // optimal assignment of their unlabelled incident edges); deleting i costs 1 + deg i, inserting
-// j 1 + deg j. The assignment's own value is only a heuristic, so the induced edit path is
-// re-costed exactly, then refined by greedy swaps.
+// j 1 + deg j. Instead of their (n + m)^2 matrix this solves the equivalent max(n, m)^2 one of
+// Serratosa (2014, "Fast computation of bipartite graph matching"): substitution costs minus
+// the deletion and insertion they replace, floored at 0 (a pairing that does not pay is a
+// deletion plus an insertion), and 0 against padding. The assignment's value is only a
+// heuristic, so the induced edit path is re-costed exactly, then refined by greedy swaps.
 int BipartiteUpperBound(const GraphInfo& a, const GraphInfo& b, bool kind_cost) {
-  const int n = a.n, m = b.n, size = n + m;
-  std::vector<int64_t> cost(static_cast<size_t>(size) * size, 0);
+  const int n = a.n, m = b.n, size = std::max(n, m);
+  // Every entry is shifted up by `offset`, which leaves the optimal assignment unchanged and
+  // the solver's input non-negative.
+  std::vector<int64_t> relative(static_cast<size_t>(n) * m);
+  int64_t offset = 0;
   for (int i = 0; i < n; ++i) {
-    int64_t* row = cost.data() + static_cast<size_t>(i) * size;
     for (int j = 0; j < m; ++j) {
-      row[j] = SubstitutionCost(a.g.kinds[i], b.g.kinds[j], kind_cost) +
-               std::abs(a.degree[i] - b.degree[j]);
+      const int64_t substitute = SubstitutionCost(a.g.kinds[i], b.g.kinds[j], kind_cost) +
+                                 std::abs(a.degree[i] - b.degree[j]);
+      const int64_t r = std::min<int64_t>(0, substitute - (1 + a.degree[i]) - (1 + b.degree[j]));
+      relative[static_cast<size_t>(i) * m + j] = r;
+      offset = std::max(offset, -r);
     }
-    for (int k = 0; k < n; ++k) row[m + k] = k == i ? 1 + a.degree[i] : kForbiddenAssignment;
   }
-  for (int l = 0; l < m; ++l) {
-    int64_t* row = cost.data() + static_cast<size_t>(n + l) * size;
-    for (int j = 0; j < m; ++j) row[j] = j == l ? 1 + b.degree[j] : kForbiddenAssignment;
+  std::vector<int64_t> cost(static_cast<size_t>(size) * size, offset);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < m; ++j) {
+      cost[static_cast<size_t>(i) * size + j] = relative[static_cast<size_t>(i) * m + j] + offset;
+    }
   }
   const Assignment assignment = SolveLinearAssignment(cost, size);
-  std::vector<int32_t> mapping(n);
+  std::vector<int32_t> mapping(n, -1);
   for (int i = 0; i < n; ++i) {
     const int j = assignment.column_of_row[i];
-    mapping[i] = j < m ? j : -1;
+    if (j < m && relative[static_cast<size_t>(i) * m + j] < 0) mapping[i] = j;
   }
   return ImproveBySwaps(a, b, kind_cost, mapping, EditPathCost(a, b, mapping, kind_cost));
 }
@@ -280,8 +308,9 @@ class EditSearch {
     rigid2_ = static_cast<int>(std::count(kind2_.begin(), kind2_.end(), NodeKind::kRigid));
     degree2_.resize(n2_);
     cross2_.resize(n1_);
-    histogram2_.resize(top_degree_ + 1);
-    child_histogram_.resize(top_degree_ + 1);
+    at_least2_.resize(top_degree_ + 1);
+    drop_.assign(top_degree_ + 1, 0);
+    touched_.reserve(top_degree_ + 1);
     children_.resize(n1_);
     for (auto& c : children_) c.reserve(n2_ + 1);
   }
@@ -401,63 +430,70 @@ class EditSearch {
            Bits<W>::CountAnd(a1_[i], deleted1_);
   }
 
-  // h of a state at `level`: node bound, plus half the L1 distance of the sorted degree
-  // sequences inside the unmapped parts (through the counting functions at_least1 and the
-  // histogram of g2's unused degrees), plus per processed position the difference between its
-  // degree into g1's unmapped part and its image's degree into g2's.
-  int WithinBound(int level, const std::vector<int>& histogram2) const {
-    const int* at_least1 = &at_least1_[static_cast<size_t>(level) * (top_degree_ + 1)];
-    int sum = 0, at_least2 = 0;
-    for (int t = top_degree_; t >= 1; --t) {
-      at_least2 += histogram2[t];
-      sum += std::abs(at_least1[t] - at_least2);
-    }
-    return (sum + 1) / 2;
-  }
-
-  // Appends the children of the current state at level i whose g + h is below `bound`, in
-  // the fixed order: g2 nodes ascending, then deletion. The degrees inside the unused part of
-  // g2 are computed once here; a child that uses v only lowers v's unused neighbours by one.
+  // Appends the children of the current state at level i whose f = g + h is below `bound`, in
+  // the fixed order: g2 nodes ascending, then deletion. h is the node bound, plus half the L1
+  // distance of the sorted degree sequences inside the unmapped parts (as the sum over t >= 1
+  // of |A1(t) - A2(t)|, A(t) = #{unmapped nodes of degree >= t among unmapped}), plus per
+  // processed position |its degree into g1's unmapped part - its image's into g2's|. Both sums
+  // are formed once per expansion; a child that uses v changes only the terms that v's unused
+  // neighbours and v's own degree touch, so a child costs O(deg v), not O(n).
   void Expand(int i, int g, int bound, int parent, std::vector<Candidate>& out) {
     const Bits<W> rest2 = all2_.AndNot(used2_);
     const int r2 = rest2.Count();
-    std::fill(histogram2_.begin(), histogram2_.end(), 0);
+    std::fill(at_least2_.begin(), at_least2_.end(), 0);
     rest2.ForEach([&](int x) {
       degree2_[x] = Bits<W>::CountAnd(a2_[x], rest2);
-      ++histogram2_[degree2_[x]];
+      ++at_least2_[degree2_[x]];
     });
+    for (int t = top_degree_ - 1; t >= 0; --t) at_least2_[t] += at_least2_[t + 1];
+    const int level = i + 1, r1 = n1_ - level;
+    const int* at_least1 = &at_least1_[static_cast<size_t>(level) * (top_degree_ + 1)];
+    const int* cross1 = &cross1_[static_cast<size_t>(level) * n1_];
+    int within = 0, cross = 0;
+    for (int t = 1; t <= top_degree_; ++t) within += std::abs(at_least1[t] - at_least2_[t]);
     for (int j = 0; j < i; ++j) {
       cross2_[j] = map_[j] >= 0 ? Bits<W>::CountAnd(a2_[map_[j]], rest2) : 0;
+      cross += std::abs(cross1[j] - cross2_[j]);
     }
-    const int level = i + 1, r1 = n1_ - level;
-    const int* cross1 = &cross1_[static_cast<size_t>(level) * n1_];
+    // Change of one within term when A2(t) drops by `drop`.
+    auto within_change = [&](int t, int drop) {
+      return std::abs(at_least1[t] - at_least2_[t] + drop) - std::abs(at_least1[t] - at_least2_[t]);
+    };
     rest2.ForEach([&](int v) {
       const int gc = g + StepCost(i, v);
       const int rigid2 = rigid2_ - (kind2_[v] == NodeKind::kRigid ? 1 : 0);
       int f = gc + NodeBound(r1, rigid1_[level], r2 - 1, rigid2, kind_cost_);
       if (f >= bound) return;
       // b_[v] holds the processed positions whose image is adjacent to v: exactly those whose
-      // image loses one unused neighbour.
-      for (int j = 0; j < i; ++j) {
-        f += std::abs(cross1[j] - (cross2_[j] - (b_[v].Test(j) ? 1 : 0)));
-      }
-      f += std::abs(cross1[i] - degree2_[v]);
-      if (f >= bound) return;
-      std::copy(histogram2_.begin(), histogram2_.end(), child_histogram_.begin());
-      --child_histogram_[degree2_[v]];
-      (a2_[v] & rest2).ForEach([&](int x) {
-        --child_histogram_[degree2_[x]];
-        ++child_histogram_[degree2_[x] - 1];
+      // image loses an unused neighbour.
+      int child_cross = cross + std::abs(cross1[i] - degree2_[v]);
+      b_[v].ForEach([&](int j) {
+        child_cross += std::abs(cross1[j] - cross2_[j] + 1) - std::abs(cross1[j] - cross2_[j]);
       });
-      f += WithinBound(level, child_histogram_);
+      f += child_cross;
+      if (f >= bound) return;
+      // Without v, A2(t) drops by one for t <= deg(v), and by one more at t = deg(x) for each
+      // unused neighbour x (whose degree falls from deg(x) to deg(x) - 1).
+      const int dv = degree2_[v];
+      touched_.clear();
+      (a2_[v] & rest2).ForEach([&](int x) {
+        if (drop_[degree2_[x]]++ == 0 && degree2_[x] > dv) touched_.push_back(degree2_[x]);
+      });
+      int child_within = within;
+      for (int t = 1; t <= dv; ++t) {
+        child_within += within_change(t, drop_[t] + 1);
+        drop_[t] = 0;
+      }
+      for (int t : touched_) {
+        child_within += within_change(t, drop_[t]);
+        drop_[t] = 0;
+      }
+      f += (child_within + 1) / 2;
       if (f < bound) out.push_back({f, gc, v, parent});
     });
     const int gc = g + StepCost(i, -1);
-    int f = gc + NodeBound(r1, rigid1_[level], r2, rigid2_, kind_cost_);
-    for (int j = 0; j < i; ++j) f += std::abs(cross1[j] - cross2_[j]);
-    f += cross1[i];
-    if (f >= bound) return;
-    f += WithinBound(level, histogram2_);
+    const int f = gc + NodeBound(r1, rigid1_[level], r2, rigid2_, kind_cost_) + cross + cross1[i] +
+                  (within + 1) / 2;
     if (f < bound) out.push_back({f, gc, -1, parent});
   }
 
@@ -549,8 +585,9 @@ class EditSearch {
   std::vector<Bits<W>> b_;
   int rigid2_ = 0;
   // Scratch of Expand: degrees inside g2's unused part, each processed image's degree into it,
-  // their histogram, and one child's histogram.
-  std::vector<int> degree2_, cross2_, histogram2_, child_histogram_;
+  // the counting function A2 of the former, and one child's drops of A2 (all zero between
+  // children) with the degrees above deg(v) at which it has some.
+  std::vector<int> degree2_, cross2_, at_least2_, drop_, touched_;
   std::vector<std::vector<Candidate>> children_;
   int best_ = 0, target_ = 0;
   bool done_ = false;
@@ -601,8 +638,9 @@ GedResult GraphEditDistance(const Graph& a, const Graph& b, const GedOptions& op
   const int lower_bound = RootLowerBound(ia, ib, options.node_kind_cost);
   // Branch and bound starts without an incumbent: its first depth-first descent (children by
   // g + h) is itself a greedy edit path, and on 3-12 node graphs seeding it with the bipartite
-  // bound cost more time than the pruning saved (tests/bench/ged_bench.cc). The approximations
-  // keep the better of their own path and the bipartite one.
+  // bound cost more time than the pruning saved (tests/bench/ged_bench.cc). The beam keeps the
+  // better of its own path and the bipartite one: on the key-frame graphs that gains more than
+  // quadrupling the width, at 1.5x the time.
   int upper_bound = std::numeric_limits<int>::max();
   if (mode != GedMode::kExact) {
     upper_bound = std::min(BipartiteUpperBound(ia, ib, options.node_kind_cost),

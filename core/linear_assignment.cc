@@ -1,6 +1,7 @@
-// Hungarian method, shortest-augmenting-path form: rows are inserted one at a time; each
-// insertion grows a Dijkstra-like tree over columns with reduced costs c(i, j) - u(i) - v(j) >= 0
-// until it reaches a free column, then flips the path. n insertions of O(n^2) each: O(n^3).
+// Hungarian method, shortest-augmenting-path form: after a greedy start, the unassigned rows
+// are inserted one at a time; each insertion grows a Dijkstra-like tree over columns with
+// reduced costs c(i, j) - u(i) - v(j) >= 0 until it reaches a free column, then flips the path.
+// At most n insertions of O(n^2) each: O(n^3).
 #include "core/linear_assignment.h"
 
 #include <algorithm>
@@ -17,8 +18,30 @@ Assignment SolveLinearAssignment(absl::Span<const int64_t> cost, int n) {
   // 1-based columns; column 0 is the virtual start of each augmenting path.
   std::vector<int64_t> row_potential(n + 1, 0), col_potential(n + 1, 0), min_slack(n + 1);
   std::vector<int32_t> row_of_col(n + 1, 0), previous_col(n + 1, 0);
-  std::vector<char> in_tree(n + 1);
+  std::vector<char> in_tree(n + 1), assigned(n + 1, 0);
+  auto c = [&](int i, int j) { return cost[static_cast<size_t>(i - 1) * n + (j - 1)]; };
+  // Column then row reduction give feasible potentials (every reduced cost >= 0), and a row
+  // whose tight column is still free takes it at once (the initialisation of Jonker & Volgenant
+  // 1987): on the tie-rich edit distance matrices few rows are left for augmenting paths.
+  for (int j = 1; j <= n; ++j) {
+    col_potential[j] = c(1, j);
+    for (int i = 2; i <= n; ++i) col_potential[j] = std::min(col_potential[j], c(i, j));
+  }
+  for (int i = 1; i <= n; ++i) {
+    row_potential[i] = kInf;
+    for (int j = 1; j <= n; ++j) {
+      row_potential[i] = std::min(row_potential[i], c(i, j) - col_potential[j]);
+    }
+    for (int j = 1; j <= n; ++j) {
+      if (row_of_col[j] == 0 && c(i, j) - row_potential[i] - col_potential[j] == 0) {
+        row_of_col[j] = i;
+        assigned[i] = 1;
+        break;
+      }
+    }
+  }
   for (int row = 1; row <= n; ++row) {
+    if (assigned[row]) continue;
     row_of_col[0] = row;
     int col = 0;
     std::fill(min_slack.begin(), min_slack.end(), kInf);

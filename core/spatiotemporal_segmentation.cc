@@ -280,9 +280,10 @@ SpatioTemporalSegmentation SegmentSpatioTemporally(const StrainField& strain,
     rects.push_back(std::move(r));
   }
   // Footprints: one triangle-major scan collects (rectangle, triangle) pairs, seen[r] deduping
-  // frames; a stable counting sort by rectangle keeps each list ascending.
+  // frames; distributing them in scan order keeps each list ascending.
   {
     std::vector<std::pair<int32_t, int32_t>> pairs;
+    pairs.reserve(static_cast<size_t>(result.deformed_voxels));  // at most one per voxel
     std::vector<int32_t> seen(rects.size(), -1);
     std::vector<int32_t> footprint_size(rects.size(), 0);
     for (int i = 0; i < n; ++i) {

@@ -27,7 +27,10 @@ struct SpatioTemporalOptions {
   // the footprint before rectangles are merged, making the segment the 'solid' region the thesis
   // draws (Figure 5-6(c)). Without it a triangle whose strain stays low inside a deforming
   // region becomes a rigid node of its own: on a skinned joint the neutral axis at the pivot
-  // scales almost uniformly, which s = lmax + 1/lmin - 2 sees only at second order. In [0, 1).
+  // scales almost uniformly, which s = lmax + 1/lmin - 2 sees only at second order. A hole is any
+  // such component touching the footprint, so a small tip beyond a deforming joint (or a strip
+  // along an open boundary) is absorbed too: keep the fraction below the smallest part that
+  // should stay a node of its own (0.01 suits the synthetic tubes). In [0, 1).
   double fill_holes_fraction = 0;
 };
 

@@ -1,10 +1,11 @@
 // Temporal segmentation, SPEC.md section 2 (thesis section 4.2, Algorithm 4-1).
-// A comes from one Gram product (Eigen GEMM, O(M^2 N)); Ds from the column recurrence
-// S(p,q) = S(p,q-1) + sum_{n=p}^{q-1} A(n,q), a 2-D prefix sum specialised to the upper
-// triangle, in O(M^2). The longest-first window search is made O(range length) per call by a
-// table last[b][p] = the largest q <= b with Ds(p,q) < rho, built in O(M^2): the longest
-// qualifying window inside [a,b] is max over p of last[b][p] - p + 1. The whole recursion is
-// therefore O(M^2) instead of the O(M^3) of a direct scan, and the merging O(K^2) for K segments.
+// A comes from one Gram product (its upper triangle, in parallel GEMM tiles, O(M^2 N)); Ds from
+// the column recurrence S(p,q) = S(p,q-1) + sum_{n=p}^{q-1} A(n,q), a 2-D prefix sum
+// specialised to the upper triangle, in O(M^2). The longest-first window search is made
+// O(range length) per call by a table last[b][p] = the largest q <= b with Ds(p,q) < rho, built
+// in O(M^2): the longest qualifying window inside [a,b] is max over p of last[b][p] - p + 1. The
+// whole recursion is therefore O(M^2) instead of the O(M^3) of a direct scan, and the merging
+// O(K^2) for K segments.
 #include "core/temporal_segmentation.h"
 
 #include <algorithm>
@@ -32,8 +33,24 @@ Eigen::MatrixXd WithinSegmentDissimilarity(const VoxelMatrix& frames) {
   const Eigen::Index m = frames.rows();
   const Eigen::Index n = frames.cols();
   const Eigen::MatrixXd x = frames.cast<double>();
+  // Gram matrix, upper triangle only (the recurrence below reads d(p,q) for p <= q): square
+  // blocks on and above the diagonal, each one GEMM, shared among the threads. Half the flops
+  // of x * x^T, and parallel where Eigen's own rank update is not.
   Eigen::MatrixXd d(m, m);
-  d.noalias() = x * x.transpose();
+  constexpr Eigen::Index kBlock = 128;
+  const Eigen::Index blocks = (m + kBlock - 1) / kBlock;
+  std::vector<std::pair<Eigen::Index, Eigen::Index>> tiles;
+  for (Eigen::Index bi = 0; bi < blocks; ++bi) {
+    for (Eigen::Index bj = bi; bj < blocks; ++bj) tiles.emplace_back(bi, bj);
+  }
+  const int num_tiles = static_cast<int>(tiles.size());
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int k = 0; k < num_tiles; ++k) {
+    const Eigen::Index r0 = tiles[k].first * kBlock, c0 = tiles[k].second * kBlock;
+    const Eigen::Index rows = std::min(kBlock, m - r0), cols = std::min(kBlock, m - c0);
+    d.block(r0, c0, rows, cols).noalias() =
+        x.middleRows(r0, rows) * x.middleRows(c0, cols).transpose();
+  }
   const Eigen::VectorXd norm2 = d.diagonal();
   // A repeated frame must read A == 0 although the Gram entries carry rounding of order
   // n epsilon |x|^2; differences below that level are not information.

@@ -23,6 +23,7 @@ target_compile_definitions(gallop_test_support PRIVATE GALLOP_SOURCE_DIR="${PROJ
 add_subdirectory(core)
 add_subdirectory(client)
 add_subdirectory(storage)
+add_subdirectory(server)
 
 if(GALLOP_BUILD_BENCHMARKS)
   add_subdirectory(bench)

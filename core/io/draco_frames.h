@@ -33,12 +33,16 @@ struct DracoEncodeOptions {
   // from frame to frame and reads as deformation to previous-pose strain: on horse-gallop, 16 bits
   // flip 3326 of 59277 'deformed' voxel labels (SPEC 3), 20 bits flip 48 (max error 6e-5 of the
   // mean edge, 44 KB/frame), lossless flips none (101 KB/frame) and decodes fastest. Default 0:
-  // results then do not depend on whether the user sent OBJ, PC2 or Draco. 20 is the compact choice.
+  // results then do not depend on whether the user sent OBJ, PC2 or Draco. 20 is the compact
+  // choice.
   int position_quantization_bits = 0;
   // Draco compression level 0..10 (10 = smallest and slowest to encode and decode); Draco's
-  // encoding and decoding speed options are set to 10 - level. Default 7, Draco's own default.
-  int compression_level = 7;
-  // Connectivity codec. Default kEdgebreaker (3x smaller than kSequential at the same bits).
+  // encoding and decoding speed options are set to 10 - level. Default 3: on horse-gallop,
+  // lossless, it decodes in 0.9 ms/frame against 2.1 at Draco's usual 7, for 1.8% more bytes
+  // (levels 0-3 use the standard edgebreaker connectivity coder, 4 and up the valence one).
+  int compression_level = 3;
+  // Connectivity codec. Default kEdgebreaker: half the size of kSequential lossless (a third at
+  // 20 bits), though kSequential decodes faster (0.4 ms/frame lossless on horse-gallop).
   DracoMethod method = DracoMethod::kEdgebreaker;
 };
 

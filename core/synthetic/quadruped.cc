@@ -56,9 +56,6 @@ constexpr std::array<BodyPart, 4> kLegPart = {BodyPart::kHindLeftLeg, BodyPart::
 constexpr std::array<const char*, 4> kLegName = {"hind left leg", "hind right leg",
                                                  "front left leg", "front right leg"};
 
-// ---------------------------------------------------------------------------------------------
-// Motion curves.
-
 // splitmix64: a tiny, fully specified generator, so the variation is the same on every
 // platform (std:: distributions are not).
 uint64_t SplitMix64(uint64_t& state) {
@@ -111,16 +108,28 @@ void SwingLegs(const Gait& gait, double phase, const Variation& var, SkeletonPos
 }
 
 // Key phases of the jump (ascending, first 0 and last 1): rest, crouch, push-off, tucked in the
-// air, reach to land, absorb, rest. Channels are eased between keys (zero velocity at each key,
-// no overshoot).
+// air, reach to land, absorb, rest. Channels follow a periodic Catmull-Rom spline through the
+// keys: C1, and joints keep moving through the keys rather than all stopping at once.
 constexpr std::array<double, 7> kJumpKeys = {0.0, 0.2, 0.35, 0.55, 0.75, 0.88, 1.0};
 
 double EvalKeys(const std::array<double, 7>& values, double phase) {
+  constexpr int kLast = static_cast<int>(kJumpKeys.size()) - 1;  // key kLast is key 0 again
   const double p = Frac(phase);
   int k = 0;
-  while (k + 2 < static_cast<int>(kJumpKeys.size()) && p >= kJumpKeys[k + 1]) ++k;
-  const double t = (p - kJumpKeys[k]) / (kJumpKeys[k + 1] - kJumpKeys[k]);
-  return values[k] + (values[k + 1] - values[k]) * Smoothstep(t);
+  while (k + 1 < kLast && p >= kJumpKeys[k + 1]) ++k;
+  // Finite-difference slope at key i, wrapping around the cycle.
+  auto slope = [&](int i) {
+    const int prev = i == 0 ? kLast - 1 : i - 1;
+    const int next = i == kLast ? 1 : i + 1;
+    const double t_prev = i == 0 ? kJumpKeys[prev] - 1 : kJumpKeys[prev];
+    const double t_next = i == kLast ? kJumpKeys[next] + 1 : kJumpKeys[next];
+    return (values[next] - values[prev]) / (t_next - t_prev);
+  };
+  const double h = kJumpKeys[k + 1] - kJumpKeys[k];
+  const double t = (p - kJumpKeys[k]) / h;
+  const double t2 = t * t, t3 = t2 * t;
+  return (2 * t3 - 3 * t2 + 1) * values[k] + (t3 - 2 * t2 + t) * h * slope(k) +
+         (-2 * t3 + 3 * t2) * values[k + 1] + (t3 - t2) * h * slope(k + 1);
 }
 
 // Jump channels at kJumpKeys, degrees (root height: leg lengths).
@@ -134,9 +143,6 @@ constexpr std::array<double, 7> kJumpHead = {0, 0, -5, 5, 0, 0, 0};
 constexpr std::array<double, 7> kJumpTail = {0, 0, 15, 20, 10, 0, 0};
 constexpr std::array<double, 7> kJumpRootHeight = {0, -0.12, 0.15, 0.45, 0.10, -0.08, 0};
 constexpr std::array<double, 7> kJumpRootPitch = {0, 0, -12, 0, 12, 3, 0};
-
-// ---------------------------------------------------------------------------------------------
-// Geometry.
 
 // The torso: rings along x (rear pole to front pole), vertex j of a ring at angle 2 pi j / S
 // from straight down, turning towards +y (counter-clockwise about +x).
@@ -645,7 +651,7 @@ absl::Status RigBuilder::Build(QuadrupedRig& rig) {
   // The spine bends over the middle of the torso, clear of every attachment when it can be.
   const double ring_step = 2 * g.half_length / b.torso_rings;
   spine_half_width_ =
-      std::max(0.1 * g.half_length, std::min(0.7 * g.half_length, x_margin - ring_step));
+      std::max(0.1 * g.half_length, std::min(0.3 * g.half_length, x_margin - ring_step));
   for (int v = 0; v < g.rings * S; ++v) skin_[v] = TorsoSkin(positions_[v].x());
   skin_[g.RearPole()] = TorsoSkin(positions_[g.RearPole()].x());
   skin_[g.FrontPole()] = TorsoSkin(positions_[g.FrontPole()].x());

@@ -108,7 +108,7 @@ void Settings(benchmark::internal::Benchmark* b) {
   b->ArgNames({"bits", "sequential"});
   const DracoEncodeOptions defaults;
   b->Args({defaults.position_quantization_bits, defaults.method == DracoMethod::kSequential});
-  for (int bits : {0, 14, 16, 20, 24}) {
+  for (int bits : {0, 14, 16, 20}) {
     if (bits != defaults.position_quantization_bits) b->Args({bits, 0});
   }
   b->Args({0, 1});

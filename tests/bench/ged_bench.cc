@@ -2,13 +2,16 @@
 // 1. Google Benchmark cases: exact, beam and bipartite GED and the canonical form on random
 //    key-frame-like graphs (a random tree plus a few chords, random kinds; fixed seeds), one pair
 //    per iteration; approximations report their mean excess over the exact distance.
-// 2. `--matrix`: every key-frame graph of the real animations (GALLOP_DATA_DIR or --data, default
-//    ../shared/data beside the source tree) and of the synthetic library, the distinct ones by
-//    canonical form, and the time of the full GED matrix through GedCache (default options:
-//    exact up to 10 nodes, beam w = 10 above). The thesis needed about 2 hours for 1135 graphs.
-// 3. `--dump-pairs=FILE [--dump-count=N]`: writes N sampled pairs (key-frame graphs with
-//    --matrix, random ones otherwise) with our distance and time per call, for
-//    tests/bench/ged_networkx.py.
+// 2. `--matrix`: every key-frame graph of the real animations (GALLOP_DATA_DIR or --data=DIR,
+//    default ../shared/data beside the source tree) and of the synthetic library, the distinct
+//    ones by canonical form, the modes side by side on 300 sampled distinct pairs, and the time
+//    of the full GED matrix through GedCache (default options: exact up to 10 nodes, beam w = 10
+//    above). The thesis needed about 2 hours for 1135 graphs. `--save-graphs=FILE` keeps the
+//    key-frame graphs, `--graphs=FILE` reads them instead of analysing the animations again,
+//    `--sample-only` stops before the full matrix.
+// 3. `--dump-pairs=FILE [--dump-count=N] [--dump-max-nodes=K]`: writes N sampled pairs (of
+//    distinct key-frame graphs with --matrix, of random graphs otherwise; both graphs of at most
+//    K nodes) with our distance and time per call, for tests/bench/ged_networkx.py.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -160,6 +163,13 @@ struct Flags {
   std::filesystem::path data;
   std::string dump_pairs;
   int dump_count = 200;
+  // Key-frame graphs written after the analysis, or read instead of running it.
+  std::string save_graphs;
+  std::string graphs;
+  // Only dump pairs whose graphs both have at most this many nodes (0: any).
+  int dump_max_nodes = 0;
+  // Skip the full matrices (sampled comparison of the modes only).
+  bool sample_only = false;
 };
 
 // Takes our flags out of argv so that Google Benchmark sees only its own.
@@ -183,6 +193,14 @@ Flags ParseFlags(int* argc, char** argv) {
       flags.dump_pairs = *v;
     } else if (auto v = value("--dump-count")) {
       flags.dump_count = std::atoi(v->c_str());
+    } else if (auto v = value("--save-graphs")) {
+      flags.save_graphs = *v;
+    } else if (auto v = value("--graphs")) {
+      flags.graphs = *v;
+    } else if (auto v = value("--dump-max-nodes")) {
+      flags.dump_max_nodes = std::atoi(v->c_str());
+    } else if (arg == "--sample-only") {
+      flags.sample_only = true;
     } else {
       argv[out++] = argv[i];
     }
@@ -216,8 +234,51 @@ void AddAnimation(const std::string& name, const DeformingMesh& mesh, Corpus& co
               analysis.graph.key_frames.size(), largest, Seconds(start));
 }
 
+std::string GraphLine(const Graph& g) {
+  std::ostringstream s;
+  s << "graph " << g.num_nodes() << " ";
+  if (g.num_nodes() == 0) s << "-";
+  for (NodeKind k : g.kinds) s << (k == NodeKind::kRigid ? 'r' : 'd');
+  s << " " << g.num_edges();
+  for (const auto& [u, v] : g.edges) s << " " << u << " " << v;
+  return s.str();
+}
+
+// Reads "graph" lines (as GraphLine writes them), each preceded by "source NAME".
+bool ReadGraphs(const std::string& path, Corpus& corpus) {
+  std::ifstream in(path);
+  std::string word, source;
+  while (in >> word) {
+    if (word == "source") {
+      in >> source;
+      continue;
+    }
+    int n = 0, m = 0;
+    std::string kinds;
+    if (word != "graph" || !(in >> n >> kinds >> m)) return false;
+    Graph g;
+    for (int v = 0; v < n; ++v) {
+      g.kinds.push_back(kinds[v] == 'd' ? NodeKind::kDeformed : NodeKind::kRigid);
+      g.sizes.push_back(0);
+    }
+    for (int e = 0; e < m; ++e) {
+      int u = 0, v = 0;
+      in >> u >> v;
+      g.edges.emplace_back(u, v);
+    }
+    corpus.graphs.push_back(std::move(g));
+    corpus.source.push_back(source);
+  }
+  std::printf("read %zu key-frame graphs from %s\n", corpus.graphs.size(), path.c_str());
+  return true;
+}
+
 Corpus LoadCorpus(const Flags& flags) {
   Corpus corpus;
+  if (!flags.graphs.empty()) {
+    if (!ReadGraphs(flags.graphs, corpus)) std::printf("%s: malformed\n", flags.graphs.c_str());
+    return corpus;
+  }
   const std::filesystem::path dir = DataDir(flags);
   std::vector<std::filesystem::path> objs;
   std::error_code ec;
@@ -239,17 +300,13 @@ Corpus LoadCorpus(const Flags& flags) {
   std::printf("synthetic library: %zu animations (generated in %.2f s)\n", library.size(),
               Seconds(start));
   for (const auto& animation : library) AddAnimation(animation.name, animation.mesh, corpus);
+  if (!flags.save_graphs.empty()) {
+    std::ofstream out(flags.save_graphs);
+    for (size_t k = 0; k < corpus.graphs.size(); ++k) {
+      out << "source " << corpus.source[k] << "\n" << GraphLine(corpus.graphs[k]) << "\n";
+    }
+  }
   return corpus;
-}
-
-std::string GraphLine(const Graph& g) {
-  std::ostringstream s;
-  s << "graph " << g.num_nodes() << " ";
-  if (g.num_nodes() == 0) s << "-";
-  for (NodeKind k : g.kinds) s << (k == NodeKind::kRigid ? 'r' : 'd');
-  s << " " << g.num_edges();
-  for (const auto& [u, v] : g.edges) s << " " << u << " " << v;
-  return s.str();
 }
 
 // Our time per call, repeated until 2 ms have passed so that microsecond calls are resolved.
@@ -286,13 +343,21 @@ int DumpPairs(const Flags& flags, const std::vector<Graph>& graphs) {
   out << "# gallop-ged-pairs 1\n"
          "# pair <index> <distance> <mode> <exact 0|1> <seconds per call>, then two lines\n"
          "# graph <nodes> <kinds r|d per node, '-' if none> <edges> <u v>...\n";
+  std::vector<const Graph*> pool;
+  for (const Graph& g : graphs) {
+    if (flags.dump_max_nodes <= 0 || g.num_nodes() <= flags.dump_max_nodes) pool.push_back(&g);
+  }
+  if (pool.empty()) {
+    std::fprintf(stderr, "no graph has at most %d nodes\n", flags.dump_max_nodes);
+    return 1;
+  }
   std::mt19937 rng(4242);
-  std::uniform_int_distribution<size_t> pick(0, graphs.size() - 1);
+  std::uniform_int_distribution<size_t> pick(0, pool.size() - 1);
   const GedOptions options;  // the service default: exact up to 10 nodes, beam above
   double total = 0;
   for (int k = 0; k < flags.dump_count; ++k) {
-    const Graph& a = graphs[pick(rng)];
-    const Graph& b = graphs[pick(rng)];
+    const Graph& a = *pool[pick(rng)];
+    const Graph& b = *pool[pick(rng)];
     GedResult r;
     const double seconds = TimePerCall(a, b, options, &r);
     total += seconds;
@@ -318,7 +383,14 @@ int RunMatrix(const Flags& flags) {
       ++nodes_histogram[g.num_nodes()];
     }
   }
-  std::printf("\nkey-frame graphs: %zu, distinct (canonical form, kinds ignored): %zu\n",
+  {
+    const auto start = Clock::now();
+    size_t total = 0;
+    for (const Graph& g : graphs) total += CanonicalForm(g, false).size();
+    std::printf("\ncanonical forms: %.1f us per key-frame graph (%zu characters in all)\n",
+                1e6 * Seconds(start) / std::max<size_t>(graphs.size(), 1), total);
+  }
+  std::printf("key-frame graphs: %zu, distinct (canonical form, kinds ignored): %zu\n",
               graphs.size(), distinct.size());
   std::printf("distinct graphs by node count:");
   for (const auto& [n, count] : nodes_histogram) std::printf(" %d:%d", n, count);
@@ -339,6 +411,63 @@ int RunMatrix(const Flags& flags) {
               static_cast<long long>(distinct_pairs - beam_pairs));
 
   {
+    // The modes side by side on a fixed sample of distinct pairs.
+    std::mt19937 rng(555);
+    std::uniform_int_distribution<size_t> pick(0, distinct.size() - 1);
+    std::vector<std::pair<int, int>> sample;
+    for (int k = 0; k < 300; ++k) sample.emplace_back(pick(rng), pick(rng));
+    struct Variant {
+      const char* name;
+      GedOptions options;
+    };
+    std::vector<Variant> variants(6);
+    variants[4] = {"beam w=20", {}};
+    variants[4].options.mode = GedMode::kBeam;
+    variants[4].options.beam_width = 20;
+    variants[5] = {"beam w=40", {}};
+    variants[5].options.mode = GedMode::kBeam;
+    variants[5].options.beam_width = 40;
+    variants[0] = {"bipartite", {}};
+    variants[0].options.mode = GedMode::kBipartite;
+    variants[1] = {"beam w=1", {}};
+    variants[1].options.mode = GedMode::kBeam;
+    variants[1].options.beam_width = 1;
+    variants[2] = {"beam w=10", {}};
+    variants[2].options.mode = GedMode::kBeam;
+    variants[3] = {"auto (default)", {}};
+    std::printf("sample of %zu distinct pairs (mean nodes %.1f):\n", sample.size(), [&] {
+      double sum = 0;
+      for (const auto& [i, j] : sample) sum += distinct[i].num_nodes() + distinct[j].num_nodes();
+      return sum / (2.0 * sample.size());
+    }());
+    std::vector<double> reference;
+    for (const Variant& variant : variants) {
+      const auto start = Clock::now();
+      double sum = 0, lower = 0;
+      int proven = 0, better = 0, worse = 0;
+      for (size_t k = 0; k < sample.size(); ++k) {
+        const GedResult r = GraphEditDistance(distinct[sample[k].first], distinct[sample[k].second],
+                                              variant.options);
+        sum += r.distance;
+        lower += r.lower_bound;
+        proven += r.exact ? 1 : 0;
+        if (reference.size() < sample.size()) {
+          reference.push_back(r.distance);
+        } else {
+          better += r.distance < reference[k] ? 1 : 0;
+          worse += r.distance > reference[k] ? 1 : 0;
+        }
+      }
+      const double seconds = Seconds(start);
+      std::printf(
+          "  %-15s %8.1f us/pair  mean distance %.2f  mean lower bound %.2f  proven %d"
+          "  vs bipartite: %d lower, %d higher\n",
+          variant.name, 1e6 * seconds / sample.size(), sum / sample.size(), lower / sample.size(),
+          proven, better, worse);
+    }
+  }
+  if (flags.sample_only) return flags.dump_pairs.empty() ? 0 : DumpPairs(flags, distinct);
+  {
     GedCache cache(options);
     const auto start = Clock::now();
     const Eigen::MatrixXd m = cache.Matrix(graphs, graphs);
@@ -349,25 +478,6 @@ int RunMatrix(const Flags& flags) {
         graphs.size(), graphs.size(), seconds, static_cast<long long>(cache.misses()),
         static_cast<long long>(cache.hits()), m.maxCoeff());
   }
-  {
-    // Without the cache, one thread: the raw cost of every distinct pair.
-    const auto start = Clock::now();
-    int64_t inexact = 0;
-    double checksum = 0;
-    for (size_t i = 0; i < distinct.size(); ++i) {
-      for (size_t j = i + 1; j < distinct.size(); ++j) {
-        const GedResult r = GraphEditDistance(distinct[i], distinct[j], options);
-        checksum += r.distance;
-        inexact += r.exact ? 0 : 1;
-      }
-    }
-    const double seconds = Seconds(start);
-    std::printf(
-        "distinct pairs, no cache, 1 thread: %.3f s (%.2f us per pair), %lld not proven "
-        "optimal (beam), sum of distances %.0f\n",
-        seconds, 1e6 * seconds / std::max<int64_t>(distinct_pairs, 1),
-        static_cast<long long>(inexact), checksum);
-  }
   if (!flags.dump_pairs.empty()) return DumpPairs(flags, distinct);
   return 0;
 }
@@ -376,6 +486,7 @@ int RunMatrix(const Flags& flags) {
 }  // namespace gallop
 
 int main(int argc, char** argv) {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);
   const gallop::Flags flags = gallop::ParseFlags(&argc, argv);
   if (flags.matrix) return gallop::RunMatrix(flags);
   if (!flags.dump_pairs.empty()) {

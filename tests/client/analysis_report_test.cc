@@ -86,6 +86,30 @@ TEST(AnalysisReportTest, Figure520TubeGivesStillBendHoldUnbendStillGraphs) {
   EXPECT_LE(unbend_last, 51);
 }
 
+// With the hole-filling extension the band absorbs those specks and the graphs are exactly the
+// thesis' drawing: one rigid node, or a deformed band joined to two rigid ends.
+TEST(AnalysisReportTest, Figure520TubeWithFilledHolesGivesTheThesisGraphsExactly) {
+  AnalysisOptions options;
+  options.spatiotemporal.fill_holes_fraction = 0.01;
+  const nlohmann::ordered_json j =
+      AnalysisToJson(AnalyzeMesh(synthetic::Figure520Tube(), options), {"tube520", 0});
+  ASSERT_EQ(j["key_frames"].size(), 5u) << j["key_frames"].dump();
+  EXPECT_GT(j["spatiotemporal"]["filled_triangles"].get<int>(), 0);
+  EXPECT_EQ(j["options"]["fill_holes_fraction"], 0.01);
+  for (int k = 0; k < 5; ++k) {
+    const auto& kf = j["key_frames"][k];
+    if (k % 2 == 0) {
+      EXPECT_EQ(kf["nodes"].size(), 1u) << kf.dump();
+      continue;
+    }
+    ASSERT_EQ(kf["nodes"].size(), 3u) << kf.dump();
+    EXPECT_EQ(kf["nodes"][0]["kind"], "deformed");
+    EXPECT_EQ(kf["nodes"][1]["kind"], "rigid");
+    EXPECT_EQ(kf["nodes"][2]["kind"], "rigid");
+    EXPECT_EQ(kf["edges"], nlohmann::ordered_json::parse("[[0,1],[0,2]]"));
+  }
+}
+
 TEST(AnalysisReportTest, JsonMirrorsTheAnalysisFieldForField) {
   const Analysis& a = Figure520Analysis();
   const nlohmann::ordered_json j = AnalysisToJson(a, {"tube520", 12.5});

@@ -182,6 +182,8 @@ TEST_F(GallopCliTest, UsageErrorsExitWithTwo) {
   EXPECT_EQ(RunGallop(dir_.path(), {"analyze", "--theta1", "1.5", pc2.string()}).exit_code, 2);
   EXPECT_EQ(RunGallop(dir_.path(), {"analyze", "--normalization", "cubic", pc2.string()}).exit_code,
             2);
+  EXPECT_EQ(
+      RunGallop(dir_.path(), {"analyze", "--fill-holes-fraction", "1", pc2.string()}).exit_code, 2);
   EXPECT_EQ(RunGallop(dir_.path(), {"frobnicate"}).exit_code, 2);
   EXPECT_EQ(RunGallop(dir_.path(), {"analyze"}).exit_code, 2);
   // Only known once the mesh is read: 60 frames have no frame 60.

@@ -116,6 +116,11 @@ TEST(AnalysisPipelineTest, ValidationRejectsEachOutOfRangeOption) {
       {"tau_s above 1", [](AnalysisOptions& o) { o.spatiotemporal.tau_s = 2; }, "tau_s"},
       {"negative min voxels", [](AnalysisOptions& o) { o.spatiotemporal.min_segment_voxels = -3; },
        "min_segment_voxels"},
+      {"fill fraction of 1", [](AnalysisOptions& o) { o.spatiotemporal.fill_holes_fraction = 1; },
+       "fill_holes_fraction"},
+      {"negative fill fraction",
+       [](AnalysisOptions& o) { o.spatiotemporal.fill_holes_fraction = -0.5; },
+       "fill_holes_fraction"},
   };
   for (const InvalidOptionsCase& c : cases) {
     AnalysisOptions options;

@@ -238,7 +238,9 @@ TEST(StrainTest, GaussianNormalizationIsMonotoneInUnitRangeAndHalfAtItsWidth) {
     const double s = field.raw.data()[k];
     const double expected = 1 - std::exp(-s * s / (2 * field.sigma * field.sigma));
     ASSERT_NEAR(field.normalized.data()[k], expected, 2e-7 + 1e-6 * expected);
-    if (s == 0) ASSERT_EQ(field.normalized.data()[k], 0.0f);
+    if (s == 0) {
+      ASSERT_EQ(field.normalized.data()[k], 0.0f);
+    }
   }
   // s = sigma sqrt(2 ln 2) is the 'deformed' threshold tau_s = 0.5.
   StrainField probe;

@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 #include <vector>
 
@@ -163,6 +164,48 @@ TEST(TemporalSegmentationTest, MergingRepeatsUntilNoSegmentIsShort) {
   for (int k = 0; k < result.num_segments(); ++k) {
     const int end = k + 1 < result.num_segments() ? result.boundaries[k + 1] : 20;
     EXPECT_GE(end - result.boundaries[k], 3) << "segment " << k;
+  }
+}
+
+// SPEC 2's window search as written: every length from the longest down, every start.
+void DirectSearch(const Eigen::MatrixXd& ds, double rho, int a, int b, std::vector<int>* starts) {
+  if (a > b) return;
+  for (int len = b - a + 1; len >= 2; --len) {
+    int best = -1;
+    for (int p = a; p + len - 1 <= b; ++p) {
+      const double v = ds(p, p + len - 1);
+      if (v < rho && (best < 0 || v < ds(best, best + len - 1))) best = p;
+    }
+    if (best >= 0) {
+      starts->push_back(best);
+      DirectSearch(ds, rho, a, best - 1, starts);
+      DirectSearch(ds, rho, best + len, b, starts);
+      return;
+    }
+  }
+  for (int p = a; p <= b; ++p) starts->push_back(p);
+}
+
+TEST(TemporalSegmentationTest, WindowSearchMatchesTheDirectScanOnRandomSequences) {
+  std::mt19937 rng(21);
+  std::uniform_real_distribution<float> unit(0, 1);
+  for (int trial = 0; trial < 20; ++trial) {
+    // A random walk, so that windows of every length compete.
+    VoxelMatrix frames(60, 5);
+    frames.row(0).setZero();
+    for (int p = 1; p < 60; ++p) {
+      for (int i = 0; i < 5; ++i) frames(p, i) = frames(p - 1, i) + unit(rng) - 0.5f;
+    }
+    StrainField field;
+    field.normalized = frames;
+    TemporalOptions options;
+    options.theta1 = 0.1 + 0.04 * trial;
+    options.theta2 = 0;
+    const TemporalSegmentation result = SegmentTemporally(field, options);
+    std::vector<int> expected;
+    DirectSearch(result.ds, result.threshold, 0, 59, &expected);
+    std::sort(expected.begin(), expected.end());
+    EXPECT_EQ(result.boundaries, expected) << "theta1 = " << options.theta1;
   }
 }
 

@@ -121,17 +121,25 @@ TEST(DracoFramesTest, SequentialKeepsTriangleOrder) {
   EXPECT_EQ(decoded->positions(), mesh.positions());
 }
 
-TEST(DracoFramesTest, EveryCompressionLevelDecodesToTheSameMesh) {
+TEST(DracoFramesTest, EveryCompressionLevelDecodesInOneConsistentOrder) {
   const DeformingMesh mesh = testing::WavyGrid(7, 6, 3);
-  for (int level = 0; level <= 10; ++level) {
-    DracoEncodeOptions options;
-    options.compression_level = level;
-    options.position_quantization_bits = 0;
-    auto frames = EncodeDracoFrames(mesh, options);
-    ASSERT_TRUE(frames.ok()) << frames.status();
-    auto decoded = DecodeDracoFrames(*frames);
-    ASSERT_TRUE(decoded.ok()) << "level " << level << ": " << decoded.status();
-    EXPECT_EQ(decoded->positions(), mesh.positions()) << "level " << level;
+  for (int bits : {0, 14}) {
+    for (int level = 0; level <= 10; ++level) {
+      DracoEncodeOptions options;
+      options.compression_level = level;
+      options.position_quantization_bits = bits;
+      auto frames = EncodeDracoFrames(mesh, options);
+      ASSERT_TRUE(frames.ok()) << frames.status();
+      // Decoding fails unless every frame came out in frame 0's vertex and face order.
+      auto decoded = DecodeDracoFrames(*frames);
+      ASSERT_TRUE(decoded.ok()) << "bits " << bits << " level " << level << ": "
+                                << decoded.status();
+      if (bits == 0) {
+        EXPECT_EQ(decoded->positions(), mesh.positions()) << "level " << level;
+      } else {
+        ExpectWithinQuantization(mesh, *decoded, bits);
+      }
+    }
   }
 }
 
@@ -275,17 +283,19 @@ TEST(DracoFramesTest, FolderRoundTripAndFileErrorsNameTheFile) {
   EXPECT_EQ(ReadDracoFolder(dir.path() / "none").status().code(), absl::StatusCode::kNotFound);
 }
 
-// The fixtures in tests/testdata were written by WriteDracoFolder from WavyGrid(5, 4, 3), one
-// lossless with edgebreaker and one at 12 bits with the sequential method. Set
+// The fixtures in tests/testdata were written by WriteDracoFolder from WavyGrid(5, 4, 3) with the
+// options below (Draco 1.5.5); they pin the stream format, vertex-index attribute included. Set
 // GALLOP_WRITE_DRACO_FIXTURES=<dir> to regenerate them there.
 TEST(DracoFramesTest, CheckedInFixturesDecodeToTheGridTheyWereMadeFrom) {
   const DeformingMesh mesh = testing::WavyGrid(5, 4, 3);
   DracoEncodeOptions lossless;
   lossless.position_quantization_bits = 0;
   lossless.method = DracoMethod::kEdgebreaker;
+  lossless.compression_level = 7;  // the valence connectivity coder, which the default skips
   DracoEncodeOptions quantized;
   quantized.position_quantization_bits = 12;
   quantized.method = DracoMethod::kSequential;
+  quantized.compression_level = 3;
   if (const char* out = std::getenv("GALLOP_WRITE_DRACO_FIXTURES"); out != nullptr) {
     ASSERT_TRUE(
         WriteDracoFolder(mesh, std::filesystem::path(out) / "draco_grid_lossless", lossless).ok());

@@ -1,0 +1,93 @@
+#include "server/ingest_stream.h"
+
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+#include "core/io/draco_frames.h"
+#include "core/status_macros.h"
+
+namespace gallop::server {
+
+UploadAssembler::UploadAssembler(const UploadLimits& limits) : limits_(limits) {}
+
+absl::Status UploadAssembler::AddHeader(std::string source) {
+  const int message = messages_++;
+  if (message != 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("header missing or out of order: message ", message,
+                     " is a header, but only the first message may carry one (",
+                     upload_.frames.size(), " frame(s) received before it)"));
+  }
+  has_header_ = true;
+  source_ = std::move(source);
+  return absl::OkStatus();
+}
+
+absl::Status UploadAssembler::AddFrame(std::string frame) {
+  const int message = messages_++;
+  const int p = static_cast<int>(upload_.frames.size());
+  if (!has_header_) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("header missing or out of order: message ", message,
+                     " is a frame, but the first message must carry the header"));
+  }
+  if (p >= limits_.max_frames) {
+    return absl::ResourceExhaustedError(absl::StrCat("frame ", p, ": the upload has more than ",
+                                                     limits_.max_frames,
+                                                     " frames, the server's limit (--max-frames)"));
+  }
+  const int64_t size = static_cast<int64_t>(frame.size());
+  if (size > limits_.max_frame_bytes) {
+    return absl::ResourceExhaustedError(
+        absl::StrCat("frame ", p, " is ", size, " bytes, over the per-frame limit of ",
+                     limits_.max_frame_bytes, " bytes (--max-message-bytes)"));
+  }
+  if (upload_.bytes + size > limits_.max_upload_bytes) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "frame ", p, ": the upload reaches ", upload_.bytes + size, " bytes, over the limit of ",
+        limits_.max_upload_bytes, " bytes per upload (--max-upload-bytes)"));
+  }
+  if (p == 0) {
+    // Decoding frame 0 (twice: a DeformingMesh needs two frames) tells the vertex and triangle
+    // counts before the rest is buffered, so a small upload that would decode to a huge mesh is
+    // refused here, and garbage is refused at frame 0 rather than after the whole stream.
+    const std::string copies[2] = {frame, frame};
+    ASSIGN_OR_RETURN(const DeformingMesh mesh, DecodeDracoFrames(copies, source_));
+    upload_.num_vertices = mesh.num_vertices();
+    upload_.num_triangles = mesh.num_triangles();
+    if (upload_.num_vertices > limits_.max_vertices) {
+      return absl::ResourceExhaustedError(absl::StrCat("frame 0 has ", upload_.num_vertices,
+                                                       " vertices, over the limit of ",
+                                                       limits_.max_vertices, " (--max-vertices)"));
+    }
+  }
+  if (static_cast<int64_t>(p + 1) * upload_.num_triangles > limits_.max_voxels) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "frame ", p, ": ", p + 1, " frames x ", upload_.num_triangles,
+        " triangles exceed the limit of ", limits_.max_voxels, " voxels (--max-voxels)"));
+  }
+  hasher_.AddFrame(frame);
+  upload_.bytes += size;
+  upload_.frames.push_back(std::move(frame));
+  return absl::OkStatus();
+}
+
+absl::Status UploadAssembler::EmptyMessage() const {
+  return absl::InvalidArgumentError(
+      absl::StrCat("message ", messages_, " carries neither a header nor a frame"));
+}
+
+absl::StatusOr<Upload> UploadAssembler::Finish() && {
+  if (!has_header_) {
+    return absl::InvalidArgumentError(
+        "header missing or out of order: the stream ended without a header");
+  }
+  if (upload_.frames.size() < 2) {
+    return absl::InvalidArgumentError(absl::StrCat("the upload has ", upload_.frames.size(),
+                                                   " frame(s); an animation needs at least 2"));
+  }
+  upload_.content_hash = hasher_.Finish();
+  return std::move(upload_);
+}
+
+}  // namespace gallop::server

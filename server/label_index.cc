@@ -1,0 +1,224 @@
+#include "server/label_index.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <limits>
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+#include "core/status_macros.h"
+
+namespace gallop::server {
+namespace {
+
+// Strict total order of the ranking: descending rho, then ascending id. Ids are unique, so the
+// top k of any candidate set is unique and independent of scan order and thread count.
+bool RanksBefore(const SearchHit& a, const SearchHit& b) {
+  if (a.rho != b.rho) return a.rho > b.rho;
+  return a.animation_id < b.animation_id;
+}
+
+// The k best hits seen so far, in a heap whose top is the worst of them.
+class TopK {
+ public:
+  explicit TopK(size_t k) : k_(k) { heap_.reserve(k); }
+  void Offer(const SearchHit& hit) {
+    if (heap_.size() < k_) {
+      heap_.push_back(hit);
+      std::push_heap(heap_.begin(), heap_.end(), RanksBefore);
+    } else if (RanksBefore(hit, heap_.front())) {
+      std::pop_heap(heap_.begin(), heap_.end(), RanksBefore);
+      heap_.back() = hit;
+      std::push_heap(heap_.begin(), heap_.end(), RanksBefore);
+    }
+  }
+  std::vector<SearchHit>& hits() { return heap_; }
+
+ private:
+  size_t k_;
+  std::vector<SearchHit> heap_;
+};
+
+std::vector<std::string> SortedUnique(std::vector<std::string> tags) {
+  std::sort(tags.begin(), tags.end());
+  tags.erase(std::unique(tags.begin(), tags.end()), tags.end());
+  return tags;
+}
+
+}  // namespace
+
+std::vector<FrameRange> KeyFrameRangesFromStarts(absl::Span<const int32_t> starts, int num_frames) {
+  std::vector<FrameRange> ranges(starts.size());
+  for (size_t k = 0; k < starts.size(); ++k) {
+    ranges[k].first = starts[k];
+    ranges[k].last = k + 1 < starts.size() ? starts[k + 1] - 1 : num_frames - 1;
+  }
+  return ranges;
+}
+
+absl::Status LabelIndex::Append(const storage::IndexedAnimation& animation, LabelIndex* index) {
+  const std::string where = absl::StrCat("animation ", animation.animation_id);
+  if (index->row_of_id_.contains(animation.animation_id)) {
+    return absl::InvalidArgumentError(absl::StrCat(where, ": listed twice"));
+  }
+  if (animation.labels.empty() || animation.labels.size() != animation.key_frame_starts.size()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(where, ": ", animation.labels.size(), " labels for ",
+                     animation.key_frame_starts.size(), " key frames"));
+  }
+  if (!std::isfinite(animation.self_score) || animation.self_score < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(where, ": self-score ", animation.self_score, " is not finite and >= 0"));
+  }
+  if (index->labels_.size() + animation.labels.size() > std::numeric_limits<uint32_t>::max()) {
+    return absl::ResourceExhaustedError("label index: more than 2^32 labels");
+  }
+  for (size_t k = 0; k < animation.labels.size(); ++k) {
+    const int32_t label = animation.labels[k];
+    if (label < 0 || label > 255) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(where, ": label ", label, " of key frame ", k, " is outside [0, 256)"));
+    }
+  }
+  index->labels_.insert(index->labels_.end(), animation.labels.begin(), animation.labels.end());
+  index->offsets_.push_back(static_cast<uint32_t>(index->labels_.size()));
+  index->self_scores_.push_back(animation.self_score);
+  index->row_of_id_.emplace(animation.animation_id, static_cast<uint32_t>(index->ids_.size()));
+  index->ids_.push_back(animation.animation_id);
+  auto entry = std::make_shared<Entry>();
+  entry->name = animation.name;
+  entry->tags = SortedUnique(animation.tags);
+  entry->num_frames = animation.num_frames;
+  entry->key_frames = KeyFrameRangesFromStarts(animation.key_frame_starts, animation.num_frames);
+  index->entries_.push_back(std::move(entry));
+  return absl::OkStatus();
+}
+
+absl::StatusOr<std::shared_ptr<const LabelIndex>> LabelIndex::Build(
+    int64_t model_version, std::vector<storage::IndexedAnimation> animations) {
+  auto index = std::shared_ptr<LabelIndex>(new LabelIndex());
+  index->model_version_ = model_version;
+  size_t total = 0;
+  for (const storage::IndexedAnimation& a : animations) total += a.labels.size();
+  index->labels_.reserve(total);
+  index->offsets_.reserve(animations.size() + 1);
+  index->self_scores_.reserve(animations.size());
+  index->ids_.reserve(animations.size());
+  index->entries_.reserve(animations.size());
+  index->row_of_id_.reserve(animations.size());
+  for (const storage::IndexedAnimation& a : animations) RETURN_IF_ERROR(Append(a, index.get()));
+  return std::shared_ptr<const LabelIndex>(std::move(index));
+}
+
+absl::StatusOr<std::shared_ptr<const LabelIndex>> LabelIndex::WithAnimation(
+    const storage::IndexedAnimation& animation) const {
+  std::shared_ptr<LabelIndex> copy;
+  if (Find(animation.animation_id).has_value()) {
+    copy = std::const_pointer_cast<LabelIndex>(WithoutAnimation(animation.animation_id));
+  } else {
+    copy = std::shared_ptr<LabelIndex>(new LabelIndex(*this));
+  }
+  RETURN_IF_ERROR(Append(animation, copy.get()));
+  return std::shared_ptr<const LabelIndex>(std::move(copy));
+}
+
+std::shared_ptr<const LabelIndex> LabelIndex::WithoutAnimation(int64_t id) const {
+  const std::optional<size_t> gone = Find(id);
+  if (!gone.has_value()) return std::shared_ptr<const LabelIndex>(new LabelIndex(*this));
+  auto copy = std::shared_ptr<LabelIndex>(new LabelIndex());
+  copy->model_version_ = model_version_;
+  const size_t g = *gone;
+  const uint32_t gone_len = offsets_[g + 1] - offsets_[g];
+  copy->labels_.reserve(labels_.size() - gone_len);
+  copy->labels_.insert(copy->labels_.end(), labels_.begin(), labels_.begin() + offsets_[g]);
+  copy->labels_.insert(copy->labels_.end(), labels_.begin() + offsets_[g + 1], labels_.end());
+  copy->offsets_.reserve(offsets_.size() - 1);
+  for (size_t r = 1; r < offsets_.size(); ++r) {
+    if (r - 1 == g) continue;
+    copy->offsets_.push_back(r - 1 < g ? offsets_[r] : offsets_[r] - gone_len);
+  }
+  for (size_t r = 0; r < ids_.size(); ++r) {
+    if (r == g) continue;
+    copy->row_of_id_.emplace(ids_[r], static_cast<uint32_t>(copy->ids_.size()));
+    copy->ids_.push_back(ids_[r]);
+    copy->self_scores_.push_back(self_scores_[r]);
+    copy->entries_.push_back(entries_[r]);
+  }
+  return copy;
+}
+
+std::optional<size_t> LabelIndex::Find(int64_t id) const {
+  const auto it = row_of_id_.find(id);
+  if (it == row_of_id_.end()) return std::nullopt;
+  return it->second;
+}
+
+std::vector<int> LabelIndex::LabelsAsInts(size_t row) const {
+  const absl::Span<const uint8_t> l = labels(row);
+  return std::vector<int>(l.begin(), l.end());
+}
+
+bool LabelIndex::HasTags(size_t row, absl::Span<const std::string> sorted_tags) const {
+  const std::vector<std::string>& have = entries_[row]->tags;
+  return std::includes(have.begin(), have.end(), sorted_tags.begin(), sorted_tags.end());
+}
+
+SearchResult LabelIndex::Search(absl::Span<const int> query, double query_self_score,
+                                const ScoringScheme& scoring, const SearchOptions& options) const {
+  assert(options.top_k >= 1);
+  const std::vector<std::string> required = SortedUnique(options.required_tags);
+  const size_t n = ids_.size();
+  const int threads = n >= options.parallel_threshold ? std::max(1, options.threads) : 1;
+  size_t longest = 0;
+  for (size_t r = 0; r < n; ++r) longest = std::max<size_t>(longest, offsets_[r + 1] - offsets_[r]);
+
+  std::vector<TopK> partial(threads, TopK(static_cast<size_t>(options.top_k)));
+  std::vector<int64_t> counts(threads, 0);
+#pragma omp parallel num_threads(threads) if (threads > 1)
+  {
+    const int t = omp_get_thread_num();
+    const int nt = omp_get_num_threads();
+    const size_t begin = n * t / nt;
+    const size_t end = n * (t + 1) / nt;
+    // SmithWatermanScore takes int labels; widening into one reused buffer per thread keeps the
+    // index at one byte per label without an allocation per candidate.
+    std::vector<int> candidate(longest);
+    TopK& top = partial[t];
+    int64_t count = 0;
+    for (size_t r = begin; r < end; ++r) {
+      if (ids_[r] == options.exclude_id) continue;
+      if (!required.empty() && !HasTags(r, required)) continue;
+      ++count;
+      const uint32_t first = offsets_[r];
+      const uint32_t len = offsets_[r + 1] - first;
+      for (uint32_t i = 0; i < len; ++i) candidate[i] = labels_[first + i];
+      SearchHit hit;
+      hit.row = r;
+      hit.animation_id = ids_[r];
+      hit.delta_ab = SmithWatermanScore(query, absl::MakeConstSpan(candidate.data(), len), scoring);
+      hit.delta_bb = self_scores_[r];
+      // The same expression as ComputeSimilarity, so the scan's rho equals the rho of the full
+      // alignment bit for bit.
+      if (query_self_score > 0 && hit.delta_bb > 0) {
+        hit.rho = hit.delta_ab / std::sqrt(query_self_score * hit.delta_bb);
+      }
+      if (options.min_rho.has_value() && hit.rho < *options.min_rho) continue;
+      top.Offer(hit);
+    }
+    counts[t] = count;
+  }
+
+  SearchResult result;
+  for (int t = 0; t < threads; ++t) {
+    result.candidates += counts[t];
+    result.hits.insert(result.hits.end(), partial[t].hits().begin(), partial[t].hits().end());
+  }
+  std::sort(result.hits.begin(), result.hits.end(), RanksBefore);
+  if (result.hits.size() > static_cast<size_t>(options.top_k)) result.hits.resize(options.top_k);
+  return result;
+}
+
+}  // namespace gallop::server

@@ -1,0 +1,133 @@
+// The in-memory query index of one model version: every stored animation's key-frame label
+// sequence in one contiguous byte array (labels < 256; K <= 64) with offsets, self-scores and
+// ids in parallel arrays, plus the metadata a result needs (name, tags, key-frame frame ranges).
+// A query is a Smith-Waterman score scan over all candidates (SPEC.md section 6): O(sum |q| |c|)
+// scalar work with no allocation per candidate, split over two threads for large corpora, top-k
+// by rho kept in a bounded heap; only the k winners are aligned again with a traceback by the
+// caller. The index is immutable: an ingest or delete builds a new one (copy-on-write, O(n)
+// memcpy and pointer copies; the per-animation metadata is shared between versions), so readers
+// hold a std::shared_ptr<const LabelIndex> snapshot and never lock.
+#ifndef GALLOP_SERVER_LABEL_INDEX_H_
+#define GALLOP_SERVER_LABEL_INDEX_H_
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "absl/container/flat_hash_map.h"
+#include "absl/status/statusor.h"
+#include "absl/types/span.h"
+#include "core/alignment.h"
+#include "storage/store.h"
+
+namespace gallop::server {
+
+struct SearchOptions {
+  // Results wanted, >= 1.
+  int top_k = 10;
+  // Keep only hits with rho >= min_rho; nullopt keeps every candidate (rho = 0 included).
+  std::optional<double> min_rho;
+  // Only animations carrying every one of these tags (any order, duplicates ignored).
+  std::vector<std::string> required_tags;
+  // Leave this animation out of the results and the candidate count; 0 for none.
+  int64_t exclude_id = 0;
+  // Threads of the scan (>= 1) once the index holds at least `parallel_threshold` sequences;
+  // below it the scan runs on the calling thread (a thread team costs more than it saves).
+  int threads = 2;
+  size_t parallel_threshold = 2048;
+};
+
+struct SearchHit {
+  // Row of the hit in the index that produced it.
+  size_t row = 0;
+  int64_t animation_id = 0;
+  // rho = delta_ab / sqrt(delta_aa * delta_bb), 0 when either self-score is 0.
+  double rho = 0;
+  double delta_ab = 0;
+  double delta_bb = 0;
+};
+
+struct SearchResult {
+  // Best first: descending rho, ties by ascending id. At most top_k.
+  std::vector<SearchHit> hits;
+  // Animations that passed the tag filter and the exclusion.
+  int64_t candidates = 0;
+};
+
+// Key frame k covers [starts[k], starts[k + 1] - 1]; the last one ends at num_frames - 1.
+// `starts` must be ascending with starts[0] == 0 and < num_frames (as storage guarantees).
+std::vector<FrameRange> KeyFrameRangesFromStarts(absl::Span<const int32_t> starts, int num_frames);
+
+class LabelIndex {
+ public:
+  // The index of `model_version` over `animations` (any order; LoadLabelSequences gives them in
+  // ascending id). INVALID_ARGUMENT (naming the animation) for a label outside [0, 256), a
+  // negative or non-finite self-score, a key-frame count that differs from the label count, or a
+  // repeated id.
+  static absl::StatusOr<std::shared_ptr<const LabelIndex>> Build(
+      int64_t model_version, std::vector<storage::IndexedAnimation> animations);
+
+  // A new index with `animation` added at the end (replacing an entry with the same id).
+  // Same validation as Build.
+  absl::StatusOr<std::shared_ptr<const LabelIndex>> WithAnimation(
+      const storage::IndexedAnimation& animation) const;
+  // A new index without `id`; a copy of this one when `id` is absent.
+  std::shared_ptr<const LabelIndex> WithoutAnimation(int64_t id) const;
+
+  int64_t model_version() const { return model_version_; }
+  size_t size() const { return ids_.size(); }
+  // Row of `id`, or nullopt.
+  std::optional<size_t> Find(int64_t id) const;
+
+  // Accessors of one row, 0 <= row < size().
+  int64_t id(size_t row) const { return ids_[row]; }
+  absl::Span<const uint8_t> labels(size_t row) const {
+    return absl::MakeConstSpan(labels_.data() + offsets_[row], offsets_[row + 1] - offsets_[row]);
+  }
+  std::vector<int> LabelsAsInts(size_t row) const;
+  double self_score(size_t row) const { return self_scores_[row]; }
+  const std::string& name(size_t row) const { return entries_[row]->name; }
+  const std::vector<std::string>& tags(size_t row) const { return entries_[row]->tags; }
+  int num_frames(size_t row) const { return entries_[row]->num_frames; }
+  // The frame range of each key frame of the row's animation.
+  const std::vector<FrameRange>& key_frames(size_t row) const { return entries_[row]->key_frames; }
+
+  // Ranks every candidate by its Smith-Waterman similarity to `query` (labels in [0, K) with K
+  // the size of scoring.substitution) whose self-score is `query_self_score`
+  // (SmithWatermanScore(query, query)). Deterministic: the result does not depend on the row
+  // order or the thread count. Thread-safe.
+  SearchResult Search(absl::Span<const int> query, double query_self_score,
+                      const ScoringScheme& scoring, const SearchOptions& options) const;
+
+  // Bytes of the contiguous label array (for diagnostics).
+  size_t label_bytes() const { return labels_.size(); }
+
+ private:
+  // What a result needs besides the scan arrays; immutable and shared between index copies.
+  struct Entry {
+    std::string name;
+    std::vector<std::string> tags;  // sorted, unique
+    int num_frames = 0;
+    std::vector<FrameRange> key_frames;
+  };
+
+  LabelIndex() = default;
+  static absl::Status Append(const storage::IndexedAnimation& animation, LabelIndex* index);
+  bool HasTags(size_t row, absl::Span<const std::string> sorted_tags) const;
+
+  int64_t model_version_ = 0;
+  std::vector<uint8_t> labels_;
+  // size() + 1 entries; row r's labels are labels_[offsets_[r], offsets_[r + 1]).
+  std::vector<uint32_t> offsets_ = {0};
+  std::vector<double> self_scores_;
+  std::vector<int64_t> ids_;
+  std::vector<std::shared_ptr<const Entry>> entries_;
+  absl::flat_hash_map<int64_t, uint32_t> row_of_id_;
+};
+
+}  // namespace gallop::server
+
+#endif  // GALLOP_SERVER_LABEL_INDEX_H_

@@ -1,0 +1,154 @@
+// gallopd: the Gallop motion search server. Opens the database, loads the active model and its
+// label index, serves gallop.v1.Motion plus the standard health service and server reflection,
+// and prints "gallopd listening on HOST:PORT" on stdout once it accepts calls (logs go to
+// stderr). SIGTERM or SIGINT: health turns NOT_SERVING, no new calls are accepted, in-flight
+// ones get --shutdown-grace seconds, background training stops, the database is closed (its
+// WAL checkpointed), and the process exits 0.
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/grpcpp.h>
+#include <grpcpp/health_check_service_interface.h>
+#include <pthread.h>
+#include <signal.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <climits>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <thread>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "absl/strings/str_cat.h"
+#include "absl/time/clock.h"
+#include "absl/time/time.h"
+#include "server/model_manager.h"
+#include "server/motion_service.h"
+#include "server/server_options.h"
+#include "spdlog/sinks/stdout_color_sinks.h"
+#include "spdlog/spdlog.h"
+#include "storage/sqlite_store.h"
+
+namespace {
+
+using gallop::server::ServerOptions;
+
+absl::StatusOr<std::string> ReadFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return absl::NotFoundError(absl::StrCat(path, ": cannot open"));
+  std::ostringstream content;
+  content << in.rdbuf();
+  return content.str();
+}
+
+absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> Credentials(const ServerOptions& o) {
+  if (o.tls_cert.empty()) return grpc::InsecureServerCredentials();
+  absl::StatusOr<std::string> cert = ReadFile(o.tls_cert);
+  if (!cert.ok()) return cert.status();
+  absl::StatusOr<std::string> key = ReadFile(o.tls_key);
+  if (!key.ok()) return key.status();
+  grpc::SslServerCredentialsOptions ssl;
+  ssl.pem_key_cert_pairs.push_back({*key, *cert});
+  return grpc::SslServerCredentials(ssl);
+}
+
+// The listen address with its port replaced by the one gRPC bound ("127.0.0.1:0" -> ":41237").
+std::string BoundAddress(const std::string& listen, int port) {
+  const size_t colon = listen.rfind(':');
+  if (colon == std::string::npos) return absl::StrCat(listen, ":", port);
+  return absl::StrCat(listen.substr(0, colon), ":", port);
+}
+
+int Fail(const absl::Status& status) {
+  spdlog::critical("{}", status.ToString());
+  return 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Termination signals are blocked in every thread (threads inherit the mask, so this comes
+  // first) and taken synchronously by sigwait below, outside any signal handler.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  CLI::App app{"gallopd: the Gallop motion search server (gRPC service gallop.v1.Motion)"};
+  ServerOptions options;
+  gallop::server::AddServerFlags(&app, &options);
+  CLI11_PARSE(app, argc, argv);
+
+  auto logger = spdlog::stderr_color_mt("gallopd");
+  spdlog::set_default_logger(logger);
+  spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %^%l%$ %v");
+  spdlog::set_level(spdlog::level::from_str(options.log_level));
+
+  if (absl::Status s = gallop::server::ValidateServerOptions(options); !s.ok()) return Fail(s);
+  absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> credentials = Credentials(options);
+  if (!credentials.ok()) return Fail(credentials.status());
+
+  absl::StatusOr<std::unique_ptr<gallop::storage::SqliteStore>> store =
+      gallop::storage::SqliteStore::Open(options.db);
+  if (!store.ok()) return Fail(store.status());
+  spdlog::info("database {} open (schema version {})", options.db, (*store)->schema_version());
+
+  gallop::server::ModelManagerOptions model_options;
+  model_options.min_train_animations = options.min_train_animations;
+  model_options.retrain_factor = options.retrain_factor;
+  absl::StatusOr<std::unique_ptr<gallop::server::ModelManager>> models =
+      gallop::server::ModelManager::Create(store->get(), model_options);
+  if (!models.ok()) return Fail(models.status());
+  {
+    const auto state = (*models)->state();
+    spdlog::info("{} stored animations; model version {} ({} indexed label sequences)",
+                 (*models)->corpus_size(), state->version, state->index->size());
+  }
+
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  gallop::server::ServiceOptions service_options;
+  service_options.limits = options.limits;
+  service_options.compute_slots = options.threads > 0 ? options.threads : cores;
+  service_options.search_threads = std::min(2, cores);
+  gallop::server::MotionServiceImpl service(store->get(), models->get(), service_options);
+
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  grpc::ServerBuilder builder;
+  int port = 0;
+  builder.AddListeningPort(options.listen, *credentials, &port);
+  builder.RegisterService(&service);
+  // The per-frame limit is enforced with a precise message by the service; gRPC's own limit
+  // only has to let such a frame and its envelope through.
+  builder.SetMaxReceiveMessageSize(
+      static_cast<int>(std::min<int64_t>(options.limits.max_frame_bytes + (64 << 10), INT_MAX)));
+  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  if (server == nullptr || port == 0) {
+    return Fail(absl::UnavailableError(absl::StrCat("cannot listen on ", options.listen)));
+  }
+  server->GetHealthCheckService()->SetServingStatus(true);
+  const std::string address = BoundAddress(options.listen, port);
+  std::printf("gallopd listening on %s\n", address.c_str());
+  std::fflush(stdout);
+  spdlog::info("listening on {} ({}; {} analysis slots)", address,
+               options.tls_cert.empty() ? "plaintext" : "TLS", service_options.compute_slots);
+
+  int signal_number = 0;
+  sigwait(&signals, &signal_number);
+  spdlog::info("{} received: shutting down (grace {} s)",
+               signal_number == SIGTERM ? "SIGTERM" : "SIGINT", options.shutdown_grace_seconds);
+  server->GetHealthCheckService()->SetServingStatus(false);
+  server->Shutdown(
+      std::chrono::system_clock::now() +
+      std::chrono::milliseconds(static_cast<int64_t>(options.shutdown_grace_seconds * 1000)));
+  server->Wait();
+  (*models)->Stop();
+  models->reset();
+  store->reset();
+  spdlog::info("stopped");
+  return 0;
+}

@@ -1,0 +1,600 @@
+#include "server/model_manager.h"
+
+#include <algorithm>
+#include <cmath>
+#include <utility>
+
+#include "absl/container/flat_hash_map.h"
+#include "absl/container/flat_hash_set.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "core/alignment.h"
+#include "core/status_macros.h"
+#include "nlohmann/json.hpp"
+#include "spdlog/spdlog.h"
+
+namespace gallop::server {
+namespace {
+
+constexpr int kListPageSize = 10000;
+// Label sequences written per PutLabelSequences call while catching up.
+constexpr size_t kStragglerBatch = 1000;
+
+double SecondsSince(absl::Time start) { return absl::ToDoubleSeconds(absl::Now() - start); }
+
+absl::Status NeedAnimations(int min, int64_t have) {
+  return absl::FailedPreconditionError(absl::StrCat("need at least ", min,
+                                                    " stored animations to train the cluster "
+                                                    "model, have ",
+                                                    have));
+}
+
+MotionModelOptions ModelOptionsFor(const TrainParams& params) {
+  MotionModelOptions options;
+  options.num_clusters = params.num_clusters;
+  options.pca_variance = params.pca_variance;
+  options.max_prototypes = params.max_prototypes;
+  options.seed = params.seed;
+  return options;
+}
+
+// Metadata stored beside the blob: what was asked for and what GetModel shows that the blob's
+// TrainingStats do not hold (distinct graphs per cluster).
+std::string MetadataJson(const ModelInfo& info) {
+  nlohmann::json j;
+  j["num_clusters_requested"] = info.params.num_clusters;
+  j["pca_variance_requested"] = info.params.pca_variance;
+  j["max_prototypes"] = info.params.max_prototypes;
+  j["seed"] = info.params.seed;
+  j["trained_on_graphs"] = info.trained_on_graphs;
+  j["cluster_graphs"] = info.cluster_graphs;
+  j["num_prototypes"] = info.num_prototypes;
+  j["pca_components"] = info.pca_components;
+  j["explained_variance"] = info.explained_variance;
+  j["gap_cost"] = info.gap_cost;
+  return j.dump();
+}
+
+// Fields from the model itself; metadata refines them when present and well-formed.
+ModelInfo InfoFrom(const storage::ModelRecord& record, const MotionModel& model) {
+  ModelInfo info;
+  info.version = record.version;
+  info.trained_at = record.created_at;
+  info.trained_on_animations = record.trained_on_animations;
+  const TrainingStats& stats = model.stats();
+  info.trained_on_graphs = stats.num_distinct_graphs;
+  info.num_clusters = model.num_clusters();
+  info.cluster_graphs.assign(stats.cluster_sizes.begin(), stats.cluster_sizes.end());
+  info.num_prototypes = static_cast<int>(model.prototypes().size());
+  info.pca_components = stats.pca_components;
+  info.explained_variance = stats.explained_variance;
+  info.gap_cost = model.scoring().gap;
+  info.params.num_clusters = stats.num_clusters_requested;
+  info.params.pca_variance = model.options().pca_variance;
+  info.params.max_prototypes = model.options().max_prototypes;
+  info.params.seed = model.options().seed;
+  const nlohmann::json j =
+      nlohmann::json::parse(record.metadata_json, nullptr, /*allow_exceptions=*/false);
+  if (j.is_object()) {
+    if (j.contains("trained_on_graphs") && j["trained_on_graphs"].is_number_integer()) {
+      info.trained_on_graphs = j["trained_on_graphs"].get<int64_t>();
+    }
+    if (j.contains("cluster_graphs") && j["cluster_graphs"].is_array() &&
+        j["cluster_graphs"].size() == static_cast<size_t>(info.num_clusters)) {
+      info.cluster_graphs.clear();
+      for (const auto& v : j["cluster_graphs"]) {
+        info.cluster_graphs.push_back(v.is_number_integer() ? v.get<int64_t>() : 0);
+      }
+    }
+    if (j.contains("num_clusters_requested") && j["num_clusters_requested"].is_number_integer()) {
+      info.params.num_clusters = j["num_clusters_requested"].get<int>();
+    }
+  }
+  return info;
+}
+
+}  // namespace
+
+absl::Status ValidateTrainParams(const TrainParams& params) {
+  if (params.num_clusters < 2 || params.num_clusters > 64) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("num_clusters is ", params.num_clusters, ", expected 2..64"));
+  }
+  if (!(params.pca_variance > 0 && params.pca_variance <= 1)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("pca_variance is ", params.pca_variance, ", expected (0, 1]"));
+  }
+  if (params.max_prototypes < 1 || params.max_prototypes > 4096) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("max_prototypes is ", params.max_prototypes, ", expected 1..4096"));
+  }
+  return absl::OkStatus();
+}
+
+SequenceLabels LabelKeyFrames(const MotionModel& model, GedCache* cache,
+                              absl::Span<const KeyFrame> key_frames) {
+  std::vector<Graph> graphs;
+  graphs.reserve(key_frames.size());
+  for (const KeyFrame& k : key_frames) graphs.push_back(k.graph);
+  const std::vector<int> labels = model.Label(graphs, cache);
+  SequenceLabels out;
+  out.labels.assign(labels.begin(), labels.end());
+  out.self_score = SmithWatermanScore(labels, labels, model.scoring());
+  return out;
+}
+
+storage::IndexedAnimation IndexEntryFor(int64_t id, const storage::NewAnimation& animation,
+                                        const SequenceLabels& labels) {
+  storage::IndexedAnimation entry;
+  entry.animation_id = id;
+  entry.name = animation.name;
+  entry.tags = animation.tags;
+  std::sort(entry.tags.begin(), entry.tags.end());
+  entry.tags.erase(std::unique(entry.tags.begin(), entry.tags.end()), entry.tags.end());
+  entry.num_frames = static_cast<int>(animation.frames.size());
+  for (const KeyFrame& k : animation.evolving_graph.key_frames) {
+    entry.key_frame_starts.push_back(k.first_frame);
+  }
+  entry.labels = labels.labels;
+  entry.self_score = labels.self_score;
+  return entry;
+}
+
+ModelManager::ModelManager(storage::Store* store, const ModelManagerOptions& options)
+    : store_(store), options_(options) {}
+
+ModelManager::~ModelManager() { Stop(); }
+
+absl::StatusOr<std::unique_ptr<ModelManager>> ModelManager::Create(
+    storage::Store* store, const ModelManagerOptions& options) {
+  if (options.min_train_animations < 2) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("min_train_animations is ", options.min_train_animations, ", expected >= 2"));
+  }
+  if (!(options.retrain_factor == 0 || options.retrain_factor > 1) ||
+      !std::isfinite(options.retrain_factor)) {
+    return absl::InvalidArgumentError(absl::StrCat("retrain_factor is ", options.retrain_factor,
+                                                   ", expected 0 (off) or a number > 1"));
+  }
+  RETURN_IF_ERROR(ValidateTrainParams(options.default_params));
+  std::unique_ptr<ModelManager> manager(new ModelManager(store, options));
+  RETURN_IF_ERROR(manager->Load());
+  manager->background_ = std::thread([m = manager.get()] { m->BackgroundLoop(); });
+  manager->MaybeRequestTraining();
+  return manager;
+}
+
+absl::Status ModelManager::Load() {
+  ASSIGN_OR_RETURN(const int64_t count, store_->CountAnimations());
+  corpus_ = count;
+  auto state = std::make_shared<ServingState>();
+  ASSIGN_OR_RETURN(state->index, LabelIndex::Build(0, {}));
+  absl::StatusOr<storage::ModelRecord> active = store_->GetActiveModel();
+  if (absl::IsNotFound(active.status())) {
+    absl::MutexLock lock(&mu_);
+    state_ = std::move(state);
+    return absl::OkStatus();
+  }
+  RETURN_IF_ERROR(active.status());
+  absl::StatusOr<MotionModel> model = MotionModel::Deserialize(active->blob);
+  if (!model.ok()) {
+    return absl::DataLossError(absl::StrCat("active model version ", active->version,
+                                            " does not decode: ", model.status().message()));
+  }
+  auto shared = std::make_shared<const MotionModel>(*std::move(model));
+  state->version = active->version;
+  state->model = shared;
+  state->cache = std::make_shared<GedCache>(shared->options().ged);
+  state->info = InfoFrom(*active, *shared);
+  RETURN_IF_ERROR(LabelStragglers(state->version, *shared, state->cache.get()));
+  ASSIGN_OR_RETURN(std::vector<storage::IndexedAnimation> sequences,
+                   store_->LoadLabelSequences(state->version));
+  ASSIGN_OR_RETURN(state->index, LabelIndex::Build(state->version, std::move(sequences)));
+  absl::MutexLock lock(&mu_);
+  state_ = std::move(state);
+  return absl::OkStatus();
+}
+
+std::shared_ptr<const ServingState> ModelManager::state() const {
+  absl::MutexLock lock(&mu_);
+  return state_;
+}
+
+void ModelManager::PublishLocked(std::shared_ptr<const ServingState> state) {
+  state_ = std::move(state);
+  changed_.SignalAll();
+}
+
+GedCache* ModelManager::LabellingCache(const ServingState& state) const {
+  if (state.cache == nullptr || state.cache->size() >= options_.max_cache_pairs) return nullptr;
+  return state.cache.get();
+}
+
+bool ModelManager::TrainingDueLocked() const {
+  const int64_t corpus = corpus_.load();
+  if (corpus < options_.min_train_animations) return false;
+  if (failed_at_corpus_.has_value() && *failed_at_corpus_ == corpus) return false;
+  if (state_->version == 0) return options_.auto_train;
+  if (options_.retrain_factor <= 0) return false;
+  return static_cast<double>(corpus) >=
+         options_.retrain_factor * static_cast<double>(state_->info.trained_on_animations);
+}
+
+absl::Status ModelManager::NoModelErrorLocked() const {
+  const int64_t corpus = corpus_.load();
+  if (corpus < options_.min_train_animations) {
+    return NeedAnimations(options_.min_train_animations, corpus);
+  }
+  if (failed_at_corpus_.has_value()) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "no cluster model: the automatic training on ", *failed_at_corpus_, " animations failed (",
+        last_auto_error_.message(), "); ingest more animations or call TrainModel"));
+  }
+  return absl::FailedPreconditionError("no cluster model has been trained yet; call TrainModel");
+}
+
+void ModelManager::MaybeRequestTraining() {
+  absl::MutexLock lock(&mu_);
+  if (!stop_ && !training_ && TrainingDueLocked()) {
+    requested_ = true;
+    changed_.SignalAll();
+  }
+}
+
+bool ModelManager::training() const {
+  absl::MutexLock lock(&mu_);
+  return training_;
+}
+
+bool ModelManager::WaitUntilIdle(absl::Time deadline) {
+  absl::MutexLock lock(&mu_);
+  while (training_ || requested_ || (!stop_ && TrainingDueLocked())) {
+    if (changed_.WaitWithDeadline(&mu_, deadline)) return false;
+  }
+  return true;
+}
+
+absl::StatusOr<std::shared_ptr<const ServingState>> ModelManager::AwaitModel(
+    absl::Time deadline, const CancelCheck& cancelled) {
+  absl::MutexLock lock(&mu_);
+  while (true) {
+    if (state_->model != nullptr) return state_;
+    if (stop_) return absl::UnavailableError("the server is shutting down");
+    if (!training_ && !requested_ && !TrainingDueLocked()) return NoModelErrorLocked();
+    if (cancelled && cancelled()) {
+      return absl::CancelledError("cancelled while waiting for the first model");
+    }
+    const absl::Time now = absl::Now();
+    if (now >= deadline) {
+      return absl::DeadlineExceededError("deadline passed while the first model was training");
+    }
+    changed_.WaitWithDeadline(&mu_, std::min(deadline, now + absl::Milliseconds(100)));
+  }
+}
+
+absl::StatusOr<CommitResult> ModelManager::CommitAnimation(storage::NewAnimation animation) {
+  CommitResult result;
+  {
+    absl::ReaderMutexLock switch_lock(&switch_mu_);
+    const std::shared_ptr<const ServingState> current = state();
+    SequenceLabels labels;
+    if (current->model != nullptr) {
+      const absl::Time start = absl::Now();
+      labels = LabelKeyFrames(*current->model, LabellingCache(*current),
+                              animation.evolving_graph.key_frames);
+      result.labelling_seconds = SecondsSince(start);
+      animation.model_version = current->version;
+      animation.labels = storage::AnimationLabels{0, labels.labels, labels.self_score};
+      animation.analysis.timings.push_back({"labelling", result.labelling_seconds});
+    }
+    const absl::Time store_start = absl::Now();
+    ASSIGN_OR_RETURN(result.inserted, store_->InsertAnimation(animation));
+    result.store_seconds = SecondsSince(store_start);
+    if (result.inserted.already_existed) return result;
+    ++corpus_;
+    result.model_version = current->version;
+    if (current->model != nullptr) {
+      const storage::IndexedAnimation entry = IndexEntryFor(result.inserted.id, animation, labels);
+      absl::MutexLock index_lock(&index_mu_);
+      // No switch can run while switch_mu_ is shared, so the version is still current->version;
+      // other commits may have replaced the index since `current` was read, hence state().
+      const std::shared_ptr<const ServingState> latest = state();
+      absl::StatusOr<std::shared_ptr<const LabelIndex>> index = latest->index->WithAnimation(entry);
+      if (!index.ok()) {
+        // The labels came from the model itself, so this is a bug; the row is stored and the
+        // next start reloads it from the database.
+        return absl::InternalError(
+            absl::StrCat("animation ", result.inserted.id,
+                         " stored but not indexed: ", index.status().message()));
+      }
+      auto next = std::make_shared<ServingState>(*latest);
+      next->index = *std::move(index);
+      absl::MutexLock lock(&mu_);
+      PublishLocked(std::move(next));
+    }
+  }
+  MaybeRequestTraining();
+  return result;
+}
+
+absl::Status ModelManager::DeleteAnimation(int64_t id) {
+  {
+    absl::ReaderMutexLock switch_lock(&switch_mu_);
+    RETURN_IF_ERROR(store_->DeleteAnimation(id));
+    --corpus_;
+    absl::MutexLock index_lock(&index_mu_);
+    const std::shared_ptr<const ServingState> latest = state();
+    if (latest->index->Find(id).has_value()) {
+      auto next = std::make_shared<ServingState>(*latest);
+      next->index = latest->index->WithoutAnimation(id);
+      absl::MutexLock lock(&mu_);
+      PublishLocked(std::move(next));
+    }
+  }
+  MaybeRequestTraining();
+  return absl::OkStatus();
+}
+
+absl::Status ModelManager::LabelStragglers(int64_t version, const MotionModel& model,
+                                           GedCache* cache) {
+  ASSIGN_OR_RETURN(const std::vector<int64_t> ids, store_->ListUnlabelled(version));
+  std::vector<storage::AnimationLabels> batch;
+  for (size_t i = 0; i < ids.size(); ++i) {
+    absl::StatusOr<EvolvingGraph> graph =
+        store_->GetEvolvingGraph(ids[i], storage::Detail::kSummary);
+    if (absl::IsNotFound(graph.status())) continue;  // deleted since it was listed
+    RETURN_IF_ERROR(graph.status());
+    SequenceLabels labels = LabelKeyFrames(model, cache, graph->key_frames);
+    batch.push_back({ids[i], std::move(labels.labels), labels.self_score});
+    if (batch.size() == kStragglerBatch) {
+      RETURN_IF_ERROR(store_->PutLabelSequences(version, batch).status());
+      batch.clear();
+    }
+  }
+  if (!batch.empty()) RETURN_IF_ERROR(store_->PutLabelSequences(version, batch).status());
+  return absl::OkStatus();
+}
+
+absl::StatusOr<ModelInfo> ModelManager::Train(const TrainParams& params,
+                                              const ProgressSink& progress,
+                                              const CancelCheck& cancelled) {
+  RETURN_IF_ERROR(ValidateTrainParams(params));
+  {
+    absl::MutexLock lock(&mu_);
+    if (stop_) return absl::UnavailableError("the server is shutting down");
+    if (training_) {
+      return absl::AbortedError("another training is running; retry when it has finished");
+    }
+    training_ = true;
+    changed_.SignalAll();
+  }
+  absl::StatusOr<ModelInfo> result = RunTraining(params, progress, cancelled);
+  EndTraining();
+  return result;
+}
+
+void ModelManager::EndTraining() {
+  {
+    absl::MutexLock lock(&mu_);
+    training_ = false;
+    changed_.SignalAll();
+  }
+  MaybeRequestTraining();
+}
+
+void ModelManager::BackgroundLoop() {
+  while (true) {
+    TrainParams params;
+    int64_t corpus = 0;
+    {
+      absl::MutexLock lock(&mu_);
+      mu_.Await(absl::Condition(
+          +[](ModelManager* m) ABSL_EXCLUSIVE_LOCKS_REQUIRED(m->mu_) {
+            return m->stop_ || (m->requested_ && !m->training_);
+          },
+          this));
+      if (stop_) return;
+      requested_ = false;
+      if (!TrainingDueLocked()) continue;
+      params = state_->version != 0 ? state_->info.params : options_.default_params;
+      corpus = corpus_.load();
+      training_ = true;
+      changed_.SignalAll();
+    }
+    const absl::Time start = absl::Now();
+    spdlog::info("model: automatic training on {} stored animations started", corpus);
+    absl::StatusOr<ModelInfo> trained =
+        RunTraining(params, nullptr, [this] { return stopping_.load(); });
+    if (trained.ok()) {
+      spdlog::info(
+          "model: version {} active, trained on {} animations ({} distinct graphs, K = {}) in "
+          "{:.2f} s",
+          trained->version, trained->trained_on_animations, trained->trained_on_graphs,
+          trained->num_clusters, SecondsSince(start));
+    } else if (!stopping_.load()) {
+      spdlog::warn("model: automatic training on {} animations failed: {}", corpus,
+                   trained.status().ToString());
+      absl::MutexLock lock(&mu_);
+      failed_at_corpus_ = corpus_.load();
+      last_auto_error_ = trained.status();
+    }
+    EndTraining();
+  }
+}
+
+void ModelManager::Stop() {
+  stopping_ = true;
+  {
+    absl::MutexLock lock(&mu_);
+    stop_ = true;
+    changed_.SignalAll();
+  }
+  if (background_.joinable()) background_.join();
+}
+
+absl::StatusOr<ModelInfo> ModelManager::RunTraining(const TrainParams& params,
+                                                    const ProgressSink& progress,
+                                                    const CancelCheck& cancelled) {
+  const auto report = [&](TrainStage stage, double fraction, std::string message) {
+    if (progress) progress(TrainProgress{stage, fraction, std::move(message)});
+  };
+  const auto check_cancelled = [&]() -> absl::Status {
+    if (cancelled && cancelled()) {
+      return absl::CancelledError("training cancelled; the active model is kept");
+    }
+    return absl::OkStatus();
+  };
+
+  // Loading: one consistent list of ids, then each evolving graph. Animations deleted in
+  // between are skipped; ones ingested later are caught up before the switch.
+  report(TrainStage::kLoading, 0, "listing the stored animations");
+  std::vector<int64_t> ids;
+  storage::ListRequest list;
+  list.page_size = kListPageSize;
+  while (true) {
+    ASSIGN_OR_RETURN(storage::AnimationPage page, store_->ListAnimations(list));
+    for (const storage::AnimationRecord& a : page.animations) ids.push_back(a.id);
+    if (page.next_after_id == 0) break;
+    list.after_id = page.next_after_id;
+  }
+  if (static_cast<int64_t>(ids.size()) < options_.min_train_animations) {
+    return NeedAnimations(options_.min_train_animations, static_cast<int64_t>(ids.size()));
+  }
+  struct Sequence {
+    int64_t id;
+    size_t begin;
+    size_t count;
+  };
+  std::vector<Sequence> sequences;
+  std::vector<Graph> graphs;
+  const size_t step = std::max<size_t>(1, ids.size() / 20);
+  for (size_t i = 0; i < ids.size(); ++i) {
+    absl::StatusOr<EvolvingGraph> graph =
+        store_->GetEvolvingGraph(ids[i], storage::Detail::kSummary);
+    if (absl::IsNotFound(graph.status())) continue;
+    RETURN_IF_ERROR(graph.status());
+    sequences.push_back({ids[i], graphs.size(), graph->key_frames.size()});
+    for (KeyFrame& k : graph->key_frames) graphs.push_back(std::move(k.graph));
+    if ((i + 1) % step == 0 || i + 1 == ids.size()) {
+      RETURN_IF_ERROR(check_cancelled());
+      report(TrainStage::kLoading, 0.1 * static_cast<double>(i + 1) / ids.size(),
+             absl::StrCat("read ", i + 1, "/", ids.size(), " evolving graphs"));
+    }
+  }
+  const int64_t trained_on = static_cast<int64_t>(sequences.size());
+  if (trained_on < options_.min_train_animations) {
+    return NeedAnimations(options_.min_train_animations, trained_on);
+  }
+
+  // Distinct graphs up to isomorphism, as the model counts them; also gives each cluster's
+  // distinct graph count once the labels are known.
+  const MotionModelOptions model_options = ModelOptionsFor(params);
+  std::vector<std::string> forms(graphs.size());
+#pragma omp parallel for schedule(dynamic, 64)
+  for (size_t g = 0; g < graphs.size(); ++g) {
+    forms[g] = CanonicalForm(graphs[g], model_options.ged.node_kind_cost);
+  }
+  absl::flat_hash_map<std::string, size_t> first_of_form;
+  for (size_t g = 0; g < graphs.size(); ++g) first_of_form.emplace(forms[g], g);
+  const size_t distinct = first_of_form.size();
+  report(TrainStage::kPrototypes, 0.15,
+         absl::StrCat("choosing up to ", params.max_prototypes, " prototypes among ", distinct,
+                      " distinct graphs (", graphs.size(), " key frames of ", trained_on,
+                      " animations)"));
+  RETURN_IF_ERROR(check_cancelled());
+  report(TrainStage::kEmbedding, 0.2,
+         absl::StrCat("embedding ", distinct, " distinct graphs against ",
+                      std::min<size_t>(distinct, params.max_prototypes),
+                      " prototypes (graph edit distances)"));
+  auto cache = std::make_shared<GedCache>(model_options.ged);
+  ASSIGN_OR_RETURN(MotionModel trained, MotionModel::Train(graphs, model_options, cache.get()));
+  RETURN_IF_ERROR(check_cancelled());
+  const TrainingStats& stats = trained.stats();
+  report(TrainStage::kPca, 0.75,
+         absl::StrFormat("PCA kept %d components (%.1f%% of the variance); %d prototypes",
+                         stats.pca_components, 100 * stats.explained_variance,
+                         static_cast<int>(trained.prototypes().size())));
+  report(TrainStage::kClustering, 0.8,
+         absl::StrFormat("k-means: %d clusters (%d asked), inertia %.4g (restart %d)",
+                         stats.num_clusters, stats.num_clusters_requested, stats.inertia,
+                         stats.best_restart));
+
+  // Labelling: the training labels are the labels (Label() of a training graph equals its
+  // training label), so only the self-scores remain to compute.
+  std::vector<storage::AnimationLabels> labels(sequences.size());
+  const std::vector<int>& training_labels = trained.training_labels();
+#pragma omp parallel for schedule(dynamic, 16)
+  for (size_t s = 0; s < sequences.size(); ++s) {
+    const auto begin = training_labels.begin() + static_cast<std::ptrdiff_t>(sequences[s].begin);
+    const std::vector<int> seq(begin, begin + static_cast<std::ptrdiff_t>(sequences[s].count));
+    labels[s].animation_id = sequences[s].id;
+    labels[s].labels.assign(seq.begin(), seq.end());
+    labels[s].self_score = SmithWatermanScore(seq, seq, trained.scoring());
+  }
+  ModelInfo info;
+  info.trained_on_animations = trained_on;
+  info.trained_on_graphs = static_cast<int64_t>(distinct);
+  info.num_clusters = trained.num_clusters();
+  info.num_prototypes = static_cast<int>(trained.prototypes().size());
+  info.pca_components = stats.pca_components;
+  info.explained_variance = stats.explained_variance;
+  info.gap_cost = trained.scoring().gap;
+  info.params = params;
+  {
+    std::vector<absl::flat_hash_set<size_t>> members(info.num_clusters);
+    for (size_t g = 0; g < graphs.size(); ++g) {
+      members[training_labels[g]].insert(first_of_form[forms[g]]);
+    }
+    for (const auto& m : members) info.cluster_graphs.push_back(static_cast<int64_t>(m.size()));
+  }
+  report(
+      TrainStage::kLabelling, 0.85,
+      absl::StrCat("labelled ", sequences.size(), " animations (", graphs.size(), " key frames)"));
+  RETURN_IF_ERROR(check_cancelled());
+
+  // Storing: model and labels in one transaction, inactive; catch up on animations ingested
+  // meanwhile; then, under the exclusive lock, the last stragglers, the index, and the switch.
+  report(TrainStage::kStoring, 0.9,
+         absl::StrCat("writing the model and ", labels.size(), " label sequences"));
+  storage::NewModel record;
+  record.blob = trained.Serialize();
+  record.trained_on_animations = trained_on;
+  record.metadata_json = MetadataJson(info);
+  ASSIGN_OR_RETURN(const storage::InsertedModel inserted,
+                   store_->InsertModel(record, labels, /*activate=*/false));
+  info.version = inserted.version;
+  labels.clear();
+  auto model = std::make_shared<const MotionModel>(std::move(trained));
+  RETURN_IF_ERROR(check_cancelled());
+  RETURN_IF_ERROR(LabelStragglers(inserted.version, *model, cache.get()));
+  {
+    absl::WriterMutexLock switch_lock(&switch_mu_);
+    RETURN_IF_ERROR(LabelStragglers(inserted.version, *model, cache.get()));
+    RETURN_IF_ERROR(check_cancelled());
+    ASSIGN_OR_RETURN(std::vector<storage::IndexedAnimation> indexed,
+                     store_->LoadLabelSequences(inserted.version));
+    ASSIGN_OR_RETURN(std::shared_ptr<const LabelIndex> index,
+                     LabelIndex::Build(inserted.version, std::move(indexed)));
+    ASSIGN_OR_RETURN(const storage::ModelRecord stored, store_->GetModel(inserted.version));
+    info.trained_at = stored.created_at;
+    // The one step that makes the new version current, in the database and then in memory;
+    // nothing after it can fail.
+    RETURN_IF_ERROR(store_->ActivateModel(inserted.version));
+    auto next = std::make_shared<ServingState>();
+    next->version = inserted.version;
+    next->model = model;
+    next->cache = cache;
+    next->index = std::move(index);
+    next->info = info;
+    absl::MutexLock lock(&mu_);
+    PublishLocked(std::move(next));
+    failed_at_corpus_.reset();
+    last_auto_error_ = absl::OkStatus();
+  }
+  report(TrainStage::kDone, 1,
+         absl::StrCat("model version ", info.version, " is active (", info.num_clusters,
+                      " clusters, ", trained_on, " animations)"));
+  return info;
+}
+
+}  // namespace gallop::server

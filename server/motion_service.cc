@@ -1,0 +1,743 @@
+#include "server/motion_service.h"
+
+#include <algorithm>
+#include <cctype>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "core/alignment.h"
+#include "core/analysis_pipeline.h"
+#include "core/io/draco_frames.h"
+#include "core/status_macros.h"
+#include "server/grpc_status.h"
+#include "server/label_index.h"
+#include "server/proto_convert.h"
+#include "spdlog/spdlog.h"
+
+namespace gallop::server {
+namespace {
+
+constexpr int kDefaultTopK = 10;
+constexpr int kMaxTopK = 1000;
+constexpr int kDefaultPageSize = 100;
+constexpr int kMaxPageSize = 1000;
+
+double SecondsSince(absl::Time start) { return absl::ToDoubleSeconds(absl::Now() - start); }
+
+absl::Status CheckId(const char* field, int64_t id) {
+  if (id <= 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(field, " is ", id, ", expected a positive animation id"));
+  }
+  return absl::OkStatus();
+}
+
+// The stage names of AnalysisStageCallback as the proto's StageTiming names them.
+std::string StageName(std::string_view stage) {
+  if (stage == "strain (rest pose)") return "strain_rest_pose";
+  if (stage == "temporal") return "temporal_segmentation";
+  if (stage == "strain (previous pose)") return "strain_previous_pose";
+  if (stage == "spatiotemporal") return "spatiotemporal_segmentation";
+  if (stage == "graph") return "evolving_graph";
+  return std::string(stage);
+}
+
+absl::StatusOr<v1::Aligner> CheckAligner(v1::Aligner aligner) {
+  switch (aligner) {
+    case v1::ALIGNER_UNSPECIFIED:
+    case v1::ALIGNER_SMITH_WATERMAN:
+      return v1::ALIGNER_SMITH_WATERMAN;
+    case v1::ALIGNER_DTW:
+    case v1::ALIGNER_MDTW:
+      return aligner;
+    default:
+      return absl::InvalidArgumentError(
+          absl::StrCat("aligner ", static_cast<int>(aligner), " is unknown"));
+  }
+}
+
+std::vector<FrameRange> KeyFrameRanges(const EvolvingGraph& graph) {
+  std::vector<FrameRange> ranges;
+  ranges.reserve(graph.key_frames.size());
+  for (const KeyFrame& k : graph.key_frames) ranges.push_back({k.first_frame, k.last_frame});
+  return ranges;
+}
+
+// DTW or mDTW (thesis section 5.6.2) of two evolving graphs: the key-frame edit distances
+// spread to a frame-by-frame matrix (each frame stands for its key frame), aligned, and the
+// frame path read back as the key-frame pairs it passes through.
+struct DtwAlignment {
+  // Accumulated distance along the path divided by the path length (in frames).
+  double distance = 0;
+  std::vector<std::pair<int, int>> key_frame_pairs;
+};
+
+absl::StatusOr<DtwAlignment> AlignByDtw(const EvolvingGraph& a, const EvolvingGraph& b, bool mdtw,
+                                        GedCache* cache, int64_t max_cells) {
+  const std::vector<FrameRange> ra = KeyFrameRanges(a);
+  const std::vector<FrameRange> rb = KeyFrameRanges(b);
+  const int frames_a = ra.empty() ? 0 : ra.back().last + 1;
+  const int frames_b = rb.empty() ? 0 : rb.back().last + 1;
+  if (static_cast<int64_t>(frames_a) * frames_b > max_cells) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "DTW over ", frames_a, " x ", frames_b, " frames exceeds the server's limit of ", max_cells,
+        " matrix cells; use Smith-Waterman for animations this long"));
+  }
+  std::vector<Graph> ga, gb;
+  for (const KeyFrame& k : a.key_frames) ga.push_back(k.graph);
+  for (const KeyFrame& k : b.key_frames) gb.push_back(k.graph);
+  const Eigen::MatrixXd key_distance = cache->Matrix(ga, gb);
+  const Eigen::MatrixXd frame_distance = FrameDistanceMatrix(key_distance, ra, rb);
+  const WarpingPath path = mdtw ? AlignMdtw(frame_distance) : AlignDtw(frame_distance);
+  DtwAlignment out;
+  if (path.pairs.empty()) return out;
+  out.distance = path.cost / static_cast<double>(path.pairs.size());
+  std::vector<int> key_of_a(frames_a), key_of_b(frames_b);
+  for (size_t k = 0; k < ra.size(); ++k) {
+    for (int f = ra[k].first; f <= ra[k].last; ++f) key_of_a[f] = static_cast<int>(k);
+  }
+  for (size_t k = 0; k < rb.size(); ++k) {
+    for (int f = rb[k].first; f <= rb[k].last; ++f) key_of_b[f] = static_cast<int>(k);
+  }
+  for (const auto& [f, g] : path.pairs) {
+    const std::pair<int, int> key{key_of_a[f], key_of_b[g]};
+    if (out.key_frame_pairs.empty() || out.key_frame_pairs.back() != key) {
+      out.key_frame_pairs.push_back(key);
+    }
+  }
+  return out;
+}
+
+// The Smith-Waterman part of a result: alignment with traceback of the two label sequences.
+void FillSmithWaterman(absl::Span<const int> query, absl::Span<const int> target,
+                       const ScoringScheme& scoring, absl::Span<const FrameRange> query_frames,
+                       absl::Span<const FrameRange> target_frames, v1::QueryResult* out) {
+  const Similarity s = ComputeSimilarity(query, target, scoring);
+  out->set_rho(s.rho);
+  out->set_delta_ab(s.delta_ab);
+  out->set_delta_aa(s.delta_aa);
+  out->set_delta_bb(s.delta_bb);
+  MatchesToProto(s.alignment.pairs, query_frames, target_frames, out->mutable_matches());
+  if (!s.alignment.pairs.empty()) {
+    FrameRangeToProto(
+        {query_frames[s.alignment.a_begin].first, query_frames[s.alignment.a_end - 1].last},
+        out->mutable_query_span());
+    FrameRangeToProto(
+        {target_frames[s.alignment.b_begin].first, target_frames[s.alignment.b_end - 1].last},
+        out->mutable_target_span());
+  }
+}
+
+template <typename Request>
+absl::StatusOr<Upload> ReadFrames(grpc::ServerReader<Request>* reader, UploadAssembler& upload) {
+  Request message;
+  while (reader->Read(&message)) {
+    switch (message.payload_case()) {
+      case Request::kFrame:
+        RETURN_IF_ERROR(upload.AddFrame(std::move(*message.mutable_frame())));
+        break;
+      case Request::kHeader:
+        RETURN_IF_ERROR(upload.AddHeader(""));
+        break;
+      default:
+        return upload.EmptyMessage();
+    }
+  }
+  return std::move(upload).Finish();
+}
+
+// The fresh analysis of an upload, with the stage timings of the server's work on it.
+struct AnalysedUpload {
+  Analysis analysis;
+  std::vector<storage::StageTiming> timings;
+};
+
+absl::StatusOr<AnalysedUpload> DecodeAndAnalyse(const Upload& upload, const UploadHeader& header,
+                                                const std::string& source) {
+  AnalysedUpload out;
+  const absl::Time decode_start = absl::Now();
+  ASSIGN_OR_RETURN(const DeformingMesh mesh, DecodeDracoFrames(upload.frames, source));
+  out.timings.push_back({"decode", SecondsSince(decode_start)});
+  RETURN_IF_ERROR(ValidateAnalysisOptionsForFrames(header.options, mesh.num_frames()));
+  out.analysis = AnalyzeMesh(mesh, header.options, [&](std::string_view stage, double ms) {
+    out.timings.push_back({StageName(stage), ms / 1000});
+  });
+  // The M x M dissimilarity matrix is not stored and not needed after segmenting.
+  out.analysis.temporal.ds.resize(0, 0);
+  return out;
+}
+
+}  // namespace
+
+// One log line per request, written when the handler finishes.
+class MotionServiceImpl::RequestLog {
+ public:
+  RequestLog(const char* rpc, grpc::ServerContext* context, std::atomic<uint64_t>* counter)
+      : rpc_(rpc), context_(context), start_(absl::Now()) {
+    // A client-chosen id (metadata x-request-id, printable, <= 64 bytes) lets logs on both
+    // sides be matched; otherwise a per-process counter.
+    const auto& metadata = context->client_metadata();
+    const auto it = metadata.find("x-request-id");
+    if (it != metadata.end() && !it->second.empty() && it->second.size() <= 64 &&
+        std::all_of(it->second.begin(), it->second.end(),
+                    [](char c) { return std::isgraph(static_cast<unsigned char>(c)) != 0; })) {
+      id_.assign(it->second.data(), it->second.size());
+    } else {
+      id_ = absl::StrCat("r", counter->fetch_add(1));
+    }
+  }
+
+  // Appended to the log line ("id=12 frames=48").
+  void set_detail(std::string detail) { detail_ = std::move(detail); }
+
+  grpc::Status Finish(const absl::Status& status) {
+    const double ms = absl::ToDoubleMilliseconds(absl::Now() - start_);
+    context_->AddTrailingMetadata("x-request-id", id_);
+    const std::string code = absl::StatusCodeToString(status.code());
+    const std::string detail = detail_.empty() ? "" : " " + detail_;
+    if (status.ok()) {
+      spdlog::info("{} {} {} {:.1f} ms{}", id_, rpc_, code, ms, detail);
+    } else if (status.code() == absl::StatusCode::kInternal ||
+               status.code() == absl::StatusCode::kDataLoss ||
+               status.code() == absl::StatusCode::kUnknown) {
+      spdlog::error("{} {} {} {:.1f} ms{}: {}", id_, rpc_, code, ms, detail,
+                    std::string(status.message()));
+    } else {
+      spdlog::warn("{} {} {} {:.1f} ms{}: {}", id_, rpc_, code, ms, detail,
+                   std::string(status.message()));
+    }
+    return ToGrpcStatus(status);
+  }
+
+ private:
+  const char* rpc_;
+  grpc::ServerContext* context_;
+  absl::Time start_;
+  std::string id_;
+  std::string detail_;
+};
+
+MotionServiceImpl::MotionServiceImpl(storage::Store* store, ModelManager* models,
+                                     const ServiceOptions& options)
+    : store_(store), models_(models), options_(options), slots_(options.compute_slots) {}
+
+absl::Time MotionServiceImpl::DeadlineOf(const grpc::ServerContext* context) const {
+  const absl::Time deadline = absl::FromChrono(context->deadline());
+  return std::min(deadline, absl::Now() + options_.max_model_wait);
+}
+
+GedCache* MotionServiceImpl::DtwCache(const ServingState& state) {
+  if (state.cache != nullptr) return state.cache.get();
+  return &default_cache_;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Ingest
+
+grpc::Status MotionServiceImpl::Ingest(grpc::ServerContext* context,
+                                       grpc::ServerReader<v1::IngestRequest>* reader,
+                                       v1::IngestResponse* response) {
+  RequestLog log("Ingest", context, &next_request_);
+  return log.Finish(DoIngest(context, reader, response, log));
+}
+
+absl::Status MotionServiceImpl::ExistingIngestResponse(int64_t id, v1::IngestResponse* response) {
+  ASSIGN_OR_RETURN(const storage::AnimationRecord record, store_->GetAnimation(id));
+  ASSIGN_OR_RETURN(const storage::AnalysisRecord analysis, store_->GetAnalysis(id));
+  response->Clear();
+  response->set_animation_id(id);
+  response->set_already_existed(true);
+  response->set_content_hash(record.content_hash);
+  SummaryToProto(record, &analysis, response->mutable_summary());
+  TimingsToProto(analysis.timings, response->mutable_timings());
+  const std::shared_ptr<const ServingState> state = models_->state();
+  response->set_model_version(state->index->Find(id).has_value() ? state->version : 0);
+  return absl::OkStatus();
+}
+
+absl::Status MotionServiceImpl::DoIngest(grpc::ServerContext* context,
+                                         grpc::ServerReader<v1::IngestRequest>* reader,
+                                         v1::IngestResponse* response, RequestLog& log) {
+  UploadAssembler upload_stream(options_.limits);
+  v1::IngestRequest first;
+  if (!reader->Read(&first)) return std::move(upload_stream).Finish().status();
+  if (first.payload_case() == v1::IngestRequest::kFrame) {
+    return upload_stream.AddFrame(std::move(*first.mutable_frame()));
+  }
+  if (first.payload_case() != v1::IngestRequest::kHeader) return upload_stream.EmptyMessage();
+  ASSIGN_OR_RETURN(const UploadHeader header,
+                   UploadHeaderFromProto(first.header(), /*require_name=*/true));
+  const std::string source = absl::StrCat("upload '", header.name, "'");
+  RETURN_IF_ERROR(upload_stream.AddHeader(source));
+  ASSIGN_OR_RETURN(Upload upload, ReadFrames(reader, upload_stream));
+  log.set_detail(absl::StrCat("frames=", upload.frames.size(), " bytes=", upload.bytes));
+
+  // Idempotency: the same frames again are answered from the database without analysing.
+  ASSIGN_OR_RETURN(const std::optional<int64_t> existing,
+                   store_->FindByContentHash(upload.content_hash));
+  if (existing.has_value()) {
+    log.set_detail(absl::StrCat("id=", *existing, " already_existed"));
+    return ExistingIngestResponse(*existing, response);
+  }
+
+  ComputeSlots::Lease lease;
+  RETURN_IF_ERROR(slots_.Acquire(
+      DeadlineOf(context), [context] { return context->IsCancelled(); }, &lease));
+  ASSIGN_OR_RETURN(AnalysedUpload analysed, DecodeAndAnalyse(upload, header, source));
+  Analysis& analysis = analysed.analysis;
+  v1::AnalysisSummary summary;
+  SummaryToProto(analysis, &summary);
+
+  storage::NewAnimation animation;
+  animation.name = header.name;
+  animation.tags = header.tags;
+  animation.frame_rate = header.frame_rate;
+  animation.num_vertices = analysis.vertices;
+  animation.num_triangles = analysis.triangles;
+  animation.frames = std::move(upload.frames);
+  animation.content_hash = upload.content_hash;
+  animation.analysis.temporal = std::move(analysis.temporal);
+  animation.analysis.spatiotemporal = std::move(analysis.spatiotemporal);
+  animation.analysis.degenerate_voxels = analysis.degenerate_voxels;
+  animation.analysis.degenerate_triangles = analysis.degenerate_triangles;
+  animation.analysis.options_json = AnalysisOptionsToJson(header.options);
+  animation.analysis.timings = analysed.timings;
+  animation.evolving_graph = std::move(analysis.graph);
+  ASSIGN_OR_RETURN(const CommitResult commit, models_->CommitAnimation(std::move(animation)));
+  if (commit.inserted.already_existed) {
+    // A concurrent upload of the same frames committed first.
+    log.set_detail(absl::StrCat("id=", commit.inserted.id, " already_existed"));
+    return ExistingIngestResponse(commit.inserted.id, response);
+  }
+  std::vector<storage::StageTiming> timings = std::move(analysed.timings);
+  if (commit.model_version != 0) timings.push_back({"labelling", commit.labelling_seconds});
+  timings.push_back({"store", commit.store_seconds});
+  response->set_animation_id(commit.inserted.id);
+  response->set_already_existed(false);
+  response->set_content_hash(upload.content_hash);
+  *response->mutable_summary() = summary;
+  TimingsToProto(timings, response->mutable_timings());
+  response->set_model_version(commit.model_version);
+  log.set_detail(absl::StrCat(
+      "id=", commit.inserted.id, " frames=", summary.frames(), " triangles=", summary.triangles(),
+      " key_frames=", summary.key_frames(), " model=", commit.model_version));
+  return absl::OkStatus();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Query
+
+grpc::Status MotionServiceImpl::Query(grpc::ServerContext* context,
+                                      grpc::ServerReader<v1::QueryRequest>* reader,
+                                      v1::QueryResponse* response) {
+  RequestLog log("Query", context, &next_request_);
+  return log.Finish(DoQuery(context, reader, response, log));
+}
+
+absl::Status MotionServiceImpl::DoQuery(grpc::ServerContext* context,
+                                        grpc::ServerReader<v1::QueryRequest>* reader,
+                                        v1::QueryResponse* response, RequestLog& log) {
+  const auto cancelled = [context] { return context->IsCancelled(); };
+  UploadAssembler upload_stream(options_.limits);
+  v1::QueryRequest first;
+  if (!reader->Read(&first)) return std::move(upload_stream).Finish().status();
+  if (first.payload_case() == v1::QueryRequest::kFrame) {
+    return upload_stream.AddFrame(std::move(*first.mutable_frame()));
+  }
+  if (first.payload_case() != v1::QueryRequest::kHeader) return upload_stream.EmptyMessage();
+  const v1::QueryHeader& header = first.header();
+
+  SearchOptions search;
+  search.top_k = header.top_k() == 0 ? kDefaultTopK : header.top_k();
+  if (search.top_k < 1 || search.top_k > kMaxTopK) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("top_k is ", header.top_k(), ", expected 1..1000 (0 means 10)"));
+  }
+  if (header.has_min_rho()) {
+    if (!(header.min_rho() >= 0 && header.min_rho() <= 1)) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("min_rho is ", header.min_rho(), ", expected a number in [0, 1]"));
+    }
+    search.min_rho = header.min_rho();
+  }
+  search.required_tags.assign(header.required_tags().begin(), header.required_tags().end());
+  search.threads = options_.search_threads;
+  ASSIGN_OR_RETURN(const v1::Aligner aligner, CheckAligner(header.aligner()));
+  const bool sw = aligner == v1::ALIGNER_SMITH_WATERMAN;
+  if (!sw) search.min_rho.reset();  // documented as ignored by DTW/MDTW
+
+  // Refuse at once when no model can exist, before the client sends a whole upload.
+  {
+    absl::StatusOr<std::shared_ptr<const ServingState>> now =
+        models_->AwaitModel(absl::Now(), cancelled);
+    if (absl::IsFailedPrecondition(now.status())) return now.status();
+  }
+
+  // The target: labels (Smith-Waterman) or graphs (DTW) and the frames of its key frames.
+  std::vector<int> query_labels;
+  double query_self_score = 0;
+  std::vector<FrameRange> query_frames;
+  EvolvingGraph query_graph;
+  std::shared_ptr<const ServingState> state;
+  std::vector<storage::StageTiming> timings;
+  switch (header.target_case()) {
+    case v1::QueryHeader::kAnimationId: {
+      const int64_t id = header.animation_id();
+      RETURN_IF_ERROR(CheckId("header.animation_id", id));
+      v1::QueryRequest extra;
+      if (reader->Read(&extra)) {
+        return absl::InvalidArgumentError(
+            "header missing or out of order: message 1 follows a query by stored id; frames "
+            "follow only when the target is an upload");
+      }
+      if (header.exclude_target()) search.exclude_id = id;
+      log.set_detail(absl::StrCat("target=", id));
+      ASSIGN_OR_RETURN(state, models_->AwaitModel(DeadlineOf(context), cancelled));
+      std::optional<size_t> row = state->index->Find(id);
+      if (!row.has_value()) {
+        // Unknown, or committed after the snapshot was taken: look again once.
+        RETURN_IF_ERROR(store_->GetAnimation(id).status());
+        state = models_->state();
+        row = state->index->Find(id);
+        if (!row.has_value()) {
+          return absl::UnavailableError(
+              absl::StrCat("animation ", id, " is not labelled yet; retry shortly"));
+        }
+      }
+      query_labels = state->index->LabelsAsInts(*row);
+      query_self_score = state->index->self_score(*row);
+      query_frames = state->index->key_frames(*row);
+      if (!sw) {
+        ASSIGN_OR_RETURN(query_graph, store_->GetEvolvingGraph(id, storage::Detail::kSummary));
+      }
+      break;
+    }
+    case v1::QueryHeader::kUpload: {
+      ASSIGN_OR_RETURN(const UploadHeader upload_header,
+                       UploadHeaderFromProto(header.upload(), /*require_name=*/false));
+      RETURN_IF_ERROR(upload_stream.AddHeader("query upload"));
+      ASSIGN_OR_RETURN(const Upload upload, ReadFrames(reader, upload_stream));
+      log.set_detail(absl::StrCat("target=upload frames=", upload.frames.size()));
+      ComputeSlots::Lease lease;
+      RETURN_IF_ERROR(slots_.Acquire(DeadlineOf(context), cancelled, &lease));
+      ASSIGN_OR_RETURN(AnalysedUpload analysed,
+                       DecodeAndAnalyse(upload, upload_header, "query upload"));
+      timings = std::move(analysed.timings);
+      SummaryToProto(analysed.analysis, response->mutable_target_summary());
+      ASSIGN_OR_RETURN(state, models_->AwaitModel(DeadlineOf(context), cancelled));
+      query_graph = std::move(analysed.analysis.graph);
+      query_frames = KeyFrameRanges(query_graph);
+      if (sw) {
+        const absl::Time start = absl::Now();
+        const SequenceLabels labels =
+            LabelKeyFrames(*state->model, models_->LabellingCache(*state), query_graph.key_frames);
+        query_labels.assign(labels.labels.begin(), labels.labels.end());
+        query_self_score = labels.self_score;
+        timings.push_back({"labelling", SecondsSince(start)});
+      }
+      break;
+    }
+    default:
+      return absl::InvalidArgumentError(
+          "header.target is not set: give a stored animation_id or an upload");
+  }
+
+  const LabelIndex& index = *state->index;
+  response->set_aligner(aligner);
+  const absl::Time rank_start = absl::Now();
+  if (sw) {
+    const ScoringScheme& scoring = state->model->scoring();
+    const SearchResult found = index.Search(query_labels, query_self_score, scoring, search);
+    response->set_model_version(state->version);
+    response->set_candidates(found.candidates);
+    for (const SearchHit& hit : found.hits) {
+      v1::QueryResult* r = response->add_results();
+      r->set_animation_id(hit.animation_id);
+      r->set_name(index.name(hit.row));
+      for (const std::string& tag : index.tags(hit.row)) r->add_tags(tag);
+      FillSmithWaterman(query_labels, index.LabelsAsInts(hit.row), scoring, query_frames,
+                        index.key_frames(hit.row), r);
+      // The scan's values rank the results; the traceback reproduces them bit for bit.
+      r->set_rho(hit.rho);
+      r->set_delta_ab(hit.delta_ab);
+    }
+    timings.push_back({"search", SecondsSince(rank_start)});
+  } else {
+    std::vector<std::string> required = search.required_tags;
+    std::sort(required.begin(), required.end());
+    required.erase(std::unique(required.begin(), required.end()), required.end());
+    struct Ranked {
+      double distance;
+      int64_t id;
+      size_t row;
+      std::vector<std::pair<int, int>> pairs;
+    };
+    std::vector<Ranked> ranked;
+    GedCache* cache = DtwCache(*state);
+    int64_t candidates = 0;
+    for (size_t row = 0; row < index.size(); ++row) {
+      const int64_t id = index.id(row);
+      if (id == search.exclude_id) continue;
+      const std::vector<std::string>& tags = index.tags(row);
+      if (!std::includes(tags.begin(), tags.end(), required.begin(), required.end())) continue;
+      if (cancelled()) return absl::CancelledError("query cancelled");
+      absl::StatusOr<EvolvingGraph> graph = store_->GetEvolvingGraph(id, storage::Detail::kSummary);
+      if (absl::IsNotFound(graph.status())) continue;  // deleted meanwhile
+      RETURN_IF_ERROR(graph.status());
+      ++candidates;
+      ASSIGN_OR_RETURN(DtwAlignment a, AlignByDtw(query_graph, *graph, aligner == v1::ALIGNER_MDTW,
+                                                  cache, options_.max_dtw_cells));
+      ranked.push_back({a.distance, id, row, std::move(a.key_frame_pairs)});
+    }
+    std::sort(ranked.begin(), ranked.end(), [](const Ranked& a, const Ranked& b) {
+      return a.distance != b.distance ? a.distance < b.distance : a.id < b.id;
+    });
+    if (ranked.size() > static_cast<size_t>(search.top_k)) ranked.resize(search.top_k);
+    response->set_model_version(0);
+    response->set_candidates(candidates);
+    for (const Ranked& hit : ranked) {
+      v1::QueryResult* r = response->add_results();
+      r->set_animation_id(hit.id);
+      r->set_name(index.name(hit.row));
+      for (const std::string& tag : index.tags(hit.row)) r->add_tags(tag);
+      r->set_distance(hit.distance);
+      MatchesToProto(hit.pairs, query_frames, index.key_frames(hit.row), r->mutable_matches());
+      if (!hit.pairs.empty()) {
+        FrameRangeToProto({query_frames[hit.pairs.front().first].first,
+                           query_frames[hit.pairs.back().first].last},
+                          r->mutable_query_span());
+        const std::vector<FrameRange>& target_frames = index.key_frames(hit.row);
+        FrameRangeToProto({target_frames[hit.pairs.front().second].first,
+                           target_frames[hit.pairs.back().second].last},
+                          r->mutable_target_span());
+      }
+    }
+    timings.push_back({"dtw", SecondsSince(rank_start)});
+  }
+  TimingsToProto(timings, response->mutable_timings());
+  return absl::OkStatus();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Compare
+
+grpc::Status MotionServiceImpl::Compare(grpc::ServerContext* context,
+                                        const v1::CompareRequest* request,
+                                        v1::CompareResponse* response) {
+  RequestLog log("Compare", context, &next_request_);
+  log.set_detail(absl::StrCat("first=", request->first_id(), " second=", request->second_id()));
+  return log.Finish(DoCompare(context, *request, response));
+}
+
+absl::Status MotionServiceImpl::DoCompare(grpc::ServerContext* context,
+                                          const v1::CompareRequest& request,
+                                          v1::CompareResponse* response) {
+  RETURN_IF_ERROR(CheckId("first_id", request.first_id()));
+  RETURN_IF_ERROR(CheckId("second_id", request.second_id()));
+  ASSIGN_OR_RETURN(const v1::Aligner aligner, CheckAligner(request.aligner()));
+  response->set_aligner(aligner);
+  if (aligner != v1::ALIGNER_SMITH_WATERMAN) {
+    ASSIGN_OR_RETURN(const EvolvingGraph a,
+                     store_->GetEvolvingGraph(request.first_id(), storage::Detail::kSummary));
+    ASSIGN_OR_RETURN(const EvolvingGraph b,
+                     store_->GetEvolvingGraph(request.second_id(), storage::Detail::kSummary));
+    const std::shared_ptr<const ServingState> state = models_->state();
+    ASSIGN_OR_RETURN(
+        const DtwAlignment aligned,
+        AlignByDtw(a, b, aligner == v1::ALIGNER_MDTW, DtwCache(*state), options_.max_dtw_cells));
+    response->set_distance(aligned.distance);
+    MatchesToProto(aligned.key_frame_pairs, KeyFrameRanges(a), KeyFrameRanges(b),
+                   response->mutable_matches());
+    response->set_model_version(0);
+    return absl::OkStatus();
+  }
+  // Unknown ids are NOT_FOUND even before a model exists.
+  RETURN_IF_ERROR(store_->GetAnimation(request.first_id()).status());
+  RETURN_IF_ERROR(store_->GetAnimation(request.second_id()).status());
+  ASSIGN_OR_RETURN(
+      const std::shared_ptr<const ServingState> state,
+      models_->AwaitModel(DeadlineOf(context), [context] { return context->IsCancelled(); }));
+  const LabelIndex& index = *state->index;
+  const std::optional<size_t> a = index.Find(request.first_id());
+  const std::optional<size_t> b = index.Find(request.second_id());
+  if (!a.has_value() || !b.has_value()) {
+    return absl::UnavailableError("an animation of the pair is not labelled yet; retry shortly");
+  }
+  const Similarity s =
+      ComputeSimilarity(index.LabelsAsInts(*a), index.LabelsAsInts(*b), state->model->scoring());
+  response->set_rho(s.rho);
+  response->set_delta_ab(s.delta_ab);
+  response->set_delta_aa(s.delta_aa);
+  response->set_delta_bb(s.delta_bb);
+  MatchesToProto(s.alignment.pairs, index.key_frames(*a), index.key_frames(*b),
+                 response->mutable_matches());
+  response->set_model_version(state->version);
+  return absl::OkStatus();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Animations
+
+grpc::Status MotionServiceImpl::GetAnimation(grpc::ServerContext* context,
+                                             const v1::GetAnimationRequest* request,
+                                             v1::Animation* response) {
+  RequestLog log("GetAnimation", context, &next_request_);
+  log.set_detail(absl::StrCat("id=", request->id()));
+  const auto run = [&]() -> absl::Status {
+    RETURN_IF_ERROR(CheckId("id", request->id()));
+    ASSIGN_OR_RETURN(const storage::AnimationRecord record, store_->GetAnimation(request->id()));
+    ASSIGN_OR_RETURN(const storage::AnalysisRecord analysis, store_->GetAnalysis(request->id()));
+    AnimationToProto(record, &analysis, response);
+    return absl::OkStatus();
+  };
+  return log.Finish(run());
+}
+
+grpc::Status MotionServiceImpl::ListAnimations(grpc::ServerContext* context,
+                                               const v1::ListAnimationsRequest* request,
+                                               v1::ListAnimationsResponse* response) {
+  RequestLog log("ListAnimations", context, &next_request_);
+  const auto run = [&]() -> absl::Status {
+    if (request->page_size() < 0) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("page_size is ", request->page_size(), ", expected 0..1000"));
+    }
+    storage::ListRequest list;
+    list.page_size =
+        request->page_size() == 0 ? kDefaultPageSize : std::min(request->page_size(), kMaxPageSize);
+    ASSIGN_OR_RETURN(list.after_id, AfterIdFromPageToken(request->page_token()));
+    list.required_tags.assign(request->required_tags().begin(), request->required_tags().end());
+    ASSIGN_OR_RETURN(const storage::AnimationPage page, store_->ListAnimations(list));
+    ASSIGN_OR_RETURN(const int64_t total, store_->CountAnimations());
+    // Listings carry the counts of the animation rows only: reading every analysis for the
+    // voxel counts would cost a decode per row. GetAnimation gives the full summary.
+    for (const storage::AnimationRecord& record : page.animations) {
+      AnimationToProto(record, nullptr, response->add_animations());
+    }
+    if (page.next_after_id != 0) response->set_next_page_token(PageTokenFor(page.next_after_id));
+    response->set_total_count(total);
+    log.set_detail(absl::StrCat("returned=", page.animations.size()));
+    return absl::OkStatus();
+  };
+  return log.Finish(run());
+}
+
+grpc::Status MotionServiceImpl::DeleteAnimation(grpc::ServerContext* context,
+                                                const v1::DeleteAnimationRequest* request,
+                                                v1::DeleteAnimationResponse*) {
+  RequestLog log("DeleteAnimation", context, &next_request_);
+  log.set_detail(absl::StrCat("id=", request->id()));
+  const auto run = [&]() -> absl::Status {
+    RETURN_IF_ERROR(CheckId("id", request->id()));
+    return models_->DeleteAnimation(request->id());
+  };
+  return log.Finish(run());
+}
+
+grpc::Status MotionServiceImpl::GetAnalysis(grpc::ServerContext* context,
+                                            const v1::GetAnalysisRequest* request,
+                                            v1::Analysis* response) {
+  RequestLog log("GetAnalysis", context, &next_request_);
+  log.set_detail(absl::StrCat("id=", request->id()));
+  const auto run = [&]() -> absl::Status {
+    const int64_t id = request->id();
+    RETURN_IF_ERROR(CheckId("id", id));
+    ASSIGN_OR_RETURN(const storage::AnimationRecord record, store_->GetAnimation(id));
+    ASSIGN_OR_RETURN(const storage::AnalysisRecord analysis, store_->GetAnalysis(id));
+    ASSIGN_OR_RETURN(const EvolvingGraph graph,
+                     store_->GetEvolvingGraph(id, request->include_node_of_triangle()
+                                                      ? storage::Detail::kFull
+                                                      : storage::Detail::kSummary));
+    const std::shared_ptr<const ServingState> state = models_->state();
+    const std::optional<size_t> row = state->index->Find(id);
+    const absl::Span<const uint8_t> labels =
+        row.has_value() ? state->index->labels(*row) : absl::Span<const uint8_t>();
+    AnalysisToProto(record, analysis, graph, labels, state->version, request->include_footprints(),
+                    request->include_node_of_triangle(), response);
+    return absl::OkStatus();
+  };
+  return log.Finish(run());
+}
+
+grpc::Status MotionServiceImpl::ExportAnimation(
+    grpc::ServerContext* context, const v1::ExportAnimationRequest* request,
+    grpc::ServerWriter<v1::ExportAnimationResponse>* writer) {
+  RequestLog log("ExportAnimation", context, &next_request_);
+  log.set_detail(absl::StrCat("id=", request->id()));
+  return log.Finish(DoExport(context, *request, writer));
+}
+
+absl::Status MotionServiceImpl::DoExport(grpc::ServerContext* context,
+                                         const v1::ExportAnimationRequest& request,
+                                         grpc::ServerWriter<v1::ExportAnimationResponse>* writer) {
+  RETURN_IF_ERROR(CheckId("id", request.id()));
+  ASSIGN_OR_RETURN(const storage::AnimationRecord record, store_->GetAnimation(request.id()));
+  ASSIGN_OR_RETURN(const storage::AnalysisRecord analysis, store_->GetAnalysis(request.id()));
+  v1::ExportAnimationResponse message;
+  AnimationToProto(record, &analysis, message.mutable_animation());
+  if (!writer->Write(message)) return absl::CancelledError("the client went away");
+  // One frame in memory at a time, however long the animation.
+  for (int p = 0; p < record.num_frames; ++p) {
+    if (context->IsCancelled()) return absl::CancelledError("export cancelled");
+    ASSIGN_OR_RETURN(*message.mutable_frame(), store_->GetFrame(request.id(), p));
+    if (!writer->Write(message)) return absl::CancelledError("the client went away");
+  }
+  return absl::OkStatus();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Model
+
+grpc::Status MotionServiceImpl::TrainModel(grpc::ServerContext* context,
+                                           const v1::TrainModelRequest* request,
+                                           grpc::ServerWriter<v1::TrainModelProgress>* writer) {
+  RequestLog log("TrainModel", context, &next_request_);
+  return log.Finish(DoTrain(context, *request, writer, log));
+}
+
+absl::Status MotionServiceImpl::DoTrain(grpc::ServerContext* context,
+                                        const v1::TrainModelRequest& request,
+                                        grpc::ServerWriter<v1::TrainModelProgress>* writer,
+                                        RequestLog& log) {
+  ASSIGN_OR_RETURN(const TrainParams params, TrainParamsFromProto(request));
+  bool client_gone = false;
+  const ProgressSink sink = [&](const TrainProgress& progress) {
+    // STAGE_DONE goes out below, with the model.
+    if (progress.stage == TrainStage::kDone || client_gone) return;
+    v1::TrainModelProgress message;
+    message.set_stage(StageToProto(progress.stage));
+    message.set_fraction(progress.fraction);
+    message.set_message(progress.message);
+    if (!writer->Write(message)) client_gone = true;
+  };
+  const CancelCheck cancelled = [&] { return client_gone || context->IsCancelled(); };
+  ASSIGN_OR_RETURN(const ModelInfo info, models_->Train(params, sink, cancelled));
+  v1::TrainModelProgress done;
+  done.set_stage(v1::TrainModelProgress::STAGE_DONE);
+  done.set_fraction(1);
+  done.set_message(absl::StrCat("model version ", info.version, " is active"));
+  ModelToProto(info, models_->corpus_size(), done.mutable_model());
+  writer->Write(done);
+  log.set_detail(absl::StrCat("version=", info.version, " animations=", info.trained_on_animations,
+                              " graphs=", info.trained_on_graphs, " K=", info.num_clusters));
+  return absl::OkStatus();
+}
+
+grpc::Status MotionServiceImpl::GetModel(grpc::ServerContext* context, const v1::GetModelRequest*,
+                                         v1::Model* response) {
+  RequestLog log("GetModel", context, &next_request_);
+  const std::shared_ptr<const ServingState> state = models_->state();
+  if (state->model == nullptr) {
+    return log.Finish(absl::NotFoundError(absl::StrCat(
+        "no model has been trained yet (", models_->corpus_size(), " stored animations)")));
+  }
+  ModelToProto(state->info, models_->corpus_size(), response);
+  log.set_detail(absl::StrCat("version=", state->version));
+  return log.Finish(absl::OkStatus());
+}
+
+}  // namespace gallop::server

@@ -1,0 +1,95 @@
+// The gallop.v1.Motion service: short handlers that turn requests into core and storage calls
+// and the results back into messages (server/proto_convert.h), in the shape of gRPC's
+// route_guide example. Each handler logs one line (request id, rpc, status code, milliseconds,
+// the error message for failures) and ends with ToGrpcStatus(). Model state, the label index
+// and training live in ModelManager; the handlers only read its snapshots.
+#ifndef GALLOP_SERVER_MOTION_SERVICE_H_
+#define GALLOP_SERVER_MOTION_SERVICE_H_
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+
+#include "absl/status/status.h"
+#include "absl/time/time.h"
+#include "core/graph_edit_distance.h"
+#include "gallop/v1/gallop.grpc.pb.h"
+#include "server/compute_slots.h"
+#include "server/ingest_stream.h"
+#include "server/model_manager.h"
+#include "storage/store.h"
+
+namespace gallop::server {
+
+struct ServiceOptions {
+  UploadLimits limits;
+  // Requests decoding and analysing uploads at once (--threads), >= 1.
+  int compute_slots = 2;
+  // Threads of one query's label scan on large corpora, >= 1.
+  int search_threads = 2;
+  // How long a request without a deadline waits for the first model to finish training.
+  absl::Duration max_model_wait = absl::Minutes(10);
+  // DTW/mDTW compare frame by frame; larger frame matrices are refused (RESOURCE_EXHAUSTED).
+  int64_t max_dtw_cells = int64_t{1} << 24;
+};
+
+class MotionServiceImpl final : public v1::Motion::Service {
+ public:
+  // `store` and `models` must outlive the service.
+  MotionServiceImpl(storage::Store* store, ModelManager* models, const ServiceOptions& options);
+
+  grpc::Status Ingest(grpc::ServerContext* context, grpc::ServerReader<v1::IngestRequest>* reader,
+                      v1::IngestResponse* response) override;
+  grpc::Status Query(grpc::ServerContext* context, grpc::ServerReader<v1::QueryRequest>* reader,
+                     v1::QueryResponse* response) override;
+  grpc::Status Compare(grpc::ServerContext* context, const v1::CompareRequest* request,
+                       v1::CompareResponse* response) override;
+  grpc::Status GetAnimation(grpc::ServerContext* context, const v1::GetAnimationRequest* request,
+                            v1::Animation* response) override;
+  grpc::Status ListAnimations(grpc::ServerContext* context,
+                              const v1::ListAnimationsRequest* request,
+                              v1::ListAnimationsResponse* response) override;
+  grpc::Status DeleteAnimation(grpc::ServerContext* context,
+                               const v1::DeleteAnimationRequest* request,
+                               v1::DeleteAnimationResponse* response) override;
+  grpc::Status GetAnalysis(grpc::ServerContext* context, const v1::GetAnalysisRequest* request,
+                           v1::Analysis* response) override;
+  grpc::Status ExportAnimation(grpc::ServerContext* context,
+                               const v1::ExportAnimationRequest* request,
+                               grpc::ServerWriter<v1::ExportAnimationResponse>* writer) override;
+  grpc::Status TrainModel(grpc::ServerContext* context, const v1::TrainModelRequest* request,
+                          grpc::ServerWriter<v1::TrainModelProgress>* writer) override;
+  grpc::Status GetModel(grpc::ServerContext* context, const v1::GetModelRequest* request,
+                        v1::Model* response) override;
+
+ private:
+  class RequestLog;
+
+  absl::Status DoIngest(grpc::ServerContext* context, grpc::ServerReader<v1::IngestRequest>* reader,
+                        v1::IngestResponse* response, RequestLog& log);
+  absl::Status DoQuery(grpc::ServerContext* context, grpc::ServerReader<v1::QueryRequest>* reader,
+                       v1::QueryResponse* response, RequestLog& log);
+  absl::Status DoCompare(grpc::ServerContext* context, const v1::CompareRequest& request,
+                         v1::CompareResponse* response);
+  absl::Status DoExport(grpc::ServerContext* context, const v1::ExportAnimationRequest& request,
+                        grpc::ServerWriter<v1::ExportAnimationResponse>* writer);
+  absl::Status DoTrain(grpc::ServerContext* context, const v1::TrainModelRequest& request,
+                       grpc::ServerWriter<v1::TrainModelProgress>* writer, RequestLog& log);
+  // Fills an IngestResponse from the stored animation `id` (already_existed = true).
+  absl::Status ExistingIngestResponse(int64_t id, v1::IngestResponse* response);
+  // The cache DTW/mDTW use: the model's when one exists, else the service's own.
+  GedCache* DtwCache(const ServingState& state);
+  absl::Time DeadlineOf(const grpc::ServerContext* context) const;
+
+  storage::Store* const store_;
+  ModelManager* const models_;
+  const ServiceOptions options_;
+  ComputeSlots slots_;
+  // Default-option edit distances for DTW before any model exists.
+  GedCache default_cache_;
+  std::atomic<uint64_t> next_request_{1};
+};
+
+}  // namespace gallop::server
+
+#endif  // GALLOP_SERVER_MOTION_SERVICE_H_

@@ -1,0 +1,392 @@
+#include "server/proto_convert.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
+#include "nlohmann/json.hpp"
+
+namespace gallop::server {
+namespace {
+
+constexpr size_t kMaxNameBytes = 256;
+constexpr size_t kMaxTagBytes = 64;
+constexpr size_t kMaxTags = 32;
+
+absl::Status Invalid(absl::string_view field, absl::string_view problem) {
+  return absl::InvalidArgumentError(absl::StrCat(field, " ", problem));
+}
+
+absl::Status CheckUnit(const char* field, double value) {
+  if (!(value >= 0 && value <= 1)) {
+    return Invalid(field, absl::StrCat("is ", value, ", expected a number in [0, 1]"));
+  }
+  return absl::OkStatus();
+}
+
+const char* NormalizationName(StrainNormalization n) {
+  switch (n) {
+    case StrainNormalization::kGaussian:
+      return "gaussian";
+    case StrainNormalization::kThesisPrinted:
+      return "thesis";
+    case StrainNormalization::kNone:
+      return "none";
+  }
+  return "gaussian";
+}
+
+}  // namespace
+
+absl::StatusOr<AnalysisOptions> AnalysisOptionsFromProto(const v1::AnalysisOptions& options) {
+  AnalysisOptions out;
+  if (options.has_theta1()) {
+    if (absl::Status s = CheckUnit("options.theta1", options.theta1()); !s.ok()) return s;
+    out.temporal.theta1 = options.theta1();
+  }
+  if (options.has_theta2()) {
+    if (absl::Status s = CheckUnit("options.theta2", options.theta2()); !s.ok()) return s;
+    out.temporal.theta2 = options.theta2();
+  }
+  if (options.has_tau_s()) {
+    if (absl::Status s = CheckUnit("options.tau_s", options.tau_s()); !s.ok()) return s;
+    out.spatiotemporal.tau_s = options.tau_s();
+  }
+  if (options.has_min_segment_voxels()) {
+    if (options.min_segment_voxels() < 0) {
+      return Invalid("options.min_segment_voxels",
+                     absl::StrCat("is ", options.min_segment_voxels(), ", expected >= 0"));
+    }
+    out.spatiotemporal.min_segment_voxels = options.min_segment_voxels();
+  }
+  if (options.has_rest_frame()) {
+    if (options.rest_frame() < 0) {
+      return Invalid("options.rest_frame",
+                     absl::StrCat("is ", options.rest_frame(), ", expected >= 0"));
+    }
+    out.strain.rest_frame = options.rest_frame();
+  }
+  return out;
+}
+
+absl::Status ValidateAnalysisOptionsForFrames(const AnalysisOptions& options, int frames) {
+  if (options.strain.rest_frame >= frames) {
+    return Invalid("options.rest_frame",
+                   absl::StrCat("is ", options.strain.rest_frame,
+                                ", expected a frame index in [0, ", frames, ")"));
+  }
+  absl::Status status = ValidateAnalysisOptions(options, frames);
+  if (absl::IsOutOfRange(status)) return absl::InvalidArgumentError(status.message());
+  return status;
+}
+
+absl::StatusOr<UploadHeader> UploadHeaderFromProto(const v1::AnimationHeader& header,
+                                                   bool require_name) {
+  UploadHeader out;
+  if (require_name) {
+    if (header.name().empty() || header.name().size() > kMaxNameBytes) {
+      return Invalid("header.name",
+                     absl::StrCat("is ", header.name().size(), " bytes, expected 1 to 256"));
+    }
+    out.name = header.name();
+  }
+  for (int i = 0; i < header.tags_size(); ++i) {
+    const std::string& tag = header.tags(i);
+    if (tag.empty() || tag.size() > kMaxTagBytes) {
+      return Invalid(absl::StrCat("header.tags[", i, "]"),
+                     absl::StrCat("is ", tag.size(), " bytes, expected 1 to 64"));
+    }
+    out.tags.push_back(tag);
+  }
+  std::sort(out.tags.begin(), out.tags.end());
+  out.tags.erase(std::unique(out.tags.begin(), out.tags.end()), out.tags.end());
+  if (out.tags.size() > kMaxTags) {
+    return Invalid("header.tags",
+                   absl::StrCat("holds ", out.tags.size(), " distinct tags, expected at most 32"));
+  }
+  if (!(std::isfinite(header.frame_rate()) && header.frame_rate() > 0)) {
+    return Invalid("header.frame_rate",
+                   absl::StrCat("is ", header.frame_rate(), ", expected a finite number > 0"));
+  }
+  out.frame_rate = header.frame_rate();
+  absl::StatusOr<AnalysisOptions> options = AnalysisOptionsFromProto(header.options());
+  if (!options.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat("header.", options.status().message()));
+  }
+  out.options = *std::move(options);
+  return out;
+}
+
+void AnalysisOptionsToProto(const AnalysisOptions& options, v1::AnalysisOptions* out) {
+  out->set_theta1(options.temporal.theta1);
+  out->set_theta2(options.temporal.theta2);
+  out->set_tau_s(options.spatiotemporal.tau_s);
+  out->set_min_segment_voxels(options.spatiotemporal.min_segment_voxels);
+  out->set_rest_frame(options.strain.rest_frame);
+}
+
+std::string AnalysisOptionsToJson(const AnalysisOptions& options) {
+  nlohmann::ordered_json j;
+  j["theta1"] = options.temporal.theta1;
+  j["theta2"] = options.temporal.theta2;
+  j["tau_s"] = options.spatiotemporal.tau_s;
+  j["min_segment_voxels"] = options.spatiotemporal.min_segment_voxels;
+  j["fill_holes_fraction"] = options.spatiotemporal.fill_holes_fraction;
+  j["rest_frame"] = options.strain.rest_frame;
+  j["degenerate_area_ratio"] = options.strain.degenerate_area_ratio;
+  j["normalization"] = NormalizationName(options.strain.normalization);
+  return j.dump();
+}
+
+absl::Status AnalysisOptionsJsonToProto(std::string_view json, int64_t id,
+                                        v1::AnalysisOptions* out) {
+  const nlohmann::json j = nlohmann::json::parse(json.empty() ? std::string_view("{}") : json,
+                                                 nullptr, /*allow_exceptions=*/false);
+  if (j.is_discarded() || !j.is_object()) {
+    return absl::DataLossError(absl::StrCat("animation ", id, ": stored options are malformed"));
+  }
+  const auto number = [&](const char* key, auto set) {
+    const auto it = j.find(key);
+    if (it != j.end() && it->is_number()) set(*it);
+  };
+  number("theta1", [&](const nlohmann::json& v) { out->set_theta1(v.get<double>()); });
+  number("theta2", [&](const nlohmann::json& v) { out->set_theta2(v.get<double>()); });
+  number("tau_s", [&](const nlohmann::json& v) { out->set_tau_s(v.get<double>()); });
+  number("min_segment_voxels",
+         [&](const nlohmann::json& v) { out->set_min_segment_voxels(v.get<int64_t>()); });
+  number("rest_frame", [&](const nlohmann::json& v) { out->set_rest_frame(v.get<int32_t>()); });
+  return absl::OkStatus();
+}
+
+void SummaryToProto(const Analysis& analysis, v1::AnalysisSummary* out) {
+  out->set_frames(analysis.frames);
+  out->set_vertices(analysis.vertices);
+  out->set_triangles(analysis.triangles);
+  out->set_key_frames(static_cast<int32_t>(analysis.graph.key_frames.size()));
+  out->set_temporal_segments(analysis.temporal.num_segments());
+  out->set_spatiotemporal_segments(static_cast<int32_t>(analysis.spatiotemporal.segments.size()));
+  out->set_deformed_voxels(analysis.spatiotemporal.deformed_voxels);
+  out->set_dropped_components(analysis.spatiotemporal.dropped_components);
+  out->set_dropped_voxels(analysis.spatiotemporal.dropped_voxels);
+  out->set_degenerate_triangles(analysis.degenerate_triangles);
+}
+
+void SummaryToProto(const storage::AnimationRecord& record, const storage::AnalysisRecord* analysis,
+                    v1::AnalysisSummary* out) {
+  out->set_frames(record.num_frames);
+  out->set_vertices(record.num_vertices);
+  out->set_triangles(record.num_triangles);
+  out->set_key_frames(record.num_key_frames);
+  out->set_temporal_segments(record.num_temporal_segments);
+  out->set_spatiotemporal_segments(record.num_spatiotemporal_segments);
+  if (analysis != nullptr) {
+    out->set_deformed_voxels(analysis->spatiotemporal.deformed_voxels);
+    out->set_dropped_components(analysis->spatiotemporal.dropped_components);
+    out->set_dropped_voxels(analysis->spatiotemporal.dropped_voxels);
+    out->set_degenerate_triangles(analysis->degenerate_triangles);
+  }
+}
+
+void TimingsToProto(absl::Span<const storage::StageTiming> timings,
+                    google::protobuf::RepeatedPtrField<v1::StageTiming>* out) {
+  for (const storage::StageTiming& t : timings) {
+    v1::StageTiming* p = out->Add();
+    p->set_stage(t.stage);
+    const int64_t nanos = static_cast<int64_t>(std::llround(t.seconds * 1e9));
+    p->mutable_elapsed()->set_seconds(nanos / 1000000000);
+    p->mutable_elapsed()->set_nanos(static_cast<int32_t>(nanos % 1000000000));
+  }
+}
+
+void TimeToProto(absl::Time time, google::protobuf::Timestamp* out) {
+  const int64_t micros = absl::ToUnixMicros(time);
+  int64_t seconds = micros / 1000000;
+  int64_t rest = micros % 1000000;
+  if (rest < 0) {
+    rest += 1000000;
+    --seconds;
+  }
+  out->set_seconds(seconds);
+  out->set_nanos(static_cast<int32_t>(rest * 1000));
+}
+
+void FrameRangeToProto(const FrameRange& range, v1::FrameRange* out) {
+  out->set_first(range.first);
+  out->set_last(range.last);
+}
+
+void AnimationToProto(const storage::AnimationRecord& record,
+                      const storage::AnalysisRecord* analysis, v1::Animation* out) {
+  out->set_id(record.id);
+  out->set_name(record.name);
+  for (const std::string& tag : record.tags) out->add_tags(tag);
+  out->set_frame_rate(record.frame_rate);
+  out->set_content_hash(record.content_hash);
+  TimeToProto(record.created_at, out->mutable_created_at());
+  out->set_draco_bytes(record.draco_bytes);
+  SummaryToProto(record, analysis, out->mutable_summary());
+}
+
+void AnalysisToProto(const storage::AnimationRecord& record,
+                     const storage::AnalysisRecord& analysis, const EvolvingGraph& graph,
+                     absl::Span<const uint8_t> labels, int64_t model_version,
+                     bool include_footprints, bool include_node_of_triangle, v1::Analysis* out) {
+  out->set_animation_id(record.id);
+  // A stored options document this build cannot read leaves the echo empty; the analysis
+  // itself is still served.
+  AnalysisOptionsJsonToProto(analysis.options_json, record.id, out->mutable_options())
+      .IgnoreError();
+  SummaryToProto(record, &analysis, out->mutable_summary());
+  TimingsToProto(analysis.timings, out->mutable_timings());
+  out->set_temporal_threshold(analysis.temporal.threshold);
+  const std::vector<int>& bounds = analysis.temporal.boundaries;
+  for (size_t k = 0; k < bounds.size(); ++k) {
+    v1::TemporalSegment* s = out->add_temporal_segments();
+    s->mutable_frames()->set_first(bounds[k]);
+    s->mutable_frames()->set_last(k + 1 < bounds.size() ? bounds[k + 1] - 1
+                                                        : record.num_frames - 1);
+    if (k < analysis.temporal.segment_ds.size()) s->set_ds(analysis.temporal.segment_ds[k]);
+  }
+  for (const SpatioTemporalSegment& seg : analysis.spatiotemporal.segments) {
+    v1::SpatioTemporalSegment* s = out->add_spatiotemporal_segments();
+    s->mutable_frames()->set_first(seg.first_frame);
+    s->mutable_frames()->set_last(seg.last_frame);
+    if (include_footprints) {
+      s->mutable_triangles()->Add(seg.triangles.begin(), seg.triangles.end());
+    }
+    s->set_triangle_count(static_cast<int32_t>(seg.triangles.size()));
+    s->set_deformed_voxels(seg.deformed_voxels);
+  }
+  const bool labelled = !labels.empty() && labels.size() == graph.key_frames.size();
+  for (size_t k = 0; k < graph.key_frames.size(); ++k) {
+    const KeyFrame& key = graph.key_frames[k];
+    v1::KeyFrame* p = out->add_key_frames();
+    p->mutable_frames()->set_first(key.first_frame);
+    p->mutable_frames()->set_last(key.last_frame);
+    p->mutable_active_segments()->Add(key.active_segments.begin(), key.active_segments.end());
+    v1::Graph* g = p->mutable_graph();
+    for (int n = 0; n < key.graph.num_nodes(); ++n) {
+      v1::GraphNode* node = g->add_nodes();
+      node->set_kind(key.graph.kinds[n] == NodeKind::kDeformed ? v1::NODE_KIND_DEFORMED
+                                                               : v1::NODE_KIND_RIGID);
+      node->set_triangle_count(key.graph.sizes[n]);
+    }
+    for (const auto& [u, v] : key.graph.edges) {
+      v1::GraphEdge* e = g->add_edges();
+      e->set_u(u);
+      e->set_v(v);
+    }
+    if (include_node_of_triangle) {
+      p->mutable_node_of_triangle()->Add(key.node_of_triangle.begin(), key.node_of_triangle.end());
+    }
+    p->set_label(labelled ? labels[k] : -1);
+  }
+  out->set_model_version(labelled ? model_version : 0);
+}
+
+void MatchesToProto(absl::Span<const std::pair<int, int>> pairs,
+                    absl::Span<const FrameRange> query_key_frames,
+                    absl::Span<const FrameRange> target_key_frames,
+                    google::protobuf::RepeatedPtrField<v1::MatchedRange>* out) {
+  for (const auto& [i, j] : pairs) {
+    v1::MatchedRange* m = out->Add();
+    FrameRangeToProto(query_key_frames[i], m->mutable_query());
+    FrameRangeToProto(target_key_frames[j], m->mutable_target());
+    m->set_query_key_frame(i);
+    m->set_target_key_frame(j);
+  }
+}
+
+absl::StatusOr<TrainParams> TrainParamsFromProto(const v1::TrainModelRequest& request) {
+  TrainParams params;
+  if (request.num_clusters() != 0) params.num_clusters = request.num_clusters();
+  if (request.has_pca_variance()) params.pca_variance = request.pca_variance();
+  if (request.max_prototypes() != 0) params.max_prototypes = request.max_prototypes();
+  if (request.has_seed()) params.seed = request.seed();
+  absl::Status status = ValidateTrainParams(params);
+  if (!status.ok()) return status;
+  return params;
+}
+
+v1::TrainModelProgress::Stage StageToProto(TrainStage stage) {
+  switch (stage) {
+    case TrainStage::kLoading:
+      return v1::TrainModelProgress::STAGE_LOADING;
+    case TrainStage::kPrototypes:
+      return v1::TrainModelProgress::STAGE_PROTOTYPES;
+    case TrainStage::kEmbedding:
+      return v1::TrainModelProgress::STAGE_EMBEDDING;
+    case TrainStage::kPca:
+      return v1::TrainModelProgress::STAGE_PCA;
+    case TrainStage::kClustering:
+      return v1::TrainModelProgress::STAGE_CLUSTERING;
+    case TrainStage::kLabelling:
+      return v1::TrainModelProgress::STAGE_LABELLING;
+    case TrainStage::kStoring:
+      return v1::TrainModelProgress::STAGE_STORING;
+    case TrainStage::kDone:
+      return v1::TrainModelProgress::STAGE_DONE;
+  }
+  return v1::TrainModelProgress::STAGE_UNSPECIFIED;
+}
+
+void ModelToProto(const ModelInfo& info, int64_t corpus_animations, v1::Model* out) {
+  out->set_version(info.version);
+  TimeToProto(info.trained_at, out->mutable_trained_at());
+  out->set_trained_on_animations(info.trained_on_animations);
+  out->set_trained_on_graphs(info.trained_on_graphs);
+  out->set_num_clusters(info.num_clusters);
+  for (size_t k = 0; k < info.cluster_graphs.size(); ++k) {
+    v1::Cluster* c = out->add_clusters();
+    c->set_label(static_cast<int32_t>(k));
+    c->set_graph_count(info.cluster_graphs[k]);
+  }
+  out->set_num_prototypes(info.num_prototypes);
+  out->set_pca_components(info.pca_components);
+  // The variance the kept components explain (the request's pca_variance is the floor).
+  out->set_pca_variance(info.explained_variance);
+  out->set_seed(info.params.seed);
+  out->set_gap_cost(info.gap_cost);
+  out->set_corpus_animations(corpus_animations);
+}
+
+std::string PageTokenFor(int64_t after_id) {
+  std::string digits;
+  uint64_t v = static_cast<uint64_t>(after_id);
+  do {
+    const int d = static_cast<int>(v % 36);
+    digits.push_back(static_cast<char>(d < 10 ? '0' + d : 'a' + d - 10));
+    v /= 36;
+  } while (v != 0);
+  std::reverse(digits.begin(), digits.end());
+  return absl::StrCat("a", digits);
+}
+
+absl::StatusOr<int64_t> AfterIdFromPageToken(std::string_view token) {
+  if (token.empty()) return 0;
+  const auto bad = [&] {
+    return absl::InvalidArgumentError(absl::StrCat("page_token '", std::string(token.substr(0, 64)),
+                                                   "' was not issued by this server"));
+  };
+  if (token.size() < 2 || token.size() > 14 || token[0] != 'a') return bad();
+  uint64_t v = 0;
+  for (char c : token.substr(1)) {
+    int d;
+    if (c >= '0' && c <= '9') {
+      d = c - '0';
+    } else if (c >= 'a' && c <= 'z') {
+      d = c - 'a' + 10;
+    } else {
+      return bad();
+    }
+    if (v > (UINT64_MAX - static_cast<uint64_t>(d)) / 36) return bad();
+    v = v * 36 + static_cast<uint64_t>(d);
+  }
+  if (v == 0 || v > static_cast<uint64_t>(INT64_MAX)) return bad();
+  if (PageTokenFor(static_cast<int64_t>(v)) != token) return bad();  // no leading zeros
+  return static_cast<int64_t>(v);
+}
+
+}  // namespace gallop::server

@@ -1,0 +1,91 @@
+#include "server/server_options.h"
+
+#include <CLI/CLI.hpp>
+#include <cmath>
+
+#include "absl/strings/str_cat.h"
+
+namespace gallop::server {
+
+void AddServerFlags(CLI::App* app, ServerOptions* o) {
+  app->add_option("--listen", o->listen, "host:port to listen on (port 0: any free port)")
+      ->envname("GALLOP_LISTEN")
+      ->capture_default_str();
+  app->add_option("--db", o->db, "SQLite database file, or :memory:")
+      ->envname("GALLOP_DB")
+      ->capture_default_str();
+  app->add_option("--threads", o->threads, "uploads decoded and analysed at once (0: one per core)")
+      ->envname("GALLOP_THREADS")
+      ->capture_default_str();
+  app->add_option("--max-frames", o->limits.max_frames, "frames per upload")
+      ->envname("GALLOP_MAX_FRAMES")
+      ->capture_default_str();
+  app->add_option("--max-vertices", o->limits.max_vertices, "vertices per frame")
+      ->envname("GALLOP_MAX_VERTICES")
+      ->capture_default_str();
+  app->add_option("--max-message-bytes", o->limits.max_frame_bytes,
+                  "bytes of one stream message (one Draco frame)")
+      ->envname("GALLOP_MAX_MESSAGE_BYTES")
+      ->capture_default_str();
+  app->add_option("--max-upload-bytes", o->limits.max_upload_bytes,
+                  "bytes of all frames of one upload")
+      ->envname("GALLOP_MAX_UPLOAD_BYTES")
+      ->capture_default_str();
+  app->add_option("--max-voxels", o->limits.max_voxels,
+                  "frames x triangles of one upload (bounds the analysis memory, 8 bytes each)")
+      ->envname("GALLOP_MAX_VOXELS")
+      ->capture_default_str();
+  app->add_option("--retrain-factor", o->retrain_factor,
+                  "retrain once the corpus has grown by this factor (0: never)")
+      ->envname("GALLOP_RETRAIN_FACTOR")
+      ->capture_default_str();
+  app->add_option("--min-train-animations", o->min_train_animations,
+                  "stored animations needed before the first model trains")
+      ->envname("GALLOP_MIN_TRAIN_ANIMATIONS")
+      ->capture_default_str();
+  app->add_option("--tls-cert", o->tls_cert, "PEM certificate chain (with --tls-key)")
+      ->envname("GALLOP_TLS_CERT");
+  app->add_option("--tls-key", o->tls_key, "PEM private key (with --tls-cert)")
+      ->envname("GALLOP_TLS_KEY");
+  app->add_option("--shutdown-grace", o->shutdown_grace_seconds,
+                  "seconds in-flight requests get to finish on SIGTERM")
+      ->envname("GALLOP_SHUTDOWN_GRACE")
+      ->capture_default_str();
+  app->add_option("--log-level", o->log_level, "trace|debug|info|warn|error|critical|off")
+      ->envname("GALLOP_LOG_LEVEL")
+      ->capture_default_str();
+}
+
+absl::Status ValidateServerOptions(const ServerOptions& o) {
+  const auto bad = [](const char* flag, auto value, const char* expected) {
+    return absl::InvalidArgumentError(absl::StrCat(flag, " is ", value, ", expected ", expected));
+  };
+  if (o.listen.empty()) return absl::InvalidArgumentError("--listen is empty");
+  if (o.db.empty()) return absl::InvalidArgumentError("--db is empty");
+  if (o.threads < 0) return bad("--threads", o.threads, ">= 0");
+  if (o.limits.max_frames < 2) return bad("--max-frames", o.limits.max_frames, ">= 2");
+  if (o.limits.max_vertices < 3) return bad("--max-vertices", o.limits.max_vertices, ">= 3");
+  // gRPC counts message sizes in int; leave room for the message envelope.
+  if (o.limits.max_frame_bytes < 1 || o.limits.max_frame_bytes > (int64_t{1} << 30)) {
+    return bad("--max-message-bytes", o.limits.max_frame_bytes, "1..1073741824");
+  }
+  if (o.limits.max_upload_bytes < 1) {
+    return bad("--max-upload-bytes", o.limits.max_upload_bytes, ">= 1");
+  }
+  if (o.limits.max_voxels < 1) return bad("--max-voxels", o.limits.max_voxels, ">= 1");
+  if (!std::isfinite(o.retrain_factor) || !(o.retrain_factor == 0 || o.retrain_factor > 1)) {
+    return bad("--retrain-factor", o.retrain_factor, "0 (off) or a number > 1");
+  }
+  if (o.min_train_animations < 2) {
+    return bad("--min-train-animations", o.min_train_animations, ">= 2");
+  }
+  if (o.tls_cert.empty() != o.tls_key.empty()) {
+    return absl::InvalidArgumentError("--tls-cert and --tls-key must be given together");
+  }
+  if (!std::isfinite(o.shutdown_grace_seconds) || o.shutdown_grace_seconds < 0) {
+    return bad("--shutdown-grace", o.shutdown_grace_seconds, "a number of seconds >= 0");
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace gallop::server

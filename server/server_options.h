@@ -1,0 +1,55 @@
+// gallopd's configuration: command-line flags, each with an environment variable
+// (GALLOP_<FLAG>, e.g. GALLOP_LISTEN, GALLOP_DB) that supplies the value when the flag is not
+// given. Parsed with CLI11 in main; validated here.
+#ifndef GALLOP_SERVER_SERVER_OPTIONS_H_
+#define GALLOP_SERVER_SERVER_OPTIONS_H_
+
+#include <string>
+
+#include "absl/status/status.h"
+#include "server/ingest_stream.h"
+
+namespace CLI {
+class App;
+}  // namespace CLI
+
+namespace gallop::server {
+
+struct ServerOptions {
+  // host:port to listen on; port 0 picks a free one (printed at start). --listen.
+  std::string listen = "127.0.0.1:50051";
+  // SQLite database file (created with its folder), or ":memory:" for a throw-away one. --db.
+  std::string db = "./var/gallop.db";
+  // Requests that decode and analyse uploads at once (the rest wait); 0 = one per core.
+  // --threads.
+  int threads = 0;
+  // --max-frames, --max-vertices, --max-message-bytes (one frame), --max-upload-bytes,
+  // --max-voxels (frames x triangles).
+  UploadLimits limits;
+  // Retrain automatically once the corpus has grown by this factor since the active model was
+  // trained; 0 turns it off, otherwise > 1. --retrain-factor.
+  double retrain_factor = 2;
+  // The first model is trained automatically once this many animations are stored, >= 2; also
+  // the smallest corpus TrainModel accepts. --min-train-animations.
+  int min_train_animations = 2;
+  // PEM certificate chain and private key; both or neither (then plaintext). --tls-cert,
+  // --tls-key.
+  std::string tls_cert;
+  std::string tls_key;
+  // On SIGTERM/SIGINT, in-flight requests get this long to finish before they are cancelled.
+  // --shutdown-grace (seconds).
+  double shutdown_grace_seconds = 10;
+  // trace, debug, info, warn, error, critical or off. --log-level.
+  std::string log_level = "info";
+};
+
+// Registers every flag of ServerOptions on `app`, writing into `*options` (which must outlive
+// the parse), with its environment variable and its default shown in --help.
+void AddServerFlags(CLI::App* app, ServerOptions* options);
+
+// INVALID_ARGUMENT naming the flag for a value out of range or a lone --tls-cert/--tls-key.
+absl::Status ValidateServerOptions(const ServerOptions& options);
+
+}  // namespace gallop::server
+
+#endif  // GALLOP_SERVER_SERVER_OPTIONS_H_
