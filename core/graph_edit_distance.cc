@@ -328,9 +328,11 @@ class EditSearch {
     return best_;
   }
 
-  // Beam search of width `width` >= 1: the cost of the best complete mapping it reaches.
-  int Beam(int width) {
-    if (n1_ == 0) return n2_ + CountEdges2();
+  // Beam search of width `width` >= 1: the cost of the best complete mapping it reaches, or
+  // `bound` (the cost of a known edit path) when that is lower. States with g + h >= bound
+  // cannot lead below it and do not take a place in the beam.
+  int Beam(int width, int bound) {
+    if (n1_ == 0) return std::min(bound, n2_ + CountEdges2());
     std::vector<Saved> beam(1), next;
     Save(beam[0], 0);
     std::vector<Candidate> candidates;
@@ -339,10 +341,11 @@ class EditSearch {
       for (int s = 0; s < static_cast<int>(beam.size()); ++s) {
         Load(beam[s]);
         ++expanded_;
-        Expand(i, beam[s].g, std::numeric_limits<int>::max(), s, candidates);
+        Expand(i, beam[s].g, bound, s, candidates);
       }
+      if (candidates.empty()) return bound;
       if (i + 1 == n1_) {
-        int best = std::numeric_limits<int>::max();
+        int best = bound;
         for (const Candidate& c : candidates) best = std::min(best, c.f);
         return best;
       }
@@ -362,7 +365,7 @@ class EditSearch {
       }
       beam.swap(next);
     }
-    return std::numeric_limits<int>::max();
+    return bound;
   }
 
  private:
@@ -613,7 +616,8 @@ SearchOutcome RunSearch(const Graph& a, const Graph& b, const GedOptions& option
   const int width = std::max(1, options.beam_width);
   EditSearch<W> ab(a, b, options.node_kind_cost);
   EditSearch<W> ba(b, a, options.node_kind_cost);
-  const int d = std::min({upper_bound, ab.Beam(width), ba.Beam(width)});
+  // Both directions get the same bound (itself symmetric), so that d(a, b) == d(b, a).
+  const int d = std::min(ab.Beam(width, upper_bound), ba.Beam(width, upper_bound));
   return {d, ab.expanded() + ba.expanded()};
 }
 

@@ -25,14 +25,14 @@ enum class DracoMethod {
 };
 
 // How EncodeDracoFrames() compresses each frame. Defaults chosen by measurement on horse-gallop
-// (see the table in the report and tests/bench/draco_decode_bench.cc).
+// (48 frames, 8431 vertices; tests/bench/draco_decode_bench.cc reproduces sizes and errors).
 struct DracoEncodeOptions {
   // Bits per coordinate of the position grid, 1..30, or 0 to store the float32 positions
   // losslessly (no quantization, no prediction). Draco spans the grid over each frame's own
   // bounding box, so the error (at most half a step, extent / (2^bits - 1) / 2 per axis) changes
   // from frame to frame and reads as deformation to previous-pose strain: on horse-gallop, 16 bits
   // flip 3326 of 59277 'deformed' voxel labels (SPEC 3), 20 bits flip 48 (max error 6e-5 of the
-  // mean edge, 44 KB/frame), lossless flips none (101 KB/frame) and decodes fastest. Default 0:
+  // mean edge, 46 KB/frame), lossless flips none (103 KB/frame) and decodes fastest. Default 0:
   // results then do not depend on whether the user sent OBJ, PC2 or Draco. 20 is the compact
   // choice.
   int position_quantization_bits = 0;

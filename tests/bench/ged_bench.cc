@@ -443,13 +443,14 @@ int RunMatrix(const Flags& flags) {
     std::vector<double> reference;
     for (const Variant& variant : variants) {
       const auto start = Clock::now();
-      double sum = 0, lower = 0;
+      double sum = 0, lower = 0, expanded = 0;
       int proven = 0, better = 0, worse = 0;
       for (size_t k = 0; k < sample.size(); ++k) {
         const GedResult r = GraphEditDistance(distinct[sample[k].first], distinct[sample[k].second],
                                               variant.options);
         sum += r.distance;
         lower += r.lower_bound;
+        expanded += r.nodes_expanded;
         proven += r.exact ? 1 : 0;
         if (reference.size() < sample.size()) {
           reference.push_back(r.distance);
@@ -461,9 +462,9 @@ int RunMatrix(const Flags& flags) {
       const double seconds = Seconds(start);
       std::printf(
           "  %-15s %8.1f us/pair  mean distance %.2f  mean lower bound %.2f  proven %d"
-          "  vs bipartite: %d lower, %d higher\n",
+          "  vs bipartite: %d lower, %d higher  expanded %.0f\n",
           variant.name, 1e6 * seconds / sample.size(), sum / sample.size(), lower / sample.size(),
-          proven, better, worse);
+          proven, better, worse, expanded / sample.size());
     }
   }
   if (flags.sample_only) return flags.dump_pairs.empty() ? 0 : DumpPairs(flags, distinct);

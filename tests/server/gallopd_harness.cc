@@ -1,0 +1,310 @@
+#include "tests/server/gallopd_harness.h"
+
+#include <fcntl.h>
+#include <grpcpp/grpcpp.h>
+#include <poll.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sqlite3.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "core/io/draco_frames.h"
+#include "core/synthetic/quadruped.h"
+#include "probe/health_probe.grpc.pb.h"
+#include "probe/reflection_probe.grpc.pb.h"
+
+extern char** environ;
+
+namespace gallop::testing {
+namespace {
+
+constexpr char kAddressLine[] = "gallopd listening on ";
+
+std::chrono::system_clock::time_point SecondsFromNow(double seconds) {
+  return std::chrono::system_clock::now() +
+         std::chrono::milliseconds(static_cast<int64_t>(seconds * 1000));
+}
+
+}  // namespace
+
+std::unique_ptr<GallopdProcess> GallopdProcess::Start(const std::filesystem::path& binary,
+                                                      const GallopdOptions& options,
+                                                      std::string* error) {
+  std::unique_ptr<GallopdProcess> p(new GallopdProcess());
+  p->log_dir_ = std::make_unique<TempDir>();
+  p->log_path_ = p->log_dir_->path() / "gallopd.log";
+
+  int out[2];
+  if (pipe2(out, O_CLOEXEC) != 0) {
+    *error = "pipe() failed";
+    return nullptr;
+  }
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_adddup2(&actions, out[1], STDOUT_FILENO);
+  posix_spawn_file_actions_addclose(&actions, out[0]);
+  posix_spawn_file_actions_addclose(&actions, out[1]);
+  posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, p->log_path_.c_str(),
+                                   O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  std::vector<std::string> args = {binary.string(), "--listen", "127.0.0.1:0", "--db", options.db};
+  args.insert(args.end(), options.args.begin(), options.args.end());
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const int spawned =
+      posix_spawn(&p->pid_, binary.c_str(), &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  close(out[1]);
+  if (spawned != 0) {
+    close(out[0]);
+    *error = "posix_spawn(" + binary.string() + ") failed";
+    p->pid_ = -1;
+    return nullptr;
+  }
+  p->stdout_fd_ = out[0];
+
+  // The address line, with a deadline (the server may be slow to start under sanitizers).
+  std::string line;
+  const auto deadline = SecondsFromNow(options.start_timeout_seconds);
+  while (line.find('\n') == std::string::npos) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+        deadline - std::chrono::system_clock::now());
+    if (left.count() <= 0) {
+      *error = "no address line within the start timeout; log:\n" + p->Log();
+      return nullptr;
+    }
+    pollfd fd{p->stdout_fd_, POLLIN, 0};
+    if (poll(&fd, 1, static_cast<int>(std::min<int64_t>(left.count(), 200))) <= 0) continue;
+    char buffer[256];
+    const ssize_t n = read(p->stdout_fd_, buffer, sizeof(buffer));
+    if (n <= 0) {
+      *error = "gallopd exited before printing its address; log:\n" + p->Log();
+      return nullptr;
+    }
+    line.append(buffer, static_cast<size_t>(n));
+  }
+  line.resize(line.find('\n'));
+  if (line.rfind(kAddressLine, 0) != 0) {
+    *error = "unexpected first line '" + line + "'";
+    return nullptr;
+  }
+  p->address_ = line.substr(sizeof(kAddressLine) - 1);
+  p->channel_ = grpc::CreateChannel(p->address_, grpc::InsecureChannelCredentials());
+  if (!p->WaitUntilServing(options.start_timeout_seconds, error)) return nullptr;
+  return p;
+}
+
+bool GallopdProcess::WaitUntilServing(int timeout_seconds, std::string* error) {
+  const auto deadline = SecondsFromNow(timeout_seconds);
+  while (std::chrono::system_clock::now() < deadline) {
+    if (Health() == 1) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  *error = "health never reported SERVING; log:\n" + Log();
+  return false;
+}
+
+GallopdProcess::~GallopdProcess() {
+  if (pid_ > 0 && !stopped_) {
+    kill(pid_, SIGKILL);
+    int status = 0;
+    waitpid(pid_, &status, 0);
+  }
+  if (stdout_fd_ >= 0) close(stdout_fd_);
+}
+
+int GallopdProcess::Stop(int timeout_seconds) {
+  if (pid_ <= 0 || stopped_) return -1;
+  channel_.reset();
+  kill(pid_, SIGTERM);
+  const auto deadline = SecondsFromNow(timeout_seconds);
+  int status = 0;
+  while (true) {
+    const pid_t r = waitpid(pid_, &status, WNOHANG);
+    if (r == pid_) break;
+    if (std::chrono::system_clock::now() > deadline) {
+      kill(pid_, SIGKILL);
+      waitpid(pid_, &status, 0);
+      stopped_ = true;
+      return -1;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  stopped_ = true;
+  if (WIFEXITED(status)) return WEXITSTATUS(status);
+  if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
+  return -1;
+}
+
+std::unique_ptr<v1::Motion::Stub> GallopdProcess::NewStub() const {
+  return v1::Motion::NewStub(grpc::CreateChannel(address_, grpc::InsecureChannelCredentials()));
+}
+
+int GallopdProcess::Health() const {
+  auto stub = grpc::health::v1::Health::NewStub(
+      grpc::CreateChannel(address_, grpc::InsecureChannelCredentials()));
+  grpc::ClientContext context;
+  context.set_deadline(SecondsFromNow(2));
+  grpc::health::v1::HealthCheckRequest request;
+  grpc::health::v1::HealthCheckResponse response;
+  if (!stub->Check(&context, request, &response).ok()) return -1;
+  return static_cast<int>(response.status());
+}
+
+std::vector<std::string> GallopdProcess::ReflectedServices() const {
+  auto stub = grpc::reflection::v1alpha::ServerReflection::NewStub(
+      grpc::CreateChannel(address_, grpc::InsecureChannelCredentials()));
+  grpc::ClientContext context;
+  context.set_deadline(SecondsFromNow(5));
+  auto stream = stub->ServerReflectionInfo(&context);
+  grpc::reflection::v1alpha::ServerReflectionRequest request;
+  request.set_list_services("");
+  std::vector<std::string> names;
+  if (!stream->Write(request)) return names;
+  stream->WritesDone();
+  grpc::reflection::v1alpha::ServerReflectionResponse response;
+  while (stream->Read(&response)) {
+    for (const auto& s : response.list_services_response().service()) names.push_back(s.name());
+  }
+  if (!stream->Finish().ok()) names.clear();
+  return names;
+}
+
+int64_t GallopdProcess::PeakRssKb() const {
+  std::ifstream status("/proc/" + std::to_string(pid_) + "/status");
+  std::string line;
+  while (std::getline(status, line)) {
+    if (line.rfind("VmHWM:", 0) == 0) return std::stoll(line.substr(6));
+  }
+  return -1;
+}
+
+std::string GallopdProcess::Log() const {
+  std::ifstream in(log_path_);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::map<std::string, int64_t> CountRowsReadOnly(const std::filesystem::path& db) {
+  std::map<std::string, int64_t> rows;
+  sqlite3* handle = nullptr;
+  if (sqlite3_open_v2(db.c_str(), &handle, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) {
+    sqlite3_close(handle);
+    return rows;
+  }
+  sqlite3_busy_timeout(handle, 5000);
+  std::vector<std::string> tables;
+  sqlite3_stmt* s = nullptr;
+  if (sqlite3_prepare_v2(handle,
+                         "SELECT name FROM sqlite_master WHERE type = 'table' AND name NOT LIKE "
+                         "'sqlite_%' ORDER BY name",
+                         -1, &s, nullptr) == SQLITE_OK) {
+    while (sqlite3_step(s) == SQLITE_ROW) {
+      tables.emplace_back(reinterpret_cast<const char*>(sqlite3_column_text(s, 0)));
+    }
+  }
+  sqlite3_finalize(s);
+  for (const std::string& table : tables) {
+    const std::string sql = "SELECT count(*) FROM \"" + table + "\"";
+    if (sqlite3_prepare_v2(handle, sql.c_str(), -1, &s, nullptr) == SQLITE_OK &&
+        sqlite3_step(s) == SQLITE_ROW) {
+      rows[table] = sqlite3_column_int64(s, 0);
+    }
+    sqlite3_finalize(s);
+  }
+  sqlite3_close(handle);
+  return rows;
+}
+
+std::vector<SyntheticUpload> EncodeSyntheticLibrary(const synthetic::LibraryOptions& options) {
+  std::vector<SyntheticUpload> uploads;
+  for (const synthetic::SyntheticAnimation& a : synthetic::GenerateSyntheticLibrary(options)) {
+    SyntheticUpload u;
+    u.name = a.name;
+    u.body = a.body;
+    u.motion = std::string(synthetic::MotionName(a.motion));
+    u.num_vertices = a.mesh.num_vertices();
+    u.num_triangles = a.mesh.num_triangles();
+    absl::StatusOr<std::vector<std::string>> frames = EncodeDracoFrames(a.mesh);
+    if (!frames.ok()) continue;  // the test that uses it sees the entry missing
+    u.frames = *std::move(frames);
+    uploads.push_back(std::move(u));
+  }
+  return uploads;
+}
+
+const std::vector<SyntheticUpload>& SmallLibrary() {
+  static const std::vector<SyntheticUpload>* library = [] {
+    synthetic::LibraryOptions options;
+    options.frames = 16;
+    options.bodies = {"pony", "greyhound", "giraffe"};
+    options.motions = {synthetic::Motion::kWalk, synthetic::Motion::kGallop,
+                       synthetic::Motion::kJump, synthetic::Motion::kHeadNod};
+    return new std::vector<SyntheticUpload>(EncodeSyntheticLibrary(options));
+  }();
+  return *library;
+}
+
+grpc::Status IngestMessages(v1::Motion::Stub& stub, const std::vector<v1::IngestRequest>& messages,
+                            v1::IngestResponse* response) {
+  grpc::ClientContext context;
+  auto writer = stub.Ingest(&context, response);
+  for (const v1::IngestRequest& m : messages) {
+    if (!writer->Write(m)) break;  // the server already answered; Finish() says why
+  }
+  writer->WritesDone();
+  return writer->Finish();
+}
+
+grpc::Status IngestFrames(v1::Motion::Stub& stub, const std::string& name,
+                          const std::vector<std::string>& tags,
+                          const std::vector<std::string>& frames, v1::IngestResponse* response) {
+  std::vector<v1::IngestRequest> messages(1 + frames.size());
+  v1::AnimationHeader* header = messages[0].mutable_header();
+  header->set_name(name);
+  for (const std::string& t : tags) header->add_tags(t);
+  header->set_frame_rate(24);
+  for (size_t p = 0; p < frames.size(); ++p) messages[p + 1].set_frame(frames[p]);
+  return IngestMessages(stub, messages, response);
+}
+
+grpc::Status QueryMessages(v1::Motion::Stub& stub, const std::vector<v1::QueryRequest>& messages,
+                           v1::QueryResponse* response) {
+  grpc::ClientContext context;
+  context.set_deadline(SecondsFromNow(300));
+  auto writer = stub.Query(&context, response);
+  for (const v1::QueryRequest& m : messages) {
+    if (!writer->Write(m)) break;
+  }
+  writer->WritesDone();
+  return writer->Finish();
+}
+
+grpc::Status QueryById(v1::Motion::Stub& stub, int64_t id, int top_k, v1::QueryResponse* response,
+                       v1::Aligner aligner) {
+  std::vector<v1::QueryRequest> messages(1);
+  v1::QueryHeader* header = messages[0].mutable_header();
+  header->set_animation_id(id);
+  header->set_top_k(top_k);
+  header->set_aligner(aligner);
+  return QueryMessages(stub, messages, response);
+}
+
+grpc::Status QueryUpload(v1::Motion::Stub& stub, const std::vector<std::string>& frames, int top_k,
+                         v1::QueryResponse* response) {
+  std::vector<v1::QueryRequest> messages(1 + frames.size());
+  v1::QueryHeader* header = messages[0].mutable_header();
+  header->mutable_upload()->set_frame_rate(24);
+  header->set_top_k(top_k);
+  for (size_t p = 0; p < frames.size(); ++p) messages[p + 1].set_frame(frames[p]);
+  return QueryMessages(stub, messages, response);
+}
+
+}  // namespace gallop::testing

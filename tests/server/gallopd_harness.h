@@ -1,0 +1,114 @@
+// Test and benchmark harness around the real gallopd binary: start it as a subprocess on a free
+// loopback port, read the bound address from its stdout, wait for the health service to say
+// SERVING, talk to it through the generated stubs, and stop it with SIGTERM (only the process
+// it started, by pid). Also: the synthetic upload set the tests ingest, and a read-only row count
+// of a server's SQLite file (to check that a failed request changed nothing).
+#ifndef GALLOP_TESTS_SERVER_GALLOPD_HARNESS_H_
+#define GALLOP_TESTS_SERVER_GALLOPD_HARNESS_H_
+
+#include <sys/types.h>
+
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/synthetic/library.h"
+#include "gallop/v1/gallop.grpc.pb.h"
+#include "tests/test_support.h"
+
+namespace gallop::testing {
+
+struct GallopdOptions {
+  // --db value: a file path or ":memory:".
+  std::string db = ":memory:";
+  // Further flags, e.g. {"--min-train-animations=12"}.
+  std::vector<std::string> args;
+  // How long to wait for the address line and for SERVING.
+  int start_timeout_seconds = 60;
+};
+
+class GallopdProcess {
+ public:
+  // Starts the binary at `binary` (--listen 127.0.0.1:0 plus options). On failure returns null
+  // and sets *error (with the server's stderr when it printed any).
+  static std::unique_ptr<GallopdProcess> Start(const std::filesystem::path& binary,
+                                               const GallopdOptions& options, std::string* error);
+  // Kills the process (SIGKILL) when Stop() was not called.
+  ~GallopdProcess();
+  GallopdProcess(const GallopdProcess&) = delete;
+  GallopdProcess& operator=(const GallopdProcess&) = delete;
+
+  // Sends SIGTERM and waits up to `timeout_seconds` for the exit. Returns the exit code, 128 +
+  // the signal when it died of one, or -1 when it had to be killed after the timeout.
+  int Stop(int timeout_seconds = 60);
+
+  pid_t pid() const { return pid_; }
+  const std::string& address() const { return address_; }
+  std::unique_ptr<v1::Motion::Stub> NewStub() const;
+  // The health service's answer for the whole server: 1 SERVING, 2 NOT_SERVING, -1 on error.
+  int Health() const;
+  // Service names the reflection service lists; empty on error.
+  std::vector<std::string> ReflectedServices() const;
+  // VmHWM of the process in kB (peak resident memory), -1 when /proc does not tell.
+  int64_t PeakRssKb() const;
+  // Everything the server wrote to stderr so far.
+  std::string Log() const;
+
+ private:
+  GallopdProcess() = default;
+  bool WaitUntilServing(int timeout_seconds, std::string* error);
+
+  pid_t pid_ = -1;
+  int stdout_fd_ = -1;
+  bool stopped_ = false;
+  std::string address_;
+  std::unique_ptr<TempDir> log_dir_;
+  std::filesystem::path log_path_;
+  std::shared_ptr<grpc::Channel> channel_;
+};
+
+// Rows per table of the SQLite file at `db`, read through a read-only connection (WAL readers
+// see the last committed state). Empty map on error.
+std::map<std::string, int64_t> CountRowsReadOnly(const std::filesystem::path& db);
+
+// One synthetic animation as the tests upload it.
+struct SyntheticUpload {
+  std::string name;
+  std::string body;
+  std::string motion;
+  int num_vertices = 0;
+  int num_triangles = 0;
+  // EncodeDracoFrames() with default options.
+  std::vector<std::string> frames;
+};
+
+// The library of `options`, encoded; deterministic.
+std::vector<SyntheticUpload> EncodeSyntheticLibrary(const synthetic::LibraryOptions& options);
+
+// The small library most integration tests use: bodies pony, greyhound and giraffe, motions
+// walk, gallop, jump and head nod, 16 frames (12 animations). Built once per process.
+const std::vector<SyntheticUpload>& SmallLibrary();
+
+// Streams header + frames to Ingest. `frames` may be any byte strings.
+grpc::Status IngestFrames(v1::Motion::Stub& stub, const std::string& name,
+                          const std::vector<std::string>& tags,
+                          const std::vector<std::string>& frames, v1::IngestResponse* response);
+// Streams `messages` as they are to Ingest (for framing errors).
+grpc::Status IngestMessages(v1::Motion::Stub& stub, const std::vector<v1::IngestRequest>& messages,
+                            v1::IngestResponse* response);
+// Query by a stored id (no deadline unless `deadline_seconds` > 0).
+grpc::Status QueryById(v1::Motion::Stub& stub, int64_t id, int top_k, v1::QueryResponse* response,
+                       v1::Aligner aligner = v1::ALIGNER_SMITH_WATERMAN);
+// Query with an uploaded animation.
+grpc::Status QueryUpload(v1::Motion::Stub& stub, const std::vector<std::string>& frames, int top_k,
+                         v1::QueryResponse* response);
+// Streams `messages` as they are to Query.
+grpc::Status QueryMessages(v1::Motion::Stub& stub, const std::vector<v1::QueryRequest>& messages,
+                           v1::QueryResponse* response);
+
+}  // namespace gallop::testing
+
+#endif  // GALLOP_TESTS_SERVER_GALLOPD_HARNESS_H_

@@ -1,0 +1,815 @@
+// Integration tests of gallopd: the real binary on a free loopback port with a temporary
+// database, driven through the generated stub. Every test stops its server with SIGTERM and
+// expects exit code 0 (a clean shutdown that closed the database).
+#include <google/protobuf/util/message_differencer.h>
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstring>
+#include <iostream>
+#include <limits>
+#include <map>
+#include <set>
+#include <thread>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "core/io/draco_frames.h"
+#include "core/io/read_any.h"
+#include "tests/server/gallopd_harness.h"
+#include "tests/test_support.h"
+
+namespace gallop::testing {
+namespace {
+
+using google::protobuf::util::MessageDifferencer;
+
+class GallopdTest : public ::testing::Test {
+ protected:
+  void TearDown() override {
+    if (server_ != nullptr) EXPECT_EQ(server_->Stop(), 0) << server_->Log();
+  }
+
+  // Starts gallopd on db_path() with `args`; fails the test when it does not come up.
+  void StartServer(std::vector<std::string> args = {}) {
+    GallopdOptions options;
+    options.db = db_path().string();
+    options.args = std::move(args);
+    std::string error;
+    server_ = GallopdProcess::Start(GALLOPD_PATH, options, &error);
+    ASSERT_NE(server_, nullptr) << error;
+    stub_ = server_->NewStub();
+  }
+
+  void RestartServer(std::vector<std::string> args = {}) {
+    ASSERT_EQ(server_->Stop(), 0) << server_->Log();
+    server_.reset();
+    StartServer(std::move(args));
+  }
+
+  std::filesystem::path db_path() const { return dir_.path() / "gallop.db"; }
+  std::map<std::string, int64_t> Rows() const { return CountRowsReadOnly(db_path()); }
+
+  // Ingests the small library in order; returns the ids (index = library position).
+  std::vector<int64_t> IngestLibrary() {
+    std::vector<int64_t> ids;
+    for (const SyntheticUpload& u : SmallLibrary()) {
+      v1::IngestResponse response;
+      const grpc::Status status =
+          IngestFrames(*stub_, u.name, {u.body, u.motion}, u.frames, &response);
+      EXPECT_TRUE(status.ok()) << u.name << ": " << status.error_message();
+      ids.push_back(response.animation_id());
+    }
+    return ids;
+  }
+
+  TempDir dir_;
+  std::unique_ptr<GallopdProcess> server_;
+  std::unique_ptr<v1::Motion::Stub> stub_;
+};
+
+std::string LibrarySizeFlag() {
+  return absl::StrCat("--min-train-animations=", SmallLibrary().size());
+}
+
+// Results in ranking order are sorted by (rho desc, id asc).
+bool RankedBySimilarity(const v1::QueryResponse& response) {
+  for (int i = 1; i < response.results_size(); ++i) {
+    const v1::QueryResult& a = response.results(i - 1);
+    const v1::QueryResult& b = response.results(i);
+    if (a.rho() < b.rho() || (a.rho() == b.rho() && a.animation_id() >= b.animation_id())) {
+      return false;
+    }
+  }
+  return true;
+}
+
+// The target's own result has rho 1 and nothing ranks above it but other rho-1 results (equal
+// label sequences tie; ties go to the smaller id).
+void ExpectTargetFirstWithRhoOne(const v1::QueryResponse& response, int64_t target) {
+  ASSERT_GT(response.results_size(), 0);
+  int self = -1;
+  for (int i = 0; i < response.results_size(); ++i) {
+    if (response.results(i).animation_id() == target) self = i;
+  }
+  ASSERT_GE(self, 0) << "target " << target << " missing from its own results";
+  EXPECT_EQ(response.results(self).rho(), 1.0);
+  for (int i = 0; i < self; ++i) EXPECT_EQ(response.results(i).rho(), 1.0);
+}
+
+TEST_F(GallopdTest, HealthIsServingAndReflectionListsTheMotionService) {
+  StartServer();
+  EXPECT_EQ(server_->Health(), 1);
+  const std::vector<std::string> services = server_->ReflectedServices();
+  EXPECT_NE(std::find(services.begin(), services.end(), "gallop.v1.Motion"), services.end());
+  EXPECT_NE(std::find(services.begin(), services.end(), "grpc.health.v1.Health"), services.end());
+}
+
+TEST_F(GallopdTest, FreshServerAnswersQueriesWithTheAutomaticallyTrainedModel) {
+  // The first model trains in the background after the ingest that completes the corpus; the
+  // queries that follow at once wait for it.
+  StartServer({LibrarySizeFlag()});
+  const std::vector<SyntheticUpload>& library = SmallLibrary();
+  const std::vector<int64_t> ids = IngestLibrary();
+  ASSERT_EQ(ids.size(), library.size());
+
+  int top_same_motion = 0, queries = 0, pairs_above = 0, pairs = 0;
+  for (size_t q = 0; q < ids.size(); ++q) {
+    v1::QueryResponse response;
+    const grpc::Status status = QueryById(*stub_, ids[q], static_cast<int>(ids.size()), &response);
+    ASSERT_TRUE(status.ok()) << status.error_message();
+    EXPECT_EQ(response.model_version(), 1);
+    EXPECT_EQ(response.candidates(), static_cast<int64_t>(ids.size()));
+    EXPECT_EQ(response.results_size(), static_cast<int>(ids.size()));
+    EXPECT_TRUE(RankedBySimilarity(response));
+    ExpectTargetFirstWithRhoOne(response, ids[q]);
+
+    // Retrieval quality, recorded rather than asserted (it is the method's, not the server's):
+    // the best other animation doing the same motion, and pairs (same motion, other body)
+    // against (same body, other motion).
+    std::map<int64_t, double> rho;
+    for (const v1::QueryResult& r : response.results()) rho[r.animation_id()] = r.rho();
+    for (const v1::QueryResult& r : response.results()) {
+      if (r.animation_id() == ids[q]) continue;
+      const size_t c = std::find(ids.begin(), ids.end(), r.animation_id()) - ids.begin();
+      top_same_motion += library[c].motion == library[q].motion;
+      break;
+    }
+    ++queries;
+    for (size_t a = 0; a < ids.size(); ++a) {
+      if (library[a].motion != library[q].motion || library[a].body == library[q].body) continue;
+      for (size_t b = 0; b < ids.size(); ++b) {
+        if (library[b].body != library[q].body || library[b].motion == library[q].motion) continue;
+        ++pairs;
+        pairs_above += rho[ids[a]] > rho[ids[b]];
+      }
+    }
+  }
+  const std::string figures = absl::StrFormat(
+      "best other result has the same motion for %d/%d queries; same motion "
+      "on another body above same body doing another motion in %d/%d pairs",
+      top_same_motion, queries, pairs_above, pairs);
+  std::cout << "[ retrieval ] " << figures << "\n";
+  RecordProperty("retrieval", figures);
+
+  v1::Model model;
+  grpc::ClientContext context;
+  ASSERT_TRUE(stub_->GetModel(&context, v1::GetModelRequest(), &model).ok());
+  EXPECT_EQ(model.version(), 1);
+  EXPECT_EQ(model.trained_on_animations(), static_cast<int64_t>(ids.size()));
+  EXPECT_EQ(model.corpus_animations(), static_cast<int64_t>(ids.size()));
+  EXPECT_EQ(model.clusters_size(), model.num_clusters());
+}
+
+TEST_F(GallopdTest, UploadedQueryIsAnalysedAndStoresNothing) {
+  StartServer({LibrarySizeFlag()});
+  const std::vector<int64_t> ids = IngestLibrary();
+  const std::map<std::string, int64_t> before = Rows();
+  // A stored animation sent again as a query upload finds itself with rho 1.
+  v1::QueryResponse response;
+  const grpc::Status status = QueryUpload(*stub_, SmallLibrary()[4].frames, 5, &response);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  ExpectTargetFirstWithRhoOne(response, ids[4]);
+  EXPECT_EQ(response.target_summary().frames(), 16);
+  EXPECT_GT(response.timings_size(), 0);
+  EXPECT_EQ(Rows(), before);
+}
+
+TEST_F(GallopdTest, IngestIsIdempotentByContent) {
+  StartServer();
+  const SyntheticUpload& u = SmallLibrary()[0];
+  v1::IngestResponse first;
+  ASSERT_TRUE(IngestFrames(*stub_, u.name, {"a"}, u.frames, &first).ok());
+  EXPECT_FALSE(first.already_existed());
+  EXPECT_EQ(first.summary().frames(), 16);
+  EXPECT_EQ(first.content_hash().size(), 64u);
+  const std::map<std::string, int64_t> rows = Rows();
+  EXPECT_EQ(rows.at("animations"), 1);
+
+  v1::IngestResponse again;
+  ASSERT_TRUE(IngestFrames(*stub_, "another name", {"b"}, u.frames, &again).ok());
+  EXPECT_TRUE(again.already_existed());
+  EXPECT_EQ(again.animation_id(), first.animation_id());
+  EXPECT_EQ(again.content_hash(), first.content_hash());
+  EXPECT_TRUE(MessageDifferencer::Equals(again.summary(), first.summary()));
+  EXPECT_EQ(Rows(), rows);
+
+  v1::Animation stored;
+  grpc::ClientContext context;
+  v1::GetAnimationRequest get;
+  get.set_id(first.animation_id());
+  ASSERT_TRUE(stub_->GetAnimation(&context, get, &stored).ok());
+  EXPECT_EQ(stored.name(), u.name);  // the second header was ignored
+}
+
+TEST_F(GallopdTest, RestartOnTheSameDatabaseGivesIdenticalAnswers) {
+  StartServer({LibrarySizeFlag()});
+  const std::vector<int64_t> ids = IngestLibrary();
+  const auto answers = [&] {
+    std::vector<v1::QueryResponse> out;
+    for (int64_t id : ids) {
+      v1::QueryResponse r;
+      EXPECT_TRUE(QueryById(*stub_, id, 5, &r).ok());
+      r.clear_timings();
+      out.push_back(r);
+    }
+    v1::CompareRequest compare;
+    compare.set_first_id(ids[0]);
+    compare.set_second_id(ids[5]);
+    v1::CompareResponse compared;
+    grpc::ClientContext context;
+    EXPECT_TRUE(stub_->Compare(&context, compare, &compared).ok());
+    v1::QueryResponse as_query;
+    as_query.set_model_version(compared.model_version());
+    v1::QueryResult* r = as_query.add_results();
+    r->set_rho(compared.rho());
+    *r->mutable_matches() = compared.matches();
+    out.push_back(as_query);
+    return out;
+  };
+  const std::vector<v1::QueryResponse> before = answers();
+  const std::map<std::string, int64_t> rows = Rows();
+  RestartServer({LibrarySizeFlag()});
+  EXPECT_EQ(Rows(), rows);
+  const std::vector<v1::QueryResponse> after = answers();
+  ASSERT_EQ(after.size(), before.size());
+  for (size_t i = 0; i < before.size(); ++i) {
+    EXPECT_TRUE(MessageDifferencer::Equals(before[i], after[i]))
+        << "answer " << i << " differs:\n"
+        << before[i].DebugString() << "\nvs\n"
+        << after[i].DebugString();
+  }
+}
+
+// One bad request: what it sends, the status it must get, and a part of the message.
+struct BadIngest {
+  std::string what;
+  std::vector<v1::IngestRequest> messages;
+  grpc::StatusCode code;
+  std::string message_part;
+};
+
+v1::IngestRequest HeaderMessage(double frame_rate = 24) {
+  v1::IngestRequest m;
+  m.mutable_header()->set_name("bad");
+  m.mutable_header()->set_frame_rate(frame_rate);
+  return m;
+}
+
+v1::IngestRequest FrameMessage(const std::string& bytes) {
+  v1::IngestRequest m;
+  m.set_frame(bytes);
+  return m;
+}
+
+std::vector<v1::IngestRequest> Stream(const std::vector<std::string>& frames,
+                                      std::optional<v1::IngestRequest> header = HeaderMessage()) {
+  std::vector<v1::IngestRequest> messages;
+  if (header.has_value()) messages.push_back(*header);
+  for (const std::string& f : frames) messages.push_back(FrameMessage(f));
+  return messages;
+}
+
+// Draco frames of a small tube mesh whose vertex 0 at `nan_frame` has a NaN x: the mesh is
+// encoded losslessly with a marker coordinate, and the marker's float bytes in that frame are
+// replaced by a quiet NaN.
+std::vector<std::string> FramesWithNan(const std::vector<std::string>& frames_in, int nan_frame,
+                                       bool* patched) {
+  std::vector<std::string> frames = frames_in;
+  *patched = false;
+  absl::StatusOr<DeformingMesh> mesh = DecodeDracoFrames(frames);
+  if (!mesh.ok()) return frames;
+  std::vector<float> positions = mesh->positions();
+  const float marker = 4321.125f;
+  positions[static_cast<size_t>(nan_frame) * mesh->num_vertices() * 3] = marker;
+  absl::StatusOr<DeformingMesh> marked =
+      DeformingMesh::Create(mesh->triangles(), mesh->num_vertices(), positions);
+  if (!marked.ok()) return frames;
+  DracoEncodeOptions lossless;
+  lossless.position_quantization_bits = 0;
+  lossless.method = DracoMethod::kSequential;
+  absl::StatusOr<std::vector<std::string>> encoded = EncodeDracoFrames(*marked, lossless);
+  if (!encoded.ok()) return frames;
+  frames = *std::move(encoded);
+  std::string& f = frames[nan_frame];
+  char marker_bytes[4], nan_bytes[4];
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  std::memcpy(marker_bytes, &marker, 4);
+  std::memcpy(nan_bytes, &nan, 4);
+  const size_t at = f.find(std::string(marker_bytes, 4));
+  if (at == std::string::npos) return frames;
+  f.replace(at, 4, std::string(nan_bytes, 4));
+  *patched = true;
+  return frames;
+}
+
+TEST_F(GallopdTest, EveryBadInputGetsItsStatusAndChangesNothing) {
+  StartServer();
+  const std::vector<std::string>& good = SmallLibrary()[0].frames;
+  const std::vector<std::string>& other_body = SmallLibrary()[4].frames;
+  // One animation stored first, so "nothing changed" is checked against a non-empty database.
+  v1::IngestResponse stored;
+  ASSERT_TRUE(IngestFrames(*stub_, "kept", {}, SmallLibrary()[1].frames, &stored).ok());
+
+  std::vector<std::string> garbage_at_3(good.begin(), good.begin() + 6);
+  garbage_at_3[3] = "this is not a Draco bitstream";
+  std::vector<std::string> topology_change(good.begin(), good.begin() + 5);
+  topology_change.insert(topology_change.end(), other_body.begin(), other_body.begin() + 3);
+  bool patched = false;
+  const std::vector<std::string> nan =
+      FramesWithNan(std::vector<std::string>(good.begin(), good.begin() + 4), 2, &patched);
+  ASSERT_TRUE(patched) << "could not place a NaN in a lossless Draco frame";
+  v1::IngestRequest no_name = HeaderMessage();
+  no_name.mutable_header()->clear_name();
+  v1::IngestRequest bad_theta = HeaderMessage();
+  bad_theta.mutable_header()->mutable_options()->set_theta1(2);
+  v1::IngestRequest bad_rest = HeaderMessage();
+  bad_rest.mutable_header()->mutable_options()->set_rest_frame(99);
+  std::vector<v1::IngestRequest> header_after_frames = Stream({good[0], good[1]});
+  header_after_frames.push_back(HeaderMessage());
+  std::vector<v1::IngestRequest> empty_message = Stream({good[0]});
+  empty_message.emplace_back();
+
+  const std::vector<BadIngest> cases = {
+      {"undecodable frame 0", Stream({"garbage", good[1]}), grpc::INVALID_ARGUMENT, "frame 0"},
+      {"undecodable frame 3", Stream(garbage_at_3), grpc::INVALID_ARGUMENT, "frame 3"},
+      {"connectivity change at frame 5", Stream(topology_change), grpc::INVALID_ARGUMENT,
+       "frame 5"},
+      {"NaN coordinate", Stream(nan), grpc::INVALID_ARGUMENT, "non-finite"},
+      {"zero frames", Stream({}), grpc::INVALID_ARGUMENT, "0 frame"},
+      {"one frame", Stream({good[0]}), grpc::INVALID_ARGUMENT, "1 frame"},
+      {"frames without a header", Stream({good[0], good[1]}, std::nullopt), grpc::INVALID_ARGUMENT,
+       "header missing or out of order"},
+      {"header after frames", header_after_frames, grpc::INVALID_ARGUMENT,
+       "header missing or out of order"},
+      {"empty stream", {}, grpc::INVALID_ARGUMENT, "header missing or out of order"},
+      {"message without payload", empty_message, grpc::INVALID_ARGUMENT, "neither"},
+      {"frame rate 0", Stream({good[0], good[1]}, HeaderMessage(0)), grpc::INVALID_ARGUMENT,
+       "frame_rate"},
+      {"no name", Stream({good[0], good[1]}, no_name), grpc::INVALID_ARGUMENT, "name"},
+      {"theta1 out of range", Stream({good[0], good[1]}, bad_theta), grpc::INVALID_ARGUMENT,
+       "theta1"},
+      {"rest frame beyond the frames", Stream({good[0], good[1]}, bad_rest), grpc::INVALID_ARGUMENT,
+       "rest_frame"},
+  };
+  const std::map<std::string, int64_t> before = Rows();
+  ASSERT_FALSE(before.empty());
+  for (const BadIngest& c : cases) {
+    v1::IngestResponse response;
+    const grpc::Status status = IngestMessages(*stub_, c.messages, &response);
+    EXPECT_EQ(status.error_code(), c.code) << c.what << ": " << status.error_message();
+    EXPECT_NE(status.error_message().find(c.message_part), std::string::npos)
+        << c.what << ": '" << status.error_message() << "' lacks '" << c.message_part << "'";
+    EXPECT_EQ(Rows(), before) << c.what;
+  }
+
+  // A bad query upload is refused the same way and stores nothing either.
+  {
+    std::vector<v1::QueryRequest> messages(3);
+    messages[0].mutable_header()->mutable_upload()->set_frame_rate(24);
+    messages[1].set_frame(good[0]);
+    messages[2].set_frame("garbage");
+    v1::QueryResponse response;
+    // Only one animation is stored: no model can exist yet.
+    EXPECT_EQ(QueryMessages(*stub_, messages, &response).error_code(), grpc::FAILED_PRECONDITION);
+  }
+
+  // Unknown and invalid ids.
+  const int64_t unknown = stored.animation_id() + 1000;
+  {
+    grpc::ClientContext c1, c2, c3, c4, c5;
+    v1::GetAnimationRequest get;
+    get.set_id(unknown);
+    v1::Animation animation;
+    EXPECT_EQ(stub_->GetAnimation(&c1, get, &animation).error_code(), grpc::NOT_FOUND);
+    v1::DeleteAnimationRequest del;
+    del.set_id(unknown);
+    v1::DeleteAnimationResponse deleted;
+    EXPECT_EQ(stub_->DeleteAnimation(&c2, del, &deleted).error_code(), grpc::NOT_FOUND);
+    v1::GetAnalysisRequest analysis_request;
+    analysis_request.set_id(unknown);
+    v1::Analysis analysis;
+    EXPECT_EQ(stub_->GetAnalysis(&c3, analysis_request, &analysis).error_code(), grpc::NOT_FOUND);
+    v1::ExportAnimationRequest export_request;
+    export_request.set_id(unknown);
+    auto reader = stub_->ExportAnimation(&c4, export_request);
+    v1::ExportAnimationResponse exported;
+    while (reader->Read(&exported)) {
+    }
+    EXPECT_EQ(reader->Finish().error_code(), grpc::NOT_FOUND);
+    v1::CompareRequest compare;
+    compare.set_first_id(stored.animation_id());
+    compare.set_second_id(unknown);
+    v1::CompareResponse compared;
+    EXPECT_EQ(stub_->Compare(&c5, compare, &compared).error_code(), grpc::NOT_FOUND);
+  }
+  {
+    grpc::ClientContext c1, c2;
+    v1::GetAnimationRequest get;
+    get.set_id(0);
+    v1::Animation animation;
+    EXPECT_EQ(stub_->GetAnimation(&c1, get, &animation).error_code(), grpc::INVALID_ARGUMENT);
+    v1::ListAnimationsRequest list;
+    list.set_page_token("not-a-token");
+    v1::ListAnimationsResponse listed;
+    EXPECT_EQ(stub_->ListAnimations(&c2, list, &listed).error_code(), grpc::INVALID_ARGUMENT);
+  }
+  EXPECT_EQ(Rows(), before);
+
+  // The server kept serving: a good upload goes through, and then (two animations) queries
+  // find an unknown id NOT_FOUND.
+  v1::IngestResponse ok;
+  ASSERT_TRUE(IngestFrames(*stub_, "good", {}, good, &ok).ok());
+  EXPECT_EQ(Rows().at("animations"), before.at("animations") + 1);
+  v1::QueryResponse response;
+  EXPECT_EQ(QueryById(*stub_, unknown, 3, &response).error_code(), grpc::NOT_FOUND);
+  EXPECT_EQ(server_->Health(), 1);
+}
+
+TEST_F(GallopdTest, QueryBeforeAModelCanExistSaysWhatIsNeeded) {
+  StartServer();
+  v1::IngestResponse stored;
+  ASSERT_TRUE(IngestFrames(*stub_, "only", {}, SmallLibrary()[0].frames, &stored).ok());
+  const std::map<std::string, int64_t> before = Rows();
+  v1::QueryResponse response;
+  const grpc::Status query = QueryById(*stub_, stored.animation_id(), 3, &response);
+  EXPECT_EQ(query.error_code(), grpc::FAILED_PRECONDITION);
+  EXPECT_EQ(query.error_message(),
+            "need at least 2 stored animations to train the cluster model, have 1");
+  const grpc::Status upload = QueryUpload(*stub_, SmallLibrary()[1].frames, 3, &response);
+  EXPECT_EQ(upload.error_code(), grpc::FAILED_PRECONDITION);
+
+  grpc::ClientContext c1, c2, c3;
+  v1::CompareRequest compare;
+  compare.set_first_id(stored.animation_id());
+  compare.set_second_id(stored.animation_id());
+  v1::CompareResponse compared;
+  EXPECT_EQ(stub_->Compare(&c1, compare, &compared).error_code(), grpc::FAILED_PRECONDITION);
+  v1::Model model;
+  EXPECT_EQ(stub_->GetModel(&c2, v1::GetModelRequest(), &model).error_code(), grpc::NOT_FOUND);
+  auto train = stub_->TrainModel(&c3, v1::TrainModelRequest());
+  v1::TrainModelProgress progress;
+  while (train->Read(&progress)) {
+  }
+  const grpc::Status trained = train->Finish();
+  EXPECT_EQ(trained.error_code(), grpc::FAILED_PRECONDITION);
+  EXPECT_NE(trained.error_message().find("have 1"), std::string::npos);
+  EXPECT_EQ(Rows(), before);
+
+  // DTW needs no model.
+  grpc::ClientContext c4;
+  compare.set_aligner(v1::ALIGNER_DTW);
+  ASSERT_TRUE(stub_->Compare(&c4, compare, &compared).ok());
+  EXPECT_EQ(compared.distance(), 0);
+}
+
+TEST_F(GallopdTest, OversizedUploadsAreResourceExhaustedAndChangeNothing) {
+  const std::vector<std::string>& frames = SmallLibrary()[0].frames;  // 16 frames
+  const int64_t frame_bytes = static_cast<int64_t>(frames[0].size());
+  StartServer({"--max-frames=8", absl::StrCat("--max-message-bytes=", frame_bytes + 1024),
+               absl::StrCat("--max-upload-bytes=", 6 * frame_bytes + 100)});
+  v1::IngestResponse stored;
+  ASSERT_TRUE(IngestFrames(*stub_, "small", {},
+                           std::vector<std::string>(frames.begin(), frames.begin() + 4), &stored)
+                  .ok());
+  const std::map<std::string, int64_t> before = Rows();
+  struct Case {
+    std::string what;
+    std::vector<std::string> frames;
+    std::string flag;
+    std::string frame;
+  };
+  const std::string big_frame(static_cast<size_t>(frame_bytes + 2048), 'x');
+  const std::vector<Case> cases = {
+      {"too many frames", std::vector<std::string>(frames.begin(), frames.begin() + 9),
+       "--max-frames", "frame 8"},
+      {"too many bytes", std::vector<std::string>(frames.begin(), frames.begin() + 7),
+       "--max-upload-bytes", "frame 6"},
+      {"frame over the message limit", {frames[0], big_frame}, "--max-message-bytes", "frame 1"},
+  };
+  for (const Case& c : cases) {
+    v1::IngestResponse response;
+    const grpc::Status status = IngestFrames(*stub_, c.what, {}, c.frames, &response);
+    EXPECT_EQ(status.error_code(), grpc::RESOURCE_EXHAUSTED) << c.what;
+    EXPECT_NE(status.error_message().find(c.flag), std::string::npos) << status.error_message();
+    EXPECT_NE(status.error_message().find(c.frame), std::string::npos) << status.error_message();
+    EXPECT_EQ(Rows(), before) << c.what;
+  }
+  RestartServer({"--max-vertices=100"});
+  v1::IngestResponse response;
+  const grpc::Status status = IngestFrames(*stub_, "many vertices", {}, frames, &response);
+  EXPECT_EQ(status.error_code(), grpc::RESOURCE_EXHAUSTED);
+  EXPECT_NE(status.error_message().find("--max-vertices"), std::string::npos);
+  EXPECT_EQ(Rows(), before);
+  EXPECT_EQ(server_->Health(), 1);
+}
+
+TEST_F(GallopdTest, EightConcurrentClientsIngestAndQueryConsistently) {
+  StartServer();
+  const std::vector<SyntheticUpload>& library = SmallLibrary();
+  const size_t seeded = library.size() / 2;
+  std::vector<int64_t> seed_ids;
+  for (size_t i = 0; i < seeded; ++i) {
+    v1::IngestResponse r;
+    ASSERT_TRUE(
+        IngestFrames(*stub_, library[i].name, {library[i].motion}, library[i].frames, &r).ok());
+    seed_ids.push_back(r.animation_id());
+  }
+  // Each client ingests its share of the rest (every animation twice, by two clients, to race
+  // idempotency) and queries the seeded ids; the corpus doubles meanwhile, so a background
+  // retrain and its switch happen under load.
+  constexpr int kClients = 8;
+  constexpr int kQueriesPerClient = 12;
+  std::vector<std::map<std::string, int64_t>> ingested(kClients);
+  std::atomic<int> failures{0};
+  std::vector<std::string> errors(kClients);
+  std::vector<std::thread> clients;
+  for (int t = 0; t < kClients; ++t) {
+    clients.emplace_back([&, t] {
+      auto stub = server_->NewStub();
+      for (size_t i = seeded; i < library.size(); ++i) {
+        if ((i + t) % 4 != 0 && (i + t) % 4 != 1) continue;
+        v1::IngestResponse r;
+        const grpc::Status s =
+            IngestFrames(*stub, library[i].name, {library[i].motion}, library[i].frames, &r);
+        if (!s.ok()) {
+          ++failures;
+          errors[t] = s.error_message();
+          continue;
+        }
+        ingested[t][library[i].name] = r.animation_id();
+      }
+      for (int q = 0; q < kQueriesPerClient; ++q) {
+        const int64_t id = seed_ids[(q + t) % seed_ids.size()];
+        v1::QueryResponse r;
+        const grpc::Status s = QueryById(*stub, id, 20, &r);
+        bool self_first = false;
+        for (const v1::QueryResult& result : r.results()) {
+          if (result.animation_id() == id) self_first = result.rho() == 1.0;
+          if (result.rho() != 1.0) break;
+        }
+        if (!s.ok() || !RankedBySimilarity(r) || !self_first) {
+          ++failures;
+          errors[t] = s.ok() ? "inconsistent ranking for " + std::to_string(id) : s.error_message();
+        }
+      }
+    });
+  }
+  for (std::thread& c : clients) c.join();
+  EXPECT_EQ(failures.load(), 0) << [&] {
+    std::string all;
+    for (const std::string& e : errors) all += e + "\n";
+    return all;
+  }();
+
+  // Every animation got exactly one id, whichever client uploaded it.
+  std::map<std::string, std::set<int64_t>> ids_of;
+  for (const auto& m : ingested) {
+    for (const auto& [name, id] : m) ids_of[name].insert(id);
+  }
+  for (const auto& [name, ids] : ids_of) EXPECT_EQ(ids.size(), 1u) << name;
+  v1::ListAnimationsResponse listed;
+  grpc::ClientContext context;
+  ASSERT_TRUE(stub_->ListAnimations(&context, v1::ListAnimationsRequest(), &listed).ok());
+  EXPECT_EQ(listed.total_count(), static_cast<int64_t>(library.size()));
+  EXPECT_EQ(listed.animations_size(), static_cast<int>(library.size()));
+
+  // Quiescent again: the same query twice gives the same answer.
+  v1::QueryResponse a, b;
+  ASSERT_TRUE(QueryById(*stub_, seed_ids[0], 20, &a).ok());
+  ASSERT_TRUE(QueryById(*stub_, seed_ids[0], 20, &b).ok());
+  a.clear_timings();
+  b.clear_timings();
+  EXPECT_TRUE(MessageDifferencer::Equals(a, b));
+  EXPECT_EQ(a.candidates(), static_cast<int64_t>(library.size()));
+}
+
+TEST_F(GallopdTest, TrainModelStreamsProgressAndSwitchesVersion) {
+  StartServer({LibrarySizeFlag()});
+  const std::vector<int64_t> ids = IngestLibrary();
+  v1::QueryResponse before;
+  ASSERT_TRUE(QueryById(*stub_, ids[0], 3, &before).ok());  // waits for the automatic model
+  const int64_t old_version = before.model_version();
+  ASSERT_GT(old_version, 0);
+
+  std::vector<v1::TrainModelProgress> progress;
+  grpc::Status status;
+  for (int attempt = 0; attempt < 50; ++attempt) {
+    grpc::ClientContext context;
+    v1::TrainModelRequest request;
+    request.set_num_clusters(6);
+    request.set_seed(7);
+    auto reader = stub_->TrainModel(&context, request);
+    progress.clear();
+    v1::TrainModelProgress p;
+    while (reader->Read(&p)) progress.push_back(p);
+    status = reader->Finish();
+    if (status.error_code() != grpc::ABORTED) break;  // an automatic training was running
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  ASSERT_FALSE(progress.empty());
+  std::set<int> stages;
+  for (size_t i = 0; i < progress.size(); ++i) {
+    stages.insert(progress[i].stage());
+    if (i > 0) {
+      EXPECT_GE(progress[i].fraction(), progress[i - 1].fraction());
+      EXPECT_GE(progress[i].stage(), progress[i - 1].stage());
+    }
+  }
+  for (int s = v1::TrainModelProgress::STAGE_LOADING; s <= v1::TrainModelProgress::STAGE_DONE;
+       ++s) {
+    EXPECT_TRUE(stages.count(s)) << "stage " << s << " not reported";
+  }
+  const v1::TrainModelProgress& done = progress.back();
+  EXPECT_EQ(done.stage(), v1::TrainModelProgress::STAGE_DONE);
+  EXPECT_EQ(done.fraction(), 1);
+  EXPECT_GT(done.model().version(), old_version);
+  EXPECT_EQ(done.model().seed(), 7u);
+  EXPECT_LE(done.model().num_clusters(), 6);
+  EXPECT_EQ(done.model().trained_on_animations(), static_cast<int64_t>(ids.size()));
+
+  v1::Model model;
+  grpc::ClientContext context;
+  ASSERT_TRUE(stub_->GetModel(&context, v1::GetModelRequest(), &model).ok());
+  EXPECT_EQ(model.version(), done.model().version());
+  v1::QueryResponse after;
+  ASSERT_TRUE(QueryById(*stub_, ids[0], 3, &after).ok());
+  EXPECT_EQ(after.model_version(), done.model().version());
+  ExpectTargetFirstWithRhoOne(after, ids[0]);
+  // Every animation was relabelled: the label rows of the new version cover the corpus.
+  const std::map<std::string, int64_t> rows = Rows();
+  EXPECT_EQ(rows.at("label_sequences"), static_cast<int64_t>(ids.size()) * rows.at("models"));
+}
+
+TEST_F(GallopdTest, StoredAnimationsCanBeReadComparedExportedAndDeleted) {
+  StartServer({LibrarySizeFlag()});
+  const std::vector<int64_t> ids = IngestLibrary();
+  const SyntheticUpload& u = SmallLibrary()[2];
+  const int64_t id = ids[2];
+
+  {  // Compare with itself: rho 1 (SW), distance 0 (DTW, mDTW).
+    for (v1::Aligner aligner : {v1::ALIGNER_SMITH_WATERMAN, v1::ALIGNER_DTW, v1::ALIGNER_MDTW}) {
+      grpc::ClientContext context;
+      v1::CompareRequest request;
+      request.set_first_id(id);
+      request.set_second_id(id);
+      request.set_aligner(aligner);
+      v1::CompareResponse response;
+      ASSERT_TRUE(stub_->Compare(&context, request, &response).ok());
+      if (aligner == v1::ALIGNER_SMITH_WATERMAN) {
+        EXPECT_EQ(response.rho(), 1.0);
+        EXPECT_GT(response.model_version(), 0);
+      } else {
+        EXPECT_EQ(response.distance(), 0);
+        EXPECT_EQ(response.model_version(), 0);
+      }
+      EXPECT_GT(response.matches_size(), 0);
+    }
+  }
+  {  // The analysis: key frames partition the frames and carry the model's labels.
+    grpc::ClientContext context;
+    v1::GetAnalysisRequest request;
+    request.set_id(id);
+    request.set_include_node_of_triangle(true);
+    v1::Analysis analysis;
+    ASSERT_TRUE(stub_->GetAnalysis(&context, request, &analysis).ok());
+    EXPECT_EQ(analysis.summary().frames(), 16);
+    ASSERT_EQ(analysis.key_frames_size(), analysis.summary().key_frames());
+    EXPECT_EQ(analysis.key_frames(0).frames().first(), 0);
+    EXPECT_EQ(analysis.key_frames(analysis.key_frames_size() - 1).frames().last(), 15);
+    EXPECT_GT(analysis.model_version(), 0);
+    for (const v1::KeyFrame& k : analysis.key_frames()) {
+      EXPECT_GE(k.label(), 0);
+      EXPECT_EQ(k.node_of_triangle_size(), u.num_triangles);
+    }
+    EXPECT_TRUE(analysis.options().has_theta1());
+  }
+  {  // Export gives the uploaded bytes back.
+    grpc::ClientContext context;
+    v1::ExportAnimationRequest request;
+    request.set_id(id);
+    auto reader = stub_->ExportAnimation(&context, request);
+    v1::ExportAnimationResponse message;
+    std::vector<std::string> frames;
+    ASSERT_TRUE(reader->Read(&message));
+    EXPECT_EQ(message.animation().name(), u.name);
+    while (reader->Read(&message)) frames.push_back(message.frame());
+    ASSERT_TRUE(reader->Finish().ok());
+    EXPECT_EQ(frames, u.frames);
+  }
+  {  // Paged listing covers every id once, ascending.
+    std::vector<int64_t> listed;
+    std::string token;
+    do {
+      grpc::ClientContext context;
+      v1::ListAnimationsRequest request;
+      request.set_page_size(5);
+      request.set_page_token(token);
+      v1::ListAnimationsResponse page;
+      ASSERT_TRUE(stub_->ListAnimations(&context, request, &page).ok());
+      EXPECT_LE(page.animations_size(), 5);
+      for (const v1::Animation& a : page.animations()) listed.push_back(a.id());
+      token = page.next_page_token();
+    } while (!token.empty());
+    EXPECT_EQ(listed, ids);
+  }
+  {  // Deleted: gone from queries and reads at once.
+    grpc::ClientContext context;
+    v1::DeleteAnimationRequest request;
+    request.set_id(id);
+    v1::DeleteAnimationResponse response;
+    ASSERT_TRUE(stub_->DeleteAnimation(&context, request, &response).ok());
+    v1::QueryResponse query;
+    ASSERT_TRUE(QueryById(*stub_, ids[0], 20, &query).ok());
+    EXPECT_EQ(query.candidates(), static_cast<int64_t>(ids.size()) - 1);
+    for (const v1::QueryResult& r : query.results()) EXPECT_NE(r.animation_id(), id);
+    grpc::ClientContext again;
+    v1::GetAnimationRequest get;
+    get.set_id(id);
+    v1::Animation animation;
+    EXPECT_EQ(stub_->GetAnimation(&again, get, &animation).error_code(), grpc::NOT_FOUND);
+    EXPECT_EQ(Rows().at("animations"), static_cast<int64_t>(ids.size()) - 1);
+  }
+}
+
+TEST_F(GallopdTest, SigtermLetsAnInFlightIngestFinishAndExitsZero) {
+  StartServer();
+  const SyntheticUpload& u = SmallLibrary()[3];
+  grpc::ClientContext context;
+  v1::IngestResponse response;
+  auto writer = stub_->Ingest(&context, &response);
+  v1::IngestRequest header;
+  header.mutable_header()->set_name(u.name);
+  header.mutable_header()->set_frame_rate(24);
+  ASSERT_TRUE(writer->Write(header));
+  for (size_t p = 0; p < u.frames.size() / 2; ++p) {
+    v1::IngestRequest frame;
+    frame.set_frame(u.frames[p]);
+    ASSERT_TRUE(writer->Write(frame));
+  }
+  // The server is told to stop while the call is half sent; it must let the call finish.
+  ASSERT_EQ(kill(server_->pid(), SIGTERM), 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  for (size_t p = u.frames.size() / 2; p < u.frames.size(); ++p) {
+    v1::IngestRequest frame;
+    frame.set_frame(u.frames[p]);
+    ASSERT_TRUE(writer->Write(frame));
+  }
+  writer->WritesDone();
+  const grpc::Status status = writer->Finish();
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  EXPECT_EQ(server_->Stop(), 0) << server_->Log();  // already signalled; waits for the exit
+  server_.reset();
+  // Acknowledged means stored.
+  EXPECT_EQ(Rows().at("animations"), 1);
+  StartServer();
+  grpc::ClientContext get_context;
+  v1::GetAnimationRequest get;
+  get.set_id(response.animation_id());
+  v1::Animation animation;
+  ASSERT_TRUE(stub_->GetAnimation(&get_context, get, &animation).ok());
+  EXPECT_EQ(animation.summary().frames(), static_cast<int>(u.frames.size()));
+}
+
+TEST_F(GallopdTest, RealAnimationsAreIngestedAndQueried) {
+  GALLOP_REQUIRE_SHARED_DATA(data);
+  StartServer({"--min-train-animations=3"});
+  std::vector<int64_t> ids;
+  const std::vector<std::string> names = {"horse-gallop", "horse-collapse", "pcow"};
+  for (const std::string& name : names) {
+    absl::StatusOr<DeformingMesh> mesh = ReadDeformingMesh(data / (name + ".obj"));
+    ASSERT_TRUE(mesh.ok()) << mesh.status();
+    absl::StatusOr<std::vector<std::string>> frames = EncodeDracoFrames(*mesh);
+    ASSERT_TRUE(frames.ok()) << frames.status();
+    v1::IngestResponse response;
+    const grpc::Status status = IngestFrames(*stub_, name, {"real"}, *frames, &response);
+    ASSERT_TRUE(status.ok()) << name << ": " << status.error_message();
+    EXPECT_EQ(response.summary().frames(), mesh->num_frames());
+    EXPECT_EQ(response.summary().triangles(), mesh->num_triangles());
+    double total = 0;
+    for (const v1::StageTiming& t : response.timings()) {
+      total += t.elapsed().seconds() + t.elapsed().nanos() * 1e-9;
+    }
+    std::cout << "[ ingest ] " << name << ": " << response.summary().key_frames()
+              << " key frames, server stages " << total << " s\n";
+    ids.push_back(response.animation_id());
+  }
+  for (size_t q = 0; q < ids.size(); ++q) {
+    v1::QueryResponse response;
+    const grpc::Status status = QueryById(*stub_, ids[q], 3, &response);
+    ASSERT_TRUE(status.ok()) << status.error_message();
+    ExpectTargetFirstWithRhoOne(response, ids[q]);
+    std::cout << "[ query ] " << names[q] << ":";
+    for (const v1::QueryResult& r : response.results()) {
+      std::cout << " " << r.name() << " (rho " << r.rho() << ")";
+    }
+    std::cout << "\n";
+  }
+}
+
+}  // namespace
+}  // namespace gallop::testing

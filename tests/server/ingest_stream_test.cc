@@ -1,0 +1,132 @@
+#include "server/ingest_stream.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "core/io/draco_frames.h"
+#include "storage/content_hash.h"
+
+namespace gallop::server {
+namespace {
+
+using ::testing::HasSubstr;
+
+// A square of two triangles (4 vertices) over `frames` frames, the corner moving.
+std::vector<std::string> SquareFrames(int frames) {
+  TriangleMatrix triangles(2, 3);
+  triangles << 0, 1, 2, 0, 2, 3;
+  std::vector<float> positions;
+  for (int p = 0; p < frames; ++p) {
+    const float z = 0.1f * p;
+    const float square[] = {0, 0, 0, 1, 0, 0, 1, 1, z, 0, 1, 0};
+    positions.insert(positions.end(), std::begin(square), std::end(square));
+  }
+  absl::StatusOr<DeformingMesh> mesh = DeformingMesh::Create(triangles, 4, positions);
+  EXPECT_TRUE(mesh.ok()) << mesh.status();
+  absl::StatusOr<std::vector<std::string>> encoded = EncodeDracoFrames(*mesh);
+  EXPECT_TRUE(encoded.ok()) << encoded.status();
+  return *encoded;
+}
+
+TEST(UploadAssemblerTest, HeaderThenFramesGivesTheUploadAndItsContentHash) {
+  const std::vector<std::string> frames = SquareFrames(5);
+  UploadLimits limits;
+  UploadAssembler upload(limits);
+  ASSERT_TRUE(upload.AddHeader("upload 'square'").ok());
+  for (const std::string& f : frames) ASSERT_TRUE(upload.AddFrame(f).ok());
+  absl::StatusOr<Upload> done = std::move(upload).Finish();
+  ASSERT_TRUE(done.ok()) << done.status();
+  EXPECT_EQ(done->frames, frames);
+  EXPECT_EQ(done->content_hash, storage::ContentHash(frames));
+  EXPECT_EQ(done->num_vertices, 4);
+  EXPECT_EQ(done->num_triangles, 2);
+  int64_t bytes = 0;
+  for (const std::string& f : frames) bytes += static_cast<int64_t>(f.size());
+  EXPECT_EQ(done->bytes, bytes);
+}
+
+TEST(UploadAssemblerTest, FramingErrorsNameTheMessage) {
+  const std::vector<std::string> frames = SquareFrames(2);
+  UploadLimits limits;
+  {
+    UploadAssembler upload(limits);
+    const absl::Status s = upload.AddFrame(frames[0]);
+    EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
+    EXPECT_THAT(s.message(), HasSubstr("header missing or out of order: message 0 is a frame"));
+  }
+  {
+    UploadAssembler upload(limits);
+    ASSERT_TRUE(upload.AddHeader("x").ok());
+    ASSERT_TRUE(upload.AddFrame(frames[0]).ok());
+    const absl::Status s = upload.AddHeader("x");
+    EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
+    EXPECT_THAT(s.message(), HasSubstr("message 2 is a header"));
+  }
+  {
+    UploadAssembler upload(limits);
+    ASSERT_TRUE(upload.AddHeader("x").ok());
+    EXPECT_THAT(upload.EmptyMessage().message(), HasSubstr("message 1 carries neither"));
+  }
+  {
+    UploadAssembler upload(limits);
+    EXPECT_THAT(std::move(upload).Finish().status().message(), HasSubstr("without a header"));
+  }
+  {
+    UploadAssembler upload(limits);
+    ASSERT_TRUE(upload.AddHeader("x").ok());
+    ASSERT_TRUE(upload.AddFrame(frames[0]).ok());
+    const absl::Status s = std::move(upload).Finish().status();
+    EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
+    EXPECT_THAT(s.message(), HasSubstr("1 frame(s)"));
+  }
+}
+
+TEST(UploadAssemblerTest, UndecodableFrameZeroIsRefusedOnArrival) {
+  UploadLimits limits;
+  UploadAssembler upload(limits);
+  ASSERT_TRUE(upload.AddHeader("upload 'junk'").ok());
+  const absl::Status s = upload.AddFrame("not draco");
+  EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(s.message(), HasSubstr("upload 'junk': frame 0"));
+}
+
+TEST(UploadAssemblerTest, EachLimitIsResourceExhaustedAtTheFrameThatCrossesIt) {
+  const std::vector<std::string> frames = SquareFrames(6);
+  const int64_t size0 = static_cast<int64_t>(frames[0].size());
+  int64_t first_three = 0;
+  for (int p = 0; p < 3; ++p) first_three += static_cast<int64_t>(frames[p].size());
+  const auto with = [](auto edit) {
+    UploadLimits limits;
+    edit(limits);
+    return limits;
+  };
+  const struct {
+    UploadLimits limits;
+    std::string flag;
+    std::string frame;
+  } cases[] = {
+      {with([](UploadLimits& l) { l.max_frames = 4; }), "--max-frames", "frame 4"},
+      {with([&](UploadLimits& l) { l.max_frame_bytes = size0 - 1; }), "--max-message-bytes",
+       "frame 0"},
+      {with([&](UploadLimits& l) { l.max_upload_bytes = first_three; }), "--max-upload-bytes",
+       "frame 3"},
+      {with([](UploadLimits& l) { l.max_vertices = 3; }), "--max-vertices",
+       "frame 0 has 4 vertices"},
+      {with([](UploadLimits& l) { l.max_voxels = 9; }), "--max-voxels", "frame 4"},
+  };
+  for (const auto& c : cases) {
+    UploadAssembler upload(c.limits);
+    ASSERT_TRUE(upload.AddHeader("x").ok());
+    absl::Status status;
+    for (const std::string& f : frames) {
+      status = upload.AddFrame(f);
+      if (!status.ok()) break;
+    }
+    EXPECT_EQ(status.code(), absl::StatusCode::kResourceExhausted) << c.flag;
+    EXPECT_THAT(status.message(), HasSubstr(c.flag));
+    EXPECT_THAT(status.message(), HasSubstr(c.frame));
+  }
+}
+
+}  // namespace
+}  // namespace gallop::server

@@ -1,0 +1,223 @@
+#include "server/label_index.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <random>
+
+#include "core/alignment.h"
+
+namespace gallop::server {
+namespace {
+
+using ::testing::ElementsAre;
+using ::testing::HasSubstr;
+
+// The cluster affinity of SPEC 6 for random centres: theta = mean(D) - D, gap = mean(D) / 6.
+ScoringScheme RandomScoring(int k, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1, 1);
+  Eigen::MatrixXd centres(k, 3);
+  for (int i = 0; i < k; ++i) {
+    for (int d = 0; d < 3; ++d) centres(i, d) = u(rng);
+  }
+  Eigen::MatrixXd distance(k, k);
+  for (int i = 0; i < k; ++i) {
+    for (int j = 0; j < k; ++j) distance(i, j) = (centres.row(i) - centres.row(j)).norm();
+  }
+  const double mean = distance.mean();
+  ScoringScheme scoring;
+  scoring.substitution = Eigen::MatrixXd::Constant(k, k, mean) - distance;
+  scoring.gap = mean / 6;
+  return scoring;
+}
+
+storage::IndexedAnimation Entry(int64_t id, std::vector<int32_t> labels,
+                                const ScoringScheme& scoring, std::vector<std::string> tags = {}) {
+  storage::IndexedAnimation a;
+  a.animation_id = id;
+  a.name = "anim" + std::to_string(id);
+  a.tags = std::move(tags);
+  a.num_frames = static_cast<int>(labels.size()) * 3;
+  for (size_t k = 0; k < labels.size(); ++k) a.key_frame_starts.push_back(static_cast<int>(k) * 3);
+  const std::vector<int> ints(labels.begin(), labels.end());
+  a.self_score = SmithWatermanScore(ints, ints, scoring);
+  a.labels = std::move(labels);
+  return a;
+}
+
+std::vector<storage::IndexedAnimation> RandomCorpus(int n, int k, const ScoringScheme& scoring,
+                                                    uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> label(0, k - 1);
+  std::uniform_int_distribution<int> length(1, 24);
+  std::vector<storage::IndexedAnimation> corpus;
+  for (int i = 0; i < n; ++i) {
+    std::vector<int32_t> labels(length(rng));
+    for (int32_t& l : labels) l = label(rng);
+    // Ids out of order and with gaps: the ranking must not depend on insertion order.
+    corpus.push_back(Entry(1000 - 7 * i, labels, scoring, {i % 2 ? "odd" : "even", "all"}));
+  }
+  return corpus;
+}
+
+// Brute force: ComputeSimilarity against every candidate, sorted by (rho desc, id asc).
+std::vector<std::pair<int64_t, double>> Oracle(const std::vector<storage::IndexedAnimation>& corpus,
+                                               const std::vector<int>& query,
+                                               const ScoringScheme& scoring, size_t k) {
+  std::vector<std::pair<int64_t, double>> all;
+  for (const storage::IndexedAnimation& a : corpus) {
+    const std::vector<int> labels(a.labels.begin(), a.labels.end());
+    all.push_back({a.animation_id, ComputeSimilarity(query, labels, scoring).rho});
+  }
+  std::sort(all.begin(), all.end(), [](const auto& a, const auto& b) {
+    return a.second != b.second ? a.second > b.second : a.first < b.first;
+  });
+  all.resize(std::min(all.size(), k));
+  return all;
+}
+
+TEST(LabelIndexTest, SearchEqualsBruteForceSimilarityRanking) {
+  const ScoringScheme scoring = RandomScoring(6, 1);
+  const std::vector<storage::IndexedAnimation> corpus = RandomCorpus(300, 6, scoring, 2);
+  auto index = LabelIndex::Build(3, corpus);
+  ASSERT_TRUE(index.ok()) << index.status();
+  for (int q = 0; q < 20; ++q) {
+    const std::vector<int> query((*index)->LabelsAsInts(q));
+    SearchOptions options;
+    options.top_k = 15;
+    const SearchResult result = (*index)->Search(query, (*index)->self_score(q), scoring, options);
+    const auto expected = Oracle(corpus, query, scoring, 15);
+    ASSERT_EQ(result.hits.size(), expected.size());
+    EXPECT_EQ(result.candidates, 300);
+    for (size_t i = 0; i < expected.size(); ++i) {
+      EXPECT_EQ(result.hits[i].animation_id, expected[i].first) << "query " << q << " rank " << i;
+      EXPECT_EQ(result.hits[i].rho, expected[i].second);  // bit for bit
+    }
+  }
+}
+
+TEST(LabelIndexTest, ParallelScanGivesTheSerialResult) {
+  const ScoringScheme scoring = RandomScoring(5, 3);
+  auto index = LabelIndex::Build(1, RandomCorpus(500, 5, scoring, 4));
+  ASSERT_TRUE(index.ok());
+  const std::vector<int> query = (*index)->LabelsAsInts(7);
+  SearchOptions serial;
+  serial.top_k = 50;
+  serial.threads = 1;
+  SearchOptions parallel = serial;
+  parallel.threads = 2;
+  parallel.parallel_threshold = 1;
+  const SearchResult a = (*index)->Search(query, (*index)->self_score(7), scoring, serial);
+  const SearchResult b = (*index)->Search(query, (*index)->self_score(7), scoring, parallel);
+  ASSERT_EQ(a.hits.size(), b.hits.size());
+  for (size_t i = 0; i < a.hits.size(); ++i) {
+    EXPECT_EQ(a.hits[i].animation_id, b.hits[i].animation_id);
+    EXPECT_EQ(a.hits[i].rho, b.hits[i].rho);
+  }
+  EXPECT_EQ(a.candidates, b.candidates);
+}
+
+TEST(LabelIndexTest, EqualSequencesTieAndTheSmallerIdRanksFirst) {
+  const ScoringScheme scoring = RandomScoring(4, 5);
+  auto index = LabelIndex::Build(
+      1, {Entry(9, {0, 1, 2}, scoring), Entry(4, {0, 1, 2}, scoring), Entry(6, {3}, scoring)});
+  ASSERT_TRUE(index.ok());
+  const std::vector<int> query = {0, 1, 2};
+  SearchOptions options;
+  options.top_k = 2;
+  const SearchResult r =
+      (*index)->Search(query, SmithWatermanScore(query, query, scoring), scoring, options);
+  ASSERT_EQ(r.hits.size(), 2u);
+  EXPECT_EQ(r.hits[0].animation_id, 4);
+  EXPECT_EQ(r.hits[1].animation_id, 9);
+  EXPECT_EQ(r.hits[0].rho, 1.0);
+  EXPECT_EQ(r.hits[1].rho, 1.0);
+}
+
+TEST(LabelIndexTest, TagsExclusionAndMinRhoFilterCandidates) {
+  const ScoringScheme scoring = RandomScoring(6, 6);
+  const std::vector<storage::IndexedAnimation> corpus = RandomCorpus(100, 6, scoring, 7);
+  auto index = LabelIndex::Build(1, corpus);
+  ASSERT_TRUE(index.ok());
+  const std::vector<int> query = (*index)->LabelsAsInts(0);
+  SearchOptions options;
+  options.top_k = 100;
+  options.required_tags = {"odd", "all", "odd"};
+  options.exclude_id = corpus[1].animation_id;  // an odd one
+  options.min_rho = 0.3;
+  const SearchResult r = (*index)->Search(query, (*index)->self_score(0), scoring, options);
+  EXPECT_EQ(r.candidates, 49);
+  for (const SearchHit& hit : r.hits) {
+    EXPECT_NE(hit.animation_id, corpus[1].animation_id);
+    EXPECT_GE(hit.rho, 0.3);
+    EXPECT_THAT((*index)->tags(hit.row), ::testing::Contains("odd"));
+  }
+  options.required_tags = {"no such tag"};
+  EXPECT_EQ((*index)->Search(query, 1, scoring, options).candidates, 0);
+}
+
+TEST(LabelIndexTest, UpdatesAreCopyOnWrite) {
+  const ScoringScheme scoring = RandomScoring(3, 8);
+  auto index = LabelIndex::Build(2, {Entry(1, {0, 1}, scoring), Entry(2, {2}, scoring)});
+  ASSERT_TRUE(index.ok());
+  const std::shared_ptr<const LabelIndex> old = *index;
+  auto added = old->WithAnimation(Entry(3, {1, 1, 2}, scoring, {"new"}));
+  ASSERT_TRUE(added.ok());
+  EXPECT_EQ(old->size(), 2u);
+  EXPECT_EQ((*added)->size(), 3u);
+  EXPECT_EQ((*added)->model_version(), 2);
+  ASSERT_TRUE((*added)->Find(3).has_value());
+  EXPECT_THAT((*added)->labels(*(*added)->Find(3)), ElementsAre(1, 1, 2));
+  const std::shared_ptr<const LabelIndex> removed = (*added)->WithoutAnimation(1);
+  EXPECT_EQ(removed->size(), 2u);
+  EXPECT_FALSE(removed->Find(1).has_value());
+  EXPECT_THAT(removed->labels(*removed->Find(2)), ElementsAre(2));
+  EXPECT_THAT(removed->labels(*removed->Find(3)), ElementsAre(1, 1, 2));
+  EXPECT_EQ(removed->name(*removed->Find(3)), "anim3");
+  EXPECT_EQ(removed->label_bytes(), 4u);
+  // Replacing an id keeps one entry.
+  auto replaced = removed->WithAnimation(Entry(2, {0, 0}, scoring));
+  ASSERT_TRUE(replaced.ok());
+  EXPECT_EQ((*replaced)->size(), 2u);
+  EXPECT_THAT((*replaced)->labels(*(*replaced)->Find(2)), ElementsAre(0, 0));
+}
+
+TEST(LabelIndexTest, BuildRejectsEntriesThatBreakTheLayout) {
+  const ScoringScheme scoring = RandomScoring(3, 9);
+  storage::IndexedAnimation big_label = Entry(1, {0}, scoring);
+  big_label.labels = {300};
+  storage::IndexedAnimation mismatch = Entry(2, {0, 1}, scoring);
+  mismatch.key_frame_starts = {0};
+  storage::IndexedAnimation negative = Entry(3, {0}, scoring);
+  negative.self_score = -1;
+  const struct {
+    std::vector<storage::IndexedAnimation> entries;
+    std::string message;
+  } cases[] = {
+      {{big_label}, "outside [0, 256)"},
+      {{mismatch}, "2 labels for 1 key frames"},
+      {{negative}, "self-score"},
+      {{Entry(4, {0}, scoring), Entry(4, {1}, scoring)}, "listed twice"},
+  };
+  for (const auto& c : cases) {
+    auto index = LabelIndex::Build(1, c.entries);
+    EXPECT_EQ(index.status().code(), absl::StatusCode::kInvalidArgument);
+    EXPECT_THAT(index.status().message(), HasSubstr(c.message));
+  }
+}
+
+TEST(LabelIndexTest, KeyFrameStartsBecomeInclusiveRanges) {
+  const std::vector<FrameRange> r = KeyFrameRangesFromStarts({0, 3, 4}, 10);
+  ASSERT_EQ(r.size(), 3u);
+  EXPECT_EQ(r[0].first, 0);
+  EXPECT_EQ(r[0].last, 2);
+  EXPECT_EQ(r[1].first, 3);
+  EXPECT_EQ(r[1].last, 3);
+  EXPECT_EQ(r[2].first, 4);
+  EXPECT_EQ(r[2].last, 9);
+}
+
+}  // namespace
+}  // namespace gallop::server

@@ -1,0 +1,156 @@
+#include "server/proto_convert.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+namespace gallop::server {
+namespace {
+
+using ::testing::ElementsAre;
+using ::testing::HasSubstr;
+
+v1::AnimationHeader GoodHeader() {
+  v1::AnimationHeader h;
+  h.set_name("horse");
+  h.add_tags("gallop");
+  h.add_tags("horse");
+  h.add_tags("gallop");
+  h.set_frame_rate(30);
+  return h;
+}
+
+TEST(ProtoConvertTest, HeaderIsNormalisedAndDefaultsFilledIn) {
+  v1::AnimationHeader h = GoodHeader();
+  h.mutable_options()->set_tau_s(0.25);
+  absl::StatusOr<UploadHeader> header = UploadHeaderFromProto(h, true);
+  ASSERT_TRUE(header.ok()) << header.status();
+  EXPECT_EQ(header->name, "horse");
+  EXPECT_THAT(header->tags, ElementsAre("gallop", "horse"));
+  EXPECT_EQ(header->frame_rate, 30);
+  EXPECT_EQ(header->options.spatiotemporal.tau_s, 0.25);
+  EXPECT_EQ(header->options.temporal.theta1, AnalysisOptions().temporal.theta1);
+}
+
+TEST(ProtoConvertTest, EveryInvalidHeaderFieldIsNamed) {
+  const auto with = [](auto edit) {
+    v1::AnimationHeader h = GoodHeader();
+    edit(h);
+    return h;
+  };
+  const struct {
+    v1::AnimationHeader header;
+    std::string field;
+  } cases[] = {
+      {with([](v1::AnimationHeader& h) { h.clear_name(); }), "header.name"},
+      {with([](v1::AnimationHeader& h) { h.set_name(std::string(257, 'n')); }), "header.name"},
+      {with([](v1::AnimationHeader& h) { h.add_tags(""); }), "header.tags[3]"},
+      {with([](v1::AnimationHeader& h) { h.add_tags(std::string(65, 't')); }), "header.tags[3]"},
+      {with([](v1::AnimationHeader& h) {
+         for (int i = 0; i < 33; ++i) h.add_tags("t" + std::to_string(i));
+       }),
+       "header.tags holds 35"},
+      {with([](v1::AnimationHeader& h) { h.set_frame_rate(0); }), "header.frame_rate"},
+      {with([](v1::AnimationHeader& h) { h.set_frame_rate(-1); }), "header.frame_rate"},
+      {with([](v1::AnimationHeader& h) { h.set_frame_rate(1.0 / 0.0); }), "header.frame_rate"},
+      {with([](v1::AnimationHeader& h) { h.mutable_options()->set_theta1(1.5); }),
+       "header.options.theta1"},
+      {with([](v1::AnimationHeader& h) { h.mutable_options()->set_theta2(-0.1); }),
+       "header.options.theta2"},
+      {with([](v1::AnimationHeader& h) { h.mutable_options()->set_tau_s(2); }),
+       "header.options.tau_s"},
+      {with([](v1::AnimationHeader& h) { h.mutable_options()->set_min_segment_voxels(-1); }),
+       "header.options.min_segment_voxels"},
+      {with([](v1::AnimationHeader& h) { h.mutable_options()->set_rest_frame(-2); }),
+       "header.options.rest_frame"},
+  };
+  for (const auto& c : cases) {
+    const absl::Status s = UploadHeaderFromProto(c.header, true).status();
+    EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument) << c.field;
+    EXPECT_THAT(s.message(), HasSubstr(c.field));
+  }
+  v1::AnimationHeader nameless = GoodHeader();
+  nameless.clear_name();
+  EXPECT_TRUE(UploadHeaderFromProto(nameless, /*require_name=*/false).ok());
+}
+
+TEST(ProtoConvertTest, RestFrameIsCheckedAgainstTheFrameCount) {
+  AnalysisOptions options;
+  options.strain.rest_frame = 10;
+  const absl::Status s = ValidateAnalysisOptionsForFrames(options, 10);
+  EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(s.message(), HasSubstr("[0, 10)"));
+  options.strain.rest_frame = 9;
+  EXPECT_TRUE(ValidateAnalysisOptionsForFrames(options, 10).ok());
+}
+
+TEST(ProtoConvertTest, StoredOptionsJsonEchoesTheEffectiveOptions) {
+  AnalysisOptions options;
+  options.temporal.theta1 = 0.4;
+  options.spatiotemporal.min_segment_voxels = 7;
+  options.strain.rest_frame = 3;
+  v1::AnalysisOptions echoed;
+  ASSERT_TRUE(AnalysisOptionsJsonToProto(AnalysisOptionsToJson(options), 1, &echoed).ok());
+  v1::AnalysisOptions expected;
+  AnalysisOptionsToProto(options, &expected);
+  EXPECT_EQ(echoed.SerializeAsString(), expected.SerializeAsString());
+  EXPECT_EQ(AnalysisOptionsJsonToProto("[1]", 5, &echoed).code(), absl::StatusCode::kDataLoss);
+}
+
+TEST(ProtoConvertTest, PageTokensRoundTripAndForeignOnesAreRejected) {
+  for (int64_t id : {int64_t{1}, int64_t{35}, int64_t{36}, int64_t{123456789},
+                     std::numeric_limits<int64_t>::max()}) {
+    absl::StatusOr<int64_t> back = AfterIdFromPageToken(PageTokenFor(id));
+    ASSERT_TRUE(back.ok()) << id;
+    EXPECT_EQ(*back, id);
+  }
+  EXPECT_EQ(*AfterIdFromPageToken(""), 0);
+  for (const char* bad :
+       {"a", "b12", "a0", "a01", "a-1", "aZZ", "azzzzzzzzzzzzz", "a1y2p0ij32e8e8"}) {
+    EXPECT_EQ(AfterIdFromPageToken(bad).status().code(), absl::StatusCode::kInvalidArgument) << bad;
+  }
+}
+
+TEST(ProtoConvertTest, TrainParamsTakeTheDocumentedDefaultsAndRanges) {
+  absl::StatusOr<TrainParams> defaults = TrainParamsFromProto(v1::TrainModelRequest());
+  ASSERT_TRUE(defaults.ok());
+  EXPECT_EQ(defaults->num_clusters, 8);
+  EXPECT_EQ(defaults->pca_variance, 0.95);
+  EXPECT_EQ(defaults->max_prototypes, 256);
+  EXPECT_EQ(defaults->seed, 1234u);
+  v1::TrainModelRequest r;
+  r.set_num_clusters(1);
+  EXPECT_THAT(TrainParamsFromProto(r).status().message(), HasSubstr("num_clusters"));
+  r.set_num_clusters(65);
+  EXPECT_THAT(TrainParamsFromProto(r).status().message(), HasSubstr("num_clusters"));
+  r.set_num_clusters(4);
+  r.set_pca_variance(0);
+  EXPECT_THAT(TrainParamsFromProto(r).status().message(), HasSubstr("pca_variance"));
+  r.set_pca_variance(1);
+  r.set_max_prototypes(5000);
+  EXPECT_THAT(TrainParamsFromProto(r).status().message(), HasSubstr("max_prototypes"));
+}
+
+TEST(ProtoConvertTest, MatchesCarryTheKeyFrameRanges) {
+  const std::vector<FrameRange> a = {{0, 4}, {5, 9}};
+  const std::vector<FrameRange> b = {{0, 1}, {2, 2}, {3, 7}};
+  google::protobuf::RepeatedPtrField<v1::MatchedRange> out;
+  MatchesToProto({{0, 1}, {1, 2}}, a, b, &out);
+  ASSERT_EQ(out.size(), 2);
+  EXPECT_EQ(out[0].query().first(), 0);
+  EXPECT_EQ(out[0].query().last(), 4);
+  EXPECT_EQ(out[0].target().first(), 2);
+  EXPECT_EQ(out[0].target().last(), 2);
+  EXPECT_EQ(out[1].query_key_frame(), 1);
+  EXPECT_EQ(out[1].target_key_frame(), 2);
+  EXPECT_EQ(out[1].target().last(), 7);
+}
+
+TEST(ProtoConvertTest, TimestampsBeforeTheEpochKeepPositiveNanos) {
+  google::protobuf::Timestamp t;
+  TimeToProto(absl::FromUnixMicros(-1500000), &t);
+  EXPECT_EQ(t.seconds(), -2);
+  EXPECT_EQ(t.nanos(), 500000000);
+}
+
+}  // namespace
+}  // namespace gallop::server

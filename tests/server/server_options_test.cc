@@ -1,0 +1,77 @@
+#include "server/server_options.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <stdlib.h>
+
+#include <CLI/CLI.hpp>
+
+namespace gallop::server {
+namespace {
+
+using ::testing::HasSubstr;
+
+absl::Status Parse(std::vector<std::string> args, ServerOptions* options) {
+  CLI::App app;
+  AddServerFlags(&app, options);
+  args.insert(args.begin(), "gallopd");
+  std::vector<const char*> argv;
+  for (const std::string& a : args) argv.push_back(a.c_str());
+  try {
+    app.parse(static_cast<int>(argv.size()), argv.data());
+  } catch (const CLI::ParseError& e) {
+    return absl::InvalidArgumentError(e.what());
+  }
+  return ValidateServerOptions(*options);
+}
+
+TEST(ServerOptionsTest, DefaultsAreTheDocumentedOnes) {
+  ServerOptions o;
+  ASSERT_TRUE(Parse({}, &o).ok());
+  EXPECT_EQ(o.listen, "127.0.0.1:50051");
+  EXPECT_EQ(o.db, "./var/gallop.db");
+  EXPECT_EQ(o.retrain_factor, 2);
+  EXPECT_EQ(o.min_train_animations, 2);
+}
+
+TEST(ServerOptionsTest, FlagsWinOverEnvironmentWhichWinsOverDefaults) {
+  setenv("GALLOP_DB", "/tmp/from-env.db", 1);
+  setenv("GALLOP_LISTEN", "0.0.0.0:7000", 1);
+  ServerOptions o;
+  ASSERT_TRUE(Parse({"--listen", "127.0.0.1:0", "--max-frames=50"}, &o).ok());
+  unsetenv("GALLOP_DB");
+  unsetenv("GALLOP_LISTEN");
+  EXPECT_EQ(o.db, "/tmp/from-env.db");
+  EXPECT_EQ(o.listen, "127.0.0.1:0");
+  EXPECT_EQ(o.limits.max_frames, 50);
+}
+
+TEST(ServerOptionsTest, OutOfRangeValuesNameTheFlag) {
+  const struct {
+    std::vector<std::string> args;
+    std::string flag;
+  } cases[] = {
+      {{"--threads=-1"}, "--threads"},
+      {{"--max-frames=1"}, "--max-frames"},
+      {{"--max-vertices=2"}, "--max-vertices"},
+      {{"--max-message-bytes=0"}, "--max-message-bytes"},
+      {{"--max-upload-bytes=0"}, "--max-upload-bytes"},
+      {{"--max-voxels=0"}, "--max-voxels"},
+      {{"--retrain-factor=1"}, "--retrain-factor"},
+      {{"--retrain-factor=-2"}, "--retrain-factor"},
+      {{"--min-train-animations=1"}, "--min-train-animations"},
+      {{"--tls-cert=cert.pem"}, "--tls-key"},
+      {{"--shutdown-grace=-1"}, "--shutdown-grace"},
+  };
+  for (const auto& c : cases) {
+    ServerOptions o;
+    const absl::Status s = Parse(c.args, &o);
+    EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument) << c.flag;
+    EXPECT_THAT(s.message(), HasSubstr(c.flag));
+  }
+  ServerOptions off;
+  EXPECT_TRUE(Parse({"--retrain-factor=0"}, &off).ok());
+}
+
+}  // namespace
+}  // namespace gallop::server
