@@ -15,5 +15,8 @@ target_link_libraries(gallop_client
   PRIVATE PNG::PNG)
 target_compile_definitions(gallop_client PRIVATE GALLOP_VERSION="${PROJECT_VERSION}")
 
+# The remote commands (gRPC client of gallopd).
+add_subdirectory(remote)
+
 add_executable(gallop main.cc)
-target_link_libraries(gallop PRIVATE gallop_client)
+target_link_libraries(gallop PRIVATE gallop_client gallop_remote)

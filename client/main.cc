@@ -5,6 +5,7 @@
 
 #include "client/analyze_command.h"
 #include "client/command_status.h"
+#include "client/remote/remote_commands.h"
 #include "client/synth_command.h"
 
 int main(int argc, char** argv) {
@@ -14,6 +15,8 @@ int main(int argc, char** argv) {
   gallop::client::SynthFlags synth_flags;
   CLI::App* analyze = gallop::client::AddAnalyzeCommand(app, analyze_flags);
   CLI::App* synth = gallop::client::AddSynthCommand(app, synth_flags);
+  gallop::client::RemoteCommands remote;
+  gallop::client::AddRemoteCommands(app, remote);
 
   // CLI11 reports parse errors by exception; they stop here and become exit code 2.
   try {
@@ -29,6 +32,9 @@ int main(int argc, char** argv) {
                                         gallop::client::ShouldLogStages(analyze_flags));
   } else if (synth->parsed()) {
     status = gallop::client::RunSynth(synth_flags, std::cout);
+  } else if (auto remote_status =
+                 gallop::client::RunParsedRemoteCommand(remote, std::cout, std::cerr)) {
+    status = *std::move(remote_status);
   }
   if (!status.ok()) std::cerr << "gallop: error: " << status.message() << std::endl;
   return gallop::client::ExitCodeFor(status);

@@ -57,3 +57,7 @@ endif()
 # The analysis chain of SPEC.md sections 1-3 as one call, shared by the command line and the server.
 add_library(gallop_pipeline analysis_pipeline.cc)
 target_link_libraries(gallop_pipeline PUBLIC gallop_analysis)
+
+# Named method presets (SPEC "thesis" and the benchmark-chosen "default") over pipeline + model.
+add_library(gallop_method method.cc)
+target_link_libraries(gallop_method PUBLIC gallop_pipeline gallop_similarity absl::strings)

@@ -17,9 +17,9 @@ namespace gallop {
 
 enum class GedMode {
   kAuto,       // exact when both graphs have <= exact_max_nodes nodes, else beam
-  kExact,      // branch and bound, optimal
-  kBeam,       // beam search of width beam_width, an upper bound
-  kBipartite,  // assignment-based upper bound only
+  kExact,      // branch and bound, optimal; worst case exponential (keep it to small graphs)
+  kBeam,       // beam search of width beam_width, an upper bound (never above kBipartite's)
+  kBipartite,  // assignment-based upper bound only (Hungarian, then greedy swaps)
 };
 
 struct GedOptions {
@@ -27,7 +27,7 @@ struct GedOptions {
   GedMode mode = GedMode::kAuto;
   // Largest graph (node count) that kAuto still solves exactly. Default 10.
   int exact_max_nodes = 10;
-  // Beam width w of the beam search. Default 10.
+  // Beam width w of the beam search; values below 1 count as 1. Default 10.
   int beam_width = 10;
   // When true, substituting a node by one of the other kind costs 1 (SPEC 4 option). Default false.
   bool node_kind_cost = false;
@@ -46,16 +46,18 @@ struct GedResult {
   // A proven lower bound on the optimum (node counts plus sorted degree sequences); equals
   // `distance` when `exact`.
   double lower_bound = 0;
-  // Search tree nodes expanded (branch and bound or beam, both directions); 0 when the
-  // bipartite bound was already optimal. For benchmarks.
+  // Search tree nodes expanded (branch and bound, or beam in both directions); 0 in
+  // kBipartite mode and when the bounds met before any search. For benchmarks.
   int64_t nodes_expanded = 0;
 };
 
 // Edit distance between a and b under `options`. Symmetric: the distance, mode, exactness and
 // lower bound of (a, b) equal those of (b, a). Deterministic. Kinds are used only with
 // options.node_kind_cost; sizes never. Graphs must satisfy the Graph invariants (edges u < v,
-// sorted, unique). Time: bipartite O((n + m)^3); exact worst case exponential, microseconds for
-// typical key-frame graphs of <= 10 nodes; beam O(w (n + m) n^2 / 64) per direction. Thread-safe.
+// sorted, unique; asserted nowhere, checked by whoever builds them). Equal labelled graphs get 0
+// in every mode. Time, n <= m nodes of mean degree d: bipartite O(m^3) plus O(n m d) per swap
+// pass; beam O(w n m d) per direction; exact a few microseconds up to 8 nodes, tens at 10
+// (tests/bench/ged_bench.cc), exponential in the worst case. Thread-safe (no shared state).
 GedResult GraphEditDistance(const Graph& a, const Graph& b, const GedOptions& options = {});
 
 // A string equal for two graphs iff they are isomorphic (node kinds included when
@@ -75,10 +77,13 @@ class GedCache {
   GedCache(const GedCache&) = delete;
   GedCache& operator=(const GedCache&) = delete;
 
-  // GraphEditDistance(a, b, options()).distance, from the cache when the pair is known.
+  // The distance of the two classes: GraphEditDistance(options()) on their canonical
+  // relabellings (the same as on a and b in kExact mode), from the cache when known. Each call
+  // canonicalises both graphs (about 0.1 ms for 50-node graphs), hit or miss.
   double Distance(const Graph& a, const Graph& b);
-  // |a| x |b| matrix of Distance(a[i], b[j]). Each distinct pair of classes is computed once,
-  // the missing ones in parallel (OpenMP, dynamic schedule); deterministic.
+  // |a| x |b| matrix of Distance(a[i], b[j]). Each graph is canonicalised once and each
+  // distinct pair of classes computed once, the missing ones in parallel (OpenMP, dynamic
+  // schedule); deterministic.
   Eigen::MatrixXd Matrix(absl::Span<const Graph> a, absl::Span<const Graph> b);
 
   const GedOptions& options() const { return options_; }

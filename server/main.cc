@@ -3,7 +3,9 @@
 // and prints "gallopd listening on HOST:PORT" on stdout once it accepts calls (logs go to
 // stderr). SIGTERM or SIGINT: health turns NOT_SERVING, no new calls are accepted, in-flight
 // ones get --shutdown-grace seconds, background training stops, the database is closed (its
-// WAL checkpointed), and the process exits 0.
+// WAL checkpointed), and the process exits 0. One edit-distance pass of a training cannot be
+// interrupted and may hold the exit up; a watchdog ends the process with exit code 2 once the
+// grace plus 30 s has passed (SQLite's WAL keeps every committed write either way).
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
@@ -12,8 +14,10 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <chrono>
 #include <climits>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <memory>
 #include <sstream>
@@ -61,6 +65,8 @@ std::string BoundAddress(const std::string& listen, int port) {
   if (colon == std::string::npos) return absl::StrCat(listen, ":", port);
   return absl::StrCat(listen.substr(0, colon), ":", port);
 }
+
+constexpr int kWatchdogSlackSeconds = 30;
 
 int Fail(const absl::Status& status) {
   spdlog::critical("{}", status.ToString());
@@ -141,6 +147,14 @@ int main(int argc, char** argv) {
   sigwait(&signals, &signal_number);
   spdlog::info("{} received: shutting down (grace {} s)",
                signal_number == SIGTERM ? "SIGTERM" : "SIGINT", options.shutdown_grace_seconds);
+  std::thread([grace = options.shutdown_grace_seconds] {
+    std::this_thread::sleep_for(
+        std::chrono::milliseconds(static_cast<int64_t>((grace + kWatchdogSlackSeconds) * 1000)));
+    spdlog::error("shutdown did not finish within the grace plus {} s; exiting without waiting",
+                  kWatchdogSlackSeconds);
+    spdlog::shutdown();
+    std::_Exit(2);
+  }).detach();
   server->GetHealthCheckService()->SetServingStatus(false);
   server->Shutdown(
       std::chrono::system_clock::now() +

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 #include "core/alignment.h"
 #include "core/analysis_pipeline.h"
 #include "core/io/draco_frames.h"
@@ -265,6 +266,7 @@ absl::Status MotionServiceImpl::DoIngest(grpc::ServerContext* context,
   UploadAssembler upload_stream(options_.limits);
   v1::IngestRequest first;
   if (!reader->Read(&first)) return std::move(upload_stream).Finish().status();
+  const absl::Time receive_start = absl::Now();
   if (first.payload_case() == v1::IngestRequest::kFrame) {
     return upload_stream.AddFrame(std::move(*first.mutable_frame()));
   }
@@ -274,6 +276,7 @@ absl::Status MotionServiceImpl::DoIngest(grpc::ServerContext* context,
   const std::string source = absl::StrCat("upload '", header.name, "'");
   RETURN_IF_ERROR(upload_stream.AddHeader(source));
   ASSIGN_OR_RETURN(Upload upload, ReadFrames(reader, upload_stream));
+  const double receive_ms = absl::ToDoubleMilliseconds(absl::Now() - receive_start);
   log.set_detail(absl::StrCat("frames=", upload.frames.size(), " bytes=", upload.bytes));
 
   // Idempotency: the same frames again are answered from the database without analysing.
@@ -322,9 +325,10 @@ absl::Status MotionServiceImpl::DoIngest(grpc::ServerContext* context,
   *response->mutable_summary() = summary;
   TimingsToProto(timings, response->mutable_timings());
   response->set_model_version(commit.model_version);
-  log.set_detail(absl::StrCat(
-      "id=", commit.inserted.id, " frames=", summary.frames(), " triangles=", summary.triangles(),
-      " key_frames=", summary.key_frames(), " model=", commit.model_version));
+  log.set_detail(
+      absl::StrFormat("id=%d frames=%d triangles=%d key_frames=%d model=%d receive=%.1fms",
+                      commit.inserted.id, summary.frames(), summary.triangles(),
+                      summary.key_frames(), commit.model_version, receive_ms));
   return absl::OkStatus();
 }
 

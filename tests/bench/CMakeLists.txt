@@ -18,3 +18,17 @@ target_compile_definitions(ged_bench PRIVATE GALLOP_SOURCE_DIR="${PROJECT_SOURCE
 # data; skips when absent), temporal segmentation of a synthetic 1500 x 1200 sequence.
 add_executable(analysis_bench analysis_bench.cc)
 target_link_libraries(analysis_bench PRIVATE gallop_analysis gallop_io gallop_test_support benchmark::benchmark)
+
+# Retrieval quality of the methods (core/method.h) against the strain-histogram DTW baseline:
+# synthetic library + tubes + shared data, transformed queries; prints P@1 / MRR / shape tables.
+add_executable(retrieval_bench retrieval_bench.cc)
+target_link_libraries(retrieval_bench PRIVATE gallop_method gallop_io gallop_synthetic OpenMP::OpenMP_CXX)
+target_compile_definitions(retrieval_bench PRIVATE GALLOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# gallopd end to end over loopback: horse-gallop ingest against the decode floor, query latency
+# with 10 000 stored animations (1 and 8 clients), peak server memory. A program, not a test.
+add_executable(service_bench service_bench.cc)
+target_link_libraries(service_bench PRIVATE gallop_gallopd_harness gallop_storage gallop_similarity
+  gallop_io absl::strings)
+target_compile_definitions(service_bench PRIVATE GALLOPD_PATH="$<TARGET_FILE:gallopd>")
+add_dependencies(service_bench gallopd)

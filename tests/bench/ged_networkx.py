@@ -10,7 +10,10 @@ seconds) and networkx.optimize_graph_edit_distance (successive upper bounds, int
 deletion 1, substitution 0, kinds ignored). It prints the time per pair, the ratio to Gallop's
 time per call (measured by ged_bench), and whether the distances agree: a networkx result that
 finished within the timeout is optimal, so it must equal Gallop's exact distance, and never be
-above Gallop's beam distance.
+above Gallop's beam distance. Exits 1 on a disagreement.
+
+networkx's edit distance needs numpy and scipy (Debian: python3-networkx python3-numpy
+python3-scipy; unpacked copies on PYTHONPATH and LD_LIBRARY_PATH do as well).
 """
 
 import argparse
@@ -21,6 +24,12 @@ import sys
 import time
 
 import networkx as nx
+
+try:
+    import numpy  # noqa: F401  (networkx.graph_edit_distance imports it lazily)
+    import scipy.optimize  # noqa: F401
+except ImportError as error:
+    sys.exit(f"ged_networkx.py: networkx's graph edit distance needs numpy and scipy: {error}")
 
 
 def read_pairs(path):

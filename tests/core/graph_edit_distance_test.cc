@@ -301,51 +301,55 @@ TEST(GraphEditDistanceTest, ExactMatchesBruteForceOnRandomKindedGraphsUpToSevenN
   }
 }
 
-// g with k random unit edits (edge flips, node insertions and deletions): d(g, result) <= k.
-Graph RandomlyEdited(std::mt19937& rng, const Graph& g, int k) {
+// g after `steps` random edit steps (edge flips, isolated node insertions, deletions of the
+// last node with its edges); `edits` counts the unit edits made, so d(g, result) <= edits.
+struct Edited {
+  Graph graph;
+  int edits = 0;
+};
+
+Edited RandomlyEdited(std::mt19937& rng, const Graph& g, int steps) {
   int n = g.num_nodes();
   std::set<std::pair<int32_t, int32_t>> edges(g.edges.begin(), g.edges.end());
   std::uniform_int_distribution<int> op(0, 5);
-  for (int e = 0; e < k; ++e) {
+  int edits = 0;
+  for (int step = 0; step < steps; ++step) {
     const int o = op(rng);
     if (o == 0) {
-      ++n;  // insert an isolated node
+      ++n;
+      ++edits;
     } else if (o == 1 && n > 0) {
-      // Delete the last node with its edges: 1 + degree edits, counted as such.
       const int v = n - 1;
-      int removed = 0;
       for (auto it = edges.begin(); it != edges.end();) {
         if (it->first == v || it->second == v) {
           it = edges.erase(it);
-          ++removed;
+          ++edits;
         } else {
           ++it;
         }
       }
-      e += removed;
       --n;
+      ++edits;
     } else if (n >= 2) {
       const int u = std::uniform_int_distribution<int>(0, n - 1)(rng);
       const int v = std::uniform_int_distribution<int>(0, n - 1)(rng);
-      if (u == v) continue;  // no edit made, none counted
+      if (u == v) continue;
       const std::pair<int32_t, int32_t> uv(std::min(u, v), std::max(u, v));
       if (!edges.erase(uv)) edges.insert(uv);
+      ++edits;
     }
   }
-  Graph out = MakeGraph(n, Edges(edges.begin(), edges.end()));
-  return out;
+  return {MakeGraph(n, Edges(edges.begin(), edges.end())), edits};
 }
 
 TEST(GraphEditDistanceTest, ExactNeverExceedsTheEditsThatMadeAGraph) {
   std::mt19937 rng(41);
   for (int trial = 0; trial < 60; ++trial) {
     const Graph g = RandomGraph(rng, 7 + trial % 4, 0.3, false);
-    const int k = 1 + trial % 6;
-    const Graph h = RandomlyEdited(rng, g, k);
-    const GedResult exact = GraphEditDistance(g, h, Mode(GedMode::kExact));
-    EXPECT_LE(exact.distance, k) << "trial " << trial;
-    EXPECT_LE(exact.lower_bound, exact.distance);
-    EXPECT_GE(GraphEditDistance(g, h, Mode(GedMode::kBeam)).distance, exact.distance);
+    const Edited h = RandomlyEdited(rng, g, 1 + trial % 6);
+    const GedResult exact = GraphEditDistance(g, h.graph, Mode(GedMode::kExact));
+    EXPECT_LE(exact.distance, h.edits) << "trial " << trial;
+    EXPECT_GE(GraphEditDistance(g, h.graph, Mode(GedMode::kBeam)).distance, exact.distance);
   }
 }
 

@@ -17,6 +17,8 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "absl/time/clock.h"
+#include "absl/time/time.h"
 #include "core/io/draco_frames.h"
 #include "core/io/read_any.h"
 #include "tests/server/gallopd_harness.h"
@@ -30,7 +32,13 @@ using google::protobuf::util::MessageDifferencer;
 class GallopdTest : public ::testing::Test {
  protected:
   void TearDown() override {
-    if (server_ != nullptr) EXPECT_EQ(server_->Stop(), 0) << server_->Log();
+    // An idle client channel keeps its connection open, and the server's graceful close then
+    // waits for it; close ours first, as a finished client would.
+    stub_.reset();
+    if (server_ != nullptr) {
+      EXPECT_EQ(server_->Stop(), 0) << server_->Log();
+      if (getenv("GALLOPD_TEST_LOG")) std::cerr << server_->Log();
+    }
   }
 
   // Starts gallopd on db_path() with `args`; fails the test when it does not come up.
@@ -45,6 +53,7 @@ class GallopdTest : public ::testing::Test {
   }
 
   void RestartServer(std::vector<std::string> args = {}) {
+    stub_.reset();
     ASSERT_EQ(server_->Stop(), 0) << server_->Log();
     server_.reset();
     StartServer(std::move(args));
@@ -167,9 +176,10 @@ TEST_F(GallopdTest, FreshServerAnswersQueriesWithTheAutomaticallyTrainedModel) {
 TEST_F(GallopdTest, UploadedQueryIsAnalysedAndStoresNothing) {
   StartServer({LibrarySizeFlag()});
   const std::vector<int64_t> ids = IngestLibrary();
+  v1::QueryResponse response;
+  ASSERT_TRUE(QueryById(*stub_, ids[0], 1, &response).ok());  // the first model is in place
   const std::map<std::string, int64_t> before = Rows();
   // A stored animation sent again as a query upload finds itself with rho 1.
-  v1::QueryResponse response;
   const grpc::Status status = QueryUpload(*stub_, SmallLibrary()[4].frames, 5, &response);
   ASSERT_TRUE(status.ok()) << status.error_message();
   ExpectTargetFirstWithRhoOne(response, ids[4]);
@@ -468,43 +478,53 @@ TEST_F(GallopdTest, QueryBeforeAModelCanExistSaysWhatIsNeeded) {
 
 TEST_F(GallopdTest, OversizedUploadsAreResourceExhaustedAndChangeNothing) {
   const std::vector<std::string>& frames = SmallLibrary()[0].frames;  // 16 frames
-  const int64_t frame_bytes = static_cast<int64_t>(frames[0].size());
-  StartServer({"--max-frames=8", absl::StrCat("--max-message-bytes=", frame_bytes + 1024),
-               absl::StrCat("--max-upload-bytes=", 6 * frame_bytes + 100)});
+  int64_t largest = 0, first_six = 0;
+  for (size_t p = 0; p < frames.size(); ++p) {
+    largest = std::max<int64_t>(largest, static_cast<int64_t>(frames[p].size()));
+    if (p < 6) first_six += static_cast<int64_t>(frames[p].size());
+  }
+  StartServer();
   v1::IngestResponse stored;
   ASSERT_TRUE(IngestFrames(*stub_, "small", {},
                            std::vector<std::string>(frames.begin(), frames.begin() + 4), &stored)
                   .ok());
   const std::map<std::string, int64_t> before = Rows();
+  // Each limit on its own server, so no other limit is crossed first.
   struct Case {
-    std::string what;
+    std::string flag_value;
     std::vector<std::string> frames;
     std::string flag;
     std::string frame;
   };
-  const std::string big_frame(static_cast<size_t>(frame_bytes + 2048), 'x');
+  const std::string big_frame(static_cast<size_t>(largest + 2048), 'x');
   const std::vector<Case> cases = {
-      {"too many frames", std::vector<std::string>(frames.begin(), frames.begin() + 9),
+      {"--max-frames=8", std::vector<std::string>(frames.begin(), frames.begin() + 9),
        "--max-frames", "frame 8"},
-      {"too many bytes", std::vector<std::string>(frames.begin(), frames.begin() + 7),
-       "--max-upload-bytes", "frame 6"},
-      {"frame over the message limit", {frames[0], big_frame}, "--max-message-bytes", "frame 1"},
+      {absl::StrCat("--max-upload-bytes=", first_six),
+       std::vector<std::string>(frames.begin(), frames.begin() + 7), "--max-upload-bytes",
+       "frame 6"},
+      {absl::StrCat("--max-message-bytes=", largest + 1024),
+       {frames[0], big_frame},
+       "--max-message-bytes",
+       "frame 1"},
+      {"--max-vertices=100", frames, "--max-vertices", "frame 0"},
+      {"--max-voxels=10000", frames, "--max-voxels", "frame 4"},
   };
   for (const Case& c : cases) {
+    RestartServer({c.flag_value});
     v1::IngestResponse response;
-    const grpc::Status status = IngestFrames(*stub_, c.what, {}, c.frames, &response);
-    EXPECT_EQ(status.error_code(), grpc::RESOURCE_EXHAUSTED) << c.what;
+    const grpc::Status status = IngestFrames(*stub_, c.flag, {}, c.frames, &response);
+    EXPECT_EQ(status.error_code(), grpc::RESOURCE_EXHAUSTED) << c.flag;
     EXPECT_NE(status.error_message().find(c.flag), std::string::npos) << status.error_message();
     EXPECT_NE(status.error_message().find(c.frame), std::string::npos) << status.error_message();
-    EXPECT_EQ(Rows(), before) << c.what;
+    EXPECT_EQ(Rows(), before) << c.flag;
+    // Still serving: an upload within the limit goes through the same server.
+    EXPECT_EQ(server_->Health(), 1);
   }
-  RestartServer({"--max-vertices=100"});
-  v1::IngestResponse response;
-  const grpc::Status status = IngestFrames(*stub_, "many vertices", {}, frames, &response);
-  EXPECT_EQ(status.error_code(), grpc::RESOURCE_EXHAUSTED);
-  EXPECT_NE(status.error_message().find("--max-vertices"), std::string::npos);
-  EXPECT_EQ(Rows(), before);
-  EXPECT_EQ(server_->Health(), 1);
+  v1::IngestResponse ok;
+  EXPECT_TRUE(IngestFrames(*stub_, "within the limits", {},
+                           std::vector<std::string>(frames.begin(), frames.begin() + 2), &ok)
+                  .ok());
 }
 
 TEST_F(GallopdTest, EightConcurrentClientsIngestAndQueryConsistently) {
@@ -781,10 +801,12 @@ TEST_F(GallopdTest, RealAnimationsAreIngestedAndQueried) {
   std::vector<int64_t> ids;
   const std::vector<std::string> names = {"horse-gallop", "horse-collapse", "pcow"};
   for (const std::string& name : names) {
+    const absl::Time read_start = absl::Now();
     absl::StatusOr<DeformingMesh> mesh = ReadDeformingMesh(data / (name + ".obj"));
     ASSERT_TRUE(mesh.ok()) << mesh.status();
     absl::StatusOr<std::vector<std::string>> frames = EncodeDracoFrames(*mesh);
     ASSERT_TRUE(frames.ok()) << frames.status();
+    const absl::Time ingest_start = absl::Now();
     v1::IngestResponse response;
     const grpc::Status status = IngestFrames(*stub_, name, {"real"}, *frames, &response);
     ASSERT_TRUE(status.ok()) << name << ": " << status.error_message();
@@ -795,15 +817,19 @@ TEST_F(GallopdTest, RealAnimationsAreIngestedAndQueried) {
       total += t.elapsed().seconds() + t.elapsed().nanos() * 1e-9;
     }
     std::cout << "[ ingest ] " << name << ": " << response.summary().key_frames()
-              << " key frames, server stages " << total << " s\n";
+              << " key frames; read + encode " << absl::ToDoubleSeconds(ingest_start - read_start)
+              << " s, ingest " << absl::ToDoubleSeconds(absl::Now() - ingest_start)
+              << " s (server stages " << total << " s)\n";
     ids.push_back(response.animation_id());
   }
   for (size_t q = 0; q < ids.size(); ++q) {
+    const absl::Time query_start = absl::Now();
     v1::QueryResponse response;
     const grpc::Status status = QueryById(*stub_, ids[q], 3, &response);
     ASSERT_TRUE(status.ok()) << status.error_message();
     ExpectTargetFirstWithRhoOne(response, ids[q]);
-    std::cout << "[ query ] " << names[q] << ":";
+    std::cout << "[ query ] " << names[q] << " ("
+              << absl::ToDoubleSeconds(absl::Now() - query_start) << " s):";
     for (const v1::QueryResult& r : response.results()) {
       std::cout << " " << r.name() << " (rho " << r.rho() << ")";
     }

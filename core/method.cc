@@ -1,0 +1,214 @@
+// Method presets and their textual form. See method.h.
+#include "core/method.h"
+
+#include <cmath>
+#include <functional>
+#include <type_traits>
+#include <utility>
+
+#include "absl/strings/ascii.h"
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+
+namespace gallop {
+namespace {
+
+// absl here predates std::string_view interoperability.
+absl::string_view Sv(std::string_view s) { return absl::string_view(s.data(), s.size()); }
+
+// One settable field: its printed value and its parser.
+struct Field {
+  std::string key;
+  std::function<std::string(const MethodOptions&)> get;
+  // Returns what was expected when `value` does not parse.
+  std::function<std::string(std::string_view value, MethodOptions*)> set;
+};
+
+// A field reached through `ref`, a generic lambda returning a reference to it (const or not).
+template <typename Ref>
+Field ValueField(std::string key, Ref ref) {
+  Field f;
+  f.key = std::move(key);
+  f.get = [ref](const MethodOptions& m) -> std::string {
+    using T = std::remove_cvref_t<decltype(ref(m))>;
+    if constexpr (std::is_same_v<T, bool>) {
+      return ref(m) ? "true" : "false";
+    } else {
+      return absl::StrCat(ref(m));
+    }
+  };
+  f.set = [ref](std::string_view value, MethodOptions* m) -> std::string {
+    using T = std::remove_cvref_t<decltype(ref(*m))>;
+    if constexpr (std::is_same_v<T, bool>) {
+      bool b = false;
+      if (!absl::SimpleAtob(Sv(value), &b)) return "true or false";
+      ref(*m) = b;
+    } else if constexpr (std::is_floating_point_v<T>) {
+      double d = 0;
+      if (!absl::SimpleAtod(Sv(value), &d) || !std::isfinite(d)) return "a finite number";
+      ref(*m) = static_cast<T>(d);
+    } else {
+      int64_t i = 0;
+      if (!absl::SimpleAtoi(Sv(value), &i)) return "an integer";
+      ref(*m) = static_cast<T>(i);
+    }
+    return "";
+  };
+  return f;
+}
+
+// An enum field with its names.
+template <typename Ref, typename E>
+Field EnumField(std::string key, Ref ref, std::vector<std::pair<std::string, E>> names) {
+  Field f;
+  f.key = std::move(key);
+  f.get = [ref, names](const MethodOptions& m) -> std::string {
+    for (const auto& [name, e] : names) {
+      if (ref(m) == e) return name;
+    }
+    return "?";
+  };
+  f.set = [ref, names](std::string_view value, MethodOptions* m) -> std::string {
+    const std::string lower = absl::AsciiStrToLower(Sv(value));
+    std::vector<std::string> known;
+    for (const auto& [name, e] : names) {
+      if (lower == name) {
+        ref(*m) = e;
+        return "";
+      }
+      known.push_back(name);
+    }
+    return absl::StrJoin(known, ", ");
+  };
+  return f;
+}
+
+const std::vector<Field>& Fields() {
+  static const std::vector<Field>* fields = new std::vector<Field>{
+      // Analysis (AnalysisOptions).
+      ValueField("rest_frame", [](auto& m) -> auto& { return m.analysis.strain.rest_frame; }),
+      ValueField("degenerate_ratio",
+                 [](auto& m) -> auto& { return m.analysis.strain.degenerate_area_ratio; }),
+      EnumField("normalization", [](auto& m) -> auto& { return m.analysis.strain.normalization; },
+                std::vector<std::pair<std::string, StrainNormalization>>{
+                    {"gaussian", StrainNormalization::kGaussian},
+                    {"thesis", StrainNormalization::kThesisPrinted},
+                    {"none", StrainNormalization::kNone}}),
+      ValueField("theta1", [](auto& m) -> auto& { return m.analysis.temporal.theta1; }),
+      ValueField("theta2", [](auto& m) -> auto& { return m.analysis.temporal.theta2; }),
+      ValueField("tau_s", [](auto& m) -> auto& { return m.analysis.spatiotemporal.tau_s; }),
+      ValueField("min_segment_voxels",
+                 [](auto& m) -> auto& { return m.analysis.spatiotemporal.min_segment_voxels; }),
+      ValueField("fill_holes_fraction",
+                 [](auto& m) -> auto& { return m.analysis.spatiotemporal.fill_holes_fraction; }),
+      // Cluster model (MotionModelOptions).
+      ValueField("num_clusters", [](auto& m) -> auto& { return m.model.num_clusters; }),
+      ValueField("pca_variance", [](auto& m) -> auto& { return m.model.pca_variance; }),
+      ValueField("pca_components", [](auto& m) -> auto& { return m.model.pca_components; }),
+      ValueField("max_prototypes", [](auto& m) -> auto& { return m.model.max_prototypes; }),
+      ValueField("kmeans_restarts", [](auto& m) -> auto& { return m.model.kmeans_restarts; }),
+      ValueField("kmeans_max_iterations",
+                 [](auto& m) -> auto& { return m.model.kmeans_max_iterations; }),
+      ValueField("seed", [](auto& m) -> auto& { return m.model.seed; }),
+      ValueField("gap_beta", [](auto& m) -> auto& { return m.model.gap_beta; }),
+      ValueField("distinct_prototypes",
+                 [](auto& m) -> auto& { return m.model.distinct_prototypes; }),
+      // Graph edit distance (GedOptions).
+      EnumField("ged_mode", [](auto& m) -> auto& { return m.model.ged.mode; },
+                std::vector<std::pair<std::string, GedMode>>{{"auto", GedMode::kAuto},
+                                                             {"exact", GedMode::kExact},
+                                                             {"beam", GedMode::kBeam},
+                                                             {"bipartite", GedMode::kBipartite}}),
+      ValueField("exact_max_nodes", [](auto& m) -> auto& { return m.model.ged.exact_max_nodes; }),
+      ValueField("beam_width", [](auto& m) -> auto& { return m.model.ged.beam_width; }),
+      ValueField("node_kind_cost", [](auto& m) -> auto& { return m.model.ged.node_kind_cost; }),
+  };
+  return *fields;
+}
+
+}  // namespace
+
+MethodOptions ThesisMethod() {
+  MethodOptions method;
+  method.name = "thesis";
+  return method;
+}
+
+MethodOptions DefaultMethod() {
+  MethodOptions method = ThesisMethod();
+  method.name = "default";
+  return method;
+}
+
+absl::StatusOr<MethodOptions> MethodByName(std::string_view name) {
+  const std::string lower = absl::AsciiStrToLower(Sv(name));
+  if (lower == "thesis") return ThesisMethod();
+  if (lower == "default") return DefaultMethod();
+  return absl::InvalidArgumentError(absl::StrCat("unknown method '", Sv(name), "'; known methods: ",
+                                                 absl::StrJoin(MethodNames(), ", ")));
+}
+
+std::vector<std::string> MethodNames() { return {"default", "thesis"}; }
+
+std::vector<std::string> MethodOptionKeys() {
+  std::vector<std::string> keys;
+  for (const Field& f : Fields()) keys.push_back(f.key);
+  return keys;
+}
+
+absl::Status SetMethodOption(std::string_view key, std::string_view value,
+                             MethodOptions* method) {
+  for (const Field& f : Fields()) {
+    if (f.key != key) continue;
+    const std::string expected = f.set(value, method);
+    if (!expected.empty()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("method option ", Sv(key), " = '", Sv(value), "': expected ", expected));
+    }
+    method->name = "custom";
+    return absl::OkStatus();
+  }
+  return absl::InvalidArgumentError(absl::StrCat("unknown method option '", Sv(key),
+                                                 "'; known options: ",
+                                                 absl::StrJoin(MethodOptionKeys(), ", ")));
+}
+
+absl::Status SetMethodOption(std::string_view key_equals_value, MethodOptions* method) {
+  const size_t eq = key_equals_value.find('=');
+  if (eq == std::string_view::npos) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("method option '", Sv(key_equals_value), "' is not of the form key=value"));
+  }
+  return SetMethodOption(key_equals_value.substr(0, eq), key_equals_value.substr(eq + 1),
+                         method);
+}
+
+std::string DescribeMethod(const MethodOptions& method) {
+  std::vector<std::string> parts;
+  for (const Field& f : Fields()) parts.push_back(absl::StrCat(f.key, "=", f.get(method)));
+  return absl::StrJoin(parts, " ");
+}
+
+std::vector<std::pair<std::string, std::string>> MethodOptionValues(
+    const MethodOptions& method) {
+  std::vector<std::pair<std::string, std::string>> values;
+  for (const Field& f : Fields()) values.emplace_back(f.key, f.get(method));
+  return values;
+}
+
+std::vector<Graph> KeyFrameGraphs(const EvolvingGraph& graph) {
+  std::vector<Graph> graphs;
+  graphs.reserve(graph.key_frames.size());
+  for (const KeyFrame& k : graph.key_frames) graphs.push_back(k.graph);
+  return graphs;
+}
+
+std::vector<FrameRange> KeyFrameRanges(const EvolvingGraph& graph) {
+  std::vector<FrameRange> ranges;
+  ranges.reserve(graph.key_frames.size());
+  for (const KeyFrame& k : graph.key_frames) ranges.push_back({k.first_frame, k.last_frame});
+  return ranges;
+}
+
+}  // namespace gallop

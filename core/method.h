@@ -1,0 +1,72 @@
+// Named method presets: every option of the analysis (SPEC.md sections 1-3) and of the cluster
+// model and alignment (sections 4-6) that together decide a similarity, under one name.
+// "thesis" is SPEC.md to the letter; "default" is the variant chosen by the retrieval benchmark
+// (tests/bench/retrieval_bench.cc), which the command line and the server use unless told
+// otherwise. Also the small helpers every caller needs to turn an Analysis into the inputs of the
+// model and the aligners.
+#ifndef GALLOP_CORE_METHOD_H_
+#define GALLOP_CORE_METHOD_H_
+
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "core/alignment.h"
+#include "core/analysis_pipeline.h"
+#include "core/evolving_graph.h"
+#include "core/graph.h"
+#include "core/motion_model.h"
+
+namespace gallop {
+
+struct MethodOptions {
+  // "thesis", "default", or "custom" once a caller changed a field.
+  std::string name = "thesis";
+  // Strain, temporal and spatio-temporal segmentation (the evolving graph has no options).
+  AnalysisOptions analysis;
+  // Graph edit distance, prototypes, PCA, K-means and the Smith-Waterman scoring.
+  MotionModelOptions model;
+};
+
+// SPEC.md exactly: every option at its SPEC default (section 7).
+MethodOptions ThesisMethod();
+
+// The method the retrieval benchmark chose; what `gallop compare/train/rank` and the server use
+// when no method is named. See the definition for the departures from the SPEC and why.
+MethodOptions DefaultMethod();
+
+// "thesis" -> ThesisMethod(), "default" -> DefaultMethod() (ASCII case ignored).
+// INVALID_ARGUMENT naming the unknown name and the known ones otherwise.
+absl::StatusOr<MethodOptions> MethodByName(std::string_view name);
+
+// The names MethodByName accepts, in a stable order.
+std::vector<std::string> MethodNames();
+
+// Every option as `key=value`, for reports and as the fingerprint of a method: two methods with
+// equal descriptions compute equal similarities. The keys are those of MethodOptionKeys().
+std::string DescribeMethod(const MethodOptions& method);
+// The same as (key, value) pairs, in the order of MethodOptionKeys().
+std::vector<std::pair<std::string, std::string>> MethodOptionValues(const MethodOptions& method);
+// The keys SetMethodOption accepts (e.g. "tau_s", "num_clusters", "ged_mode"), stable order.
+std::vector<std::string> MethodOptionKeys();
+
+// Sets one option by key (as DescribeMethod prints it) and renames the method "custom". Does not
+// check ranges (ValidateAnalysisOptions and MotionModel::Train do). INVALID_ARGUMENT naming the
+// key for an unknown key or a value that does not parse (with what was expected).
+absl::Status SetMethodOption(std::string_view key, std::string_view value, MethodOptions* method);
+// The same for one "key=value" string; INVALID_ARGUMENT when there is no '='.
+absl::Status SetMethodOption(std::string_view key_equals_value, MethodOptions* method);
+
+// The graph of each key frame, in key-frame order (the sequence the model labels).
+std::vector<Graph> KeyFrameGraphs(const EvolvingGraph& graph);
+
+// The frame span of each key frame, in key-frame order (for MatchedFrameRanges and
+// FrameDistanceMatrix).
+std::vector<FrameRange> KeyFrameRanges(const EvolvingGraph& graph);
+
+}  // namespace gallop
+
+#endif  // GALLOP_CORE_METHOD_H_

@@ -1,0 +1,252 @@
+// End-to-end figures of gallopd over loopback (not run in CI; prints a table):
+// 1. Ingest of horse-gallop (48 frames, 16843 triangles; Sumner & Popovic 2004), lossless
+//    Draco, client wall time from the first message to the response, against the in-process
+//    DecodeDracoFrames() time of the same frames (the floor measured in "Core analysis").
+// 2. Query latency (stored id, top 10) with 10 000 stored animations, one client and eight
+//    concurrent clients. The corpus is the synthetic library, analysed and labelled by a real
+//    server, plus label sequences synthesised straight into the store under its model.
+// 3. Peak server memory (VmHWM of the gallopd process).
+// Usage: service_bench [--corpus N] [--queries N]. Needs the shared data for part 1.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "core/alignment.h"
+#include "core/io/draco_frames.h"
+#include "core/io/pc2.h"
+#include "core/motion_model.h"
+#include "storage/sqlite_store.h"
+#include "tests/server/gallopd_harness.h"
+#include "tests/test_support.h"
+
+namespace gallop {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
+
+double Percentile(std::vector<double> v, double q) {
+  std::sort(v.begin(), v.end());
+  const size_t i = std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5));
+  return v[i];
+}
+
+std::unique_ptr<testing::GallopdProcess> Start(const std::string& db,
+                                               std::vector<std::string> args = {}) {
+  testing::GallopdOptions options;
+  options.db = db;
+  options.args = std::move(args);
+  std::string error;
+  auto server = testing::GallopdProcess::Start(GALLOPD_PATH, options, &error);
+  if (server == nullptr) std::fprintf(stderr, "gallopd did not start: %s\n", error.c_str());
+  return server;
+}
+
+double StageSeconds(const v1::IngestResponse& r, const std::string& stage) {
+  for (const v1::StageTiming& t : r.timings()) {
+    if (t.stage() == stage) return t.elapsed().seconds() + t.elapsed().nanos() * 1e-9;
+  }
+  return 0;
+}
+
+void IngestBench(int repeats) {
+  const auto dir = testing::SharedDataDir();
+  if (!dir) {
+    std::printf("ingest: skipped (no shared data)\n");
+    return;
+  }
+  absl::StatusOr<DeformingMesh> horse = ReadObjPc2(*dir / "horse-gallop.obj");
+  if (!horse.ok()) return;
+  const std::vector<std::string> frames = *EncodeDracoFrames(*horse);
+  size_t bytes = 0;
+  for (const std::string& f : frames) bytes += f.size();
+  std::vector<double> decode;
+  for (int r = 0; r < repeats; ++r) {
+    const auto t0 = Clock::now();
+    absl::StatusOr<DeformingMesh> decoded = DecodeDracoFrames(frames);
+    decode.push_back(Ms(Clock::now() - t0));
+    if (!decoded.ok()) return;
+  }
+  auto server = Start(":memory:");
+  if (server == nullptr) return;
+  auto stub = server->NewStub();
+  std::vector<double> e2e, server_decode, server_total;
+  for (int r = 0; r < repeats; ++r) {
+    v1::IngestResponse response;
+    const auto t0 = Clock::now();
+    const grpc::Status status = testing::IngestFrames(*stub, "horse-gallop", {}, frames, &response);
+    e2e.push_back(Ms(Clock::now() - t0));
+    if (!status.ok() || response.already_existed()) {
+      std::fprintf(stderr, "ingest failed: %s\n", status.error_message().c_str());
+      return;
+    }
+    double total = 0;
+    for (const v1::StageTiming& t : response.timings()) {
+      total += t.elapsed().seconds() + t.elapsed().nanos() * 1e-9;
+    }
+    server_decode.push_back(1000 * StageSeconds(response, "decode"));
+    server_total.push_back(1000 * total);
+    if (r == 0) {
+      std::printf("ingest stages (first run):");
+      for (const v1::StageTiming& t : response.timings()) {
+        std::printf(" %s %.1f ms,", t.stage().c_str(),
+                    1000 * (t.elapsed().seconds() + t.elapsed().nanos() * 1e-9));
+      }
+      std::printf("\n");
+    }
+    grpc::ClientContext context;
+    v1::DeleteAnimationRequest del;
+    del.set_id(response.animation_id());
+    v1::DeleteAnimationResponse deleted;
+    stub->DeleteAnimation(&context, del, &deleted);  // so the next upload is new content
+  }
+  const double floor = Percentile(decode, 0.5);
+  const double end_to_end = Percentile(e2e, 0.5);
+  std::printf(
+      "horse-gallop: %zu frames, %.1f MB lossless Draco\n"
+      "  DecodeDracoFrames in process  median %.1f ms (min %.1f)\n"
+      "  server 'decode' stage         median %.1f ms\n"
+      "  server stages total           median %.1f ms\n"
+      "  end-to-end ingest (loopback)  median %.1f ms (min %.1f), %.2fx the decode floor "
+      "(+%.0f%%)\n"
+      "  peak server RSS after %d ingests: %.1f MB\n",
+      frames.size(), bytes / 1e6, floor, Percentile(decode, 0), Percentile(server_decode, 0.5),
+      Percentile(server_total, 0.5), end_to_end, Percentile(e2e, 0), end_to_end / floor,
+      100 * (end_to_end - floor) / floor, repeats, server->PeakRssKb() / 1024.0);
+  stub.reset();
+  server->Stop();
+}
+
+// Writes `count` animations with random label sequences (lengths 4..64) under the active model
+// straight into the store, as the index will see them; key frames are one-node graphs.
+bool SynthesiseCorpus(const std::string& db, int count) {
+  auto store = storage::SqliteStore::Open(db);
+  if (!store.ok()) return false;
+  absl::StatusOr<storage::ModelRecord> record = (*store)->GetActiveModel();
+  if (!record.ok()) return false;
+  absl::StatusOr<MotionModel> model = MotionModel::Deserialize(record->blob);
+  if (!model.ok()) return false;
+  std::mt19937 rng(42);
+  std::uniform_int_distribution<int> length(4, 64);
+  std::uniform_int_distribution<int> label(0, model->num_clusters() - 1);
+  const auto t0 = Clock::now();
+  int64_t labels_total = 0;
+  for (int i = 0; i < count; ++i) {
+    const int n = length(rng);
+    storage::NewAnimation a;
+    a.name = absl::StrCat("synthetic-", i);
+    a.tags = {i % 2 ? "odd" : "even"};
+    a.frame_rate = 24;
+    a.num_vertices = 3;
+    a.num_triangles = 1;
+    a.frames.assign(static_cast<size_t>(n), "");
+    for (int p = 0; p < n; ++p) a.frames[p] = absl::StrCat("bench ", i, " frame ", p);
+    a.analysis.temporal.boundaries = {0};
+    a.analysis.temporal.segment_ds = {0};
+    for (int k = 0; k < n; ++k) {
+      KeyFrame key;
+      key.first_frame = k;
+      key.last_frame = k;
+      key.graph.kinds = {NodeKind::kRigid};
+      key.graph.sizes = {1};
+      a.evolving_graph.key_frames.push_back(std::move(key));
+    }
+    std::vector<int> seq(n);
+    for (int& l : seq) l = label(rng);
+    labels_total += n;
+    a.model_version = record->version;
+    a.labels = storage::AnimationLabels{0, std::vector<int32_t>(seq.begin(), seq.end()),
+                                        SmithWatermanScore(seq, seq, model->scoring())};
+    if (!(*store)->InsertAnimation(a).ok()) return false;
+  }
+  std::printf("synthesised %d label sequences (mean length %.1f) in %.1f s\n", count,
+              static_cast<double>(labels_total) / count, Ms(Clock::now() - t0) / 1000);
+  return true;
+}
+
+void QueryBench(int corpus, int queries) {
+  testing::TempDir dir;
+  const std::string db = (dir.path() / "bench.db").string();
+  {  // A real model from the synthetic library, trained by the server itself.
+    auto server =
+        Start(db, {absl::StrCat("--min-train-animations=", testing::SmallLibrary().size())});
+    if (server == nullptr) return;
+    auto stub = server->NewStub();
+    int64_t last = 0;
+    for (const testing::SyntheticUpload& u : testing::SmallLibrary()) {
+      v1::IngestResponse r;
+      if (!testing::IngestFrames(*stub, u.name, {}, u.frames, &r).ok()) return;
+      last = r.animation_id();
+    }
+    v1::QueryResponse r;
+    if (!testing::QueryById(*stub, last, 1, &r).ok()) return;  // waits for the model
+    stub.reset();
+    server->Stop();
+  }
+  if (!SynthesiseCorpus(db, corpus)) {
+    std::fprintf(stderr, "could not synthesise the corpus\n");
+    return;
+  }
+  const auto start = Clock::now();
+  auto server = Start(db, {"--retrain-factor=0"});
+  if (server == nullptr) return;
+  std::printf("server start with %d stored animations: %.0f ms (to SERVING)\n",
+              corpus + static_cast<int>(testing::SmallLibrary().size()), Ms(Clock::now() - start));
+  const int64_t max_id = corpus + static_cast<int64_t>(testing::SmallLibrary().size());
+  const auto run = [&](int clients) {
+    std::vector<std::vector<double>> latencies(clients);
+    std::vector<std::thread> threads;
+    const auto t0 = Clock::now();
+    for (int c = 0; c < clients; ++c) {
+      threads.emplace_back([&, c] {
+        auto stub = server->NewStub();
+        std::mt19937 rng(c + 1);
+        std::uniform_int_distribution<int64_t> id(1, max_id);
+        v1::QueryResponse warm;
+        testing::QueryById(*stub, 1, 10, &warm);
+        for (int q = 0; q < queries / clients; ++q) {
+          v1::QueryResponse r;
+          const auto q0 = Clock::now();
+          const grpc::Status status = testing::QueryById(*stub, id(rng), 10, &r);
+          latencies[c].push_back(Ms(Clock::now() - q0));
+          if (!status.ok()) std::fprintf(stderr, "query: %s\n", status.error_message().c_str());
+        }
+      });
+    }
+    for (std::thread& t : threads) t.join();
+    const double wall = Ms(Clock::now() - t0);
+    std::vector<double> all;
+    for (const auto& l : latencies) all.insert(all.end(), l.begin(), l.end());
+    std::printf(
+        "  %d client(s): %zu queries, p50 %.2f ms, p99 %.2f ms, max %.2f ms, %.0f queries/s\n",
+        clients, all.size(), Percentile(all, 0.5), Percentile(all, 0.99), Percentile(all, 1),
+        all.size() / (wall / 1000));
+  };
+  std::printf("query by stored id, top 10, %lld candidates:\n", static_cast<long long>(max_id));
+  run(1);
+  run(8);
+  std::printf("  peak server RSS: %.1f MB\n", server->PeakRssKb() / 1024.0);
+  server->Stop();
+}
+
+}  // namespace
+}  // namespace gallop
+
+int main(int argc, char** argv) {
+  int corpus = 10000, queries = 2000, repeats = 5;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    if (std::strcmp(argv[i], "--corpus") == 0) corpus = std::atoi(argv[i + 1]);
+    if (std::strcmp(argv[i], "--queries") == 0) queries = std::atoi(argv[i + 1]);
+    if (std::strcmp(argv[i], "--repeats") == 0) repeats = std::atoi(argv[i + 1]);
+  }
+  gallop::IngestBench(repeats);
+  gallop::QueryBench(corpus, queries);
+  return 0;
+}
