@@ -51,6 +51,26 @@ absl::Status ValidateAnalysisOptions(const AnalysisOptions& options, int num_fra
     return absl::OutOfRangeError(
         absl::StrCat("fill_holes_fraction = ", fill, " is outside [0, 1)"));
   }
+  if (absl::Status s =
+          CheckUnitInterval("min_segment_fraction", options.spatiotemporal.min_segment_fraction);
+      !s.ok()) {
+    return s;
+  }
+  const double ratio = options.spatiotemporal.hysteresis_ratio;
+  if (!(ratio > 0.0 && ratio <= 1.0)) {
+    return absl::OutOfRangeError(
+        absl::StrCat("hysteresis_ratio = ", ratio, " is outside (0, 1]"));
+  }
+  if (options.strain.surface_smoothing_iterations < 0) {
+    return absl::OutOfRangeError(absl::StrCat("surface_smoothing_iterations = ",
+                                              options.strain.surface_smoothing_iterations,
+                                              " must be >= 0"));
+  }
+  const double temporal = options.strain.temporal_smoothing_frames;
+  if (!(std::isfinite(temporal) && temporal >= 0.0)) {
+    return absl::OutOfRangeError(
+        absl::StrCat("temporal_smoothing_frames = ", temporal, " must be finite and >= 0"));
+  }
   return absl::OkStatus();
 }
 
@@ -104,7 +124,14 @@ Analysis AnalyzeMesh(const DeformingMesh& mesh, const AnalysisOptions& options,
   report("adjacency", analysis.timings.adjacency_ms);
 
   start = std::chrono::steady_clock::now();
-  analysis.spatiotemporal = SegmentSpatioTemporally(previous, adjacency, options.spatiotemporal);
+  // With split_at_temporal_boundaries the temporal segments cut the voxel volume (frame 0 starts
+  // the first segment and cuts nothing).
+  const absl::Span<const int> cuts =
+      options.spatiotemporal.split_at_temporal_boundaries
+          ? absl::Span<const int>(analysis.temporal.boundaries)
+          : absl::Span<const int>();
+  analysis.spatiotemporal =
+      SegmentSpatioTemporally(previous, adjacency, options.spatiotemporal, cuts);
   analysis.timings.spatiotemporal_ms = MillisecondsSince(start);
   report("spatiotemporal", analysis.timings.spatiotemporal_ms);
   previous = StrainField();

@@ -265,7 +265,8 @@ class EditSearch {
   EditSearch(const Graph& g1, const Graph& g2, bool kind_cost)
       : n1_(g1.num_nodes()), n2_(g2.num_nodes()), kind_cost_(kind_cost) {
     assert(n1_ <= 64 * W && n2_ <= 64 * W);
-    const std::vector<int32_t> order = ProcessingOrder(g1);
+    order_ = ProcessingOrder(g1);
+    const std::vector<int32_t>& order = order_;
     std::vector<int32_t> position(n1_);
     for (int p = 0; p < n1_; ++p) position[order[p]] = p;
     a1_.resize(n1_);
@@ -331,7 +332,10 @@ class EditSearch {
   // Beam search of width `width` >= 1: the cost of the best complete mapping it reaches, or
   // `bound` (the cost of a known edit path) when that is lower. States with g + h >= bound
   // cannot lead below it and do not take a place in the beam.
-  int Beam(int width, int bound) {
+  // When a path below `bound` is found, `mapping` receives it: the g2 node of each g1 node
+  // (-1: deleted); otherwise it is left empty.
+  int Beam(int width, int bound, std::vector<int32_t>& mapping) {
+    mapping.clear();
     if (n1_ == 0) return std::min(bound, n2_ + CountEdges2());
     std::vector<Saved> beam(1), next;
     Save(beam[0], 0);
@@ -345,9 +349,15 @@ class EditSearch {
       }
       if (candidates.empty()) return bound;
       if (i + 1 == n1_) {
-        int best = bound;
-        for (const Candidate& c : candidates) best = std::min(best, c.f);
-        return best;
+        const Candidate* best = nullptr;
+        for (const Candidate& c : candidates) {
+          if (best == nullptr || c.f < best->f) best = &c;
+        }
+        Load(beam[best->parent]);
+        mapping.assign(n1_, -1);
+        for (int p = 0; p < i; ++p) mapping[order_[p]] = map_[p];
+        mapping[order_[i]] = best->target;
+        return best->f;
       }
       // Candidates are generated in a fixed order, so (f, index) is a deterministic ranking.
       const size_t keep = std::min(candidates.size(), static_cast<size_t>(width));
@@ -573,6 +583,8 @@ class EditSearch {
 
   const int n1_, n2_;
   const bool kind_cost_;
+  // order_[p] = the node of g1 at position (level) p.
+  std::vector<int32_t> order_;
   int top_degree_ = 0;
   // g1 relabelled by processing position; g2 as given.
   std::vector<Bits<W>> a1_, a2_;
@@ -603,8 +615,10 @@ struct SearchOutcome {
 };
 
 template <int W>
-SearchOutcome RunSearch(const Graph& a, const Graph& b, const GedOptions& options, GedMode mode,
-                        int upper_bound, int lower_bound) {
+SearchOutcome RunSearch(const GraphInfo& ia, const GraphInfo& ib, const GedOptions& options,
+                        GedMode mode, int upper_bound, int lower_bound) {
+  const Graph& a = ia.g;
+  const Graph& b = ib.g;
   if (mode == GedMode::kExact) {
     // The optimum is symmetric, so one direction suffices. Mapping the smaller graph's nodes
     // (fewer levels, deletions rarely worth exploring) measured 2-3x faster on 8-12 nodes.
@@ -616,8 +630,16 @@ SearchOutcome RunSearch(const Graph& a, const Graph& b, const GedOptions& option
   const int width = std::max(1, options.beam_width);
   EditSearch<W> ab(a, b, options.node_kind_cost);
   EditSearch<W> ba(b, a, options.node_kind_cost);
-  // Both directions get the same bound (itself symmetric), so that d(a, b) == d(b, a).
-  const int d = std::min(ab.Beam(width, upper_bound), ba.Beam(width, upper_bound));
+  // Both directions get the same bound (itself symmetric), so that d(a, b) == d(b, a). Each
+  // beam's path is then refined by the greedy swaps of the bipartite bound.
+  std::vector<int32_t> mapping;
+  int d = upper_bound;
+  if (const int ab_cost = ab.Beam(width, upper_bound, mapping); !mapping.empty()) {
+    d = std::min(d, getenv("NOBEAMSWAP") ? ab_cost : ImproveBySwaps(ia, ib, options.node_kind_cost, mapping, ab_cost));
+  }
+  if (const int ba_cost = ba.Beam(width, upper_bound, mapping); !mapping.empty()) {
+    d = std::min(d, getenv("NOBEAMSWAP") ? ba_cost : ImproveBySwaps(ib, ia, options.node_kind_cost, mapping, ba_cost));
+  }
   return {d, ab.expanded() + ba.expanded()};
 }
 
@@ -646,20 +668,20 @@ GedResult GraphEditDistance(const Graph& a, const Graph& b, const GedOptions& op
   // better of its own path and the bipartite one: on the key-frame graphs that gains more than
   // quadrupling the width, at 1.5x the time.
   int upper_bound = std::numeric_limits<int>::max();
-  if (mode != GedMode::kExact) {
+  if (mode != GedMode::kExact && !(mode == GedMode::kBeam && getenv("NOBP"))) {
     upper_bound = std::min(BipartiteUpperBound(ia, ib, options.node_kind_cost),
                            BipartiteUpperBound(ib, ia, options.node_kind_cost));
   }
   if (upper_bound > lower_bound && mode != GedMode::kBipartite) {
     SearchOutcome outcome;
     if (largest <= 64) {
-      outcome = RunSearch<1>(a, b, options, mode, upper_bound, lower_bound);
+      outcome = RunSearch<1>(ia, ib, options, mode, upper_bound, lower_bound);
     } else if (largest <= 128) {
-      outcome = RunSearch<2>(a, b, options, mode, upper_bound, lower_bound);
+      outcome = RunSearch<2>(ia, ib, options, mode, upper_bound, lower_bound);
     } else if (largest <= 256) {
-      outcome = RunSearch<4>(a, b, options, mode, upper_bound, lower_bound);
+      outcome = RunSearch<4>(ia, ib, options, mode, upper_bound, lower_bound);
     } else {
-      outcome = RunSearch<8>(a, b, options, mode, upper_bound, lower_bound);
+      outcome = RunSearch<8>(ia, ib, options, mode, upper_bound, lower_bound);
     }
     upper_bound = outcome.distance;
     result.nodes_expanded = outcome.expanded;

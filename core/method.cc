@@ -95,6 +95,10 @@ const std::vector<Field>& Fields() {
                     {"gaussian", StrainNormalization::kGaussian},
                     {"thesis", StrainNormalization::kThesisPrinted},
                     {"none", StrainNormalization::kNone}}),
+      ValueField("surface_smoothing",
+                 [](auto& m) -> auto& { return m.analysis.strain.surface_smoothing_iterations; }),
+      ValueField("temporal_smoothing",
+                 [](auto& m) -> auto& { return m.analysis.strain.temporal_smoothing_frames; }),
       ValueField("theta1", [](auto& m) -> auto& { return m.analysis.temporal.theta1; }),
       ValueField("theta2", [](auto& m) -> auto& { return m.analysis.temporal.theta2; }),
       ValueField("tau_s", [](auto& m) -> auto& { return m.analysis.spatiotemporal.tau_s; }),
@@ -102,6 +106,14 @@ const std::vector<Field>& Fields() {
                  [](auto& m) -> auto& { return m.analysis.spatiotemporal.min_segment_voxels; }),
       ValueField("fill_holes_fraction",
                  [](auto& m) -> auto& { return m.analysis.spatiotemporal.fill_holes_fraction; }),
+      ValueField("min_segment_fraction",
+                 [](auto& m) -> auto& { return m.analysis.spatiotemporal.min_segment_fraction; }),
+      ValueField("hysteresis_ratio",
+                 [](auto& m) -> auto& { return m.analysis.spatiotemporal.hysteresis_ratio; }),
+      ValueField("split_at_temporal_boundaries",
+                 [](auto& m) -> auto& {
+                   return m.analysis.spatiotemporal.split_at_temporal_boundaries;
+                 }),
       // Cluster model (MotionModelOptions).
       ValueField("num_clusters", [](auto& m) -> auto& { return m.model.num_clusters; }),
       ValueField("pca_variance", [](auto& m) -> auto& { return m.model.pca_variance; }),

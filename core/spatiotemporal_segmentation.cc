@@ -198,7 +198,8 @@ class HoleFiller {
 
 SpatioTemporalSegmentation SegmentSpatioTemporally(const StrainField& strain,
                                                    const TriangleAdjacency& adjacency,
-                                                   const SpatioTemporalOptions& options) {
+                                                   const SpatioTemporalOptions& options,
+                                                   absl::Span<const int> cut_frames) {
   const int m = static_cast<int>(strain.normalized.rows());
   const int n = static_cast<int>(strain.normalized.cols());
   assert(adjacency.num_triangles() == n && "adjacency built from another mesh");
@@ -213,13 +214,17 @@ SpatioTemporalSegmentation SegmentSpatioTemporally(const StrainField& strain,
   std::unique_ptr<int32_t[]> label(new int32_t[static_cast<size_t>(m) * n]);
   const float* shat = strain.normalized.data();
   std::vector<int64_t> frame_deformed(static_cast<size_t>(m), 0);
+  // Candidates reach the low threshold; without hysteresis it is tau_s and every candidate is
+  // strong.
+  const bool hysteresis = options.hysteresis_ratio < 1;
+  const double low = hysteresis ? options.hysteresis_ratio * options.tau_s : options.tau_s;
 #pragma omp parallel for schedule(dynamic, 1)
   for (int p = 0; p < m; ++p) {
     const int32_t base = p * n;
     int32_t* forest = label.get();
     int64_t deformed = 0;
     for (int i = 0; i < n; ++i) {
-      const bool d = double{shat[base + i]} >= options.tau_s;
+      const bool d = double{shat[base + i]} >= low;
       forest[base + i] = d ? base + i : -1;
       deformed += d;
     }
@@ -232,7 +237,12 @@ SpatioTemporalSegmentation SegmentSpatioTemporally(const StrainField& strain,
     }
   }
   for (int64_t d : frame_deformed) result.deformed_voxels += d;
+  std::vector<uint8_t> cut(static_cast<size_t>(m), 0);
+  for (int p : cut_frames) {
+    if (p >= 1 && p < m) cut[p] = 1;
+  }
   for (int p = 1; p < m; ++p) {
+    if (cut[p]) continue;
     const int32_t base = p * n;
     for (int i = 0; i < n; ++i) {
       if (label[base + i] >= 0 && label[base - n + i] >= 0) {
@@ -260,14 +270,44 @@ SpatioTemporalSegmentation SegmentSpatioTemporally(const StrainField& strain,
     ++voxels[id];
     last_frame[id] = v / n;
   }
+  if (hysteresis) {
+    // Components without a voxel at tau_s are rigid after all: renumber the strong ones in
+    // order (which keeps the numbering by first voxel) and unlabel the rest.
+    std::vector<uint8_t> strong(voxels.size(), 0);
+    for (int32_t v = 0; v < m * n; ++v) {
+      if (label[v] >= 0 && double{shat[v]} >= options.tau_s) strong[label[v]] = 1;
+    }
+    std::vector<int32_t> renumber(voxels.size(), -1);
+    std::vector<int64_t> kept_voxels;
+    std::vector<int> kept_first, kept_last;
+    for (size_t c = 0; c < voxels.size(); ++c) {
+      if (!strong[c]) {
+        result.deformed_voxels -= voxels[c];
+        continue;
+      }
+      renumber[c] = static_cast<int32_t>(kept_voxels.size());
+      kept_voxels.push_back(voxels[c]);
+      kept_first.push_back(first_frame[c]);
+      kept_last.push_back(last_frame[c]);
+    }
+    for (int32_t v = 0; v < m * n; ++v) {
+      if (label[v] >= 0) label[v] = renumber[label[v]];
+    }
+    voxels = std::move(kept_voxels);
+    first_frame = std::move(kept_first);
+    last_frame = std::move(kept_last);
+  }
   const int num_components = static_cast<int>(voxels.size());
   result.num_components = num_components;
+  const int64_t min_voxels = std::max<int64_t>(
+      options.min_segment_voxels,
+      static_cast<int64_t>(std::ceil(options.min_segment_fraction * static_cast<double>(m) * n)));
 
   // Kept components become rectangles, numbered in component order.
   std::vector<int32_t> rect_of(static_cast<size_t>(num_components), -1);
   std::vector<Rectangle> rects;
   for (int c = 0; c < num_components; ++c) {
-    if (voxels[c] < options.min_segment_voxels) {
+    if (voxels[c] < min_voxels) {
       ++result.dropped_components;
       result.dropped_voxels += voxels[c];
       continue;

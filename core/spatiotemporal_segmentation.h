@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "absl/types/span.h"
 #include "core/mesh_topology.h"
 #include "core/strain.h"
 
@@ -32,6 +33,21 @@ struct SpatioTemporalOptions {
   // along an open boundary) is absorbed too: keep the fraction below the smallest part that
   // should stay a node of its own (0.01 suits the synthetic tubes). In [0, 1).
   double fill_holes_fraction = 0;
+  // Extension, off by default (0 = the SPEC). Components with fewer voxels than this fraction of
+  // all M x N voxels are dropped as well (the larger of the two limits applies): a size relative
+  // to the mesh and the clip, so that one setting suits meshes of 2k and 20k triangles. In [0, 1].
+  double min_segment_fraction = 0;
+  // Extension, off by default (1 = the SPEC). Hysteresis on tau_s: voxels with s_hat >=
+  // hysteresis_ratio * tau_s are candidates and connect as usual, but a component is kept only
+  // when one of its voxels reaches tau_s itself. Joints whose strain dips below tau_s for a few
+  // frames (or at a few triangles) stay one segment instead of breaking into flickering pieces,
+  // without letting weak strain start segments of its own. In (0, 1].
+  double hysteresis_ratio = 1;
+  // Extension, off by default (false = the SPEC). "Temporal segmentation before the spatial one"
+  // (thesis section 1.2): no component continues across a temporal segment boundary, so every
+  // spatio-temporal segment lies inside one temporal segment. SegmentSpatioTemporally only obeys
+  // the cut frames it is given; AnalyzeMesh passes its temporal boundaries when this is set.
+  bool split_at_temporal_boundaries = false;
 };
 
 struct SpatioTemporalSegment {
@@ -50,7 +66,8 @@ struct SpatioTemporalSegmentation {
   int num_frames = 0;
   int num_triangles = 0;
   // Deformed voxels in total, components found, and components/voxels dropped by
-  // min_segment_voxels.
+  // min_segment_voxels / min_segment_fraction. Under hysteresis, 'deformed' means a candidate
+  // voxel of a component that reached tau_s; the others are rigid and appear in none of these.
   int64_t deformed_voxels = 0;
   int num_components = 0;
   int dropped_components = 0;
@@ -66,11 +83,13 @@ struct SpatioTemporalSegmentation {
 };
 
 // Segments the voxels of strain.normalized (M x N); `strain` should hold previous-pose strains
-// (SPEC 3). `adjacency` must be built from the same mesh (N triangles, asserted). Requires
-// M * N < 2^31. Deterministic; thread-safe.
+// (SPEC 3). `adjacency` must be built from the same mesh (N triangles, asserted). Voxels of
+// frames p - 1 and p are never connected for p in `cut_frames` (frames outside [1, M) are
+// ignored; empty = the SPEC). Requires M * N < 2^31. Deterministic; thread-safe.
 SpatioTemporalSegmentation SegmentSpatioTemporally(const StrainField& strain,
                                                    const TriangleAdjacency& adjacency,
-                                                   const SpatioTemporalOptions& options = {});
+                                                   const SpatioTemporalOptions& options = {},
+                                                   absl::Span<const int> cut_frames = {});
 
 }  // namespace gallop
 

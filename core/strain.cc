@@ -42,13 +42,21 @@ struct ReferenceFrame {
   explicit ReferenceFrame(int n) : r11(n), r12(n), r22(n) {}
 };
 
+// The triangles and the (possibly filtered) positions strains are taken from, laid out as in
+// DeformingMesh.
+struct Geometry {
+  const int32_t* triangles = nullptr;  // n x 3, row-major
+  int num_triangles = 0;
+  int num_vertices = 0;
+  const float* positions = nullptr;  // frame-major, num_vertices * 3 per frame
+};
+
 // One frame's triangles. `min_d` = (2 * minimum area)^2; d == 0 is degenerate too, which
 // catches min_d == 0 (a frame 0 without area).
-void FillGram(const DeformingMesh& mesh, int frame, double min_d, GramFrame* g) {
-  const int32_t* tri = mesh.triangles().data();
-  const float* base =
-      mesh.positions().data() + static_cast<size_t>(frame) * mesh.num_vertices() * 3;
-  const int n = mesh.num_triangles();
+void FillGram(const Geometry& mesh, int frame, double min_d, GramFrame* g) {
+  const int32_t* tri = mesh.triangles;
+  const float* base = mesh.positions + static_cast<size_t>(frame) * mesh.num_vertices * 3;
+  const int n = mesh.num_triangles;
   // Raw pointers in locals: the uint8_t stores may alias anything, which would otherwise make the
   // compiler reload every container's data pointer after each one.
   double* const ga = g->a.data();
@@ -79,6 +87,99 @@ void FillReference(const GramFrame& g, ReferenceFrame* r) {
   r->r11 = g.a.rsqrt();
   r->r22 = (g.d.sqrt() * r->r11).inverse();
   r->r12 = -(g.b * r->r11) * r->r11 * r->r22;
+}
+
+// Each vertex's distinct edge neighbours (CSR), ascending.
+void VertexNeighbours(const DeformingMesh& mesh, std::vector<int32_t>* offsets,
+                      std::vector<int32_t>* neighbours) {
+  const int v = mesh.num_vertices();
+  const TriangleMatrix& t = mesh.triangles();
+  std::vector<std::pair<int32_t, int32_t>> pairs;
+  pairs.reserve(static_cast<size_t>(t.rows()) * 6);
+  for (Eigen::Index i = 0; i < t.rows(); ++i) {
+    for (int k = 0; k < 3; ++k) {
+      const int32_t a = t(i, k), b = t(i, (k + 1) % 3);
+      pairs.emplace_back(a, b);
+      pairs.emplace_back(b, a);
+    }
+  }
+  std::sort(pairs.begin(), pairs.end());
+  pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
+  offsets->assign(static_cast<size_t>(v) + 1, 0);
+  neighbours->resize(pairs.size());
+  for (size_t k = 0; k < pairs.size(); ++k) {
+    ++(*offsets)[pairs[k].first + 1];
+    (*neighbours)[k] = pairs[k].second;
+  }
+  for (int i = 0; i < v; ++i) (*offsets)[i + 1] += (*offsets)[i];
+}
+
+// The position filters of StrainOptions applied to a copy of mesh's positions.
+std::vector<float> FilteredPositions(const DeformingMesh& mesh, const StrainOptions& options) {
+  const int m = mesh.num_frames();
+  const int v = mesh.num_vertices();
+  const size_t stride = static_cast<size_t>(v) * 3;
+  std::vector<float> out = mesh.positions();
+  if (options.surface_smoothing_iterations > 0) {
+    std::vector<int32_t> offsets, neighbours;
+    VertexNeighbours(mesh, &offsets, &neighbours);
+    constexpr double kLambda = 0.5;
+    constexpr double kMu = -0.53;
+#pragma omp parallel
+    {
+      std::vector<double> x(stride), y(stride);
+#pragma omp for schedule(static)
+      for (int p = 0; p < m; ++p) {
+        float* frame = out.data() + p * stride;
+        for (size_t k = 0; k < stride; ++k) x[k] = frame[k];
+        for (int it = 0; it < 2 * options.surface_smoothing_iterations; ++it) {
+          const double step = it % 2 == 0 ? kLambda : kMu;
+          for (int i = 0; i < v; ++i) {
+            const int32_t begin = offsets[i], end = offsets[i + 1];
+            double mean[3] = {0, 0, 0};
+            for (int32_t e = begin; e < end; ++e) {
+              const double* q = x.data() + static_cast<size_t>(neighbours[e]) * 3;
+              mean[0] += q[0];
+              mean[1] += q[1];
+              mean[2] += q[2];
+            }
+            const double* q = x.data() + static_cast<size_t>(i) * 3;
+            double* r = y.data() + static_cast<size_t>(i) * 3;
+            if (end == begin) {  // an isolated vertex has no neighbourhood to average
+              r[0] = q[0];
+              r[1] = q[1];
+              r[2] = q[2];
+              continue;
+            }
+            const double inv = 1.0 / (end - begin);
+            for (int k = 0; k < 3; ++k) r[k] = q[k] + step * (mean[k] * inv - q[k]);
+          }
+          std::swap(x, y);
+        }
+        for (size_t k = 0; k < stride; ++k) frame[k] = static_cast<float>(x[k]);
+      }
+    }
+  }
+  if (options.temporal_smoothing_frames > 0) {
+    const double sigma = options.temporal_smoothing_frames;
+    const int radius = std::max(1, static_cast<int>(std::ceil(3 * sigma)));
+    std::vector<double> weight(static_cast<size_t>(radius) + 1);
+    for (int d = 0; d <= radius; ++d) weight[d] = std::exp(-0.5 * d * d / (sigma * sigma));
+    const std::vector<float> in = out;
+#pragma omp parallel for schedule(static)
+    for (int p = 0; p < m; ++p) {
+      const int lo = std::max(0, p - radius), hi = std::min(m - 1, p + radius);
+      double total = 0;
+      for (int q = lo; q <= hi; ++q) total += weight[std::abs(q - p)];
+      float* frame = out.data() + p * stride;
+      for (size_t k = 0; k < stride; ++k) {
+        double sum = 0;
+        for (int q = lo; q <= hi; ++q) sum += weight[std::abs(q - p)] * in[q * stride + k];
+        frame[k] = static_cast<float>(sum / total);
+      }
+    }
+  }
+  return out;
 }
 
 struct FrameStats {
@@ -199,8 +300,18 @@ StrainField ComputeStrain(const DeformingMesh& mesh, const StrainOptions& option
   field.options = options;
   field.raw.resize(m, n);
 
+  const bool filtered =
+      options.surface_smoothing_iterations > 0 || options.temporal_smoothing_frames > 0;
+  const std::vector<float> filtered_positions =
+      filtered ? FilteredPositions(mesh, options) : std::vector<float>();
+  Geometry geometry;
+  geometry.triangles = mesh.triangles().data();
+  geometry.num_triangles = n;
+  geometry.num_vertices = mesh.num_vertices();
+  geometry.positions = filtered ? filtered_positions.data() : mesh.positions().data();
+
   GramFrame first(n);
-  FillGram(mesh, 0, -1, &first);  // min_d < 0: nothing is flagged yet
+  FillGram(geometry, 0, -1, &first);  // min_d < 0: nothing is flagged yet
   double area_sum = 0;
   for (int i = 0; i < n; ++i) area_sum += first.degenerate[i] ? 0 : 0.5 * std::sqrt(first.d[i]);
   const double min_area = options.degenerate_area_ratio * area_sum / n;
@@ -211,7 +322,7 @@ StrainField ComputeStrain(const DeformingMesh& mesh, const StrainOptions& option
   GramFrame rest_gram(rest ? n : 0);
   ReferenceFrame rest_reference(rest ? n : 0);
   if (rest) {
-    FillGram(mesh, options.rest_frame, min_d, &rest_gram);
+    FillGram(geometry, options.rest_frame, min_d, &rest_gram);
     FillReference(rest_gram, &rest_reference);
   }
 
@@ -232,11 +343,11 @@ StrainField ComputeStrain(const DeformingMesh& mesh, const StrainOptions& option
       float* out = field.raw.data() + static_cast<Eigen::Index>(p) * n;
       if (!rest && p == 0) {  // no reference: 0 by definition, and not counted as degenerate
         std::fill(out, out + n, 0.0f);
-        FillGram(mesh, 0, min_d, &previous);
+        FillGram(geometry, 0, min_d, &previous);
         continue;
       }
-      if (!rest && p == begin) FillGram(mesh, p - 1, min_d, &previous);
-      FillGram(mesh, p, min_d, &current);
+      if (!rest && p == begin) FillGram(geometry, p - 1, min_d, &previous);
+      FillGram(geometry, p, min_d, &current);
       if (rest) {
         frame_stats[static_cast<size_t>(p)] = FrameStrain(
             current, rest_gram, rest_reference, &scratch, out, triangle_degenerate.data());

@@ -4,7 +4,8 @@
 // computed in closed form from the 2x2 in-plane problem. s >= 0 and s == 0 exactly for rigid
 // motion; invariant to rigid motion and to one uniform scale of the whole animation.
 // Normalisation: sigma = 2 mean(s), s_hat = 1 - exp(-s^2 / (2 sigma^2)) in [0, 1).
-// Cost O(M N) with O(N) extra memory, frames processed in parallel (OpenMP).
+// Cost O(M N) with O(N) extra memory, frames processed in parallel (OpenMP); the optional position
+// filters add a filtered copy of the positions (M V floats) and O((iterations + sigma) M V).
 #ifndef GALLOP_CORE_STRAIN_H_
 #define GALLOP_CORE_STRAIN_H_
 
@@ -35,6 +36,19 @@ struct StrainOptions {
   double degenerate_area_ratio = 1e-12;
   // How raw strains become normalized ones. Default: the SPEC's Gaussian form.
   StrainNormalization normalization = StrainNormalization::kGaussian;
+  // Extension, off by default (0 = the SPEC). Vertex positions are low-pass filtered over the
+  // surface before strains are taken: this many Taubin lambda|mu iterations (Taubin 1995,
+  // lambda = 0.5, mu = -0.53, uniform weights over each vertex's edge neighbours) on every frame.
+  // Independent vertex noise is white in space while articulated deformation is smooth, and
+  // strain differentiates positions, so noise that would read as deformation everywhere is
+  // removed while joints keep their strain; the filter is the same linear map on every frame, so
+  // the result stays invariant to rigid motion and uniform scale, and it barely shrinks the
+  // mesh. >= 0; costs O(iterations M V).
+  int surface_smoothing_iterations = 0;
+  // Extension, off by default (0 = the SPEC). Gaussian filter of every vertex's trajectory over
+  // time with this standard deviation, in frames (truncated at 3 sigma, renormalised at the
+  // ends), applied after the surface filter. >= 0; costs O(sigma M V).
+  double temporal_smoothing_frames = 0;
 };
 
 struct StrainField {

@@ -95,6 +95,8 @@ int main(int argc, char** argv) {
   spdlog::set_level(spdlog::level::from_str(options.log_level));
 
   if (absl::Status s = gallop::server::ValidateServerOptions(options); !s.ok()) return Fail(s);
+  absl::StatusOr<gallop::MethodOptions> method = gallop::server::ResolveMethod(options);
+  if (!method.ok()) return Fail(method.status());
   absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> credentials = Credentials(options);
   if (!credentials.ok()) return Fail(credentials.status());
 
@@ -106,6 +108,12 @@ int main(int argc, char** argv) {
   gallop::server::ModelManagerOptions model_options;
   model_options.min_train_animations = options.min_train_animations;
   model_options.retrain_factor = options.retrain_factor;
+  model_options.model_base = method->model;
+  model_options.method_name = method->name;
+  model_options.default_params.num_clusters = method->model.num_clusters;
+  model_options.default_params.pca_variance = method->model.pca_variance;
+  model_options.default_params.max_prototypes = method->model.max_prototypes;
+  model_options.default_params.seed = method->model.seed;
   absl::StatusOr<std::unique_ptr<gallop::server::ModelManager>> models =
       gallop::server::ModelManager::Create(store->get(), model_options);
   if (!models.ok()) return Fail(models.status());
@@ -118,6 +126,7 @@ int main(int argc, char** argv) {
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   gallop::server::ServiceOptions service_options;
   service_options.limits = options.limits;
+  service_options.method = *method;
   service_options.compute_slots = options.threads > 0 ? options.threads : cores;
   service_options.search_threads = std::min(2, cores);
   gallop::server::MotionServiceImpl service(store->get(), models->get(), service_options);
@@ -140,8 +149,10 @@ int main(int argc, char** argv) {
   const std::string address = BoundAddress(options.listen, port);
   std::printf("gallopd listening on %s\n", address.c_str());
   std::fflush(stdout);
-  spdlog::info("listening on {} ({}; {} analysis slots)", address,
-               options.tls_cert.empty() ? "plaintext" : "TLS", service_options.compute_slots);
+  spdlog::info("listening on {} ({}; {} analysis slots; method {})", address,
+               options.tls_cert.empty() ? "plaintext" : "TLS", service_options.compute_slots,
+               method->name);
+  spdlog::debug("method options: {}", gallop::DescribeMethod(*method));
 
   int signal_number = 0;
   sigwait(&signals, &signal_number);

@@ -29,8 +29,8 @@ absl::Status NeedAnimations(int min, int64_t have) {
                                                     have));
 }
 
-MotionModelOptions ModelOptionsFor(const TrainParams& params) {
-  MotionModelOptions options;
+MotionModelOptions ModelOptionsFor(const MotionModelOptions& base, const TrainParams& params) {
+  MotionModelOptions options = base;
   options.num_clusters = params.num_clusters;
   options.pca_variance = params.pca_variance;
   options.max_prototypes = params.max_prototypes;
@@ -40,8 +40,9 @@ MotionModelOptions ModelOptionsFor(const TrainParams& params) {
 
 // Metadata stored beside the blob: what was asked for and what GetModel shows that the blob's
 // TrainingStats do not hold (distinct graphs per cluster).
-std::string MetadataJson(const ModelInfo& info) {
+std::string MetadataJson(const ModelInfo& info, const std::string& method) {
   nlohmann::json j;
+  j["method"] = method;
   j["num_clusters_requested"] = info.params.num_clusters;
   j["pca_variance_requested"] = info.params.pca_variance;
   j["max_prototypes"] = info.params.max_prototypes;
@@ -488,7 +489,7 @@ absl::StatusOr<ModelInfo> ModelManager::RunTraining(const TrainParams& params,
 
   // Distinct graphs up to isomorphism, as the model counts them; also gives each cluster's
   // distinct graph count once the labels are known.
-  const MotionModelOptions model_options = ModelOptionsFor(params);
+  const MotionModelOptions model_options = ModelOptionsFor(options_.model_base, params);
   std::vector<std::string> forms(graphs.size());
 #pragma omp parallel for schedule(dynamic, 64)
   for (size_t g = 0; g < graphs.size(); ++g) {
@@ -559,7 +560,7 @@ absl::StatusOr<ModelInfo> ModelManager::RunTraining(const TrainParams& params,
   storage::NewModel record;
   record.blob = trained.Serialize();
   record.trained_on_animations = trained_on;
-  record.metadata_json = MetadataJson(info);
+  record.metadata_json = MetadataJson(info, options_.method_name);
   ASSIGN_OR_RETURN(const storage::InsertedModel inserted,
                    store_->InsertModel(record, labels, /*activate=*/false));
   info.version = inserted.version;

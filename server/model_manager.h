@@ -119,6 +119,11 @@ struct ModelManagerOptions {
   // Parameters of automatic trainings before any model exists; later ones reuse the active
   // model's parameters.
   TrainParams default_params;
+  // Every other option of a training (edit distance, k-means restarts, gap factor, ...): the
+  // server's method preset (core/method.h). TrainParams override its four fields.
+  MotionModelOptions model_base;
+  // Name of that preset, recorded in each model's metadata.
+  std::string method_name = "default";
   // Labelling stops using the shared GED cache once it holds this many distance pairs (each
   // costs about two canonical forms of memory), so the cache cannot grow without bound.
   int64_t max_cache_pairs = int64_t{1} << 21;

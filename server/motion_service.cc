@@ -61,13 +61,6 @@ absl::StatusOr<v1::Aligner> CheckAligner(v1::Aligner aligner) {
   }
 }
 
-std::vector<FrameRange> KeyFrameRanges(const EvolvingGraph& graph) {
-  std::vector<FrameRange> ranges;
-  ranges.reserve(graph.key_frames.size());
-  for (const KeyFrame& k : graph.key_frames) ranges.push_back({k.first_frame, k.last_frame});
-  return ranges;
-}
-
 // DTW or mDTW (thesis section 5.6.2) of two evolving graphs: the key-frame edit distances
 // spread to a frame-by-frame matrix (each frame stands for its key frame), aligned, and the
 // frame path read back as the key-frame pairs it passes through.
@@ -224,7 +217,11 @@ class MotionServiceImpl::RequestLog {
 
 MotionServiceImpl::MotionServiceImpl(storage::Store* store, ModelManager* models,
                                      const ServiceOptions& options)
-    : store_(store), models_(models), options_(options), slots_(options.compute_slots) {}
+    : store_(store),
+      models_(models),
+      options_(options),
+      slots_(options.compute_slots),
+      default_cache_(options.method.model.ged) {}
 
 absl::Time MotionServiceImpl::DeadlineOf(const grpc::ServerContext* context) const {
   const absl::Time deadline = absl::FromChrono(context->deadline());
@@ -271,8 +268,9 @@ absl::Status MotionServiceImpl::DoIngest(grpc::ServerContext* context,
     return upload_stream.AddFrame(std::move(*first.mutable_frame()));
   }
   if (first.payload_case() != v1::IngestRequest::kHeader) return upload_stream.EmptyMessage();
-  ASSIGN_OR_RETURN(const UploadHeader header,
-                   UploadHeaderFromProto(first.header(), /*require_name=*/true));
+  ASSIGN_OR_RETURN(
+      const UploadHeader header,
+      UploadHeaderFromProto(first.header(), /*require_name=*/true, options_.method.analysis));
   const std::string source = absl::StrCat("upload '", header.name, "'");
   RETURN_IF_ERROR(upload_stream.AddHeader(source));
   ASSIGN_OR_RETURN(Upload upload, ReadFrames(reader, upload_stream));
@@ -307,7 +305,7 @@ absl::Status MotionServiceImpl::DoIngest(grpc::ServerContext* context,
   animation.analysis.spatiotemporal = std::move(analysis.spatiotemporal);
   animation.analysis.degenerate_voxels = analysis.degenerate_voxels;
   animation.analysis.degenerate_triangles = analysis.degenerate_triangles;
-  animation.analysis.options_json = AnalysisOptionsToJson(header.options);
+  animation.analysis.options_json = AnalysisOptionsToJson(header.options, options_.method);
   animation.analysis.timings = analysed.timings;
   animation.evolving_graph = std::move(analysis.graph);
   ASSIGN_OR_RETURN(const CommitResult commit, models_->CommitAnimation(std::move(animation)));
@@ -421,8 +419,9 @@ absl::Status MotionServiceImpl::DoQuery(grpc::ServerContext* context,
       break;
     }
     case v1::QueryHeader::kUpload: {
-      ASSIGN_OR_RETURN(const UploadHeader upload_header,
-                       UploadHeaderFromProto(header.upload(), /*require_name=*/false));
+      ASSIGN_OR_RETURN(
+          const UploadHeader upload_header,
+          UploadHeaderFromProto(header.upload(), /*require_name=*/false, options_.method.analysis));
       RETURN_IF_ERROR(upload_stream.AddHeader("query upload"));
       ASSIGN_OR_RETURN(const Upload upload, ReadFrames(reader, upload_stream));
       log.set_detail(absl::StrCat("target=upload frames=", upload.frames.size()));

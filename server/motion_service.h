@@ -13,6 +13,7 @@
 #include "absl/status/status.h"
 #include "absl/time/time.h"
 #include "core/graph_edit_distance.h"
+#include "core/method.h"
 #include "gallop/v1/gallop.grpc.pb.h"
 #include "server/compute_slots.h"
 #include "server/ingest_stream.h"
@@ -23,6 +24,9 @@ namespace gallop::server {
 
 struct ServiceOptions {
   UploadLimits limits;
+  // The analysis options uploads start from (a header overrides its fields), and the edit
+  // distance options of DTW/mDTW before a model exists: the server's method preset.
+  MethodOptions method = DefaultMethod();
   // Requests decoding and analysing uploads at once (--threads), >= 1.
   int compute_slots = 2;
   // Threads of one query's label scan on large corpora, >= 1.
@@ -85,7 +89,7 @@ class MotionServiceImpl final : public v1::Motion::Service {
   ModelManager* const models_;
   const ServiceOptions options_;
   ComputeSlots slots_;
-  // Default-option edit distances for DTW before any model exists.
+  // Edit distances of the method's options for DTW before any model exists.
   GedCache default_cache_;
   std::atomic<uint64_t> next_request_{1};
 };

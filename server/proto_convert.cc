@@ -26,22 +26,11 @@ absl::Status CheckUnit(const char* field, double value) {
   return absl::OkStatus();
 }
 
-const char* NormalizationName(StrainNormalization n) {
-  switch (n) {
-    case StrainNormalization::kGaussian:
-      return "gaussian";
-    case StrainNormalization::kThesisPrinted:
-      return "thesis";
-    case StrainNormalization::kNone:
-      return "none";
-  }
-  return "gaussian";
-}
-
 }  // namespace
 
-absl::StatusOr<AnalysisOptions> AnalysisOptionsFromProto(const v1::AnalysisOptions& options) {
-  AnalysisOptions out;
+absl::StatusOr<AnalysisOptions> AnalysisOptionsFromProto(const v1::AnalysisOptions& options,
+                                                         const AnalysisOptions& base) {
+  AnalysisOptions out = base;
   if (options.has_theta1()) {
     if (absl::Status s = CheckUnit("options.theta1", options.theta1()); !s.ok()) return s;
     out.temporal.theta1 = options.theta1();
@@ -83,7 +72,7 @@ absl::Status ValidateAnalysisOptionsForFrames(const AnalysisOptions& options, in
 }
 
 absl::StatusOr<UploadHeader> UploadHeaderFromProto(const v1::AnimationHeader& header,
-                                                   bool require_name) {
+                                                   bool require_name, const AnalysisOptions& base) {
   UploadHeader out;
   if (require_name) {
     if (header.name().empty() || header.name().size() > kMaxNameBytes) {
@@ -111,7 +100,7 @@ absl::StatusOr<UploadHeader> UploadHeaderFromProto(const v1::AnimationHeader& he
                    absl::StrCat("is ", header.frame_rate(), ", expected a finite number > 0"));
   }
   out.frame_rate = header.frame_rate();
-  absl::StatusOr<AnalysisOptions> options = AnalysisOptionsFromProto(header.options());
+  absl::StatusOr<AnalysisOptions> options = AnalysisOptionsFromProto(header.options(), base);
   if (!options.ok()) {
     return absl::InvalidArgumentError(absl::StrCat("header.", options.status().message()));
   }
@@ -127,17 +116,18 @@ void AnalysisOptionsToProto(const AnalysisOptions& options, v1::AnalysisOptions*
   out->set_rest_frame(options.strain.rest_frame);
 }
 
-std::string AnalysisOptionsToJson(const AnalysisOptions& options) {
+std::string AnalysisOptionsToJson(const AnalysisOptions& options, const MethodOptions& method) {
   nlohmann::ordered_json j;
   j["theta1"] = options.temporal.theta1;
   j["theta2"] = options.temporal.theta2;
   j["tau_s"] = options.spatiotemporal.tau_s;
   j["min_segment_voxels"] = options.spatiotemporal.min_segment_voxels;
-  j["fill_holes_fraction"] = options.spatiotemporal.fill_holes_fraction;
   j["rest_frame"] = options.strain.rest_frame;
-  j["degenerate_area_ratio"] = options.strain.degenerate_area_ratio;
-  j["normalization"] = NormalizationName(options.strain.normalization);
-  return j.dump();
+  j["method"] = method.name;
+  MethodOptions effective = method;
+  effective.analysis = options;
+  j["described"] = DescribeMethod(effective);
+  return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
 absl::Status AnalysisOptionsJsonToProto(std::string_view json, int64_t id,

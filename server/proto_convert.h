@@ -17,6 +17,7 @@
 #include "absl/types/span.h"
 #include "core/alignment.h"
 #include "core/analysis_pipeline.h"
+#include "core/method.h"
 #include "gallop/v1/gallop.pb.h"
 #include "server/model_manager.h"
 #include "storage/store.h"
@@ -29,7 +30,7 @@ struct UploadHeader {
   // Sorted, duplicates removed.
   std::vector<std::string> tags;
   double frame_rate = 0;
-  // Core defaults with the header's fields applied.
+  // The server's analysis options with the header's fields applied.
   AnalysisOptions options;
 };
 
@@ -48,10 +49,11 @@ absl::StatusOr<AnalysisOptions> AnalysisOptionsFromProto(const v1::AnalysisOptio
 absl::Status ValidateAnalysisOptionsForFrames(const AnalysisOptions& options, int frames);
 // Every effective option the proto has a field for.
 void AnalysisOptionsToProto(const AnalysisOptions& options, v1::AnalysisOptions* out);
-// The effective options as the JSON object stored with the analysis (keys: theta1, theta2,
-// tau_s, min_segment_voxels, fill_holes_fraction, rest_frame, degenerate_area_ratio,
-// normalization).
-std::string AnalysisOptionsToJson(const AnalysisOptions& options);
+// The effective options as the JSON object stored with the analysis: theta1, theta2, tau_s,
+// min_segment_voxels, rest_frame (the proto's fields), method (the server's preset name) and
+// described (DescribeMethod of that preset with `options` as its analysis part: every option,
+// so a stored analysis says exactly what produced it).
+std::string AnalysisOptionsToJson(const AnalysisOptions& options, const MethodOptions& method);
 // The proto fields present in stored options JSON; DATA_LOSS naming `id` when it is malformed.
 absl::Status AnalysisOptionsJsonToProto(std::string_view json, int64_t id,
                                         v1::AnalysisOptions* out);

@@ -54,6 +54,27 @@ void AddServerFlags(CLI::App* app, ServerOptions* o) {
   app->add_option("--log-level", o->log_level, "trace|debug|info|warn|error|critical|off")
       ->envname("GALLOP_LOG_LEVEL")
       ->capture_default_str();
+  app->add_option("--method", o->method, "analysis and model preset: default or thesis")
+      ->envname("GALLOP_METHOD")
+      ->capture_default_str();
+  app->add_option("--method-option", o->method_options,
+                  "KEY=VALUE override of one option of the preset (repeatable)");
+}
+
+absl::StatusOr<MethodOptions> ResolveMethod(const ServerOptions& o) {
+  absl::StatusOr<MethodOptions> method = MethodByName(o.method);
+  if (!method.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat("--method: ", method.status().message()));
+  }
+  for (const std::string& option : o.method_options) {
+    const absl::Status s = SetMethodOption(option, &*method);
+    if (!s.ok()) return absl::InvalidArgumentError(absl::StrCat("--method-option: ", s.message()));
+  }
+  // rest_frame is checked per upload, against its frame count.
+  const absl::Status s =
+      ValidateAnalysisOptions(method->analysis, method->analysis.strain.rest_frame + 1);
+  if (!s.ok()) return absl::InvalidArgumentError(absl::StrCat("--method-option: ", s.message()));
+  return method;
 }
 
 absl::Status ValidateServerOptions(const ServerOptions& o) {
@@ -85,7 +106,7 @@ absl::Status ValidateServerOptions(const ServerOptions& o) {
   if (!std::isfinite(o.shutdown_grace_seconds) || o.shutdown_grace_seconds < 0) {
     return bad("--shutdown-grace", o.shutdown_grace_seconds, "a number of seconds >= 0");
   }
-  return absl::OkStatus();
+  return ResolveMethod(o).status();
 }
 
 }  // namespace gallop::server

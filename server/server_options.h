@@ -5,8 +5,11 @@
 #define GALLOP_SERVER_SERVER_OPTIONS_H_
 
 #include <string>
+#include <vector>
 
 #include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "core/method.h"
 #include "server/ingest_stream.h"
 
 namespace CLI {
@@ -41,14 +44,24 @@ struct ServerOptions {
   double shutdown_grace_seconds = 10;
   // trace, debug, info, warn, error, critical or off. --log-level.
   std::string log_level = "info";
+  // The analysis and model preset (core/method.h: "default" or "thesis"), and KEY=VALUE
+  // overrides of single options in it (keys as MethodOptionKeys()). --method, --method-option
+  // (repeatable).
+  std::string method = "default";
+  std::vector<std::string> method_options;
 };
 
 // Registers every flag of ServerOptions on `app`, writing into `*options` (which must outlive
 // the parse), with its environment variable and its default shown in --help.
 void AddServerFlags(CLI::App* app, ServerOptions* options);
 
-// INVALID_ARGUMENT naming the flag for a value out of range or a lone --tls-cert/--tls-key.
+// INVALID_ARGUMENT naming the flag for a value out of range, a lone --tls-cert/--tls-key, or a
+// method or method option that does not resolve.
 absl::Status ValidateServerOptions(const ServerOptions& options);
+
+// The preset --method names with every --method-option applied; INVALID_ARGUMENT naming the
+// flag for an unknown name or key, a value that does not parse, or analysis options out of range.
+absl::StatusOr<MethodOptions> ResolveMethod(const ServerOptions& options);
 
 }  // namespace gallop::server
 

@@ -3,6 +3,7 @@
 #include <grpcpp/grpcpp.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <system_error>
@@ -34,21 +35,33 @@ std::string JoinTags(const google::protobuf::RepeatedPtrField<std::string>& tags
   return tags.empty() ? "-" : absl::StrJoin(tags, ",");
 }
 
-// "3 deformed (412, 120, 96) + 2 rigid (1530, 10)".
+// Key-frame graphs of real captures hold dozens of nodes; beyond these sizes a line lists the
+// largest nodes only and leaves the edges to --json, so that a key frame stays two lines.
+constexpr int kMaxNodesListed = 8;
+constexpr int kMaxEdgesListed = 16;
+
+// "0:D62 1:R844 ..." (index, D for deformed or R for rigid, triangles), the largest first when
+// not every node is listed.
 std::string FormatNodes(const v1::Graph& graph) {
-  std::vector<int> deformed, rigid;
-  for (const v1::GraphNode& n : graph.nodes()) {
-    (n.kind() == v1::NODE_KIND_DEFORMED ? deformed : rigid).push_back(n.triangle_count());
+  std::vector<int> order(graph.nodes_size());
+  for (int n = 0; n < graph.nodes_size(); ++n) order[n] = n;
+  const bool full = graph.nodes_size() <= kMaxNodesListed;
+  if (!full) {
+    std::stable_sort(order.begin(), order.end(), [&graph](int x, int y) {
+      return graph.nodes(x).triangle_count() > graph.nodes(y).triangle_count();
+    });
+    order.resize(kMaxNodesListed);
   }
-  auto part = [](const std::vector<int>& sizes, absl::string_view kind) {
-    if (sizes.empty()) return absl::StrCat("0 ", kind);
-    return absl::StrCat(sizes.size(), " ", kind, " (", absl::StrJoin(sizes, ", "), ")");
-  };
-  return absl::StrCat(part(deformed, "deformed"), " + ", part(rigid, "rigid"));
+  std::vector<std::string> nodes;
+  for (const int n : order) {
+    const v1::GraphNode& node = graph.nodes(n);
+    nodes.push_back(absl::StrCat(n, ":", node.kind() == v1::NODE_KIND_DEFORMED ? "D" : "R",
+                                 node.triangle_count()));
+  }
+  return absl::StrCat(full ? "nodes " : "largest nodes ", absl::StrJoin(nodes, " "));
 }
 
 std::string FormatEdges(const v1::Graph& graph) {
-  if (graph.edges().empty()) return "none";
   std::vector<std::string> edges;
   for (const v1::GraphEdge& e : graph.edges()) edges.push_back(absl::StrCat(e.u(), "-", e.v()));
   return absl::StrJoin(edges, " ");
@@ -76,24 +89,44 @@ void PrintShowText(const v1::Animation& a, const v1::Analysis& analysis, std::os
     out << absl::StrFormat("    frames %-9s Ds %.4g\n",
                            FormatFrameRange(t.frames().first(), t.frames().last()), t.ds());
   }
+  // As `gallop analyze` does, segments with a footprint of a few triangles (noise, mostly) are
+  // only counted; --json lists every one.
+  const int tiny_limit = std::max(4, s.triangles() / 1000);
+  int tiny = 0;
+  for (const v1::SpatioTemporalSegment& st : analysis.spatiotemporal_segments()) {
+    tiny += st.triangle_count() < tiny_limit ? 1 : 0;
+  }
   out << absl::StrFormat(
-      "  spatio-temporal segments: %d (%d deformed voxels; %d components of %d voxels dropped)\n",
-      analysis.spatiotemporal_segments_size(), s.deformed_voxels(), s.dropped_components(),
-      s.dropped_voxels());
+      "  spatio-temporal segments: %d, %d tiny (footprint < %d triangles); %d deformed voxels, "
+      "%d components of %d voxels dropped\n",
+      analysis.spatiotemporal_segments_size(), tiny, tiny_limit, s.deformed_voxels(),
+      s.dropped_components(), s.dropped_voxels());
   int index = 0;
   for (const v1::SpatioTemporalSegment& st : analysis.spatiotemporal_segments()) {
-    out << absl::StrFormat("    #%-3d frames %-9s %6d triangles %8d voxels\n", index++,
-                           FormatFrameRange(st.frames().first(), st.frames().last()),
-                           st.triangle_count(), st.deformed_voxels());
+    if (st.triangle_count() >= tiny_limit) {
+      out << absl::StrFormat("    #%-3d frames %-9s %6d triangles %8d voxels\n", index,
+                             FormatFrameRange(st.frames().first(), st.frames().last()),
+                             st.triangle_count(), st.deformed_voxels());
+    }
+    ++index;
   }
-  out << absl::StrFormat("  evolving graph: %d key frames (labels from model version %d)\n",
-                         analysis.key_frames_size(), analysis.model_version());
+  out << absl::StrFormat(
+      "  evolving graph: %d key frames (labels of model version %d; D deformed, R rigid, size "
+      "in triangles)\n",
+      analysis.key_frames_size(), analysis.model_version());
   index = 0;
   for (const v1::KeyFrame& k : analysis.key_frames()) {
-    out << absl::StrFormat("    key frame %-3d frames %-9s label %-3s nodes %s; edges %s\n",
+    const v1::Graph& g = k.graph();
+    int deformed = 0;
+    for (const v1::GraphNode& n : g.nodes()) deformed += n.kind() == v1::NODE_KIND_DEFORMED;
+    out << absl::StrFormat("    g%-3d frames %-9s label %-3s %d nodes (%d D, %d R), %d edges\n",
                            index++, FormatFrameRange(k.frames().first(), k.frames().last()),
-                           k.label() < 0 ? "-" : absl::StrCat(k.label()), FormatNodes(k.graph()),
-                           FormatEdges(k.graph()));
+                           k.label() < 0 ? "-" : absl::StrCat(k.label()), g.nodes_size(), deformed,
+                           g.nodes_size() - deformed, g.edges_size());
+    out << "          " << FormatNodes(g) << "\n";
+    if (g.edges_size() > 0 && g.edges_size() <= kMaxEdgesListed) {
+      out << "          edges " << FormatEdges(g) << "\n";
+    }
   }
   if (!analysis.timings().empty()) {
     std::vector<std::string> stages;

@@ -2,6 +2,8 @@
 
 #include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/grpcpp.h>
+// SerializationTraits for protobuf messages, which the generic stub needs.
+#include <grpcpp/impl/codegen/proto_utils.h>
 
 #include <CLI/CLI.hpp>
 #include <future>

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
@@ -33,6 +34,12 @@ void ProgressLine::Update(absl::string_view label, double fraction, absl::string
   if (!interactive_) return;
   std::string text = absl::StrCat(label, " ", FormatBar(fraction, 24), " ", detail);
   if (text == shown_) return;
+  // A terminal redrawn per frame of a 20000-frame upload would spend more time drawing than
+  // sending; a new label (the next file or stage) and the end are always shown.
+  const auto now = std::chrono::steady_clock::now();
+  if (label == label_ && fraction < 1 && now - drawn_at_ < std::chrono::milliseconds(50)) return;
+  label_ = std::string(label);
+  drawn_at_ = now;
   shown_ = std::move(text);
   out_ << kClearLine << shown_ << std::flush;
 }

@@ -4,6 +4,7 @@
 #ifndef GALLOP_CLIENT_REMOTE_PROGRESS_H_
 #define GALLOP_CLIENT_REMOTE_PROGRESS_H_
 
+#include <chrono>
 #include <cstdint>
 #include <ostream>
 #include <string>
@@ -30,7 +31,8 @@ class ProgressLine {
   ProgressLine& operator=(const ProgressLine&) = delete;
 
   // Shows "<label> [####....] <detail>" for `fraction` in [0, 1]. Redraws only when the text
-  // changes, so callers may call it per frame.
+  // changes, and at most every 50 ms unless the label changes or fraction reaches 1, so callers
+  // may call it per frame.
   void Update(absl::string_view label, double fraction, absl::string_view detail);
   // A permanent line (the status line, if shown, is cleared first and redrawn after).
   void Note(absl::string_view line);
@@ -43,6 +45,8 @@ class ProgressLine {
   std::ostream& out_;
   bool interactive_;
   std::string shown_;
+  std::string label_;
+  std::chrono::steady_clock::time_point drawn_at_;
 };
 
 }  // namespace gallop::client

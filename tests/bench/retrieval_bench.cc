@@ -271,6 +271,8 @@ struct Flags {
   int frames = 48;
   bool pairwise = false;
   bool verbose = false;
+  // Corpus entry whose analyses (source and every variant) are summarised, then exit.
+  std::string inspect;
 };
 
 Flags ParseFlags(int argc, char** argv) {
@@ -298,6 +300,8 @@ Flags ParseFlags(int argc, char** argv) {
       flags.tubes = false;
     } else if (arg == "--pairwise") {
       flags.pairwise = true;
+    } else if (auto v = value("--inspect")) {
+      flags.inspect = *v;
     } else if (arg == "--verbose") {
       flags.verbose = true;
     } else {
@@ -319,6 +323,11 @@ MethodSpec ParseMethod(const std::string& text) {
   MethodSpec spec;
   spec.label = text;
   std::vector<std::string> parts = absl::StrSplit(text, ':');
+  // "LABEL=preset:..." names the column.
+  if (const size_t eq = parts[0].find('='); eq != std::string::npos) {
+    spec.label = parts[0].substr(0, eq);
+    parts[0] = parts[0].substr(eq + 1);
+  }
   if (parts[0] == "baseline") {
     spec.baseline = true;
     return spec;
@@ -529,6 +538,41 @@ int Run(const Flags& flags) {
     if (need_histograms) item.histograms = StrainHistograms(mesh);
     return item;
   };
+
+  if (!flags.inspect.empty()) {
+    const std::vector<std::string> names = absl::StrSplit(flags.inspect, ',');
+    for (int s = 0; s < num_corpus; ++s) {
+      if (std::find(names.begin(), names.end(), corpus[s].name) == names.end()) continue;
+      std::printf("%s\n", corpus[s].name.c_str());
+      for (size_t c = 0; c < configs.size(); ++c) {
+        std::printf("config %zu: %s\n", c, config_keys[c].c_str());
+        std::vector<std::string> kinds = {"source"};
+        if (flags.variants != std::vector<std::string>{"none"}) {
+          kinds.insert(kinds.end(), flags.variants.begin(), flags.variants.end());
+        }
+        for (const std::string& kind : kinds) {
+          const DeformingMesh mesh =
+              kind == "source" ? meshes[s] : MakeVariant(meshes[s], kind, 1000 + s);
+          const Analysis a = AnalyzeMesh(mesh, configs[c]);
+          std::string sizes;
+          for (const KeyFrame& k : a.graph.key_frames) {
+            int deformed = 0;
+            for (NodeKind kind : k.graph.kinds) deformed += kind == NodeKind::kDeformed;
+            absl::StrAppend(&sizes, " ", deformed, "/", k.graph.num_nodes());
+          }
+          std::printf(
+              "  %-18s frames %3d sigma %.3g/%.3g temporal %2d deformed %7lld comps %5d dropped "
+              "%5d segs %4zu keys %3zu:%s\n",
+              kind.c_str(), a.frames, a.rest_sigma, a.previous_sigma,
+              a.temporal.num_segments(),
+              static_cast<long long>(a.spatiotemporal.deformed_voxels),
+              a.spatiotemporal.num_components, a.spatiotemporal.dropped_components,
+              a.spatiotemporal.segments.size(), a.graph.key_frames.size(), sizes.c_str());
+        }
+      }
+    }
+    return 0;
+  }
 
   auto analysis_start = Clock::now();
   std::vector<Item> corpus_items;

@@ -120,6 +120,13 @@ void IngestBench(int repeats) {
       frames.size(), bytes / 1e6, floor, Percentile(decode, 0), Percentile(server_decode, 0.5),
       Percentile(server_total, 0.5), end_to_end, Percentile(e2e, 0), end_to_end / floor,
       100 * (end_to_end - floor) / floor, repeats, server->PeakRssKb() / 1024.0);
+  // The server's own log lines for the ingests (receive time, stage detail).
+  const std::string log = server->Log();
+  for (size_t at = log.find(" Ingest "); at != std::string::npos;
+       at = log.find(" Ingest ", at + 1)) {
+    const size_t begin = log.rfind('\n', at) + 1;
+    std::printf("  server log: %s\n", log.substr(begin, log.find('\n', at) - begin).c_str());
+  }
   stub.reset();
   server->Stop();
 }

@@ -8,3 +8,10 @@ gallop_add_test(command_status_test SOURCES command_status_test.cc LIBS gallop_c
 gallop_add_test(gallop_cli_test SOURCES gallop_cli_test.cc LIBS gallop_client LABEL integration)
 target_compile_definitions(gallop_cli_test PRIVATE GALLOP_CLI_BINARY="$<TARGET_FILE:gallop>")
 add_dependencies(gallop_cli_test gallop)
+
+# Starts the real gallopd and drives it with the real gallop binary: integration.
+gallop_add_test(remote_cli_test SOURCES remote_cli_test.cc
+  LIBS gallop_gallopd_harness nlohmann_json::nlohmann_json LABEL integration)
+target_compile_definitions(remote_cli_test PRIVATE GALLOP_CLI_BINARY="$<TARGET_FILE:gallop>"
+  GALLOPD_PATH="$<TARGET_FILE:gallopd>")
+add_dependencies(remote_cli_test gallop gallopd)

@@ -89,7 +89,8 @@ TEST(ProtoConvertTest, StoredOptionsJsonEchoesTheEffectiveOptions) {
   options.spatiotemporal.min_segment_voxels = 7;
   options.strain.rest_frame = 3;
   v1::AnalysisOptions echoed;
-  ASSERT_TRUE(AnalysisOptionsJsonToProto(AnalysisOptionsToJson(options), 1, &echoed).ok());
+  ASSERT_TRUE(
+      AnalysisOptionsJsonToProto(AnalysisOptionsToJson(options, DefaultMethod()), 1, &echoed).ok());
   v1::AnalysisOptions expected;
   AnalysisOptionsToProto(options, &expected);
   EXPECT_EQ(echoed.SerializeAsString(), expected.SerializeAsString());

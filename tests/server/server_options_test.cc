@@ -62,6 +62,9 @@ TEST(ServerOptionsTest, OutOfRangeValuesNameTheFlag) {
       {{"--min-train-animations=1"}, "--min-train-animations"},
       {{"--tls-cert=cert.pem"}, "--tls-key"},
       {{"--shutdown-grace=-1"}, "--shutdown-grace"},
+      {{"--method=fastest"}, "--method"},
+      {{"--method-option=no_such_key=1"}, "--method-option"},
+      {{"--method-option=tau_s=7"}, "--method-option"},
   };
   for (const auto& c : cases) {
     ServerOptions o;
@@ -71,6 +74,19 @@ TEST(ServerOptionsTest, OutOfRangeValuesNameTheFlag) {
   }
   ServerOptions off;
   EXPECT_TRUE(Parse({"--retrain-factor=0"}, &off).ok());
+}
+
+TEST(ServerOptionsTest, MethodOptionsOverrideThePreset) {
+  ServerOptions o;
+  ASSERT_TRUE(
+      Parse({"--method=thesis", "--method-option", "tau_s=0.25", "--method-option=num_clusters=5"},
+            &o)
+          .ok());
+  absl::StatusOr<MethodOptions> method = ResolveMethod(o);
+  ASSERT_TRUE(method.ok()) << method.status();
+  EXPECT_EQ(method->name, "custom");
+  EXPECT_EQ(method->analysis.spatiotemporal.tau_s, 0.25);
+  EXPECT_EQ(method->model.num_clusters, 5);
 }
 
 }  // namespace

@@ -1,0 +1,418 @@
+// Drives a real gallopd (started on a free loopback port with a temporary database, through
+// tests/server/gallopd_harness.h) with the real `gallop` binary: the remote commands' output,
+// their JSON, their exit codes and messages, on animations written by `gallop synth`.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "tests/server/gallopd_harness.h"
+#include "tests/test_support.h"
+
+namespace gallop {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using ::testing::HasSubstr;
+using ::testing::Not;
+
+struct RunResult {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+
+std::string ReadText(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Single-quoted for /bin/sh.
+std::string Quote(const std::string& arg) {
+  std::string q = "'";
+  for (char c : arg) {
+    if (c == '\'') {
+      q.append("'\\''");
+    } else {
+      q.push_back(c);
+    }
+  }
+  q.push_back('\'');
+  return q;
+}
+
+// Runs `gallop args...` with GALLOP_SERVER unset (every call names its server), stdout through
+// the pipe and stderr through a file in `scratch`.
+RunResult RunGallop(const fs::path& scratch, const std::vector<std::string>& args) {
+  const fs::path err = scratch / "stderr.txt";
+  std::string command = "env -u GALLOP_SERVER " + Quote(GALLOP_CLI_BINARY);
+  for (const std::string& a : args) command.append(" " + Quote(a));
+  command.append(" 2>" + Quote(err.string()));
+  RunResult result;
+  FILE* pipe = ::popen(command.c_str(), "r");
+  if (pipe == nullptr) return result;
+  char buffer[4096];
+  size_t n;
+  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) result.out.append(buffer, n);
+  const int status = ::pclose(pipe);
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  result.err = ReadText(err);
+  return result;
+}
+
+json ParseJson(const RunResult& r) {
+  json j = json::parse(r.out, nullptr, /*allow_exceptions=*/false);
+  EXPECT_FALSE(j.is_discarded()) << "not JSON:\n" << r.out << "\nstderr:\n" << r.err;
+  return j;
+}
+
+// Two bodies x three motions, 12 frames each: small enough that the six uploads and the first
+// model take a few seconds.
+constexpr int kFrames = 12;
+const std::vector<std::string> kBodies = {"pony", "greyhound"};
+const std::vector<std::string> kMotions = {"walk", "gallop", "jump"};
+
+class RemoteCliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const RunResult synth =
+        RunGallop(dir_.path(), {"synth", "--out", (dir_.path() / "syn").string(), "--frames",
+                                std::to_string(kFrames), "--bodies", "pony,greyhound", "--motions",
+                                "walk,gallop,jump", "--no-tubes"});
+    ASSERT_EQ(synth.exit_code, 0) << synth.err;
+  }
+
+  void TearDown() override {
+    if (server_ != nullptr) {
+      if (HasFailure()) std::cerr << "gallopd log:\n" << server_->Log();
+      EXPECT_EQ(server_->Stop(), 0);
+    }
+  }
+
+  // The first model trains on its own once every animation of the library is stored, and the
+  // corpus never grows enough to retrain, so every answer of a test comes from one model.
+  void StartServer(std::vector<std::string> extra_args = {}) {
+    testing::GallopdOptions options;
+    options.db = (dir_.path() / "gallop.db").string();
+    options.args = {"--min-train-animations=" + std::to_string(kBodies.size() * kMotions.size()),
+                    "--retrain-factor=0", "--log-level=warn"};
+    options.args.insert(options.args.end(), extra_args.begin(), extra_args.end());
+    std::string error;
+    server_ = testing::GallopdProcess::Start(GALLOPD_PATH, options, &error);
+    ASSERT_NE(server_, nullptr) << error;
+  }
+
+  // `gallop args... --server ADDRESS`.
+  RunResult Remote(std::vector<std::string> args) {
+    args.push_back("--server");
+    args.push_back(server_->address());
+    return RunGallop(dir_.path(), args);
+  }
+
+  std::string SynthPath(const std::string& body, const std::string& motion) const {
+    return (dir_.path() / "syn" / (body + "-" + motion + "-syn.obj")).string();
+  }
+
+  // Ingests the whole library (one call, tagged by body) and returns name -> id.
+  std::map<std::string, int64_t> IngestLibrary() {
+    std::map<std::string, int64_t> ids;
+    for (const std::string& body : kBodies) {
+      std::vector<std::string> args = {"ingest", "--json", "--tag", body};
+      for (const std::string& motion : kMotions) args.push_back(SynthPath(body, motion));
+      const RunResult r = Remote(args);
+      EXPECT_EQ(r.exit_code, 0) << r.err;
+      const json j = ParseJson(r);
+      for (const json& a : j["animations"]) ids[a["name"]] = a["id"].get<int64_t>();
+    }
+    return ids;
+  }
+
+  // Polls until the automatically trained model answers a query (FAILED_PRECONDITION before).
+  void WaitForModel(int64_t any_id) {
+    for (int attempt = 0; attempt < 300; ++attempt) {
+      const RunResult r = Remote({"query", "--id", std::to_string(any_id), "-k", "1", "--json"});
+      if (r.exit_code == 0) return;
+      ASSERT_THAT(r.err, HasSubstr("FAILED_PRECONDITION"));
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    }
+    FAIL() << "no model after 60 s";
+  }
+
+  testing::TempDir dir_;
+  std::unique_ptr<testing::GallopdProcess> server_;
+};
+
+TEST_F(RemoteCliTest, IngestPrintsEveryIdAndListAndShowDescribeThem) {
+  StartServer();
+  const std::map<std::string, int64_t> ids = IngestLibrary();
+  ASSERT_EQ(ids.size(), kBodies.size() * kMotions.size());
+  std::set<int64_t> distinct;
+  for (const auto& [name, id] : ids) distinct.insert(id);
+  EXPECT_EQ(distinct.size(), ids.size());
+
+  const RunResult list = Remote({"list", "--json"});
+  ASSERT_EQ(list.exit_code, 0) << list.err;
+  const json listed = ParseJson(list);
+  EXPECT_EQ(listed["total_count"], ids.size());
+  ASSERT_EQ(listed["animations"].size(), ids.size());
+  for (const json& a : listed["animations"]) {
+    ASSERT_TRUE(ids.count(a["name"])) << a["name"];
+    EXPECT_EQ(a["id"], ids.at(a["name"]));
+    EXPECT_EQ(a["summary"]["frames"], kFrames);
+    const std::string body =
+        a["name"].get<std::string>().substr(0, a["name"].get<std::string>().find('-'));
+    EXPECT_EQ(a["tags"], json::array({body}));
+  }
+  const RunResult tagged = Remote({"list", "--tag", "pony"});
+  ASSERT_EQ(tagged.exit_code, 0) << tagged.err;
+  EXPECT_THAT(tagged.out, HasSubstr("pony-walk-syn"));
+  EXPECT_THAT(tagged.out, Not(HasSubstr("greyhound-walk-syn")));
+
+  const int64_t id = ids.at("pony-gallop-syn");
+  const RunResult show = Remote({"show", std::to_string(id), "--json"});
+  ASSERT_EQ(show.exit_code, 0) << show.err;
+  const json shown = ParseJson(show);
+  EXPECT_EQ(shown["animation"]["id"], id);
+  EXPECT_EQ(shown["animation"]["name"], "pony-gallop-syn");
+  const json& summary = shown["analysis"]["summary"];
+  EXPECT_EQ(summary["frames"], kFrames);
+  EXPECT_EQ(shown["analysis"]["key_frames"].size(), summary["key_frames"].get<size_t>());
+  EXPECT_EQ(shown["analysis"]["temporal_segments"].size(),
+            summary["temporal_segments"].get<size_t>());
+  // Key frames partition the frames, in order.
+  int next = 0;
+  for (const json& k : shown["analysis"]["key_frames"]) {
+    EXPECT_EQ(k["frames"][0], next);
+    next = k["frames"][1].get<int>() + 1;
+  }
+  EXPECT_EQ(next, kFrames);
+
+  const RunResult text = Remote({"show", std::to_string(id)});
+  ASSERT_EQ(text.exit_code, 0) << text.err;
+  EXPECT_THAT(text.out, HasSubstr("pony-gallop-syn"));
+  EXPECT_THAT(text.out,
+              HasSubstr("evolving graph: " + summary["key_frames"].dump() + " key frames"));
+}
+
+TEST_F(RemoteCliTest, QueryRanksTheSourceFirstWithRhoOneAndCompareAgrees) {
+  StartServer();
+  const std::map<std::string, int64_t> ids = IngestLibrary();
+  const int64_t source = ids.at("greyhound-gallop-syn");
+  WaitForModel(source);
+
+  const RunResult by_id = Remote({"query", "--id", std::to_string(source), "--json"});
+  ASSERT_EQ(by_id.exit_code, 0) << by_id.err;
+  const json results = ParseJson(by_id)["results"];
+  ASSERT_EQ(results.size(), ids.size());
+  EXPECT_EQ(results[0]["id"], source);
+  EXPECT_NEAR(results[0]["rho"].get<double>(), 1.0, 1e-9);
+  EXPECT_EQ(results[0]["matched_frames"].size(), results[0]["matched_frames"].size());
+  for (size_t i = 1; i < results.size(); ++i) {
+    EXPECT_GE(results[i - 1]["rho"].get<double>(), results[i]["rho"].get<double>());
+  }
+
+  // The same file uploaded analyses to the same labels: the stored copy is an exact match.
+  const RunResult by_file =
+      Remote({"query", SynthPath("greyhound", "gallop"), "-k", "3", "--json"});
+  ASSERT_EQ(by_file.exit_code, 0) << by_file.err;
+  const json uploaded = ParseJson(by_file);
+  ASSERT_EQ(uploaded["results"].size(), 3u);
+  EXPECT_EQ(uploaded["results"][0]["id"], source);
+  EXPECT_NEAR(uploaded["results"][0]["rho"].get<double>(), 1.0, 1e-9);
+  EXPECT_EQ(uploaded["query"]["summary"]["frames"], kFrames);
+
+  // Tag filter and threshold.
+  const RunResult tagged =
+      Remote({"query", "--id", std::to_string(source), "--tag", "pony", "--json"});
+  ASSERT_EQ(tagged.exit_code, 0) << tagged.err;
+  const json pony = ParseJson(tagged)["results"];
+  EXPECT_EQ(pony.size(), kMotions.size());
+  for (const json& r : pony) EXPECT_EQ(r["tags"], json::array({"pony"}));
+  const RunResult strict =
+      Remote({"query", "--id", std::to_string(source), "--min-rho", "0.999", "--json"});
+  ASSERT_EQ(strict.exit_code, 0) << strict.err;
+  for (const json& r : ParseJson(strict)["results"]) EXPECT_GE(r["rho"].get<double>(), 0.999);
+
+  // The table: a header, a rule, one row per result, the source on the first row.
+  const RunResult table = Remote({"query", "--id", std::to_string(source), "-k", "2"});
+  ASSERT_EQ(table.exit_code, 0) << table.err;
+  EXPECT_THAT(table.out, HasSubstr("rank"));
+  EXPECT_THAT(table.out, HasSubstr("rho"));
+  EXPECT_THAT(table.out, HasSubstr("matched frames"));
+  EXPECT_THAT(table.out, HasSubstr("   1  " + std::to_string(source) + "  greyhound-gallop-syn"));
+
+  // Compare on the server gives the rho the query ranked by.
+  const json& second = results[1];
+  const RunResult compare = Remote(
+      {"compare", std::to_string(source), std::to_string(second["id"].get<int64_t>()), "--json"});
+  ASSERT_EQ(compare.exit_code, 0) << compare.err;
+  const json compared = ParseJson(compare);
+  EXPECT_NEAR(compared["rho"].get<double>(), second["rho"].get<double>(), 1e-12);
+  EXPECT_EQ(compared["matched_frames"], second["matched_frames"]);
+}
+
+TEST_F(RemoteCliTest, RemoteTrainMakesANewModelVersionOnTheWholeCorpus) {
+  StartServer();
+  const std::map<std::string, int64_t> ids = IngestLibrary();
+  WaitForModel(ids.begin()->second);
+  const RunResult before = Remote({"query", "--id", std::to_string(ids.begin()->second), "--json"});
+  ASSERT_EQ(before.exit_code, 0) << before.err;
+  const int64_t old_version = ParseJson(before)["model_version"];
+
+  const RunResult train = Remote({"train", "--json"});
+  ASSERT_EQ(train.exit_code, 0) << train.err;
+  const json model = ParseJson(train);
+  EXPECT_GT(model["version"].get<int64_t>(), old_version);
+  EXPECT_EQ(model["trained_on_animations"], ids.size());
+
+  const RunResult after = Remote({"query", "--id", std::to_string(ids.begin()->second), "--json"});
+  ASSERT_EQ(after.exit_code, 0) << after.err;
+  EXPECT_EQ(ParseJson(after)["model_version"], model["version"]);
+}
+
+TEST_F(RemoteCliTest, ExportedFramesReingestToTheSameId) {
+  StartServer();
+  const RunResult ingest = Remote({"ingest", "--json", SynthPath("pony", "walk")});
+  ASSERT_EQ(ingest.exit_code, 0) << ingest.err;
+  const json first = ParseJson(ingest)["animations"][0];
+  const int64_t id = first["id"];
+  EXPECT_FALSE(first["already_existed"].get<bool>());
+
+  const fs::path exported = dir_.path() / "exported";
+  const RunResult out = Remote({"export", std::to_string(id), exported.string()});
+  ASSERT_EQ(out.exit_code, 0) << out.err;
+  for (int p = 0; p < kFrames; ++p) {
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%04d.drc", p);
+    EXPECT_TRUE(fs::is_regular_file(exported / name)) << name;
+  }
+  EXPECT_FALSE(fs::exists(exported / "frame_0012.drc"));
+
+  const RunResult again = Remote({"ingest", "--json", exported.string()});
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  const json second = ParseJson(again)["animations"][0];
+  EXPECT_EQ(second["id"], id);
+  EXPECT_TRUE(second["already_existed"].get<bool>());
+  EXPECT_EQ(second["content_hash"], first["content_hash"]);
+
+  // Exporting into a folder that already holds frames would mix two animations.
+  const RunResult twice = Remote({"export", std::to_string(id), exported.string()});
+  EXPECT_EQ(twice.exit_code, 1);
+  EXPECT_THAT(twice.err, HasSubstr("frame_0000.drc"));
+}
+
+TEST_F(RemoteCliTest, DeletedAnimationIsNotFoundAfterwards) {
+  StartServer();
+  const RunResult ingest =
+      Remote({"ingest", "--json", SynthPath("pony", "walk"), SynthPath("pony", "jump")});
+  ASSERT_EQ(ingest.exit_code, 0) << ingest.err;
+  const json stored = ParseJson(ingest)["animations"];
+  ASSERT_EQ(stored.size(), 2u);
+  const std::string id = std::to_string(stored[0]["id"].get<int64_t>());
+
+  const RunResult removed = Remote({"delete", id});
+  ASSERT_EQ(removed.exit_code, 0) << removed.err;
+  EXPECT_THAT(removed.out, HasSubstr("deleted animation " + id));
+
+  const RunResult show = Remote({"show", id});
+  EXPECT_EQ(show.exit_code, 1);
+  EXPECT_THAT(show.err, HasSubstr("NOT_FOUND"));
+  EXPECT_THAT(show.err, HasSubstr("show " + id));
+  const RunResult again = Remote({"delete", id});
+  EXPECT_EQ(again.exit_code, 1);
+  EXPECT_THAT(again.err, HasSubstr("NOT_FOUND"));
+
+  const RunResult list = Remote({"list", "--json"});
+  ASSERT_EQ(list.exit_code, 0) << list.err;
+  EXPECT_EQ(ParseJson(list)["total_count"], 1);
+}
+
+TEST_F(RemoteCliTest, BadInputFilesFailNamingThemAndTheServerKeepsServing) {
+  StartServer();
+  const fs::path bad_obj = dir_.path() / "broken.obj";
+  std::ofstream(bad_obj) << "v 0 0 0\nf 1 2 3 oops\n";
+  std::ofstream(dir_.path() / "broken.pc2") << "not a point cache";
+  const fs::path bad_drc = dir_.path() / "noise";
+  fs::create_directories(bad_drc);
+  std::ofstream(bad_drc / "frame_0000.drc") << "DRACO but not really";
+  std::ofstream(bad_drc / "frame_0001.drc") << "neither";
+
+  const RunResult r =
+      Remote({"ingest", "--json", bad_obj.string(), SynthPath("pony", "walk"), bad_drc.string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.err, HasSubstr(bad_obj.string()));
+  EXPECT_THAT(r.err, HasSubstr(bad_drc.string()));
+  const json j = ParseJson(r);
+  EXPECT_EQ(j["animations"].size(), 1u);
+  EXPECT_EQ(j["failed"].size(), 2u);
+
+  const RunResult health = Remote({"health"});
+  EXPECT_EQ(health.exit_code, 0) << health.err;
+  EXPECT_THAT(health.out, HasSubstr("SERVING"));
+  const RunResult list = Remote({"list", "--json"});
+  ASSERT_EQ(list.exit_code, 0) << list.err;
+  EXPECT_EQ(ParseJson(list)["total_count"], 1);
+}
+
+TEST_F(RemoteCliTest, UploadOverTheServerLimitIsRefusedNamingTheFileAndTheCode) {
+  StartServer({"--max-frames=8"});
+  const std::string path = SynthPath("greyhound", "walk");
+  const RunResult r = Remote({"ingest", path});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.err, HasSubstr("ingest " + path));
+  EXPECT_THAT(r.err, HasSubstr("RESOURCE_EXHAUSTED"));
+  EXPECT_THAT(r.err, HasSubstr("--max-frames"));
+  const RunResult health = Remote({"health"});
+  EXPECT_EQ(health.exit_code, 0) << health.err;
+  const RunResult list = Remote({"list", "--json"});
+  ASSERT_EQ(list.exit_code, 0) << list.err;
+  EXPECT_EQ(ParseJson(list)["total_count"], 0);
+}
+
+TEST_F(RemoteCliTest, UnreachableServerIsAnErrorSayingWhere) {
+  // Port 1 (tcpmux) is not served on a test machine: the connection is refused at once.
+  const RunResult r =
+      RunGallop(dir_.path(), {"list", "--server", "127.0.0.1:1", "--timeout", "10"});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_THAT(r.err, HasSubstr("127.0.0.1:1"));
+  EXPECT_THAT(r.err, HasSubstr("UNAVAILABLE"));
+  const RunResult health =
+      RunGallop(dir_.path(), {"health", "--server", "127.0.0.1:1", "--timeout", "10"});
+  EXPECT_EQ(health.exit_code, 1);
+}
+
+TEST_F(RemoteCliTest, UsageErrorsExitWithTwoBeforeAnyCall) {
+  const std::string path = SynthPath("pony", "walk");
+  const std::vector<std::vector<std::string>> cases = {
+      {"query"},
+      {"query", path, "--id", "3"},
+      {"query", "--id", "3", "-k", "0"},
+      {"query", "--id", "3", "--min-rho", "1.5"},
+      {"query", "--id", "3", "--aligner", "fast"},
+      {"ingest", "--name", "x", path, path},
+      {"show", "0"},
+      {"export", "3"},
+  };
+  for (const std::vector<std::string>& args : cases) {
+    std::vector<std::string> with_server = args;
+    with_server.insert(with_server.end(), {"--server", "127.0.0.1:1"});
+    const RunResult r = RunGallop(dir_.path(), with_server);
+    EXPECT_EQ(r.exit_code, 2) << ::testing::PrintToString(args) << "\n" << r.err;
+  }
+}
+
+}  // namespace
+}  // namespace gallop
