@@ -5,12 +5,17 @@ add_library(gallop_client
   analysis_report.cc
   analyze_command.cc
   command_status.cc
+  compare_command.cc
   heatmap_png.cc
+  method_flags.cc
+  rank_command.cc
   segmentation_ply.cc
+  similarity_report.cc
   synth_command.cc
+  train_command.cc
 )
 target_link_libraries(gallop_client
-  PUBLIC gallop_pipeline gallop_io gallop_synthetic CLI11::CLI11 nlohmann_json::nlohmann_json
+  PUBLIC gallop_pipeline gallop_method gallop_io gallop_synthetic CLI11::CLI11 nlohmann_json::nlohmann_json
          absl::status absl::statusor absl::strings absl::str_format absl::cord
   PRIVATE PNG::PNG)
 target_compile_definitions(gallop_client PRIVATE GALLOP_VERSION="${PROJECT_VERSION}")

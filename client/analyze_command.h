@@ -33,6 +33,31 @@ struct AnalyzeFlags {
   bool quiet = false;
 };
 
+// The analysis option flags registered on one subcommand, so that a command starting from a
+// method preset (core/method.h) can apply only the flags the user actually gave.
+class AnalysisFlagSet {
+ public:
+  // Copies into `target` every option whose flag was given on the command line, reading its
+  // value from `parsed` (the AnalysisOptions the flags were bound to). Call after parsing.
+  void ApplyGiven(const AnalysisOptions& parsed, AnalysisOptions* target) const;
+  // Whether any analysis flag was given.
+  bool AnyGiven() const;
+
+ private:
+  friend AnalysisFlagSet AddAnalysisFlags(CLI::App* cmd, AnalysisOptions& options);
+  struct Binding {
+    CLI::Option* option;
+    void (*copy)(const AnalysisOptions& from, AnalysisOptions* to);
+  };
+  std::vector<Binding> bindings_;
+};
+
+// Registers the analysis flags (--theta1, --theta2, --tau-s, --min-segment-voxels,
+// --fill-holes-fraction, --min-segment-fraction, --hysteresis-ratio, --temporal-first,
+// --min-key-frame-fraction, --surface-smoothing, --temporal-smoothing, --rest-frame, --normalization, --degenerate-ratio)
+// on `cmd`, bound to `options` (which must outlive parsing; its values are the defaults shown).
+AnalysisFlagSet AddAnalysisFlags(CLI::App* cmd, AnalysisOptions& options);
+
 // Registers the subcommand and its flags (SPEC.md section 7 analysis options among them) on
 // `app`, bound to `flags`, which must outlive parsing. Returns the subcommand.
 CLI::App* AddAnalyzeCommand(CLI::App& app, AnalyzeFlags& flags);

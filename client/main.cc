@@ -1,12 +1,18 @@
 // `gallop`: the command line. Subcommands live one per file (analyze_command.h,
-// synth_command.h); this file only wires them to CLI11 and maps their status to an exit code.
+// synth_command.h, compare_command.h, train_command.h, rank_command.h); this file only wires them
+// to CLI11 and maps their status to an exit code.
 #include <CLI/CLI.hpp>
 #include <iostream>
 
 #include "client/analyze_command.h"
 #include "client/command_status.h"
+#include "client/compare_command.h"
+#include "client/rank_command.h"
 #include "client/remote/remote_commands.h"
+#include "client/remote/remote_compare.h"
+#include "client/remote/remote_train.h"
 #include "client/synth_command.h"
+#include "client/train_command.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"Gallop: finds deforming-mesh animations that move alike.", "gallop"};
@@ -15,6 +21,16 @@ int main(int argc, char** argv) {
   gallop::client::SynthFlags synth_flags;
   CLI::App* analyze = gallop::client::AddAnalyzeCommand(app, analyze_flags);
   CLI::App* synth = gallop::client::AddSynthCommand(app, synth_flags);
+  gallop::client::CompareFlags compare_flags;
+  gallop::client::TrainFlags train_flags;
+  gallop::client::RankFlags rank_flags;
+  CLI::App* compare = gallop::client::AddCompareCommand(app, compare_flags);
+  CLI::App* train = gallop::client::AddTrainCommand(app, train_flags);
+  gallop::client::RemoteCompareFlags remote_compare_flags;
+  gallop::client::RemoteTrainFlags remote_train_flags;
+  gallop::client::AddRemoteCompareFlags(compare, remote_compare_flags);
+  gallop::client::AddRemoteTrainFlags(train, remote_train_flags);
+  CLI::App* rank = gallop::client::AddRankCommand(app, rank_flags);
   gallop::client::RemoteCommands remote;
   gallop::client::AddRemoteCommands(app, remote);
 
@@ -32,6 +48,14 @@ int main(int argc, char** argv) {
                                         gallop::client::ShouldLogStages(analyze_flags));
   } else if (synth->parsed()) {
     status = gallop::client::RunSynth(synth_flags, std::cout);
+  } else if (compare->parsed()) {
+    status = gallop::client::RunCompareOfflineOrRemote(compare_flags, remote_compare_flags,
+                                                       std::cout, std::cerr);
+  } else if (train->parsed()) {
+    status = gallop::client::RunTrainOfflineOrRemote(train_flags, remote_train_flags, std::cout,
+                                                     std::cerr);
+  } else if (rank->parsed()) {
+    status = gallop::client::RunRank(rank_flags, std::cout, std::cerr);
   } else if (auto remote_status =
                  gallop::client::RunParsedRemoteCommand(remote, std::cout, std::cerr)) {
     status = *std::move(remote_status);

@@ -56,6 +56,11 @@ absl::Status ValidateAnalysisOptions(const AnalysisOptions& options, int num_fra
       !s.ok()) {
     return s;
   }
+  if (absl::Status s =
+          CheckUnitInterval("min_key_frame_fraction", options.graph.min_key_frame_fraction);
+      !s.ok()) {
+    return s;
+  }
   const double ratio = options.spatiotemporal.hysteresis_ratio;
   if (!(ratio > 0.0 && ratio <= 1.0)) {
     return absl::OutOfRangeError(
@@ -137,7 +142,7 @@ Analysis AnalyzeMesh(const DeformingMesh& mesh, const AnalysisOptions& options,
   previous = StrainField();
 
   start = std::chrono::steady_clock::now();
-  analysis.graph = BuildEvolvingGraph(analysis.spatiotemporal, adjacency);
+  analysis.graph = BuildEvolvingGraph(analysis.spatiotemporal, adjacency, options.graph);
   analysis.timings.graph_ms = MillisecondsSince(start);
   report("graph", analysis.timings.graph_ms);
   return analysis;

@@ -24,6 +24,7 @@ struct AnalysisOptions {
   StrainOptions strain;
   TemporalOptions temporal;
   SpatioTemporalOptions spatiotemporal;
+  EvolvingGraphOptions graph;
 };
 
 // Wall-clock time of each stage, in milliseconds.
@@ -62,8 +63,8 @@ struct Analysis {
 
 // Checks what the stages assert: rest_frame in [0, num_frames), theta1, theta2 in [0, 1],
 // tau_s in [0, 1], min_segment_voxels >= 0, fill_holes_fraction in [0, 1),
-// min_segment_fraction in [0, 1], hysteresis_ratio in (0, 1], degenerate_area_ratio >= 0 and
-// finite, surface_smoothing_iterations >= 0, temporal_smoothing_frames >= 0 and finite.
+// min_segment_fraction in [0, 1], hysteresis_ratio in (0, 1], min_key_frame_fraction in
+// [0, 1], degenerate_area_ratio >= 0 and finite, surface_smoothing_iterations >= 0, temporal_smoothing_frames >= 0 and finite.
 // OUT_OF_RANGE naming the field and its value otherwise.
 absl::Status ValidateAnalysisOptions(const AnalysisOptions& options, int num_frames);
 

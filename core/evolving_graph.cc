@@ -160,7 +160,8 @@ void BuildKeyFrameGraph(const SpatioTemporalSegmentation& segmentation, const At
 }  // namespace
 
 EvolvingGraph BuildEvolvingGraph(const SpatioTemporalSegmentation& segmentation,
-                                 const TriangleAdjacency& adjacency) {
+                                 const TriangleAdjacency& adjacency,
+                                 const EvolvingGraphOptions& options) {
   assert(adjacency.num_triangles() == segmentation.num_triangles &&
          "adjacency built from another mesh");
   const int m = segmentation.num_frames;
@@ -171,6 +172,34 @@ EvolvingGraph BuildEvolvingGraph(const SpatioTemporalSegmentation& segmentation,
   }
   std::sort(starts.begin(), starts.end());
   starts.erase(std::unique(starts.begin(), starts.end()), starts.end());
+  // The frame whose active segments a key frame shows: its first frame, except when the first
+  // key frame was absorbed into the second, which then stands for frame 0 onwards.
+  std::vector<int> shown = starts;
+  const double min_length = options.min_key_frame_fraction * m;
+  if (min_length > 1) {
+    // Absorb the shortest short key frame until none is left (O(K^2) for K key frames, which
+    // are at most M). Removing start k merges key frame k into k - 1; key frame 0 merges into
+    // key frame 1 by dropping start 1 and showing frame starts[1], so starts[0] stays 0.
+    while (starts.size() > 1) {
+      size_t shortest = 0;
+      int shortest_length = m + 1;
+      for (size_t k = 0; k < starts.size(); ++k) {
+        const int end = k + 1 < starts.size() ? starts[k + 1] : m;
+        const int length = end - starts[k];
+        if (length < shortest_length) {
+          shortest_length = length;
+          shortest = k;
+        }
+      }
+      if (shortest_length >= min_length) break;
+      if (shortest == 0) {
+        shown[0] = shown[1];
+        shortest = 1;
+      }
+      starts.erase(starts.begin() + static_cast<std::ptrdiff_t>(shortest));
+      shown.erase(shown.begin() + static_cast<std::ptrdiff_t>(shortest));
+    }
+  }
 
   EvolvingGraph result;
   result.key_frames.resize(starts.size());
@@ -180,7 +209,7 @@ EvolvingGraph BuildEvolvingGraph(const SpatioTemporalSegmentation& segmentation,
     key.last_frame = k + 1 < starts.size() ? starts[k + 1] - 1 : m - 1;
     for (size_t s = 0; s < segmentation.segments.size(); ++s) {
       const SpatioTemporalSegment& seg = segmentation.segments[s];
-      if (seg.first_frame <= key.first_frame && key.first_frame <= seg.last_frame) {
+      if (seg.first_frame <= shown[k] && shown[k] <= seg.last_frame) {
         key.active_segments.push_back(static_cast<int32_t>(s));
       }
     }

@@ -18,13 +18,26 @@ struct KeyFrame {
   // The subsequence [first_frame, last_frame] this key frame's graph stands for.
   int first_frame = 0;
   int last_frame = 0;
-  // Indices into SpatioTemporalSegmentation::segments active over the subsequence, ascending.
+  // Indices into SpatioTemporalSegmentation::segments active at first_frame (at the first
+  // frame of the absorbed next key frame when min_key_frame_fraction merged key frame 0 into
+  // it), ascending.
   std::vector<int32_t> active_segments;
   // Nodes: deformed ones first (in active_segments order), then rigid components ordered by
   // their smallest triangle index.
   Graph graph;
   // Node of each triangle (N entries), for colouring the key frame's spatial segmentation.
   std::vector<int32_t> node_of_triangle;
+};
+
+struct EvolvingGraphOptions {
+  // Extension, off by default (0 = the SPEC). Key frames standing for fewer than this fraction
+  // of the M frames are absorbed, shortest first (ties: earliest), into the key frame before
+  // them (the first one into the one after it), like the theta2 merging of temporal segments.
+  // Two segment events one frame apart make a one-frame state that a lower frame rate does not
+  // sample at all (and the first frame, whose previous-pose strain is 0 by definition, always
+  // reads 'all rigid'); a length relative to M keeps the key frames of one motion alike at any
+  // frame rate. In [0, 1].
+  double min_key_frame_fraction = 0;
 };
 
 struct EvolvingGraph {
@@ -36,7 +49,8 @@ struct EvolvingGraph {
 // same mesh (asserted). The footprints of segments active at one frame are disjoint by
 // construction of SegmentSpatioTemporally (asserted). Deterministic; thread-safe.
 EvolvingGraph BuildEvolvingGraph(const SpatioTemporalSegmentation& segmentation,
-                                 const TriangleAdjacency& adjacency);
+                                 const TriangleAdjacency& adjacency,
+                                 const EvolvingGraphOptions& options = {});
 
 }  // namespace gallop
 

@@ -6,7 +6,8 @@
 // difference of their degrees into the unmapped parts. Branch and bound (depth first, children
 // by g + h) is exact; beam search (Neuhaus, Riesen & Bunke 2006) keeps the w best g + h per
 // level; the bipartite bound (Riesen & Bunke 2009) solves one assignment, max(n, m)^2 in
-// O(max(n, m)^3), and improves the induced mapping by greedy swaps, O(n m deg) per pass.
+// O(max(n, m)^3), and improves the induced mapping by greedy swaps (Riesen, Fischer & Bunke
+// 2015), O(n m deg) per pass, which also polish the beam's paths.
 #include "core/graph_edit_distance.h"
 
 #include <algorithm>
@@ -266,12 +267,11 @@ class EditSearch {
       : n1_(g1.num_nodes()), n2_(g2.num_nodes()), kind_cost_(kind_cost) {
     assert(n1_ <= 64 * W && n2_ <= 64 * W);
     order_ = ProcessingOrder(g1);
-    const std::vector<int32_t>& order = order_;
     std::vector<int32_t> position(n1_);
-    for (int p = 0; p < n1_; ++p) position[order[p]] = p;
+    for (int p = 0; p < n1_; ++p) position[order_[p]] = p;
     a1_.resize(n1_);
     kind1_.resize(n1_);
-    for (int p = 0; p < n1_; ++p) kind1_[p] = g1.kinds[order[p]];
+    for (int p = 0; p < n1_; ++p) kind1_[p] = g1.kinds[order_[p]];
     for (const auto& [u, v] : g1.edges) {
       a1_[position[u]].Set(position[v]);
       a1_[position[v]].Set(position[u]);
@@ -312,8 +312,6 @@ class EditSearch {
     at_least2_.resize(top_degree_ + 1);
     drop_.assign(top_degree_ + 1, 0);
     touched_.reserve(top_degree_ + 1);
-    children_.resize(n1_);
-    for (auto& c : children_) c.reserve(n2_ + 1);
   }
 
   int64_t expanded() const { return expanded_; }
@@ -325,15 +323,16 @@ class EditSearch {
     target_ = lower_bound;
     done_ = best_ <= target_;
     if (n1_ == 0) return std::min(best_, n2_ + CountEdges2());
+    children_.resize(n1_);
+    for (auto& c : children_) c.reserve(n2_ + 1);
     if (!done_) Dfs(0, 0);
     return best_;
   }
 
   // Beam search of width `width` >= 1: the cost of the best complete mapping it reaches, or
   // `bound` (the cost of a known edit path) when that is lower. States with g + h >= bound
-  // cannot lead below it and do not take a place in the beam.
-  // When a path below `bound` is found, `mapping` receives it: the g2 node of each g1 node
-  // (-1: deleted); otherwise it is left empty.
+  // cannot lead below it and do not take a place in the beam. When a path below `bound` is
+  // found, `mapping` receives it (the g2 node of each g1 node, -1: deleted), else it is empty.
   int Beam(int width, int bound, std::vector<int32_t>& mapping) {
     mapping.clear();
     if (n1_ == 0) return std::min(bound, n2_ + CountEdges2());
@@ -635,10 +634,10 @@ SearchOutcome RunSearch(const GraphInfo& ia, const GraphInfo& ib, const GedOptio
   std::vector<int32_t> mapping;
   int d = upper_bound;
   if (const int ab_cost = ab.Beam(width, upper_bound, mapping); !mapping.empty()) {
-    d = std::min(d, getenv("NOBEAMSWAP") ? ab_cost : ImproveBySwaps(ia, ib, options.node_kind_cost, mapping, ab_cost));
+    d = std::min(d, ImproveBySwaps(ia, ib, options.node_kind_cost, mapping, ab_cost));
   }
   if (const int ba_cost = ba.Beam(width, upper_bound, mapping); !mapping.empty()) {
-    d = std::min(d, getenv("NOBEAMSWAP") ? ba_cost : ImproveBySwaps(ib, ia, options.node_kind_cost, mapping, ba_cost));
+    d = std::min(d, ImproveBySwaps(ib, ia, options.node_kind_cost, mapping, ba_cost));
   }
   return {d, ab.expanded() + ba.expanded()};
 }
@@ -664,11 +663,11 @@ GedResult GraphEditDistance(const Graph& a, const Graph& b, const GedOptions& op
   const int lower_bound = RootLowerBound(ia, ib, options.node_kind_cost);
   // Branch and bound starts without an incumbent: its first depth-first descent (children by
   // g + h) is itself a greedy edit path, and on 3-12 node graphs seeding it with the bipartite
-  // bound cost more time than the pruning saved (tests/bench/ged_bench.cc). The beam keeps the
-  // better of its own path and the bipartite one: on the key-frame graphs that gains more than
-  // quadrupling the width, at 1.5x the time.
+  // bound cost more time than the pruning saved (tests/bench/ged_bench.cc). The beam takes the
+  // bipartite cost as its bound (pruning about half its states) and the best of the three
+  // swap-refined paths: on the key-frame graphs that beats quadrupling the width alone.
   int upper_bound = std::numeric_limits<int>::max();
-  if (mode != GedMode::kExact && !(mode == GedMode::kBeam && getenv("NOBP"))) {
+  if (mode != GedMode::kExact) {
     upper_bound = std::min(BipartiteUpperBound(ia, ib, options.node_kind_cost),
                            BipartiteUpperBound(ib, ia, options.node_kind_cost));
   }

@@ -114,6 +114,8 @@ const std::vector<Field>& Fields() {
                  [](auto& m) -> auto& {
                    return m.analysis.spatiotemporal.split_at_temporal_boundaries;
                  }),
+      ValueField("min_key_frame_fraction",
+                 [](auto& m) -> auto& { return m.analysis.graph.min_key_frame_fraction; }),
       // Cluster model (MotionModelOptions).
       ValueField("num_clusters", [](auto& m) -> auto& { return m.model.num_clusters; }),
       ValueField("pca_variance", [](auto& m) -> auto& { return m.model.pca_variance; }),

@@ -171,6 +171,7 @@ int main(int argc, char** argv) {
       std::chrono::system_clock::now() +
       std::chrono::milliseconds(static_cast<int64_t>(options.shutdown_grace_seconds * 1000)));
   server->Wait();
+  spdlog::debug("no more calls in flight");
   (*models)->Stop();
   models->reset();
   store->reset();

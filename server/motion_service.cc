@@ -425,14 +425,18 @@ absl::Status MotionServiceImpl::DoQuery(grpc::ServerContext* context,
       RETURN_IF_ERROR(upload_stream.AddHeader("query upload"));
       ASSIGN_OR_RETURN(const Upload upload, ReadFrames(reader, upload_stream));
       log.set_detail(absl::StrCat("target=upload frames=", upload.frames.size()));
-      ComputeSlots::Lease lease;
-      RETURN_IF_ERROR(slots_.Acquire(DeadlineOf(context), cancelled, &lease));
-      ASSIGN_OR_RETURN(AnalysedUpload analysed,
-                       DecodeAndAnalyse(upload, upload_header, "query upload"));
-      timings = std::move(analysed.timings);
-      SummaryToProto(analysed.analysis, response->mutable_target_summary());
+      absl::StatusOr<AnalysedUpload> analysed;
+      {
+        // The slot covers the analysis only, not the wait for a first model below.
+        ComputeSlots::Lease lease;
+        RETURN_IF_ERROR(slots_.Acquire(DeadlineOf(context), cancelled, &lease));
+        analysed = DecodeAndAnalyse(upload, upload_header, "query upload");
+      }
+      RETURN_IF_ERROR(analysed.status());
+      timings = std::move(analysed->timings);
+      SummaryToProto(analysed->analysis, response->mutable_target_summary());
       ASSIGN_OR_RETURN(state, models_->AwaitModel(DeadlineOf(context), cancelled));
-      query_graph = std::move(analysed.analysis.graph);
+      query_graph = std::move(analysed->analysis.graph);
       query_frames = KeyFrameRanges(query_graph);
       if (sw) {
         const absl::Time start = absl::Now();

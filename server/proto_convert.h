@@ -37,13 +37,16 @@ struct UploadHeader {
 // Validates `header` as gallop.proto documents AnimationHeader: name 1..256 bytes (only when
 // `require_name`; a query upload's name is ignored), at most 32 distinct tags of 1..64 bytes,
 // frame_rate finite and > 0, options in range (rest_frame is checked against the frame count
-// later, by ValidateAnalysisOptionsForFrames). INVALID_ARGUMENT naming the field.
+// later, by ValidateAnalysisOptionsForFrames). INVALID_ARGUMENT naming the field. `base`
+// supplies every option the header leaves unset (the server's method preset).
 absl::StatusOr<UploadHeader> UploadHeaderFromProto(const v1::AnimationHeader& header,
-                                                   bool require_name);
+                                                   bool require_name,
+                                                   const AnalysisOptions& base = {});
 
-// Core options with every set field of `options` applied; INVALID_ARGUMENT naming the field for
-// a value outside its documented range.
-absl::StatusOr<AnalysisOptions> AnalysisOptionsFromProto(const v1::AnalysisOptions& options);
+// `base` with every set field of `options` applied; INVALID_ARGUMENT naming the field for a
+// value outside its documented range.
+absl::StatusOr<AnalysisOptions> AnalysisOptionsFromProto(const v1::AnalysisOptions& options,
+                                                         const AnalysisOptions& base = {});
 // ValidateAnalysisOptions(options, frames) with its OUT_OF_RANGE reported as INVALID_ARGUMENT
 // (an out-of-range option is a bad request here).
 absl::Status ValidateAnalysisOptionsForFrames(const AnalysisOptions& options, int frames);

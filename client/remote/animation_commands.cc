@@ -149,7 +149,8 @@ CLI::App* AddListCommand(CLI::App& app, ListFlags& flags) {
   CLI::App* cmd = app.add_subcommand("list", "List the animations stored in gallopd");
   cmd->add_option("--tag", flags.tags,
                   "Only animations carrying this tag (repeatable: all of them)")
-      ->type_name("TAG");
+      ->type_name("TAG")
+      ->allow_extra_args(false);
   cmd->add_flag("--json", flags.json, "Print {\"animations\": [...], \"total_count\": N} as JSON");
   AddRemoteFlags(cmd, flags.remote);
   return cmd;
@@ -213,9 +214,10 @@ absl::Status RunList(const ListFlags& flags, std::ostream& out) {
   } while (!request.page_token().empty());
 
   if (flags.json) {
-    nlohmann::json list = nlohmann::json::array();
+    nlohmann::ordered_json list = nlohmann::ordered_json::array();
     for (const v1::Animation& a : animations) list.push_back(AnimationToJson(a));
-    out << nlohmann::json{{"animations", std::move(list)}, {"total_count", total}}.dump(2) << "\n";
+    out << nlohmann::ordered_json{{"animations", std::move(list)}, {"total_count", total}}.dump(2)
+        << "\n";
   } else {
     TextTable table({{"id", true},
                      {"name", false},
@@ -266,8 +268,8 @@ absl::Status RunShow(const ShowFlags& flags, std::ostream& out) {
     if (!status.ok()) return FromGrpcStatus(status, flags.remote, what);
   }
   if (flags.json) {
-    out << nlohmann::json{{"animation", AnimationToJson(animation)},
-                          {"analysis", AnalysisToJson(analysis)}}
+    out << nlohmann::ordered_json{{"animation", AnimationToJson(animation)},
+                                  {"analysis", AnalysisToJson(analysis)}}
                .dump(2)
         << "\n";
   } else {

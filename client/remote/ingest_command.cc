@@ -72,7 +72,8 @@ CLI::App* AddIngestCommand(CLI::App& app, IngestFlags& flags) {
   cmd->add_option("--name", flags.name, "Display name (one PATH only; default: the file's stem)")
       ->type_name("NAME");
   cmd->add_option("--tag", flags.tags, "Tag for filtering queries and listings (repeatable)")
-      ->type_name("TAG");
+      ->type_name("TAG")
+      ->allow_extra_args(false);
   cmd->add_flag("--json", flags.json,
                 "Print one JSON document ({\"animations\": [...], \"failed\": [...]})");
   AddUploadFlags(cmd, flags.upload);
@@ -91,8 +92,8 @@ absl::Status RunIngest(const IngestFlags& flags, std::ostream& out, std::ostream
   ProgressLine progress(err, StderrIsInteractive(flags.upload.quiet));
   const bool notes = !flags.upload.quiet && !progress.interactive();
   const int total = static_cast<int>(flags.paths.size());
-  nlohmann::json stored = nlohmann::json::array();
-  nlohmann::json failed = nlohmann::json::array();
+  nlohmann::ordered_json stored = nlohmann::ordered_json::array();
+  nlohmann::ordered_json failed = nlohmann::ordered_json::array();
   std::vector<std::string> failed_paths;
   absl::Status first_error;
   int added = 0;
@@ -139,7 +140,8 @@ absl::Status RunIngest(const IngestFlags& flags, std::ostream& out, std::ostream
   }
   progress.Clear();
   if (flags.json) {
-    out << nlohmann::json{{"animations", std::move(stored)}, {"failed", std::move(failed)}}.dump(2)
+    out << nlohmann::ordered_json{{"animations", std::move(stored)}, {"failed", std::move(failed)}}
+               .dump(2)
         << "\n"
         << std::flush;
   }

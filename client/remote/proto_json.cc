@@ -4,15 +4,15 @@
 
 namespace gallop::client {
 
-using nlohmann::json;
+using json = nlohmann::ordered_json;
 
 json FrameRangeToJson(const v1::FrameRange& range) {
-  return json::array({range.first(), range.last()});
+  return json{{"first", range.first()}, {"last", range.last()}};
 }
 
 json MatchedRangeToJson(const v1::MatchedRange& match) {
-  return json{{"query_frames", FrameRangeToJson(match.query())},
-              {"target_frames", FrameRangeToJson(match.target())},
+  return json{{"query", FrameRangeToJson(match.query())},
+              {"target", FrameRangeToJson(match.target())},
               {"query_key_frame", match.query_key_frame()},
               {"target_key_frame", match.target_key_frame()}};
 }
@@ -41,8 +41,6 @@ std::string FormatTimestamp(const google::protobuf::Timestamp& timestamp) {
 }
 
 json TimingsToJson(const google::protobuf::RepeatedPtrField<v1::StageTiming>& timings) {
-  // An ordered_json would keep the order; nlohmann's default map sorts keys, so the order lives
-  // in the array form instead.
   json out = json::array();
   for (const v1::StageTiming& t : timings) {
     out.push_back(json{{"stage", t.stage()}, {"ms", DurationMs(t.elapsed())}});
@@ -121,7 +119,7 @@ json QueryResultToJson(const v1::QueryResult& r) {
               {"matched_frames", std::move(matched)}};
 }
 
-std::string AlignerName(v1::Aligner aligner) {
+std::string ProtoAlignerName(v1::Aligner aligner) {
   switch (aligner) {
     case v1::ALIGNER_DTW:
       return "dtw";

@@ -46,7 +46,8 @@ CLI::App* AddQueryCommand(CLI::App& app, QueryFlags& flags) {
       ->type_name("R");
   cmd->add_option("--tag", flags.tags,
                   "Only animations carrying this tag (repeatable: all of them)")
-      ->type_name("TAG");
+      ->type_name("TAG")
+      ->allow_extra_args(false);
   const std::map<std::string, v1::Aligner> aligners = {
       {"sw", v1::ALIGNER_SMITH_WATERMAN}, {"dtw", v1::ALIGNER_DTW}, {"mdtw", v1::ALIGNER_MDTW}};
   cmd->add_option("--aligner", flags.aligner,
@@ -129,17 +130,17 @@ absl::Status RunQuery(const QueryFlags& flags, std::ostream& out, std::ostream& 
   }
 
   if (flags.json) {
-    nlohmann::json results = nlohmann::json::array();
+    nlohmann::ordered_json results = nlohmann::ordered_json::array();
     for (const v1::QueryResult& r : response.results()) results.push_back(QueryResultToJson(r));
-    nlohmann::json query =
-        source ? nlohmann::json{{"path", flags.path},
-                                {"summary", SummaryToJson(response.target_summary())}}
-               : nlohmann::json{{"id", flags.id}};
-    out << nlohmann::json{{"query", std::move(query)},
-                          {"model_version", response.model_version()},
-                          {"candidates", response.candidates()},
-                          {"aligner", AlignerName(response.aligner())},
-                          {"results", std::move(results)}}
+    nlohmann::ordered_json query =
+        source ? nlohmann::ordered_json{{"path", flags.path},
+                                        {"summary", SummaryToJson(response.target_summary())}}
+               : nlohmann::ordered_json{{"id", flags.id}};
+    out << nlohmann::ordered_json{{"query", std::move(query)},
+                                  {"model_version", response.model_version()},
+                                  {"candidates", response.candidates()},
+                                  {"aligner", ProtoAlignerName(response.aligner())},
+                                  {"results", std::move(results)}}
                .dump(2)
         << "\n";
   } else {

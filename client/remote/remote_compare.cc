@@ -2,6 +2,7 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include <CLI/CLI.hpp>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <system_error>
@@ -10,6 +11,8 @@
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "client/command_status.h"
+#include "client/compare_command.h"
 #include "client/remote/proto_json.h"
 #include "client/remote/table.h"
 #include "gallop/v1/gallop.grpc.pb.h"
@@ -20,7 +23,26 @@ namespace {
 // DTW reads both animations' graphs; still one request.
 constexpr double kCompareDeadlineSeconds = 120;
 
+v1::Aligner ToProto(Aligner aligner) {
+  switch (aligner) {
+    case Aligner::kDtw:
+      return v1::ALIGNER_DTW;
+    case Aligner::kMdtw:
+      return v1::ALIGNER_MDTW;
+    case Aligner::kSmithWaterman:
+      break;
+  }
+  return v1::ALIGNER_SMITH_WATERMAN;
+}
+
 }  // namespace
+
+void AddRemoteCompareFlags(CLI::App* compare_cmd, RemoteCompareFlags& flags) {
+  AddRemoteFlags(compare_cmd, flags.remote);
+  compare_cmd->footer(
+      "With --server, or when A and B are both ids of stored animations (and not files), the "
+      "server compares them (Smith-Waterman under its model, or DTW/mDTW with --aligner).");
+}
 
 std::optional<int64_t> ParseRemoteId(const std::string& text) {
   int64_t id = 0;
@@ -33,12 +55,34 @@ std::optional<int64_t> ParseRemoteId(const std::string& text) {
   return id;
 }
 
-std::optional<v1::Aligner> ParseAligner(const std::string& name) {
-  const std::string lower = absl::AsciiStrToLower(name);
-  if (lower.empty() || lower == "sw") return v1::ALIGNER_SMITH_WATERMAN;
-  if (lower == "dtw") return v1::ALIGNER_DTW;
-  if (lower == "mdtw") return v1::ALIGNER_MDTW;
-  return std::nullopt;
+absl::StatusOr<bool> ResolveRemoteCompare(const CompareFlags& offline, RemoteCompareFlags& flags) {
+  const std::optional<int64_t> a = ParseRemoteId(offline.a);
+  const std::optional<int64_t> b = ParseRemoteId(offline.b);
+  const bool remote = !flags.remote.server.empty() || (a.has_value() && b.has_value());
+  if (!remote) return false;
+  if (!a.has_value() || !b.has_value()) {
+    return UsageError(absl::StrCat("compare --server: '", a ? offline.b : offline.a,
+                                   "' is not the id of a stored animation (files are compared "
+                                   "offline, without --server)"));
+  }
+  if (!offline.model.empty() || !offline.png_out.empty() || offline.method.method != "default" ||
+      !offline.method.method_options.empty()) {
+    return UsageError(
+        "compare: --model, --png-out, --method and --method-option are for comparing files "
+        "offline; the server compares stored animations with its own analysis and model");
+  }
+  flags.first_id = *a;
+  flags.second_id = *b;
+  flags.aligner = ToProto(offline.aligner);
+  flags.json = offline.json;
+  return true;
+}
+
+absl::Status RunCompareOfflineOrRemote(const CompareFlags& offline, RemoteCompareFlags& flags,
+                                       std::ostream& out, std::ostream& log) {
+  absl::StatusOr<bool> remote = ResolveRemoteCompare(offline, flags);
+  if (!remote.ok()) return remote.status();
+  return *remote ? RunRemoteCompare(flags, out) : RunCompare(offline, out, log);
 }
 
 absl::Status RunRemoteCompare(const RemoteCompareFlags& flags, std::ostream& out) {
@@ -60,31 +104,37 @@ absl::Status RunRemoteCompare(const RemoteCompareFlags& flags, std::ostream& out
 
   const bool sw = response.aligner() != v1::ALIGNER_DTW && response.aligner() != v1::ALIGNER_MDTW;
   if (flags.json) {
-    nlohmann::json matched = nlohmann::json::array();
-    for (const v1::MatchedRange& m : response.matches()) matched.push_back(MatchedRangeToJson(m));
-    out << nlohmann::json{{"first_id", flags.first_id},
-                          {"second_id", flags.second_id},
-                          {"aligner", AlignerName(response.aligner())},
-                          {"rho", response.rho()},
-                          {"delta_ab", response.delta_ab()},
-                          {"delta_aa", response.delta_aa()},
-                          {"delta_bb", response.delta_bb()},
-                          {"distance", response.distance()},
-                          {"model_version", response.model_version()},
-                          {"matched_frames", std::move(matched)}}
-               .dump(2)
-        << "\n";
+    nlohmann::ordered_json matched = nlohmann::ordered_json::array();
+    for (const v1::MatchedRange& m : response.matches()) {
+      matched.push_back({{"a", FrameRangeToJson(m.query())},
+                         {"b", FrameRangeToJson(m.target())},
+                         {"a_key_frame", m.query_key_frame()},
+                         {"b_key_frame", m.target_key_frame()}});
+    }
+    nlohmann::ordered_json j = {{"a", flags.first_id},
+                                {"b", flags.second_id},
+                                {"mode", "server"},
+                                {"aligner", ProtoAlignerName(response.aligner())},
+                                {"model_version", response.model_version()},
+                                {"rho", response.rho()},
+                                {"delta_ab", response.delta_ab()},
+                                {"delta_aa", response.delta_aa()},
+                                {"delta_bb", response.delta_bb()}};
+    if (!sw) j["dtw_distance"] = response.distance();
+    j["matched_frames"] = std::move(matched);
+    out << j.dump(2) << "\n";
   } else {
     if (sw) {
       out << absl::StrFormat(
-          "animations %d and %d (Smith-Waterman, model version %d): rho %.4f (delta_ab %.4g, "
-          "delta_aa %.4g, delta_bb %.4g)\n",
+          "animations %d and %d (Smith-Waterman, model version %d): rho = %.4f  (delta_ab %.4f, "
+          "delta_aa %.4f, delta_bb %.4f)\n",
           flags.first_id, flags.second_id, response.model_version(), response.rho(),
           response.delta_ab(), response.delta_aa(), response.delta_bb());
     } else {
-      out << absl::StrFormat(
-          "animations %d and %d (%s): distance %.4g\n", flags.first_id, flags.second_id,
-          response.aligner() == v1::ALIGNER_DTW ? "DTW" : "mDTW", response.distance());
+      out << absl::StrFormat("animations %d and %d (%s): distance = %.4f per step of the path\n",
+                             flags.first_id, flags.second_id,
+                             response.aligner() == v1::ALIGNER_DTW ? "DTW" : "mDTW",
+                             response.distance());
     }
     if (response.matches().empty()) {
       out << "no key frames aligned\n";

@@ -241,6 +241,8 @@ struct MethodSpec {
   std::string label;  // as given on the command line
   bool baseline = false;
   MethodOptions options;
+  // Benchmark-only experiments: how delta_ab is normalised ("rho" = SPEC).
+  std::string score = "rho";
 };
 
 std::string AnalysisKey(const MethodOptions& m) {
@@ -273,6 +275,8 @@ struct Flags {
   bool verbose = false;
   // Corpus entry whose analyses (source and every variant) are summarised, then exit.
   std::string inspect;
+  // Print each method's score matrix for the queries of this variant kind.
+  std::string dump_scores;
 };
 
 Flags ParseFlags(int argc, char** argv) {
@@ -300,6 +304,8 @@ Flags ParseFlags(int argc, char** argv) {
       flags.tubes = false;
     } else if (arg == "--pairwise") {
       flags.pairwise = true;
+    } else if (auto v = value("--dump-scores")) {
+      flags.dump_scores = *v;
     } else if (auto v = value("--inspect")) {
       flags.inspect = *v;
     } else if (arg == "--verbose") {
@@ -339,6 +345,10 @@ MethodSpec ParseMethod(const std::string& text) {
   }
   spec.options = *base;
   for (size_t i = 1; i < parts.size(); ++i) {
+    if (parts[i].rfind("score=", 0) == 0) {
+      spec.score = parts[i].substr(6);
+      continue;
+    }
     if (absl::Status s = SetMethodOption(parts[i], &spec.options); !s.ok()) {
       std::fprintf(stderr, "retrieval_bench: %s\n", std::string(s.message()).c_str());
       std::exit(2);
@@ -560,10 +570,26 @@ int Run(const Flags& flags) {
             for (NodeKind kind : k.graph.kinds) deformed += kind == NodeKind::kDeformed;
             absl::StrAppend(&sizes, " ", deformed, "/", k.graph.num_nodes());
           }
+          double iou = std::nan("");
+          if (kind == "noise" || kind == "rigid-scale") {
+            StrainOptions so = configs[c].strain;
+            so.reference = ReferencePose::kPrevious;
+            const StrainField clean = ComputeStrain(meshes[s], so);
+            const StrainField noisy = ComputeStrain(mesh, so);
+            const double tau = configs[c].spatiotemporal.tau_s;
+            int64_t both = 0, any = 0;
+            for (Eigen::Index v = 0; v < clean.normalized.size(); ++v) {
+              const bool x = clean.normalized.data()[v] >= tau;
+              const bool y = noisy.normalized.data()[v] >= tau;
+              both += x && y;
+              any += x || y;
+            }
+            iou = any > 0 ? static_cast<double>(both) / any : 1;
+          }
           std::printf(
-              "  %-18s frames %3d sigma %.3g/%.3g temporal %2d deformed %7lld comps %5d dropped "
+              "  %-18s iou %.2f frames %3d sigma %.3g/%.3g temporal %2d deformed %7lld comps %5d dropped "
               "%5d segs %4zu keys %3zu:%s\n",
-              kind.c_str(), a.frames, a.rest_sigma, a.previous_sigma,
+              kind.c_str(), iou, a.frames, a.rest_sigma, a.previous_sigma,
               a.temporal.num_segments(),
               static_cast<long long>(a.spatiotemporal.deformed_voxels),
               a.spatiotemporal.num_components, a.spatiotemporal.dropped_components,
@@ -660,11 +686,38 @@ int Run(const Flags& flags) {
         const double self = SmithWatermanScore(query_labels[q], query_labels[q], scoring);
         for (int c = 0; c < num_corpus; ++c) {
           const double d = SmithWatermanScore(query_labels[q], corpus_labels[c], scoring);
-          scores(q, c) = self > 0 && corpus_self[c] > 0 ? d / std::sqrt(self * corpus_self[c]) : 0;
+          const double other = corpus_self[c];
+          double score = 0;
+          if (self > 0 && other > 0) {
+            if (method.score == "query") {
+              score = d / self;
+            } else if (method.score == "min") {
+              score = d / std::min(self, other);
+            } else if (method.score.rfind("blend", 0) == 0) {
+              const double w = std::atof(method.score.c_str() + 5);
+              score = d / (std::pow(self, w) * std::pow(other, 1 - w));
+            } else {
+              score = d / std::sqrt(self * other);
+            }
+          }
+          scores(q, c) = score;
         }
       }
     }
     method_seconds[mi] = Seconds(start);
+    if (!flags.dump_scores.empty()) {
+      std::printf("[%s] scores of %s queries (rows) against the corpus (columns, same order)\n",
+                  method.label.c_str(), flags.dump_scores.c_str());
+      for (size_t q = 0; q < queries.size(); ++q) {
+        if (queries[q].variant != flags.dump_scores) continue;
+        std::printf("%-24s", corpus[queries[q].source].name.c_str());
+        for (int c = 0; c < num_corpus; ++c) {
+          const bool same = Relevant(corpus, queries[q].source, c);
+          std::printf(" %s%3.0f", same ? "*" : " ", 100 * scores(q, c));
+        }
+        std::printf("\n");
+      }
+    }
     results[mi] = Evaluate(corpus, queries, scores, flags.verbose, method.label);
     if (flags.pairwise && !method.baseline) {
       // The thesis' protocol: a model fitted on the two animations' graphs alone, per pair.

@@ -16,6 +16,7 @@
 #include <thread>
 #include <vector>
 
+#include "absl/strings/str_split.h"
 #include "tests/server/gallopd_harness.h"
 #include "tests/test_support.h"
 
@@ -58,9 +59,14 @@ std::string Quote(const std::string& arg) {
 // the pipe and stderr through a file in `scratch`.
 RunResult RunGallop(const fs::path& scratch, const std::vector<std::string>& args) {
   const fs::path err = scratch / "stderr.txt";
-  std::string command = "env -u GALLOP_SERVER " + Quote(GALLOP_CLI_BINARY);
-  for (const std::string& a : args) command.append(" " + Quote(a));
-  command.append(" 2>" + Quote(err.string()));
+  std::string command = "env -u GALLOP_SERVER ";
+  command.append(Quote(GALLOP_CLI_BINARY));
+  for (const std::string& a : args) {
+    command.push_back(' ');
+    command.append(Quote(a));
+  }
+  command.append(" 2>");
+  command.append(Quote(err.string()));
   RunResult result;
   FILE* pipe = ::popen(command.c_str(), "r");
   if (pipe == nullptr) return result;
@@ -195,8 +201,8 @@ TEST_F(RemoteCliTest, IngestPrintsEveryIdAndListAndShowDescribeThem) {
   // Key frames partition the frames, in order.
   int next = 0;
   for (const json& k : shown["analysis"]["key_frames"]) {
-    EXPECT_EQ(k["frames"][0], next);
-    next = k["frames"][1].get<int>() + 1;
+    EXPECT_EQ(k["frames"]["first"], next);
+    next = k["frames"]["last"].get<int>() + 1;
   }
   EXPECT_EQ(next, kFrames);
 
@@ -219,7 +225,16 @@ TEST_F(RemoteCliTest, QueryRanksTheSourceFirstWithRhoOneAndCompareAgrees) {
   ASSERT_EQ(results.size(), ids.size());
   EXPECT_EQ(results[0]["id"], source);
   EXPECT_NEAR(results[0]["rho"].get<double>(), 1.0, 1e-9);
-  EXPECT_EQ(results[0]["matched_frames"].size(), results[0]["matched_frames"].size());
+  // Matched with itself, every key frame aligns with itself.
+  const RunResult show = Remote({"show", std::to_string(source), "--json"});
+  ASSERT_EQ(show.exit_code, 0) << show.err;
+  const json& self = results[0]["matched_frames"];
+  ASSERT_EQ(self.size(), ParseJson(show)["animation"]["summary"]["key_frames"].get<size_t>());
+  for (size_t k = 0; k < self.size(); ++k) {
+    EXPECT_EQ(self[k]["query_key_frame"], k);
+    EXPECT_EQ(self[k]["target_key_frame"], k);
+    EXPECT_EQ(self[k]["query"], self[k]["target"]);
+  }
   for (size_t i = 1; i < results.size(); ++i) {
     EXPECT_GE(results[i - 1]["rho"].get<double>(), results[i]["rho"].get<double>());
   }
@@ -252,7 +267,10 @@ TEST_F(RemoteCliTest, QueryRanksTheSourceFirstWithRhoOneAndCompareAgrees) {
   EXPECT_THAT(table.out, HasSubstr("rank"));
   EXPECT_THAT(table.out, HasSubstr("rho"));
   EXPECT_THAT(table.out, HasSubstr("matched frames"));
-  EXPECT_THAT(table.out, HasSubstr("   1  " + std::to_string(source) + "  greyhound-gallop-syn"));
+  const std::vector<std::string> lines = absl::StrSplit(table.out, '\n');
+  ASSERT_GE(lines.size(), 5u) << table.out;
+  EXPECT_THAT(lines[3], ::testing::ContainsRegex("^ +1 +" + std::to_string(source) +
+                                                 " +greyhound-gallop-syn +1\\.000 "));
 
   // Compare on the server gives the rho the query ranked by.
   const json& second = results[1];
@@ -260,8 +278,18 @@ TEST_F(RemoteCliTest, QueryRanksTheSourceFirstWithRhoOneAndCompareAgrees) {
       {"compare", std::to_string(source), std::to_string(second["id"].get<int64_t>()), "--json"});
   ASSERT_EQ(compare.exit_code, 0) << compare.err;
   const json compared = ParseJson(compare);
+  EXPECT_EQ(compared["mode"], "server");
   EXPECT_NEAR(compared["rho"].get<double>(), second["rho"].get<double>(), 1e-12);
-  EXPECT_EQ(compared["matched_frames"], second["matched_frames"]);
+  const json& pairs = compared["matched_frames"];
+  ASSERT_EQ(pairs.size(), second["matched_frames"].size());
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    EXPECT_EQ(pairs[i]["a"], second["matched_frames"][i]["query"]);
+    EXPECT_EQ(pairs[i]["b"], second["matched_frames"][i]["target"]);
+  }
+  // Two ids the server does not hold: NOT_FOUND, not an attempt to read files "998" and "999".
+  const RunResult unknown = Remote({"compare", "998", "999"});
+  EXPECT_EQ(unknown.exit_code, 1);
+  EXPECT_THAT(unknown.err, HasSubstr("NOT_FOUND"));
 }
 
 TEST_F(RemoteCliTest, RemoteTrainMakesANewModelVersionOnTheWholeCorpus) {
@@ -311,7 +339,7 @@ TEST_F(RemoteCliTest, ExportedFramesReingestToTheSameId) {
   // Exporting into a folder that already holds frames would mix two animations.
   const RunResult twice = Remote({"export", std::to_string(id), exported.string()});
   EXPECT_EQ(twice.exit_code, 1);
-  EXPECT_THAT(twice.err, HasSubstr("frame_0000.drc"));
+  EXPECT_THAT(twice.err, HasSubstr("already holds frame_"));
 }
 
 TEST_F(RemoteCliTest, DeletedAnimationIsNotFoundAfterwards) {
@@ -405,6 +433,11 @@ TEST_F(RemoteCliTest, UsageErrorsExitWithTwoBeforeAnyCall) {
       {"ingest", "--name", "x", path, path},
       {"show", "0"},
       {"export", "3"},
+      {"compare", path, "3"},
+      {"compare", "3", "4", "--model", "m.bin"},
+      {"train", "--out", "m.bin"},
+      {"train", path},
+      {"train", path, "--out", "m.bin", "--clusters", "4"},
   };
   for (const std::vector<std::string>& args : cases) {
     std::vector<std::string> with_server = args;

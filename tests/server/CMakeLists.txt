@@ -38,5 +38,6 @@ set_source_files_properties(
 
 gallop_add_test(gallopd_test SOURCES gallopd_test.cc
   LIBS gallop_gallopd_harness gallop_io absl::strings absl::str_format LABEL integration)
-target_compile_definitions(gallopd_test PRIVATE GALLOPD_PATH="$<TARGET_FILE:gallopd>")
+target_compile_definitions(gallopd_test PRIVATE GALLOPD_PATH="$<TARGET_FILE:gallopd>"
+  GALLOP_TESTS_SERVER_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 add_dependencies(gallopd_test gallopd)

@@ -95,7 +95,8 @@ std::unique_ptr<GallopdProcess> GallopdProcess::Start(const std::filesystem::pat
     return nullptr;
   }
   p->address_ = line.substr(sizeof(kAddressLine) - 1);
-  p->channel_ = grpc::CreateChannel(p->address_, grpc::InsecureChannelCredentials());
+  p->tls_root_pem_ = options.tls_root_pem;
+  p->channel_ = p->NewChannel();
   if (!p->WaitUntilServing(options.start_timeout_seconds, error)) return nullptr;
   return p;
 }
@@ -142,13 +143,23 @@ int GallopdProcess::Stop(int timeout_seconds) {
   return -1;
 }
 
+std::shared_ptr<grpc::Channel> GallopdProcess::NewChannel() const {
+  if (tls_root_pem_.empty()) {
+    return grpc::CreateChannel(address_, grpc::InsecureChannelCredentials());
+  }
+  grpc::SslCredentialsOptions ssl;
+  ssl.pem_root_certs = tls_root_pem_;
+  grpc::ChannelArguments args;
+  args.SetSslTargetNameOverride("localhost");
+  return grpc::CreateCustomChannel(address_, grpc::SslCredentials(ssl), args);
+}
+
 std::unique_ptr<v1::Motion::Stub> GallopdProcess::NewStub() const {
-  return v1::Motion::NewStub(grpc::CreateChannel(address_, grpc::InsecureChannelCredentials()));
+  return v1::Motion::NewStub(NewChannel());
 }
 
 int GallopdProcess::Health() const {
-  auto stub = grpc::health::v1::Health::NewStub(
-      grpc::CreateChannel(address_, grpc::InsecureChannelCredentials()));
+  auto stub = grpc::health::v1::Health::NewStub(NewChannel());
   grpc::ClientContext context;
   context.set_deadline(SecondsFromNow(2));
   grpc::health::v1::HealthCheckRequest request;
@@ -158,8 +169,7 @@ int GallopdProcess::Health() const {
 }
 
 std::vector<std::string> GallopdProcess::ReflectedServices() const {
-  auto stub = grpc::reflection::v1alpha::ServerReflection::NewStub(
-      grpc::CreateChannel(address_, grpc::InsecureChannelCredentials()));
+  auto stub = grpc::reflection::v1alpha::ServerReflection::NewStub(NewChannel());
   grpc::ClientContext context;
   context.set_deadline(SecondsFromNow(5));
   auto stream = stub->ServerReflectionInfo(&context);
@@ -187,6 +197,13 @@ int64_t GallopdProcess::PeakRssKb() const {
 
 std::string GallopdProcess::Log() const {
   std::ifstream in(log_path_);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string ReadFileOrEmpty(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
   std::ostringstream s;
   s << in.rdbuf();
   return s.str();

@@ -28,6 +28,9 @@ struct GallopdOptions {
   std::vector<std::string> args;
   // How long to wait for the address line and for SERVING.
   int start_timeout_seconds = 60;
+  // PEM root certificate to trust; non-empty makes every channel TLS (the server then needs
+  // --tls-cert/--tls-key in `args`). The certificate must name "localhost".
+  std::string tls_root_pem;
 };
 
 class GallopdProcess {
@@ -48,6 +51,8 @@ class GallopdProcess {
   pid_t pid() const { return pid_; }
   const std::string& address() const { return address_; }
   std::unique_ptr<v1::Motion::Stub> NewStub() const;
+  // A new channel to the server (TLS when the options said so).
+  std::shared_ptr<grpc::Channel> NewChannel() const;
   // The health service's answer for the whole server: 1 SERVING, 2 NOT_SERVING, -1 on error.
   int Health() const;
   // Service names the reflection service lists; empty on error.
@@ -65,10 +70,14 @@ class GallopdProcess {
   int stdout_fd_ = -1;
   bool stopped_ = false;
   std::string address_;
+  std::string tls_root_pem_;
   std::unique_ptr<TempDir> log_dir_;
   std::filesystem::path log_path_;
   std::shared_ptr<grpc::Channel> channel_;
 };
+
+// The contents of a file, or "" when it cannot be read.
+std::string ReadFileOrEmpty(const std::filesystem::path& path);
 
 // Rows per table of the SQLite file at `db`, read through a read-only connection (WAL readers
 // see the last committed state). Empty map on error.

@@ -117,6 +117,30 @@ TEST_F(GallopdTest, HealthIsServingAndReflectionListsTheMotionService) {
   EXPECT_NE(std::find(services.begin(), services.end(), "grpc.health.v1.Health"), services.end());
 }
 
+TEST_F(GallopdTest, ServesOverTlsWithTheGivenCertificate) {
+  const std::filesystem::path dir = std::filesystem::path(GALLOP_TESTS_SERVER_DIR) / "testdata";
+  GallopdOptions options;
+  options.db = db_path().string();
+  options.args = {"--tls-cert", (dir / "tls_cert.pem").string(), "--tls-key",
+                  (dir / "tls_key.pem").string()};
+  options.tls_root_pem = ReadFileOrEmpty(dir / "tls_cert.pem");
+  ASSERT_FALSE(options.tls_root_pem.empty());
+  std::string error;
+  server_ = GallopdProcess::Start(GALLOPD_PATH, options, &error);
+  ASSERT_NE(server_, nullptr) << error;
+  stub_ = server_->NewStub();
+  v1::IngestResponse response;
+  ASSERT_TRUE(IngestFrames(*stub_, "over tls", {}, SmallLibrary()[0].frames, &response).ok());
+  // A plaintext client gets nowhere.
+  auto plain = v1::Motion::NewStub(
+      grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials()));
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
+  v1::GetModelRequest request;
+  v1::Model model;
+  EXPECT_EQ(plain->GetModel(&context, request, &model).error_code(), grpc::UNAVAILABLE);
+}
+
 TEST_F(GallopdTest, FreshServerAnswersQueriesWithTheAutomaticallyTrainedModel) {
   // The first model trains in the background after the ingest that completes the corpus; the
   // queries that follow at once wait for it.

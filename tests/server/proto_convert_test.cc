@@ -3,6 +3,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "absl/strings/str_cat.h"
+
 namespace gallop::server {
 namespace {
 
@@ -46,7 +48,7 @@ TEST(ProtoConvertTest, EveryInvalidHeaderFieldIsNamed) {
       {with([](v1::AnimationHeader& h) { h.add_tags(""); }), "header.tags[3]"},
       {with([](v1::AnimationHeader& h) { h.add_tags(std::string(65, 't')); }), "header.tags[3]"},
       {with([](v1::AnimationHeader& h) {
-         for (int i = 0; i < 33; ++i) h.add_tags("t" + std::to_string(i));
+         for (int i = 0; i < 33; ++i) h.add_tags(absl::StrCat("t", i));
        }),
        "header.tags holds 35"},
       {with([](v1::AnimationHeader& h) { h.set_frame_rate(0); }), "header.frame_rate"},

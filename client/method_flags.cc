@@ -1,0 +1,150 @@
+#include "client/method_flags.h"
+
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <system_error>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
+#include "client/command_status.h"
+#include "core/io/read_any.h"
+#include "core/status_macros.h"
+
+namespace gallop::client {
+namespace {
+
+double MillisecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+      .count();
+}
+
+bool HasExtension(const std::filesystem::path& p, const char* ext) {
+  std::string e = p.extension().string();
+  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return std::tolower(c); });
+  return e == ext;
+}
+
+}  // namespace
+
+void AddMethodFlags(CLI::App* cmd, MethodFlags& flags) {
+  cmd->add_option("--method", flags.method,
+                  absl::StrCat("Method preset: ", absl::StrJoin(MethodNames(), ", "),
+                               " (thesis = SPEC.md exactly); analysis flags and "
+                               "--method-option override it"))
+      ->capture_default_str();
+  cmd->add_option("--method-option", flags.method_options,
+                  absl::StrCat("KEY=VALUE override of one option of the preset (repeatable); "
+                               "keys: ",
+                               absl::StrJoin(MethodOptionKeys(), ", ")))
+      ->type_name("KEY=VALUE");
+  flags.analysis_flags = AddAnalysisFlags(cmd, flags.analysis);
+  cmd->add_flag("-v,--verbose", flags.verbose, "Log each stage on stderr even when not a terminal");
+  cmd->add_flag("-q,--quiet", flags.quiet, "Never log stages on stderr");
+}
+
+absl::StatusOr<MethodOptions> ResolveMethod(const MethodFlags& flags) {
+  absl::StatusOr<MethodOptions> method = MethodByName(flags.method);
+  if (!method.ok()) return UsageError(absl::StrCat("--method: ", method.status().message()));
+  for (const std::string& option : flags.method_options) {
+    if (absl::Status s = SetMethodOption(option, &*method); !s.ok()) {
+      return UsageError(absl::StrCat("--method-option: ", s.message()));
+    }
+  }
+  if (flags.analysis_flags.AnyGiven()) {
+    flags.analysis_flags.ApplyGiven(flags.analysis, &method->analysis);
+    method->name = "custom";
+  }
+  // rest_frame is checked per animation, against its frame count.
+  if (absl::Status s =
+          ValidateAnalysisOptions(method->analysis, method->analysis.strain.rest_frame + 1);
+      !s.ok()) {
+    return UsageError(s.message());
+  }
+  return method;
+}
+
+bool ShouldLogStages(const MethodFlags& flags) {
+  if (flags.quiet) return false;
+  return flags.verbose || ::isatty(STDERR_FILENO) == 1;
+}
+
+absl::StatusOr<std::vector<std::string>> ExpandAnimationPaths(
+    const std::vector<std::string>& paths) {
+  if (paths.empty()) return UsageError("no animation path given");
+  std::vector<std::string> out;
+  for (const std::string& path : paths) {
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec)) {
+      return absl::NotFoundError(absl::StrCat("input not found: ", path));
+    }
+    if (!std::filesystem::is_directory(path, ec)) {
+      out.push_back(path);
+      continue;
+    }
+    std::vector<std::filesystem::path> objs;
+    bool has_pc2 = false;
+    for (std::filesystem::directory_iterator it(path, ec), end; !ec && it != end;
+         it.increment(ec)) {
+      if (!it->is_regular_file(ec)) continue;
+      if (HasExtension(it->path(), ".pc2")) has_pc2 = true;
+      if (HasExtension(it->path(), ".obj")) objs.push_back(it->path());
+    }
+    if (ec) return absl::ErrnoToStatus(ec.value(), absl::StrCat(path, ": cannot list"));
+    if (!has_pc2) {
+      out.push_back(path);  // one animation: a folder of frames
+      continue;
+    }
+    std::sort(objs.begin(), objs.end());
+    for (const std::filesystem::path& obj : objs) {
+      std::filesystem::path pc2 = obj;
+      pc2.replace_extension(".pc2");
+      if (std::filesystem::exists(pc2, ec)) out.push_back(obj.string());
+    }
+  }
+  return out;
+}
+
+absl::StatusOr<AnalyzedAnimation> ReadAndAnalyze(const std::string& path,
+                                                 const AnalysisOptions& options,
+                                                 std::ostream& log, bool log_stages) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) {
+    return absl::NotFoundError(absl::StrCat("input not found: ", path));
+  }
+  if (log_stages) log << "gallop: reading " << path << " ..." << std::endl;
+  const auto read_start = std::chrono::steady_clock::now();
+  ASSIGN_OR_RETURN(const DeformingMesh mesh, ReadDeformingMesh(path));
+  AnalyzedAnimation out;
+  out.path = path;
+  out.read_ms = MillisecondsSince(read_start);
+  out.frames = mesh.num_frames();
+  out.triangles = mesh.num_triangles();
+  if (log_stages) {
+    log << absl::StrFormat("gallop:   read %d frames, %d vertices, %d triangles in %.1f ms\n",
+                           mesh.num_frames(), mesh.num_vertices(), mesh.num_triangles(),
+                           out.read_ms)
+        << std::flush;
+  }
+  if (absl::Status s = ValidateAnalysisOptions(options, mesh.num_frames()); !s.ok()) {
+    return AsUsageError(
+        absl::Status(s.code(), absl::StrCat("option for ", path, ": ", s.message())));
+  }
+  AnalysisStageCallback on_stage;
+  if (log_stages) {
+    on_stage = [&log](std::string_view stage, double ms) {
+      log << absl::StrFormat("gallop:   %-22s %9.1f ms\n", std::string(stage), ms) << std::flush;
+    };
+  }
+  const Analysis analysis = AnalyzeMesh(mesh, options, on_stage);
+  out.analysis_ms = analysis.timings.total_ms();
+  out.graphs = KeyFrameGraphs(analysis.graph);
+  out.ranges = KeyFrameRanges(analysis.graph);
+  return out;
+}
+
+}  // namespace gallop::client

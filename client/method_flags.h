@@ -1,0 +1,73 @@
+// What `gallop compare`, `gallop train` and `gallop rank` share: the method preset and its
+// overrides on the command line (--method, --method-option, the analysis flags of `gallop
+// analyze`), the expansion of corpus paths into animations, and reading plus analysing one
+// animation with the stage log of `gallop analyze`.
+#ifndef GALLOP_CLIENT_METHOD_FLAGS_H_
+#define GALLOP_CLIENT_METHOD_FLAGS_H_
+
+#include <CLI/App.hpp>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "client/analyze_command.h"
+#include "core/alignment.h"
+#include "core/analysis_pipeline.h"
+#include "core/graph.h"
+#include "core/method.h"
+
+namespace gallop::client {
+
+struct MethodFlags {
+  // Preset name for MethodByName: "default" (the benchmark's choice) or "thesis" (SPEC.md).
+  std::string method = "default";
+  // KEY=VALUE overrides (SetMethodOption keys), applied after the preset, in order.
+  std::vector<std::string> method_options;
+  // Bound to the analysis flags; only the flags actually given override the preset.
+  AnalysisOptions analysis = DefaultMethod().analysis;
+  AnalysisFlagSet analysis_flags;
+  // Stage log on stderr: shown when stderr is a terminal, forced by verbose, hidden by quiet.
+  bool verbose = false;
+  bool quiet = false;
+};
+
+// Registers --method, --method-option, the analysis flags, -v and -q on `cmd`, bound to
+// `flags` (which must outlive parsing).
+void AddMethodFlags(CLI::App* cmd, MethodFlags& flags);
+
+// The preset, then each --method-option, then each analysis flag given. A usage error
+// (command_status.h) naming the flag for an unknown preset or option or a value out of range.
+absl::StatusOr<MethodOptions> ResolveMethod(const MethodFlags& flags);
+
+// Whether the stage log is on (stderr a terminal, verbose, quiet).
+bool ShouldLogStages(const MethodFlags& flags);
+
+// Each path names one animation, as `gallop analyze` reads it, except a folder that holds .pc2
+// files: it stands for each .obj in it with a .pc2 of the same name (the layout of
+// ../shared/data and of `gallop synth --out`), in name order. NOT_FOUND for a missing path,
+// INVALID_ARGUMENT (usage) for an empty list.
+absl::StatusOr<std::vector<std::string>> ExpandAnimationPaths(
+    const std::vector<std::string>& paths);
+
+// One animation read and analysed: what the model and the aligners need of it.
+struct AnalyzedAnimation {
+  std::string path;
+  int frames = 0;
+  int triangles = 0;
+  std::vector<Graph> graphs;       // one per key frame
+  std::vector<FrameRange> ranges;  // frame span of each key frame
+  double read_ms = 0;
+  double analysis_ms = 0;
+};
+
+// Reads `path` (ReadDeformingMesh), checks `options` against its frame count and analyses it.
+// With `log_stages`, logs the read and each stage to `log`. Errors name the file: NOT_FOUND,
+// the reader's status, or a usage error for options the mesh cannot accept.
+absl::StatusOr<AnalyzedAnimation> ReadAndAnalyze(const std::string& path,
+                                                 const AnalysisOptions& options,
+                                                 std::ostream& log, bool log_stages);
+
+}  // namespace gallop::client
+
+#endif  // GALLOP_CLIENT_METHOD_FLAGS_H_

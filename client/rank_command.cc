@@ -1,0 +1,130 @@
+#include "client/rank_command.h"
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+#include "client/command_status.h"
+#include "client/train_command.h"
+#include "core/io/file_util.h"
+#include "core/status_macros.h"
+
+namespace gallop::client {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double MillisecondsSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+}  // namespace
+
+CLI::App* AddRankCommand(CLI::App& app, RankFlags& flags) {
+  CLI::App* cmd = app.add_subcommand(
+      "rank", "Rank a corpus of animations by how alike their motions are to a query's");
+  cmd->add_option("query", flags.query, "The query animation")->required()->type_name("QUERY");
+  cmd->add_option("paths", flags.corpus,
+                  "Corpus animations; a folder holding .pc2 files stands for each .obj + .pc2 "
+                  "pair in it")
+      ->required()
+      ->type_name("PATH");
+  cmd->add_option("--model", flags.model,
+                  "Model file (from `gallop train`, same method); default: train one on the "
+                  "corpus for this run")
+      ->type_name("FILE");
+  cmd->add_option("--top", flags.top, "Show only the best N results (0 = all)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_flag("--json", flags.json, "Print one JSON document instead of the table");
+  AddMethodFlags(cmd, flags.method);
+  return cmd;
+}
+
+RankReport RankCorpus(const AnalyzedAnimation& query, const std::vector<AnalyzedAnimation>& corpus,
+                      const MotionModel& model) {
+  GedCache cache(model.options().ged);
+  RankReport report;
+  report.query = query.path;
+  report.query_key_frames = static_cast<int>(query.graphs.size());
+  report.num_clusters = model.num_clusters();
+  const std::vector<int> query_labels = model.Label(query.graphs, &cache);
+  for (const AnalyzedAnimation& entry : corpus) {
+    const std::vector<int> labels = model.Label(entry.graphs, &cache);
+    const Similarity s = ComputeSimilarity(query_labels, labels, model.scoring());
+    RankResult r;
+    r.path = entry.path;
+    r.key_frames = static_cast<int>(entry.graphs.size());
+    r.rho = s.rho;
+    r.delta_ab = s.delta_ab;
+    r.delta_aa = s.delta_aa;
+    r.delta_bb = s.delta_bb;
+    r.matched_frames = MatchedFrameRanges(query.ranges, entry.ranges, s.alignment.pairs);
+    report.results.push_back(std::move(r));
+  }
+  SortRankResults(&report.results);
+  return report;
+}
+
+absl::Status RunRank(const RankFlags& flags, std::ostream& out, std::ostream& log) {
+  const auto start = Clock::now();
+  ASSIGN_OR_RETURN(const MethodOptions method, ResolveMethod(flags.method));
+  const bool log_stages = ShouldLogStages(flags.method);
+  ASSIGN_OR_RETURN(const std::vector<std::string> paths, ExpandAnimationPaths(flags.corpus));
+  std::optional<MotionModel> model;
+  double model_ms = 0;
+  if (!flags.model.empty()) {
+    const auto model_start = Clock::now();
+    ASSIGN_OR_RETURN(const std::string blob, io_internal::ReadFileToString(flags.model));
+    absl::StatusOr<MotionModel> read = MotionModel::Deserialize(blob);
+    if (!read.ok()) {
+      return absl::Status(read.status().code(),
+                          absl::StrCat(flags.model, ": ", read.status().message()));
+    }
+    model = *std::move(read);
+    model_ms = MillisecondsSince(model_start);
+  }
+  ASSIGN_OR_RETURN(const AnalyzedAnimation query,
+                   ReadAndAnalyze(flags.query, method.analysis, log, log_stages));
+  std::vector<AnalyzedAnimation> corpus;
+  double read_ms = query.read_ms, analysis_ms = query.analysis_ms;
+  for (const std::string& path : paths) {
+    ASSIGN_OR_RETURN(AnalyzedAnimation a, ReadAndAnalyze(path, method.analysis, log, log_stages));
+    read_ms += a.read_ms;
+    analysis_ms += a.analysis_ms;
+    corpus.push_back(std::move(a));
+  }
+  Timings timings = {{"read", read_ms}, {"analysis", analysis_ms}};
+  if (model) {
+    timings.emplace_back("read_model", model_ms);
+  } else {
+    const auto train_start = Clock::now();
+    if (log_stages) log << "gallop: training on " << corpus.size() << " animations ..." << std::endl;
+    absl::StatusOr<MotionModel> trained = TrainOnAnimations(corpus, method);
+    if (!trained.ok()) return AsUsageError(trained.status());
+    model = *std::move(trained);
+    timings.emplace_back("train", MillisecondsSince(train_start));
+  }
+  const auto rank_start = Clock::now();
+  RankReport report = RankCorpus(query, corpus, *model);
+  timings.emplace_back("label_and_align", MillisecondsSince(rank_start));
+  timings.emplace_back("total", MillisecondsSince(start));
+  report.method = method.name;
+  report.model = flags.model;
+  report.timings_ms = std::move(timings);
+  if (flags.top > 0 && static_cast<int>(report.results.size()) > flags.top) {
+    report.results.resize(static_cast<size_t>(flags.top));
+  }
+  if (flags.json) {
+    out << RankToJson(report).dump(2) << "\n";
+  } else {
+    out << FormatRankText(report);
+  }
+  out.flush();
+  return absl::OkStatus();
+}
+
+}  // namespace gallop::client

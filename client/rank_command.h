@@ -1,0 +1,48 @@
+// `gallop rank QUERY PATH... --model model.bin`: ranks a corpus of animations by how alike their
+// motions are to the query's, offline (the twin of the service's query): every animation is
+// analysed under the method, labelled by the model (no refit) and aligned with the query by
+// Smith-Waterman; results come best first by rho. Without --model a model is trained on the
+// corpus for this run (the query stays out of it, as in the service).
+#ifndef GALLOP_CLIENT_RANK_COMMAND_H_
+#define GALLOP_CLIENT_RANK_COMMAND_H_
+
+#include <CLI/App.hpp>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "client/method_flags.h"
+#include "client/similarity_report.h"
+#include "core/motion_model.h"
+
+namespace gallop::client {
+
+struct RankFlags {
+  std::string query;
+  // Corpus animations (a folder holding .pc2 files stands for each .obj + .pc2 pair in it).
+  std::vector<std::string> corpus;
+  // Model file; empty = train one on the corpus.
+  std::string model;
+  // Print only the best `top` results (0 = all).
+  int top = 0;
+  bool json = false;
+  MethodFlags method;
+};
+
+// Registers the subcommand and its flags on `app`, bound to `flags` (which must outlive
+// parsing). Returns the subcommand.
+CLI::App* AddRankCommand(CLI::App& app, RankFlags& flags);
+
+// Labels `query` and every corpus entry with `model` and returns the entries best first (rho
+// descending, ties in corpus order), each with its deltas and matched frames (query frames as
+// `a`). No I/O; the report's query, results and clusters are filled, not method or timings.
+RankReport RankCorpus(const AnalyzedAnimation& query, const std::vector<AnalyzedAnimation>& corpus,
+                      const MotionModel& model);
+
+// Runs the command: the ranking goes to `out`, the stage log (when enabled) to `log`. Errors as
+// RunCompare.
+absl::Status RunRank(const RankFlags& flags, std::ostream& out, std::ostream& log);
+
+}  // namespace gallop::client
+
+#endif  // GALLOP_CLIENT_RANK_COMMAND_H_

@@ -1,0 +1,54 @@
+# syntax=docker/dockerfile:1
+# The Gallop service image: gallopd on Debian 12, plus the gallop command line (the health check
+# uses it; `docker exec` users get the remote commands).
+#
+#   docker build -f deploy/Dockerfile -t gallop .       (from the repository root)
+#   docker run -p 50051:50051 -v gallop-data:/var/lib/gallop gallop
+#   deploy/docker-compose.yml does both, with a health check.
+#
+# Stage 1 builds with the very scripts CI runs (deploy/install-deps.sh, deploy/build.sh), so the
+# image cannot drift from what the tests cover. Stage 2 is debian:bookworm-slim with only the
+# shared libraries the two binaries load: deploy/runtime-packages.txt, which stage 1 checks
+# against `ldd` of the fresh binaries (deploy/runtime-packages.sh --check).
+
+FROM debian:bookworm AS build
+WORKDIR /src
+COPY . .
+# The build dir lives outside /src, so a host's build/ (were it not excluded by
+# Dockerfile.dockerignore) could never be picked up as a stale CMake cache. Benchmarks are not
+# part of the product; the tests are built, as in CI, but not run here (no server may listen
+# inside `docker build` on every builder).
+RUN bash deploy/install-deps.sh \
+ && bash deploy/build.sh /build/release -DGALLOP_BUILD_BENCHMARKS=OFF \
+ && bash deploy/runtime-packages.sh --check deploy/runtime-packages.txt \
+      /build/release/server/gallopd /build/release/client/gallop
+
+FROM debian:bookworm-slim AS runtime
+SHELL ["/bin/bash", "-o", "pipefail", "-c"]
+COPY deploy/runtime-packages.txt /tmp/runtime-packages.txt
+RUN apt-get update \
+ && grep -v '^[[:space:]]*\(#\|$\)' /tmp/runtime-packages.txt \
+      | xargs apt-get install -y --no-install-recommends \
+ && rm -rf /var/lib/apt/lists/* /tmp/runtime-packages.txt
+# A fixed uid, so a bind-mounted database folder can be chowned to it on the host.
+RUN groupadd --system --gid 10001 gallop \
+ && useradd --system --uid 10001 --gid gallop --home-dir /var/lib/gallop \
+      --shell /usr/sbin/nologin gallop \
+ && install -d -o gallop -g gallop -m 0750 /var/lib/gallop
+COPY --from=build /build/release/server/gallopd /build/release/client/gallop /usr/local/bin/
+
+USER gallop
+WORKDIR /var/lib/gallop
+VOLUME ["/var/lib/gallop"]
+EXPOSE 50051
+# gallopd reads GALLOP_<FLAG> when the flag is not given: these equal
+# `gallopd --listen 0.0.0.0:50051 --db /var/lib/gallop/gallop.db`, and `docker run gallop
+# --threads 4` still works (a flag given twice would be an error).
+ENV GALLOP_LISTEN=0.0.0.0:50051 \
+    GALLOP_DB=/var/lib/gallop/gallop.db
+HEALTHCHECK --interval=30s --timeout=10s --start-period=30s --retries=3 \
+  CMD ["gallop", "health", "--server", "127.0.0.1:50051", "--quiet"]
+# SIGTERM makes gallopd drain in-flight requests for --shutdown-grace (10 s) and close the
+# database; `docker stop -t 30` leaves it the time.
+STOPSIGNAL SIGTERM
+ENTRYPOINT ["gallopd"]

@@ -1,0 +1,35 @@
+# gallopd as a service: `docker compose -f deploy/docker-compose.yml up -d --build`, then
+# `gallop list --server 127.0.0.1:50051` from the host (or `docker compose exec gallopd gallop
+# list`). The database lives in the named volume gallop-data and survives `down`; `down -v`
+# removes it.
+name: gallop
+
+services:
+  gallopd:
+    build:
+      context: ..
+      dockerfile: deploy/Dockerfile
+    image: gallop:latest
+    restart: unless-stopped
+    # tini as PID 1: forwards SIGTERM to gallopd and reaps children.
+    init: true
+    ports:
+      - "50051:50051"
+    environment:
+      GALLOP_LOG_LEVEL: info
+      # GALLOP_THREADS: "4"
+      # GALLOP_RETRAIN_FACTOR: "2"
+    volumes:
+      - gallop-data:/var/lib/gallop
+    # Through the standard gRPC health service (grpc.health.v1), as load balancers ask it.
+    healthcheck:
+      test: ["CMD", "gallop", "health", "--server", "127.0.0.1:50051", "--quiet"]
+      interval: 30s
+      timeout: 10s
+      start_period: 30s
+      retries: 3
+    # gallopd's --shutdown-grace is 10 s; this leaves room to close the database cleanly.
+    stop_grace_period: 30s
+
+volumes:
+  gallop-data:
