@@ -95,8 +95,8 @@ absl::StatusOr<Comparison> Compare(const AnalyzedAnimation& a, const AnalyzedAni
     const WarpingPath path =
         aligner == Aligner::kDtw ? AlignDtw(frame_distance) : AlignMdtw(frame_distance);
     r.dtw_distance = path.pairs.empty() ? 0.0 : path.cost / static_cast<double>(path.pairs.size());
-    r.matched_frames = MatchedFrameRanges(SingleFrames(a.frames), SingleFrames(b.frames),
-                                          path.pairs);
+    r.matched_frames =
+        MatchedFrameRanges(SingleFrames(a.frames), SingleFrames(b.frames), path.pairs);
     r.timings_ms.emplace_back(AlignerName(aligner), MillisecondsSince(start));
   }
   return c;
@@ -136,8 +136,7 @@ absl::StatusOr<MotionModel> ReadModel(const std::string& path) {
   ASSIGN_OR_RETURN(const std::string blob, io_internal::ReadFileToString(path));
   absl::StatusOr<MotionModel> model = MotionModel::Deserialize(blob);
   if (!model.ok()) {
-    return absl::Status(model.status().code(),
-                        absl::StrCat(path, ": ", model.status().message()));
+    return absl::Status(model.status().code(), absl::StrCat(path, ": ", model.status().message()));
   }
   return model;
 }

@@ -110,8 +110,8 @@ absl::StatusOr<std::vector<std::string>> ExpandAnimationPaths(
 }
 
 absl::StatusOr<AnalyzedAnimation> ReadAndAnalyze(const std::string& path,
-                                                 const AnalysisOptions& options,
-                                                 std::ostream& log, bool log_stages) {
+                                                 const AnalysisOptions& options, std::ostream& log,
+                                                 bool log_stages) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) {
     return absl::NotFoundError(absl::StrCat("input not found: ", path));

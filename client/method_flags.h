@@ -65,8 +65,8 @@ struct AnalyzedAnimation {
 // With `log_stages`, logs the read and each stage to `log`. Errors name the file: NOT_FOUND,
 // the reader's status, or a usage error for options the mesh cannot accept.
 absl::StatusOr<AnalyzedAnimation> ReadAndAnalyze(const std::string& path,
-                                                 const AnalysisOptions& options,
-                                                 std::ostream& log, bool log_stages);
+                                                 const AnalysisOptions& options, std::ostream& log,
+                                                 bool log_stages);
 
 }  // namespace gallop::client
 

@@ -102,7 +102,8 @@ absl::Status RunRank(const RankFlags& flags, std::ostream& out, std::ostream& lo
     timings.emplace_back("read_model", model_ms);
   } else {
     const auto train_start = Clock::now();
-    if (log_stages) log << "gallop: training on " << corpus.size() << " animations ..." << std::endl;
+    if (log_stages)
+      log << "gallop: training on " << corpus.size() << " animations ..." << std::endl;
     absl::StatusOr<MotionModel> trained = TrainOnAnimations(corpus, method);
     if (!trained.ok()) return AsUsageError(trained.status());
     model = *std::move(trained);

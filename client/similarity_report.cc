@@ -89,10 +89,9 @@ std::string FormatCompareText(const CompareReport& r) {
   absl::StrAppendFormat(&out, "B: %s (%d frames, %d key frames)\n", r.b, r.frames_b,
                         r.key_frames_b);
   absl::StrAppendFormat(&out, "method %s, %s mode%s, K = %d\n", r.method, r.mode,
-                        r.mode == "model" ? absl::StrCat(" (", r.model, ")") : "",
-                        r.num_clusters);
-  absl::StrAppendFormat(&out, "rho = %.4f  (delta_ab %.4f, delta_aa %.4f, delta_bb %.4f)\n",
-                        r.rho, r.delta_ab, r.delta_aa, r.delta_bb);
+                        r.mode == "model" ? absl::StrCat(" (", r.model, ")") : "", r.num_clusters);
+  absl::StrAppendFormat(&out, "rho = %.4f  (delta_ab %.4f, delta_aa %.4f, delta_bb %.4f)\n", r.rho,
+                        r.delta_ab, r.delta_aa, r.delta_bb);
   if (r.dtw_distance) {
     absl::StrAppendFormat(&out, "%s distance = %.4f per frame of the path\n", r.aligner,
                           *r.dtw_distance);
@@ -138,11 +137,11 @@ std::string FormatTrainText(const TrainReport& r) {
   absl::StrAppendFormat(&out, "trained on %d animations, %d key-frame graphs (%d distinct)\n",
                         static_cast<int>(r.inputs.size()), s.num_graphs, s.num_distinct_graphs);
   absl::StrAppendFormat(&out, "method %s\n", r.method);
-  absl::StrAppendFormat(&out, "prototypes %d%s", s.num_prototypes,
-                        s.prototypes_capped
-                            ? absl::StrFormat(" (k-centres of the distinct graphs, radius %g)",
-                                              s.prototype_radius)
-                            : std::string(" (every distinct graph)"));
+  absl::StrAppendFormat(
+      &out, "prototypes %d%s", s.num_prototypes,
+      s.prototypes_capped
+          ? absl::StrFormat(" (k-centres of the distinct graphs, radius %g)", s.prototype_radius)
+          : std::string(" (every distinct graph)"));
   absl::StrAppendFormat(&out, ", PCA r = %d (%.1f %% of the variance)\n", s.pca_components,
                         100 * s.explained_variance);
   absl::StrAppendFormat(&out, "clusters K = %d (asked %d), inertia %.4g, sizes %s\n",
@@ -187,10 +186,9 @@ nlohmann::ordered_json RankToJson(const RankReport& r) {
 
 std::string FormatRankText(const RankReport& r) {
   std::string out;
-  absl::StrAppendFormat(&out, "query %s (%d key frames), method %s, model %s, K = %d\n", r.query,
-                        r.query_key_frames, r.method,
-                        r.model.empty() ? std::string("trained on the corpus") : r.model,
-                        r.num_clusters);
+  absl::StrAppendFormat(
+      &out, "query %s (%d key frames), method %s, model %s, K = %d\n", r.query, r.query_key_frames,
+      r.method, r.model.empty() ? std::string("trained on the corpus") : r.model, r.num_clusters);
   absl::StrAppendFormat(&out, "%4s  %7s  %9s  %5s  %s\n", "rank", "rho", "delta_ab", "keys",
                         "path");
   for (size_t k = 0; k < r.results.size(); ++k) {

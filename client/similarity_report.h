@@ -25,9 +25,9 @@ using Timings = std::vector<std::pair<std::string, double>>;
 struct CompareReport {
   std::string a;  // first animation (its path)
   std::string b;
-  std::string method;  // preset name, or "custom"
-  std::string mode;    // "pairwise" (model fitted on the two) or "model" (labels from a file)
-  std::string model;   // model file in model mode
+  std::string method;   // preset name, or "custom"
+  std::string mode;     // "pairwise" (model fitted on the two) or "model" (labels from a file)
+  std::string model;    // model file in model mode
   std::string aligner;  // "sw", "dtw" or "mdtw": which alignment gave matched_frames
   int frames_a = 0;
   int frames_b = 0;
@@ -74,9 +74,9 @@ struct RankResult {
   std::string path;
   int key_frames = 0;
   double rho = 0;
-  double delta_ab = 0;  // query against this entry
-  double delta_aa = 0;  // query against itself
-  double delta_bb = 0;  // this entry against itself
+  double delta_ab = 0;           // query against this entry
+  double delta_aa = 0;           // query against itself
+  double delta_bb = 0;           // this entry against itself
   MatchedFrames matched_frames;  // query frames (a) against this entry's (b)
 };
 

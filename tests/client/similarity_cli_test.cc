@@ -273,8 +273,8 @@ TEST(SimilarityCliTest, ThesisMethodIsTheSpecAndGivenFlagsOverrideThePreset) {
   MethodFlags flags;
   CLI::App* cmd = app.add_subcommand("x");
   AddMethodFlags(cmd, flags);
-  const char* argv[] = {"gallop", "x", "--method", "thesis", "--tau-s", "0.3",
-                        "--method-option", "num_clusters=3"};
+  const char* argv[] = {"gallop",  "x",   "--method",        "thesis",
+                        "--tau-s", "0.3", "--method-option", "num_clusters=3"};
   app.parse(8, argv);
   absl::StatusOr<MethodOptions> method = ResolveMethod(flags);
   ASSERT_TRUE(method.ok()) << method.status();
@@ -323,10 +323,10 @@ TEST(SimilarityCliTest, FolderWithPc2FilesExpandsToItsAnimationsInNameOrder) {
   absl::StatusOr<std::vector<std::string>> paths =
       ExpandAnimationPaths({Files::Get().dir(), Files::Get().Path(kTube520Name)});
   ASSERT_TRUE(paths.ok()) << paths.status();
-  EXPECT_THAT(*paths, ElementsAre(Files::Get().Path("pony-head-nod-syn"),
-                                  Files::Get().Path("pony-walk-syn"),
-                                  Files::Get().Path(kTube520Name), Files::Get().Path(kTube522Name),
-                                  Files::Get().Path(kTube520Name)));
+  EXPECT_THAT(*paths,
+              ElementsAre(Files::Get().Path("pony-head-nod-syn"),
+                          Files::Get().Path("pony-walk-syn"), Files::Get().Path(kTube520Name),
+                          Files::Get().Path(kTube522Name), Files::Get().Path(kTube520Name)));
   EXPECT_EQ(ExpandAnimationPaths({Files::Get().dir() + "/nothing"}).status().code(),
             absl::StatusCode::kNotFound);
   EXPECT_EQ(ExitCodeFor(ExpandAnimationPaths({}).status()), kExitUsageError);
