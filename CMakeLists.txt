@@ -28,6 +28,7 @@ find_package(CLI11 REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(GTest REQUIRED)
 find_package(SQLite3 REQUIRED)
+find_package(OpenSSL REQUIRED)
 find_package(Threads REQUIRED)
 # FindProtobuf module (protobuf_generate, protobuf::libprotobuf); gRPC's CMake config.
 find_package(Protobuf REQUIRED)

@@ -68,15 +68,17 @@ AnalysisFlagSet AddAnalysisFlags(CLI::App* cmd, AnalysisOptions& o) {
   auto bind = [&set](CLI::Option* option, void (*copy)(const AnalysisOptions&, AnalysisOptions*)) {
     set.bindings_.push_back({option, copy});
   };
-  bind(cmd->add_option("--theta1", o.temporal.theta1, "Temporal threshold rho = theta1 * max Ds")
-           ->check(CLI::Range(0.0, 1.0))
-           ->capture_default_str(),
-       [](const AnalysisOptions& f, AnalysisOptions* t) { t->temporal.theta1 = f.temporal.theta1; });
-  bind(cmd->add_option("--theta2", o.temporal.theta2,
-                       "Temporal segments shorter than theta2 * frames are merged")
-           ->check(CLI::Range(0.0, 1.0))
-           ->capture_default_str(),
-       [](const AnalysisOptions& f, AnalysisOptions* t) { t->temporal.theta2 = f.temporal.theta2; });
+  bind(
+      cmd->add_option("--theta1", o.temporal.theta1, "Temporal threshold rho = theta1 * max Ds")
+          ->check(CLI::Range(0.0, 1.0))
+          ->capture_default_str(),
+      [](const AnalysisOptions& f, AnalysisOptions* t) { t->temporal.theta1 = f.temporal.theta1; });
+  bind(
+      cmd->add_option("--theta2", o.temporal.theta2,
+                      "Temporal segments shorter than theta2 * frames are merged")
+          ->check(CLI::Range(0.0, 1.0))
+          ->capture_default_str(),
+      [](const AnalysisOptions& f, AnalysisOptions* t) { t->temporal.theta2 = f.temporal.theta2; });
   bind(cmd->add_option("--tau-s", o.spatiotemporal.tau_s,
                        "A voxel is deformed when its normalized previous-pose strain >= tau_s")
            ->check(CLI::Range(0.0, 1.0))
@@ -131,6 +133,35 @@ AnalysisFlagSet AddAnalysisFlags(CLI::App* cmd, AnalysisOptions& o) {
        [](const AnalysisOptions& f, AnalysisOptions* t) {
          t->graph.min_key_frame_fraction = f.graph.min_key_frame_fraction;
        });
+  bind(cmd->add_flag("--local-footprints,!--no-local-footprints", o.graph.local_footprints,
+                     "Extension (off = SPEC): a deformed node holds only the triangles its "
+                     "components hold during the key frame"),
+       [](const AnalysisOptions& f, AnalysisOptions* t) {
+         t->graph.local_footprints = f.graph.local_footprints;
+       });
+  bind(cmd->add_option("--hole-fraction", o.graph.hole_fraction,
+                       "Extension (0 = SPEC), with --local-footprints: rigid regions up to this "
+                       "fraction of the triangles touching a deformed node join it")
+           ->check(CLI::Range(0.0, 0.999999))
+           ->capture_default_str(),
+       [](const AnalysisOptions& f, AnalysisOptions* t) {
+         t->graph.hole_fraction = f.graph.hole_fraction;
+       });
+  bind(cmd->add_flag("--merge-isomorphic-key-frames,!--no-merge-isomorphic-key-frames",
+                     o.graph.merge_isomorphic_key_frames,
+                     "Extension (off = SPEC): consecutive key frames with isomorphic graphs become "
+                     "one"),
+       [](const AnalysisOptions& f, AnalysisOptions* t) {
+         t->graph.merge_isomorphic_key_frames = f.graph.merge_isomorphic_key_frames;
+       });
+  bind(cmd->add_option("--min-footprint-fraction", o.spatiotemporal.min_footprint_fraction,
+                       "Extension (0 = SPEC): drop components whose footprint is smaller than "
+                       "this fraction of the triangles")
+           ->check(CLI::Range(0.0, 1.0))
+           ->capture_default_str(),
+       [](const AnalysisOptions& f, AnalysisOptions* t) {
+         t->spatiotemporal.min_footprint_fraction = f.spatiotemporal.min_footprint_fraction;
+       });
   bind(cmd->add_option("--surface-smoothing", o.strain.surface_smoothing_iterations,
                        "Extension (0 = SPEC): Taubin smoothing iterations of every frame before "
                        "strains")
@@ -146,6 +177,22 @@ AnalysisFlagSet AddAnalysisFlags(CLI::App* cmd, AnalysisOptions& o) {
            ->capture_default_str(),
        [](const AnalysisOptions& f, AnalysisOptions* t) {
          t->strain.temporal_smoothing_frames = f.strain.temporal_smoothing_frames;
+       });
+  bind(cmd->add_option("--auto-smoothing-noise", o.strain.auto_smoothing_noise,
+                       "Extension (0 = SPEC): choose --temporal-smoothing per animation, the "
+                       "least at which the estimated strain noise-to-signal ratio is this or less")
+           ->check(CLI::NonNegativeNumber)
+           ->capture_default_str(),
+       [](const AnalysisOptions& f, AnalysisOptions* t) {
+         t->strain.auto_smoothing_noise = f.strain.auto_smoothing_noise;
+       });
+  bind(cmd->add_option("--noise-floor", o.strain.noise_floor,
+                       "Extension (0 = SPEC): subtract this times the median raw strain from "
+                       "every strain before normalisation")
+           ->check(CLI::NonNegativeNumber)
+           ->capture_default_str(),
+       [](const AnalysisOptions& f, AnalysisOptions* t) {
+         t->strain.noise_floor = f.strain.noise_floor;
        });
   bind(cmd->add_option("--rest-frame", o.strain.rest_frame,
                        "Reference frame of the rest-pose strains (temporal segmentation)")

@@ -26,7 +26,8 @@ add_library(gallop_analysis
   spatiotemporal_segmentation.cc
   evolving_graph.cc
 )
-target_link_libraries(gallop_analysis PUBLIC gallop_types PRIVATE OpenMP::OpenMP_CXX)
+# The per-frame evolving graph compares consecutive graphs by canonical form (graph_canonical.h).
+target_link_libraries(gallop_analysis PUBLIC gallop_types PRIVATE gallop_similarity OpenMP::OpenMP_CXX)
 
 # Deterministic synthetic animations: jointed tube and skinned quadruped.
 add_library(gallop_synthetic

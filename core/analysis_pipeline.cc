@@ -61,15 +61,32 @@ absl::Status ValidateAnalysisOptions(const AnalysisOptions& options, int num_fra
       !s.ok()) {
     return s;
   }
+  const double hole = options.graph.hole_fraction;
+  if (!(hole >= 0.0 && hole < 1.0)) {
+    return absl::OutOfRangeError(absl::StrCat("hole_fraction = ", hole, " is outside [0, 1)"));
+  }
+  if (absl::Status s = CheckUnitInterval("min_footprint_fraction",
+                                         options.spatiotemporal.min_footprint_fraction);
+      !s.ok()) {
+    return s;
+  }
   const double ratio = options.spatiotemporal.hysteresis_ratio;
   if (!(ratio > 0.0 && ratio <= 1.0)) {
-    return absl::OutOfRangeError(
-        absl::StrCat("hysteresis_ratio = ", ratio, " is outside (0, 1]"));
+    return absl::OutOfRangeError(absl::StrCat("hysteresis_ratio = ", ratio, " is outside (0, 1]"));
   }
   if (options.strain.surface_smoothing_iterations < 0) {
-    return absl::OutOfRangeError(absl::StrCat("surface_smoothing_iterations = ",
-                                              options.strain.surface_smoothing_iterations,
-                                              " must be >= 0"));
+    return absl::OutOfRangeError(
+        absl::StrCat("surface_smoothing_iterations = ", options.strain.surface_smoothing_iterations,
+                     " must be >= 0"));
+  }
+  const double floor = options.strain.noise_floor;
+  if (!(std::isfinite(floor) && floor >= 0.0)) {
+    return absl::OutOfRangeError(absl::StrCat("noise_floor = ", floor, " must be finite and >= 0"));
+  }
+  const double noise_target = options.strain.auto_smoothing_noise;
+  if (!(std::isfinite(noise_target) && noise_target >= 0.0)) {
+    return absl::OutOfRangeError(
+        absl::StrCat("auto_smoothing_noise = ", noise_target, " must be finite and >= 0"));
   }
   const double temporal = options.strain.temporal_smoothing_frames;
   if (!(std::isfinite(temporal) && temporal >= 0.0)) {
@@ -92,12 +109,21 @@ Analysis AnalyzeMesh(const DeformingMesh& mesh, const AnalysisOptions& options,
   analysis.options = options;
 
   StrainOptions rest_options = options.strain;
+  if (options.strain.auto_smoothing_noise > 0) {
+    // Chosen once for both fields (the choice does not depend on the reference pose).
+    const auto start = std::chrono::steady_clock::now();
+    rest_options.temporal_smoothing_frames = ChooseTemporalSmoothing(mesh, options.strain);
+    rest_options.auto_smoothing_noise = 0;
+    analysis.timings.strain_ms += MillisecondsSince(start);
+  }
+  analysis.temporal_smoothing_frames = rest_options.temporal_smoothing_frames;
   rest_options.reference = ReferencePose::kRest;
-  StrainOptions previous_options = options.strain;
+  StrainOptions previous_options = rest_options;
   previous_options.reference = ReferencePose::kPrevious;
 
-  // The rest-pose field is dropped once the temporal stage has used it, so that only one M x N
-  // field pair is alive at a time.
+  // The rest-pose field is dropped once the temporal stage has used it (unless the segments are
+  // taken of it), so that only one M x N field pair is alive at a time.
+  StrainField segmented;
   {
     auto start = std::chrono::steady_clock::now();
     StrainField rest = ComputeStrain(mesh, rest_options);
@@ -112,16 +138,19 @@ Analysis AnalyzeMesh(const DeformingMesh& mesh, const AnalysisOptions& options,
     analysis.timings.temporal_ms = MillisecondsSince(start);
     report("strain (rest pose)", rest_ms);
     report("temporal", analysis.timings.temporal_ms);
+    if (options.segment_reference == ReferencePose::kRest) segmented = std::move(rest);
   }
 
   auto start = std::chrono::steady_clock::now();
-  StrainField previous = ComputeStrain(mesh, previous_options);
-  const double previous_ms = MillisecondsSince(start);
-  analysis.timings.strain_ms += previous_ms;
-  analysis.degenerate_triangles =
-      std::max(analysis.degenerate_triangles, previous.degenerate_triangles);
-  analysis.previous_sigma = previous.sigma;
-  report("strain (previous pose)", previous_ms);
+  if (options.segment_reference == ReferencePose::kPrevious) {
+    segmented = ComputeStrain(mesh, previous_options);
+    const double previous_ms = MillisecondsSince(start);
+    analysis.timings.strain_ms += previous_ms;
+    analysis.degenerate_triangles =
+        std::max(analysis.degenerate_triangles, segmented.degenerate_triangles);
+    analysis.previous_sigma = segmented.sigma;
+    report("strain (previous pose)", previous_ms);
+  }
 
   start = std::chrono::steady_clock::now();
   const TriangleAdjacency adjacency = BuildTriangleAdjacency(mesh.triangles());
@@ -131,18 +160,19 @@ Analysis AnalyzeMesh(const DeformingMesh& mesh, const AnalysisOptions& options,
   start = std::chrono::steady_clock::now();
   // With split_at_temporal_boundaries the temporal segments cut the voxel volume (frame 0 starts
   // the first segment and cuts nothing).
-  const absl::Span<const int> cuts =
-      options.spatiotemporal.split_at_temporal_boundaries
-          ? absl::Span<const int>(analysis.temporal.boundaries)
-          : absl::Span<const int>();
+  const absl::Span<const int> cuts = options.spatiotemporal.split_at_temporal_boundaries
+                                         ? absl::Span<const int>(analysis.temporal.boundaries)
+                                         : absl::Span<const int>();
   analysis.spatiotemporal =
-      SegmentSpatioTemporally(previous, adjacency, options.spatiotemporal, cuts);
+      SegmentSpatioTemporally(segmented, adjacency, options.spatiotemporal, cuts);
   analysis.timings.spatiotemporal_ms = MillisecondsSince(start);
   report("spatiotemporal", analysis.timings.spatiotemporal_ms);
-  previous = StrainField();
+  segmented = StrainField();
 
   start = std::chrono::steady_clock::now();
   analysis.graph = BuildEvolvingGraph(analysis.spatiotemporal, adjacency, options.graph);
+  // Only the graph needed the per-voxel components; they take as much memory as a strain field.
+  analysis.spatiotemporal.voxel_component = std::vector<int32_t>();
   analysis.timings.graph_ms = MillisecondsSince(start);
   report("graph", analysis.timings.graph_ms);
   return analysis;

@@ -20,8 +20,15 @@ namespace gallop {
 struct AnalysisOptions {
   // Shared by both strain fields: rest_frame, degenerate_area_ratio and normalization apply to
   // both. `reference` is ignored: the temporal stage always uses the rest pose (SPEC section 2),
-  // the spatio-temporal stage always the previous pose (SPEC section 3).
+  // the spatio-temporal stage the pose `segment_reference` names.
   StrainOptions strain;
+  // The strain field the spatio-temporal stage segments. kPrevious is the SPEC (section 3).
+  // Extension: kRest segments the rest-pose field the temporal stage used (one strain pass
+  // fewer). Previous-pose strains see only what changed since the last frame, so vertex noise of
+  // the size of one frame's motion swamps them, while a pose away from rest accumulates strain
+  // far above the noise; the nodes then say which parts are bent away from rest, not which are
+  // bending now.
+  ReferencePose segment_reference = ReferencePose::kPrevious;
   TemporalOptions temporal;
   SpatioTemporalOptions spatiotemporal;
   EvolvingGraphOptions graph;
@@ -54,6 +61,9 @@ struct Analysis {
   // Gaussian widths (StrainField::sigma) of the rest- and previous-pose fields.
   double rest_sigma = 0;
   double previous_sigma = 0;
+  // The temporal filter both fields used, in frames (StrainOptions::temporal_smoothing_frames
+  // or the choice of auto_smoothing_noise).
+  double temporal_smoothing_frames = 0;
   TemporalSegmentation temporal;
   SpatioTemporalSegmentation spatiotemporal;
   EvolvingGraph graph;
@@ -64,8 +74,10 @@ struct Analysis {
 // Checks what the stages assert: rest_frame in [0, num_frames), theta1, theta2 in [0, 1],
 // tau_s in [0, 1], min_segment_voxels >= 0, fill_holes_fraction in [0, 1),
 // min_segment_fraction in [0, 1], hysteresis_ratio in (0, 1], min_key_frame_fraction in
-// [0, 1], degenerate_area_ratio >= 0 and finite, surface_smoothing_iterations >= 0, temporal_smoothing_frames >= 0 and finite.
-// OUT_OF_RANGE naming the field and its value otherwise.
+// [0, 1], hole_fraction in [0, 1), min_footprint_fraction in [0, 1], degenerate_area_ratio >= 0 and
+// finite, surface_smoothing_iterations >= 0, temporal_smoothing_frames >= 0 and finite, noise_floor
+// >= 0 and finite, auto_smoothing_noise >= 0 and finite. OUT_OF_RANGE naming the field and its
+// value otherwise.
 absl::Status ValidateAnalysisOptions(const AnalysisOptions& options, int num_frames);
 
 // Called after each stage with its name ("strain (rest pose)", "temporal", "strain (previous

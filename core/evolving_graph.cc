@@ -10,9 +10,13 @@
 
 #include <algorithm>
 #include <cassert>
+#include <cmath>
 #include <numeric>
+#include <string>
 #include <utility>
 #include <vector>
+
+#include "core/graph_canonical.h"
 
 namespace gallop {
 namespace {
@@ -157,6 +161,211 @@ void BuildKeyFrameGraph(const SpatioTemporalSegmentation& segmentation, const At
   for (int t = 0; t < n; ++t) key->node_of_triangle[t] = node_of_atom[atoms.atom_of_triangle[t]];
 }
 
+// The graph of one key frame under local_footprints from `group` (N entries: the deformed node
+// group of each triangle, or -1 for rigid): one deformed node per group, ordered by smallest
+// triangle, then the connected rigid regions, ordered by smallest triangle. Rigid regions of at
+// most max_hole triangles touching a deformed node join the first such node (by triangle order)
+// they touch. `parent` is scratch of N entries.
+void BuildGroupGraph(std::vector<int32_t>& group, const TriangleAdjacency& adjacency, int max_hole,
+                     KeyFrame* key, std::vector<int32_t>& parent) {
+  const int n = adjacency.num_triangles();
+  parent.resize(static_cast<size_t>(n));
+  std::iota(parent.begin(), parent.end(), 0);
+  for (int t = 0; t < n; ++t) {
+    if (group[t] >= 0) continue;
+    for (int32_t u : adjacency.of(t)) {
+      if (u > t && group[u] < 0) {
+        const int32_t a = Find(parent, t), b = Find(parent, u);
+        if (a < b) {
+          parent[b] = a;
+        } else if (b < a) {
+          parent[a] = b;
+        }
+      }
+    }
+  }
+  if (max_hole > 0) {
+    // Rigid region sizes and, per small region, the group it joins.
+    std::vector<int32_t> size(static_cast<size_t>(n), 0);
+    for (int t = 0; t < n; ++t) {
+      if (group[t] < 0) ++size[Find(parent, t)];
+    }
+    std::vector<int32_t> joins(static_cast<size_t>(n), -1);
+    for (int t = 0; t < n; ++t) {
+      if (group[t] < 0) continue;
+      for (int32_t u : adjacency.of(t)) {
+        if (group[u] >= 0) continue;
+        const int32_t r = Find(parent, u);
+        if (size[r] <= max_hole && joins[r] < 0) joins[r] = group[t];
+      }
+    }
+    for (int t = 0; t < n; ++t) {
+      if (group[t] < 0 && joins[Find(parent, t)] >= 0) group[t] = joins[Find(parent, t)];
+    }
+  }
+  // Node numbering: deformed groups by smallest triangle, then rigid roots by smallest triangle.
+  Graph& g = key->graph;
+  std::vector<int32_t> node_of_group;
+  std::vector<int32_t> node_of_root(static_cast<size_t>(n), -1);
+  for (int t = 0; t < n; ++t) {
+    const int32_t x = group[t];
+    if (x < 0) continue;
+    if (static_cast<size_t>(x) >= node_of_group.size()) node_of_group.resize(x + 1, -1);
+    if (node_of_group[x] < 0) {
+      node_of_group[x] = g.num_nodes();
+      g.kinds.push_back(NodeKind::kDeformed);
+      g.sizes.push_back(0);
+    }
+  }
+  for (int t = 0; t < n; ++t) {
+    if (group[t] >= 0 || Find(parent, t) != t) continue;
+    node_of_root[t] = g.num_nodes();
+    g.kinds.push_back(NodeKind::kRigid);
+    g.sizes.push_back(0);
+  }
+  key->node_of_triangle.resize(static_cast<size_t>(n));
+  for (int t = 0; t < n; ++t) {
+    const int32_t v = group[t] >= 0 ? node_of_group[group[t]] : node_of_root[Find(parent, t)];
+    key->node_of_triangle[t] = v;
+    ++g.sizes[v];
+  }
+  for (int t = 0; t < n; ++t) {
+    const int32_t a = key->node_of_triangle[t];
+    for (int32_t u : adjacency.of(t)) {
+      const int32_t b = key->node_of_triangle[u];
+      if (u > t && a != b) g.edges.emplace_back(std::min(a, b), std::max(a, b));
+    }
+  }
+  std::sort(g.edges.begin(), g.edges.end());
+  g.edges.erase(std::unique(g.edges.begin(), g.edges.end()), g.edges.end());
+}
+
+// Key frame starts of `events` (frame 0 and every start / end + 1 of a span), after absorbing
+// key frames shorter than min_key_frame_fraction * M. `shown` receives the frame whose state each
+// key frame shows (its first frame, or for a first key frame absorbed into the second, the
+// second's first frame).
+std::vector<int> KeyFrameStarts(int m, const std::vector<std::pair<int, int>>& spans,
+                                double min_key_frame_fraction, std::vector<int>* shown) {
+  std::vector<int> starts = {0};
+  for (const auto& [first, last] : spans) {
+    starts.push_back(first);
+    if (last + 1 < m) starts.push_back(last + 1);
+  }
+  std::sort(starts.begin(), starts.end());
+  starts.erase(std::unique(starts.begin(), starts.end()), starts.end());
+  *shown = starts;
+  const double min_length = min_key_frame_fraction * m;
+  if (min_length <= 1) return starts;
+  // Absorb the shortest short key frame until none is left (O(K^2) for K key frames, which are
+  // at most M). Removing start k merges key frame k into k - 1; key frame 0 merges into key
+  // frame 1 by dropping start 1 and showing frame starts[1], so starts[0] stays 0.
+  while (starts.size() > 1) {
+    size_t shortest = 0;
+    int shortest_length = m + 1;
+    for (size_t k = 0; k < starts.size(); ++k) {
+      const int end = k + 1 < starts.size() ? starts[k + 1] : m;
+      if (end - starts[k] < shortest_length) {
+        shortest_length = end - starts[k];
+        shortest = k;
+      }
+    }
+    if (shortest_length >= min_length) break;
+    if (shortest == 0) {
+      (*shown)[0] = (*shown)[1];
+      shortest = 1;
+    }
+    starts.erase(starts.begin() + static_cast<std::ptrdiff_t>(shortest));
+    shown->erase(shown->begin() + static_cast<std::ptrdiff_t>(shortest));
+  }
+  return starts;
+}
+
+EvolvingGraph BuildLocalEvolvingGraph(const SpatioTemporalSegmentation& segmentation,
+                                      const TriangleAdjacency& adjacency,
+                                      const EvolvingGraphOptions& options) {
+  const int m = segmentation.num_frames;
+  const int n = segmentation.num_triangles;
+  assert(segmentation.voxel_component.size() == static_cast<size_t>(m) * n &&
+         "local footprints need the voxel components");
+  const std::vector<std::pair<int, int>>& spans = segmentation.component_spans;
+  std::vector<int> shown;
+  const std::vector<int> starts = KeyFrameStarts(m, spans, options.min_key_frame_fraction, &shown);
+  const int max_hole = static_cast<int>(std::floor(options.hole_fraction * n));
+  EvolvingGraph result;
+  result.key_frames.resize(starts.size());
+  const int num_keys = static_cast<int>(starts.size());
+#pragma omp parallel
+  {
+    std::vector<int32_t> group(static_cast<size_t>(n)), parent, merged;
+#pragma omp for schedule(dynamic, 1)
+    for (int k = 0; k < num_keys; ++k) {
+      KeyFrame& key = result.key_frames[k];
+      key.first_frame = starts[k];
+      key.last_frame = k + 1 < num_keys ? starts[k + 1] - 1 : m - 1;
+      // The components active at the shown frame, and each one's triangles over the key
+      // frame's frames. A triangle two of them hold joins them into one group.
+      const int f = shown[k];
+      merged.assign(spans.size(), -1);
+      for (size_t c = 0; c < spans.size(); ++c) {
+        if (spans[c].first <= f && f <= spans[c].second) merged[c] = static_cast<int32_t>(c);
+      }
+      auto root = [&merged](int32_t c) {
+        while (merged[c] != c) c = merged[c] = merged[merged[c]];
+        return c;
+      };
+      std::fill(group.begin(), group.end(), -1);
+      const int lo = std::min(f, key.first_frame), hi = std::max(f, key.last_frame);
+      for (int p = lo; p <= hi; ++p) {
+        const int32_t* row = segmentation.voxel_component.data() + static_cast<size_t>(p) * n;
+        for (int t = 0; t < n; ++t) {
+          const int32_t c = row[t];
+          if (c < 0 || merged[c] < 0) continue;
+          if (group[t] < 0) {
+            group[t] = c;
+          } else {
+            const int32_t a = root(group[t]), b = root(c);
+            if (a != b) merged[std::max(a, b)] = std::min(a, b);
+          }
+        }
+      }
+      for (int t = 0; t < n; ++t) {
+        if (group[t] >= 0) group[t] = root(group[t]);
+      }
+      for (size_t c = 0; c < spans.size(); ++c) {
+        if (spans[c].first <= f && f <= spans[c].second) {
+          key.active_segments.push_back(static_cast<int32_t>(c));
+        }
+      }
+      BuildGroupGraph(group, adjacency, max_hole, &key, parent);
+    }
+  }
+  return result;
+}
+
+// Merges runs of consecutive key frames with isomorphic graphs into their first key frame.
+void MergeIsomorphicKeyFrames(EvolvingGraph* graph) {
+  std::vector<KeyFrame>& keys = graph->key_frames;
+  if (keys.size() < 2) return;
+  std::vector<std::string> forms(keys.size());
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int k = 0; k < static_cast<int>(keys.size()); ++k) {
+    forms[k] = CanonicalizeGraph(keys[k].graph, /*with_kinds=*/true).form;
+  }
+  size_t out = 0;
+  for (size_t k = 1; k < keys.size(); ++k) {
+    if (forms[k] == forms[out]) {
+      keys[out].last_frame = keys[k].last_frame;
+      continue;
+    }
+    ++out;
+    if (out != k) {
+      keys[out] = std::move(keys[k]);
+      forms[out] = std::move(forms[k]);
+    }
+  }
+  keys.resize(out + 1);
+}
+
 }  // namespace
 
 EvolvingGraph BuildEvolvingGraph(const SpatioTemporalSegmentation& segmentation,
@@ -164,42 +373,19 @@ EvolvingGraph BuildEvolvingGraph(const SpatioTemporalSegmentation& segmentation,
                                  const EvolvingGraphOptions& options) {
   assert(adjacency.num_triangles() == segmentation.num_triangles &&
          "adjacency built from another mesh");
+  if (options.local_footprints) {
+    EvolvingGraph result = BuildLocalEvolvingGraph(segmentation, adjacency, options);
+    if (options.merge_isomorphic_key_frames) MergeIsomorphicKeyFrames(&result);
+    return result;
+  }
   const int m = segmentation.num_frames;
-  std::vector<int> starts = {0};
-  for (const SpatioTemporalSegment& s : segmentation.segments) {
-    starts.push_back(s.first_frame);
-    if (s.last_frame + 1 < m) starts.push_back(s.last_frame + 1);
+  std::vector<std::pair<int, int>> spans;
+  spans.reserve(segmentation.segments.size());
+  for (const SpatioTemporalSegment& seg : segmentation.segments) {
+    spans.emplace_back(seg.first_frame, seg.last_frame);
   }
-  std::sort(starts.begin(), starts.end());
-  starts.erase(std::unique(starts.begin(), starts.end()), starts.end());
-  // The frame whose active segments a key frame shows: its first frame, except when the first
-  // key frame was absorbed into the second, which then stands for frame 0 onwards.
-  std::vector<int> shown = starts;
-  const double min_length = options.min_key_frame_fraction * m;
-  if (min_length > 1) {
-    // Absorb the shortest short key frame until none is left (O(K^2) for K key frames, which
-    // are at most M). Removing start k merges key frame k into k - 1; key frame 0 merges into
-    // key frame 1 by dropping start 1 and showing frame starts[1], so starts[0] stays 0.
-    while (starts.size() > 1) {
-      size_t shortest = 0;
-      int shortest_length = m + 1;
-      for (size_t k = 0; k < starts.size(); ++k) {
-        const int end = k + 1 < starts.size() ? starts[k + 1] : m;
-        const int length = end - starts[k];
-        if (length < shortest_length) {
-          shortest_length = length;
-          shortest = k;
-        }
-      }
-      if (shortest_length >= min_length) break;
-      if (shortest == 0) {
-        shown[0] = shown[1];
-        shortest = 1;
-      }
-      starts.erase(starts.begin() + static_cast<std::ptrdiff_t>(shortest));
-      shown.erase(shown.begin() + static_cast<std::ptrdiff_t>(shortest));
-    }
-  }
+  std::vector<int> shown;
+  const std::vector<int> starts = KeyFrameStarts(m, spans, options.min_key_frame_fraction, &shown);
 
   EvolvingGraph result;
   result.key_frames.resize(starts.size());
@@ -220,6 +406,7 @@ EvolvingGraph BuildEvolvingGraph(const SpatioTemporalSegmentation& segmentation,
   for (int k = 0; k < num_keys; ++k) {
     BuildKeyFrameGraph(segmentation, atoms, &result.key_frames[k]);
   }
+  if (options.merge_isomorphic_key_frames) MergeIsomorphicKeyFrames(&result);
   return result;
 }
 

@@ -87,56 +87,98 @@ Field EnumField(std::string key, Ref ref, std::vector<std::pair<std::string, E>>
 const std::vector<Field>& Fields() {
   static const std::vector<Field>* fields = new std::vector<Field>{
       // Analysis (AnalysisOptions).
-      ValueField("rest_frame", [](auto& m) -> auto& { return m.analysis.strain.rest_frame; }),
-      ValueField("degenerate_ratio",
-                 [](auto& m) -> auto& { return m.analysis.strain.degenerate_area_ratio; }),
-      EnumField("normalization", [](auto& m) -> auto& { return m.analysis.strain.normalization; },
-                std::vector<std::pair<std::string, StrainNormalization>>{
-                    {"gaussian", StrainNormalization::kGaussian},
-                    {"thesis", StrainNormalization::kThesisPrinted},
-                    {"none", StrainNormalization::kNone}}),
-      ValueField("surface_smoothing",
-                 [](auto& m) -> auto& { return m.analysis.strain.surface_smoothing_iterations; }),
-      ValueField("temporal_smoothing",
-                 [](auto& m) -> auto& { return m.analysis.strain.temporal_smoothing_frames; }),
-      ValueField("theta1", [](auto& m) -> auto& { return m.analysis.temporal.theta1; }),
-      ValueField("theta2", [](auto& m) -> auto& { return m.analysis.temporal.theta2; }),
-      ValueField("tau_s", [](auto& m) -> auto& { return m.analysis.spatiotemporal.tau_s; }),
-      ValueField("min_segment_voxels",
-                 [](auto& m) -> auto& { return m.analysis.spatiotemporal.min_segment_voxels; }),
-      ValueField("fill_holes_fraction",
-                 [](auto& m) -> auto& { return m.analysis.spatiotemporal.fill_holes_fraction; }),
-      ValueField("min_segment_fraction",
-                 [](auto& m) -> auto& { return m.analysis.spatiotemporal.min_segment_fraction; }),
-      ValueField("hysteresis_ratio",
-                 [](auto& m) -> auto& { return m.analysis.spatiotemporal.hysteresis_ratio; }),
-      ValueField("split_at_temporal_boundaries",
-                 [](auto& m) -> auto& {
-                   return m.analysis.spatiotemporal.split_at_temporal_boundaries;
-                 }),
-      ValueField("min_key_frame_fraction",
-                 [](auto& m) -> auto& { return m.analysis.graph.min_key_frame_fraction; }),
+      ValueField(
+          "rest_frame", [](auto& m) -> auto& { return m.analysis.strain.rest_frame; }),
+      ValueField(
+          "degenerate_ratio",
+          [](auto& m) -> auto& { return m.analysis.strain.degenerate_area_ratio; }),
+      EnumField(
+          "normalization", [](auto& m) -> auto& { return m.analysis.strain.normalization; },
+          std::vector<std::pair<std::string, StrainNormalization>>{
+              {"gaussian", StrainNormalization::kGaussian},
+              {"thesis", StrainNormalization::kThesisPrinted},
+              {"none", StrainNormalization::kNone}}),
+      EnumField(
+          "segment_reference", [](auto& m) -> auto& { return m.analysis.segment_reference; },
+          std::vector<std::pair<std::string, ReferencePose>>{{"previous", ReferencePose::kPrevious},
+                                                             {"rest", ReferencePose::kRest}}),
+      ValueField(
+          "surface_smoothing",
+          [](auto& m) -> auto& { return m.analysis.strain.surface_smoothing_iterations; }),
+      ValueField(
+          "temporal_smoothing",
+          [](auto& m) -> auto& { return m.analysis.strain.temporal_smoothing_frames; }),
+      ValueField(
+          "auto_smoothing_noise",
+          [](auto& m) -> auto& { return m.analysis.strain.auto_smoothing_noise; }),
+      ValueField(
+          "noise_floor", [](auto& m) -> auto& { return m.analysis.strain.noise_floor; }),
+      ValueField(
+          "theta1", [](auto& m) -> auto& { return m.analysis.temporal.theta1; }),
+      ValueField(
+          "theta2", [](auto& m) -> auto& { return m.analysis.temporal.theta2; }),
+      ValueField(
+          "tau_s", [](auto& m) -> auto& { return m.analysis.spatiotemporal.tau_s; }),
+      ValueField(
+          "min_segment_voxels",
+          [](auto& m) -> auto& { return m.analysis.spatiotemporal.min_segment_voxels; }),
+      ValueField(
+          "fill_holes_fraction",
+          [](auto& m) -> auto& { return m.analysis.spatiotemporal.fill_holes_fraction; }),
+      ValueField(
+          "min_segment_fraction",
+          [](auto& m) -> auto& { return m.analysis.spatiotemporal.min_segment_fraction; }),
+      ValueField(
+          "min_footprint_fraction",
+          [](auto& m) -> auto& { return m.analysis.spatiotemporal.min_footprint_fraction; }),
+      ValueField(
+          "hysteresis_ratio",
+          [](auto& m) -> auto& { return m.analysis.spatiotemporal.hysteresis_ratio; }),
+      ValueField(
+          "split_at_temporal_boundaries",
+          [](auto& m) -> auto& { return m.analysis.spatiotemporal.split_at_temporal_boundaries; }),
+      ValueField(
+          "min_key_frame_fraction",
+          [](auto& m) -> auto& { return m.analysis.graph.min_key_frame_fraction; }),
+      ValueField(
+          "local_footprints", [](auto& m) -> auto& { return m.analysis.graph.local_footprints; }),
+      ValueField(
+          "hole_fraction", [](auto& m) -> auto& { return m.analysis.graph.hole_fraction; }),
+      ValueField(
+          "merge_isomorphic_key_frames",
+          [](auto& m) -> auto& { return m.analysis.graph.merge_isomorphic_key_frames; }),
       // Cluster model (MotionModelOptions).
-      ValueField("num_clusters", [](auto& m) -> auto& { return m.model.num_clusters; }),
-      ValueField("pca_variance", [](auto& m) -> auto& { return m.model.pca_variance; }),
-      ValueField("pca_components", [](auto& m) -> auto& { return m.model.pca_components; }),
-      ValueField("max_prototypes", [](auto& m) -> auto& { return m.model.max_prototypes; }),
-      ValueField("kmeans_restarts", [](auto& m) -> auto& { return m.model.kmeans_restarts; }),
-      ValueField("kmeans_max_iterations",
-                 [](auto& m) -> auto& { return m.model.kmeans_max_iterations; }),
-      ValueField("seed", [](auto& m) -> auto& { return m.model.seed; }),
-      ValueField("gap_beta", [](auto& m) -> auto& { return m.model.gap_beta; }),
-      ValueField("distinct_prototypes",
-                 [](auto& m) -> auto& { return m.model.distinct_prototypes; }),
+      ValueField(
+          "num_clusters", [](auto& m) -> auto& { return m.model.num_clusters; }),
+      ValueField(
+          "pca_variance", [](auto& m) -> auto& { return m.model.pca_variance; }),
+      ValueField(
+          "pca_components", [](auto& m) -> auto& { return m.model.pca_components; }),
+      ValueField(
+          "max_prototypes", [](auto& m) -> auto& { return m.model.max_prototypes; }),
+      ValueField(
+          "kmeans_restarts", [](auto& m) -> auto& { return m.model.kmeans_restarts; }),
+      ValueField(
+          "kmeans_max_iterations", [](auto& m) -> auto& { return m.model.kmeans_max_iterations; }),
+      ValueField(
+          "seed", [](auto& m) -> auto& { return m.model.seed; }),
+      ValueField(
+          "gap_beta", [](auto& m) -> auto& { return m.model.gap_beta; }),
+      ValueField(
+          "distinct_prototypes", [](auto& m) -> auto& { return m.model.distinct_prototypes; }),
       // Graph edit distance (GedOptions).
-      EnumField("ged_mode", [](auto& m) -> auto& { return m.model.ged.mode; },
-                std::vector<std::pair<std::string, GedMode>>{{"auto", GedMode::kAuto},
-                                                             {"exact", GedMode::kExact},
-                                                             {"beam", GedMode::kBeam},
-                                                             {"bipartite", GedMode::kBipartite}}),
-      ValueField("exact_max_nodes", [](auto& m) -> auto& { return m.model.ged.exact_max_nodes; }),
-      ValueField("beam_width", [](auto& m) -> auto& { return m.model.ged.beam_width; }),
-      ValueField("node_kind_cost", [](auto& m) -> auto& { return m.model.ged.node_kind_cost; }),
+      EnumField(
+          "ged_mode", [](auto& m) -> auto& { return m.model.ged.mode; },
+          std::vector<std::pair<std::string, GedMode>>{{"auto", GedMode::kAuto},
+                                                       {"exact", GedMode::kExact},
+                                                       {"beam", GedMode::kBeam},
+                                                       {"bipartite", GedMode::kBipartite}}),
+      ValueField(
+          "exact_max_nodes", [](auto& m) -> auto& { return m.model.ged.exact_max_nodes; }),
+      ValueField(
+          "beam_width", [](auto& m) -> auto& { return m.model.ged.beam_width; }),
+      ValueField(
+          "node_kind_cost", [](auto& m) -> auto& { return m.model.ged.node_kind_cost; }),
   };
   return *fields;
 }
@@ -159,8 +201,8 @@ absl::StatusOr<MethodOptions> MethodByName(std::string_view name) {
   const std::string lower = absl::AsciiStrToLower(Sv(name));
   if (lower == "thesis") return ThesisMethod();
   if (lower == "default") return DefaultMethod();
-  return absl::InvalidArgumentError(absl::StrCat("unknown method '", Sv(name), "'; known methods: ",
-                                                 absl::StrJoin(MethodNames(), ", ")));
+  return absl::InvalidArgumentError(absl::StrCat(
+      "unknown method '", Sv(name), "'; known methods: ", absl::StrJoin(MethodNames(), ", ")));
 }
 
 std::vector<std::string> MethodNames() { return {"default", "thesis"}; }
@@ -171,8 +213,7 @@ std::vector<std::string> MethodOptionKeys() {
   return keys;
 }
 
-absl::Status SetMethodOption(std::string_view key, std::string_view value,
-                             MethodOptions* method) {
+absl::Status SetMethodOption(std::string_view key, std::string_view value, MethodOptions* method) {
   for (const Field& f : Fields()) {
     if (f.key != key) continue;
     const std::string expected = f.set(value, method);
@@ -183,9 +224,9 @@ absl::Status SetMethodOption(std::string_view key, std::string_view value,
     method->name = "custom";
     return absl::OkStatus();
   }
-  return absl::InvalidArgumentError(absl::StrCat("unknown method option '", Sv(key),
-                                                 "'; known options: ",
-                                                 absl::StrJoin(MethodOptionKeys(), ", ")));
+  return absl::InvalidArgumentError(
+      absl::StrCat("unknown method option '", Sv(key),
+                   "'; known options: ", absl::StrJoin(MethodOptionKeys(), ", ")));
 }
 
 absl::Status SetMethodOption(std::string_view key_equals_value, MethodOptions* method) {
@@ -194,8 +235,7 @@ absl::Status SetMethodOption(std::string_view key_equals_value, MethodOptions* m
     return absl::InvalidArgumentError(
         absl::StrCat("method option '", Sv(key_equals_value), "' is not of the form key=value"));
   }
-  return SetMethodOption(key_equals_value.substr(0, eq), key_equals_value.substr(eq + 1),
-                         method);
+  return SetMethodOption(key_equals_value.substr(0, eq), key_equals_value.substr(eq + 1), method);
 }
 
 std::string DescribeMethod(const MethodOptions& method) {
@@ -204,8 +244,7 @@ std::string DescribeMethod(const MethodOptions& method) {
   return absl::StrJoin(parts, " ");
 }
 
-std::vector<std::pair<std::string, std::string>> MethodOptionValues(
-    const MethodOptions& method) {
+std::vector<std::pair<std::string, std::string>> MethodOptionValues(const MethodOptions& method) {
   std::vector<std::pair<std::string, std::string>> values;
   for (const Field& f : Fields()) values.emplace_back(f.key, f.get(method));
   return values;

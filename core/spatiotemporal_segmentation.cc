@@ -303,11 +303,27 @@ SpatioTemporalSegmentation SegmentSpatioTemporally(const StrainField& strain,
       options.min_segment_voxels,
       static_cast<int64_t>(std::ceil(options.min_segment_fraction * static_cast<double>(m) * n)));
 
+  // Footprint sizes, for min_footprint_fraction: a triangle-major scan counts each component
+  // once per triangle.
+  std::vector<int32_t> footprint(static_cast<size_t>(num_components), 0);
+  const int64_t min_footprint =
+      static_cast<int64_t>(std::ceil(options.min_footprint_fraction * static_cast<double>(n)));
+  if (min_footprint > 0) {
+    std::vector<int32_t> seen(static_cast<size_t>(num_components), -1);
+    for (int i = 0; i < n; ++i) {
+      for (int p = 0; p < m; ++p) {
+        const int32_t c = label[static_cast<size_t>(p) * n + i];
+        if (c < 0 || seen[c] == i) continue;
+        seen[c] = i;
+        ++footprint[c];
+      }
+    }
+  }
   // Kept components become rectangles, numbered in component order.
   std::vector<int32_t> rect_of(static_cast<size_t>(num_components), -1);
   std::vector<Rectangle> rects;
   for (int c = 0; c < num_components; ++c) {
-    if (voxels[c] < min_voxels) {
+    if (voxels[c] < min_voxels || footprint[c] < min_footprint) {
       ++result.dropped_components;
       result.dropped_voxels += voxels[c];
       continue;
@@ -319,6 +335,12 @@ SpatioTemporalSegmentation SegmentSpatioTemporally(const StrainField& strain,
     r.voxels = voxels[c];
     rects.push_back(std::move(r));
   }
+  result.voxel_component.resize(static_cast<size_t>(m) * n);
+  for (int32_t v = 0; v < m * n; ++v) {
+    result.voxel_component[v] = label[v] >= 0 ? rect_of[label[v]] : -1;
+  }
+  result.component_spans.reserve(rects.size());
+  for (const Rectangle& r : rects) result.component_spans.emplace_back(r.first_frame, r.last_frame);
   // Footprints: one triangle-major scan collects (rectangle, triangle) pairs, seen[r] deduping
   // frames; distributing them in scan order keeps each list ascending.
   {

@@ -9,6 +9,7 @@
 #define GALLOP_CORE_SPATIOTEMPORAL_SEGMENTATION_H_
 
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "absl/types/span.h"
@@ -48,6 +49,11 @@ struct SpatioTemporalOptions {
   // spatio-temporal segment lies inside one temporal segment. SegmentSpatioTemporally only obeys
   // the cut frames it is given; AnalyzeMesh passes its temporal boundaries when this is set.
   bool split_at_temporal_boundaries = false;
+  // Extension, off by default (0 = the SPEC). Components whose footprint (the distinct
+  // triangles they hold at any frame) is smaller than this fraction of the N triangles are
+  // dropped as well: a limit that depends neither on the clip length nor on the frame rate,
+  // unlike a voxel count. In [0, 1].
+  double min_footprint_fraction = 0;
 };
 
 struct SpatioTemporalSegment {
@@ -79,6 +85,13 @@ struct SpatioTemporalSegmentation {
   int merge_rounds = 0;
   // Triangles added to footprints by fill_holes_fraction, counted once per footprint they joined.
   int64_t filled_triangles = 0;
+  // The components that survived hysteresis and the size limits, before rectangles were formed
+  // and merged ("kept components", numbered by first voxel): the frame span of each, and, M x N
+  // frame-major (voxel (i, p) at p * N + i), the kept component of each deformed voxel or -1.
+  // EvolvingGraphOptions::local_footprints builds its graphs from them (AnalyzeMesh then drops
+  // voxel_component, as large as a strain field).
+  std::vector<std::pair<int, int>> component_spans;
+  std::vector<int32_t> voxel_component;
   SpatioTemporalOptions options;
 };
 

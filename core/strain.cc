@@ -114,8 +114,8 @@ void VertexNeighbours(const DeformingMesh& mesh, std::vector<int32_t>* offsets,
   for (int i = 0; i < v; ++i) (*offsets)[i + 1] += (*offsets)[i];
 }
 
-// The position filters of StrainOptions applied to a copy of mesh's positions.
-std::vector<float> FilteredPositions(const DeformingMesh& mesh, const StrainOptions& options) {
+// The surface filter of StrainOptions applied to a copy of mesh's positions.
+std::vector<float> SmoothedPositions(const DeformingMesh& mesh, const StrainOptions& options) {
   const int m = mesh.num_frames();
   const int v = mesh.num_vertices();
   const size_t stride = static_cast<size_t>(v) * 3;
@@ -160,27 +160,86 @@ std::vector<float> FilteredPositions(const DeformingMesh& mesh, const StrainOpti
       }
     }
   }
-  if (options.temporal_smoothing_frames > 0) {
-    const double sigma = options.temporal_smoothing_frames;
-    const int radius = std::max(1, static_cast<int>(std::ceil(3 * sigma)));
-    std::vector<double> weight(static_cast<size_t>(radius) + 1);
-    for (int d = 0; d <= radius; ++d) weight[d] = std::exp(-0.5 * d * d / (sigma * sigma));
-    const std::vector<float> in = out;
-#pragma omp parallel for schedule(static)
-    for (int p = 0; p < m; ++p) {
-      const int lo = std::max(0, p - radius), hi = std::min(m - 1, p + radius);
-      double total = 0;
-      for (int q = lo; q <= hi; ++q) total += weight[std::abs(q - p)];
-      float* frame = out.data() + p * stride;
-      for (size_t k = 0; k < stride; ++k) {
-        double sum = 0;
-        for (int q = lo; q <= hi; ++q) sum += weight[std::abs(q - p)] * in[q * stride + k];
-        frame[k] = static_cast<float>(sum / total);
-      }
-    }
-  }
   return out;
 }
+
+// Gram matrices of a frame, optionally low-pass filtered over time. Filtering the edge Gram
+// matrices (each triangle's metric) rather than the positions keeps a rigidly moving triangle's
+// filtered metric constant, so it still reads zero strain; averaged positions of a rotating part
+// would shrink it. Frames where a triangle is degenerate are left out of its average.
+class GramSource {
+ public:
+  int num_frames() const { return num_frames_; }
+
+  GramSource(const Geometry& geometry, int num_frames, double sigma, double min_d)
+      : geometry_(geometry), num_frames_(num_frames), min_d_(min_d) {
+    if (sigma > 0) {
+      const int radius = std::max(1, static_cast<int>(std::ceil(3 * sigma)));
+      for (int d = 0; d <= radius; ++d)
+        weights_.push_back(std::exp(-0.5 * d * d / (sigma * sigma)));
+    }
+  }
+
+  // Gaussian weight by frame distance (radius + 1 entries); empty without a filter.
+  const std::vector<double>& weights() const { return weights_; }
+
+  // Fills `g` for `frame`; `scratch` (same size) is clobbered.
+  void Fill(int frame, GramFrame* g, GramFrame* scratch) const {
+    if (weights_.empty()) {
+      FillGram(geometry_, frame, min_d_, g);
+      return;
+    }
+    const int n = geometry_.num_triangles;
+    const int radius = static_cast<int>(weights_.size()) - 1;
+    g->a.setZero();
+    g->b.setZero();
+    g->c.setZero();
+    g->d.setZero();  // the weight sums until the end
+    std::fill(g->degenerate.begin(), g->degenerate.end(), 0);
+    const int lo = std::max(0, frame - radius), hi = std::min(num_frames_ - 1, frame + radius);
+    for (int q = lo; q <= hi; ++q) {
+      FillGram(geometry_, q, min_d_, scratch);
+      const double w = weights_[std::abs(q - frame)];
+      for (int i = 0; i < n; ++i) {
+        if (scratch->degenerate[i]) {
+          if (q == frame) g->degenerate[i] = 1;
+          continue;
+        }
+        g->a[i] += w * scratch->a[i];
+        g->b[i] += w * scratch->b[i];
+        g->c[i] += w * scratch->c[i];
+        g->d[i] += w;
+      }
+    }
+    for (int i = 0; i < n; ++i) {
+      const double total = g->d[i];
+      double a = 1, b = 0, c = 1, d = 1;
+      if (!g->degenerate[i] && total > 0) {
+        a = g->a[i] / total;
+        b = g->b[i] / total;
+        c = g->c[i] / total;
+        d = a * c - b * b;
+      }
+      if (g->degenerate[i] || total <= 0 || d < min_d_ || d <= 0) {
+        g->degenerate[i] = 1;
+        a = 1;
+        b = 0;
+        c = 1;
+        d = 1;
+      }
+      g->a[i] = a;
+      g->b[i] = b;
+      g->c[i] = c;
+      g->d[i] = d;
+    }
+  }
+
+ private:
+  const Geometry& geometry_;
+  const int num_frames_;
+  const double min_d_;
+  std::vector<double> weights_;  // Gaussian weight by frame distance; empty = no filter
+};
 
 struct FrameStats {
   int64_t degenerate = 0;  // voxels
@@ -235,7 +294,8 @@ inline float OneMinusExpNeg(float x) {
   return 1 - std::exp(-x);
 }
 
-// Fills field->normalized and field->sigma from field->raw, whose entries sum to `total`.
+// Fills field->normalized and field->sigma from field->raw, whose entries sum to `total`. The
+// normalised value is taken of max(0, raw - field->noise_floor); sigma of raw itself.
 void ApplyNormalization(StrainNormalization normalization, double total, StrainField* field) {
   field->options.normalization = normalization;
   const Eigen::Index rows = field->raw.rows();
@@ -250,6 +310,7 @@ void ApplyNormalization(StrainNormalization normalization, double total, StrainF
   }
   const double sigma = field->sigma;
   const double inv_two_sigma2 = 1 / (2 * sigma * sigma);
+  const double floor = field->noise_floor;
 #pragma omp parallel for schedule(static)
   for (Eigen::Index p = 0; p < rows; ++p) {
     const float* in = field->raw.data() + p * cols;
@@ -257,23 +318,153 @@ void ApplyNormalization(StrainNormalization normalization, double total, StrainF
     switch (normalization) {
       case StrainNormalization::kGaussian:
         for (Eigen::Index i = 0; i < cols; ++i) {
-          const double s = in[i];
+          const double s = std::max(0.0, in[i] - floor);
           out[i] = OneMinusExpNeg(static_cast<float>(s * s * inv_two_sigma2));
         }
         break;
       case StrainNormalization::kThesisPrinted:
         for (Eigen::Index i = 0; i < cols; ++i) {
-          out[i] = std::exp(static_cast<float>(-double{in[i]} * inv_two_sigma2));
+          out[i] = std::exp(static_cast<float>(-std::max(0.0, in[i] - floor) * inv_two_sigma2));
         }
         break;
       case StrainNormalization::kNone:
-        for (Eigen::Index i = 0; i < cols; ++i) out[i] = in[i];
+        for (Eigen::Index i = 0; i < cols; ++i) {
+          out[i] = static_cast<float>(std::max(0.0, in[i] - floor));
+        }
         break;
     }
   }
 }
 
+// Geometry with the surface filter applied; `storage` keeps the filtered positions alive.
+Geometry FilteredGeometry(const DeformingMesh& mesh, const StrainOptions& options,
+                          std::vector<float>* storage) {
+  Geometry geometry;
+  geometry.triangles = mesh.triangles().data();
+  geometry.num_triangles = mesh.num_triangles();
+  geometry.num_vertices = mesh.num_vertices();
+  if (options.surface_smoothing_iterations > 0) {
+    *storage = SmoothedPositions(mesh, options);
+    geometry.positions = storage->data();
+  } else {
+    geometry.positions = mesh.positions().data();
+  }
+  return geometry;
+}
+
+// (2 * area)^2 below which a triangle is degenerate (StrainOptions::degenerate_area_ratio).
+double MinGramDeterminant(const Geometry& geometry, double ratio) {
+  const int n = geometry.num_triangles;
+  GramFrame first(n);
+  FillGram(geometry, 0, -1, &first);  // min_d < 0: nothing is flagged yet
+  double area_sum = 0;
+  for (int i = 0; i < n; ++i) area_sum += first.degenerate[i] ? 0 : 0.5 * std::sqrt(first.d[i]);
+  const double min_area = ratio * area_sum / n;
+  return 4 * min_area * min_area;
+}
+
+// ChooseTemporalSmoothing's spatial gate (see there).
+constexpr int kGateSmoothingIterations = 20;
+constexpr double kGateRatio = 2;
+
+struct NoiseEstimate {
+  double mean_strain = 0;      // mean strain of frame p against p - 1, p >= 2
+  double noise_to_signal = 0;  // N / S, +infinity when R <= r
+  double noise_strain = 0;     // the part of mean_strain due to noise: N / (S + N) of it
+};
+
+// The noise estimate of ChooseTemporalSmoothing (strain.h) under `source`'s filter.
+NoiseEstimate EstimateNoise(const Geometry& geometry, const GramSource& source) {
+  const int n = geometry.num_triangles;
+  const int m = source.num_frames();
+  NoiseEstimate e;
+  if (m < 3) return e;
+  // r: the ratio of the standard deviations of filtered white noise differenced over two and
+  // over one frame, sqrt((1 - c(2)) / (1 - c(1))) for the filter's autocorrelation c.
+  double r = 1;
+  const std::vector<double>& w = source.weights();
+  if (!w.empty()) {
+    const int radius = static_cast<int>(w.size()) - 1;
+    auto weight = [&](int k) { return std::abs(k) <= radius ? w[std::abs(k)] : 0.0; };
+    auto autocorrelation = [&](int d) {
+      double sum = 0;
+      for (int k = -radius; k <= radius; ++k) sum += weight(k) * weight(k + d);
+      return sum;
+    };
+    const double c0 = autocorrelation(0);
+    r = std::sqrt((1 - autocorrelation(2) / c0) / (1 - autocorrelation(1) / c0));
+  }
+  std::vector<double> lag1(static_cast<size_t>(m), 0), lag2(static_cast<size_t>(m), 0);
+#pragma omp parallel
+  {
+    GramFrame g0(n), g1(n), g2(n), gram_scratch(n);
+    ReferenceFrame reference(n);
+    Eigen::ArrayXd scratch(n);
+    std::vector<float> out(static_cast<size_t>(n));
+    std::vector<uint8_t> flags(static_cast<size_t>(n), 0);
+#pragma omp for schedule(static)
+    for (int p = 2; p < m; ++p) {
+      source.Fill(p, &g0, &gram_scratch);
+      source.Fill(p - 1, &g1, &gram_scratch);
+      source.Fill(p - 2, &g2, &gram_scratch);
+      FillReference(g1, &reference);
+      lag1[p] = FrameStrain(g0, g1, reference, &scratch, out.data(), flags.data()).sum;
+      FillReference(g2, &reference);
+      lag2[p] = FrameStrain(g0, g2, reference, &scratch, out.data(), flags.data()).sum;
+    }
+  }
+  double sum1 = 0, sum2 = 0;  // in frame order: independent of the thread count
+  for (int p = 2; p < m; ++p) {
+    sum1 += lag1[p];
+    sum2 += lag2[p];
+  }
+  e.mean_strain = sum1 / (static_cast<double>(m - 2) * n);
+  if (!(sum1 > 0)) return e;
+  const double ratio = sum2 / sum1;
+  // R = (2 S + r N) / (S + N); clamped to the model's range [r, 2].
+  const double clamped = std::clamp(ratio, r, 2.0);
+  e.noise_to_signal =
+      clamped > r ? (2 - clamped) / (clamped - r) : std::numeric_limits<double>::infinity();
+  e.noise_strain = e.mean_strain * (2 - clamped) / (2 - r);
+  return e;
+}
+
 }  // namespace
+
+double ChooseTemporalSmoothing(const DeformingMesh& mesh, const StrainOptions& options) {
+  if (mesh.num_frames() < 3) return 0;
+  std::vector<float> storage;
+  const Geometry geometry = FilteredGeometry(mesh, options, &storage);
+  const double min_d = MinGramDeterminant(geometry, options.degenerate_area_ratio);
+  {
+    // The spatial gate: vertex noise is white over the surface, deformation smooth, so the
+    // surface filter removes most of the strain of a noisy animation and little of a clean one.
+    // The temporal test alone would take a fast motion sampled coarsely (its strain against two
+    // frames back is well below twice that against one) for noise.
+    StrainOptions smooth = options;
+    smooth.surface_smoothing_iterations =
+        std::max(options.surface_smoothing_iterations, kGateSmoothingIterations);
+    std::vector<float> smooth_storage;
+    const Geometry smoothed = FilteredGeometry(mesh, smooth, &smooth_storage);
+    StrainOptions plain = options;
+    plain.surface_smoothing_iterations = 0;
+    std::vector<float> plain_storage;
+    const Geometry raw = FilteredGeometry(mesh, plain, &plain_storage);
+    const int m = mesh.num_frames();
+    const double raw_mean = EstimateNoise(raw, GramSource(raw, m, 0, min_d)).mean_strain;
+    const double smooth_mean =
+        EstimateNoise(smoothed, GramSource(smoothed, m, 0, min_d)).mean_strain;
+    if (!(raw_mean > kGateRatio * smooth_mean)) return 0;
+  }
+  constexpr double kLadder[] = {0, 0.5, 1, 1.5, 2, 3, 4};
+  for (double sigma : kLadder) {
+    const NoiseEstimate e =
+        EstimateNoise(geometry, GramSource(geometry, mesh.num_frames(), sigma, min_d));
+    if (!(e.mean_strain > 0)) return 0;
+    if (e.noise_to_signal <= options.auto_smoothing_noise) return sigma;
+  }
+  return kLadder[std::size(kLadder) - 1];
+}
 
 void NormalizeStrain(StrainNormalization normalization, StrainField* field) {
   const Eigen::Index rows = field->raw.rows();
@@ -300,29 +491,21 @@ StrainField ComputeStrain(const DeformingMesh& mesh, const StrainOptions& option
   field.options = options;
   field.raw.resize(m, n);
 
-  const bool filtered =
-      options.surface_smoothing_iterations > 0 || options.temporal_smoothing_frames > 0;
-  const std::vector<float> filtered_positions =
-      filtered ? FilteredPositions(mesh, options) : std::vector<float>();
-  Geometry geometry;
-  geometry.triangles = mesh.triangles().data();
-  geometry.num_triangles = n;
-  geometry.num_vertices = mesh.num_vertices();
-  geometry.positions = filtered ? filtered_positions.data() : mesh.positions().data();
+  std::vector<float> filtered_positions;
+  const Geometry geometry = FilteredGeometry(mesh, options, &filtered_positions);
+  const double min_d = MinGramDeterminant(geometry, options.degenerate_area_ratio);
+  field.degenerate_area = 0.5 * std::sqrt(min_d);
 
-  GramFrame first(n);
-  FillGram(geometry, 0, -1, &first);  // min_d < 0: nothing is flagged yet
-  double area_sum = 0;
-  for (int i = 0; i < n; ++i) area_sum += first.degenerate[i] ? 0 : 0.5 * std::sqrt(first.d[i]);
-  const double min_area = options.degenerate_area_ratio * area_sum / n;
-  field.degenerate_area = min_area;
-  const double min_d = 4 * min_area * min_area;
-
+  const double sigma = options.auto_smoothing_noise > 0 ? ChooseTemporalSmoothing(mesh, options)
+                                                        : options.temporal_smoothing_frames;
+  field.temporal_smoothing_frames = sigma;
+  const GramSource source(geometry, m, sigma, min_d);
   const bool rest = options.reference == ReferencePose::kRest;
   GramFrame rest_gram(rest ? n : 0);
   ReferenceFrame rest_reference(rest ? n : 0);
   if (rest) {
-    FillGram(geometry, options.rest_frame, min_d, &rest_gram);
+    GramFrame scratch(n);
+    source.Fill(options.rest_frame, &rest_gram, &scratch);
     FillReference(rest_gram, &rest_reference);
   }
 
@@ -336,18 +519,18 @@ StrainField ComputeStrain(const DeformingMesh& mesh, const StrainOptions& option
     const int t = omp_get_thread_num();
     const int begin = static_cast<int>(static_cast<int64_t>(m) * t / threads);
     const int end = static_cast<int>(static_cast<int64_t>(m) * (t + 1) / threads);
-    GramFrame current(n), previous(rest ? 0 : n);
+    GramFrame current(n), previous(rest ? 0 : n), gram_scratch(n);
     ReferenceFrame reference(rest ? 0 : n);
     Eigen::ArrayXd scratch(n);
     for (int p = begin; p < end; ++p) {
       float* out = field.raw.data() + static_cast<Eigen::Index>(p) * n;
       if (!rest && p == 0) {  // no reference: 0 by definition, and not counted as degenerate
         std::fill(out, out + n, 0.0f);
-        FillGram(geometry, 0, min_d, &previous);
+        source.Fill(0, &previous, &gram_scratch);
         continue;
       }
-      if (!rest && p == begin) FillGram(geometry, p - 1, min_d, &previous);
-      FillGram(geometry, p, min_d, &current);
+      if (!rest && p == begin) source.Fill(p - 1, &previous, &gram_scratch);
+      source.Fill(p, &current, &gram_scratch);
       if (rest) {
         frame_stats[static_cast<size_t>(p)] = FrameStrain(
             current, rest_gram, rest_reference, &scratch, out, triangle_degenerate.data());
@@ -365,6 +548,16 @@ StrainField ComputeStrain(const DeformingMesh& mesh, const StrainOptions& option
     total += f.sum;
   }
   for (uint8_t d : triangle_degenerate) field.degenerate_triangles += d;
+  if (options.noise_floor > 0) {
+    // The signal part is estimated without the temporal filter, where the estimate is well
+    // conditioned (r = 1; a strong filter makes noise accumulate almost like deformation); the
+    // filter barely changes slow deformation, so what the filtered mean has beyond it is noise.
+    const NoiseEstimate unfiltered = EstimateNoise(geometry, GramSource(geometry, m, 0, min_d));
+    const double signal = unfiltered.mean_strain - unfiltered.noise_strain;
+    const double mean =
+        sigma > 0 ? EstimateNoise(geometry, source).mean_strain : unfiltered.mean_strain;
+    field.noise_floor = options.noise_floor * std::max(0.0, mean - signal);
+  }
   ApplyNormalization(options.normalization, total, &field);
   return field;
 }

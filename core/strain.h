@@ -4,8 +4,8 @@
 // computed in closed form from the 2x2 in-plane problem. s >= 0 and s == 0 exactly for rigid
 // motion; invariant to rigid motion and to one uniform scale of the whole animation.
 // Normalisation: sigma = 2 mean(s), s_hat = 1 - exp(-s^2 / (2 sigma^2)) in [0, 1).
-// Cost O(M N) with O(N) extra memory, frames processed in parallel (OpenMP); the optional position
-// filters add a filtered copy of the positions (M V floats) and O((iterations + sigma) M V).
+// Cost O(M N) with O(N) extra memory, frames processed in parallel (OpenMP); the optional filters
+// add a smoothed copy of the positions (M V floats) with O(iterations M V), and O(sigma M N).
 #ifndef GALLOP_CORE_STRAIN_H_
 #define GALLOP_CORE_STRAIN_H_
 
@@ -45,11 +45,43 @@ struct StrainOptions {
   // the result stays invariant to rigid motion and uniform scale, and it barely shrinks the
   // mesh. >= 0; costs O(iterations M V).
   int surface_smoothing_iterations = 0;
-  // Extension, off by default (0 = the SPEC). Gaussian filter of every vertex's trajectory over
-  // time with this standard deviation, in frames (truncated at 3 sigma, renormalised at the
-  // ends), applied after the surface filter. >= 0; costs O(sigma M V).
+  // Extension, off by default (0 = the SPEC). Each triangle's metric (its edge Gram matrix, the
+  // first fundamental form) is averaged over time with a Gaussian of this standard deviation,
+  // in frames (truncated at 3 sigma, renormalised at the ends and over the frames where the
+  // triangle is not degenerate), before strains are taken from it. Noise between consecutive
+  // frames looks like deformation to previous-pose strains; averaging metrics instead of
+  // positions leaves a rigidly moving triangle's metric, hence its zero strain, untouched
+  // (averaged positions of a rotating limb would shrink it). >= 0; costs O(sigma M N).
   double temporal_smoothing_frames = 0;
+  // Extension, off by default (0 = the SPEC). Normalised strains are taken of the raw strain
+  // lowered by this factor times the estimated mean noise strain and clamped at 0; sigma stays
+  // 2 mean(raw). The noise strain is the mean one-frame strain under the temporal filter used
+  // minus the signal part S / (S + N) of the unfiltered one (estimated as for
+  // auto_smoothing_noise). A clean animation has no noise part and
+  // keeps its strains; a still one under vertex noise, all noise, reads rigid instead of
+  // having its noise normalised into 'deformation'. >= 0; costs two more strain passes.
+  double noise_floor = 0;
+  // Extension, off by default (0 = the SPEC). When > 0, ComputeStrain ignores
+  // temporal_smoothing_frames and uses ChooseTemporalSmoothing(mesh, options) instead: the
+  // smallest filter at which the estimated noise-to-signal ratio of the strains is at most this.
+  // Smooth deformation accumulates over frames (a triangle's strain against two frames back is
+  // about twice that against one frame back) while independent noise does not (1x; a filter
+  // correlates it, which the estimate accounts for), so clean animations keep sigma 0 and noisy
+  // ones get just enough filtering. >= 0.
+  double auto_smoothing_noise = 0;
 };
+
+// The temporal_smoothing_frames that auto_smoothing_noise selects for `mesh`. 0 unless the
+// mean one-frame strain of the unfiltered mesh is more than twice that of the mesh after
+// max(surface_smoothing_iterations, 20) Taubin iterations (noise is white over the surface,
+// deformation smooth; a coarsely sampled fast motion must not pass for noise). Otherwise the
+// first sigma of 0, 0.5, 1, 1.5, 2, 3, 4 frames at which the noise-to-signal estimate N / S is
+// at most options.auto_smoothing_noise, the last one if none is. With R = (mean strain of frame p
+// against p - 2) / (mean strain against p - 1) over p >= 2, surface and temporal filters
+// applied, and r the R of filtered white noise (1 unfiltered), R = (2 S + r N) / (S + N), so
+// N / S = (2 - R) / (R - r) (infinite when R <= r). 0 when the mesh has fewer than 3 frames or
+// no strain. Costs two strain passes per sigma tried.
+double ChooseTemporalSmoothing(const DeformingMesh& mesh, const StrainOptions& options);
 
 struct StrainField {
   // M x N raw strains s >= 0 (row p = frame p, column i = triangle i).
@@ -66,6 +98,12 @@ struct StrainField {
   // The absolute area below which a triangle is degenerate: degenerate_area_ratio times the
   // mean triangle area of frame 0, in squared source units.
   double degenerate_area = 0;
+  // The amount subtracted from every raw strain before normalising, by StrainOptions::noise_floor
+  // (0 when off); `raw` itself is not lowered.
+  double noise_floor = 0;
+  // The temporal filter used, in frames (StrainOptions::temporal_smoothing_frames, or the
+  // choice of auto_smoothing_noise).
+  double temporal_smoothing_frames = 0;
   StrainOptions options;
 };
 
@@ -74,9 +112,9 @@ struct StrainField {
 // does not depend on the number of threads. Thread-safe (reads only `mesh`).
 StrainField ComputeStrain(const DeformingMesh& mesh, const StrainOptions& options = {});
 
-// Recomputes `field->normalized` and `field->sigma` from `field->raw` with `normalization`
-// (and records it in field->options). Lets a caller compare normalizations without recomputing
-// strains; ComputeStrain calls it.
+// Recomputes `field->normalized` and `field->sigma` from `field->raw` and `field->noise_floor`
+// with `normalization` (and records it in field->options). Lets a caller compare normalizations
+// without recomputing strains; ComputeStrain calls it.
 void NormalizeStrain(StrainNormalization normalization, StrainField* field);
 
 }  // namespace gallop

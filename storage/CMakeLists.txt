@@ -11,5 +11,5 @@ add_library(gallop_storage
 target_include_directories(gallop_storage PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gallop_storage
   PUBLIC gallop_types absl::status absl::statusor absl::synchronization absl::time absl::span
-  PRIVATE SQLite::SQLite3 absl::flat_hash_map absl::flat_hash_set absl::strings
+  PRIVATE SQLite::SQLite3 OpenSSL::Crypto absl::flat_hash_map absl::flat_hash_set absl::strings
           nlohmann_json::nlohmann_json)

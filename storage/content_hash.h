@@ -2,21 +2,25 @@
 // Two uploads get the same hash exactly when they hold the same frames byte for byte, in the
 // same order; the store uses it to make ingest idempotent. SHA-256 rather than a 128-bit
 // non-cryptographic hash because ids are shared between users: a deliberate collision would let
-// one upload alias another. Cost O(total bytes), about 200-400 MB/s on one core.
+// one upload alias another. Computed by OpenSSL's libcrypto (already linked by gRPC), which uses
+// the CPU's SHA extensions where present. Cost O(total bytes).
 #ifndef GALLOP_STORAGE_CONTENT_HASH_H_
 #define GALLOP_STORAGE_CONTENT_HASH_H_
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <string_view>
 
 #include "absl/types/span.h"
 
+struct evp_md_ctx_st;  // OpenSSL's EVP_MD_CTX, kept out of this header
+
 namespace gallop::storage {
 
 // Incremental SHA-256. Feed bytes with Update() in any chunking, then call Finish() once.
-// Not thread-safe; cheap to construct.
+// Not thread-safe; move-only.
 class Sha256 {
  public:
   Sha256();
@@ -25,12 +29,10 @@ class Sha256 {
   std::array<uint8_t, 32> Finish();
 
  private:
-  void Compress(const uint8_t* block);
-
-  std::array<uint32_t, 8> state_;
-  std::array<uint8_t, 64> buffer_;
-  size_t buffered_ = 0;
-  uint64_t total_bytes_ = 0;
+  struct FreeContext {
+    void operator()(evp_md_ctx_st* context) const;
+  };
+  std::unique_ptr<evp_md_ctx_st, FreeContext> context_;
   bool finished_ = false;
 };
 

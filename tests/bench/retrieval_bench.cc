@@ -15,6 +15,7 @@
 //   [--data=DIR | --no-shared] [--no-tubes] [--frames=48] [--pairwise] [--verbose]
 // A method is a preset name optionally followed by ':key=value' overrides (core/method.h keys),
 // e.g. --methods=default:tau_s=0.6:num_clusters=12.
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -29,8 +30,6 @@
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
@@ -523,7 +522,8 @@ int Run(const Flags& flags) {
         for (const std::filesystem::path& f : files) {
           absl::StatusOr<DeformingMesh> mesh = ReadDeformingMesh(f);
           if (!mesh.ok()) {
-            std::printf("skipping %s: %s\n", f.c_str(), std::string(mesh.status().message()).c_str());
+            std::printf("skipping %s: %s\n", f.c_str(),
+                        std::string(mesh.status().message()).c_str());
             continue;
           }
           const std::string name = f.stem().string();
@@ -570,6 +570,21 @@ int Run(const Flags& flags) {
             for (NodeKind kind : k.graph.kinds) deformed += kind == NodeKind::kDeformed;
             absl::StrAppend(&sizes, " ", deformed, "/", k.graph.num_nodes());
           }
+          double d1 = 0, d2 = 0;
+          {
+            const size_t stride = static_cast<size_t>(mesh.num_vertices()) * 3;
+            const std::vector<float>& x = mesh.positions();
+            for (int p = 1; p + 1 < mesh.num_frames(); ++p) {
+              for (size_t k = 0; k < stride; ++k) {
+                const double a = x[p * stride + k] - x[(p - 1) * stride + k];
+                const double b =
+                    x[(p + 1) * stride + k] - 2.0 * x[p * stride + k] + x[(p - 1) * stride + k];
+                d1 += a * a;
+                d2 += b * b;
+              }
+            }
+          }
+          std::printf("  R = %.3f\n", d1 > 0 ? d2 / d1 : 0.0);
           double iou = std::nan("");
           if (kind == "noise" || kind == "rigid-scale") {
             StrainOptions so = configs[c].strain;
@@ -587,10 +602,11 @@ int Run(const Flags& flags) {
             iou = any > 0 ? static_cast<double>(both) / any : 1;
           }
           std::printf(
-              "  %-18s iou %.2f frames %3d sigma %.3g/%.3g temporal %2d deformed %7lld comps %5d dropped "
+              "  %-18s t %.1f iou %.2f frames %3d sigma %.3g/%.3g temporal %2d deformed %7lld "
+              "comps %5d dropped "
               "%5d segs %4zu keys %3zu:%s\n",
-              kind.c_str(), iou, a.frames, a.rest_sigma, a.previous_sigma,
-              a.temporal.num_segments(),
+              kind.c_str(), a.temporal_smoothing_frames, iou, a.frames, a.rest_sigma,
+              a.previous_sigma, a.temporal.num_segments(),
               static_cast<long long>(a.spatiotemporal.deformed_voxels),
               a.spatiotemporal.num_components, a.spatiotemporal.dropped_components,
               a.spatiotemporal.segments.size(), a.graph.key_frames.size(), sizes.c_str());
@@ -631,8 +647,7 @@ int Run(const Flags& flags) {
 #pragma omp parallel for schedule(dynamic)
       for (int q = 0; q < static_cast<int>(queries.size()); ++q) {
         for (int c = 0; c < num_corpus; ++c) {
-          scores(q, c) =
-              HistogramSimilarity(query_items[q].histograms, corpus_items[c].histograms);
+          scores(q, c) = HistogramSimilarity(query_items[q].histograms, corpus_items[c].histograms);
         }
       }
     } else {
@@ -671,8 +686,7 @@ int Run(const Flags& flags) {
         size_t at = 0;
         for (size_t q = 0; q < queries.size(); ++q) {
           const size_t n = query_items[q].graphs[config].graphs.size();
-          query_labels[q].assign(all_query_labels.begin() + at,
-                                 all_query_labels.begin() + at + n);
+          query_labels[q].assign(all_query_labels.begin() + at, all_query_labels.begin() + at + n);
           at += n;
         }
       }
@@ -728,15 +742,15 @@ int Run(const Flags& flags) {
       for (size_t q = 0; q < queries.size(); ++q) {
         const std::vector<Graph>& qg = query_items[q].graphs[config].graphs;
         for (int c = 0; c < num_corpus; ++c) {
-          absl::StatusOr<PairwiseLabels> labels = LabelPair(
-              qg, corpus_items[c].graphs[config].graphs, method.options.model, cache);
+          absl::StatusOr<PairwiseLabels> labels =
+              LabelPair(qg, corpus_items[c].graphs[config].graphs, method.options.model, cache);
           pair_scores(q, c) =
               labels.ok() ? ComputeSimilarity(labels->a, labels->b, labels->scoring).rho : 0;
         }
       }
       const std::string label = method.label + " pairwise";
-      pairwise_results.emplace_back(label, Evaluate(corpus, queries, pair_scores, flags.verbose,
-                                                    label));
+      pairwise_results.emplace_back(label,
+                                    Evaluate(corpus, queries, pair_scores, flags.verbose, label));
       std::printf("[%s] done: %.1f s\n", label.c_str(), Seconds(pair_start));
     }
     std::printf("[%s] done: %.1f s\n", method.label.c_str(), method_seconds[mi]);
@@ -778,9 +792,10 @@ int Run(const Flags& flags) {
   std::printf("\nmethods:\n");
   for (const MethodSpec& m : methods) {
     if (m.baseline) {
-      std::printf("  baseline: %d-bin histograms of previous-pose s_hat per frame, L1, DTW / path "
-                  "length\n",
-                  kHistogramBins);
+      std::printf(
+          "  baseline: %d-bin histograms of previous-pose s_hat per frame, L1, DTW / path "
+          "length\n",
+          kHistogramBins);
     } else {
       std::printf("  %s: %s\n", m.label.c_str(), DescribeMethod(m.options).c_str());
     }

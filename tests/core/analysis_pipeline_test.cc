@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -70,6 +71,55 @@ TEST(AnalysisPipelineTest, ChainsTheStagesWithTheReferencePoseEachOneNeeds) {
   }
   EXPECT_EQ(analysis.options.temporal.theta1, 0.5);
   EXPECT_EQ(analysis.options.spatiotemporal.min_segment_voxels, 5);
+}
+
+// The extension segment_reference = kRest: the spatio-temporal stage segments the very field the
+// temporal stage used, and no previous-pose field is computed.
+TEST(AnalysisPipelineTest, RestSegmentReferenceSegmentsTheRestPoseField) {
+  AnalysisOptions options = NonDefaultOptions();
+  options.segment_reference = ReferencePose::kRest;
+  const Analysis analysis = AnalyzeMesh(Tube(), options);
+
+  StrainOptions rest = options.strain;
+  rest.reference = ReferencePose::kRest;
+  const StrainField rest_strain = ComputeStrain(Tube(), rest);
+  const TriangleAdjacency adjacency = BuildTriangleAdjacency(Tube().triangles());
+  const SpatioTemporalSegmentation st =
+      SegmentSpatioTemporally(rest_strain, adjacency, options.spatiotemporal);
+  EXPECT_EQ(analysis.previous_sigma, 0);
+  EXPECT_EQ(analysis.spatiotemporal.deformed_voxels, st.deformed_voxels);
+  ASSERT_EQ(analysis.spatiotemporal.segments.size(), st.segments.size());
+  for (size_t k = 0; k < st.segments.size(); ++k) {
+    EXPECT_EQ(analysis.spatiotemporal.segments[k].triangles, st.segments[k].triangles);
+    EXPECT_EQ(analysis.spatiotemporal.segments[k].first_frame, st.segments[k].first_frame);
+    EXPECT_EQ(analysis.spatiotemporal.segments[k].last_frame, st.segments[k].last_frame);
+  }
+}
+
+// Why the extension exists: a joint that bends over frames 0-10 and then holds still is
+// deformed (against the rest pose) in every held frame, while previous-pose strain reads the held
+// frames as rigid.
+TEST(AnalysisPipelineTest, RestSegmentReferenceKeepsAHeldBendDeformed) {
+  synthetic::TubeOptions tube;
+  tube.num_frames = 30;
+  synthetic::TubeJoint joint;
+  joint.schedule = {{0, 0}, {10, 60}};
+  tube.joints = {joint};
+  const absl::StatusOr<DeformingMesh> mesh = synthetic::MakeTube(tube);
+  ASSERT_TRUE(mesh.ok()) << mesh.status();
+  AnalysisOptions rest;
+  rest.segment_reference = ReferencePose::kRest;
+  const Analysis held = AnalyzeMesh(*mesh, rest);
+  const Analysis moving = AnalyzeMesh(*mesh, AnalysisOptions{});
+  auto last_deformed_frame = [](const Analysis& a) {
+    int last = -1;
+    for (const SpatioTemporalSegment& s : a.spatiotemporal.segments) {
+      last = std::max(last, s.last_frame);
+    }
+    return last;
+  };
+  EXPECT_EQ(last_deformed_frame(held), 29);
+  EXPECT_LE(last_deformed_frame(moving), 10);
 }
 
 TEST(AnalysisPipelineTest, ReportsEveryStageInOrderAndTimesThem) {
