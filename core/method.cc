@@ -194,6 +194,24 @@ MethodOptions ThesisMethod() {
 MethodOptions DefaultMethod() {
   MethodOptions method = ThesisMethod();
   method.name = "default";
+  // Chosen by tests/bench/retrieval_bench (the figures are in README.md, Performance). Each
+  // departure from the SPEC answers a failure the benchmark showed:
+  // - Vertex noise of 0.1 % of the bounding-box diagonal is as large as the synthetic meshes'
+  //   triangles: every per-triangle strain is then mostly noise. Taubin smoothing (low-pass,
+  //   nearly volume preserving, invariant to rigid motion and scale) removes it before strains
+  //   are taken; joint bending is smooth over the surface and survives.
+  method.analysis.strain.surface_smoothing_iterations = 120;
+  // Previous-pose strain of one frame's motion stays below the noise even after smoothing; a
+  // pose's strain against the rest pose accumulates far above it.
+  method.analysis.segment_reference = ReferencePose::kRest;
+  // Specks of a few voxels became nodes of their own: segments must hold 0.2 % of the M x N
+  // voxels (a limit relative to the mesh and clip, so that one value suits 2k and 20k
+  // triangles), and rigid islands of up to 1 % of the triangles enclosed by a segment join it.
+  method.analysis.spatiotemporal.min_segment_fraction = 0.002;
+  method.analysis.spatiotemporal.fill_holes_fraction = 0.01;
+  // With the graphs this small, few distinct graphs recur (58 in the synthetic library's 378);
+  // 8 clusters lumped different poses together. K is capped by the number of prototypes.
+  method.model.num_clusters = 48;
   return method;
 }
 
