@@ -39,7 +39,7 @@ namespace gallop::server {
 
 // Parameters of one training (TrainModelRequest after defaults).
 struct TrainParams {
-  // Clusters K, in [2, 64]. Default 8.
+  // Clusters K, in [2, 64]. gallopd sets the default from its method (MethodOptions).
   int num_clusters = 8;
   // Fraction of the embedding variance the PCA keeps, in (0, 1]. Default 0.95.
   double pca_variance = 0.95;

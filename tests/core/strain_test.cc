@@ -4,6 +4,7 @@
 #include <omp.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <utility>
@@ -304,6 +305,109 @@ TEST(StrainTest, ResultDoesNotDependOnTheThreadCount) {
   EXPECT_EQ(a.raw, b.raw);
   EXPECT_EQ(a.normalized, b.normalized);
   EXPECT_EQ(a.sigma, b.sigma);
+}
+
+// Taubin smoothing, frame by frame and vertex by vertex as Taubin (1995) states it: the oracle
+// for the blocked filter inside ComputeStrain.
+std::vector<float> TaubinReference(const DeformingMesh& mesh, int iterations) {
+  const int v = mesh.num_vertices();
+  std::vector<std::vector<int>> adjacent(v);
+  const TriangleMatrix& t = mesh.triangles();
+  for (Eigen::Index i = 0; i < t.rows(); ++i) {
+    for (int k = 0; k < 3; ++k) {
+      adjacent[t(i, k)].push_back(t(i, (k + 1) % 3));
+      adjacent[t(i, (k + 1) % 3)].push_back(t(i, k));
+    }
+  }
+  for (auto& a : adjacent) {
+    std::sort(a.begin(), a.end());
+    a.erase(std::unique(a.begin(), a.end()), a.end());
+  }
+  std::vector<float> out = mesh.positions();
+  for (int p = 0; p < mesh.num_frames(); ++p) {
+    std::vector<Eigen::Vector3d> x(v);
+    for (int i = 0; i < v; ++i) {
+      for (int k = 0; k < 3; ++k) x[i][k] = out[(static_cast<size_t>(p) * v + i) * 3 + k];
+    }
+    for (int it = 0; it < 2 * iterations; ++it) {
+      const double step = it % 2 == 0 ? 0.5 : -0.53;
+      std::vector<Eigen::Vector3d> y = x;
+      for (int i = 0; i < v; ++i) {
+        if (adjacent[i].empty()) continue;
+        Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+        for (int j : adjacent[i]) mean += x[j];
+        y[i] = x[i] + step * (mean / static_cast<double>(adjacent[i].size()) - x[i]);
+      }
+      x = std::move(y);
+    }
+    for (int i = 0; i < v; ++i) {
+      for (int k = 0; k < 3; ++k) {
+        out[(static_cast<size_t>(p) * v + i) * 3 + k] = static_cast<float>(x[i][k]);
+      }
+    }
+  }
+  return out;
+}
+
+// A tube with a bending joint and seeded Gaussian vertex noise of `noise` (tube radius 1).
+DeformingMesh NoisyTube(double noise, int frames) {
+  synthetic::TubeOptions options;
+  options.num_frames = frames;
+  synthetic::TubeJoint joint;
+  joint.schedule = {{0, 0}, {frames - 1, 50}};
+  options.joints = {joint};
+  absl::StatusOr<DeformingMesh> tube = synthetic::MakeTube(options);
+  EXPECT_TRUE(tube.ok()) << tube.status();
+  std::vector<float> positions = tube->positions();
+  std::mt19937 rng(7);
+  std::normal_distribution<double> normal(0, noise);
+  for (float& x : positions) x = static_cast<float>(x + normal(rng));
+  absl::StatusOr<DeformingMesh> noisy = DeformingMesh::Create(
+      tube->triangles(), tube->num_vertices(), std::move(positions), "noisy tube");
+  EXPECT_TRUE(noisy.ok()) << noisy.status();
+  return *std::move(noisy);
+}
+
+TEST(StrainTest, SurfaceSmoothingIsTaubinsFilterOnEveryFrame) {
+  // 19 frames: more than two blocks of the blocked filter, the last one partial.
+  const DeformingMesh mesh = NoisyTube(0.02, 19);
+  StrainOptions smoothed;
+  smoothed.surface_smoothing_iterations = 7;
+  absl::StatusOr<DeformingMesh> reference = DeformingMesh::Create(
+      mesh.triangles(), mesh.num_vertices(), TaubinReference(mesh, 7), "reference");
+  ASSERT_TRUE(reference.ok());
+  const StrainField got = ComputeStrain(mesh, smoothed);
+  const StrainField want = ComputeStrain(*reference, StrainOptions{});
+  ASSERT_EQ(got.raw.rows(), want.raw.rows());
+  EXPECT_LT((got.raw - want.raw).cwiseAbs().maxCoeff(), 1e-5);
+  EXPECT_NEAR(got.sigma, want.sigma, 1e-9);
+}
+
+TEST(StrainTest, SurfaceSmoothingRemovesVertexNoiseAndKeepsInvariance) {
+  const DeformingMesh noisy = NoisyTube(0.02, 12);
+  StrainOptions smoothed;
+  smoothed.surface_smoothing_iterations = 30;
+  const double raw_mean = ComputeStrain(noisy, StrainOptions{}).raw.mean();
+  const double smoothed_mean = ComputeStrain(noisy, smoothed).raw.mean();
+  // The bend alone, without noise.
+  const double clean_mean = ComputeStrain(NoisyTube(0, 12), smoothed).raw.mean();
+  EXPECT_LT(std::abs(smoothed_mean - clean_mean), 0.25 * std::abs(raw_mean - clean_mean));
+
+  // Rigid motion and one uniform scale of the whole animation change nothing.
+  std::mt19937 rng(3);
+  const Eigen::Isometry3d rigid = RandomRigid(rng);
+  std::vector<float> moved = noisy.positions();
+  for (size_t i = 0; i < moved.size(); i += 3) {
+    const Eigen::Vector3d x(moved[i], moved[i + 1], moved[i + 2]);
+    const Eigen::Vector3d y = rigid * (2.5 * x);
+    for (int k = 0; k < 3; ++k) moved[i + k] = static_cast<float>(y[k]);
+  }
+  absl::StatusOr<DeformingMesh> moved_mesh =
+      DeformingMesh::Create(noisy.triangles(), noisy.num_vertices(), std::move(moved), "moved");
+  ASSERT_TRUE(moved_mesh.ok());
+  const StrainField a = ComputeStrain(noisy, smoothed);
+  const StrainField b = ComputeStrain(*moved_mesh, smoothed);
+  EXPECT_LT((a.normalized - b.normalized).cwiseAbs().maxCoeff(), 1e-3);
 }
 
 }  // namespace
