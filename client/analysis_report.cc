@@ -143,7 +143,11 @@ nlohmann::ordered_json AnalysisToJson(const Analysis& a, const ReportContext& co
                   {"theta2", a.options.temporal.theta2},
                   {"tau_s", a.options.spatiotemporal.tau_s},
                   {"min_segment_voxels", a.options.spatiotemporal.min_segment_voxels},
-                  {"fill_holes_fraction", a.options.spatiotemporal.fill_holes_fraction}};
+                  {"fill_holes_fraction", a.options.spatiotemporal.fill_holes_fraction},
+                  {"min_segment_fraction", a.options.spatiotemporal.min_segment_fraction},
+                  {"surface_smoothing", a.options.strain.surface_smoothing_iterations},
+                  {"segment_reference",
+                   a.options.segment_reference == ReferencePose::kRest ? "rest" : "previous"}};
   return j;
 }
 
@@ -178,9 +182,10 @@ std::string FormatAnalysisText(const Analysis& a, const ReportContext& context,
   const int tiny_limit = TinySegmentFootprint(a.triangles);
   const int tiny = CountTinySegments(st);
   absl::StrAppendFormat(&out,
-                        "\nSpatio-temporal segmentation (previous pose; tau_s %g, "
+                        "\nSpatio-temporal segmentation (%s pose; tau_s %g, "
                         "min_segment_voxels %d): %d segments, %d tiny (footprint < %d "
                         "triangles)\n",
+                        a.options.segment_reference == ReferencePose::kRest ? "rest" : "previous",
                         st.options.tau_s, st.options.min_segment_voxels, st.segments.size(), tiny,
                         tiny_limit);
   absl::StrAppendFormat(&out, "  %d deformed voxels in %d components", st.deformed_voxels,

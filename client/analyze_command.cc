@@ -13,9 +13,11 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
 #include "client/analysis_report.h"
 #include "client/command_status.h"
 #include "client/heatmap_png.h"
+#include "client/method_flags.h"
 #include "client/segmentation_ply.h"
 #include "core/io/read_any.h"
 #include "core/status_macros.h"
@@ -244,7 +246,15 @@ CLI::App* AddAnalyzeCommand(CLI::App& app, AnalyzeFlags& flags) {
                   "Write the temporal dissimilarity matrix Ds as a heatmap PNG")
       ->type_name("FILE");
 
-  AddAnalysisFlags(cmd, flags.analysis);
+  cmd->add_option("--method", flags.method,
+                  absl::StrCat("Method preset: ", absl::StrJoin(MethodNames(), ", "),
+                               " (thesis = SPEC.md exactly); analysis flags and "
+                               "--method-option override it"))
+      ->capture_default_str();
+  cmd->add_option("--method-option", flags.method_options,
+                  "KEY=VALUE override of one option of the preset (repeatable), as in compare")
+      ->type_name("KEY=VALUE");
+  flags.analysis_flags = AddAnalysisFlags(cmd, flags.analysis);
   cmd->add_flag("-v,--verbose", flags.verbose, "Log each stage on stderr even when not a terminal");
   cmd->add_flag("-q,--quiet", flags.quiet, "Never log stages on stderr");
   return cmd;
@@ -267,7 +277,14 @@ absl::Status RunAnalyze(const AnalyzeFlags& flags, std::ostream& out, std::ostre
                            mesh.num_frames(), mesh.num_vertices(), mesh.num_triangles(), read_ms)
         << std::flush;
   }
-  if (absl::Status s = ValidateAnalysisOptions(flags.analysis, mesh.num_frames()); !s.ok()) {
+  MethodFlags method_flags;
+  method_flags.method = flags.method;
+  method_flags.method_options = flags.method_options;
+  method_flags.analysis = flags.analysis;
+  method_flags.analysis_flags = flags.analysis_flags;
+  ASSIGN_OR_RETURN(const MethodOptions method, ResolveMethod(method_flags));
+  const AnalysisOptions& options = method.analysis;
+  if (absl::Status s = ValidateAnalysisOptions(options, mesh.num_frames()); !s.ok()) {
     return AsUsageError(
         absl::Status(s.code(), absl::StrCat("option for ", source, ": ", s.message())));
   }
@@ -278,7 +295,7 @@ absl::Status RunAnalyze(const AnalyzeFlags& flags, std::ostream& out, std::ostre
       log << absl::StrFormat("gallop:   %-22s %9.1f ms\n", std::string(stage), ms) << std::flush;
     };
   }
-  const Analysis analysis = AnalyzeMesh(mesh, flags.analysis, on_stage);
+  const Analysis analysis = AnalyzeMesh(mesh, options, on_stage);
 
   if (!flags.ply_out.empty()) {
     ASSIGN_OR_RETURN(const std::vector<std::filesystem::path> files,

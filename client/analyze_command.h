@@ -1,6 +1,7 @@
 // `gallop analyze PATH...`: reads one deforming mesh in any supported form, runs the analysis of
-// SPEC.md sections 1-3 and prints a summary (text or JSON), optionally writing one coloured PLY
-// per key frame and the temporal dissimilarity matrix as a PNG.
+// SPEC.md sections 1-3 (as the chosen method preset sets it up) and prints a summary (text or
+// JSON), optionally writing one coloured PLY per key frame and the temporal dissimilarity matrix as
+// a PNG.
 #ifndef GALLOP_CLIENT_ANALYZE_COMMAND_H_
 #define GALLOP_CLIENT_ANALYZE_COMMAND_H_
 
@@ -11,27 +12,9 @@
 
 #include "absl/status/status.h"
 #include "core/analysis_pipeline.h"
+#include "core/method.h"
 
 namespace gallop::client {
-
-struct AnalyzeFlags {
-  // One folder of .obj or .drc frames, one .obj (with its .pc2 beside it) or .pc2 file, or a list
-  // of .drc files (one per frame, in order).
-  std::vector<std::string> inputs;
-  // Print one JSON document (analysis_report.h) instead of the text summary.
-  bool json = false;
-  // Print one table row (FormatAnalysisBrief) instead; with brief_header, the header line first.
-  bool brief = false;
-  bool brief_header = false;
-  // When not empty: folder receiving one PLY per key frame (segmentation_ply.h).
-  std::string ply_out;
-  // When not empty: PNG file receiving the Ds matrix with the temporal boundaries marked.
-  std::string png_out;
-  AnalysisOptions analysis;
-  // Stage log on stderr: shown when stderr is a terminal, forced by verbose, hidden by quiet.
-  bool verbose = false;
-  bool quiet = false;
-};
 
 // The analysis option flags registered on one subcommand, so that a command starting from a
 // method preset (core/method.h) can apply only the flags the user actually gave.
@@ -45,6 +28,7 @@ class AnalysisFlagSet {
 
  private:
   friend AnalysisFlagSet AddAnalysisFlags(CLI::App* cmd, AnalysisOptions& options);
+
   struct Binding {
     CLI::Option* option;
     void (*copy)(const AnalysisOptions& from, AnalysisOptions* to);
@@ -60,6 +44,31 @@ class AnalysisFlagSet {
 // --normalization, --degenerate-ratio) on `cmd`, bound to `options` (which must outlive parsing;
 // its values are the defaults shown).
 AnalysisFlagSet AddAnalysisFlags(CLI::App* cmd, AnalysisOptions& options);
+
+struct AnalyzeFlags {
+  // One folder of .obj or .drc frames, one .obj (with its .pc2 beside it) or .pc2 file, or a list
+  // of .drc files (one per frame, in order).
+  std::vector<std::string> inputs;
+  // Print one JSON document (analysis_report.h) instead of the text summary.
+  bool json = false;
+  // Print one table row (FormatAnalysisBrief) instead; with brief_header, the header line first.
+  bool brief = false;
+  bool brief_header = false;
+  // When not empty: folder receiving one PLY per key frame (segmentation_ply.h).
+  std::string ply_out;
+  // When not empty: PNG file receiving the Ds matrix with the temporal boundaries marked.
+  std::string png_out;
+  // Method preset (core/method.h: "default", what compare, rank and the server use, or "thesis",
+  // SPEC.md exactly), then each KEY=VALUE override, then each analysis flag given.
+  std::string method = "default";
+  std::vector<std::string> method_options;
+  // Bound to the analysis flags; only the flags actually given override the preset.
+  AnalysisOptions analysis = DefaultMethod().analysis;
+  AnalysisFlagSet analysis_flags;
+  // Stage log on stderr: shown when stderr is a terminal, forced by verbose, hidden by quiet.
+  bool verbose = false;
+  bool quiet = false;
+};
 
 // Registers the subcommand and its flags (SPEC.md section 7 analysis options among them) on
 // `app`, bound to `flags`, which must outlive parsing. Returns the subcommand.

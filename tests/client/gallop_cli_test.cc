@@ -16,6 +16,7 @@
 #include "core/io/draco_frames.h"
 #include "core/io/obj.h"
 #include "core/io/pc2.h"
+#include "core/method.h"
 #include "core/synthetic/tube.h"
 #include "tests/test_support.h"
 
@@ -118,24 +119,27 @@ TEST_F(GallopCliTest, EveryInputFormGivesTheSameKeyFrames) {
   ASSERT_TRUE(WriteObjFolder(tube(), objdir).ok());
   ASSERT_TRUE(WriteDracoFolder(tube(), drcdir).ok());
 
-  const RunResult from_pc2 = RunGallop(dir_.path(), {"analyze", "--json", pc2.string()});
+  const RunResult from_pc2 =
+      RunGallop(dir_.path(), {"analyze", "--method", "thesis", "--json", pc2.string()});
   ASSERT_EQ(from_pc2.exit_code, 0) << from_pc2.err;
   const nlohmann::json reference = nlohmann::json::parse(from_pc2.out);
   ASSERT_EQ(reference["key_frames"].size(), 5u) << from_pc2.out;
   EXPECT_EQ(reference["frames"], 60);
   EXPECT_EQ(reference["triangles"], tube().num_triangles());
 
-  const RunResult from_obj = RunGallop(dir_.path(), {"analyze", "--json", objdir.string()});
+  const RunResult from_obj =
+      RunGallop(dir_.path(), {"analyze", "--method", "thesis", "--json", objdir.string()});
   ASSERT_EQ(from_obj.exit_code, 0) << from_obj.err;
   const nlohmann::json obj = nlohmann::json::parse(from_obj.out);
   // Same triangle order as the OBJ + PC2 pair: the graphs match exactly.
   EXPECT_EQ(obj["key_frames"], reference["key_frames"]);
 
-  const RunResult from_drc = RunGallop(dir_.path(), {"analyze", "--json", drcdir.string()});
+  const RunResult from_drc =
+      RunGallop(dir_.path(), {"analyze", "--method", "thesis", "--json", drcdir.string()});
   ASSERT_EQ(from_drc.exit_code, 0) << from_drc.err;
   EXPECT_EQ(CanonicalKeyFrames(nlohmann::json::parse(from_drc.out)), CanonicalKeyFrames(reference));
 
-  std::vector<std::string> list_args = {"analyze", "--json"};
+  std::vector<std::string> list_args = {"analyze", "--method", "thesis", "--json"};
   for (int p = 0; p < tube().num_frames(); ++p) {
     char name[32];
     std::snprintf(name, sizeof name, "frame_%04d.drc", p);
@@ -150,12 +154,37 @@ TEST_F(GallopCliTest, EveryInputFormGivesTheSameKeyFrames) {
 TEST_F(GallopCliTest, TextSummaryListsTheEvolvingGraph) {
   const fs::path pc2 = dir_.path() / "tube.pc2";
   ASSERT_TRUE(WriteObjPc2(tube(), pc2).ok());
-  const RunResult r = RunGallop(dir_.path(), {"analyze", "-v", pc2.string()});
+  const RunResult r = RunGallop(dir_.path(), {"analyze", "--method", "thesis", "-v", pc2.string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("Evolving graph: 5 key frames"));
+  EXPECT_THAT(r.out, HasSubstr("Spatio-temporal segmentation (previous pose;"));
   EXPECT_THAT(r.out, HasSubstr("Timings (ms)"));
   // -v logs the stages even though stderr is a file here.
   EXPECT_THAT(r.err, HasSubstr("spatiotemporal"));
+}
+
+// Without --method, analyze runs what compare, rank and the server run (DefaultMethod), and a
+// --method-option or analysis flag overrides one setting of it.
+TEST_F(GallopCliTest, AnalyzeRunsTheDefaultMethodUnlessTold) {
+  const fs::path pc2 = dir_.path() / "tube.pc2";
+  ASSERT_TRUE(WriteObjPc2(tube(), pc2).ok());
+  const RunResult r = RunGallop(dir_.path(), {"analyze", "--json", pc2.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json options = nlohmann::json::parse(r.out)["options"];
+  EXPECT_EQ(options["segment_reference"], "rest");
+  EXPECT_EQ(options["surface_smoothing"],
+            DefaultMethod().analysis.strain.surface_smoothing_iterations);
+
+  const RunResult o =
+      RunGallop(dir_.path(), {"analyze", "--json", "--method-option", "segment_reference=previous",
+                              "--tau-s", "0.4", pc2.string()});
+  ASSERT_EQ(o.exit_code, 0) << o.err;
+  const nlohmann::json overridden = nlohmann::json::parse(o.out)["options"];
+  EXPECT_EQ(overridden["segment_reference"], "previous");
+  EXPECT_EQ(overridden["tau_s"], 0.4);
+  EXPECT_EQ(overridden["surface_smoothing"], options["surface_smoothing"]);
+
+  EXPECT_EQ(RunGallop(dir_.path(), {"analyze", "--method", "nope", pc2.string()}).exit_code, 2);
 }
 
 TEST_F(GallopCliTest, MissingInputExitsWithOneNamingThePath) {
