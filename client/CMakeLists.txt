@@ -2,6 +2,7 @@
 
 # Everything but main(), so the tests can link the commands, the report and the picture writers.
 add_library(gallop_client
+  analysis_flags.cc
   analysis_report.cc
   analyze_command.cc
   command_status.cc

@@ -11,39 +11,9 @@
 #include <vector>
 
 #include "absl/status/status.h"
-#include "core/analysis_pipeline.h"
-#include "core/method.h"
+#include "client/method_flags.h"
 
 namespace gallop::client {
-
-// The analysis option flags registered on one subcommand, so that a command starting from a
-// method preset (core/method.h) can apply only the flags the user actually gave.
-class AnalysisFlagSet {
- public:
-  // Copies into `target` every option whose flag was given on the command line, reading its
-  // value from `parsed` (the AnalysisOptions the flags were bound to). Call after parsing.
-  void ApplyGiven(const AnalysisOptions& parsed, AnalysisOptions* target) const;
-  // Whether any analysis flag was given.
-  bool AnyGiven() const;
-
- private:
-  friend AnalysisFlagSet AddAnalysisFlags(CLI::App* cmd, AnalysisOptions& options);
-
-  struct Binding {
-    CLI::Option* option;
-    void (*copy)(const AnalysisOptions& from, AnalysisOptions* to);
-  };
-  std::vector<Binding> bindings_;
-};
-
-// Registers the analysis flags (--theta1, --theta2, --tau-s, --min-segment-voxels,
-// --fill-holes-fraction, --min-segment-fraction, --hysteresis-ratio, --temporal-first,
-// --min-key-frame-fraction, --local-footprints, --hole-fraction, --merge-isomorphic-key-frames,
-// --min-footprint-fraction,
-// --surface-smoothing, --auto-smoothing-noise, --noise-floor, --temporal-smoothing, --rest-frame,
-// --normalization, --degenerate-ratio) on `cmd`, bound to `options` (which must outlive parsing;
-// its values are the defaults shown).
-AnalysisFlagSet AddAnalysisFlags(CLI::App* cmd, AnalysisOptions& options);
 
 struct AnalyzeFlags {
   // One folder of .obj or .drc frames, one .obj (with its .pc2 beside it) or .pc2 file, or a list
@@ -58,16 +28,9 @@ struct AnalyzeFlags {
   std::string ply_out;
   // When not empty: PNG file receiving the Ds matrix with the temporal boundaries marked.
   std::string png_out;
-  // Method preset (core/method.h: "default", what compare, rank and the server use, or "thesis",
-  // SPEC.md exactly), then each KEY=VALUE override, then each analysis flag given.
-  std::string method = "default";
-  std::vector<std::string> method_options;
-  // Bound to the analysis flags; only the flags actually given override the preset.
-  AnalysisOptions analysis = DefaultMethod().analysis;
-  AnalysisFlagSet analysis_flags;
-  // Stage log on stderr: shown when stderr is a terminal, forced by verbose, hidden by quiet.
-  bool verbose = false;
-  bool quiet = false;
+  // The method preset, its overrides and the analysis flags (as compare, train and rank take
+  // them), -v and -q.
+  MethodFlags method;
 };
 
 // Registers the subcommand and its flags (SPEC.md section 7 analysis options among them) on

@@ -13,15 +13,12 @@
 #include "client/heatmap_png.h"
 #include "core/io/file_util.h"
 #include "core/status_macros.h"
+#include "core/timing.h"
 
 namespace gallop::client {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-double MillisecondsSince(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
 
 // Every frame of [0, frames) as a range of its own, so MatchedFrameRanges can read a frame-level
 // warping path.

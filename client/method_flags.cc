@@ -14,14 +14,10 @@
 #include "client/command_status.h"
 #include "core/io/read_any.h"
 #include "core/status_macros.h"
+#include "core/timing.h"
 
 namespace gallop::client {
 namespace {
-
-double MillisecondsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
-      .count();
-}
 
 bool HasExtension(const std::filesystem::path& p, const char* ext) {
   std::string e = p.extension().string();
@@ -109,6 +105,27 @@ absl::StatusOr<std::vector<std::string>> ExpandAnimationPaths(
   return out;
 }
 
+absl::StatusOr<Analysis> AnalyzeWithStageLog(const DeformingMesh& mesh, const std::string& source,
+                                             double read_ms, const AnalysisOptions& options,
+                                             std::ostream& log, bool log_stages) {
+  if (log_stages) {
+    log << absl::StrFormat("gallop:   read %d frames, %d vertices, %d triangles in %.1f ms\n",
+                           mesh.num_frames(), mesh.num_vertices(), mesh.num_triangles(), read_ms)
+        << std::flush;
+  }
+  if (absl::Status s = ValidateAnalysisOptions(options, mesh.num_frames()); !s.ok()) {
+    return AsUsageError(
+        absl::Status(s.code(), absl::StrCat("option for ", source, ": ", s.message())));
+  }
+  AnalysisStageCallback on_stage;
+  if (log_stages) {
+    on_stage = [&log](std::string_view stage, double ms) {
+      log << absl::StrFormat("gallop:   %-22s %9.1f ms\n", std::string(stage), ms) << std::flush;
+    };
+  }
+  return AnalyzeMesh(mesh, options, on_stage);
+}
+
 absl::StatusOr<AnalyzedAnimation> ReadAndAnalyze(const std::string& path,
                                                  const AnalysisOptions& options, std::ostream& log,
                                                  bool log_stages) {
@@ -124,23 +141,8 @@ absl::StatusOr<AnalyzedAnimation> ReadAndAnalyze(const std::string& path,
   out.read_ms = MillisecondsSince(read_start);
   out.frames = mesh.num_frames();
   out.triangles = mesh.num_triangles();
-  if (log_stages) {
-    log << absl::StrFormat("gallop:   read %d frames, %d vertices, %d triangles in %.1f ms\n",
-                           mesh.num_frames(), mesh.num_vertices(), mesh.num_triangles(),
-                           out.read_ms)
-        << std::flush;
-  }
-  if (absl::Status s = ValidateAnalysisOptions(options, mesh.num_frames()); !s.ok()) {
-    return AsUsageError(
-        absl::Status(s.code(), absl::StrCat("option for ", path, ": ", s.message())));
-  }
-  AnalysisStageCallback on_stage;
-  if (log_stages) {
-    on_stage = [&log](std::string_view stage, double ms) {
-      log << absl::StrFormat("gallop:   %-22s %9.1f ms\n", std::string(stage), ms) << std::flush;
-    };
-  }
-  const Analysis analysis = AnalyzeMesh(mesh, options, on_stage);
+  ASSIGN_OR_RETURN(const Analysis analysis,
+                   AnalyzeWithStageLog(mesh, path, out.read_ms, options, log, log_stages));
   out.analysis_ms = analysis.timings.total_ms();
   out.graphs = KeyFrameGraphs(analysis.graph);
   out.ranges = KeyFrameRanges(analysis.graph);

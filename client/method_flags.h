@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
-#include "client/analyze_command.h"
+#include "client/analysis_flags.h"
 #include "core/alignment.h"
 #include "core/analysis_pipeline.h"
 #include "core/graph.h"
@@ -42,6 +42,12 @@ absl::StatusOr<MethodOptions> ResolveMethod(const MethodFlags& flags);
 
 // Whether the stage log is on (stderr a terminal, verbose, quiet).
 bool ShouldLogStages(const MethodFlags& flags);
+
+// Checks `options` against `mesh` (a usage error naming `source` otherwise), then analyses it;
+// with `log_stages`, logs the read (taking `read_ms`) and then each stage to `log`.
+absl::StatusOr<Analysis> AnalyzeWithStageLog(const DeformingMesh& mesh, const std::string& source,
+                                             double read_ms, const AnalysisOptions& options,
+                                             std::ostream& log, bool log_stages);
 
 // Each path names one animation, as `gallop analyze` reads it, except a folder that holds .pc2
 // files: it stands for each .obj in it with a .pc2 of the same name (the layout of

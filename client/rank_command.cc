@@ -11,15 +11,12 @@
 #include "client/train_command.h"
 #include "core/io/file_util.h"
 #include "core/status_macros.h"
+#include "core/timing.h"
 
 namespace gallop::client {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-double MillisecondsSince(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
 
 }  // namespace
 

@@ -7,14 +7,10 @@
 
 #include "absl/strings/str_cat.h"
 #include "core/mesh_topology.h"
+#include "core/timing.h"
 
 namespace gallop {
 namespace {
-
-double MillisecondsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
-      .count();
-}
 
 absl::Status CheckUnitInterval(const char* name, double value) {
   if (!(value >= 0.0 && value <= 1.0)) {
