@@ -67,6 +67,22 @@ AnalysisFlagSet AddAnalysisFlags(CLI::App* cmd, AnalysisOptions& o) {
        [](const AnalysisOptions& f, AnalysisOptions* t) {
          t->spatiotemporal.min_segment_fraction = f.spatiotemporal.min_segment_fraction;
        });
+  bind(cmd->add_option("--min-segment-seconds", o.min_segment_seconds,
+                       "Extension (0 = SPEC): also drop components smaller than this share of the "
+                       "triangles times seconds (reads --frame-rate)")
+           ->check(CLI::NonNegativeNumber)
+           ->capture_default_str(),
+       [](const AnalysisOptions& f, AnalysisOptions* t) {
+         t->min_segment_seconds = f.min_segment_seconds;
+       });
+  bind(cmd->add_option("--previous-lag-seconds", o.previous_lag_seconds,
+                       "Extension (0 = SPEC): previous-pose strains against the pose this many "
+                       "seconds back (reads --frame-rate)")
+           ->check(CLI::NonNegativeNumber)
+           ->capture_default_str(),
+       [](const AnalysisOptions& f, AnalysisOptions* t) {
+         t->previous_lag_seconds = f.previous_lag_seconds;
+       });
   bind(cmd->add_option("--hysteresis-ratio", o.spatiotemporal.hysteresis_ratio,
                        "Extension (1 = SPEC): voxels >= ratio * tau_s join components that reach "
                        "tau_s")
@@ -159,6 +175,11 @@ AnalysisFlagSet AddAnalysisFlags(CLI::App* cmd, AnalysisOptions& o) {
        [](const AnalysisOptions& f, AnalysisOptions* t) {
          t->strain.rest_frame = f.strain.rest_frame;
        });
+  bind(cmd->add_option("--frame-rate", o.frame_rate,
+                       "Playback rate of the input, frames per second (lags in seconds use it)")
+           ->check(CLI::PositiveNumber)
+           ->capture_default_str(),
+       [](const AnalysisOptions& f, AnalysisOptions* t) { t->frame_rate = f.frame_rate; });
   const std::map<std::string, StrainNormalization> normalizations = {
       {"gaussian", StrainNormalization::kGaussian},
       {"thesis", StrainNormalization::kThesisPrinted},

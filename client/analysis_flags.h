@@ -31,12 +31,13 @@ class AnalysisFlagSet {
 };
 
 // Registers the analysis flags (--theta1, --theta2, --tau-s, --min-segment-voxels,
-// --fill-holes-fraction, --min-segment-fraction, --hysteresis-ratio, --temporal-first,
+// --fill-holes-fraction, --min-segment-fraction, --min-segment-seconds, --previous-lag-seconds,
+// --hysteresis-ratio, --temporal-first,
 // --min-key-frame-fraction, --local-footprints, --hole-fraction, --merge-isomorphic-key-frames,
 // --min-footprint-fraction,
 // --surface-smoothing, --auto-smoothing-noise, --noise-floor, --temporal-smoothing, --rest-frame,
-// --normalization, --degenerate-ratio) on `cmd`, bound to `options` (which must outlive parsing;
-// its values are the defaults shown).
+// --frame-rate,// --normalization, --degenerate-ratio) on `cmd`, bound to `options` (which must
+// outlive parsing; its values are the defaults shown).
 AnalysisFlagSet AddAnalysisFlags(CLI::App* cmd, AnalysisOptions& options);
 
 }  // namespace gallop::client

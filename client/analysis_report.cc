@@ -145,6 +145,9 @@ nlohmann::ordered_json AnalysisToJson(const Analysis& a, const ReportContext& co
                   {"min_segment_voxels", a.options.spatiotemporal.min_segment_voxels},
                   {"fill_holes_fraction", a.options.spatiotemporal.fill_holes_fraction},
                   {"min_segment_fraction", a.options.spatiotemporal.min_segment_fraction},
+                  {"min_segment_seconds", a.options.min_segment_seconds},
+                  {"previous_lag_seconds", a.options.previous_lag_seconds},
+                  {"frame_rate", a.options.frame_rate},
                   {"surface_smoothing", a.options.strain.surface_smoothing_iterations},
                   {"segment_reference",
                    a.options.segment_reference == ReferencePose::kRest ? "rest" : "previous"}};

@@ -70,6 +70,22 @@ absl::Status ValidateAnalysisOptions(const AnalysisOptions& options, int num_fra
   if (!(ratio > 0.0 && ratio <= 1.0)) {
     return absl::OutOfRangeError(absl::StrCat("hysteresis_ratio = ", ratio, " is outside (0, 1]"));
   }
+  if (!(std::isfinite(options.strain.previous_lag) && options.strain.previous_lag > 0)) {
+    return absl::OutOfRangeError(
+        absl::StrCat("previous_lag = ", options.strain.previous_lag, " must be finite and > 0"));
+  }
+  if (!(std::isfinite(options.previous_lag_seconds) && options.previous_lag_seconds >= 0)) {
+    return absl::OutOfRangeError(absl::StrCat(
+        "previous_lag_seconds = ", options.previous_lag_seconds, " must be finite and >= 0"));
+  }
+  if (!(std::isfinite(options.min_segment_seconds) && options.min_segment_seconds >= 0)) {
+    return absl::OutOfRangeError(absl::StrCat("min_segment_seconds = ", options.min_segment_seconds,
+                                              " must be finite and >= 0"));
+  }
+  if (!(std::isfinite(options.frame_rate) && options.frame_rate > 0)) {
+    return absl::OutOfRangeError(
+        absl::StrCat("frame_rate = ", options.frame_rate, " must be finite and > 0"));
+  }
   if (options.strain.surface_smoothing_iterations < 0) {
     return absl::OutOfRangeError(
         absl::StrCat("surface_smoothing_iterations = ", options.strain.surface_smoothing_iterations,
@@ -116,6 +132,10 @@ Analysis AnalyzeMesh(const DeformingMesh& mesh, const AnalysisOptions& options,
   rest_options.reference = ReferencePose::kRest;
   StrainOptions previous_options = rest_options;
   previous_options.reference = ReferencePose::kPrevious;
+  if (options.previous_lag_seconds > 0) {
+    previous_options.previous_lag = options.previous_lag_seconds * options.frame_rate;
+  }
+  analysis.previous_lag_frames = previous_options.previous_lag;
 
   // The rest-pose field is dropped once the temporal stage has used it (unless the segments are
   // taken of it), so that only one M x N field pair is alive at a time.
@@ -159,8 +179,13 @@ Analysis AnalyzeMesh(const DeformingMesh& mesh, const AnalysisOptions& options,
   const absl::Span<const int> cuts = options.spatiotemporal.split_at_temporal_boundaries
                                          ? absl::Span<const int>(analysis.temporal.boundaries)
                                          : absl::Span<const int>();
-  analysis.spatiotemporal =
-      SegmentSpatioTemporally(segmented, adjacency, options.spatiotemporal, cuts);
+  SpatioTemporalOptions spatiotemporal = options.spatiotemporal;
+  if (options.min_segment_seconds > 0) {
+    spatiotemporal.min_segment_fraction = std::max(
+        spatiotemporal.min_segment_fraction,
+        std::min(1.0, options.min_segment_seconds * options.frame_rate / mesh.num_frames()));
+  }
+  analysis.spatiotemporal = SegmentSpatioTemporally(segmented, adjacency, spatiotemporal, cuts);
   analysis.timings.spatiotemporal_ms = MillisecondsSince(start);
   report("spatiotemporal", analysis.timings.spatiotemporal_ms);
   segmented = StrainField();

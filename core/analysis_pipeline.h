@@ -29,6 +29,19 @@ struct AnalysisOptions {
   // far above the noise; the nodes then say which parts are bent away from rest, not which are
   // bending now.
   ReferencePose segment_reference = ReferencePose::kPrevious;
+  // Extension, 0 = off: the previous-pose field's lag (StrainOptions::previous_lag) in seconds,
+  // so that it spans the same motion at every frame rate; replaces strain.previous_lag.
+  double previous_lag_seconds = 0;
+  // Extension, 0 = off: segments smaller than this share of the triangles times seconds are
+  // dropped too (a segment of k of the N triangles lasting t seconds has k t / N; the largest of
+  // this, spatiotemporal.min_segment_fraction and min_segment_voxels applies). A share of the
+  // M x N voxels lets a shorter clip of the same motion keep smaller segments; this does not
+  // depend on the clip's length or frame rate. >= 0.
+  double min_segment_seconds = 0;
+  // The animation's playback rate, frames per second, > 0: a property of the input rather than
+  // of the method, set by whoever knows it (the upload header, --frame-rate). Only lags given in
+  // seconds read it.
+  double frame_rate = 30;
   TemporalOptions temporal;
   SpatioTemporalOptions spatiotemporal;
   EvolvingGraphOptions graph;
@@ -61,6 +74,9 @@ struct Analysis {
   // Gaussian widths (StrainField::sigma) of the rest- and previous-pose fields.
   double rest_sigma = 0;
   double previous_sigma = 0;
+  // The previous-pose field's lag in frames (StrainOptions::previous_lag after
+  // previous_lag_seconds); not used when the segments are taken of the rest-pose field.
+  double previous_lag_frames = 1;
   // The temporal filter both fields used, in frames (StrainOptions::temporal_smoothing_frames
   // or the choice of auto_smoothing_noise).
   double temporal_smoothing_frames = 0;

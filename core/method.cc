@@ -103,6 +103,10 @@ const std::vector<Field>& Fields() {
           std::vector<std::pair<std::string, ReferencePose>>{{"previous", ReferencePose::kPrevious},
                                                              {"rest", ReferencePose::kRest}}),
       ValueField(
+          "previous_lag", [](auto& m) -> auto& { return m.analysis.strain.previous_lag; }),
+      ValueField(
+          "previous_lag_seconds", [](auto& m) -> auto& { return m.analysis.previous_lag_seconds; }),
+      ValueField(
           "surface_smoothing",
           [](auto& m) -> auto& { return m.analysis.strain.surface_smoothing_iterations; }),
       ValueField(
@@ -128,6 +132,8 @@ const std::vector<Field>& Fields() {
       ValueField(
           "min_segment_fraction",
           [](auto& m) -> auto& { return m.analysis.spatiotemporal.min_segment_fraction; }),
+      ValueField(
+          "min_segment_seconds", [](auto& m) -> auto& { return m.analysis.min_segment_seconds; }),
       ValueField(
           "min_footprint_fraction",
           [](auto& m) -> auto& { return m.analysis.spatiotemporal.min_footprint_fraction; }),
@@ -204,10 +210,12 @@ MethodOptions DefaultMethod() {
   // Previous-pose strain of one frame's motion stays below the noise even after smoothing; a
   // pose's strain against the rest pose accumulates far above it.
   method.analysis.segment_reference = ReferencePose::kRest;
-  // Specks of a few voxels became nodes of their own: segments must hold 0.2 % of the M x N
-  // voxels (a limit relative to the mesh and clip, so that one value suits 2k and 20k
-  // triangles), and rigid islands of up to 1 % of the triangles enclosed by a segment join it.
-  method.analysis.spatiotemporal.min_segment_fraction = 0.002;
+  // Specks of a few voxels became nodes of their own: segments must hold 0.32 % of the
+  // triangles for a second (a limit relative to the mesh, so that one value suits 2k and 20k
+  // triangles, and not to the clip: a share of the M x N voxels let crops and later starts keep
+  // segments their source dropped, P@1 on crop-60 0.68 -> 0.81), and rigid islands of up to 1 %
+  // of the triangles enclosed by a segment join it.
+  method.analysis.min_segment_seconds = 0.0032;
   method.analysis.spatiotemporal.fill_holes_fraction = 0.01;
   // With the graphs this small, few distinct graphs recur (58 in the synthetic library's 378);
   // 8 clusters lumped different poses together. K is capped by the number of prototypes.

@@ -253,6 +253,35 @@ class GramSource {
   std::vector<double> weights_;  // Gaussian weight by frame distance; empty = no filter
 };
 
+// The metrics at time t (in frames, clamped to frame 0): frame floor(t) and frame floor(t) + 1
+// interpolated linearly. A convex combination of the same triangle's positive definite metrics
+// is positive definite, and equal for a rigidly moving triangle. `scratch` and `scratch2` are
+// clobbered.
+void FillLagged(const GramSource& source, double t, GramFrame* g, GramFrame* scratch,
+                GramFrame* scratch2) {
+  t = std::max(0.0, t);
+  const int lo = static_cast<int>(std::floor(t));
+  const double w = t - lo;
+  source.Fill(lo, g, scratch2);
+  if (w < 1e-9 || lo + 1 >= source.num_frames()) return;
+  source.Fill(lo + 1, scratch, scratch2);
+  const int n = static_cast<int>(g->a.size());
+  for (int i = 0; i < n; ++i) {
+    if (g->degenerate[i] || scratch->degenerate[i]) {
+      g->degenerate[i] = 1;
+      g->a[i] = 1;
+      g->b[i] = 0;
+      g->c[i] = 1;
+      g->d[i] = 1;
+      continue;
+    }
+    g->a[i] = (1 - w) * g->a[i] + w * scratch->a[i];
+    g->b[i] = (1 - w) * g->b[i] + w * scratch->b[i];
+    g->c[i] = (1 - w) * g->c[i] + w * scratch->c[i];
+    g->d[i] = g->a[i] * g->c[i] - g->b[i] * g->b[i];
+  }
+}
+
 struct FrameStats {
   int64_t degenerate = 0;  // voxels
   double sum = 0;          // of the stored raw strains
@@ -513,6 +542,9 @@ StrainField ComputeStrain(const DeformingMesh& mesh, const StrainOptions& option
   field.temporal_smoothing_frames = sigma;
   const GramSource source(geometry, m, sigma, min_d);
   const bool rest = options.reference == ReferencePose::kRest;
+  assert(options.previous_lag > 0 && std::isfinite(options.previous_lag) && "previous_lag not > 0");
+  const double lag = options.previous_lag;
+  const bool unit_lag = lag == 1;  // then each frame's Gram matrices serve the next frame too
   GramFrame rest_gram(rest ? n : 0);
   ReferenceFrame rest_reference(rest ? n : 0);
   if (rest) {
@@ -523,8 +555,8 @@ StrainField ComputeStrain(const DeformingMesh& mesh, const StrainOptions& option
 
   std::vector<FrameStats> frame_stats(static_cast<size_t>(m));
   std::vector<uint8_t> triangle_degenerate(static_cast<size_t>(n), 0);
-  // Each thread takes a contiguous run of frames, so under the previous pose every frame's Gram
-  // matrices are computed once and then serve as the next frame's reference.
+  // Each thread takes a contiguous run of frames, so under the previous pose with a lag of 1 every
+  // frame's Gram matrices are computed once and then serve as the next frame's reference.
 #pragma omp parallel
   {
     const int threads = omp_get_num_threads();
@@ -541,7 +573,9 @@ StrainField ComputeStrain(const DeformingMesh& mesh, const StrainOptions& option
         source.Fill(0, &previous, &gram_scratch);
         continue;
       }
-      if (!rest && p == begin) source.Fill(p - 1, &previous, &gram_scratch);
+      if (!rest && (p == begin || !unit_lag)) {
+        FillLagged(source, p - lag, &previous, &current, &gram_scratch);
+      }
       source.Fill(p, &current, &gram_scratch);
       if (rest) {
         frame_stats[static_cast<size_t>(p)] = FrameStrain(

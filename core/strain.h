@@ -17,7 +17,7 @@ namespace gallop {
 
 enum class ReferencePose {
   kRest,      // every frame against StrainOptions::rest_frame (temporal segmentation, SPEC 2)
-  kPrevious,  // frame p against frame p-1, frame 0 reads 0 (spatio-temporal segmentation, SPEC 3)
+  kPrevious,  // frame p against frame p-lag (lag 1: SPEC 3), frame 0 reads 0
 };
 
 enum class StrainNormalization {
@@ -31,6 +31,15 @@ struct StrainOptions {
   ReferencePose reference = ReferencePose::kRest;
   // Rest frame index for ReferencePose::kRest, in [0, M). Default 0.
   int rest_frame = 0;
+  // Extension for ReferencePose::kPrevious, 1 = the SPEC: frame p is compared against the pose
+  // at time p - previous_lag frames, frame 0 when that is before the clip (frame 0 reads 0). A
+  // fractional time takes the triangles' metrics (edge Gram matrices) linearly interpolated
+  // between its two frames, which keeps rigid motion at zero strain; so a lag given in seconds
+  // means the same at any frame rate. One frame's motion is small against vertex noise, several
+  // frames' motion is not, and unlike a fixed rest pose the reference moves with the clip: a
+  // clip cut from a longer one gets the longer one's strains after its first previous_lag
+  // frames. > 0 and finite.
+  double previous_lag = 1;
   // A triangle whose area, in either the reference or the current pose, is below this ratio
   // times the mean triangle area of frame 0 is degenerate at that voxel and gets strain 0.
   double degenerate_area_ratio = 1e-12;

@@ -105,6 +105,7 @@ absl::StatusOr<UploadHeader> UploadHeaderFromProto(const v1::AnimationHeader& he
     return absl::InvalidArgumentError(absl::StrCat("header.", options.status().message()));
   }
   out.options = *std::move(options);
+  out.options.frame_rate = out.frame_rate;
   return out;
 }
 

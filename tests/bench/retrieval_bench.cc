@@ -190,6 +190,16 @@ DeformingMesh MakeVariant(const DeformingMesh& mesh, const std::string& kind, ui
   std::exit(2);
 }
 
+// The variant's frame rate over its source's (the synthetic library plays at 30 fps; the shared
+// data's rate is unknown and taken as the same).
+double VariantRateFactor(const std::string& kind) {
+  if (kind == "rate-x0.5") return 0.5;
+  if (kind == "rate-x2" || kind == "rigid+x2+crop") return 2.0;
+  return 1.0;
+}
+
+constexpr double kSourceFrameRate = 30;
+
 // --- features ---------------------------------------------------------------------------------
 
 // What a GED method needs of one animation under one analysis configuration.
@@ -538,10 +548,11 @@ int Run(const Flags& flags) {
               num_corpus, corpus.front().name.c_str(), corpus.back().name.c_str(), configs.size(),
               Seconds(run_start));
 
-  auto features_of = [&](const DeformingMesh& mesh) {
+  auto features_of = [&](const DeformingMesh& mesh, double frame_rate) {
     Item item;
     item.frames = mesh.num_frames();
-    for (const AnalysisOptions& options : configs) {
+    for (AnalysisOptions options : configs) {
+      options.frame_rate = frame_rate;
       const Analysis a = AnalyzeMesh(mesh, options);
       item.graphs.push_back({KeyFrameGraphs(a.graph), KeyFrameRanges(a.graph)});
     }
@@ -563,7 +574,9 @@ int Run(const Flags& flags) {
         for (const std::string& kind : kinds) {
           const DeformingMesh mesh =
               kind == "source" ? meshes[s] : MakeVariant(meshes[s], kind, 1000 + s);
-          const Analysis a = AnalyzeMesh(mesh, configs[c]);
+          AnalysisOptions options = configs[c];
+          options.frame_rate = kSourceFrameRate * (kind == "source" ? 1 : VariantRateFactor(kind));
+          const Analysis a = AnalyzeMesh(mesh, options);
           std::string sizes;
           for (const KeyFrame& k : a.graph.key_frames) {
             int deformed = 0;
@@ -618,7 +631,9 @@ int Run(const Flags& flags) {
 
   auto analysis_start = Clock::now();
   std::vector<Item> corpus_items;
-  for (const DeformingMesh& mesh : meshes) corpus_items.push_back(features_of(mesh));
+  for (const DeformingMesh& mesh : meshes) {
+    corpus_items.push_back(features_of(mesh, kSourceFrameRate));
+  }
   std::printf("corpus analysed: %.1f s\n", Seconds(analysis_start));
 
   analysis_start = Clock::now();
@@ -628,7 +643,7 @@ int Run(const Flags& flags) {
     for (const std::string& kind : flags.variants) {
       const DeformingMesh variant = MakeVariant(meshes[s], kind, 1000 + s);
       queries.push_back({s, kind});
-      query_items.push_back(features_of(variant));
+      query_items.push_back(features_of(variant, kSourceFrameRate * VariantRateFactor(kind)));
     }
   }
   meshes.clear();

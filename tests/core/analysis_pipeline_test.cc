@@ -148,6 +148,38 @@ TEST(AnalysisPipelineTest, SameInputGivesTheSameResult) {
   }
 }
 
+TEST(AnalysisPipelineTest, LagInSecondsReadsTheFrameRate) {
+  AnalysisOptions seconds;
+  seconds.previous_lag_seconds = 0.1;
+  seconds.frame_rate = 30;
+  AnalysisOptions frames;
+  frames.strain.previous_lag = 3;
+  const Analysis a = AnalyzeMesh(Tube(), seconds);
+  const Analysis b = AnalyzeMesh(Tube(), frames);
+  EXPECT_DOUBLE_EQ(a.previous_lag_frames, 3);
+  EXPECT_DOUBLE_EQ(a.previous_sigma, b.previous_sigma);
+  EXPECT_EQ(a.spatiotemporal.segments.size(), b.spatiotemporal.segments.size());
+  EXPECT_EQ(a.graph.key_frames.size(), b.graph.key_frames.size());
+  // Against the lag of one frame the strains (hence their Gaussian width) differ.
+  EXPECT_NE(a.previous_sigma, AnalyzeMesh(Tube()).previous_sigma);
+}
+
+TEST(AnalysisPipelineTest, MinSegmentSecondsIsASizeIndependentOfTheClipLength) {
+  // Segments under 0.05 triangle-seconds per triangle at 10 fps over M frames are those under
+  // a share 0.05 * 10 / M of the voxels.
+  AnalysisOptions seconds;
+  seconds.min_segment_seconds = 0.05;
+  seconds.frame_rate = 10;
+  AnalysisOptions fraction;
+  fraction.spatiotemporal.min_segment_fraction = 0.05 * 10 / Tube().num_frames();
+  const Analysis a = AnalyzeMesh(Tube(), seconds);
+  const Analysis b = AnalyzeMesh(Tube(), fraction);
+  EXPECT_GT(a.spatiotemporal.dropped_components, 0);
+  EXPECT_EQ(a.spatiotemporal.dropped_components, b.spatiotemporal.dropped_components);
+  EXPECT_EQ(a.spatiotemporal.segments.size(), b.spatiotemporal.segments.size());
+  EXPECT_LT(a.spatiotemporal.segments.size(), AnalyzeMesh(Tube()).spatiotemporal.segments.size());
+}
+
 struct InvalidOptionsCase {
   const char* name;
   void (*mutate)(AnalysisOptions&);
@@ -171,6 +203,12 @@ TEST(AnalysisPipelineTest, ValidationRejectsEachOutOfRangeOption) {
       {"negative fill fraction",
        [](AnalysisOptions& o) { o.spatiotemporal.fill_holes_fraction = -0.5; },
        "fill_holes_fraction"},
+      {"zero lag", [](AnalysisOptions& o) { o.strain.previous_lag = 0; }, "previous_lag"},
+      {"negative lag seconds", [](AnalysisOptions& o) { o.previous_lag_seconds = -1; },
+       "previous_lag_seconds"},
+      {"negative min segment seconds", [](AnalysisOptions& o) { o.min_segment_seconds = -1; },
+       "min_segment_seconds"},
+      {"zero frame rate", [](AnalysisOptions& o) { o.frame_rate = 0; }, "frame_rate"},
   };
   for (const InvalidOptionsCase& c : cases) {
     AnalysisOptions options;

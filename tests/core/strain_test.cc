@@ -75,6 +75,21 @@ Eigen::Isometry3d RandomRigid(std::mt19937& rng) {
   return m;
 }
 
+// `count` frames of `mesh`'s frame 0, each under its own random rigid motion.
+Frames RigidlyMoved(const DeformingMesh& mesh, int count, std::mt19937& rng) {
+  Frames frames;
+  const auto rest = mesh.frame(0);
+  for (int f = 0; f < count; ++f) {
+    const Eigen::Isometry3d m = RandomRigid(rng);
+    std::vector<Eigen::Vector3d> frame;
+    for (int v = 0; v < mesh.num_vertices(); ++v) {
+      frame.push_back(m * rest.row(v).transpose().cast<double>());
+    }
+    frames.push_back(std::move(frame));
+  }
+  return frames;
+}
+
 StrainOptions Previous() {
   StrainOptions o;
   o.reference = ReferencePose::kPrevious;
@@ -85,16 +100,7 @@ TEST(StrainTest, RigidMotionGivesZeroStrainAgainstRestAndPreviousPose) {
   std::srand(7);  // Eigen's UnitRandom draws from std::rand
   std::mt19937 rng(7);
   const DeformingMesh tube = synthetic::Figure520Tube();
-  Frames frames;
-  const auto rest = tube.frame(0);
-  for (int f = 0; f < 6; ++f) {
-    const Eigen::Isometry3d m = RandomRigid(rng);
-    std::vector<Eigen::Vector3d> frame;
-    for (int v = 0; v < tube.num_vertices(); ++v) {
-      frame.push_back(m * rest.row(v).transpose().cast<double>());
-    }
-    frames.push_back(std::move(frame));
-  }
+  const Frames frames = RigidlyMoved(tube, 6, rng);
   const DeformingMesh mesh = MakeMesh(tube.triangles(), frames);
   for (const StrainOptions& options : {StrainOptions{}, Previous()}) {
     const StrainField field = ComputeStrain(mesh, options);
@@ -305,6 +311,61 @@ TEST(StrainTest, ResultDoesNotDependOnTheThreadCount) {
   EXPECT_EQ(a.raw, b.raw);
   EXPECT_EQ(a.normalized, b.normalized);
   EXPECT_EQ(a.sigma, b.sigma);
+}
+
+TEST(StrainTest, LaggedPreviousPoseComparesEachFrameWithTheFrameThatManyBefore) {
+  const DeformingMesh tube = synthetic::Figure522Tube();
+  StrainOptions lagged = Previous();
+  lagged.previous_lag = 3;
+  const StrainField field = ComputeStrain(tube, lagged);
+  ASSERT_GT(tube.num_frames(), 6);
+  for (int p = 0; p < tube.num_frames(); ++p) {
+    // Before the lag is reached the reference is frame 0, which reads 0 against itself.
+    StrainOptions rest;
+    rest.rest_frame = std::max(0, p - 3);
+    const StrainField oracle = ComputeStrain(tube, rest);
+    EXPECT_EQ(field.raw.row(p), oracle.raw.row(p)) << "frame " << p;
+  }
+  EXPECT_GT(field.raw.maxCoeff(), 0.0f);
+}
+
+TEST(StrainTest, LaggedStrainsOfACutClipEqualTheLongClipsAfterTheLag) {
+  const DeformingMesh tube = synthetic::Figure522Tube();
+  const int first = 4;
+  const size_t stride = static_cast<size_t>(tube.num_vertices()) * 3;
+  std::vector<float> cut(tube.positions().begin() + first * stride, tube.positions().end());
+  absl::StatusOr<DeformingMesh> clip =
+      DeformingMesh::Create(tube.triangles(), tube.num_vertices(), std::move(cut), "cut");
+  ASSERT_TRUE(clip.ok()) << clip.status();
+  StrainOptions lagged = Previous();
+  lagged.previous_lag = 2;
+  const StrainField whole = ComputeStrain(tube, lagged);
+  const StrainField part = ComputeStrain(*clip, lagged);
+  for (int p = 2; p < clip->num_frames(); ++p) {
+    EXPECT_EQ(part.raw.row(p), whole.raw.row(p + first)) << "clip frame " << p;
+  }
+}
+
+TEST(StrainTest, FractionalLagInterpolatesMetricsAndKeepsRigidMotionRigid) {
+  std::srand(5);
+  std::mt19937 rng(5);
+  const DeformingMesh tube = synthetic::Figure520Tube();
+  const Frames frames = RigidlyMoved(tube, 6, rng);
+  StrainOptions lagged = Previous();
+  lagged.previous_lag = 1.5;
+  EXPECT_LT(ComputeStrain(MakeMesh(tube.triangles(), frames), lagged).raw.maxCoeff(), 1e-4);
+
+  // One triangle stretched along x by 1, 2, 3, 4 (metric a = k^2): at lag 1.5 frame 3 sees the
+  // metric halfway between frames 1 and 2, a = (4 + 9) / 2 against a = 16, i.e. C has the
+  // eigenvalues 16 / 6.5 (along x) and 1, and s = lambda_max + 1 / lambda_min - 2.
+  Frames stretch;
+  for (double k : {1.0, 2.0, 3.0, 4.0}) {
+    stretch.push_back({{0, 0, 0}, {k, 0, 0}, {0, 1, 0}});
+  }
+  const StrainField field = ComputeStrain(MakeMesh(OneTriangle(), stretch), lagged);
+  const double lambda = 16 / 6.5;
+  EXPECT_NEAR(field.raw(3, 0), lambda + 1 - 2, 1e-5);
+  EXPECT_EQ(field.raw(0, 0), 0.0f);
 }
 
 // Taubin smoothing, frame by frame and vertex by vertex as Taubin (1995) states it: the oracle

@@ -17,7 +17,7 @@ v1::AnimationHeader GoodHeader() {
   h.add_tags("gallop");
   h.add_tags("horse");
   h.add_tags("gallop");
-  h.set_frame_rate(30);
+  h.set_frame_rate(24);
   return h;
 }
 
@@ -28,7 +28,9 @@ TEST(ProtoConvertTest, HeaderIsNormalisedAndDefaultsFilledIn) {
   ASSERT_TRUE(header.ok()) << header.status();
   EXPECT_EQ(header->name, "horse");
   EXPECT_THAT(header->tags, ElementsAre("gallop", "horse"));
-  EXPECT_EQ(header->frame_rate, 30);
+  EXPECT_EQ(header->frame_rate, 24);
+  // Lags and segment sizes in seconds are measured at the upload's own rate.
+  EXPECT_EQ(header->options.frame_rate, 24);
   EXPECT_EQ(header->options.spatiotemporal.tau_s, 0.25);
   EXPECT_EQ(header->options.temporal.theta1, AnalysisOptions().temporal.theta1);
 }
