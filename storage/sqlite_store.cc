@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <limits>
 #include <system_error>
 #include <utility>
@@ -135,6 +136,10 @@ absl::Status ValidateLabelValues(absl::Span<const int32_t> labels, double self_s
   return absl::OkStatus();
 }
 
+absl::Status ValidateAnalysisParts(int num_frames, int num_triangles,
+                                   const AnalysisRecord& analysis,
+                                   const EvolvingGraph& evolving_graph);
+
 absl::Status ValidateNewAnimation(const NewAnimation& a) {
   if (a.name.empty()) return Invalid("name is empty");
   for (size_t i = 0; i < a.tags.size(); ++i) {
@@ -158,8 +163,27 @@ absl::Status ValidateNewAnimation(const NewAnimation& a) {
   const int num_frames = static_cast<int>(a.frames.size());
   if (a.num_vertices < 0) return Invalid("num_vertices ", a.num_vertices, " is negative");
   if (a.num_triangles < 1) return Invalid("num_triangles ", a.num_triangles, " is not >= 1");
+  RETURN_IF_ERROR(ValidateAnalysisParts(num_frames, a.num_triangles, a.analysis, a.evolving_graph));
 
-  const TemporalSegmentation& t = a.analysis.temporal;
+  if (a.labels.has_value()) {
+    if (a.model_version <= 0) return Invalid("labels given without a model_version");
+    if (a.labels->labels.size() != a.evolving_graph.key_frames.size()) {
+      return Invalid(a.labels->labels.size(), " labels for ", a.evolving_graph.key_frames.size(),
+                     " key frames");
+    }
+    RETURN_IF_ERROR(ValidateLabelValues(a.labels->labels, a.labels->self_score, "labels"));
+  } else if (a.model_version != 0) {
+    return Invalid("model_version ", a.model_version, " given without labels");
+  }
+  return absl::OkStatus();
+}
+
+// The analysis and evolving graph of an animation of `num_frames` frames over `num_triangles`
+// triangles (the rules NewAnimation lists).
+absl::Status ValidateAnalysisParts(int num_frames, int num_triangles,
+                                   const AnalysisRecord& analysis,
+                                   const EvolvingGraph& evolving_graph) {
+  const TemporalSegmentation& t = analysis.temporal;
   if (t.boundaries.empty() || t.boundaries[0] != 0) {
     return Invalid("temporal boundaries must start at frame 0");
   }
@@ -174,7 +198,7 @@ absl::Status ValidateNewAnimation(const NewAnimation& a) {
                    " segment_ds values");
   }
 
-  const auto& segments = a.analysis.spatiotemporal.segments;
+  const auto& segments = analysis.spatiotemporal.segments;
   for (size_t k = 0; k < segments.size(); ++k) {
     const SpatioTemporalSegment& s = segments[k];
     if (s.first_frame < 0 || s.first_frame > s.last_frame || s.last_frame >= num_frames) {
@@ -182,10 +206,10 @@ absl::Status ValidateNewAnimation(const NewAnimation& a) {
                      s.last_frame, "], outside [0, ", num_frames - 1, "]");
     }
     for (size_t i = 0; i < s.triangles.size(); ++i) {
-      if (s.triangles[i] < 0 || s.triangles[i] >= a.num_triangles ||
+      if (s.triangles[i] < 0 || s.triangles[i] >= num_triangles ||
           (i > 0 && s.triangles[i] <= s.triangles[i - 1])) {
         return Invalid("spatio-temporal segment ", k, " triangle ", i, " (", s.triangles[i],
-                       ") is not ascending within [0, ", a.num_triangles, ")");
+                       ") is not ascending within [0, ", num_triangles, ")");
       }
     }
     if (s.deformed_voxels < 0) {
@@ -193,7 +217,7 @@ absl::Status ValidateNewAnimation(const NewAnimation& a) {
     }
   }
 
-  const auto& key_frames = a.evolving_graph.key_frames;
+  const auto& key_frames = evolving_graph.key_frames;
   if (key_frames.empty()) return Invalid("evolving graph has no key frames");
   for (size_t k = 0; k < key_frames.size(); ++k) {
     const KeyFrame& kf = key_frames[k];
@@ -215,9 +239,9 @@ absl::Status ValidateNewAnimation(const NewAnimation& a) {
       }
     }
     if (!kf.node_of_triangle.empty()) {
-      if (kf.node_of_triangle.size() != static_cast<size_t>(a.num_triangles)) {
+      if (kf.node_of_triangle.size() != static_cast<size_t>(num_triangles)) {
         return Invalid("key frame ", k, " node_of_triangle has ", kf.node_of_triangle.size(),
-                       " entries for ", a.num_triangles, " triangles");
+                       " entries for ", num_triangles, " triangles");
       }
       for (size_t i = 0; i < kf.node_of_triangle.size(); ++i) {
         if (kf.node_of_triangle[i] < 0 || kf.node_of_triangle[i] >= kf.graph.num_nodes()) {
@@ -232,22 +256,12 @@ absl::Status ValidateNewAnimation(const NewAnimation& a) {
                    ", not at the last frame ", num_frames - 1);
   }
 
-  for (size_t i = 0; i < a.analysis.timings.size(); ++i) {
-    const double s = a.analysis.timings[i].seconds;
+  for (size_t i = 0; i < analysis.timings.size(); ++i) {
+    const double s = analysis.timings[i].seconds;
     if (!std::isfinite(s) || s < 0) return Invalid("timing ", i, " is ", s, " seconds");
   }
-  if (!a.analysis.options_json.empty() && !IsJsonObject(a.analysis.options_json)) {
+  if (!analysis.options_json.empty() && !IsJsonObject(analysis.options_json)) {
     return Invalid("options_json is not a JSON object");
-  }
-
-  if (a.labels.has_value()) {
-    if (a.model_version <= 0) return Invalid("labels given without a model_version");
-    if (a.labels->labels.size() != key_frames.size()) {
-      return Invalid(a.labels->labels.size(), " labels for ", key_frames.size(), " key frames");
-    }
-    RETURN_IF_ERROR(ValidateLabelValues(a.labels->labels, a.labels->self_score, "labels"));
-  } else if (a.model_version != 0) {
-    return Invalid("model_version ", a.model_version, " given without labels");
   }
   return absl::OkStatus();
 }
@@ -441,6 +455,119 @@ absl::StatusOr<int> Migrate(Connection& c, const std::vector<Migration>& steps,
   return latest;
 }
 
+// The per-triangle and JSON columns of an analysis, encoded before the writer lock is taken.
+struct EncodedAnalysis {
+  std::vector<std::string> footprints;  // per spatio-temporal segment
+  std::vector<std::string> graphs;      // per key frame
+  std::vector<std::string> node_maps;   // per key frame
+  std::string timings_json;
+  std::string options_json;
+};
+
+EncodedAnalysis EncodeAnalysis(const AnalysisRecord& analysis, const EvolvingGraph& graph) {
+  EncodedAnalysis e;
+  e.footprints.reserve(analysis.spatiotemporal.segments.size());
+  for (const SpatioTemporalSegment& s : analysis.spatiotemporal.segments) {
+    e.footprints.push_back(EncodeAscendingList(s.triangles));
+  }
+  e.graphs.reserve(graph.key_frames.size());
+  e.node_maps.reserve(graph.key_frames.size());
+  for (const KeyFrame& kf : graph.key_frames) {
+    e.graphs.push_back(EncodeGraph(kf.graph, kf.active_segments));
+    e.node_maps.push_back(EncodeIntList(kf.node_of_triangle));
+  }
+  e.timings_json = TimingsToJson(analysis.timings);
+  e.options_json = JsonOrEmptyObject(analysis.options_json);
+  return e;
+}
+
+// Called before each table is written; a non-OK status aborts the write (fault injection).
+using FaultHook = std::function<absl::Status(absl::string_view table)>;
+
+// The analysis rows of animation `id` (analyses, temporal and spatio-temporal segments, key
+// frames), inside the caller's write transaction; `encoded` must outlive it.
+absl::Status WriteAnalysisRows(Connection& c, int64_t id, int num_frames,
+                               const AnalysisRecord& analysis, const EvolvingGraph& graph,
+                               const EncodedAnalysis& encoded, const FaultHook& fault) {
+  const TemporalSegmentation& temporal = analysis.temporal;
+  const SpatioTemporalSegmentation& st = analysis.spatiotemporal;
+  const auto& segments = st.segments;
+  const auto& key_frames = graph.key_frames;
+  const auto& footprints = encoded.footprints;
+  const auto& graphs = encoded.graphs;
+  const auto& node_maps = encoded.node_maps;
+  const std::string& options_json = encoded.options_json;
+  const std::string& timings_json = encoded.timings_json;
+  RETURN_IF_ERROR(fault("analyses"));
+  {
+    ASSIGN_OR_RETURN(
+        Statement s,
+        c.Prepare("INSERT INTO analyses (animation_id, theta1, theta2, tau_s, "
+                  "min_segment_voxels, temporal_threshold, deformed_voxels, num_components, "
+                  "dropped_components, dropped_voxels, degenerate_voxels, "
+                  "degenerate_triangles, options_json, timings_json) "
+                  "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14)"));
+    s.Bind(1, id).Bind(2, temporal.options.theta1).Bind(3, temporal.options.theta2);
+    s.Bind(4, st.options.tau_s).Bind(5, st.options.min_segment_voxels);
+    s.Bind(6, temporal.threshold).Bind(7, st.deformed_voxels).Bind(8, st.num_components);
+    s.Bind(9, st.dropped_components).Bind(10, st.dropped_voxels);
+    s.Bind(11, analysis.degenerate_voxels).Bind(12, analysis.degenerate_triangles);
+    s.BindText(13, options_json).BindText(14, timings_json);
+    RETURN_IF_ERROR(s.Run());
+  }
+
+  RETURN_IF_ERROR(fault("temporal_segments"));
+  {
+    ASSIGN_OR_RETURN(Statement s,
+                     c.Prepare("INSERT INTO temporal_segments (animation_id, segment_index, "
+                               "first_frame, last_frame, ds) VALUES (?1, ?2, ?3, ?4, ?5)"));
+    const auto& b = temporal.boundaries;
+    for (size_t k = 0; k < b.size(); ++k) {
+      const int last = k + 1 < b.size() ? b[k + 1] - 1 : num_frames - 1;
+      s.Reset();
+      s.Bind(1, id).Bind(2, static_cast<int64_t>(k)).Bind(3, b[k]).Bind(4, last);
+      s.Bind(5, temporal.segment_ds[k]);
+      RETURN_IF_ERROR(s.Run());
+    }
+  }
+
+  RETURN_IF_ERROR(fault("spatiotemporal_segments"));
+  {
+    ASSIGN_OR_RETURN(
+        Statement s,
+        c.Prepare("INSERT INTO spatiotemporal_segments (animation_id, segment_index, "
+                  "first_frame, last_frame, deformed_voxels, triangle_count, footprint) "
+                  "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)"));
+    for (size_t k = 0; k < segments.size(); ++k) {
+      s.Reset();
+      s.Bind(1, id).Bind(2, static_cast<int64_t>(k)).Bind(3, segments[k].first_frame);
+      s.Bind(4, segments[k].last_frame).Bind(5, segments[k].deformed_voxels);
+      s.Bind(6, static_cast<int64_t>(segments[k].triangles.size()));
+      s.BindBlobNoCopy(7, footprints[k]);
+      RETURN_IF_ERROR(s.Run());
+    }
+  }
+
+  RETURN_IF_ERROR(fault("key_frames"));
+  {
+    ASSIGN_OR_RETURN(
+        Statement s,
+        c.Prepare("INSERT INTO key_frames (animation_id, key_frame_index, first_frame, "
+                  "last_frame, num_nodes, num_edges, graph, node_of_triangle) "
+                  "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)"));
+    for (size_t k = 0; k < key_frames.size(); ++k) {
+      const KeyFrame& kf = key_frames[k];
+      s.Reset();
+      s.Bind(1, id).Bind(2, static_cast<int64_t>(k)).Bind(3, kf.first_frame);
+      s.Bind(4, kf.last_frame).Bind(5, kf.graph.num_nodes()).Bind(6, kf.graph.num_edges());
+      s.BindBlobNoCopy(7, graphs[k]).BindBlobNoCopy(8, node_maps[k]);
+      RETURN_IF_ERROR(s.Run());
+    }
+  }
+
+  return absl::OkStatus();
+}
+
 }  // namespace
 
 // ---- SqliteStore ---------------------------------------------------------------------------
@@ -515,6 +642,12 @@ SqliteStore::~SqliteStore() {
   writer_.reset();
 }
 
+absl::Status SqliteStore::InjectedFault(absl::string_view table) {
+  if (fail_before_table_.empty() || fail_before_table_ != table) return absl::OkStatus();
+  fail_before_table_.clear();
+  return absl::InternalError(absl::StrCat("injected fault before writing to ", table));
+}
+
 void SqliteStore::FailNextInsertBeforeTableForTesting(std::string table) {
   absl::MutexLock lock(&writer_mu_);
   fail_before_table_ = std::move(table);
@@ -530,32 +663,15 @@ absl::StatusOr<InsertedAnimation> SqliteStore::InsertAnimation(const NewAnimatio
   const std::vector<std::string> tags = SortedUnique(a.tags);
   const auto& segments = a.analysis.spatiotemporal.segments;
   const auto& key_frames = a.evolving_graph.key_frames;
-  std::vector<std::string> footprints;
-  footprints.reserve(segments.size());
-  for (const SpatioTemporalSegment& s : segments) {
-    footprints.push_back(EncodeAscendingList(s.triangles));
-  }
-  std::vector<std::string> graphs, node_maps;
-  graphs.reserve(key_frames.size());
-  node_maps.reserve(key_frames.size());
-  for (const KeyFrame& kf : key_frames) {
-    graphs.push_back(EncodeGraph(kf.graph, kf.active_segments));
-    node_maps.push_back(EncodeIntList(kf.node_of_triangle));
-  }
-  const std::string timings_json = TimingsToJson(a.analysis.timings);
-  const std::string options_json = JsonOrEmptyObject(a.analysis.options_json);
+  const EncodedAnalysis encoded = EncodeAnalysis(a.analysis, a.evolving_graph);
   const TemporalSegmentation& temporal = a.analysis.temporal;
-  const SpatioTemporalSegmentation& st = a.analysis.spatiotemporal;
   const int num_frames = static_cast<int>(a.frames.size());
 
   absl::MutexLock lock(&writer_mu_);
   Connection& c = *writer_;
   // Runs with writer_mu_ held (below, inside `insert`).
-  auto fault = [this](absl::string_view table) {
-    if (fail_before_table_.empty() || fail_before_table_ != table) return absl::OkStatus();
-    fail_before_table_.clear();
-    return absl::InternalError(absl::StrCat("injected fault before writing to ", table));
-  };
+  const FaultHook fault = [this](absl::string_view table)
+                              ABSL_NO_THREAD_SAFETY_ANALYSIS { return InjectedFault(table); };
   auto insert = [&]() -> absl::StatusOr<InsertedAnimation> {
     ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kWrite));
     // Checked inside the write transaction, so two concurrent uploads of the same frames
@@ -608,72 +724,8 @@ absl::StatusOr<InsertedAnimation> SqliteStore::InsertAnimation(const NewAnimatio
       }
     }
 
-    RETURN_IF_ERROR(fault("analyses"));
-    {
-      ASSIGN_OR_RETURN(
-          Statement s,
-          c.Prepare("INSERT INTO analyses (animation_id, theta1, theta2, tau_s, "
-                    "min_segment_voxels, temporal_threshold, deformed_voxels, num_components, "
-                    "dropped_components, dropped_voxels, degenerate_voxels, "
-                    "degenerate_triangles, options_json, timings_json) "
-                    "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14)"));
-      s.Bind(1, id).Bind(2, temporal.options.theta1).Bind(3, temporal.options.theta2);
-      s.Bind(4, st.options.tau_s).Bind(5, st.options.min_segment_voxels);
-      s.Bind(6, temporal.threshold).Bind(7, st.deformed_voxels).Bind(8, st.num_components);
-      s.Bind(9, st.dropped_components).Bind(10, st.dropped_voxels);
-      s.Bind(11, a.analysis.degenerate_voxels).Bind(12, a.analysis.degenerate_triangles);
-      s.BindText(13, options_json).BindText(14, timings_json);
-      RETURN_IF_ERROR(s.Run());
-    }
-
-    RETURN_IF_ERROR(fault("temporal_segments"));
-    {
-      ASSIGN_OR_RETURN(Statement s,
-                       c.Prepare("INSERT INTO temporal_segments (animation_id, segment_index, "
-                                 "first_frame, last_frame, ds) VALUES (?1, ?2, ?3, ?4, ?5)"));
-      const auto& b = temporal.boundaries;
-      for (size_t k = 0; k < b.size(); ++k) {
-        const int last = k + 1 < b.size() ? b[k + 1] - 1 : num_frames - 1;
-        s.Reset();
-        s.Bind(1, id).Bind(2, static_cast<int64_t>(k)).Bind(3, b[k]).Bind(4, last);
-        s.Bind(5, temporal.segment_ds[k]);
-        RETURN_IF_ERROR(s.Run());
-      }
-    }
-
-    RETURN_IF_ERROR(fault("spatiotemporal_segments"));
-    {
-      ASSIGN_OR_RETURN(
-          Statement s,
-          c.Prepare("INSERT INTO spatiotemporal_segments (animation_id, segment_index, "
-                    "first_frame, last_frame, deformed_voxels, triangle_count, footprint) "
-                    "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)"));
-      for (size_t k = 0; k < segments.size(); ++k) {
-        s.Reset();
-        s.Bind(1, id).Bind(2, static_cast<int64_t>(k)).Bind(3, segments[k].first_frame);
-        s.Bind(4, segments[k].last_frame).Bind(5, segments[k].deformed_voxels);
-        s.Bind(6, static_cast<int64_t>(segments[k].triangles.size()));
-        s.BindBlobNoCopy(7, footprints[k]);
-        RETURN_IF_ERROR(s.Run());
-      }
-    }
-
-    RETURN_IF_ERROR(fault("key_frames"));
-    {
-      ASSIGN_OR_RETURN(
-          Statement s,
-          c.Prepare("INSERT INTO key_frames (animation_id, key_frame_index, first_frame, "
-                    "last_frame, num_nodes, num_edges, graph, node_of_triangle) "
-                    "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)"));
-      for (size_t k = 0; k < key_frames.size(); ++k) {
-        const KeyFrame& kf = key_frames[k];
-        s.Reset();
-        s.Bind(1, id).Bind(2, static_cast<int64_t>(k)).Bind(3, kf.first_frame);
-        s.Bind(4, kf.last_frame).Bind(5, kf.graph.num_nodes()).Bind(6, kf.graph.num_edges());
-        s.BindBlobNoCopy(7, graphs[k]).BindBlobNoCopy(8, node_maps[k]);
-        RETURN_IF_ERROR(s.Run());
-      }
-    }
+    RETURN_IF_ERROR(
+        WriteAnalysisRows(c, id, num_frames, a.analysis, a.evolving_graph, encoded, fault));
 
     if (a.labels.has_value()) {
       RETURN_IF_ERROR(fault("label_sequences"));
@@ -790,6 +842,42 @@ absl::Status SqliteStore::DeleteAnimation(int64_t id) {
   }
   if (c.changes() == 0) return AnimationNotFound(id);
   return txn.Commit();
+}
+
+absl::Status SqliteStore::ReplaceAnalysis(int64_t id, const AnalysisRecord& analysis,
+                                          const EvolvingGraph& evolving_graph) {
+  const EncodedAnalysis encoded = EncodeAnalysis(analysis, evolving_graph);
+  absl::MutexLock lock(&writer_mu_);
+  Connection& c = *writer_;
+  const FaultHook fault = [this](absl::string_view table)
+                              ABSL_NO_THREAD_SAFETY_ANALYSIS { return InjectedFault(table); };
+  auto replace = [&]() -> absl::Status {
+    ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kWrite));
+    ASSIGN_OR_RETURN(const AnimationRecord record, ReadAnimation(c, id));
+    RETURN_IF_ERROR(
+        ValidateAnalysisParts(record.num_frames, record.num_triangles, analysis, evolving_graph));
+    for (const char* table : {"label_sequences", "key_frames", "spatiotemporal_segments",
+                              "temporal_segments", "analyses"}) {
+      ASSIGN_OR_RETURN(Statement s,
+                       c.Prepare(absl::StrCat("DELETE FROM ", table, " WHERE animation_id = ?1")));
+      s.Bind(1, id);
+      RETURN_IF_ERROR(s.Run());
+    }
+    RETURN_IF_ERROR(
+        WriteAnalysisRows(c, id, record.num_frames, analysis, evolving_graph, encoded, fault));
+    {
+      ASSIGN_OR_RETURN(Statement s,
+                       c.Prepare("UPDATE animations SET num_key_frames = ?2, "
+                                 "num_temporal_segments = ?3, num_spatiotemporal_segments = ?4 "
+                                 "WHERE id = ?1"));
+      s.Bind(1, id).Bind(2, static_cast<int64_t>(evolving_graph.key_frames.size()));
+      s.Bind(3, static_cast<int64_t>(analysis.temporal.boundaries.size()));
+      s.Bind(4, static_cast<int64_t>(analysis.spatiotemporal.segments.size()));
+      RETURN_IF_ERROR(s.Run());
+    }
+    return txn.Commit();
+  };
+  return Annotate(replace(), absl::StrCat("replace the analysis of animation ", id));
 }
 
 absl::StatusOr<int64_t> SqliteStore::CountAnimations() {

@@ -60,7 +60,8 @@ class SqliteStore final : public Store {
   // PRAGMA user_version of the open database.
   int schema_version() const { return schema_version_; }
 
-  // Test hook: the next InsertAnimation fails with INTERNAL just before it writes to `table`
+  // Test hook: the next InsertAnimation or ReplaceAnalysis fails with INTERNAL just before it
+  // writes to `table`
   // ("animations", "animation_tags", "frames", "analyses", "temporal_segments",
   // "spatiotemporal_segments", "key_frames", "label_sequences"), after the earlier tables were
   // written in the same transaction. Empty disarms. One-shot.
@@ -73,6 +74,8 @@ class SqliteStore final : public Store {
   absl::StatusOr<AnimationPage> ListAnimations(const ListRequest& request) override;
   absl::Status DeleteAnimation(int64_t id) override;
   absl::StatusOr<int64_t> CountAnimations() override;
+  absl::Status ReplaceAnalysis(int64_t id, const AnalysisRecord& analysis,
+                               const EvolvingGraph& evolving_graph) override;
   absl::StatusOr<std::vector<std::string>> GetFrames(int64_t id) override;
   absl::StatusOr<std::string> GetFrame(int64_t id, int frame_index) override;
   absl::StatusOr<AnalysisRecord> GetAnalysis(int64_t id) override;
@@ -103,6 +106,8 @@ class SqliteStore final : public Store {
   absl::Mutex writer_mu_;
   std::unique_ptr<internal::Connection> writer_ ABSL_GUARDED_BY(writer_mu_);
   std::string fail_before_table_ ABSL_GUARDED_BY(writer_mu_);
+  // The fault FailNextInsertBeforeTableForTesting asked for before writing `table`, once.
+  absl::Status InjectedFault(absl::string_view table) ABSL_EXCLUSIVE_LOCKS_REQUIRED(writer_mu_);
 
   // Owned reader connections; fixed after Open. Empty for in-memory databases.
   std::vector<std::unique_ptr<internal::Connection>> readers_;

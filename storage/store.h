@@ -220,6 +220,13 @@ class Store {
 
   virtual absl::StatusOr<int64_t> CountAnimations() = 0;
 
+  // Replaces the analysis, spatio-temporal segments and evolving graph of animation `id` (when
+  // the analysis method changed) and drops its label sequences under every model, since they
+  // label the old key frames, in one transaction. Validated as for InsertAnimation against the
+  // stored frame and triangle counts. NOT_FOUND for an unknown id, INVALID_ARGUMENT.
+  virtual absl::Status ReplaceAnalysis(int64_t id, const AnalysisRecord& analysis,
+                                       const EvolvingGraph& evolving_graph) = 0;
+
   // The stored Draco frames, byte for byte as uploaded, in frame order. NOT_FOUND for an
   // unknown id.
   virtual absl::StatusOr<std::vector<std::string>> GetFrames(int64_t id) = 0;

@@ -576,6 +576,71 @@ TEST_P(SqliteStoreTest, DeleteCascadesToEveryTableAndKeepsOtherAnimations) {
   EXPECT_EQ(rows, empty);
 }
 
+TEST_P(SqliteStoreTest, ReplaceAnalysisSwapsAnalysisAndGraphAndDropsOnlyThatAnimationsLabels) {
+  const int64_t a = Insert(MakeAnimation(1));
+  const int64_t b = Insert(MakeAnimation(2));
+  const int64_t v = TrainModel({a, b}, 0, /*activate=*/true);
+  const auto frames_before = store_->GetFrames(a);
+  ASSERT_TRUE(frames_before.ok());
+
+  // The replacement: two key frames, one segment, other options (another method).
+  NewAnimation re = MakeAnimation(7);
+  re.analysis.spatiotemporal.segments.resize(1);
+  re.analysis.temporal.boundaries = {0};
+  re.analysis.temporal.segment_ds = {0.125};
+  re.analysis.options_json = R"({"method":"other"})";
+  re.evolving_graph.key_frames[1].last_frame = 7;
+  re.evolving_graph.key_frames.resize(2);
+  ASSERT_TRUE(store_->ReplaceAnalysis(a, re.analysis, re.evolving_graph).ok());
+
+  auto analysis = store_->GetAnalysis(a);
+  ASSERT_TRUE(analysis.ok()) << analysis.status();
+  ExpectSameAnalysis(*analysis, re.analysis);
+  auto graph = store_->GetEvolvingGraph(a, Detail::kFull);
+  ASSERT_TRUE(graph.ok()) << graph.status();
+  ExpectSameGraph(*graph, re.evolving_graph, /*with_node_map=*/true);
+  auto record = store_->GetAnimation(a);
+  ASSERT_TRUE(record.ok());
+  EXPECT_EQ(record->num_key_frames, 2);
+  EXPECT_EQ(record->num_temporal_segments, 1);
+  EXPECT_EQ(record->num_spatiotemporal_segments, 1);
+  EXPECT_EQ(record->name, "animation 1") << "metadata and frames stay";
+  EXPECT_EQ(*store_->GetFrames(a), *frames_before);
+
+  // Its labels described the old key frames; the other animation keeps its own.
+  auto unlabelled = store_->ListUnlabelled(v);
+  ASSERT_TRUE(unlabelled.ok());
+  EXPECT_EQ(*unlabelled, std::vector<int64_t>{a});
+  auto other = store_->GetEvolvingGraph(b, Detail::kFull);
+  ASSERT_TRUE(other.ok());
+  ExpectSameGraph(*other, MakeAnimation(2).evolving_graph, /*with_node_map=*/true);
+}
+
+TEST_P(SqliteStoreTest, FailedReplaceAnalysisLeavesTheOldAnalysisAndLabels) {
+  const int64_t a = Insert(MakeAnimation(1));
+  TrainModel({a}, 0, /*activate=*/true);
+  const auto rows = Rows();
+  const NewAnimation re = MakeAnimation(3);
+  for (const char* table :
+       {"analyses", "temporal_segments", "spatiotemporal_segments", "key_frames"}) {
+    store_->FailNextInsertBeforeTableForTesting(table);
+    const absl::Status status = store_->ReplaceAnalysis(a, re.analysis, re.evolving_graph);
+    EXPECT_EQ(status.code(), absl::StatusCode::kInternal) << table;
+    EXPECT_EQ(Rows(), rows) << "after a fault before " << table;
+  }
+  ExpectSameAnalysis(*store_->GetAnalysis(a), MakeAnimation(1).analysis);
+
+  // Invalid records name the field and change nothing; unknown ids are NOT_FOUND.
+  NewAnimation bad = MakeAnimation(3);
+  bad.evolving_graph.key_frames.back().last_frame = 9;  // past the 8 stored frames
+  const absl::Status invalid = store_->ReplaceAnalysis(a, bad.analysis, bad.evolving_graph);
+  EXPECT_EQ(invalid.code(), absl::StatusCode::kInvalidArgument) << invalid;
+  EXPECT_NE(invalid.message().find("key frame 2"), absl::string_view::npos) << invalid;
+  EXPECT_EQ(store_->ReplaceAnalysis(a + 100, re.analysis, re.evolving_graph).code(),
+            absl::StatusCode::kNotFound);
+  EXPECT_EQ(Rows(), rows);
+}
+
 TEST_P(SqliteStoreTest, IdsAreNotReusedAfterDelete) {
   const int64_t first = Insert(MakeAnimation(1));
   const int64_t second = Insert(MakeAnimation(2));
