@@ -9,6 +9,7 @@ add_library(gallop_server
   motion_service.cc
   proto_convert.cc
   server_options.cc
+  stored_analysis.cc
 )
 target_include_directories(gallop_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gallop_server

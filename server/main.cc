@@ -32,6 +32,7 @@
 #include "server/model_manager.h"
 #include "server/motion_service.h"
 #include "server/server_options.h"
+#include "server/stored_analysis.h"
 #include "spdlog/sinks/stdout_color_sinks.h"
 #include "spdlog/spdlog.h"
 #include "storage/sqlite_store.h"
@@ -105,7 +106,24 @@ int main(int argc, char** argv) {
   if (!store.ok()) return Fail(store.status());
   spdlog::info("database {} open (schema version {})", options.db, (*store)->schema_version());
 
+  // Analyses stored under another method would mix two kinds of graphs in one cluster model.
+  absl::StatusOr<gallop::server::ReanalysisReport> reanalysis =
+      gallop::server::ReanalyseStale(store->get(), *method, [&method](int64_t done, int64_t total) {
+        if (done % 100 == 0 || done == total) {
+          spdlog::info("checked {}/{} stored analyses against method {}", done, total,
+                       method->name);
+        }
+      });
+  if (!reanalysis.ok()) return Fail(reanalysis.status());
+  if (!reanalysis->reanalysed.empty()) {
+    spdlog::warn(
+        "{} of {} stored animations were analysed under another method: re-analysed; "
+        "the active model is retrained in the background",
+        reanalysis->reanalysed.size(), reanalysis->checked);
+  }
+
   gallop::server::ModelManagerOptions model_options;
+  model_options.retrain_at_start = !reanalysis->reanalysed.empty();
   model_options.min_train_animations = options.min_train_animations;
   model_options.retrain_factor = options.retrain_factor;
   model_options.model_base = method->model;

@@ -142,7 +142,7 @@ storage::IndexedAnimation IndexEntryFor(int64_t id, const storage::NewAnimation&
 }
 
 ModelManager::ModelManager(storage::Store* store, const ModelManagerOptions& options)
-    : store_(store), options_(options) {}
+    : store_(store), options_(options), stale_model_(options.retrain_at_start) {}
 
 ModelManager::~ModelManager() { Stop(); }
 
@@ -216,6 +216,7 @@ bool ModelManager::TrainingDueLocked() const {
   if (corpus < options_.min_train_animations) return false;
   if (failed_at_corpus_.has_value() && *failed_at_corpus_ == corpus) return false;
   if (state_->version == 0) return options_.auto_train;
+  if (stale_model_) return true;
   if (options_.retrain_factor <= 0) return false;
   return static_cast<double>(corpus) >=
          options_.retrain_factor * static_cast<double>(state_->info.trained_on_animations);
@@ -370,14 +371,15 @@ absl::StatusOr<ModelInfo> ModelManager::Train(const TrainParams& params,
     changed_.SignalAll();
   }
   absl::StatusOr<ModelInfo> result = RunTraining(params, progress, cancelled);
-  EndTraining();
+  EndTraining(result.ok());
   return result;
 }
 
-void ModelManager::EndTraining() {
+void ModelManager::EndTraining(bool trained) {
   {
     absl::MutexLock lock(&mu_);
     training_ = false;
+    if (trained) stale_model_ = false;
     changed_.SignalAll();
   }
   MaybeRequestTraining();
@@ -419,7 +421,7 @@ void ModelManager::BackgroundLoop() {
       failed_at_corpus_ = corpus_.load();
       last_auto_error_ = trained.status();
     }
-    EndTraining();
+    EndTraining(trained.ok());
   }
 }
 

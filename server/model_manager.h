@@ -124,6 +124,10 @@ struct ModelManagerOptions {
   MotionModelOptions model_base;
   // Name of that preset, recorded in each model's metadata.
   std::string method_name = "default";
+  // The active model was trained on analyses that have been redone since (ReanalyseStale, after
+  // a change of method): train a new one at once, in the background, with the active model's
+  // parameters; queries are answered from the old one until the switch.
+  bool retrain_at_start = false;
   // Labelling stops using the shared GED cache once it holds this many distance pairs (each
   // costs about two canonical forms of memory), so the cache cannot grow without bound.
   int64_t max_cache_pairs = int64_t{1} << 21;
@@ -219,7 +223,8 @@ class ModelManager {
   // The training itself; the caller has set training_.
   absl::StatusOr<ModelInfo> RunTraining(const TrainParams& params, const ProgressSink& progress,
                                         const CancelCheck& cancelled);
-  void EndTraining();
+  // `trained`: the training succeeded (a new model is active).
+  void EndTraining(bool trained);
 
   // Labels every animation stored without labels under `version` with `model` and writes them.
   absl::Status LabelStragglers(int64_t version, const MotionModel& model, GedCache* cache);
@@ -240,6 +245,9 @@ class ModelManager {
   std::shared_ptr<const ServingState> state_ ABSL_GUARDED_BY(mu_);
   bool training_ ABSL_GUARDED_BY(mu_) = false;
   bool requested_ ABSL_GUARDED_BY(mu_) = false;
+  // The active model no longer matches the stored analyses (retrain_at_start) until a training
+  // succeeds.
+  bool stale_model_ ABSL_GUARDED_BY(mu_) = false;
   bool stop_ ABSL_GUARDED_BY(mu_) = false;
   // Signalled when state_, training_ or stop_ change.
   absl::CondVar changed_;

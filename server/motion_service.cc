@@ -17,6 +17,7 @@
 #include "server/grpc_status.h"
 #include "server/label_index.h"
 #include "server/proto_convert.h"
+#include "server/stored_analysis.h"
 #include "spdlog/spdlog.h"
 
 namespace gallop::server {
@@ -35,16 +36,6 @@ absl::Status CheckId(const char* field, int64_t id) {
         absl::StrCat(field, " is ", id, ", expected a positive animation id"));
   }
   return absl::OkStatus();
-}
-
-// The stage names of AnalysisStageCallback as the proto's StageTiming names them.
-std::string StageName(std::string_view stage) {
-  if (stage == "strain (rest pose)") return "strain_rest_pose";
-  if (stage == "temporal") return "temporal_segmentation";
-  if (stage == "strain (previous pose)") return "strain_previous_pose";
-  if (stage == "spatiotemporal") return "spatiotemporal_segmentation";
-  if (stage == "graph") return "evolving_graph";
-  return std::string(stage);
 }
 
 absl::StatusOr<v1::Aligner> CheckAligner(v1::Aligner aligner) {
@@ -142,27 +133,6 @@ absl::StatusOr<Upload> ReadFrames(grpc::ServerReader<Request>* reader, UploadAss
     }
   }
   return std::move(upload).Finish();
-}
-
-// The fresh analysis of an upload, with the stage timings of the server's work on it.
-struct AnalysedUpload {
-  Analysis analysis;
-  std::vector<storage::StageTiming> timings;
-};
-
-absl::StatusOr<AnalysedUpload> DecodeAndAnalyse(const Upload& upload, const UploadHeader& header,
-                                                const std::string& source) {
-  AnalysedUpload out;
-  const absl::Time decode_start = absl::Now();
-  ASSIGN_OR_RETURN(const DeformingMesh mesh, DecodeDracoFrames(upload.frames, source));
-  out.timings.push_back({"decode", SecondsSince(decode_start)});
-  RETURN_IF_ERROR(ValidateAnalysisOptionsForFrames(header.options, mesh.num_frames()));
-  out.analysis = AnalyzeMesh(mesh, header.options, [&](std::string_view stage, double ms) {
-    out.timings.push_back({StageName(stage), ms / 1000});
-  });
-  // The M x M dissimilarity matrix is not stored and not needed after segmenting.
-  out.analysis.temporal.ds.resize(0, 0);
-  return out;
 }
 
 }  // namespace
@@ -288,7 +258,7 @@ absl::Status MotionServiceImpl::DoIngest(grpc::ServerContext* context,
   ComputeSlots::Lease lease;
   RETURN_IF_ERROR(slots_.Acquire(
       DeadlineOf(context), [context] { return context->IsCancelled(); }, &lease));
-  ASSIGN_OR_RETURN(AnalysedUpload analysed, DecodeAndAnalyse(upload, header, source));
+  ASSIGN_OR_RETURN(AnalysedFrames analysed, AnalyseFrames(upload.frames, header.options, source));
   Analysis& analysis = analysed.analysis;
   v1::AnalysisSummary summary;
   SummaryToProto(analysis, &summary);
@@ -301,12 +271,7 @@ absl::Status MotionServiceImpl::DoIngest(grpc::ServerContext* context,
   animation.num_triangles = analysis.triangles;
   animation.frames = std::move(upload.frames);
   animation.content_hash = upload.content_hash;
-  animation.analysis.temporal = std::move(analysis.temporal);
-  animation.analysis.spatiotemporal = std::move(analysis.spatiotemporal);
-  animation.analysis.degenerate_voxels = analysis.degenerate_voxels;
-  animation.analysis.degenerate_triangles = analysis.degenerate_triangles;
-  animation.analysis.options_json = AnalysisOptionsToJson(header.options, options_.method);
-  animation.analysis.timings = analysed.timings;
+  animation.analysis = TakeAnalysisRecord(&analysed, header.options, options_.method);
   animation.evolving_graph = std::move(analysis.graph);
   ASSIGN_OR_RETURN(const CommitResult commit, models_->CommitAnimation(std::move(animation)));
   if (commit.inserted.already_existed) {
@@ -425,12 +390,12 @@ absl::Status MotionServiceImpl::DoQuery(grpc::ServerContext* context,
       RETURN_IF_ERROR(upload_stream.AddHeader("query upload"));
       ASSIGN_OR_RETURN(const Upload upload, ReadFrames(reader, upload_stream));
       log.set_detail(absl::StrCat("target=upload frames=", upload.frames.size()));
-      absl::StatusOr<AnalysedUpload> analysed;
+      absl::StatusOr<AnalysedFrames> analysed;
       {
         // The slot covers the analysis only, not the wait for a first model below.
         ComputeSlots::Lease lease;
         RETURN_IF_ERROR(slots_.Acquire(DeadlineOf(context), cancelled, &lease));
-        analysed = DecodeAndAnalyse(upload, upload_header, "query upload");
+        analysed = AnalyseFrames(upload.frames, upload_header.options, "query upload");
       }
       RETURN_IF_ERROR(analysed.status());
       timings = std::move(analysed->timings);

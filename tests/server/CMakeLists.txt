@@ -9,6 +9,8 @@ gallop_add_test(server_options_test SOURCES server_options_test.cc
   LIBS gallop_server CLI11::CLI11)
 gallop_add_test(model_manager_test SOURCES model_manager_test.cc
   LIBS gallop_server gallop_synthetic gallop_pipeline)
+gallop_add_test(stored_analysis_test SOURCES stored_analysis_test.cc
+  LIBS gallop_server gallop_synthetic gallop_io nlohmann_json::nlohmann_json)
 
 # Client stubs of the standard health and reflection services (the installed gRPC has the
 # server side only), plus the process harness shared with tests/bench/service_bench.cc. The

@@ -278,6 +278,60 @@ TEST_F(GallopdTest, RestartOnTheSameDatabaseGivesIdenticalAnswers) {
   }
 }
 
+// The active model's version, polled until it reaches `version` or `timeout` passes.
+int64_t AwaitModelVersion(v1::Motion::Stub& stub, int64_t version,
+                          absl::Duration timeout = absl::Seconds(60)) {
+  const absl::Time deadline = absl::Now() + timeout;
+  int64_t seen = 0;
+  while (absl::Now() < deadline) {
+    v1::Model model;
+    grpc::ClientContext context;
+    if (stub.GetModel(&context, v1::GetModelRequest(), &model).ok()) seen = model.version();
+    if (seen >= version) break;
+    absl::SleepFor(absl::Milliseconds(50));
+  }
+  return seen;
+}
+
+TEST_F(GallopdTest, MethodChangeReanalysesStoredAnimationsAndRetrainsTheModel) {
+  StartServer({LibrarySizeFlag()});
+  const std::vector<int64_t> ids = IngestLibrary();
+  ASSERT_EQ(AwaitModelVersion(*stub_, 1), 1);
+  v1::GetAnalysisRequest request;
+  request.set_id(ids[0]);
+  const auto key_frames = [&] {
+    v1::Analysis analysis;
+    grpc::ClientContext context;
+    EXPECT_TRUE(stub_->GetAnalysis(&context, request, &analysis).ok());
+    return analysis.key_frames_size();
+  };
+  const int default_key_frames = key_frames();
+  const std::map<std::string, int64_t> rows = Rows();
+
+  // The thesis method segments previous-pose strains with no minimum size: other graphs, which
+  // must not be labelled by a model trained on the default method's.
+  RestartServer({LibrarySizeFlag(), "--method=thesis"});
+  EXPECT_NE(server_->Log().find(absl::StrCat(ids.size(), " of ", ids.size(),
+                                             " stored animations were analysed under another")),
+            std::string::npos)
+      << server_->Log();
+  EXPECT_NE(key_frames(), default_key_frames);
+  EXPECT_EQ(AwaitModelVersion(*stub_, 2), 2) << server_->Log();
+  EXPECT_EQ(Rows()["animations"], rows.at("animations"));
+  EXPECT_EQ(Rows()["frames"], rows.at("frames"));
+  for (int64_t id : {ids[0], ids[5]}) {
+    v1::QueryResponse response;
+    ASSERT_TRUE(QueryById(*stub_, id, 5, &response).ok());
+    EXPECT_EQ(response.model_version(), 2);
+    ExpectTargetFirstWithRhoOne(response, id);
+  }
+
+  // Under the same method again nothing is redone and the model stays.
+  RestartServer({LibrarySizeFlag(), "--method=thesis"});
+  EXPECT_EQ(server_->Log().find("analysed under another method"), std::string::npos);
+  EXPECT_EQ(AwaitModelVersion(*stub_, 3, absl::Seconds(1)), 2) << "no training was due";
+}
+
 // One bad request: what it sends, the status it must get, and a part of the message.
 struct BadIngest {
   std::string what;

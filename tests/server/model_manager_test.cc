@@ -219,6 +219,33 @@ TEST_F(ModelManagerTest, ReopeningLoadsTheModelAndLabelsWhatWasLeftUnlabelled) {
   EXPECT_TRUE(store_->ListUnlabelled(1)->empty());
 }
 
+TEST_F(ModelManagerTest, RetrainAtStartReplacesAModelTrainedOnRedoneAnalyses) {
+  ModelManagerOptions options;
+  options.retrain_factor = 0;  // only the stale model calls for a training
+  {
+    auto m = Manager(options);
+    for (size_t i = 0; i < 3; ++i) Commit(*m, i);
+    ASSERT_TRUE(m->WaitUntilIdle(Soon()));
+    ASSERT_EQ(m->state()->version, 1);
+  }
+  {
+    auto m = Manager(options);  // a plain restart trains nothing
+    ASSERT_TRUE(m->WaitUntilIdle(Soon()));
+    EXPECT_EQ(m->state()->version, 1);
+  }
+  options.retrain_at_start = true;
+  auto m = Manager(options);
+  EXPECT_GE(m->state()->version, 1) << "the old model answers until the switch";
+  ASSERT_TRUE(m->WaitUntilIdle(Soon()));
+  EXPECT_EQ(m->state()->version, 2);
+  EXPECT_EQ(m->state()->index->size(), 3u);
+  EXPECT_TRUE(store_->ListUnlabelled(2)->empty());
+  // Once retrained it is not stale any more: nothing else is trained.
+  Commit(*m, 3);
+  ASSERT_TRUE(m->WaitUntilIdle(Soon()));
+  EXPECT_EQ(m->state()->version, 2);
+}
+
 TEST_F(ModelManagerTest, DeleteRemovesTheAnimationFromTheIndex) {
   ModelManagerOptions options;
   auto m = Manager(options);

@@ -1,0 +1,106 @@
+#include "server/stored_analysis.h"
+
+#include <string_view>
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+#include "absl/time/clock.h"
+#include "core/io/draco_frames.h"
+#include "core/status_macros.h"
+#include "gallop/v1/gallop.pb.h"
+#include "server/proto_convert.h"
+
+namespace gallop::server {
+namespace {
+
+// The stage names of AnalysisStageCallback as the proto's StageTiming names them.
+std::string StageName(std::string_view stage) {
+  if (stage == "strain (rest pose)") return "strain_rest_pose";
+  if (stage == "temporal") return "temporal_segmentation";
+  if (stage == "strain (previous pose)") return "strain_previous_pose";
+  if (stage == "spatiotemporal") return "spatiotemporal_segmentation";
+  if (stage == "graph") return "evolving_graph";
+  return std::string(stage);
+}
+
+// The options `method` gives an animation uploaded with the options recorded in `json` at
+// `frame_rate`.
+absl::StatusOr<AnalysisOptions> OptionsUnder(const MethodOptions& method, std::string_view json,
+                                             int64_t id, double frame_rate) {
+  v1::AnalysisOptions upload;
+  RETURN_IF_ERROR(AnalysisOptionsJsonToProto(json, id, &upload));
+  absl::StatusOr<AnalysisOptions> options = AnalysisOptionsFromProto(upload, method.analysis);
+  if (!options.ok()) {
+    return absl::DataLossError(
+        absl::StrCat("animation ", id, ": stored options: ", options.status().message()));
+  }
+  options->frame_rate = frame_rate;
+  return options;
+}
+
+}  // namespace
+
+absl::StatusOr<AnalysedFrames> AnalyseFrames(absl::Span<const std::string> frames,
+                                             const AnalysisOptions& options,
+                                             const std::string& source) {
+  AnalysedFrames out;
+  const absl::Time decode_start = absl::Now();
+  ASSIGN_OR_RETURN(const DeformingMesh mesh, DecodeDracoFrames(frames, source));
+  out.timings.push_back({"decode", absl::ToDoubleSeconds(absl::Now() - decode_start)});
+  RETURN_IF_ERROR(ValidateAnalysisOptionsForFrames(options, mesh.num_frames()));
+  out.analysis = AnalyzeMesh(mesh, options, [&](std::string_view stage, double ms) {
+    out.timings.push_back({StageName(stage), ms / 1000});
+  });
+  // The M x M dissimilarity matrix is not stored and not needed after segmenting.
+  out.analysis.temporal.ds.resize(0, 0);
+  return out;
+}
+
+storage::AnalysisRecord TakeAnalysisRecord(AnalysedFrames* analysed, const AnalysisOptions& options,
+                                           const MethodOptions& method) {
+  storage::AnalysisRecord record;
+  Analysis& analysis = analysed->analysis;
+  record.temporal = std::move(analysis.temporal);
+  record.spatiotemporal = std::move(analysis.spatiotemporal);
+  record.degenerate_voxels = analysis.degenerate_voxels;
+  record.degenerate_triangles = analysis.degenerate_triangles;
+  record.options_json = AnalysisOptionsToJson(options, method);
+  record.timings = analysed->timings;
+  return record;
+}
+
+absl::StatusOr<ReanalysisReport> ReanalyseStale(storage::Store* store, const MethodOptions& method,
+                                                const ReanalysisProgress& progress) {
+  ReanalysisReport report;
+  ASSIGN_OR_RETURN(const int64_t total, store->CountAnimations());
+  storage::ListRequest request;
+  request.page_size = 1000;
+  while (true) {
+    ASSIGN_OR_RETURN(const storage::AnimationPage page, store->ListAnimations(request));
+    for (const storage::AnimationRecord& animation : page.animations) {
+      ASSIGN_OR_RETURN(const storage::AnalysisRecord stored, store->GetAnalysis(animation.id));
+      ASSIGN_OR_RETURN(
+          const AnalysisOptions options,
+          OptionsUnder(method, stored.options_json, animation.id, animation.frame_rate));
+      ++report.checked;
+      if (AnalysisOptionsToJson(options, method) != stored.options_json) {
+        ASSIGN_OR_RETURN(const std::vector<std::string> frames, store->GetFrames(animation.id));
+        const std::string source = absl::StrCat("stored animation ", animation.id);
+        absl::StatusOr<AnalysedFrames> analysed = AnalyseFrames(frames, options, source);
+        if (!analysed.ok()) {
+          return absl::DataLossError(
+              absl::StrCat("re-analysis of ", source, ": ", analysed.status().message()));
+        }
+        const storage::AnalysisRecord record = TakeAnalysisRecord(&*analysed, options, method);
+        RETURN_IF_ERROR(store->ReplaceAnalysis(animation.id, record, analysed->analysis.graph));
+        report.reanalysed.push_back(animation.id);
+      }
+      if (progress) progress(report.checked, total);
+    }
+    if (page.next_after_id == 0) break;
+    request.after_id = page.next_after_id;
+  }
+  return report;
+}
+
+}  // namespace gallop::server

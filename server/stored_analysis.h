@@ -1,0 +1,62 @@
+// The analysis of Draco frames as the service stores it, shared by ingest and by the
+// re-analysis of stored animations when the server's method changed. A stored analysis records
+// the method that produced it (AnalysisOptionsToJson), so a server started with another method
+// (or a newer build whose default method differs) finds the animations whose graphs would mix
+// two methods in one cluster model, and redoes them from the frames it keeps as uploaded.
+#ifndef GALLOP_SERVER_STORED_ANALYSIS_H_
+#define GALLOP_SERVER_STORED_ANALYSIS_H_
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "absl/types/span.h"
+#include "core/analysis_pipeline.h"
+#include "core/method.h"
+#include "storage/store.h"
+
+namespace gallop::server {
+
+// A fresh analysis with the time of each of the server's stages (decode, then the pipeline's,
+// named as the proto's StageTiming names them).
+struct AnalysedFrames {
+  Analysis analysis;
+  std::vector<storage::StageTiming> timings;
+};
+
+// Decodes `frames`, checks `options` against them and analyses them. The M x M dissimilarity
+// matrix is dropped. Errors: the decoder's (INVALID_ARGUMENT naming `source` and the frame) and
+// INVALID_ARGUMENT for options the frames cannot take (rest_frame past the end).
+absl::StatusOr<AnalysedFrames> AnalyseFrames(absl::Span<const std::string> frames,
+                                             const AnalysisOptions& options,
+                                             const std::string& source);
+
+// Moves the stored parts of `analysed` (temporal and spatio-temporal segments, counts, timings)
+// into a record whose options JSON names `options` under `method`; the evolving graph stays in
+// analysed->analysis.graph.
+storage::AnalysisRecord TakeAnalysisRecord(AnalysedFrames* analysed, const AnalysisOptions& options,
+                                           const MethodOptions& method);
+
+struct ReanalysisReport {
+  int64_t checked = 0;
+  // Ids whose stored analysis was made under another method and has been redone.
+  std::vector<int64_t> reanalysed;
+};
+
+// Called after each animation with the number checked so far and the total.
+using ReanalysisProgress = std::function<void(int64_t done, int64_t total)>;
+
+// Walks every stored animation and redoes (Store::ReplaceAnalysis) each one whose stored
+// options JSON differs from what `method` gives for the same upload options: its upload
+// options (theta1, theta2, tau_s, min_segment_voxels, rest_frame) are kept, everything else
+// comes from `method`. Each replacement is its own transaction, so an interrupted run leaves
+// every animation either old or new and the next start finishes the rest. Errors: the store's,
+// and DATA_LOSS naming the animation when its stored frames no longer decode.
+absl::StatusOr<ReanalysisReport> ReanalyseStale(storage::Store* store, const MethodOptions& method,
+                                                const ReanalysisProgress& progress = nullptr);
+
+}  // namespace gallop::server
+
+#endif  // GALLOP_SERVER_STORED_ANALYSIS_H_

@@ -1,0 +1,139 @@
+#include "server/stored_analysis.h"
+
+#include <gtest/gtest.h>
+
+#include <string>
+#include <vector>
+
+#include "core/io/draco_frames.h"
+#include "core/synthetic/tube.h"
+#include "nlohmann/json.hpp"
+#include "server/proto_convert.h"
+#include "storage/sqlite_store.h"
+
+namespace gallop::server {
+namespace {
+
+std::vector<std::string> Encode(const DeformingMesh& mesh) {
+  absl::StatusOr<std::vector<std::string>> encoded = EncodeDracoFrames(mesh);
+  EXPECT_TRUE(encoded.ok()) << encoded.status();
+  return encoded.ok() ? *encoded : std::vector<std::string>{};
+}
+
+// Two animations of different content.
+const std::vector<std::string>& TubeFrames() {
+  static const auto* frames = new std::vector<std::string>(Encode(synthetic::Figure522Tube()));
+  return *frames;
+}
+const std::vector<std::string>& OtherTubeFrames() {
+  static const auto* frames = new std::vector<std::string>(Encode(synthetic::Figure520Tube()));
+  return *frames;
+}
+
+class StoredAnalysisTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    auto store = storage::SqliteStore::Open(":memory:");
+    ASSERT_TRUE(store.ok()) << store.status();
+    store_ = *std::move(store);
+    ASSERT_FALSE(TubeFrames().empty());
+    ASSERT_FALSE(OtherTubeFrames().empty());
+  }
+
+  // Ingests the tube as the service does, analysed under `method` with the upload's tau_s.
+  int64_t Ingest(const std::vector<std::string>& frames, const MethodOptions& method,
+                 const std::string& name, double tau_s) {
+    AnalysisOptions options = method.analysis;
+    options.spatiotemporal.tau_s = tau_s;
+    options.frame_rate = 24;
+    absl::StatusOr<AnalysedFrames> analysed = AnalyseFrames(frames, options, name);
+    EXPECT_TRUE(analysed.ok()) << analysed.status();
+    storage::NewAnimation a;
+    a.name = name;
+    a.frame_rate = 24;
+    a.num_vertices = analysed->analysis.vertices;
+    a.num_triangles = analysed->analysis.triangles;
+    a.frames = frames;
+    a.analysis = TakeAnalysisRecord(&*analysed, options, method);
+    a.evolving_graph = analysed->analysis.graph;
+    absl::StatusOr<storage::InsertedAnimation> inserted = store_->InsertAnimation(a);
+    EXPECT_TRUE(inserted.ok()) << inserted.status();
+    return inserted.ok() ? inserted->id : 0;
+  }
+
+  std::unique_ptr<storage::SqliteStore> store_;
+};
+
+TEST_F(StoredAnalysisTest, AnalysesOfAnotherMethodAreRedoneKeepingTheUploadOptions) {
+  const int64_t old_id = Ingest(TubeFrames(), ThesisMethod(), "under thesis", 0.45);
+  const int64_t current_id = Ingest(OtherTubeFrames(), DefaultMethod(), "under default", 0.5);
+  ASSERT_TRUE(old_id > 0 && current_id > 0);
+  const std::string current_json = store_->GetAnalysis(current_id)->options_json;
+
+  int64_t last_done = 0;
+  absl::StatusOr<ReanalysisReport> report =
+      ReanalyseStale(store_.get(), DefaultMethod(), [&](int64_t done, int64_t total) {
+        EXPECT_EQ(total, 2);
+        last_done = done;
+      });
+  ASSERT_TRUE(report.ok()) << report.status();
+  EXPECT_EQ(report->checked, 2);
+  EXPECT_EQ(report->reanalysed, std::vector<int64_t>{old_id});
+  EXPECT_EQ(last_done, 2);
+
+  // Now stored as the default method gives it, with the upload's own tau_s.
+  const nlohmann::json j = nlohmann::json::parse(store_->GetAnalysis(old_id)->options_json);
+  EXPECT_EQ(j["method"], "default");
+  EXPECT_DOUBLE_EQ(j["tau_s"].get<double>(), 0.45);
+  AnalysisOptions want = DefaultMethod().analysis;
+  want.spatiotemporal.tau_s = 0.45;
+  want.frame_rate = 24;
+  absl::StatusOr<AnalysedFrames> fresh = AnalyseFrames(TubeFrames(), want, "oracle");
+  ASSERT_TRUE(fresh.ok());
+  absl::StatusOr<EvolvingGraph> graph = store_->GetEvolvingGraph(old_id, storage::Detail::kFull);
+  ASSERT_TRUE(graph.ok());
+  ASSERT_EQ(graph->key_frames.size(), fresh->analysis.graph.key_frames.size());
+  for (size_t k = 0; k < graph->key_frames.size(); ++k) {
+    EXPECT_EQ(graph->key_frames[k].graph, fresh->analysis.graph.key_frames[k].graph) << k;
+  }
+  EXPECT_EQ(store_->GetAnimation(old_id)->num_key_frames,
+            static_cast<int>(fresh->analysis.graph.key_frames.size()));
+  EXPECT_EQ(store_->GetAnalysis(current_id)->options_json, current_json) << "left alone";
+
+  // A second start finds nothing to do; a start under the thesis method redoes both.
+  report = ReanalyseStale(store_.get(), DefaultMethod());
+  ASSERT_TRUE(report.ok());
+  EXPECT_TRUE(report->reanalysed.empty());
+  report = ReanalyseStale(store_.get(), ThesisMethod());
+  ASSERT_TRUE(report.ok());
+  EXPECT_EQ(report->reanalysed.size(), 2u);
+}
+
+TEST_F(StoredAnalysisTest, UndecodableStoredFramesAreDataLossNamingTheAnimation) {
+  storage::NewAnimation a;
+  a.name = "broken";
+  a.frame_rate = 24;
+  a.num_triangles = 1;
+  a.frames = {"not draco", "still not draco"};
+  a.analysis.temporal.boundaries = {0};
+  a.analysis.temporal.segment_ds = {0};
+  a.analysis.options_json = R"({"method":"thesis"})";
+  KeyFrame k;
+  k.first_frame = 0;
+  k.last_frame = 1;
+  k.graph.kinds = {NodeKind::kRigid};
+  k.graph.sizes = {1};
+  a.evolving_graph.key_frames = {k};
+  absl::StatusOr<storage::InsertedAnimation> inserted = store_->InsertAnimation(a);
+  ASSERT_TRUE(inserted.ok()) << inserted.status();
+  const auto rows = store_->CountRows();
+  absl::StatusOr<ReanalysisReport> report = ReanalyseStale(store_.get(), DefaultMethod());
+  EXPECT_EQ(report.status().code(), absl::StatusCode::kDataLoss);
+  EXPECT_NE(report.status().message().find(absl::StrCat("stored animation ", inserted->id)),
+            std::string::npos)
+      << report.status();
+  EXPECT_EQ(*store_->CountRows(), *rows);
+}
+
+}  // namespace
+}  // namespace gallop::server
