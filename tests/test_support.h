@@ -30,6 +30,23 @@ class TempDir {
   std::filesystem::path path_;
 };
 
+// The whole file as bytes; empty when it cannot be read.
+std::string ReadTextFile(const std::filesystem::path& path);
+
+// `arg` single-quoted for /bin/sh.
+std::string ShellQuote(const std::string& arg);
+
+struct CommandResult {
+  int exit_code = -1;  // -1 when the command could not be started or did not exit normally
+  std::string out;
+  std::string err;
+};
+
+// Runs `prefix binary args...` through /bin/sh (`prefix`, e.g. "env -u VAR", is not quoted),
+// stdout captured through a pipe and stderr through the file scratch/stderr.txt.
+CommandResult RunCommand(const std::string& binary, const std::vector<std::string>& args,
+                         const std::filesystem::path& scratch, const std::string& prefix = "");
+
 }  // namespace gallop::testing
 
 #define GALLOP_REQUIRE_SHARED_DATA(var)                                      \

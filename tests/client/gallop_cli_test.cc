@@ -2,14 +2,12 @@
 // definition) on tubes written to a temporary folder.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -26,53 +24,13 @@ namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
-struct RunResult {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
+using RunResult = testing::CommandResult;
 
-std::string ReadText(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-// Single-quoted for /bin/sh.
-std::string Quote(const std::string& arg) {
-  std::string q = "'";
-  for (char c : arg) {
-    if (c == '\'') {
-      q.append("'\\''");
-    } else {
-      q.push_back(c);
-    }
-  }
-  q.push_back('\'');
-  return q;
-}
+std::string ReadText(const fs::path& path) { return testing::ReadTextFile(path); }
 
 // Runs `gallop args...`, stdout captured through the pipe and stderr through a file in `scratch`.
 RunResult RunGallop(const fs::path& scratch, const std::vector<std::string>& args) {
-  const fs::path err = scratch / "stderr.txt";
-  std::string command = Quote(GALLOP_CLI_BINARY);
-  for (const std::string& a : args) {
-    command.push_back(' ');
-    command.append(Quote(a));
-  }
-  command.append(" 2>");
-  command.append(Quote(err.string()));
-  RunResult result;
-  FILE* pipe = ::popen(command.c_str(), "r");
-  if (pipe == nullptr) return result;
-  char buffer[4096];
-  size_t n;
-  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) result.out.append(buffer, n);
-  const int status = ::pclose(pipe);
-  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  result.err = ReadText(err);
-  return result;
+  return testing::RunCommand(GALLOP_CLI_BINARY, args, scratch, "");
 }
 
 // Key frames in a form that does not depend on triangle order (Draco's edgebreaker reorders

@@ -3,7 +3,6 @@
 // their JSON, their exit codes and messages, on animations written by `gallop synth`.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -11,7 +10,6 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <set>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -28,55 +26,12 @@ using nlohmann::json;
 using ::testing::HasSubstr;
 using ::testing::Not;
 
-struct RunResult {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
-
-std::string ReadText(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-// Single-quoted for /bin/sh.
-std::string Quote(const std::string& arg) {
-  std::string q = "'";
-  for (char c : arg) {
-    if (c == '\'') {
-      q.append("'\\''");
-    } else {
-      q.push_back(c);
-    }
-  }
-  q.push_back('\'');
-  return q;
-}
+using RunResult = testing::CommandResult;
 
 // Runs `gallop args...` with GALLOP_SERVER unset (every call names its server), stdout through
 // the pipe and stderr through a file in `scratch`.
 RunResult RunGallop(const fs::path& scratch, const std::vector<std::string>& args) {
-  const fs::path err = scratch / "stderr.txt";
-  std::string command = "env -u GALLOP_SERVER ";
-  command.append(Quote(GALLOP_CLI_BINARY));
-  for (const std::string& a : args) {
-    command.push_back(' ');
-    command.append(Quote(a));
-  }
-  command.append(" 2>");
-  command.append(Quote(err.string()));
-  RunResult result;
-  FILE* pipe = ::popen(command.c_str(), "r");
-  if (pipe == nullptr) return result;
-  char buffer[4096];
-  size_t n;
-  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) result.out.append(buffer, n);
-  const int status = ::pclose(pipe);
-  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  result.err = ReadText(err);
-  return result;
+  return testing::RunCommand(GALLOP_CLI_BINARY, args, scratch, "env -u GALLOP_SERVER");
 }
 
 json ParseJson(const RunResult& r) {
