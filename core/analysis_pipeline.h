@@ -92,8 +92,9 @@ struct Analysis {
 // min_segment_fraction in [0, 1], hysteresis_ratio in (0, 1], min_key_frame_fraction in
 // [0, 1], hole_fraction in [0, 1), min_footprint_fraction in [0, 1], degenerate_area_ratio >= 0 and
 // finite, surface_smoothing_iterations >= 0, temporal_smoothing_frames >= 0 and finite, noise_floor
-// >= 0 and finite, auto_smoothing_noise >= 0 and finite. OUT_OF_RANGE naming the field and its
-// value otherwise.
+// >= 0 and finite, auto_smoothing_noise >= 0 and finite, previous_lag > 0 and finite,
+// previous_lag_seconds and min_segment_seconds >= 0 and finite, frame_rate > 0 and finite.
+// OUT_OF_RANGE naming the field and its value otherwise.
 absl::Status ValidateAnalysisOptions(const AnalysisOptions& options, int num_frames);
 
 // Called after each stage with its name ("strain (rest pose)", "temporal", "strain (previous
