@@ -32,12 +32,11 @@ class AnalysisFlagSet {
 
 // Registers the analysis flags (--theta1, --theta2, --tau-s, --min-segment-voxels,
 // --fill-holes-fraction, --min-segment-fraction, --min-segment-seconds, --previous-lag-seconds,
-// --hysteresis-ratio, --temporal-first,
-// --min-key-frame-fraction, --local-footprints, --hole-fraction, --merge-isomorphic-key-frames,
-// --min-footprint-fraction,
-// --surface-smoothing, --auto-smoothing-noise, --noise-floor, --temporal-smoothing, --rest-frame,
-// --frame-rate,// --normalization, --degenerate-ratio) on `cmd`, bound to `options` (which must
-// outlive parsing; its values are the defaults shown).
+// --hysteresis-ratio, --temporal-first, --min-key-frame-fraction, --local-footprints,
+// --hole-fraction, --merge-isomorphic-key-frames, --min-footprint-fraction, --surface-smoothing,
+// --auto-smoothing-noise, --noise-floor, --temporal-smoothing, --rest-frame, --frame-rate,
+// --normalization, --degenerate-ratio) on `cmd`, bound to `options` (which must outlive parsing;
+// its values are the defaults shown).
 AnalysisFlagSet AddAnalysisFlags(CLI::App* cmd, AnalysisOptions& options);
 
 }  // namespace gallop::client

@@ -72,33 +72,26 @@ storage::AnalysisRecord TakeAnalysisRecord(AnalysedFrames* analysed, const Analy
 absl::StatusOr<ReanalysisReport> ReanalyseStale(storage::Store* store, const MethodOptions& method,
                                                 const ReanalysisProgress& progress) {
   ReanalysisReport report;
-  ASSIGN_OR_RETURN(const int64_t total, store->CountAnimations());
-  storage::ListRequest request;
-  request.page_size = 1000;
-  while (true) {
-    ASSIGN_OR_RETURN(const storage::AnimationPage page, store->ListAnimations(request));
-    for (const storage::AnimationRecord& animation : page.animations) {
-      ASSIGN_OR_RETURN(const storage::AnalysisRecord stored, store->GetAnalysis(animation.id));
-      ASSIGN_OR_RETURN(
-          const AnalysisOptions options,
-          OptionsUnder(method, stored.options_json, animation.id, animation.frame_rate));
-      ++report.checked;
-      if (AnalysisOptionsToJson(options, method) != stored.options_json) {
-        ASSIGN_OR_RETURN(const std::vector<std::string> frames, store->GetFrames(animation.id));
-        const std::string source = absl::StrCat("stored animation ", animation.id);
-        absl::StatusOr<AnalysedFrames> analysed = AnalyseFrames(frames, options, source);
-        if (!analysed.ok()) {
-          return absl::DataLossError(
-              absl::StrCat("re-analysis of ", source, ": ", analysed.status().message()));
-        }
-        const storage::AnalysisRecord record = TakeAnalysisRecord(&*analysed, options, method);
-        RETURN_IF_ERROR(store->ReplaceAnalysis(animation.id, record, analysed->analysis.graph));
-        report.reanalysed.push_back(animation.id);
+  ASSIGN_OR_RETURN(const std::vector<storage::StoredAnalysisOptions> stored,
+                   store->ListAnalysisOptions());
+  const int64_t total = static_cast<int64_t>(stored.size());
+  for (const storage::StoredAnalysisOptions& row : stored) {
+    ASSIGN_OR_RETURN(const AnalysisOptions options,
+                     OptionsUnder(method, row.options_json, row.animation_id, row.frame_rate));
+    ++report.checked;
+    if (AnalysisOptionsToJson(options, method) != row.options_json) {
+      ASSIGN_OR_RETURN(const std::vector<std::string> frames, store->GetFrames(row.animation_id));
+      const std::string source = absl::StrCat("stored animation ", row.animation_id);
+      absl::StatusOr<AnalysedFrames> analysed = AnalyseFrames(frames, options, source);
+      if (!analysed.ok()) {
+        return absl::DataLossError(
+            absl::StrCat("re-analysis of ", source, ": ", analysed.status().message()));
       }
-      if (progress) progress(report.checked, total);
+      const storage::AnalysisRecord record = TakeAnalysisRecord(&*analysed, options, method);
+      RETURN_IF_ERROR(store->ReplaceAnalysis(row.animation_id, record, analysed->analysis.graph));
+      report.reanalysed.push_back(row.animation_id);
     }
-    if (page.next_after_id == 0) break;
-    request.after_id = page.next_after_id;
+    if (progress) progress(report.checked, total);
   }
   return report;
 }

@@ -880,6 +880,25 @@ absl::Status SqliteStore::ReplaceAnalysis(int64_t id, const AnalysisRecord& anal
   return Annotate(replace(), absl::StrCat("replace the analysis of animation ", id));
 }
 
+absl::StatusOr<std::vector<StoredAnalysisOptions>> SqliteStore::ListAnalysisOptions() {
+  return WithReader([](Connection& c) -> absl::StatusOr<std::vector<StoredAnalysisOptions>> {
+    ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kRead));
+    std::vector<StoredAnalysisOptions> rows;
+    {
+      ASSIGN_OR_RETURN(Statement s,
+                       c.Prepare("SELECT a.id, a.frame_rate, n.options_json FROM animations a "
+                                 "JOIN analyses n ON n.animation_id = a.id ORDER BY a.id"));
+      for (;;) {
+        ASSIGN_OR_RETURN(bool row, s.Step());
+        if (!row) break;
+        rows.push_back({s.ColumnInt64(0), s.ColumnDouble(1), s.ColumnText(2)});
+      }
+    }
+    RETURN_IF_ERROR(txn.Commit());
+    return rows;
+  });
+}
+
 absl::StatusOr<int64_t> SqliteStore::CountAnimations() {
   return WithReader([](Connection& c) { return c.QueryInt64("SELECT COUNT(*) FROM animations"); });
 }

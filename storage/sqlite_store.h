@@ -76,6 +76,7 @@ class SqliteStore final : public Store {
   absl::StatusOr<int64_t> CountAnimations() override;
   absl::Status ReplaceAnalysis(int64_t id, const AnalysisRecord& analysis,
                                const EvolvingGraph& evolving_graph) override;
+  absl::StatusOr<std::vector<StoredAnalysisOptions>> ListAnalysisOptions() override;
   absl::StatusOr<std::vector<std::string>> GetFrames(int64_t id) override;
   absl::StatusOr<std::string> GetFrame(int64_t id, int frame_index) override;
   absl::StatusOr<AnalysisRecord> GetAnalysis(int64_t id) override;

@@ -96,6 +96,15 @@ struct NewAnimation {
   std::optional<AnimationLabels> labels;
 };
 
+// What decides whether a stored analysis must be redone: the options it was made with.
+struct StoredAnalysisOptions {
+  int64_t animation_id = 0;
+  double frame_rate = 0;
+  // AnalysisRecord::options_json as stored ("{}" when it was inserted empty).
+  std::string options_json;
+  bool operator==(const StoredAnalysisOptions&) const = default;
+};
+
 // Metadata of a stored animation (no frames, no analysis arrays).
 struct AnimationRecord {
   int64_t id = 0;
@@ -226,6 +235,9 @@ class Store {
   // stored frame and triangle counts. NOT_FOUND for an unknown id, INVALID_ARGUMENT.
   virtual absl::Status ReplaceAnalysis(int64_t id, const AnalysisRecord& analysis,
                                        const EvolvingGraph& evolving_graph) = 0;
+  // The analysis options of every stored animation, ascending id, from one snapshot and one
+  // query (no segment or graph is decoded), for the method check at start-up.
+  virtual absl::StatusOr<std::vector<StoredAnalysisOptions>> ListAnalysisOptions() = 0;
 
   // The stored Draco frames, byte for byte as uploaded, in frame order. NOT_FOUND for an
   // unknown id.

@@ -616,6 +616,23 @@ TEST_P(SqliteStoreTest, ReplaceAnalysisSwapsAnalysisAndGraphAndDropsOnlyThatAnim
   ExpectSameGraph(*other, MakeAnimation(2).evolving_graph, /*with_node_map=*/true);
 }
 
+TEST_P(SqliteStoreTest, ListAnalysisOptionsGivesEachAnimationsRateAndOptionsInIdOrder) {
+  NewAnimation first = MakeAnimation(1);
+  NewAnimation second = MakeAnimation(2);
+  second.analysis.options_json.clear();  // stored as "{}"
+  const int64_t a = Insert(first);
+  const int64_t b = Insert(second);
+  auto rows = store_->ListAnalysisOptions();
+  ASSERT_TRUE(rows.ok()) << rows.status();
+  EXPECT_EQ(*rows, (std::vector<StoredAnalysisOptions>{{a, 25, first.analysis.options_json},
+                                                       {b, 26, "{}"}}));
+  ASSERT_TRUE(store_->DeleteAnimation(a).ok());
+  rows = store_->ListAnalysisOptions();
+  ASSERT_TRUE(rows.ok());
+  ASSERT_EQ(rows->size(), 1u);
+  EXPECT_EQ((*rows)[0].animation_id, b);
+}
+
 TEST_P(SqliteStoreTest, FailedReplaceAnalysisLeavesTheOldAnalysisAndLabels) {
   const int64_t a = Insert(MakeAnimation(1));
   TrainModel({a}, 0, /*activate=*/true);
