@@ -28,6 +28,9 @@ add_library(gallop_analysis
 )
 # The per-frame evolving graph compares consecutive graphs by canonical form (graph_canonical.h).
 target_link_libraries(gallop_analysis PUBLIC gallop_types PRIVATE gallop_similarity OpenMP::OpenMP_CXX)
+# strain.cc's Taubin filter has AVX2/AVX-512 clones next to the baseline one; without FMA
+# contraction all of them round alike, so an analysis does not depend on the server's CPU.
+set_source_files_properties(strain.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 
 # Deterministic synthetic animations: jointed tube and skinned quadruped.
 add_library(gallop_synthetic

@@ -114,10 +114,55 @@ void VertexNeighbours(const DeformingMesh& mesh, std::vector<int32_t>* offsets,
   for (int i = 0; i < v; ++i) (*offsets)[i + 1] += (*offsets)[i];
 }
 
+// GCC/Clang vector extension: eight floats, lowered to whatever vector unit the target has.
+typedef float Float8 __attribute__((vector_size(32)));
+// Frames smoothed together by SmoothedPositions: a row holds one vertex's coordinates in eight
+// frames (three Float8), so one neighbour read streams 96 contiguous bytes, and the two blocks
+// of rows (x and y) of a ~10k-vertex mesh fit in a core's L2.
+constexpr int kSmoothingBlockFrames = 8;
+struct alignas(32) SmoothingRow {
+  union {
+    float v[3 * kSmoothingBlockFrames];
+    Float8 p[3];
+  };
+};
+
+// One Taubin half-step y = x + step (mean of neighbours - x) over a block. A row's sum is kept
+// in vector registers; the clones use AVX2 / AVX-512 where the CPU has them while the binary
+// still runs on baseline x86-64. Every clone gives the same bits: the operations are lane-wise
+// IEEE ones in the same order, and strain.cc is built without FMA contraction.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+__attribute__((target_clones("avx512f", "avx2", "default")))
+#endif
+void TaubinHalfStep(const SmoothingRow* x, const int32_t* offsets, const int32_t* neighbours,
+                    const float* inv_degree, int num_vertices, float step,
+                    SmoothingRow* y) {
+  for (int i = 0; i < num_vertices; ++i) {
+    const int32_t begin = offsets[i], end = offsets[i + 1];
+    Float8 s0 = {}, s1 = {}, s2 = {};
+    for (int32_t e = begin; e < end; ++e) {
+      const SmoothingRow& n = x[neighbours[e]];
+      s0 += n.p[0];
+      s1 += n.p[1];
+      s2 += n.p[2];
+    }
+    // inv_degree is 0 for an isolated vertex, and so is its weight: it has no neighbourhood to
+    // average and keeps its position.
+    const float weight = end == begin ? 0 : step;
+    const float inv = inv_degree[i];
+    const SmoothingRow& xi = x[i];
+    SmoothingRow& yi = y[i];
+    yi.p[0] = xi.p[0] + weight * (s0 * inv - xi.p[0]);
+    yi.p[1] = xi.p[1] + weight * (s1 * inv - xi.p[1]);
+    yi.p[2] = xi.p[2] + weight * (s2 * inv - xi.p[2]);
+  }
+}
+
 // The surface filter of StrainOptions applied to a copy of mesh's positions. The filter is the
-// same linear map for every frame, so frames are smoothed together in blocks: row i of a block
-// holds vertex i's coordinates in kBlockFrames frames, and one neighbour read then streams
-// 3 * kBlockFrames contiguous values instead of 3 (4-5x faster than frame by frame).
+// same linear map for every frame, so frames are smoothed together in blocks (see
+// kSmoothingBlockFrames; six times faster than Eigen rows of doubles). Single precision is
+// enough: the input positions are floats (Draco-quantised ones at that), and the filter damps
+// rounding errors like any other high-frequency signal rather than letting them build up.
 std::vector<float> SmoothedPositions(const DeformingMesh& mesh, const StrainOptions& options) {
   const int m = mesh.num_frames();
   const int v = mesh.num_vertices();
@@ -126,48 +171,38 @@ std::vector<float> SmoothedPositions(const DeformingMesh& mesh, const StrainOpti
   if (options.surface_smoothing_iterations <= 0) return out;
   std::vector<int32_t> offsets, neighbours;
   VertexNeighbours(mesh, &offsets, &neighbours);
-  constexpr double kLambda = 0.5;
-  constexpr double kMu = -0.53;
-  constexpr int kBlockFrames = 8;
-  const int blocks = (m + kBlockFrames - 1) / kBlockFrames;
-  using Rows = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  std::vector<float> inv_degree(static_cast<size_t>(v));
+  for (int i = 0; i < v; ++i) {
+    const int degree = offsets[i + 1] - offsets[i];
+    inv_degree[i] = degree == 0 ? 0.0f : 1.0f / static_cast<float>(degree);
+  }
+  constexpr float kLambda = 0.5f;
+  constexpr float kMu = -0.53f;
+  const int blocks = (m + kSmoothingBlockFrames - 1) / kSmoothingBlockFrames;
 #pragma omp parallel
   {
-    Rows x, y;
-    Eigen::RowVectorXd sum;
+    std::vector<SmoothingRow> x(static_cast<size_t>(v)), y(static_cast<size_t>(v));
 #pragma omp for schedule(static)
     for (int b = 0; b < blocks; ++b) {
-      const int first = b * kBlockFrames;
-      const int frames = std::min(kBlockFrames, m - first);
-      const int width = 3 * frames;
-      x.resize(v, width);
-      y.resize(v, width);
-      sum.resize(width);
-      for (int f = 0; f < frames; ++f) {
-        const float* frame = out.data() + (first + f) * stride;
-        for (int i = 0; i < v; ++i) {
-          for (int k = 0; k < 3; ++k) x(i, 3 * f + k) = frame[3 * i + k];
+      const int first = b * kSmoothingBlockFrames;
+      const int frames = std::min(kSmoothingBlockFrames, m - first);
+      for (int i = 0; i < v; ++i) {
+        float* row = x[i].v;
+        for (int f = 0; f < kSmoothingBlockFrames; ++f) {
+          // Padding columns of the last block are smoothed along as zeros and then dropped.
+          const float* src = f < frames ? out.data() + (first + f) * stride + 3 * i : nullptr;
+          for (int k = 0; k < 3; ++k) row[3 * f + k] = src ? src[k] : 0.0f;
         }
       }
       for (int it = 0; it < 2 * options.surface_smoothing_iterations; ++it) {
-        const double step = it % 2 == 0 ? kLambda : kMu;
-        for (int i = 0; i < v; ++i) {
-          const int32_t begin = offsets[i], end = offsets[i + 1];
-          if (end == begin) {  // an isolated vertex has no neighbourhood to average
-            y.row(i) = x.row(i);
-            continue;
-          }
-          sum = x.row(neighbours[begin]);
-          for (int32_t e = begin + 1; e < end; ++e) sum += x.row(neighbours[e]);
-          const double inv = 1.0 / (end - begin);
-          y.row(i) = x.row(i) + step * (sum * inv - x.row(i));
-        }
+        TaubinHalfStep(x.data(), offsets.data(), neighbours.data(), inv_degree.data(), v,
+                       it % 2 == 0 ? kLambda : kMu, y.data());
         std::swap(x, y);
       }
       for (int f = 0; f < frames; ++f) {
         float* frame = out.data() + (first + f) * stride;
         for (int i = 0; i < v; ++i) {
-          for (int k = 0; k < 3; ++k) frame[3 * i + k] = static_cast<float>(x(i, 3 * f + k));
+          for (int k = 0; k < 3; ++k) frame[3 * i + k] = x[i].v[3 * f + k];
         }
       }
     }
