@@ -22,6 +22,23 @@ const char* NormalizationName(StrainNormalization normalization) {
   return "unknown";
 }
 
+namespace {
+
+// The method key rest_pose's names (core/method.cc).
+const char* RestPoseName(RestPose pose) {
+  switch (pose) {
+    case RestPose::kFrame:
+      return "frame";
+    case RestPose::kMeanMetric:
+      return "mean";
+    case RestPose::kClosestToMean:
+      return "closest";
+  }
+  return "unknown";
+}
+
+}  // namespace
+
 int TinySegmentFootprint(int num_triangles) { return std::max(4, num_triangles / 1000); }
 
 int CountTinySegments(const SpatioTemporalSegmentation& segmentation) {
@@ -137,6 +154,8 @@ nlohmann::ordered_json AnalysisToJson(const Analysis& a, const ReportContext& co
                      {"graph", t.graph_ms},
                      {"total", context.read_ms + t.total_ms()}};
   j["options"] = {{"rest_frame", a.options.strain.rest_frame},
+                  {"rest_pose", RestPoseName(a.options.strain.rest_pose)},
+                  {"rest_frame_used", a.rest_frame},
                   {"degenerate_ratio", a.options.strain.degenerate_area_ratio},
                   {"normalization", NormalizationName(a.options.strain.normalization)},
                   {"theta1", a.options.temporal.theta1},
@@ -166,11 +185,12 @@ std::string FormatAnalysisText(const Analysis& a, const ReportContext& context,
 
   // Temporal segmentation.
   const TemporalSegmentation& ts = a.temporal;
-  absl::StrAppendFormat(&out,
-                        "\nTemporal segmentation (rest pose, frame %d; theta1 %g, theta2 %g, "
-                        "rho %.4g): %d segments\n",
-                        a.options.strain.rest_frame, ts.options.theta1, ts.options.theta2,
-                        ts.threshold, ts.num_segments());
+  absl::StrAppendFormat(
+      &out,
+      "\nTemporal segmentation (rest pose, %s; theta1 %g, theta2 %g, "
+      "rho %.4g): %d segments\n",
+      a.rest_frame < 0 ? std::string("mean metric") : absl::StrCat("frame ", a.rest_frame),
+      ts.options.theta1, ts.options.theta2, ts.threshold, ts.num_segments());
   absl::StrAppend(&out, "      #  frames          length  Ds\n");
   for (int k = 0; k < ts.num_segments(); ++k) {
     const int first = ts.boundaries[k];

@@ -30,8 +30,10 @@ int CountTinySegments(const SpatioTemporalSegmentation& segmentation);
 // filled_triangles, merge_rounds, tiny_segments},
 // key_frames[{first_frame, last_frame, active_segments[], nodes[{kind: "deformed"|"rigid",
 // size}], edges[[u, v]]}], timings_ms{read, strain, temporal, adjacency, spatiotemporal, graph,
-// total}, options{rest_frame, degenerate_ratio, normalization: "gaussian"|"thesis"|"none",
-// theta1, theta2, tau_s, min_segment_voxels, fill_holes_fraction}.
+// total}, options{rest_frame, rest_pose: "frame"|"mean"|"closest", rest_frame_used (-1 for the
+// mean metric), degenerate_ratio, normalization: "gaussian"|"thesis"|"none", theta1, theta2,
+// tau_s, min_segment_voxels, fill_holes_fraction, min_segment_fraction, min_segment_seconds,
+// previous_lag_seconds, frame_rate, surface_smoothing, segment_reference}.
 // Keys keep the order listed here when dumped.
 nlohmann::ordered_json AnalysisToJson(const Analysis& analysis, const ReportContext& context);
 

@@ -148,6 +148,7 @@ Analysis AnalyzeMesh(const DeformingMesh& mesh, const AnalysisOptions& options,
     analysis.degenerate_triangles = rest.degenerate_triangles;
     analysis.degenerate_voxels = rest.degenerate_voxels;
     analysis.rest_sigma = rest.sigma;
+    analysis.rest_frame = rest.rest_frame;
 
     start = std::chrono::steady_clock::now();
     analysis.temporal = SegmentTemporally(rest, options.temporal);

@@ -74,6 +74,9 @@ struct Analysis {
   // Gaussian widths (StrainField::sigma) of the rest- and previous-pose fields.
   double rest_sigma = 0;
   double previous_sigma = 0;
+  // The frame the rest-pose field was taken against (StrainField::rest_frame: rest_frame, the
+  // frame RestPose::kClosestToMean chose, -1 for RestPose::kMeanMetric).
+  int rest_frame = 0;
   // The previous-pose field's lag in frames (StrainOptions::previous_lag after
   // previous_lag_seconds); not used when the segments are taken of the rest-pose field.
   double previous_lag_frames = 1;

@@ -89,6 +89,11 @@ const std::vector<Field>& Fields() {
       // Analysis (AnalysisOptions).
       ValueField(
           "rest_frame", [](auto& m) -> auto& { return m.analysis.strain.rest_frame; }),
+      EnumField(
+          "rest_pose", [](auto& m) -> auto& { return m.analysis.strain.rest_pose; },
+          std::vector<std::pair<std::string, RestPose>>{{"frame", RestPose::kFrame},
+                                                        {"mean", RestPose::kMeanMetric},
+                                                        {"closest", RestPose::kClosestToMean}}),
       ValueField(
           "degenerate_ratio",
           [](auto& m) -> auto& { return m.analysis.strain.degenerate_area_ratio; }),

@@ -317,6 +317,57 @@ void FillLagged(const GramSource& source, double t, GramFrame* g, GramFrame* scr
   }
 }
 
+// Each triangle's metric averaged over the frames where it is not degenerate (RestPose::
+// kMeanMetric); a triangle degenerate in every frame is flagged degenerate. Each thread sums its
+// own triangles over all frames in frame order, so the result does not depend on the thread
+// count.
+void FillMeanGram(const Geometry& geometry, int num_frames, double sigma, double min_d,
+                  GramFrame* mean) {
+  const int n = geometry.num_triangles;
+#pragma omp parallel
+  {
+    const int threads = omp_get_num_threads();
+    const int t = omp_get_thread_num();
+    const int begin = static_cast<int>(static_cast<int64_t>(n) * t / threads);
+    const int end = static_cast<int>(static_cast<int64_t>(n) * (t + 1) / threads);
+    Geometry part = geometry;
+    part.triangles = geometry.triangles + static_cast<size_t>(begin) * 3;
+    part.num_triangles = end - begin;
+    const GramSource source(part, num_frames, sigma, min_d);
+    GramFrame g(part.num_triangles), scratch(part.num_triangles);
+    Eigen::ArrayXd a = Eigen::ArrayXd::Zero(part.num_triangles), b = a, c = a, count = a;
+    for (int p = 0; p < num_frames; ++p) {
+      source.Fill(p, &g, &scratch);
+      for (int i = 0; i < part.num_triangles; ++i) {
+        if (g.degenerate[i]) continue;
+        a[i] += g.a[i];
+        b[i] += g.b[i];
+        c[i] += g.c[i];
+        count[i] += 1;
+      }
+    }
+    for (int i = 0; i < part.num_triangles; ++i) {
+      const int k = begin + i;
+      double ai = 1, bi = 0, ci = 1, di = 1;
+      bool degenerate = count[i] == 0;
+      if (!degenerate) {
+        ai = a[i] / count[i];
+        bi = b[i] / count[i];
+        ci = c[i] / count[i];
+        di = ai * ci - bi * bi;
+        // A mean of positive definite metrics is positive definite; only rounding can say no.
+        if (!(di > 0) || di < min_d) degenerate = true;
+      }
+      if (degenerate) ai = 1, bi = 0, ci = 1, di = 1;
+      mean->a[k] = ai;
+      mean->b[k] = bi;
+      mean->c[k] = ci;
+      mean->d[k] = di;
+      mean->degenerate[k] = degenerate;
+    }
+  }
+}
+
 struct FrameStats {
   int64_t degenerate = 0;  // voxels
   double sum = 0;          // of the stored raw strains
@@ -583,8 +634,13 @@ StrainField ComputeStrain(const DeformingMesh& mesh, const StrainOptions& option
   GramFrame rest_gram(rest ? n : 0);
   ReferenceFrame rest_reference(rest ? n : 0);
   if (rest) {
-    GramFrame scratch(n);
-    source.Fill(options.rest_frame, &rest_gram, &scratch);
+    if (options.rest_pose == RestPose::kFrame) {
+      GramFrame scratch(n);
+      source.Fill(options.rest_frame, &rest_gram, &scratch);
+      field.rest_frame = options.rest_frame;
+    } else {
+      FillMeanGram(geometry, m, sigma, min_d, &rest_gram);
+    }
     FillReference(rest_gram, &rest_reference);
   }
 
@@ -592,36 +648,51 @@ StrainField ComputeStrain(const DeformingMesh& mesh, const StrainOptions& option
   std::vector<uint8_t> triangle_degenerate(static_cast<size_t>(n), 0);
   // Each thread takes a contiguous run of frames, so under the previous pose with a lag of 1 every
   // frame's Gram matrices are computed once and then serve as the next frame's reference.
+  const auto strain_pass = [&] {
 #pragma omp parallel
-  {
-    const int threads = omp_get_num_threads();
-    const int t = omp_get_thread_num();
-    const int begin = static_cast<int>(static_cast<int64_t>(m) * t / threads);
-    const int end = static_cast<int>(static_cast<int64_t>(m) * (t + 1) / threads);
-    GramFrame current(n), previous(rest ? 0 : n), gram_scratch(n);
-    ReferenceFrame reference(rest ? 0 : n);
-    Eigen::ArrayXd scratch(n);
-    for (int p = begin; p < end; ++p) {
-      float* out = field.raw.data() + static_cast<Eigen::Index>(p) * n;
-      if (!rest && p == 0) {  // no reference: 0 by definition, and not counted as degenerate
-        std::fill(out, out + n, 0.0f);
-        source.Fill(0, &previous, &gram_scratch);
-        continue;
-      }
-      if (!rest && (p == begin || !unit_lag)) {
-        FillLagged(source, p - lag, &previous, &current, &gram_scratch);
-      }
-      source.Fill(p, &current, &gram_scratch);
-      if (rest) {
-        frame_stats[static_cast<size_t>(p)] = FrameStrain(
-            current, rest_gram, rest_reference, &scratch, out, triangle_degenerate.data());
-      } else {
-        FillReference(previous, &reference);
-        frame_stats[static_cast<size_t>(p)] =
-            FrameStrain(current, previous, reference, &scratch, out, triangle_degenerate.data());
-        std::swap(current, previous);
+    {
+      const int threads = omp_get_num_threads();
+      const int t = omp_get_thread_num();
+      const int begin = static_cast<int>(static_cast<int64_t>(m) * t / threads);
+      const int end = static_cast<int>(static_cast<int64_t>(m) * (t + 1) / threads);
+      GramFrame current(n), previous(rest ? 0 : n), gram_scratch(n);
+      ReferenceFrame reference(rest ? 0 : n);
+      Eigen::ArrayXd scratch(n);
+      for (int p = begin; p < end; ++p) {
+        float* out = field.raw.data() + static_cast<Eigen::Index>(p) * n;
+        if (!rest && p == 0) {  // no reference: 0 by definition, and not counted as degenerate
+          std::fill(out, out + n, 0.0f);
+          source.Fill(0, &previous, &gram_scratch);
+          continue;
+        }
+        if (!rest && (p == begin || !unit_lag)) {
+          FillLagged(source, p - lag, &previous, &current, &gram_scratch);
+        }
+        source.Fill(p, &current, &gram_scratch);
+        if (rest) {
+          frame_stats[static_cast<size_t>(p)] = FrameStrain(
+              current, rest_gram, rest_reference, &scratch, out, triangle_degenerate.data());
+        } else {
+          FillReference(previous, &reference);
+          frame_stats[static_cast<size_t>(p)] =
+              FrameStrain(current, previous, reference, &scratch, out, triangle_degenerate.data());
+          std::swap(current, previous);
+        }
       }
     }
+  };
+  strain_pass();
+  if (rest && options.rest_pose == RestPose::kClosestToMean) {
+    int closest = 0;
+    for (int p = 1; p < m; ++p) {
+      if (frame_stats[p].sum < frame_stats[closest].sum) closest = p;
+    }
+    GramFrame scratch(n);
+    source.Fill(closest, &rest_gram, &scratch);
+    FillReference(rest_gram, &rest_reference);
+    field.rest_frame = closest;
+    std::fill(triangle_degenerate.begin(), triangle_degenerate.end(), 0);
+    strain_pass();
   }
   double total = 0;  // in frame order: independent of the thread count
   for (const FrameStats& f : frame_stats) {

@@ -20,6 +20,19 @@ enum class ReferencePose {
   kPrevious,  // frame p against frame p-lag (lag 1: SPEC 3), frame 0 reads 0
 };
 
+// Which pose ReferencePose::kRest compares against.
+enum class RestPose {
+  kFrame,  // frame StrainOptions::rest_frame (the SPEC)
+  // Extension: each triangle's metric (edge Gram matrix) averaged over the clip's frames. Frame
+  // 0 of a clip is wherever the clip happens to start; a crop or a later start of the same
+  // motion gets another frame 0 but nearly the same average pose, so its strains stay close
+  // to those of the whole. Still invariant to rigid motion and uniform scale.
+  kMeanMetric,
+  // Extension: the frame whose strains against the mean metric are smallest in total (the
+  // first such), i.e. a real pose of the clip nearest its average one; costs a second pass.
+  kClosestToMean,
+};
+
 enum class StrainNormalization {
   kGaussian,       // SPEC: s_hat = 1 - exp(-s^2 / (2 sigma^2)); high = deformed
   kThesisPrinted,  // the formula as printed in the thesis: exp(-s / (2 sigma^2)); rigid reads 1
@@ -31,6 +44,8 @@ struct StrainOptions {
   ReferencePose reference = ReferencePose::kRest;
   // Rest frame index for ReferencePose::kRest, in [0, M). Default 0.
   int rest_frame = 0;
+  // What ReferencePose::kRest compares against; kFrame reads rest_frame, the others ignore it.
+  RestPose rest_pose = RestPose::kFrame;
   // Extension for ReferencePose::kPrevious, 1 = the SPEC: frame p is compared against the pose
   // at time p - previous_lag frames, frame 0 when that is before the clip (frame 0 reads 0). A
   // fractional time takes the triangles' metrics (edge Gram matrices) linearly interpolated
@@ -113,6 +128,9 @@ struct StrainField {
   // The temporal filter used, in frames (StrainOptions::temporal_smoothing_frames, or the
   // choice of auto_smoothing_noise).
   double temporal_smoothing_frames = 0;
+  // Under ReferencePose::kRest, the frame the strains are taken against: rest_frame, the frame
+  // RestPose::kClosestToMean chose, or -1 for RestPose::kMeanMetric. -1 under kPrevious.
+  int rest_frame = -1;
   StrainOptions options;
 };
 

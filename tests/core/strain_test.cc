@@ -300,6 +300,88 @@ TEST(StrainTest, AllZeroStrainNormalizesToZeroForEveryForm) {
   EXPECT_TRUE(field.normalized.isZero());
 }
 
+// Frame k of a unit right triangle stretched by stretches[k] along its first edge, in a random
+// placement per frame.
+DeformingMesh StretchedFrames(const std::vector<double>& stretches, std::mt19937& rng) {
+  const PlanarTriangle t = RandomPlanarTriangle(rng);
+  Frames frames;
+  for (double k : stretches) frames.push_back(Stretch(t, k, 1, 0, RandomRigid(rng)));
+  return MakeMesh(OneTriangle(), frames);
+}
+
+TEST(StrainTest, MeanMetricRestPoseComparesEveryFrameWithTheAverageMetric) {
+  std::srand(19);
+  std::mt19937 rng(19);
+  // Squared stretches 1 and 4 along the stretched axis average to 2.5: the frames are at
+  // squared stretch 1 / 2.5 and 4 / 2.5 of the mean, i.e. s = 1 + 2.5 - 2 and 1.6 + 1 - 2.
+  const DeformingMesh mesh = StretchedFrames({1, 2}, rng);
+  StrainOptions options;
+  options.rest_pose = RestPose::kMeanMetric;
+  options.normalization = StrainNormalization::kNone;
+  const StrainField field = ComputeStrain(mesh, options);
+  EXPECT_NEAR(field.raw(0, 0), 1.5, 1e-5);
+  EXPECT_NEAR(field.raw(1, 0), 0.6, 1e-5);
+  EXPECT_EQ(field.rest_frame, -1);
+  // rest_frame is ignored, and the field of a clip does not depend on where it starts.
+  options.rest_frame = 1;
+  EXPECT_EQ(ComputeStrain(mesh, options).raw, field.raw);
+}
+
+TEST(StrainTest, ClosestToMeanRestPoseTakesTheFrameNearestTheAverageMetric) {
+  std::srand(23);
+  std::mt19937 rng(23);
+  // Mean squared stretch (1 + 4 + 4) / 3 = 3: frames 1 and 2 (4 / 3, s = 1/3) are nearer the
+  // mean than frame 0 (1 / 3, s = 2); the first of the tie is the rest pose.
+  const DeformingMesh mesh = StretchedFrames({1, 2, 2}, rng);
+  StrainOptions options;
+  options.rest_pose = RestPose::kClosestToMean;
+  options.normalization = StrainNormalization::kNone;
+  const StrainField field = ComputeStrain(mesh, options);
+  EXPECT_EQ(field.rest_frame, 1);
+  EXPECT_NEAR(field.raw(0, 0), 1 + 4 - 2, 1e-5);  // squared stretch 1/4 against frame 1
+  EXPECT_LT(field.raw(1, 0), 1e-6);
+  EXPECT_LT(field.raw(2, 0), 1e-6);
+  // Under kFrame the same clip is measured against frame 0, and says so.
+  options.rest_pose = RestPose::kFrame;
+  const StrainField frame0 = ComputeStrain(mesh, options);
+  EXPECT_EQ(frame0.rest_frame, 0);
+  EXPECT_NEAR(frame0.raw(1, 0), 4 + 1 - 2, 1e-5);
+}
+
+TEST(StrainTest, MeanAndClosestRestPosesKeepRigidMotionAndScaleInvarianceAndThreadIndependence) {
+  std::srand(29);
+  std::mt19937 rng(29);
+  const DeformingMesh tube = synthetic::Figure522Tube();
+  for (RestPose pose : {RestPose::kMeanMetric, RestPose::kClosestToMean}) {
+    StrainOptions options;
+    options.rest_pose = pose;
+    const StrainField base = ComputeStrain(tube, options);
+    EXPECT_GT(base.raw.maxCoeff(), 0.05f);
+    const Eigen::Isometry3d m = RandomRigid(rng);
+    Frames frames;
+    for (int f = 0; f < tube.num_frames(); ++f) {
+      std::vector<Eigen::Vector3d> frame;
+      for (int v = 0; v < tube.num_vertices(); ++v) {
+        frame.push_back(m * (3.7 * tube.frame(f).row(v).transpose().cast<double>()));
+      }
+      frames.push_back(std::move(frame));
+    }
+    const StrainField moved = ComputeStrain(MakeMesh(tube.triangles(), frames), options);
+    const Eigen::ArrayXXf diff = (moved.raw - base.raw).array().abs();
+    EXPECT_TRUE((diff <= 1e-4f * (1 + base.raw.array())).all()) << diff.maxCoeff();
+    EXPECT_EQ(moved.rest_frame, base.rest_frame);
+
+    const int threads = omp_get_max_threads();
+    omp_set_num_threads(1);
+    const StrainField one = ComputeStrain(tube, options);
+    omp_set_num_threads(3);
+    const StrainField three = ComputeStrain(tube, options);
+    omp_set_num_threads(threads);
+    EXPECT_EQ(one.raw, three.raw);
+    EXPECT_EQ(one.raw, base.raw);
+  }
+}
+
 TEST(StrainTest, ResultDoesNotDependOnTheThreadCount) {
   const DeformingMesh tube = synthetic::Figure522Tube();
   const int threads = omp_get_max_threads();
