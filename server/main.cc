@@ -115,6 +115,9 @@ int main(int argc, char** argv) {
         }
       });
   if (!reanalysis.ok()) return Fail(reanalysis.status());
+  for (const absl::Status& failure : reanalysis->failed) {
+    spdlog::error("{}; it keeps its analysis of the earlier method", failure.ToString());
+  }
   if (!reanalysis->reanalysed.empty()) {
     spdlog::warn(
         "{} of {} stored animations were analysed under another method: re-analysed; "

@@ -84,8 +84,10 @@ absl::StatusOr<ReanalysisReport> ReanalyseStale(storage::Store* store, const Met
       const std::string source = absl::StrCat("stored animation ", row.animation_id);
       absl::StatusOr<AnalysedFrames> analysed = AnalyseFrames(frames, options, source);
       if (!analysed.ok()) {
-        return absl::DataLossError(
-            absl::StrCat("re-analysis of ", source, ": ", analysed.status().message()));
+        report.failed.push_back(absl::DataLossError(
+            absl::StrCat("re-analysis of ", source, ": ", analysed.status().message())));
+        if (progress) progress(report.checked, total);
+        continue;
       }
       const storage::AnalysisRecord record = TakeAnalysisRecord(&*analysed, options, method);
       RETURN_IF_ERROR(store->ReplaceAnalysis(row.animation_id, record, analysed->analysis.graph));

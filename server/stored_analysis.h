@@ -43,6 +43,9 @@ struct ReanalysisReport {
   int64_t checked = 0;
   // Ids whose stored analysis was made under another method and has been redone.
   std::vector<int64_t> reanalysed;
+  // Stale animations whose stored frames could not be decoded and analysed again, as DATA_LOSS
+  // naming the animation; they keep their old analysis and labels.
+  std::vector<absl::Status> failed;
 };
 
 // Called after each animation with the number checked so far and the total.
@@ -52,8 +55,9 @@ using ReanalysisProgress = std::function<void(int64_t done, int64_t total)>;
 // options JSON differs from what `method` gives for the same upload options: its upload
 // options (theta1, theta2, tau_s, min_segment_voxels, rest_frame) are kept, everything else
 // comes from `method`. Each replacement is its own transaction, so an interrupted run leaves
-// every animation either old or new and the next start finishes the rest. Errors: the store's,
-// and DATA_LOSS naming the animation when its stored frames no longer decode.
+// every animation either old or new and the next start finishes the rest. One animation that
+// cannot be redone does not stop the others: it is listed in `failed`, so that one damaged row
+// costs a log line rather than the whole service. Errors: the store's.
 absl::StatusOr<ReanalysisReport> ReanalyseStale(storage::Store* store, const MethodOptions& method,
                                                 const ReanalysisProgress& progress = nullptr);
 

@@ -140,6 +140,11 @@ bool SynthesiseCorpus(const std::string& db, int count) {
   if (!record.ok()) return false;
   absl::StatusOr<MotionModel> model = MotionModel::Deserialize(record->blob);
   if (!model.ok()) return false;
+  // The server's own options of a real upload, so that its start-up method check takes the
+  // synthesised rows for current ones rather than re-analysing (their frames are not Draco).
+  absl::StatusOr<std::vector<storage::StoredAnalysisOptions>> real =
+      (*store)->ListAnalysisOptions();
+  if (!real.ok() || real->empty()) return false;
   std::mt19937 rng(42);
   std::uniform_int_distribution<int> length(4, 64);
   std::uniform_int_distribution<int> label(0, model->num_clusters() - 1);
@@ -150,13 +155,14 @@ bool SynthesiseCorpus(const std::string& db, int count) {
     storage::NewAnimation a;
     a.name = absl::StrCat("synthetic-", i);
     a.tags = {i % 2 ? "odd" : "even"};
-    a.frame_rate = 24;
+    a.frame_rate = real->front().frame_rate;
     a.num_vertices = 3;
     a.num_triangles = 1;
     a.frames.assign(static_cast<size_t>(n), "");
     for (int p = 0; p < n; ++p) a.frames[p] = absl::StrCat("bench ", i, " frame ", p);
     a.analysis.temporal.boundaries = {0};
     a.analysis.temporal.segment_ds = {0};
+    a.analysis.options_json = real->front().options_json;
     for (int k = 0; k < n; ++k) {
       KeyFrame key;
       key.first_frame = k;

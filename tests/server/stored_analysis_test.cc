@@ -109,7 +109,7 @@ TEST_F(StoredAnalysisTest, AnalysesOfAnotherMethodAreRedoneKeepingTheUploadOptio
   EXPECT_EQ(report->reanalysed.size(), 2u);
 }
 
-TEST_F(StoredAnalysisTest, UndecodableStoredFramesAreDataLossNamingTheAnimation) {
+TEST_F(StoredAnalysisTest, UndecodableStoredFramesAreReportedAsDataLossAndTheRestIsRedone) {
   storage::NewAnimation a;
   a.name = "broken";
   a.frame_rate = 24;
@@ -126,13 +126,27 @@ TEST_F(StoredAnalysisTest, UndecodableStoredFramesAreDataLossNamingTheAnimation)
   a.evolving_graph.key_frames = {k};
   absl::StatusOr<storage::InsertedAnimation> inserted = store_->InsertAnimation(a);
   ASSERT_TRUE(inserted.ok()) << inserted.status();
-  const auto rows = store_->CountRows();
+  const int64_t good_id = Ingest(TubeFrames(), ThesisMethod(), "under thesis", 0.5);
+  const auto broken_before = store_->GetAnalysis(inserted->id);
+  ASSERT_TRUE(broken_before.ok());
+  const auto broken_graph = store_->GetEvolvingGraph(inserted->id, storage::Detail::kFull);
+  ASSERT_TRUE(broken_graph.ok());
+
   absl::StatusOr<ReanalysisReport> report = ReanalyseStale(store_.get(), DefaultMethod());
-  EXPECT_EQ(report.status().code(), absl::StatusCode::kDataLoss);
-  EXPECT_NE(report.status().message().find(absl::StrCat("stored animation ", inserted->id)),
+  ASSERT_TRUE(report.ok()) << report.status();
+  EXPECT_EQ(report->checked, 2);
+  EXPECT_EQ(report->reanalysed, std::vector<int64_t>{good_id});
+  ASSERT_EQ(report->failed.size(), 1u);
+  EXPECT_EQ(report->failed[0].code(), absl::StatusCode::kDataLoss);
+  EXPECT_NE(report->failed[0].message().find(absl::StrCat("stored animation ", inserted->id)),
             std::string::npos)
-      << report.status();
-  EXPECT_EQ(*store_->CountRows(), *rows);
+      << report->failed[0];
+  // The broken animation keeps its rows as they were.
+  EXPECT_EQ(store_->GetAnalysis(inserted->id)->options_json, broken_before->options_json);
+  EXPECT_EQ(store_->GetEvolvingGraph(inserted->id, storage::Detail::kFull)->key_frames.size(),
+            broken_graph->key_frames.size());
+  EXPECT_NE(store_->GetAnalysis(good_id)->options_json.find("\"method\":\"default\""),
+            std::string::npos);
 }
 
 }  // namespace
