@@ -127,42 +127,112 @@ struct alignas(32) SmoothingRow {
   };
 };
 
-// One Taubin half-step y = x + step (mean of neighbours - x) over a block. A row's sum is kept
-// in vector registers; the clones use AVX2 / AVX-512 where the CPU has them while the binary
-// still runs on baseline x86-64. Every clone gives the same bits: the operations are lane-wise
-// IEEE ones in the same order, and strain.cc is built without FMA contraction.
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-__attribute__((target_clones("avx512f", "avx2", "default")))
+// AVX2 / AVX-512 where the CPU has them, while the binary still runs on baseline x86-64. Every
+// clone gives the same bits: the operations are lane-wise IEEE ones in the same order, and
+// strain.cc is built without FMA contraction.
+#define GALLOP_VECTOR_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+#else
+#define GALLOP_VECTOR_CLONES
 #endif
+
+// The mean of row i's neighbours in `x` (row i itself for an isolated vertex), in vector
+// registers.
+struct NeighbourMean {
+  Float8 p0, p1, p2;
+};
+inline NeighbourMean MeanOfNeighbours(const SmoothingRow* x, const int32_t* offsets,
+                                      const int32_t* neighbours, const float* inv_degree, int i) {
+  const int32_t begin = offsets[i], end = offsets[i + 1];
+  if (begin == end) return {x[i].p[0], x[i].p[1], x[i].p[2]};
+  Float8 s0 = {}, s1 = {}, s2 = {};
+  for (int32_t e = begin; e < end; ++e) {
+    const SmoothingRow& n = x[neighbours[e]];
+    s0 += n.p[0];
+    s1 += n.p[1];
+    s2 += n.p[2];
+  }
+  const float inv = inv_degree[i];
+  return {s0 * inv, s1 * inv, s2 * inv};
+}
+
+// One Taubin half-step over a block: y = x + step (mean of neighbours - x).
+GALLOP_VECTOR_CLONES
 void TaubinHalfStep(const SmoothingRow* x, const int32_t* offsets, const int32_t* neighbours,
-                    const float* inv_degree, int num_vertices, float step,
-                    SmoothingRow* y) {
+                    const float* inv_degree, int num_vertices, float step, SmoothingRow* y) {
   for (int i = 0; i < num_vertices; ++i) {
-    const int32_t begin = offsets[i], end = offsets[i + 1];
-    Float8 s0 = {}, s1 = {}, s2 = {};
-    for (int32_t e = begin; e < end; ++e) {
-      const SmoothingRow& n = x[neighbours[e]];
-      s0 += n.p[0];
-      s1 += n.p[1];
-      s2 += n.p[2];
-    }
-    // inv_degree is 0 for an isolated vertex, and so is its weight: it has no neighbourhood to
-    // average and keeps its position.
-    const float weight = end == begin ? 0 : step;
-    const float inv = inv_degree[i];
+    const NeighbourMean m = MeanOfNeighbours(x, offsets, neighbours, inv_degree, i);
     const SmoothingRow& xi = x[i];
     SmoothingRow& yi = y[i];
-    yi.p[0] = xi.p[0] + weight * (s0 * inv - xi.p[0]);
-    yi.p[1] = xi.p[1] + weight * (s1 * inv - xi.p[1]);
-    yi.p[2] = xi.p[2] + weight * (s2 * inv - xi.p[2]);
+    yi.p[0] = xi.p[0] + step * (m.p0 - xi.p[0]);
+    yi.p[1] = xi.p[1] + step * (m.p1 - xi.p[1]);
+    yi.p[2] = xi.p[2] + step * (m.p2 - xi.p[2]);
   }
+}
+
+// One step of the Chebyshev recurrence in A = -(mean of neighbours), the operator L - I whose
+// spectrum is [-1, 1]: next = 2 A current - previous, computed in place of `previous`, then
+// sum += c next. (Row i of `previous` is read only by row i, so the overwrite is safe.)
+GALLOP_VECTOR_CLONES
+void ChebyshevStep(const SmoothingRow* current, const int32_t* offsets, const int32_t* neighbours,
+                   const float* inv_degree, int num_vertices, float c, SmoothingRow* previous,
+                   SmoothingRow* sum) {
+  for (int i = 0; i < num_vertices; ++i) {
+    const NeighbourMean m = MeanOfNeighbours(current, offsets, neighbours, inv_degree, i);
+    SmoothingRow& t = previous[i];
+    SmoothingRow& y = sum[i];
+    t.p[0] = -2.0f * m.p0 - t.p[0];
+    t.p[1] = -2.0f * m.p1 - t.p[1];
+    t.p[2] = -2.0f * m.p2 - t.p[2];
+    y.p[0] += c * t.p[0];
+    y.p[1] += c * t.p[1];
+    y.p[2] += c * t.p[2];
+  }
+}
+
+// Taubin's lambda|mu pair (StrainOptions::surface_smoothing_iterations).
+constexpr double kTaubinLambda = 0.5;
+constexpr double kTaubinMu = -0.53;
+
+// Chebyshev coefficients c_0..c_d of the Taubin filter's transfer function over the spectrum of
+// L = I - (mean of neighbours), i.e. of f(t) = ((1 - lambda k) (1 - mu k))^iterations with
+// k = t + 1 in [0, 2], truncated where the coefficients left out sum to at most kTolerance (which
+// bounds the error of the whole filter against the exact one, relative to the positions). The
+// transfer function is nearly a Gaussian in k of width ~1/sqrt(iterations), so d grows like
+// sqrt(iterations) while the Taubin loop costs 2 iterations Laplacians (d = 35 for 120).
+// Empty when that would not be cheaper than the loop.
+std::vector<double> TaubinChebyshevCoefficients(int iterations) {
+  constexpr double kTolerance = 1e-7;  // below float rounding of the positions themselves
+  const int exact_degree = 2 * iterations;
+  const int nodes = std::max(64, 2 * exact_degree + 2);
+  std::vector<double> f(static_cast<size_t>(nodes)), theta(static_cast<size_t>(nodes));
+  for (int q = 0; q < nodes; ++q) {
+    theta[q] = M_PI * (q + 0.5) / nodes;
+    const double k = std::cos(theta[q]) + 1;
+    f[q] = std::pow((1 - kTaubinLambda * k) * (1 - kTaubinMu * k), iterations);
+  }
+  std::vector<double> c(static_cast<size_t>(exact_degree) + 1);
+  for (int j = 0; j <= exact_degree; ++j) {
+    double sum = 0;
+    for (int q = 0; q < nodes; ++q) sum += f[q] * std::cos(j * theta[q]);
+    c[j] = 2.0 * sum / nodes;
+  }
+  c[0] /= 2;
+  double tail = 0;
+  int degree = exact_degree;
+  while (degree > 0 && tail + std::abs(c[degree]) <= kTolerance) tail += std::abs(c[degree--]);
+  // The recurrence costs one Laplacian per degree plus a little more memory traffic.
+  if (degree + 1 >= exact_degree) return {};
+  c.resize(static_cast<size_t>(degree) + 1);
+  return c;
 }
 
 // The surface filter of StrainOptions applied to a copy of mesh's positions. The filter is the
 // same linear map for every frame, so frames are smoothed together in blocks (see
-// kSmoothingBlockFrames; six times faster than Eigen rows of doubles). Single precision is
-// enough: the input positions are floats (Draco-quantised ones at that), and the filter damps
-// rounding errors like any other high-frequency signal rather than letting them build up.
+// kSmoothingBlockFrames). Many iterations are applied as the Chebyshev expansion of the same
+// filter (TaubinChebyshevCoefficients), a few as the Taubin loop itself. Single precision is
+// enough: the input positions are floats (Draco-quantised ones at that), and both forms damp
+// rounding errors rather than letting them build up.
 std::vector<float> SmoothedPositions(const DeformingMesh& mesh, const StrainOptions& options) {
   const int m = mesh.num_frames();
   const int v = mesh.num_vertices();
@@ -176,12 +246,13 @@ std::vector<float> SmoothedPositions(const DeformingMesh& mesh, const StrainOpti
     const int degree = offsets[i + 1] - offsets[i];
     inv_degree[i] = degree == 0 ? 0.0f : 1.0f / static_cast<float>(degree);
   }
-  constexpr float kLambda = 0.5f;
-  constexpr float kMu = -0.53f;
+  const std::vector<double> chebyshev =
+      TaubinChebyshevCoefficients(options.surface_smoothing_iterations);
   const int blocks = (m + kSmoothingBlockFrames - 1) / kSmoothingBlockFrames;
 #pragma omp parallel
   {
     std::vector<SmoothingRow> x(static_cast<size_t>(v)), y(static_cast<size_t>(v));
+    std::vector<SmoothingRow> sum(chebyshev.empty() ? 0 : static_cast<size_t>(v));
 #pragma omp for schedule(static)
     for (int b = 0; b < blocks; ++b) {
       const int first = b * kSmoothingBlockFrames;
@@ -194,15 +265,43 @@ std::vector<float> SmoothedPositions(const DeformingMesh& mesh, const StrainOpti
           for (int k = 0; k < 3; ++k) row[3 * f + k] = src ? src[k] : 0.0f;
         }
       }
-      for (int it = 0; it < 2 * options.surface_smoothing_iterations; ++it) {
-        TaubinHalfStep(x.data(), offsets.data(), neighbours.data(), inv_degree.data(), v,
-                       it % 2 == 0 ? kLambda : kMu, y.data());
-        std::swap(x, y);
+      const SmoothingRow* result = nullptr;
+      if (chebyshev.empty()) {
+        for (int it = 0; it < 2 * options.surface_smoothing_iterations; ++it) {
+          TaubinHalfStep(x.data(), offsets.data(), neighbours.data(), inv_degree.data(), v,
+                         static_cast<float>(it % 2 == 0 ? kTaubinLambda : kTaubinMu), y.data());
+          std::swap(x, y);
+        }
+        result = x.data();
+      } else {
+        // T_0 = x, T_1 = A x; then T_{j+1} = 2 A T_j - T_{j-1}, with x holding T_{j-1} and y
+        // holding T_j (swapped after each step).
+        const float c0 = static_cast<float>(chebyshev[0]);
+        for (int i = 0; i < v; ++i) {
+          for (int k = 0; k < 3; ++k) sum[i].p[k] = c0 * x[i].p[k];
+        }
+        if (chebyshev.size() > 1) {
+          const float c1 = static_cast<float>(chebyshev[1]);
+          for (int i = 0; i < v; ++i) {
+            const NeighbourMean mean =
+                MeanOfNeighbours(x.data(), offsets.data(), neighbours.data(), inv_degree.data(), i);
+            y[i].p[0] = -mean.p0;
+            y[i].p[1] = -mean.p1;
+            y[i].p[2] = -mean.p2;
+            for (int k = 0; k < 3; ++k) sum[i].p[k] += c1 * y[i].p[k];
+          }
+        }
+        for (size_t j = 2; j < chebyshev.size(); ++j) {
+          ChebyshevStep(y.data(), offsets.data(), neighbours.data(), inv_degree.data(), v,
+                        static_cast<float>(chebyshev[j]), x.data(), sum.data());
+          std::swap(x, y);
+        }
+        result = sum.data();
       }
       for (int f = 0; f < frames; ++f) {
         float* frame = out.data() + (first + f) * stride;
         for (int i = 0; i < v; ++i) {
-          for (int k = 0; k < 3; ++k) frame[3 * i + k] = x[i].v[3 * f + k];
+          for (int k = 0; k < 3; ++k) frame[3 * i + k] = result[i].v[3 * f + k];
         }
       }
     }

@@ -530,6 +530,22 @@ TEST(StrainTest, SurfaceSmoothingIsTaubinsFilterOnEveryFrame) {
   EXPECT_NEAR(got.sigma, want.sigma, 1e-6 * want.sigma);
 }
 
+TEST(StrainTest, ManySmoothingIterationsTakenAsAChebyshevExpansionEqualTaubinsLoop) {
+  // 120 iterations run as a degree-~35 Chebyshev expansion of the same filter; the loop in
+  // doubles is the reference (measured: 3 parts in 10^5 of the largest strain, sigma to 1e-6).
+  const DeformingMesh mesh = NoisyTube(0.02, 11);
+  StrainOptions smoothed;
+  smoothed.surface_smoothing_iterations = 120;
+  absl::StatusOr<DeformingMesh> reference = DeformingMesh::Create(
+      mesh.triangles(), mesh.num_vertices(), TaubinReference(mesh, 120), "reference");
+  ASSERT_TRUE(reference.ok());
+  const StrainField got = ComputeStrain(mesh, smoothed);
+  const StrainField want = ComputeStrain(*reference, StrainOptions{});
+  const double largest = want.raw.maxCoeff();
+  EXPECT_LT((got.raw - want.raw).cwiseAbs().maxCoeff(), 2e-4 * largest);
+  EXPECT_NEAR(got.sigma, want.sigma, 1e-5 * want.sigma);
+}
+
 TEST(StrainTest, SurfaceSmoothingRemovesVertexNoiseAndKeepsInvariance) {
   const DeformingMesh noisy = NoisyTube(0.02, 12);
   StrainOptions smoothed;
