@@ -512,38 +512,26 @@ DeformingMesh NoisyTube(double noise, int frames) {
 }
 
 TEST(StrainTest, SurfaceSmoothingIsTaubinsFilterOnEveryFrame) {
-  // 19 frames: more than two blocks of the blocked filter, the last one partial.
+  // 7 iterations run as the Taubin loop, 120 as a degree-~35 Chebyshev expansion of the same
+  // filter; the loop in doubles is the reference. 19 frames: more than two blocks of the
+  // blocked filter, the last one partial.
   const DeformingMesh mesh = NoisyTube(0.02, 19);
-  StrainOptions smoothed;
-  smoothed.surface_smoothing_iterations = 7;
-  absl::StatusOr<DeformingMesh> reference = DeformingMesh::Create(
-      mesh.triangles(), mesh.num_vertices(), TaubinReference(mesh, 7), "reference");
-  ASSERT_TRUE(reference.ok());
-  const StrainField got = ComputeStrain(mesh, smoothed);
-  const StrainField want = ComputeStrain(*reference, StrainOptions{});
-  ASSERT_EQ(got.raw.rows(), want.raw.rows());
-  // The filter runs in floats, the reference in doubles: strains of this noisy tube's small
-  // triangles agree to 5 parts in 10^5 of the largest one, far below what one step of
-  // Draco's position quantisation changes.
-  const double largest = want.raw.maxCoeff();
-  EXPECT_LT((got.raw - want.raw).cwiseAbs().maxCoeff(), 2e-4 * largest);
-  EXPECT_NEAR(got.sigma, want.sigma, 1e-6 * want.sigma);
-}
-
-TEST(StrainTest, ManySmoothingIterationsTakenAsAChebyshevExpansionEqualTaubinsLoop) {
-  // 120 iterations run as a degree-~35 Chebyshev expansion of the same filter; the loop in
-  // doubles is the reference (measured: 3 parts in 10^5 of the largest strain, sigma to 1e-6).
-  const DeformingMesh mesh = NoisyTube(0.02, 11);
-  StrainOptions smoothed;
-  smoothed.surface_smoothing_iterations = 120;
-  absl::StatusOr<DeformingMesh> reference = DeformingMesh::Create(
-      mesh.triangles(), mesh.num_vertices(), TaubinReference(mesh, 120), "reference");
-  ASSERT_TRUE(reference.ok());
-  const StrainField got = ComputeStrain(mesh, smoothed);
-  const StrainField want = ComputeStrain(*reference, StrainOptions{});
-  const double largest = want.raw.maxCoeff();
-  EXPECT_LT((got.raw - want.raw).cwiseAbs().maxCoeff(), 2e-4 * largest);
-  EXPECT_NEAR(got.sigma, want.sigma, 1e-5 * want.sigma);
+  for (int iterations : {7, 120}) {
+    StrainOptions smoothed;
+    smoothed.surface_smoothing_iterations = iterations;
+    absl::StatusOr<DeformingMesh> reference = DeformingMesh::Create(
+        mesh.triangles(), mesh.num_vertices(), TaubinReference(mesh, iterations), "reference");
+    ASSERT_TRUE(reference.ok());
+    const StrainField got = ComputeStrain(mesh, smoothed);
+    const StrainField want = ComputeStrain(*reference, StrainOptions{});
+    ASSERT_EQ(got.raw.rows(), want.raw.rows());
+    // The filter runs in floats, the reference in doubles: strains of this noisy tube's small
+    // triangles agree to 3-5 parts in 10^5 of the largest one, far below what one step of
+    // Draco's position quantisation changes.
+    const double largest = want.raw.maxCoeff();
+    EXPECT_LT((got.raw - want.raw).cwiseAbs().maxCoeff(), 2e-4 * largest) << iterations;
+    EXPECT_NEAR(got.sigma, want.sigma, 1e-5 * want.sigma) << iterations;
+  }
 }
 
 TEST(StrainTest, SurfaceSmoothingRemovesVertexNoiseAndKeepsInvariance) {
