@@ -14,7 +14,9 @@
 // Usage: retrieval_bench [--methods=baseline,thesis,default] [--variants=rigid-scale,...]
 //   [--data=DIR | --no-shared] [--no-tubes] [--frames=48] [--pairwise] [--verbose]
 // A method is a preset name optionally followed by ':key=value' overrides (core/method.h keys),
-// e.g. --methods=default:tau_s=0.6:num_clusters=12.
+// e.g. --methods=default:tau_s=0.6:num_clusters=12. Two benchmark-only experiments: ':score=query|
+// min|blendW' normalises delta_AB otherwise than rho, ':step=SECONDS' repeats each key frame's
+// label once per SECONDS it lasts before aligning.
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <chrono>
@@ -252,6 +254,9 @@ struct MethodSpec {
   MethodOptions options;
   // Benchmark-only experiments: how delta_ab is normalised ("rho" = SPEC).
   std::string score = "rho";
+  // Benchmark-only experiment, 0 = off (the SPEC: one label per key frame): each key frame's
+  // label repeated once per this many seconds it lasts (at least once).
+  double label_step_seconds = 0;
 };
 
 std::string AnalysisKey(const MethodOptions& m) {
@@ -356,6 +361,10 @@ MethodSpec ParseMethod(const std::string& text) {
   for (size_t i = 1; i < parts.size(); ++i) {
     if (parts[i].rfind("score=", 0) == 0) {
       spec.score = parts[i].substr(6);
+      continue;
+    }
+    if (parts[i].rfind("step=", 0) == 0) {
+      spec.label_step_seconds = std::atof(parts[i].c_str() + 5);
       continue;
     }
     if (absl::Status s = SetMethodOption(parts[i], &spec.options); !s.ok()) {
@@ -469,7 +478,22 @@ struct Item {
   std::vector<GraphFeatures> graphs;
   Eigen::MatrixXd histograms;
   int frames = 0;
+  double frame_rate = 0;
 };
+
+// Labels of one item's key frames repeated by duration (MethodSpec::label_step_seconds).
+std::vector<int> ExpandByDuration(const std::vector<int>& labels,
+                                  const std::vector<FrameRange>& ranges, double frame_rate,
+                                  double step) {
+  if (step <= 0) return labels;
+  std::vector<int> out;
+  for (size_t k = 0; k < labels.size(); ++k) {
+    const double seconds = (ranges[k].last - ranges[k].first + 1) / frame_rate;
+    const int copies = std::max(1, static_cast<int>(std::lround(seconds / step)));
+    out.insert(out.end(), static_cast<size_t>(copies), labels[k]);
+  }
+  return out;
+}
 
 std::vector<Graph> AllGraphs(const std::vector<Item>& items, int config) {
   std::vector<Graph> all;
@@ -551,6 +575,7 @@ int Run(const Flags& flags) {
   auto features_of = [&](const DeformingMesh& mesh, double frame_rate) {
     Item item;
     item.frames = mesh.num_frames();
+    item.frame_rate = frame_rate;
     for (AnalysisOptions options : configs) {
       options.frame_rate = frame_rate;
       const Analysis a = AnalyzeMesh(mesh, options);
@@ -704,6 +729,14 @@ int Run(const Flags& flags) {
           query_labels[q].assign(all_query_labels.begin() + at, all_query_labels.begin() + at + n);
           at += n;
         }
+      }
+      for (int c = 0; c < num_corpus; ++c) {
+        corpus_labels[c] = ExpandByDuration(corpus_labels[c], corpus_items[c].graphs[config].ranges,
+                                            corpus_items[c].frame_rate, method.label_step_seconds);
+      }
+      for (size_t q = 0; q < queries.size(); ++q) {
+        query_labels[q] = ExpandByDuration(query_labels[q], query_items[q].graphs[config].ranges,
+                                           query_items[q].frame_rate, method.label_step_seconds);
       }
       const ScoringScheme& scoring = model->scoring();
       std::vector<double> corpus_self(num_corpus);
