@@ -16,7 +16,8 @@
 // A method is a preset name optionally followed by ':key=value' overrides (core/method.h keys),
 // e.g. --methods=default:tau_s=0.6:num_clusters=12. Two benchmark-only experiments: ':score=query|
 // min|blendW' normalises delta_AB otherwise than rho, ':step=SECONDS' repeats each key frame's
-// label once per SECONDS it lasts before aligning.
+// label once per SECONDS it lasts before aligning. --combine=A+B,... adds columns scoring by the
+// mean of methods A's and B's scores.
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <chrono>
@@ -291,6 +292,8 @@ struct Flags {
   std::string inspect;
   // Print each method's score matrix for the queries of this variant kind.
   std::string dump_scores;
+  // Extra columns "A+B": the mean of methods A's and B's score matrices (experiment).
+  std::vector<std::string> combine;
 };
 
 Flags ParseFlags(int argc, char** argv) {
@@ -318,6 +321,8 @@ Flags ParseFlags(int argc, char** argv) {
       flags.tubes = false;
     } else if (arg == "--pairwise") {
       flags.pairwise = true;
+    } else if (auto v = value("--combine")) {
+      flags.combine = absl::StrSplit(*v, ',');
     } else if (auto v = value("--dump-scores")) {
       flags.dump_scores = *v;
     } else if (auto v = value("--inspect")) {
@@ -678,6 +683,7 @@ int Run(const Flags& flags) {
   std::map<std::string, std::unique_ptr<GedCache>> caches;
   std::vector<std::map<std::string, Metrics>> results(methods.size());
   std::vector<double> method_seconds(methods.size(), 0);
+  std::map<std::string, ScoreMatrix> all_scores;
   std::vector<std::pair<std::string, std::map<std::string, Metrics>>> pairwise_results;
   for (size_t mi = 0; mi < methods.size(); ++mi) {
     const MethodSpec& method = methods[mi];
@@ -781,6 +787,7 @@ int Run(const Flags& flags) {
       }
     }
     results[mi] = Evaluate(corpus, queries, scores, flags.verbose, method.label);
+    all_scores[method.label] = scores;
     if (flags.pairwise && !method.baseline) {
       // The thesis' protocol: a model fitted on the two animations' graphs alone, per pair.
       const auto pair_start = Clock::now();
@@ -812,6 +819,16 @@ int Run(const Flags& flags) {
   for (auto& [label, r] : pairwise_results) {
     labels.push_back(label);
     results.push_back(r);
+  }
+  for (const std::string& combo : flags.combine) {
+    const std::vector<std::string> parts = absl::StrSplit(combo, '+');
+    if (parts.size() != 2 || !all_scores.count(parts[0]) || !all_scores.count(parts[1])) {
+      std::fprintf(stderr, "retrieval_bench: --combine=%s names no two methods\n", combo.c_str());
+      return 2;
+    }
+    const ScoreMatrix mean = 0.5 * (all_scores[parts[0]] + all_scores[parts[1]]);
+    labels.push_back(combo);
+    results.push_back(Evaluate(corpus, queries, mean, flags.verbose, combo));
   }
   auto table = [&](const char* title, auto value) {
     std::printf("\n%s\n%-18s %6s", title, "variant", "n");
