@@ -11,7 +11,7 @@ target_link_libraries(draco_decode_bench PRIVATE gallop_io gallop_test_support b
 # Graph edit distance: exact / beam / bipartite on random graphs; --matrix runs the key-frame GED
 # matrix of the real and synthetic animations; --dump-pairs feeds ged_networkx.py.
 add_executable(ged_bench ged_bench.cc)
-target_link_libraries(ged_bench PRIVATE gallop_similarity gallop_pipeline gallop_io gallop_synthetic benchmark::benchmark)
+target_link_libraries(ged_bench PRIVATE gallop_similarity gallop_pipeline gallop_method gallop_io gallop_synthetic benchmark::benchmark)
 target_compile_definitions(ged_bench PRIVATE GALLOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # Analysis stages: strain, spatio-temporal segmentation and evolving graph on horse-gallop (shared

@@ -6,8 +6,10 @@
 //    default ../shared/data beside the source tree) and of the synthetic library, the distinct
 //    ones by canonical form, the modes side by side on 300 sampled distinct pairs, and the time
 //    of the full GED matrix through GedCache (default options: exact up to 10 nodes, beam w = 10
-//    above). The thesis needed about 2 hours for 1135 graphs. `--save-graphs=FILE` keeps the
-//    key-frame graphs, `--graphs=FILE` reads them instead of analysing the animations again,
+//    above). The thesis needed about 2 hours for 1135 graphs. `--method=NAME` (default thesis,
+//    the SPEC's analysis) names the preset whose analysis gives the graphs. `--save-graphs=FILE`
+//    keeps the key-frame graphs, `--graphs=FILE` reads them instead of analysing the animations
+//    again,
 //    `--sample-only` stops before the full matrix.
 // 3. `--dump-pairs=FILE [--dump-count=N] [--dump-max-nodes=K]`: writes N sampled pairs (of
 //    distinct key-frame graphs with --matrix, of random graphs otherwise; both graphs of at most
@@ -35,6 +37,7 @@
 #include "core/graph_canonical.h"
 #include "core/graph_edit_distance.h"
 #include "core/io/read_any.h"
+#include "core/method.h"
 #include "core/synthetic/library.h"
 
 namespace gallop {
@@ -170,6 +173,8 @@ struct Flags {
   int dump_max_nodes = 0;
   // Skip the full matrices (sampled comparison of the modes only).
   bool sample_only = false;
+  // The method preset whose analysis gives the key-frame graphs (core/method.h).
+  std::string method = "thesis";
 };
 
 // Takes our flags out of argv so that Google Benchmark sees only its own.
@@ -199,6 +204,8 @@ Flags ParseFlags(int* argc, char** argv) {
       flags.graphs = *v;
     } else if (auto v = value("--dump-max-nodes")) {
       flags.dump_max_nodes = std::atoi(v->c_str());
+    } else if (auto v = value("--method")) {
+      flags.method = *v;
     } else if (arg == "--sample-only") {
       flags.sample_only = true;
     } else {
@@ -220,9 +227,10 @@ struct Corpus {
   std::vector<std::string> source;  // animation of each graph
 };
 
-void AddAnimation(const std::string& name, const DeformingMesh& mesh, Corpus& corpus) {
+void AddAnimation(const std::string& name, const DeformingMesh& mesh,
+                  const AnalysisOptions& options, Corpus& corpus) {
   const auto start = Clock::now();
-  const Analysis analysis = AnalyzeMesh(mesh);
+  const Analysis analysis = AnalyzeMesh(mesh, options);
   int largest = 0;
   for (const KeyFrame& kf : analysis.graph.key_frames) {
     corpus.graphs.push_back(kf.graph);
@@ -279,6 +287,12 @@ Corpus LoadCorpus(const Flags& flags) {
     if (!ReadGraphs(flags.graphs, corpus)) std::printf("%s: malformed\n", flags.graphs.c_str());
     return corpus;
   }
+  absl::StatusOr<MethodOptions> method = MethodByName(flags.method);
+  if (!method.ok()) {
+    std::fprintf(stderr, "ged_bench: %s\n", std::string(method.status().message()).c_str());
+    std::exit(2);
+  }
+  std::printf("key-frame graphs of method %s\n", method->name.c_str());
   const std::filesystem::path dir = DataDir(flags);
   std::vector<std::filesystem::path> objs;
   std::error_code ec;
@@ -293,13 +307,15 @@ Corpus LoadCorpus(const Flags& flags) {
       std::printf("  %s: %s\n", obj.c_str(), std::string(mesh.status().message()).c_str());
       continue;
     }
-    AddAnimation(obj.stem().string(), *mesh, corpus);
+    AddAnimation(obj.stem().string(), *mesh, method->analysis, corpus);
   }
   const auto start = Clock::now();
   const std::vector<synthetic::SyntheticAnimation> library = synthetic::GenerateSyntheticLibrary();
   std::printf("synthetic library: %zu animations (generated in %.2f s)\n", library.size(),
               Seconds(start));
-  for (const auto& animation : library) AddAnimation(animation.name, animation.mesh, corpus);
+  for (const auto& animation : library) {
+    AddAnimation(animation.name, animation.mesh, method->analysis, corpus);
+  }
   if (!flags.save_graphs.empty()) {
     std::ofstream out(flags.save_graphs);
     for (size_t k = 0; k < corpus.graphs.size(); ++k) {
