@@ -117,8 +117,8 @@ void VertexNeighbours(const DeformingMesh& mesh, std::vector<int32_t>* offsets,
 // GCC/Clang vector extension: eight floats, lowered to whatever vector unit the target has.
 typedef float Float8 __attribute__((vector_size(32)));
 // Frames smoothed together by SmoothedPositions: a row holds one vertex's coordinates in eight
-// frames (three Float8), so one neighbour read streams 96 contiguous bytes, and the two blocks
-// of rows (x and y) of a ~10k-vertex mesh fit in a core's L2.
+// frames (three Float8), so one neighbour read streams 96 contiguous bytes; the filter works on
+// two or three arrays of rows, 0.8 MB each for a ~10k-vertex mesh, about a core's L2 (2 MB here).
 constexpr int kSmoothingBlockFrames = 8;
 struct alignas(32) SmoothingRow {
   union {
