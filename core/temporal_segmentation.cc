@@ -44,12 +44,33 @@ Eigen::MatrixXd WithinSegmentDissimilarity(const VoxelMatrix& frames) {
     for (Eigen::Index bj = bi; bj < blocks; ++bj) tiles.emplace_back(bi, bj);
   }
   const int num_tiles = static_cast<int>(tiles.size());
+  // A clip of at most kBlock frames is one tile, which would leave all but one core idle: its
+  // triangles are then split into chunks whose partial products are summed in chunk order. The
+  // chunking depends on m and n only, never on the thread count, so neither does the result.
+  constexpr Eigen::Index kChunkColumns = 4096;
+  const int chunks =
+      num_tiles > 1 ? 1 : static_cast<int>(std::max<Eigen::Index>(1, n / kChunkColumns));
+  const Eigen::Index chunk_width = (n + chunks - 1) / chunks;
+  std::vector<Eigen::MatrixXd> partial(static_cast<size_t>(chunks > 1 ? chunks : 0));
+  const int tasks = num_tiles * chunks;
 #pragma omp parallel for schedule(dynamic, 1)
-  for (int k = 0; k < num_tiles; ++k) {
+  for (int task = 0; task < tasks; ++task) {
+    const int k = task / chunks, chunk = task % chunks;
     const Eigen::Index r0 = tiles[k].first * kBlock, c0 = tiles[k].second * kBlock;
     const Eigen::Index rows = std::min(kBlock, m - r0), cols = std::min(kBlock, m - c0);
-    d.block(r0, c0, rows, cols).noalias() =
-        x.middleRows(r0, rows) * x.middleRows(c0, cols).transpose();
+    if (chunks == 1) {
+      d.block(r0, c0, rows, cols).noalias() =
+          x.middleRows(r0, rows) * x.middleRows(c0, cols).transpose();
+      continue;
+    }
+    // chunks > 1 only for the single tile (m <= kBlock): each partial is a whole Gram matrix.
+    const Eigen::Index j0 = chunk * chunk_width;
+    const Eigen::Index width = std::max<Eigen::Index>(0, std::min(chunk_width, n - j0));
+    partial[chunk].noalias() = x.block(0, j0, m, width) * x.block(0, j0, m, width).transpose();
+  }
+  if (chunks > 1) {
+    d = partial[0];
+    for (int chunk = 1; chunk < chunks; ++chunk) d += partial[chunk];
   }
   const Eigen::VectorXd norm2 = d.diagonal();
   // A repeated frame must read A == 0 although the Gram entries carry rounding of order

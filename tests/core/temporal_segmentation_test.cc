@@ -2,6 +2,7 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include <algorithm>
 #include <random>
@@ -31,27 +32,39 @@ std::vector<int> Held(const std::vector<std::pair<int, int>>& pose_and_frames) {
 }
 
 TEST(TemporalSegmentationTest, DsEqualsTheBruteForceMeanOfPairDistances) {
-  std::mt19937 rng(3);
-  std::uniform_real_distribution<float> unit(0, 1);
-  VoxelMatrix frames(13, 7);
-  for (Eigen::Index k = 0; k < frames.size(); ++k) frames.data()[k] = unit(rng);
-  const Eigen::MatrixXd ds = WithinSegmentDissimilarity(frames);
-  ASSERT_EQ(ds.rows(), 13);
-  ASSERT_EQ(ds.cols(), 13);
-  for (int p = 0; p < 13; ++p) {
-    EXPECT_EQ(ds(p, p), 0);
-    for (int q = p + 1; q < 13; ++q) {
-      double sum = 0;
-      int pairs = 0;
-      for (int a = p; a <= q; ++a) {
-        for (int b = a + 1; b <= q; ++b) {
-          sum += (frames.row(a).cast<double>() - frames.row(b).cast<double>()).norm();
-          ++pairs;
+  // 7 triangles: one Gram product; 9000: a short clip's product split over triangle chunks.
+  for (const Eigen::Index n : {7, 9000}) {
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<float> unit(0, 1);
+    VoxelMatrix frames(13, n);
+    for (Eigen::Index k = 0; k < frames.size(); ++k) frames.data()[k] = unit(rng);
+    const Eigen::MatrixXd ds = WithinSegmentDissimilarity(frames);
+    ASSERT_EQ(ds.rows(), 13);
+    ASSERT_EQ(ds.cols(), 13);
+    for (int p = 0; p < 13; ++p) {
+      EXPECT_EQ(ds(p, p), 0);
+      for (int q = p + 1; q < 13; ++q) {
+        double sum = 0;
+        int pairs = 0;
+        for (int a = p; a <= q; ++a) {
+          for (int b = a + 1; b <= q; ++b) {
+            sum += (frames.row(a).cast<double>() - frames.row(b).cast<double>()).norm();
+            ++pairs;
+          }
         }
+        EXPECT_NEAR(ds(p, q), sum / pairs, 1e-9 * (1 + sum / pairs)) << n << ": " << p << ", " << q;
+        EXPECT_EQ(ds(q, p), ds(p, q));
       }
-      EXPECT_NEAR(ds(p, q), sum / pairs, 1e-9) << p << ", " << q;
-      EXPECT_EQ(ds(q, p), ds(p, q));
     }
+    // The split depends on the sizes only: the thread count changes no bit.
+    const int threads = omp_get_max_threads();
+    omp_set_num_threads(1);
+    const Eigen::MatrixXd one = WithinSegmentDissimilarity(frames);
+    omp_set_num_threads(3);
+    const Eigen::MatrixXd three = WithinSegmentDissimilarity(frames);
+    omp_set_num_threads(threads);
+    EXPECT_EQ(one, three) << n;
+    EXPECT_EQ(one, ds) << n;
   }
 }
 
