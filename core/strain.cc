@@ -33,6 +33,28 @@ struct GramFrame {
   Eigen::ArrayXd a, b, c, d;
   std::vector<uint8_t> degenerate;
   explicit GramFrame(int n) : a(n), b(n), c(n), d(n), degenerate(static_cast<size_t>(n)) {}
+
+  void SetDegenerate(int i) {
+    a[i] = 1;
+    b[i] = 0;
+    c[i] = 1;
+    d[i] = 1;
+    degenerate[i] = 1;
+  }
+  // Triangle i's metric from its entries (an average of metrics, say), d = a c - b^2; degenerate
+  // when d is not above min_d.
+  void SetMetric(int i, double ai, double bi, double ci, double min_d) {
+    const double di = ai * ci - bi * bi;
+    if (!(di > 0) || di < min_d) {
+      SetDegenerate(i);
+      return;
+    }
+    a[i] = ai;
+    b[i] = bi;
+    c[i] = ci;
+    d[i] = di;
+    degenerate[i] = 0;
+  }
 };
 
 // V2^-1 = [[r11, r12], [0, r22]] per triangle, V2 = [[l1, p], [0, h]], l1 = sqrt(a),
@@ -205,18 +227,24 @@ std::vector<double> TaubinChebyshevCoefficients(int iterations) {
   constexpr double kTolerance = 1e-7;  // below float rounding of the positions themselves
   const int exact_degree = 2 * iterations;
   const int nodes = std::max(64, 2 * exact_degree + 2);
-  std::vector<double> f(static_cast<size_t>(nodes)), theta(static_cast<size_t>(nodes));
+  // c_j = (2 / nodes) sum_q f(x_q) T_j(x_q) over the Chebyshev nodes x_q = cos(theta_q), T_j by
+  // its three-term recurrence: one cosine per node rather than one per node and degree.
+  std::vector<double> c(static_cast<size_t>(exact_degree) + 1, 0.0);
   for (int q = 0; q < nodes; ++q) {
-    theta[q] = M_PI * (q + 0.5) / nodes;
-    const double k = std::cos(theta[q]) + 1;
-    f[q] = std::pow((1 - kTaubinLambda * k) * (1 - kTaubinMu * k), iterations);
+    const double x = std::cos(M_PI * (q + 0.5) / nodes);
+    const double k = x + 1;
+    const double f = std::pow((1 - kTaubinLambda * k) * (1 - kTaubinMu * k), iterations);
+    double previous = 1, current = x;
+    c[0] += f;
+    c[1] += f * x;  // iterations >= 1, so exact_degree >= 2
+    for (int j = 2; j <= exact_degree; ++j) {
+      const double next = 2 * x * current - previous;
+      previous = current;
+      current = next;
+      c[j] += f * current;
+    }
   }
-  std::vector<double> c(static_cast<size_t>(exact_degree) + 1);
-  for (int j = 0; j <= exact_degree; ++j) {
-    double sum = 0;
-    for (int q = 0; q < nodes; ++q) sum += f[q] * std::cos(j * theta[q]);
-    c[j] = 2.0 * sum / nodes;
-  }
+  for (double& cj : c) cj *= 2.0 / nodes;
   c[0] /= 2;
   double tail = 0;
   int degree = exact_degree;
@@ -359,24 +387,11 @@ class GramSource {
     }
     for (int i = 0; i < n; ++i) {
       const double total = g->d[i];
-      double a = 1, b = 0, c = 1, d = 1;
-      if (!g->degenerate[i] && total > 0) {
-        a = g->a[i] / total;
-        b = g->b[i] / total;
-        c = g->c[i] / total;
-        d = a * c - b * b;
+      if (g->degenerate[i] || !(total > 0)) {
+        g->SetDegenerate(i);
+      } else {
+        g->SetMetric(i, g->a[i] / total, g->b[i] / total, g->c[i] / total, min_d_);
       }
-      if (g->degenerate[i] || total <= 0 || d < min_d_ || d <= 0) {
-        g->degenerate[i] = 1;
-        a = 1;
-        b = 0;
-        c = 1;
-        d = 1;
-      }
-      g->a[i] = a;
-      g->b[i] = b;
-      g->c[i] = c;
-      g->d[i] = d;
     }
   }
 
@@ -402,11 +417,7 @@ void FillLagged(const GramSource& source, double t, GramFrame* g, GramFrame* scr
   const int n = static_cast<int>(g->a.size());
   for (int i = 0; i < n; ++i) {
     if (g->degenerate[i] || scratch->degenerate[i]) {
-      g->degenerate[i] = 1;
-      g->a[i] = 1;
-      g->b[i] = 0;
-      g->c[i] = 1;
-      g->d[i] = 1;
+      g->SetDegenerate(i);
       continue;
     }
     g->a[i] = (1 - w) * g->a[i] + w * scratch->a[i];
@@ -446,23 +457,12 @@ void FillMeanGram(const Geometry& geometry, int num_frames, double sigma, double
       }
     }
     for (int i = 0; i < part.num_triangles; ++i) {
-      const int k = begin + i;
-      double ai = 1, bi = 0, ci = 1, di = 1;
-      bool degenerate = count[i] == 0;
-      if (!degenerate) {
-        ai = a[i] / count[i];
-        bi = b[i] / count[i];
-        ci = c[i] / count[i];
-        di = ai * ci - bi * bi;
-        // A mean of positive definite metrics is positive definite; only rounding can say no.
-        if (!(di > 0) || di < min_d) degenerate = true;
+      // A mean of positive definite metrics is positive definite; only rounding can say no.
+      if (count[i] == 0) {
+        mean->SetDegenerate(begin + i);
+      } else {
+        mean->SetMetric(begin + i, a[i] / count[i], b[i] / count[i], c[i] / count[i], min_d);
       }
-      if (degenerate) ai = 1, bi = 0, ci = 1, di = 1;
-      mean->a[k] = ai;
-      mean->b[k] = bi;
-      mean->c[k] = ci;
-      mean->d[k] = di;
-      mean->degenerate[k] = degenerate;
     }
   }
 }
