@@ -69,6 +69,31 @@ storage::AnalysisRecord TakeAnalysisRecord(AnalysedFrames* analysed, const Analy
   return record;
 }
 
+namespace {
+
+// Redoes `row`'s animation when its stored options differ from what `method` gives it. DATA_LOSS
+// naming the animation when its own stored data (options or frames) cannot be used; other
+// errors are the store's.
+absl::Status RedoIfStale(storage::Store* store, const MethodOptions& method,
+                         const storage::StoredAnalysisOptions& row, ReanalysisReport* report) {
+  ASSIGN_OR_RETURN(const AnalysisOptions options,
+                   OptionsUnder(method, row.options_json, row.animation_id, row.frame_rate));
+  if (AnalysisOptionsToJson(options, method) == row.options_json) return absl::OkStatus();
+  ASSIGN_OR_RETURN(const std::vector<std::string> frames, store->GetFrames(row.animation_id));
+  const std::string source = absl::StrCat("stored animation ", row.animation_id);
+  absl::StatusOr<AnalysedFrames> analysed = AnalyseFrames(frames, options, source);
+  if (!analysed.ok()) {
+    return absl::DataLossError(
+        absl::StrCat("re-analysis of ", source, ": ", analysed.status().message()));
+  }
+  const storage::AnalysisRecord record = TakeAnalysisRecord(&*analysed, options, method);
+  RETURN_IF_ERROR(store->ReplaceAnalysis(row.animation_id, record, analysed->analysis.graph));
+  report->reanalysed.push_back(row.animation_id);
+  return absl::OkStatus();
+}
+
+}  // namespace
+
 absl::StatusOr<ReanalysisReport> ReanalyseStale(storage::Store* store, const MethodOptions& method,
                                                 const ReanalysisProgress& progress) {
   ReanalysisReport report;
@@ -76,22 +101,11 @@ absl::StatusOr<ReanalysisReport> ReanalyseStale(storage::Store* store, const Met
                    store->ListAnalysisOptions());
   const int64_t total = static_cast<int64_t>(stored.size());
   for (const storage::StoredAnalysisOptions& row : stored) {
-    ASSIGN_OR_RETURN(const AnalysisOptions options,
-                     OptionsUnder(method, row.options_json, row.animation_id, row.frame_rate));
     ++report.checked;
-    if (AnalysisOptionsToJson(options, method) != row.options_json) {
-      ASSIGN_OR_RETURN(const std::vector<std::string> frames, store->GetFrames(row.animation_id));
-      const std::string source = absl::StrCat("stored animation ", row.animation_id);
-      absl::StatusOr<AnalysedFrames> analysed = AnalyseFrames(frames, options, source);
-      if (!analysed.ok()) {
-        report.failed.push_back(absl::DataLossError(
-            absl::StrCat("re-analysis of ", source, ": ", analysed.status().message())));
-        if (progress) progress(report.checked, total);
-        continue;
-      }
-      const storage::AnalysisRecord record = TakeAnalysisRecord(&*analysed, options, method);
-      RETURN_IF_ERROR(store->ReplaceAnalysis(row.animation_id, record, analysed->analysis.graph));
-      report.reanalysed.push_back(row.animation_id);
+    absl::Status redone = RedoIfStale(store, method, row, &report);
+    if (!redone.ok()) {
+      if (redone.code() != absl::StatusCode::kDataLoss) return redone;
+      report.failed.push_back(std::move(redone));
     }
     if (progress) progress(report.checked, total);
   }

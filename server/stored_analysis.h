@@ -43,8 +43,8 @@ struct ReanalysisReport {
   int64_t checked = 0;
   // Ids whose stored analysis was made under another method and has been redone.
   std::vector<int64_t> reanalysed;
-  // Stale animations whose stored frames could not be decoded and analysed again, as DATA_LOSS
-  // naming the animation; they keep their old analysis and labels.
+  // Animations whose own stored data (options JSON, frames) could not be read, decoded or
+  // analysed again, as DATA_LOSS naming the animation; they keep their old analysis and labels.
   std::vector<absl::Status> failed;
 };
 
@@ -57,7 +57,7 @@ using ReanalysisProgress = std::function<void(int64_t done, int64_t total)>;
 // comes from `method`. Each replacement is its own transaction, so an interrupted run leaves
 // every animation either old or new and the next start finishes the rest. One animation that
 // cannot be redone does not stop the others: it is listed in `failed`, so that one damaged row
-// costs a log line rather than the whole service. Errors: the store's.
+// costs a log line rather than the whole service. Errors: the store's other than DATA_LOSS.
 absl::StatusOr<ReanalysisReport> ReanalyseStale(storage::Store* store, const MethodOptions& method,
                                                 const ReanalysisProgress& progress = nullptr);
 

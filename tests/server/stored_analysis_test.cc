@@ -40,9 +40,10 @@ class StoredAnalysisTest : public ::testing::Test {
     ASSERT_FALSE(OtherTubeFrames().empty());
   }
 
-  // Ingests the tube as the service does, analysed under `method` with the upload's tau_s.
+  // Ingests the tube as the service does, analysed under `method` with the upload's tau_s;
+  // a non-empty `options_json` replaces the options JSON stored with it.
   int64_t Ingest(const std::vector<std::string>& frames, const MethodOptions& method,
-                 const std::string& name, double tau_s) {
+                 const std::string& name, double tau_s, const std::string& options_json = "") {
     AnalysisOptions options = method.analysis;
     options.spatiotemporal.tau_s = tau_s;
     options.frame_rate = 24;
@@ -55,6 +56,7 @@ class StoredAnalysisTest : public ::testing::Test {
     a.num_triangles = analysed->analysis.triangles;
     a.frames = frames;
     a.analysis = TakeAnalysisRecord(&*analysed, options, method);
+    if (!options_json.empty()) a.analysis.options_json = options_json;
     a.evolving_graph = analysed->analysis.graph;
     absl::StatusOr<storage::InsertedAnimation> inserted = store_->InsertAnimation(a);
     EXPECT_TRUE(inserted.ok()) << inserted.status();
@@ -147,6 +149,24 @@ TEST_F(StoredAnalysisTest, UndecodableStoredFramesAreReportedAsDataLossAndTheRes
             broken_graph->key_frames.size());
   EXPECT_NE(store_->GetAnalysis(good_id)->options_json.find("\"method\":\"default\""),
             std::string::npos);
+}
+
+TEST_F(StoredAnalysisTest, StoredOptionsOutOfRangeAreReportedAsDataLossAndTheRestIsRedone) {
+  const int64_t broken_id =
+      Ingest(OtherTubeFrames(), ThesisMethod(), "broken options", 0.5, R"({"tau_s": 7})");
+  const int64_t good_id = Ingest(TubeFrames(), ThesisMethod(), "under thesis", 0.5);
+  ASSERT_TRUE(broken_id > 0 && good_id > 0);
+
+  absl::StatusOr<ReanalysisReport> report = ReanalyseStale(store_.get(), DefaultMethod());
+  ASSERT_TRUE(report.ok()) << report.status();
+  EXPECT_EQ(report->checked, 2);
+  EXPECT_EQ(report->reanalysed, std::vector<int64_t>{good_id});
+  ASSERT_EQ(report->failed.size(), 1u);
+  EXPECT_EQ(report->failed[0].code(), absl::StatusCode::kDataLoss);
+  EXPECT_NE(report->failed[0].message().find(absl::StrCat("animation ", broken_id)),
+            std::string::npos)
+      << report->failed[0];
+  EXPECT_EQ(store_->GetAnalysis(broken_id)->options_json, R"({"tau_s": 7})");
 }
 
 }  // namespace
