@@ -63,6 +63,18 @@ class StoredAnalysisTest : public ::testing::Test {
     return inserted.ok() ? inserted->id : 0;
   }
 
+  // Re-analyses under the default method and expects `good_id` redone and the one other
+  // animation listed as DATA_LOSS with a message containing `naming`.
+  void ExpectRedoneExceptOne(int64_t good_id, const std::string& naming) {
+    absl::StatusOr<ReanalysisReport> report = ReanalyseStale(store_.get(), DefaultMethod());
+    ASSERT_TRUE(report.ok()) << report.status();
+    EXPECT_EQ(report->checked, 2);
+    EXPECT_EQ(report->reanalysed, std::vector<int64_t>{good_id});
+    ASSERT_EQ(report->failed.size(), 1u);
+    EXPECT_EQ(report->failed[0].code(), absl::StatusCode::kDataLoss);
+    EXPECT_NE(report->failed[0].message().find(naming), std::string::npos) << report->failed[0];
+  }
+
   std::unique_ptr<storage::SqliteStore> store_;
 };
 
@@ -134,15 +146,7 @@ TEST_F(StoredAnalysisTest, UndecodableStoredFramesAreReportedAsDataLossAndTheRes
   const auto broken_graph = store_->GetEvolvingGraph(inserted->id, storage::Detail::kFull);
   ASSERT_TRUE(broken_graph.ok());
 
-  absl::StatusOr<ReanalysisReport> report = ReanalyseStale(store_.get(), DefaultMethod());
-  ASSERT_TRUE(report.ok()) << report.status();
-  EXPECT_EQ(report->checked, 2);
-  EXPECT_EQ(report->reanalysed, std::vector<int64_t>{good_id});
-  ASSERT_EQ(report->failed.size(), 1u);
-  EXPECT_EQ(report->failed[0].code(), absl::StatusCode::kDataLoss);
-  EXPECT_NE(report->failed[0].message().find(absl::StrCat("stored animation ", inserted->id)),
-            std::string::npos)
-      << report->failed[0];
+  ExpectRedoneExceptOne(good_id, absl::StrCat("stored animation ", inserted->id));
   // The broken animation keeps its rows as they were.
   EXPECT_EQ(store_->GetAnalysis(inserted->id)->options_json, broken_before->options_json);
   EXPECT_EQ(store_->GetEvolvingGraph(inserted->id, storage::Detail::kFull)->key_frames.size(),
@@ -157,15 +161,7 @@ TEST_F(StoredAnalysisTest, StoredOptionsOutOfRangeAreReportedAsDataLossAndTheRes
   const int64_t good_id = Ingest(TubeFrames(), ThesisMethod(), "under thesis", 0.5);
   ASSERT_TRUE(broken_id > 0 && good_id > 0);
 
-  absl::StatusOr<ReanalysisReport> report = ReanalyseStale(store_.get(), DefaultMethod());
-  ASSERT_TRUE(report.ok()) << report.status();
-  EXPECT_EQ(report->checked, 2);
-  EXPECT_EQ(report->reanalysed, std::vector<int64_t>{good_id});
-  ASSERT_EQ(report->failed.size(), 1u);
-  EXPECT_EQ(report->failed[0].code(), absl::StatusCode::kDataLoss);
-  EXPECT_NE(report->failed[0].message().find(absl::StrCat("animation ", broken_id)),
-            std::string::npos)
-      << report->failed[0];
+  ExpectRedoneExceptOne(good_id, absl::StrCat("animation ", broken_id));
   EXPECT_EQ(store_->GetAnalysis(broken_id)->options_json, R"({"tau_s": 7})");
 }
 
