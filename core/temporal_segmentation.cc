@@ -50,25 +50,23 @@ Eigen::MatrixXd WithinSegmentDissimilarity(const VoxelMatrix& frames) {
   constexpr Eigen::Index kChunkColumns = 4096;
   const int chunks =
       num_tiles > 1 ? 1 : static_cast<int>(std::max<Eigen::Index>(1, n / kChunkColumns));
-  const Eigen::Index chunk_width = (n + chunks - 1) / chunks;
-  std::vector<Eigen::MatrixXd> partial(static_cast<size_t>(chunks > 1 ? chunks : 0));
-  const int tasks = num_tiles * chunks;
+  if (chunks == 1) {
 #pragma omp parallel for schedule(dynamic, 1)
-  for (int task = 0; task < tasks; ++task) {
-    const int k = task / chunks, chunk = task % chunks;
-    const Eigen::Index r0 = tiles[k].first * kBlock, c0 = tiles[k].second * kBlock;
-    const Eigen::Index rows = std::min(kBlock, m - r0), cols = std::min(kBlock, m - c0);
-    if (chunks == 1) {
+    for (int k = 0; k < num_tiles; ++k) {
+      const Eigen::Index r0 = tiles[k].first * kBlock, c0 = tiles[k].second * kBlock;
+      const Eigen::Index rows = std::min(kBlock, m - r0), cols = std::min(kBlock, m - c0);
       d.block(r0, c0, rows, cols).noalias() =
           x.middleRows(r0, rows) * x.middleRows(c0, cols).transpose();
-      continue;
     }
-    // chunks > 1 only for the single tile (m <= kBlock): each partial is a whole Gram matrix.
-    const Eigen::Index j0 = chunk * chunk_width;
-    const Eigen::Index width = std::max<Eigen::Index>(0, std::min(chunk_width, n - j0));
-    partial[chunk].noalias() = x.block(0, j0, m, width) * x.block(0, j0, m, width).transpose();
-  }
-  if (chunks > 1) {
+  } else {
+    const Eigen::Index width = (n + chunks - 1) / chunks;
+    std::vector<Eigen::MatrixXd> partial(static_cast<size_t>(chunks));
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int chunk = 0; chunk < chunks; ++chunk) {
+      const Eigen::Index j0 = chunk * width;
+      const Eigen::Index w = std::max<Eigen::Index>(0, std::min(width, n - j0));
+      partial[chunk].noalias() = x.middleCols(j0, w) * x.middleCols(j0, w).transpose();
+    }
     d = partial[0];
     for (int chunk = 1; chunk < chunks; ++chunk) d += partial[chunk];
   }
