@@ -247,6 +247,59 @@ TEST_F(RemoteCliTest, QueryRanksTheSourceFirstWithRhoOneAndCompareAgrees) {
   EXPECT_THAT(unknown.err, HasSubstr("NOT_FOUND"));
 }
 
+// The service answers as the offline commands do: a model trained offline on the same files with
+// the same settings is the server's model, so `gallop compare` and `gallop rank` with it give the
+// server's rho, matched frames and ranking.
+TEST_F(RemoteCliTest, ServerCompareAndQueryEqualTheOfflineCommandsUnderTheSameModel) {
+  StartServer();
+  const std::map<std::string, int64_t> ids = IngestLibrary();
+  WaitForModel(ids.begin()->second);
+  std::vector<std::string> paths;
+  std::map<std::string, std::string> name_of_path;
+  for (const std::string& body : kBodies) {
+    for (const std::string& motion : kMotions) {
+      paths.push_back(SynthPath(body, motion));
+      name_of_path[paths.back()] = body + "-" + motion + "-syn";
+    }
+  }
+  const std::string model = (dir_.path() / "offline.bin").string();
+  std::vector<std::string> train = {"train", "--out", model, "-q"};
+  train.insert(train.end(), paths.begin(), paths.end());
+  const RunResult trained = RunGallop(dir_.path(), train);
+  ASSERT_EQ(trained.exit_code, 0) << trained.err;
+
+  const std::string a = "pony-gallop-syn", b = "greyhound-gallop-syn";
+  const RunResult remote =
+      Remote({"compare", std::to_string(ids.at(a)), std::to_string(ids.at(b)), "--json"});
+  ASSERT_EQ(remote.exit_code, 0) << remote.err;
+  const RunResult offline =
+      RunGallop(dir_.path(), {"compare", SynthPath("pony", "gallop"),
+                              SynthPath("greyhound", "gallop"), "--model", model, "--json", "-q"});
+  ASSERT_EQ(offline.exit_code, 0) << offline.err;
+  const json r = ParseJson(remote), o = ParseJson(offline);
+  EXPECT_NEAR(r["rho"].get<double>(), o["rho"].get<double>(), 1e-12);
+  ASSERT_EQ(r["matched_frames"].size(), o["matched_frames"].size());
+  for (size_t i = 0; i < r["matched_frames"].size(); ++i) {
+    EXPECT_EQ(r["matched_frames"][i]["a"], o["matched_frames"][i]["a"]) << i;
+    EXPECT_EQ(r["matched_frames"][i]["b"], o["matched_frames"][i]["b"]) << i;
+  }
+
+  const RunResult query = Remote({"query", "--id", std::to_string(ids.at(a)), "--json"});
+  ASSERT_EQ(query.exit_code, 0) << query.err;
+  std::vector<std::string> rank_args = {"rank", SynthPath("pony", "gallop")};
+  rank_args.insert(rank_args.end(), paths.begin(), paths.end());
+  rank_args.insert(rank_args.end(), {"--model", model, "--json", "-q"});
+  const RunResult ranked = RunGallop(dir_.path(), rank_args);
+  ASSERT_EQ(ranked.exit_code, 0) << ranked.err;
+  const json served = ParseJson(query)["results"], local = ParseJson(ranked)["results"];
+  ASSERT_EQ(served.size(), paths.size());
+  ASSERT_EQ(local.size(), paths.size());
+  for (size_t k = 0; k < paths.size(); ++k) {
+    EXPECT_EQ(served[k]["name"], name_of_path.at(local[k]["path"].get<std::string>())) << k;
+    EXPECT_NEAR(served[k]["rho"].get<double>(), local[k]["rho"].get<double>(), 1e-12) << k;
+  }
+}
+
 TEST_F(RemoteCliTest, RemoteTrainMakesANewModelVersionOnTheWholeCorpus) {
   StartServer();
   const std::map<std::string, int64_t> ids = IngestLibrary();
