@@ -161,12 +161,20 @@ AnalysisFlagSet AddAnalysisFlags(CLI::App* cmd, AnalysisOptions& o) {
          t->strain.auto_smoothing_noise = f.strain.auto_smoothing_noise;
        });
   bind(cmd->add_option("--noise-floor", o.strain.noise_floor,
-                       "Extension (0 = SPEC): subtract this times the median raw strain from "
-                       "every strain before normalisation")
+                       "Extension (0 = SPEC): subtract this times the estimated mean noise "
+                       "strain from every strain before normalisation")
            ->check(CLI::NonNegativeNumber)
            ->capture_default_str(),
        [](const AnalysisOptions& f, AnalysisOptions* t) {
          t->strain.noise_floor = f.strain.noise_floor;
+       });
+  bind(cmd->add_option("--noise-sigma-factor", o.strain.noise_sigma_factor,
+                       "Extension (0 = SPEC): normalise strains by a width of at least this "
+                       "times twice the estimated mean noise strain")
+           ->check(CLI::NonNegativeNumber)
+           ->capture_default_str(),
+       [](const AnalysisOptions& f, AnalysisOptions* t) {
+         t->strain.noise_sigma_factor = f.strain.noise_sigma_factor;
        });
   bind(cmd->add_option("--rest-frame", o.strain.rest_frame,
                        "Reference frame of the rest-pose strains (temporal segmentation)")

@@ -99,6 +99,7 @@ nlohmann::ordered_json AnalysisToJson(const Analysis& a, const ReportContext& co
   j["degenerate_triangles"] = a.degenerate_triangles;
   j["degenerate_voxels"] = a.degenerate_voxels;
   j["rest_sigma"] = a.rest_sigma;
+  j["rest_sigma_floor"] = a.rest_sigma_floor;
   j["previous_sigma"] = a.previous_sigma;
   j["temporal_threshold"] = a.temporal.threshold;
 
@@ -168,6 +169,7 @@ nlohmann::ordered_json AnalysisToJson(const Analysis& a, const ReportContext& co
                   {"previous_lag_seconds", a.options.previous_lag_seconds},
                   {"frame_rate", a.options.frame_rate},
                   {"surface_smoothing", a.options.strain.surface_smoothing_iterations},
+                  {"noise_sigma_factor", a.options.strain.noise_sigma_factor},
                   {"segment_reference",
                    a.options.segment_reference == ReferencePose::kRest ? "rest" : "previous"}};
   return j;

@@ -23,17 +23,17 @@ int TinySegmentFootprint(int num_triangles);
 int CountTinySegments(const SpatioTemporalSegmentation& segmentation);
 
 // Fields: report_version (1), gallop_version (the project version), source, frames, triangles,
-// vertices, degenerate_triangles, degenerate_voxels, rest_sigma, previous_sigma,
-// temporal_threshold, temporal_segments[{first, last, ds}], spatiotemporal_segments[{first_frame,
-// last_frame, triangles (footprint size), voxels (deformed voxels)}],
-// spatiotemporal{deformed_voxels, components, dropped_components, dropped_voxels,
+// vertices, degenerate_triangles, degenerate_voxels, rest_sigma, rest_sigma_floor,
+// previous_sigma, temporal_threshold, temporal_segments[{first, last, ds}],
+// spatiotemporal_segments[{first_frame, last_frame, triangles (footprint size), voxels (deformed
+// voxels)}], spatiotemporal{deformed_voxels, components, dropped_components, dropped_voxels,
 // filled_triangles, merge_rounds, tiny_segments},
 // key_frames[{first_frame, last_frame, active_segments[], nodes[{kind: "deformed"|"rigid",
 // size}], edges[[u, v]]}], timings_ms{read, strain, temporal, adjacency, spatiotemporal, graph,
 // total}, options{rest_frame, rest_pose: "frame"|"mean"|"closest", rest_frame_used (-1 for the
 // mean metric), degenerate_ratio, normalization: "gaussian"|"thesis"|"none", theta1, theta2,
 // tau_s, min_segment_voxels, fill_holes_fraction, min_segment_fraction, min_segment_seconds,
-// previous_lag_seconds, frame_rate, surface_smoothing, segment_reference}.
+// previous_lag_seconds, frame_rate, surface_smoothing, noise_sigma_factor, segment_reference}.
 // Keys keep the order listed here when dumped.
 nlohmann::ordered_json AnalysisToJson(const Analysis& analysis, const ReportContext& context);
 

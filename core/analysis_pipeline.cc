@@ -95,6 +95,11 @@ absl::Status ValidateAnalysisOptions(const AnalysisOptions& options, int num_fra
   if (!(std::isfinite(floor) && floor >= 0.0)) {
     return absl::OutOfRangeError(absl::StrCat("noise_floor = ", floor, " must be finite and >= 0"));
   }
+  const double noise_sigma = options.strain.noise_sigma_factor;
+  if (!(std::isfinite(noise_sigma) && noise_sigma >= 0.0)) {
+    return absl::OutOfRangeError(
+        absl::StrCat("noise_sigma_factor = ", noise_sigma, " must be finite and >= 0"));
+  }
   const double noise_target = options.strain.auto_smoothing_noise;
   if (!(std::isfinite(noise_target) && noise_target >= 0.0)) {
     return absl::OutOfRangeError(
@@ -148,6 +153,7 @@ Analysis AnalyzeMesh(const DeformingMesh& mesh, const AnalysisOptions& options,
     analysis.degenerate_triangles = rest.degenerate_triangles;
     analysis.degenerate_voxels = rest.degenerate_voxels;
     analysis.rest_sigma = rest.sigma;
+    analysis.rest_sigma_floor = rest.sigma_floor;
     analysis.rest_frame = rest.rest_frame;
 
     start = std::chrono::steady_clock::now();

@@ -74,6 +74,8 @@ struct Analysis {
   // Gaussian widths (StrainField::sigma) of the rest- and previous-pose fields.
   double rest_sigma = 0;
   double previous_sigma = 0;
+  // The rest-pose field's least width (StrainField::sigma_floor; 0 unless noise_sigma_factor).
+  double rest_sigma_floor = 0;
   // The frame the rest-pose field was taken against (StrainField::rest_frame: rest_frame, the
   // frame RestPose::kClosestToMean chose, -1 for RestPose::kMeanMetric).
   int rest_frame = 0;
@@ -95,9 +97,9 @@ struct Analysis {
 // min_segment_fraction in [0, 1], hysteresis_ratio in (0, 1], min_key_frame_fraction in
 // [0, 1], hole_fraction in [0, 1), min_footprint_fraction in [0, 1], degenerate_area_ratio >= 0 and
 // finite, surface_smoothing_iterations >= 0, temporal_smoothing_frames >= 0 and finite, noise_floor
-// >= 0 and finite, auto_smoothing_noise >= 0 and finite, previous_lag > 0 and finite,
-// previous_lag_seconds and min_segment_seconds >= 0 and finite, frame_rate > 0 and finite.
-// OUT_OF_RANGE naming the field and its value otherwise.
+// and noise_sigma_factor >= 0 and finite, auto_smoothing_noise >= 0 and finite, previous_lag > 0
+// and finite, previous_lag_seconds and min_segment_seconds >= 0 and finite, frame_rate > 0 and
+// finite. OUT_OF_RANGE naming the field and its value otherwise.
 absl::Status ValidateAnalysisOptions(const AnalysisOptions& options, int num_frames);
 
 // Called after each stage with its name ("strain (rest pose)", "temporal", "strain (previous

@@ -123,6 +123,9 @@ const std::vector<Field>& Fields() {
       ValueField(
           "noise_floor", [](auto& m) -> auto& { return m.analysis.strain.noise_floor; }),
       ValueField(
+          "noise_sigma_factor",
+          [](auto& m) -> auto& { return m.analysis.strain.noise_sigma_factor; }),
+      ValueField(
           "theta1", [](auto& m) -> auto& { return m.analysis.temporal.theta1; }),
       ValueField(
           "theta2", [](auto& m) -> auto& { return m.analysis.temporal.theta2; }),
@@ -212,6 +215,12 @@ MethodOptions DefaultMethod() {
   //   nearly volume preserving, invariant to rigid motion and scale) removes it before strains
   //   are taken; joint bending is smooth over the surface and survives.
   method.analysis.strain.surface_smoothing_iterations = 120;
+  // What smoothing leaves of the noise still filled still animals with 'deformed' voxels,
+  // because sigma is relative to the clip's own (tiny) strains: sigma is at least 2.25 x the
+  // estimated noise strain's sigma (2-2.5 all score alike; noise P@1 0.757 -> 0.838, rigid +
+  // late + noise 0.649 -> 0.757, clean clips unchanged). An absolute floor on sigma (0.2)
+  // helped noise as much but cost crops of low-motion clips (head nods).
+  method.analysis.strain.noise_sigma_factor = 2.25;
   // Previous-pose strain of one frame's motion stays below the noise even after smoothing; a
   // pose's strain against the rest pose accumulates far above it.
   method.analysis.segment_reference = ReferencePose::kRest;

@@ -529,6 +529,7 @@ void ApplyNormalization(StrainNormalization normalization, double total, StrainF
   field->normalized.resize(rows, cols);
   const double count = static_cast<double>(rows) * static_cast<double>(cols);
   field->sigma = count > 0 ? 2 * total / count : 0;
+  if (field->sigma > 0) field->sigma = std::max(field->sigma, field->sigma_floor);
   if (field->sigma <= 0) {
     field->sigma = 0;
     field->normalized.setZero();
@@ -589,6 +590,9 @@ double MinGramDeterminant(const Geometry& geometry, double ratio) {
   return 4 * min_area * min_area;
 }
 
+// Triangles StrainOptions::noise_sigma_factor's noise estimate samples at least.
+constexpr int kNoiseSampleTriangles = 4096;
+
 // ChooseTemporalSmoothing's spatial gate (see there).
 constexpr int kGateSmoothingIterations = 20;
 constexpr double kGateRatio = 2;
@@ -623,20 +627,34 @@ NoiseEstimate EstimateNoise(const Geometry& geometry, const GramSource& source) 
   std::vector<double> lag1(static_cast<size_t>(m), 0), lag2(static_cast<size_t>(m), 0);
 #pragma omp parallel
   {
-    GramFrame g0(n), g1(n), g2(n), gram_scratch(n);
-    ReferenceFrame reference(n);
-    Eigen::ArrayXd scratch(n);
-    std::vector<float> out(static_cast<size_t>(n));
-    std::vector<uint8_t> flags(static_cast<size_t>(n), 0);
-#pragma omp for schedule(static)
-    for (int p = 2; p < m; ++p) {
-      source.Fill(p, &g0, &gram_scratch);
-      source.Fill(p - 1, &g1, &gram_scratch);
-      source.Fill(p - 2, &g2, &gram_scratch);
-      FillReference(g1, &reference);
-      lag1[p] = FrameStrain(g0, g1, reference, &scratch, out.data(), flags.data()).sum;
-      FillReference(g2, &reference);
-      lag2[p] = FrameStrain(g0, g2, reference, &scratch, out.data(), flags.data()).sum;
+    // Each thread takes one contiguous run of frames and rolls a window of the last three
+    // frames' metrics and the last two references through it, so each frame is filled once
+    // (plus two at the start of the run) instead of three times.
+    const int threads = omp_get_num_threads();
+    const int first =
+        2 + static_cast<int>(static_cast<int64_t>(m - 2) * omp_get_thread_num() / threads);
+    const int end =
+        2 + static_cast<int>(static_cast<int64_t>(m - 2) * (omp_get_thread_num() + 1) / threads);
+    if (first < end) {
+      GramFrame g0(n), g1(n), g2(n), gram_scratch(n);
+      ReferenceFrame r1(n), r2(n);
+      Eigen::ArrayXd scratch(n);
+      std::vector<float> out(static_cast<size_t>(n));
+      std::vector<uint8_t> flags(static_cast<size_t>(n), 0);
+      source.Fill(first - 2, &g2, &gram_scratch);
+      FillReference(g2, &r2);
+      source.Fill(first - 1, &g1, &gram_scratch);
+      FillReference(g1, &r1);
+      for (int p = first; p < end; ++p) {
+        source.Fill(p, &g0, &gram_scratch);
+        lag1[p] = FrameStrain(g0, g1, r1, &scratch, out.data(), flags.data()).sum;
+        lag2[p] = FrameStrain(g0, g2, r2, &scratch, out.data(), flags.data()).sum;
+        // Slide: p - 1 becomes p - 2, p becomes p - 1.
+        std::swap(g2, g1);
+        std::swap(r2, r1);
+        std::swap(g1, g0);
+        FillReference(g1, &r1);
+      }
     }
   }
   double sum1 = 0, sum2 = 0;  // in frame order: independent of the thread count
@@ -808,6 +826,23 @@ StrainField ComputeStrain(const DeformingMesh& mesh, const StrainOptions& option
     const double mean =
         sigma > 0 ? EstimateNoise(geometry, source).mean_strain : unfiltered.mean_strain;
     field.noise_floor = options.noise_floor * std::max(0.0, mean - signal);
+  }
+  if (options.noise_sigma_factor > 0) {
+    // Estimated on the surface-filtered positions the strains come from, without the temporal
+    // filter, where the estimate is well conditioned (see noise_floor). The estimate is a ratio
+    // of means over the triangles: every k-th of them (at least kNoiseSampleTriangles) gives it
+    // to a fraction of a percent at a quarter of the cost on a 17k-triangle mesh.
+    const int stride = std::max(1, n / kNoiseSampleTriangles);
+    std::vector<int32_t> sample;
+    sample.reserve(static_cast<size_t>(n / stride + 1) * 3);
+    for (int i = 0; i < n; i += stride) {
+      sample.insert(sample.end(), geometry.triangles + 3 * i, geometry.triangles + 3 * i + 3);
+    }
+    Geometry sampled = geometry;
+    sampled.triangles = sample.data();
+    sampled.num_triangles = static_cast<int>(sample.size() / 3);
+    const NoiseEstimate e = EstimateNoise(sampled, GramSource(sampled, m, 0, min_d));
+    field.sigma_floor = options.noise_sigma_factor * 2 * e.noise_strain;
   }
   ApplyNormalization(options.normalization, total, &field);
   return field;

@@ -85,6 +85,14 @@ struct StrainOptions {
   // keeps its strains; a still one under vertex noise, all noise, reads rigid instead of
   // having its noise normalised into 'deformation'. >= 0; costs two more strain passes.
   double noise_floor = 0;
+  // Extension, off by default (0 = the SPEC). The normalisation width sigma is at least this
+  // factor times 2 x the estimated mean noise strain (the unfiltered noise part of the one-frame
+  // strains, estimated as for auto_smoothing_noise on the surface-filtered positions). Under
+  // pure noise the rest-pose sigma is about 2 x that noise strain, so the SPEC's relative
+  // normalisation turns a still animal's noise into 'deformation' at tau_s; with the floor,
+  // strains of the noise's size stay below it. A clean animation's estimate is 0: its strains
+  // are unchanged. >= 0; costs two more strain passes.
+  double noise_sigma_factor = 0;
   // Extension, off by default (0 = the SPEC). When > 0, ComputeStrain ignores
   // temporal_smoothing_frames and uses ChooseTemporalSmoothing(mesh, options) instead: the
   // smallest filter at which the estimated noise-to-signal ratio of the strains is at most this.
@@ -112,7 +120,8 @@ struct StrainField {
   VoxelMatrix raw;
   // M x N normalized strains s_hat (see StrainNormalization).
   VoxelMatrix normalized;
-  // The Gaussian width: 2 * mean(raw). 0 when every strain is 0 (then normalized is all 0).
+  // The Gaussian width: max(2 * mean(raw), sigma_floor). 0 when every strain is 0 (then
+  // normalized is all 0).
   double sigma = 0;
   // Voxels at which the triangle was degenerate (strain forced to 0), and distinct triangles
   // degenerate at one voxel or more. A voxel with no reference (frame 0 under kPrevious) is
@@ -125,6 +134,8 @@ struct StrainField {
   // The amount subtracted from every raw strain before normalising, by StrainOptions::noise_floor
   // (0 when off); `raw` itself is not lowered.
   double noise_floor = 0;
+  // The least sigma the normalisation uses, by StrainOptions::noise_sigma_factor (0 when off).
+  double sigma_floor = 0;
   // The temporal filter used, in frames (StrainOptions::temporal_smoothing_frames, or the
   // choice of auto_smoothing_noise).
   double temporal_smoothing_frames = 0;
@@ -139,9 +150,9 @@ struct StrainField {
 // does not depend on the number of threads. Thread-safe (reads only `mesh`).
 StrainField ComputeStrain(const DeformingMesh& mesh, const StrainOptions& options = {});
 
-// Recomputes `field->normalized` and `field->sigma` from `field->raw` and `field->noise_floor`
-// with `normalization` (and records it in field->options). Lets a caller compare normalizations
-// without recomputing strains; ComputeStrain calls it.
+// Recomputes `field->normalized` and `field->sigma` from `field->raw`, `field->noise_floor` and
+// `field->sigma_floor` with `normalization` (and records it in field->options). Lets a caller
+// compare normalizations without recomputing strains; ComputeStrain calls it.
 void NormalizeStrain(StrainNormalization normalization, StrainField* field);
 
 }  // namespace gallop

@@ -209,6 +209,10 @@ TEST(AnalysisPipelineTest, ValidationRejectsEachOutOfRangeOption) {
       {"negative min segment seconds", [](AnalysisOptions& o) { o.min_segment_seconds = -1; },
        "min_segment_seconds"},
       {"zero frame rate", [](AnalysisOptions& o) { o.frame_rate = 0; }, "frame_rate"},
+      {"negative noise sigma factor", [](AnalysisOptions& o) { o.strain.noise_sigma_factor = -1; },
+       "noise_sigma_factor"},
+      {"infinite noise sigma factor",
+       [](AnalysisOptions& o) { o.strain.noise_sigma_factor = INFINITY; }, "noise_sigma_factor"},
   };
   for (const InvalidOptionsCase& c : cases) {
     AnalysisOptions options;

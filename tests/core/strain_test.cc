@@ -96,6 +96,16 @@ StrainOptions Previous() {
   return o;
 }
 
+// ComputeStrain under `threads` OpenMP threads; the count is restored afterwards.
+StrainField ComputeStrainWithThreads(const DeformingMesh& mesh, const StrainOptions& options,
+                                     int threads) {
+  const int before = omp_get_max_threads();
+  omp_set_num_threads(threads);
+  StrainField field = ComputeStrain(mesh, options);
+  omp_set_num_threads(before);
+  return field;
+}
+
 TEST(StrainTest, RigidMotionGivesZeroStrainAgainstRestAndPreviousPose) {
   std::srand(7);  // Eigen's UnitRandom draws from std::rand
   std::mt19937 rng(7);
@@ -371,12 +381,8 @@ TEST(StrainTest, MeanAndClosestRestPosesKeepRigidMotionAndScaleInvarianceAndThre
     EXPECT_TRUE((diff <= 1e-4f * (1 + base.raw.array())).all()) << diff.maxCoeff();
     EXPECT_EQ(moved.rest_frame, base.rest_frame);
 
-    const int threads = omp_get_max_threads();
-    omp_set_num_threads(1);
-    const StrainField one = ComputeStrain(tube, options);
-    omp_set_num_threads(3);
-    const StrainField three = ComputeStrain(tube, options);
-    omp_set_num_threads(threads);
+    const StrainField one = ComputeStrainWithThreads(tube, options, 1);
+    const StrainField three = ComputeStrainWithThreads(tube, options, 3);
     EXPECT_EQ(one.raw, three.raw);
     EXPECT_EQ(one.raw, base.raw);
   }
@@ -384,12 +390,8 @@ TEST(StrainTest, MeanAndClosestRestPosesKeepRigidMotionAndScaleInvarianceAndThre
 
 TEST(StrainTest, ResultDoesNotDependOnTheThreadCount) {
   const DeformingMesh tube = synthetic::Figure522Tube();
-  const int threads = omp_get_max_threads();
-  omp_set_num_threads(1);
-  const StrainField a = ComputeStrain(tube, Previous());
-  omp_set_num_threads(3);
-  const StrainField b = ComputeStrain(tube, Previous());
-  omp_set_num_threads(threads);
+  const StrainField a = ComputeStrainWithThreads(tube, Previous(), 1);
+  const StrainField b = ComputeStrainWithThreads(tube, Previous(), 3);
   EXPECT_EQ(a.raw, b.raw);
   EXPECT_EQ(a.normalized, b.normalized);
   EXPECT_EQ(a.sigma, b.sigma);
@@ -492,12 +494,13 @@ std::vector<float> TaubinReference(const DeformingMesh& mesh, int iterations) {
   return out;
 }
 
-// A tube with a bending joint and seeded Gaussian vertex noise of `noise` (tube radius 1).
-DeformingMesh NoisyTube(double noise, int frames) {
+// A tube whose joint bends to `bend` degrees, with seeded Gaussian vertex noise of `noise`
+// (tube radius 1).
+DeformingMesh NoisyTube(double noise, int frames, double bend = 50) {
   synthetic::TubeOptions options;
   options.num_frames = frames;
   synthetic::TubeJoint joint;
-  joint.schedule = {{0, 0}, {frames - 1, 50}};
+  joint.schedule = {{0, 0}, {frames - 1, bend}};
   options.joints = {joint};
   absl::StatusOr<DeformingMesh> tube = synthetic::MakeTube(options);
   EXPECT_TRUE(tube.ok()) << tube.status();
@@ -559,6 +562,51 @@ TEST(StrainTest, SurfaceSmoothingRemovesVertexNoiseAndKeepsInvariance) {
   const StrainField a = ComputeStrain(noisy, smoothed);
   const StrainField b = ComputeStrain(*moved_mesh, smoothed);
   EXPECT_LT((a.normalized - b.normalized).cwiseAbs().maxCoeff(), 1e-3);
+}
+
+// Share of the voxels of frames 1.. whose normalised strain reaches tau_s = 0.5.
+double ShareAboveHalf(const StrainField& f) {
+  const auto moving = f.normalized.bottomRows(f.normalized.rows() - 1);
+  return (moving.array() >= 0.5f).cast<double>().mean();
+}
+
+TEST(StrainTest, NoiseSigmaFactorKeepsAStillMeshUnderNoiseRigidAndLeavesCleanMotionAlone) {
+  StrainOptions plain;
+  plain.surface_smoothing_iterations = 30;
+  StrainOptions floored = plain;
+  floored.noise_sigma_factor = 2.25;
+
+  // Clean motion: no noise is estimated, nothing changes.
+  const DeformingMesh clean = NoisyTube(0, 12);
+  const StrainField clean_plain = ComputeStrain(clean, plain);
+  const StrainField clean_floored = ComputeStrain(clean, floored);
+  EXPECT_EQ(clean_floored.sigma_floor, 0);
+  EXPECT_EQ(clean_floored.sigma, clean_plain.sigma);
+  EXPECT_EQ(clean_floored.normalized, clean_plain.normalized);
+
+  // A still tube under noise: relative to its own strains, the noise's tail reads 'deformed'
+  // (3 % of the voxels); with the floor, sigma is set by the noise and almost none does.
+  const DeformingMesh still = NoisyTube(0.02, 12, 0);
+  const StrainField still_plain = ComputeStrain(still, plain);
+  const StrainField still_floored = ComputeStrain(still, floored);
+  EXPECT_GT(still_floored.sigma_floor, still_plain.sigma);
+  EXPECT_EQ(still_floored.sigma, still_floored.sigma_floor);
+  EXPECT_EQ(still_floored.raw, still_plain.raw);
+  EXPECT_GT(ShareAboveHalf(still_plain), 0.02);
+  EXPECT_LT(ShareAboveHalf(still_floored), 0.002);
+
+  // The estimate's threads each roll through their own run of frames: same floor under 1 and
+  // 3 threads.
+  const StrainField one = ComputeStrainWithThreads(still, floored, 1);
+  const StrainField three = ComputeStrainWithThreads(still, floored, 3);
+  EXPECT_EQ(one.sigma_floor, three.sigma_floor);
+  EXPECT_EQ(one.normalized, three.normalized);
+
+  // The same tube bending under the same noise keeps its joint: its sigma is the motion's.
+  const DeformingMesh bending = NoisyTube(0.02, 12, 90);
+  const StrainField bending_floored = ComputeStrain(bending, floored);
+  EXPECT_GT(bending_floored.sigma, bending_floored.sigma_floor);
+  EXPECT_GT(ShareAboveHalf(bending_floored), 0.02);
 }
 
 }  // namespace
