@@ -160,9 +160,9 @@ TEST_F(GallopdTest, FreshServerAnswersQueriesWithTheAutomaticallyTrainedModel) {
     EXPECT_TRUE(RankedBySimilarity(response));
     ExpectTargetFirstWithRhoOne(response, ids[q]);
 
-    // Retrieval quality: the best other animation doing the same motion (recorded: 4 of 12
-    // when last measured), and pairs (same motion, other body) against (same body, other
-    // motion), which must mostly go to motion (52 of 72 when last measured).
+    // Retrieval quality: the best other animation doing the same motion (10 of 12 when last
+    // measured), and pairs (same motion, other body) against (same body, other motion), which
+    // must mostly go to motion (62 of 72 when last measured).
     std::map<int64_t, double> rho;
     for (const v1::QueryResult& r : response.results()) rho[r.animation_id()] = r.rho();
     for (const v1::QueryResult& r : response.results()) {
@@ -187,7 +187,9 @@ TEST_F(GallopdTest, FreshServerAnswersQueriesWithTheAutomaticallyTrainedModel) {
       top_same_motion, queries, pairs_above, pairs);
   std::cout << "[ retrieval ] " << figures << "\n";
   RecordProperty("retrieval", figures);
-  // Motion, not shape: at least two thirds of the pairs (chance is a half).
+  // Motion, not shape: at least two thirds of the queries and of the pairs (chance: a quarter
+  // of the queries, half of the pairs).
+  EXPECT_GE(3 * top_same_motion, 2 * queries) << figures;
   EXPECT_GE(3 * pairs_above, 2 * pairs) << figures;
 
   v1::Model model;
