@@ -916,6 +916,12 @@ TEST_F(GallopdTest, RealAnimationsAreIngestedAndQueried) {
       std::cout << " " << r.name() << " (rho " << r.rho() << ")";
     }
     std::cout << "\n";
+    // Motion, not shape: the same horse collapsing is not what gallops most like it (the
+    // bouncing cow is: rho 0.68 against 0.33 under this three-animation model when last measured).
+    if (names[q] == "horse-gallop") {
+      ASSERT_EQ(response.results_size(), 3);
+      EXPECT_EQ(response.results(1).name(), "pcow");
+    }
   }
 }
 
