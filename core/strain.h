@@ -91,7 +91,8 @@ struct StrainOptions {
   // pure noise the rest-pose sigma is about 2 x that noise strain, so the SPEC's relative
   // normalisation turns a still animal's noise into 'deformation' at tau_s; with the floor,
   // strains of the noise's size stay below it. A clean animation's estimate is 0: its strains
-  // are unchanged. >= 0; costs two more strain passes.
+  // are unchanged. >= 0; costs two more strain passes over a sample of the triangles (every
+  // k-th, at least 4096 of them).
   double noise_sigma_factor = 0;
   // Extension, off by default (0 = the SPEC). When > 0, ComputeStrain ignores
   // temporal_smoothing_frames and uses ChooseTemporalSmoothing(mesh, options) instead: the
