@@ -243,6 +243,7 @@ absl::Status MotionServiceImpl::DoIngest(grpc::ServerContext* context,
       UploadHeaderFromProto(first.header(), /*require_name=*/true, options_.method.analysis));
   const std::string source = absl::StrCat("upload '", header.name, "'");
   RETURN_IF_ERROR(upload_stream.AddHeader(source));
+  reader->SendInitialMetadata();  // the header is accepted (see the rpc's contract)
   ASSIGN_OR_RETURN(Upload upload, ReadFrames(reader, upload_stream));
   const double receive_ms = absl::ToDoubleMilliseconds(absl::Now() - receive_start);
   log.set_detail(absl::StrCat("frames=", upload.frames.size(), " bytes=", upload.bytes));

@@ -853,6 +853,9 @@ TEST_F(GallopdTest, SigtermLetsAnInFlightIngestFinishAndExitsZero) {
     frame.set_frame(u.frames[p]);
     ASSERT_TRUE(writer->Write(frame));
   }
+  // Only a call the server has begun handling is in flight: a shutdown refuses calls that
+  // have not reached it yet, which a loaded machine can delay past the writes above.
+  writer->WaitForInitialMetadata();
   // The server is told to stop while the call is half sent; it must let the call finish.
   ASSERT_EQ(kill(server_->pid(), SIGTERM), 0);
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
