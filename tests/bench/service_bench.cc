@@ -6,12 +6,20 @@
 //    concurrent clients. The corpus is the synthetic library, analysed and labelled by a real
 //    server, plus label sequences synthesised straight into the store under its model.
 // 3. Peak server memory (VmHWM of the gallopd process).
-// Usage: service_bench [--corpus N] [--queries N]. Needs the shared data for part 1.
+// Usage: service_bench [--corpus N] [--queries N] [--repeats N] [--method NAME] [--ingest-only].
+// --method is the ingest server's method preset (default: gallopd's). Needs the shared data for
+// part 1.
+#include <sys/resource.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
+#include <iterator>
 #include <random>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -49,6 +57,27 @@ std::unique_ptr<testing::GallopdProcess> Start(const std::string& db,
   return server;
 }
 
+// CPU time (user + system) used so far by process `pid`, from /proc/PID/stat.
+double ProcessCpuMs(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  std::string stat((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  // Fields after the parenthesised command name, which may itself hold spaces.
+  std::istringstream rest(stat.substr(stat.rfind(')') + 2));
+  std::string field;
+  double ticks = 0;
+  for (int i = 3; i <= 15 && rest >> field; ++i) {
+    if (i == 14 || i == 15) ticks += std::stod(field);  // utime, stime
+  }
+  return 1000 * ticks / static_cast<double>(sysconf(_SC_CLK_TCK));
+}
+
+double SelfCpuMs() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  const auto ms = [](const timeval& t) { return t.tv_sec * 1e3 + t.tv_usec / 1e3; };
+  return ms(usage.ru_utime) + ms(usage.ru_stime);
+}
+
 double StageSeconds(const v1::IngestResponse& r, const std::string& stage) {
   for (const v1::StageTiming& t : r.timings()) {
     if (t.stage() == stage) return t.elapsed().seconds() + t.elapsed().nanos() * 1e-9;
@@ -56,7 +85,7 @@ double StageSeconds(const v1::IngestResponse& r, const std::string& stage) {
   return 0;
 }
 
-void IngestBench(int repeats) {
+void IngestBench(int repeats, const std::string& method) {
   const auto dir = testing::SharedDataDir();
   if (!dir) {
     std::printf("ingest: skipped (no shared data)\n");
@@ -68,16 +97,22 @@ void IngestBench(int repeats) {
   size_t bytes = 0;
   for (const std::string& f : frames) bytes += f.size();
   std::vector<double> decode;
+  const double decode_cpu_start = SelfCpuMs();
   for (int r = 0; r < repeats; ++r) {
     const auto t0 = Clock::now();
     absl::StatusOr<DeformingMesh> decoded = DecodeDracoFrames(frames);
     decode.push_back(Ms(Clock::now() - t0));
     if (!decoded.ok()) return;
   }
-  auto server = Start(":memory:");
+  const double decode_cpu = (SelfCpuMs() - decode_cpu_start) / repeats;
+  std::vector<std::string> args;
+  if (!method.empty()) args.push_back("--method=" + method);
+  auto server = Start(":memory:", args);
   if (server == nullptr) return;
   auto stub = server->NewStub();
   std::vector<double> e2e, server_decode, server_total;
+  const double server_cpu_start = ProcessCpuMs(server->pid());
+  const double client_cpu_start = SelfCpuMs();
   for (int r = 0; r < repeats; ++r) {
     v1::IngestResponse response;
     const auto t0 = Clock::now();
@@ -107,6 +142,10 @@ void IngestBench(int repeats) {
     v1::DeleteAnimationResponse deleted;
     stub->DeleteAnimation(&context, del, &deleted);  // so the next upload is new content
   }
+  // Includes the deletes between uploads, which are small next to an ingest.
+  const double server_cpu = (ProcessCpuMs(server->pid()) - server_cpu_start) / repeats;
+  const double client_cpu = (SelfCpuMs() - client_cpu_start) / repeats;
+  const long cores = std::max(1L, sysconf(_SC_NPROCESSORS_ONLN));
   const double floor = Percentile(decode, 0.5);
   const double end_to_end = Percentile(e2e, 0.5);
   std::printf(
@@ -116,10 +155,14 @@ void IngestBench(int repeats) {
       "  server stages total           median %.1f ms\n"
       "  end-to-end ingest (loopback)  median %.1f ms (min %.1f), %.2fx the decode floor "
       "(+%.0f%%)\n"
-      "  peak server RSS after %d ingests: %.1f MB\n",
+      "  peak server RSS after %d ingests: %.1f MB\n"
+      "  CPU per ingest: server %.1f ms, client %.1f ms (in-process decode: %.1f ms CPU); on\n"
+      "  %ld cores the server's CPU alone needs >= %.1f ms of wall time, %.2fx the floor\n",
       frames.size(), bytes / 1e6, floor, Percentile(decode, 0), Percentile(server_decode, 0.5),
       Percentile(server_total, 0.5), end_to_end, Percentile(e2e, 0), end_to_end / floor,
-      100 * (end_to_end - floor) / floor, repeats, server->PeakRssKb() / 1024.0);
+      100 * (end_to_end - floor) / floor, repeats, server->PeakRssKb() / 1024.0, server_cpu,
+      client_cpu, decode_cpu, cores, server_cpu / static_cast<double>(cores),
+      server_cpu / static_cast<double>(cores) / floor);
   // The server's own log lines for the ingests (receive time, stage detail).
   const std::string log = server->Log();
   for (size_t at = log.find(" Ingest "); at != std::string::npos;
@@ -254,12 +297,21 @@ void QueryBench(int corpus, int queries) {
 
 int main(int argc, char** argv) {
   int corpus = 10000, queries = 2000, repeats = 5;
-  for (int i = 1; i + 1 < argc; i += 2) {
+  std::string method;
+  bool ingest_only = false;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--ingest-only") == 0) {
+      ingest_only = true;
+      continue;
+    }
+    if (i + 1 >= argc) break;
     if (std::strcmp(argv[i], "--corpus") == 0) corpus = std::atoi(argv[i + 1]);
     if (std::strcmp(argv[i], "--queries") == 0) queries = std::atoi(argv[i + 1]);
     if (std::strcmp(argv[i], "--repeats") == 0) repeats = std::atoi(argv[i + 1]);
+    if (std::strcmp(argv[i], "--method") == 0) method = argv[i + 1];
+    ++i;
   }
-  gallop::IngestBench(repeats);
-  gallop::QueryBench(corpus, queries);
+  gallop::IngestBench(repeats, method);
+  if (!ingest_only) gallop::QueryBench(corpus, queries);
   return 0;
 }
