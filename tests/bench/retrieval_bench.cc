@@ -16,8 +16,11 @@
 // A method is a preset name optionally followed by ':key=value' overrides (core/method.h keys),
 // e.g. --methods=default:tau_s=0.6:num_clusters=12. Two benchmark-only experiments: ':score=query|
 // min|blendW' normalises delta_AB otherwise than rho, ':step=SECONDS' repeats each key frame's
-// label once per SECONDS it lasts before aligning. --combine=A+B,... adds columns scoring by the
-// mean of methods A's and B's scores.
+// label once per SECONDS it lasts before aligning. The histogram baseline takes
+// ':surface_smoothing=N:noise_sigma_factor=F:lag_seconds=S' (its strains filtered as the methods'
+// are, and against the pose S seconds back), e.g. --methods=h=baseline:surface_smoothing=120:
+// lag_seconds=0.3. --combine=A+B[@W],... adds columns scoring by W x A's scores + (1 - W) x B's
+// (W = 0.5 by default; a histogram score is minus a mean L1 distance, in [-2, 0]).
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <chrono>
@@ -213,11 +216,27 @@ struct GraphFeatures {
 
 constexpr int kHistogramBins = 16;
 
-// Baseline features: per frame (from frame 1), the histogram of normalised previous-pose strain
+// How a histogram method takes its strains. The defaults are the baseline: previous-pose
+// strain (one frame back), no filtering.
+struct HistogramOptions {
+  int surface_smoothing_iterations = 0;
+  double noise_sigma_factor = 0;
+  // The previous pose this many seconds back (at least one frame); 0 = one frame.
+  double lag_seconds = 0;
+  std::string Key() const {
+    return absl::StrCat(surface_smoothing_iterations, "/", noise_sigma_factor, "/", lag_seconds);
+  }
+};
+
+// Histogram features: per frame (from frame 1), the histogram of normalised previous-pose strain
 // over kHistogramBins equal bins of [0, 1), as fractions of the triangles.
-Eigen::MatrixXd StrainHistograms(const DeformingMesh& mesh) {
+Eigen::MatrixXd StrainHistograms(const DeformingMesh& mesh, double frame_rate,
+                                 const HistogramOptions& config) {
   StrainOptions options;
   options.reference = ReferencePose::kPrevious;
+  options.surface_smoothing_iterations = config.surface_smoothing_iterations;
+  options.noise_sigma_factor = config.noise_sigma_factor;
+  if (config.lag_seconds > 0) options.previous_lag = std::max(1.0, config.lag_seconds * frame_rate);
   const StrainField field = ComputeStrain(mesh, options);
   const int m = static_cast<int>(field.normalized.rows());
   const int n = static_cast<int>(field.normalized.cols());
@@ -252,6 +271,7 @@ double HistogramSimilarity(const Eigen::MatrixXd& q, const Eigen::MatrixXd& c) {
 struct MethodSpec {
   std::string label;  // as given on the command line
   bool baseline = false;
+  HistogramOptions histogram;  // when baseline
   MethodOptions options;
   // Benchmark-only experiments: how delta_ab is normalised ("rho" = SPEC).
   std::string score = "rho";
@@ -355,6 +375,24 @@ MethodSpec ParseMethod(const std::string& text) {
   }
   if (parts[0] == "baseline") {
     spec.baseline = true;
+    for (size_t i = 1; i < parts.size(); ++i) {
+      const size_t eq = parts[i].find('=');
+      const std::string key = parts[i].substr(0, eq);
+      const double value = eq == std::string::npos ? 0 : std::atof(parts[i].c_str() + eq + 1);
+      if (key == "surface_smoothing") {
+        spec.histogram.surface_smoothing_iterations = static_cast<int>(value);
+      } else if (key == "noise_sigma_factor") {
+        spec.histogram.noise_sigma_factor = value;
+      } else if (key == "lag_seconds") {
+        spec.histogram.lag_seconds = value;
+      } else {
+        std::fprintf(stderr,
+                     "retrieval_bench: baseline option '%s': expected surface_smoothing, "
+                     "noise_sigma_factor or lag_seconds\n",
+                     parts[i].c_str());
+        std::exit(2);
+      }
+    }
     return spec;
   }
   absl::StatusOr<MethodOptions> base = MethodByName(parts[0]);
@@ -481,7 +519,8 @@ std::map<std::string, Metrics> Evaluate(const std::vector<CorpusEntry>& corpus,
 struct Item {
   // Per analysis configuration (index into the distinct keys).
   std::vector<GraphFeatures> graphs;
-  Eigen::MatrixXd histograms;
+  // Per histogram configuration (index into the distinct HistogramOptions keys).
+  std::vector<Eigen::MatrixXd> histograms;
   int frames = 0;
   double frame_rate = 0;
 };
@@ -512,13 +551,20 @@ int Run(const Flags& flags) {
   const auto run_start = Clock::now();
   std::vector<MethodSpec> methods;
   for (const std::string& m : flags.methods) methods.push_back(ParseMethod(m));
-  bool need_histograms = false;
-  std::vector<std::string> config_keys;
+  std::vector<std::string> config_keys, histogram_keys;
   std::vector<AnalysisOptions> configs;
+  std::vector<HistogramOptions> histogram_configs;
   std::vector<int> config_of(methods.size(), -1);
   for (size_t i = 0; i < methods.size(); ++i) {
     if (methods[i].baseline) {
-      need_histograms = true;
+      const std::string key = methods[i].histogram.Key();
+      auto it = std::find(histogram_keys.begin(), histogram_keys.end(), key);
+      if (it == histogram_keys.end()) {
+        histogram_keys.push_back(key);
+        histogram_configs.push_back(methods[i].histogram);
+        it = histogram_keys.end() - 1;
+      }
+      config_of[i] = static_cast<int>(it - histogram_keys.begin());
       continue;
     }
     const std::string key = AnalysisKey(methods[i].options);
@@ -586,7 +632,9 @@ int Run(const Flags& flags) {
       const Analysis a = AnalyzeMesh(mesh, options);
       item.graphs.push_back({KeyFrameGraphs(a.graph), KeyFrameRanges(a.graph)});
     }
-    if (need_histograms) item.histograms = StrainHistograms(mesh);
+    for (const HistogramOptions& h : histogram_configs) {
+      item.histograms.push_back(StrainHistograms(mesh, frame_rate, h));
+    }
     return item;
   };
 
@@ -690,10 +738,12 @@ int Run(const Flags& flags) {
     const auto start = Clock::now();
     ScoreMatrix scores(queries.size(), num_corpus);
     if (method.baseline) {
+      const int h = config_of[mi];
 #pragma omp parallel for schedule(dynamic)
       for (int q = 0; q < static_cast<int>(queries.size()); ++q) {
         for (int c = 0; c < num_corpus; ++c) {
-          scores(q, c) = HistogramSimilarity(query_items[q].histograms, corpus_items[c].histograms);
+          scores(q, c) =
+              HistogramSimilarity(query_items[q].histograms[h], corpus_items[c].histograms[h]);
         }
       }
     } else {
@@ -821,12 +871,22 @@ int Run(const Flags& flags) {
     results.push_back(r);
   }
   for (const std::string& combo : flags.combine) {
-    const std::vector<std::string> parts = absl::StrSplit(combo, '+');
-    if (parts.size() != 2 || !all_scores.count(parts[0]) || !all_scores.count(parts[1])) {
-      std::fprintf(stderr, "retrieval_bench: --combine=%s names no two methods\n", combo.c_str());
+    // "A+B" or "A+B@W": W * A's scores + (1 - W) * B's, W = 0.5 by default.
+    std::string names = combo;
+    double weight = 0.5;
+    if (const size_t at = combo.find('@'); at != std::string::npos) {
+      names = combo.substr(0, at);
+      weight = std::atof(combo.c_str() + at + 1);
+    }
+    const std::vector<std::string> parts = absl::StrSplit(names, '+');
+    if (parts.size() != 2 || !all_scores.count(parts[0]) || !all_scores.count(parts[1]) ||
+        !(weight >= 0 && weight <= 1)) {
+      std::fprintf(stderr,
+                   "retrieval_bench: --combine=%s names no two methods (weight in [0, 1])\n",
+                   combo.c_str());
       return 2;
     }
-    const ScoreMatrix mean = 0.5 * (all_scores[parts[0]] + all_scores[parts[1]]);
+    const ScoreMatrix mean = weight * all_scores[parts[0]] + (1 - weight) * all_scores[parts[1]];
     labels.push_back(combo);
     results.push_back(Evaluate(corpus, queries, mean, flags.verbose, combo));
   }
@@ -858,9 +918,10 @@ int Run(const Flags& flags) {
   for (const MethodSpec& m : methods) {
     if (m.baseline) {
       std::printf(
-          "  baseline: %d-bin histograms of previous-pose s_hat per frame, L1, DTW / path "
-          "length\n",
-          kHistogramBins);
+          "  %s: %d-bin histograms of previous-pose s_hat per frame, L1, DTW / path length; "
+          "surface_smoothing=%d noise_sigma_factor=%g lag_seconds=%g (0: one frame)\n",
+          m.label.c_str(), kHistogramBins, m.histogram.surface_smoothing_iterations,
+          m.histogram.noise_sigma_factor, m.histogram.lag_seconds);
     } else {
       std::printf("  %s: %s\n", m.label.c_str(), DescribeMethod(m.options).c_str());
     }
