@@ -22,6 +22,7 @@ target_include_directories(gallop_io PRIVATE ${DRACO_INCLUDE_DIRS})
 # SPEC.md sections 1-3: strain, temporal and spatio-temporal segmentation, evolving graph.
 add_library(gallop_analysis
   strain.cc
+  strain_histograms.cc
   temporal_segmentation.cc
   spatiotemporal_segmentation.cc
   evolving_graph.cc

@@ -47,6 +47,7 @@
 #include "core/method.h"
 #include "core/motion_model.h"
 #include "core/strain.h"
+#include "core/strain_histograms.h"
 #include "core/synthetic/library.h"
 #include "core/synthetic/tube.h"
 
@@ -214,56 +215,10 @@ struct GraphFeatures {
   std::vector<FrameRange> ranges;
 };
 
-constexpr int kHistogramBins = 16;
-
-// How a histogram method takes its strains. The defaults are the baseline: previous-pose
-// strain (one frame back), no filtering.
-struct HistogramOptions {
-  int surface_smoothing_iterations = 0;
-  double noise_sigma_factor = 0;
-  // The previous pose this many seconds back (at least one frame); 0 = one frame.
-  double lag_seconds = 0;
-  std::string Key() const {
-    return absl::StrCat(surface_smoothing_iterations, "/", noise_sigma_factor, "/", lag_seconds);
-  }
-};
-
-// Histogram features: per frame (from frame 1), the histogram of normalised previous-pose strain
-// over kHistogramBins equal bins of [0, 1), as fractions of the triangles.
-Eigen::MatrixXd StrainHistograms(const DeformingMesh& mesh, double frame_rate,
-                                 const HistogramOptions& config) {
-  StrainOptions options;
-  options.reference = ReferencePose::kPrevious;
-  options.surface_smoothing_iterations = config.surface_smoothing_iterations;
-  options.noise_sigma_factor = config.noise_sigma_factor;
-  if (config.lag_seconds > 0) options.previous_lag = std::max(1.0, config.lag_seconds * frame_rate);
-  const StrainField field = ComputeStrain(mesh, options);
-  const int m = static_cast<int>(field.normalized.rows());
-  const int n = static_cast<int>(field.normalized.cols());
-  Eigen::MatrixXd h = Eigen::MatrixXd::Zero(std::max(1, m - 1), kHistogramBins);
-  for (int p = 1; p < m; ++p) {
-    for (int i = 0; i < n; ++i) {
-      const int bin =
-          std::min(kHistogramBins - 1, static_cast<int>(field.normalized(p, i) * kHistogramBins));
-      h(p - 1, bin) += 1.0 / n;
-    }
-  }
-  return h;
-}
-
-// Baseline similarity of query histograms q to corpus histograms c: minus the DTW cost (L1
-// histogram distances) divided by the path length. Subsequence DTW: every query frame is aligned,
-// the corpus entry's ends are free, so a cropped query can find its place in the source. (The
-// two-sided AlignDtw lets a constant corpus entry such as a standing animal absorb the query's
-// still frames at zero cost.)
-double HistogramSimilarity(const Eigen::MatrixXd& q, const Eigen::MatrixXd& c) {
-  Eigen::MatrixXd d(q.rows(), c.rows());
-  for (int i = 0; i < q.rows(); ++i) {
-    for (int j = 0; j < c.rows(); ++j) d(i, j) = (q.row(i) - c.row(j)).cwiseAbs().sum();
-  }
-  const WarpingPath path = AlignSubsequenceDtw(d);
-  if (path.pairs.empty()) return -1e9;
-  return -path.cost / static_cast<double>(path.pairs.size());
+// A histogram method's configuration as a key, to compute each distinct one once per mesh.
+std::string HistogramKey(const StrainHistogramOptions& h) {
+  return absl::StrCat(h.bins, "/", h.surface_smoothing_iterations, "/", h.noise_sigma_factor, "/",
+                      h.lag_seconds);
 }
 
 // --- methods ----------------------------------------------------------------------------------
@@ -271,7 +226,7 @@ double HistogramSimilarity(const Eigen::MatrixXd& q, const Eigen::MatrixXd& c) {
 struct MethodSpec {
   std::string label;  // as given on the command line
   bool baseline = false;
-  HistogramOptions histogram;  // when baseline
+  StrainHistogramOptions histogram;  // when baseline
   MethodOptions options;
   // Benchmark-only experiments: how delta_ab is normalised ("rho" = SPEC).
   std::string score = "rho";
@@ -519,7 +474,7 @@ std::map<std::string, Metrics> Evaluate(const std::vector<CorpusEntry>& corpus,
 struct Item {
   // Per analysis configuration (index into the distinct keys).
   std::vector<GraphFeatures> graphs;
-  // Per histogram configuration (index into the distinct HistogramOptions keys).
+  // Per histogram configuration (index into the distinct HistogramKey()s).
   std::vector<Eigen::MatrixXd> histograms;
   int frames = 0;
   double frame_rate = 0;
@@ -553,11 +508,11 @@ int Run(const Flags& flags) {
   for (const std::string& m : flags.methods) methods.push_back(ParseMethod(m));
   std::vector<std::string> config_keys, histogram_keys;
   std::vector<AnalysisOptions> configs;
-  std::vector<HistogramOptions> histogram_configs;
+  std::vector<StrainHistogramOptions> histogram_configs;
   std::vector<int> config_of(methods.size(), -1);
   for (size_t i = 0; i < methods.size(); ++i) {
     if (methods[i].baseline) {
-      const std::string key = methods[i].histogram.Key();
+      const std::string key = HistogramKey(methods[i].histogram);
       auto it = std::find(histogram_keys.begin(), histogram_keys.end(), key);
       if (it == histogram_keys.end()) {
         histogram_keys.push_back(key);
@@ -632,8 +587,14 @@ int Run(const Flags& flags) {
       const Analysis a = AnalyzeMesh(mesh, options);
       item.graphs.push_back({KeyFrameGraphs(a.graph), KeyFrameRanges(a.graph)});
     }
-    for (const HistogramOptions& h : histogram_configs) {
-      item.histograms.push_back(StrainHistograms(mesh, frame_rate, h));
+    for (const StrainHistogramOptions& h : histogram_configs) {
+      absl::StatusOr<Eigen::MatrixXd> histograms = ComputeStrainHistograms(mesh, frame_rate, h);
+      if (!histograms.ok()) {
+        std::fprintf(stderr, "retrieval_bench: %s\n",
+                     std::string(histograms.status().message()).c_str());
+        std::exit(2);
+      }
+      item.histograms.push_back(*std::move(histograms));
     }
     return item;
   };
@@ -920,7 +881,7 @@ int Run(const Flags& flags) {
       std::printf(
           "  %s: %d-bin histograms of previous-pose s_hat per frame, L1, DTW / path length; "
           "surface_smoothing=%d noise_sigma_factor=%g lag_seconds=%g (0: one frame)\n",
-          m.label.c_str(), kHistogramBins, m.histogram.surface_smoothing_iterations,
+          m.label.c_str(), m.histogram.bins, m.histogram.surface_smoothing_iterations,
           m.histogram.noise_sigma_factor, m.histogram.lag_seconds);
     } else {
       std::printf("  %s: %s\n", m.label.c_str(), DescribeMethod(m.options).c_str());

@@ -1,6 +1,7 @@
 gallop_add_test(types_test SOURCES types_test.cc LIBS gallop_types)
 gallop_add_test(mesh_topology_test SOURCES mesh_topology_test.cc LIBS gallop_types)
 gallop_add_test(strain_test SOURCES strain_test.cc LIBS gallop_analysis gallop_synthetic OpenMP::OpenMP_CXX)
+gallop_add_test(strain_histograms_test SOURCES strain_histograms_test.cc LIBS gallop_analysis gallop_synthetic)
 gallop_add_test(temporal_segmentation_test SOURCES temporal_segmentation_test.cc LIBS gallop_analysis OpenMP::OpenMP_CXX)
 gallop_add_test(spatiotemporal_segmentation_test SOURCES spatiotemporal_segmentation_test.cc LIBS gallop_analysis)
 gallop_add_test(evolving_graph_test SOURCES evolving_graph_test.cc LIBS gallop_analysis gallop_synthetic)

@@ -1,0 +1,70 @@
+#include "core/strain_histograms.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "absl/strings/str_cat.h"
+#include "core/alignment.h"
+#include "core/strain.h"
+
+namespace gallop {
+
+absl::StatusOr<Eigen::MatrixXd> ComputeStrainHistograms(const DeformingMesh& mesh,
+                                                        double frame_rate,
+                                                        const StrainHistogramOptions& options) {
+  if (options.bins < 1) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("histogram bins = ", options.bins, ", expected >= 1"));
+  }
+  if (options.surface_smoothing_iterations < 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "histogram surface_smoothing_iterations = ", options.surface_smoothing_iterations,
+        ", expected >= 0"));
+  }
+  if (!(options.noise_sigma_factor >= 0) || !std::isfinite(options.noise_sigma_factor)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "histogram noise_sigma_factor = ", options.noise_sigma_factor, ", expected >= 0"));
+  }
+  if (!(options.lag_seconds >= 0) || !std::isfinite(options.lag_seconds)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("histogram lag_seconds = ", options.lag_seconds, ", expected >= 0"));
+  }
+  if (!(frame_rate > 0) || !std::isfinite(frame_rate)) {
+    return absl::InvalidArgumentError(absl::StrCat("frame_rate = ", frame_rate, ", expected > 0"));
+  }
+  StrainOptions strain;
+  strain.reference = ReferencePose::kPrevious;
+  strain.surface_smoothing_iterations = options.surface_smoothing_iterations;
+  strain.noise_sigma_factor = options.noise_sigma_factor;
+  if (options.lag_seconds > 0)
+    strain.previous_lag = std::max(1.0, options.lag_seconds * frame_rate);
+  const StrainField field = ComputeStrain(mesh, strain);
+  const int m = static_cast<int>(field.normalized.rows());
+  const int n = static_cast<int>(field.normalized.cols());
+  const int bins = options.bins;
+  Eigen::MatrixXd h = Eigen::MatrixXd::Zero(std::max(0, m - 1), bins);
+  if (n == 0) return h;
+  const double share = 1.0 / n;
+  for (int p = 1; p < m; ++p) {
+    const float* row = field.normalized.data() + static_cast<Eigen::Index>(p) * n;
+    for (int i = 0; i < n; ++i) {
+      // s_hat is in [0, 1); the clamp keeps a rounding to 1 in the last bin.
+      const int bin = std::min(bins - 1, static_cast<int>(row[i] * bins));
+      h(p - 1, bin) += share;
+    }
+  }
+  return h;
+}
+
+double HistogramSimilarity(const Eigen::MatrixXd& q, const Eigen::MatrixXd& c) {
+  if (q.rows() == 0 || c.rows() == 0) return -2;
+  Eigen::MatrixXd d(q.rows(), c.rows());
+  for (Eigen::Index i = 0; i < q.rows(); ++i) {
+    for (Eigen::Index j = 0; j < c.rows(); ++j) d(i, j) = (q.row(i) - c.row(j)).cwiseAbs().sum();
+  }
+  const WarpingPath path = AlignSubsequenceDtw(d);
+  if (path.pairs.empty()) return -2;
+  return -path.cost / static_cast<double>(path.pairs.size());
+}
+
+}  // namespace gallop

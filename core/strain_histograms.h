@@ -1,0 +1,47 @@
+// Per-frame strain histograms: a motion descriptor that does not depend on where a clip starts,
+// compared by subsequence DTW. The issue "Similarity" names them as the retrieval baseline (one
+// frame back, unfiltered); with the default method's surface filter and noise floor and a
+// previous pose some tenths of a second back they are a strong descriptor of their own
+// (README, Retrieval quality). Cost: one ComputeStrain() plus O(M N) to bin; comparing two clips
+// of M and M' frames costs O(M M' bins).
+#ifndef GALLOP_CORE_STRAIN_HISTOGRAMS_H_
+#define GALLOP_CORE_STRAIN_HISTOGRAMS_H_
+
+#include <Eigen/Core>
+
+#include "absl/status/statusor.h"
+#include "core/types.h"
+
+namespace gallop {
+
+struct StrainHistogramOptions {
+  // Equal bins of normalised strain s_hat in [0, 1), >= 1. Default 16.
+  int bins = 16;
+  // As StrainOptions::surface_smoothing_iterations and ::noise_sigma_factor (>= 0). Default 0,
+  // the baseline's unfiltered strains.
+  int surface_smoothing_iterations = 0;
+  double noise_sigma_factor = 0;
+  // Each frame's strain is taken against the pose this many seconds earlier (at least one
+  // frame; between frames the metrics are interpolated, and frames closer to the start than the
+  // lag use frame 0). 0 = one frame back. >= 0.
+  double lag_seconds = 0;
+};
+
+// Row p - 1 (p = 1 .. M - 1) holds the histogram of frame p's normalised previous-pose strains
+// over the triangles, as fractions of the triangles (each row sums to 1). Invariant to rigid
+// motion and uniform scale of the whole animation. Errors: INVALID_ARGUMENT naming the option
+// out of range, or a frame_rate that is not > 0.
+absl::StatusOr<Eigen::MatrixXd> ComputeStrainHistograms(const DeformingMesh& mesh,
+                                                        double frame_rate,
+                                                        const StrainHistogramOptions& options = {});
+
+// How alike query histograms q are to some contiguous part of c (both with the same number of
+// columns): minus the mean L1 distance between aligned rows along the subsequence-DTW path that
+// aligns every row of q (AlignSubsequenceDtw). In [-2, 0]; 0 when q equals a contiguous run of
+// c's rows. Not symmetric: a short c is not searched for inside a long q. -2 when either is
+// empty.
+double HistogramSimilarity(const Eigen::MatrixXd& q, const Eigen::MatrixXd& c);
+
+}  // namespace gallop
+
+#endif  // GALLOP_CORE_STRAIN_HISTOGRAMS_H_

@@ -1,0 +1,122 @@
+#include "core/strain_histograms.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <vector>
+
+#include "core/synthetic/tube.h"
+
+namespace gallop {
+namespace {
+
+// Every frame of `mesh` put through x -> rotation * (scale * x) + offset.
+DeformingMesh Transformed(const DeformingMesh& mesh, double scale) {
+  const Eigen::Isometry3d m = Eigen::Translation3d(3, -2, 5) *
+                              Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized());
+  std::vector<float> positions;
+  positions.reserve(mesh.positions().size());
+  for (int p = 0; p < mesh.num_frames(); ++p) {
+    for (int v = 0; v < mesh.num_vertices(); ++v) {
+      const Eigen::Vector3d x = m * (scale * mesh.frame(p).row(v).transpose().cast<double>());
+      for (int k = 0; k < 3; ++k) positions.push_back(static_cast<float>(x[k]));
+    }
+  }
+  return *DeformingMesh::Create(mesh.triangles(), mesh.num_vertices(), std::move(positions));
+}
+
+// The frames [first, first + count) of `mesh`.
+DeformingMesh Frames(const DeformingMesh& mesh, int first, int count) {
+  const size_t per_frame = static_cast<size_t>(mesh.num_vertices()) * 3;
+  std::vector<float> positions(mesh.positions().begin() + first * per_frame,
+                               mesh.positions().begin() + (first + count) * per_frame);
+  return *DeformingMesh::Create(mesh.triangles(), mesh.num_vertices(), std::move(positions));
+}
+
+TEST(StrainHistogramsTest, OneRowPerFrameAfterTheFirstEachAShareOfTheTriangles) {
+  const DeformingMesh tube = synthetic::Figure522Tube();
+  StrainHistogramOptions options;
+  options.bins = 8;
+  const absl::StatusOr<Eigen::MatrixXd> h = ComputeStrainHistograms(tube, 30, options);
+  ASSERT_TRUE(h.ok()) << h.status();
+  ASSERT_EQ(h->rows(), tube.num_frames() - 1);
+  ASSERT_EQ(h->cols(), 8);
+  for (Eigen::Index r = 0; r < h->rows(); ++r) EXPECT_NEAR(h->row(r).sum(), 1, 1e-9) << r;
+  EXPECT_GE(h->minCoeff(), 0);
+  // The bending tube deforms: some frame has triangles above the lowest bin, and the straight
+  // frames before the bend starts have every triangle in it.
+  EXPECT_LT(h->col(0).minCoeff(), 1 - 1e-3);
+  EXPECT_NEAR((*h)(0, 0), 1, 1e-9);
+}
+
+TEST(StrainHistogramsTest, RigidMotionAndUniformScaleChangeNothing) {
+  const DeformingMesh tube = synthetic::Figure522Tube();
+  StrainHistogramOptions options;
+  options.surface_smoothing_iterations = 20;
+  options.lag_seconds = 0.1;
+  const Eigen::MatrixXd base = *ComputeStrainHistograms(tube, 30, options);
+  for (double scale : {0.1, 1.0, 10.0}) {
+    const Eigen::MatrixXd moved = *ComputeStrainHistograms(Transformed(tube, scale), 30, options);
+    ASSERT_EQ(moved.rows(), base.rows());
+    // Float positions round differently once moved, so a triangle near a bin edge may change
+    // bins: a few in a thousand, where two different motions differ by tenths.
+    EXPECT_LT((moved - base).cwiseAbs().maxCoeff(), 5e-3) << scale;
+    EXPECT_GT(HistogramSimilarity(moved, base), -5e-3) << scale;
+  }
+}
+
+TEST(StrainHistogramsTest, TheLagIsInSecondsOfTheGivenFrameRate) {
+  const DeformingMesh tube = synthetic::Figure522Tube();
+  StrainHistogramOptions options;
+  options.lag_seconds = 0.2;  // 6 frames at 30 fps
+  const Eigen::MatrixXd at_30 = *ComputeStrainHistograms(tube, 30, options);
+  options.lag_seconds = 0.1;  // 6 frames at 60 fps
+  const Eigen::MatrixXd at_60 = *ComputeStrainHistograms(tube, 60, options);
+  EXPECT_EQ(at_30, at_60);
+  // Six frames back is not one frame back: the bend accumulates over the lag.
+  const Eigen::MatrixXd one_frame = *ComputeStrainHistograms(tube, 30, {});
+  EXPECT_LT(HistogramSimilarity(at_30, one_frame), -0.05);
+  // A lag shorter than a frame is one frame.
+  options.lag_seconds = 0.01;
+  EXPECT_EQ(*ComputeStrainHistograms(tube, 30, options), one_frame);
+}
+
+TEST(StrainHistogramsTest, AContiguousPartIsFoundInsideTheWholeButNotTheOtherWayRound) {
+  const DeformingMesh tube = synthetic::Figure522Tube();
+  const Eigen::MatrixXd whole = *ComputeStrainHistograms(tube, 30, {});
+  const Eigen::MatrixXd part = whole.middleRows(20, 25);
+  EXPECT_EQ(HistogramSimilarity(part, whole), 0);
+  EXPECT_EQ(HistogramSimilarity(whole, whole), 0);
+  // Aligning all of the whole inside its part has to match frames the part has not.
+  EXPECT_LT(HistogramSimilarity(whole, part), -1e-3);
+  // A clip that stays straight is further from the bending than the part is, and within range.
+  const Eigen::MatrixXd still = *ComputeStrainHistograms(Frames(tube, 0, 3), 30, {});
+  EXPECT_LT(HistogramSimilarity(whole, still), HistogramSimilarity(whole, part));
+  EXPECT_GE(HistogramSimilarity(whole, still), -2);
+  EXPECT_EQ(HistogramSimilarity(Eigen::MatrixXd(0, 16), whole), -2);
+}
+
+TEST(StrainHistogramsTest, OptionsOutOfRangeAreNamed) {
+  const DeformingMesh tube = synthetic::Figure522Tube();
+  const auto error = [&](StrainHistogramOptions o, double fps = 30) {
+    const absl::StatusOr<Eigen::MatrixXd> h = ComputeStrainHistograms(tube, fps, o);
+    EXPECT_EQ(h.status().code(), absl::StatusCode::kInvalidArgument);
+    return std::string(h.status().message());
+  };
+  StrainHistogramOptions o;
+  o.bins = 0;
+  EXPECT_NE(error(o).find("bins"), std::string::npos);
+  o = {};
+  o.surface_smoothing_iterations = -1;
+  EXPECT_NE(error(o).find("surface_smoothing_iterations"), std::string::npos);
+  o = {};
+  o.noise_sigma_factor = -0.5;
+  EXPECT_NE(error(o).find("noise_sigma_factor"), std::string::npos);
+  o = {};
+  o.lag_seconds = -1;
+  EXPECT_NE(error(o).find("lag_seconds"), std::string::npos);
+  EXPECT_NE(error({}, 0).find("frame_rate"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace gallop
