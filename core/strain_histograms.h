@@ -25,6 +25,8 @@ struct StrainHistogramOptions {
   // frame; between frames the metrics are interpolated, and frames closer to the start than the
   // lag use frame 0). 0 = one frame back. >= 0.
   double lag_seconds = 0;
+
+  bool operator==(const StrainHistogramOptions&) const = default;
 };
 
 // Row p - 1 (p = 1 .. M - 1) holds the histogram of frame p's normalised previous-pose strains
@@ -39,7 +41,9 @@ absl::StatusOr<Eigen::MatrixXd> ComputeStrainHistograms(const DeformingMesh& mes
 // columns): minus the mean L1 distance between aligned rows along the subsequence-DTW path that
 // aligns every row of q (AlignSubsequenceDtw). In [-2, 0]; 0 when q equals a contiguous run of
 // c's rows. Not symmetric: a short c is not searched for inside a long q. -2 when either is
-// empty.
+// empty. Subsequence DTW lets a cropped query find its place in the source; the two-sided
+// AlignDtw would let a constant entry (a standing animal) absorb the query's still frames at
+// zero cost.
 double HistogramSimilarity(const Eigen::MatrixXd& q, const Eigen::MatrixXd& c);
 
 }  // namespace gallop

@@ -215,12 +215,6 @@ struct GraphFeatures {
   std::vector<FrameRange> ranges;
 };
 
-// A histogram method's configuration as a key, to compute each distinct one once per mesh.
-std::string HistogramKey(const StrainHistogramOptions& h) {
-  return absl::StrCat(h.bins, "/", h.surface_smoothing_iterations, "/", h.noise_sigma_factor, "/",
-                      h.lag_seconds);
-}
-
 // --- methods ----------------------------------------------------------------------------------
 
 struct MethodSpec {
@@ -474,7 +468,7 @@ std::map<std::string, Metrics> Evaluate(const std::vector<CorpusEntry>& corpus,
 struct Item {
   // Per analysis configuration (index into the distinct keys).
   std::vector<GraphFeatures> graphs;
-  // Per histogram configuration (index into the distinct HistogramKey()s).
+  // Per distinct histogram configuration, in the order of histogram_configs.
   std::vector<Eigen::MatrixXd> histograms;
   int frames = 0;
   double frame_rate = 0;
@@ -506,20 +500,18 @@ int Run(const Flags& flags) {
   const auto run_start = Clock::now();
   std::vector<MethodSpec> methods;
   for (const std::string& m : flags.methods) methods.push_back(ParseMethod(m));
-  std::vector<std::string> config_keys, histogram_keys;
+  std::vector<std::string> config_keys;
   std::vector<AnalysisOptions> configs;
   std::vector<StrainHistogramOptions> histogram_configs;
   std::vector<int> config_of(methods.size(), -1);
   for (size_t i = 0; i < methods.size(); ++i) {
     if (methods[i].baseline) {
-      const std::string key = HistogramKey(methods[i].histogram);
-      auto it = std::find(histogram_keys.begin(), histogram_keys.end(), key);
-      if (it == histogram_keys.end()) {
-        histogram_keys.push_back(key);
+      auto it = std::find(histogram_configs.begin(), histogram_configs.end(), methods[i].histogram);
+      if (it == histogram_configs.end()) {
         histogram_configs.push_back(methods[i].histogram);
-        it = histogram_keys.end() - 1;
+        it = histogram_configs.end() - 1;
       }
-      config_of[i] = static_cast<int>(it - histogram_keys.begin());
+      config_of[i] = static_cast<int>(it - histogram_configs.begin());
       continue;
     }
     const std::string key = AnalysisKey(methods[i].options);

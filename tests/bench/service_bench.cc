@@ -16,10 +16,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
-#include <iterator>
 #include <random>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -55,20 +52,6 @@ std::unique_ptr<testing::GallopdProcess> Start(const std::string& db,
   auto server = testing::GallopdProcess::Start(GALLOPD_PATH, options, &error);
   if (server == nullptr) std::fprintf(stderr, "gallopd did not start: %s\n", error.c_str());
   return server;
-}
-
-// CPU time (user + system) used so far by process `pid`, from /proc/PID/stat.
-double ProcessCpuMs(pid_t pid) {
-  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
-  std::string stat((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  // Fields after the parenthesised command name, which may itself hold spaces.
-  std::istringstream rest(stat.substr(stat.rfind(')') + 2));
-  std::string field;
-  double ticks = 0;
-  for (int i = 3; i <= 15 && rest >> field; ++i) {
-    if (i == 14 || i == 15) ticks += std::stod(field);  // utime, stime
-  }
-  return 1000 * ticks / static_cast<double>(sysconf(_SC_CLK_TCK));
 }
 
 double SelfCpuMs() {
@@ -111,7 +94,7 @@ void IngestBench(int repeats, const std::string& method) {
   if (server == nullptr) return;
   auto stub = server->NewStub();
   std::vector<double> e2e, server_decode, server_total;
-  const double server_cpu_start = ProcessCpuMs(server->pid());
+  const double server_cpu_start = server->CpuMs();
   const double client_cpu_start = SelfCpuMs();
   for (int r = 0; r < repeats; ++r) {
     v1::IngestResponse response;
@@ -143,7 +126,7 @@ void IngestBench(int repeats, const std::string& method) {
     stub->DeleteAnimation(&context, del, &deleted);  // so the next upload is new content
   }
   // Includes the deletes between uploads, which are small next to an ingest.
-  const double server_cpu = (ProcessCpuMs(server->pid()) - server_cpu_start) / repeats;
+  const double server_cpu = (server->CpuMs() - server_cpu_start) / repeats;
   const double client_cpu = (SelfCpuMs() - client_cpu_start) / repeats;
   const long cores = std::max(1L, sysconf(_SC_NPROCESSORS_ONLN));
   const double floor = Percentile(decode, 0.5);

@@ -59,6 +59,8 @@ class GallopdProcess {
   std::vector<std::string> ReflectedServices() const;
   // VmHWM of the process in kB (peak resident memory), -1 when /proc does not tell.
   int64_t PeakRssKb() const;
+  // CPU time (user + system) the server has used so far, in ms (from /proc/PID/stat).
+  double CpuMs() const;
   // Everything the server wrote to stderr so far.
   std::string Log() const;
 
