@@ -13,6 +13,7 @@
 #include "client/heatmap_png.h"
 #include "core/io/file_util.h"
 #include "core/status_macros.h"
+#include "core/strain_histograms.h"
 #include "core/timing.h"
 
 namespace gallop::client {
@@ -76,6 +77,11 @@ absl::StatusOr<Comparison> Compare(const AnalyzedAnimation& a, const AnalyzedAni
   r.delta_aa = s.delta_aa;
   r.delta_bb = s.delta_bb;
   c.sw_pairs = s.alignment.pairs;
+  r.score = r.rho;
+  if (method.histogram_weight > 0) {
+    r.histogram_affinity = HistogramAffinity(a.histograms, b.histograms);
+    r.score = MotionScore(method, r.rho, *r.histogram_affinity);
+  }
   r.timings_ms.emplace_back("smith_waterman", MillisecondsSince(start));
 
   if (aligner == Aligner::kSmithWaterman) {

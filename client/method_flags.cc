@@ -61,6 +61,7 @@ absl::StatusOr<MethodOptions> ResolveMethod(const MethodFlags& flags) {
       !s.ok()) {
     return UsageError(s.message());
   }
+  if (absl::Status s = ValidateMethodScore(*method); !s.ok()) return UsageError(s.message());
   return method;
 }
 
@@ -146,6 +147,7 @@ absl::StatusOr<AnalyzedAnimation> ReadAndAnalyze(const std::string& path,
   out.analysis_ms = analysis.timings.total_ms();
   out.graphs = KeyFrameGraphs(analysis.graph);
   out.ranges = KeyFrameRanges(analysis.graph);
+  out.histograms = analysis.histograms;
   return out;
 }
 

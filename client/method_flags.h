@@ -37,7 +37,8 @@ struct MethodFlags {
 void AddMethodFlags(CLI::App* cmd, MethodFlags& flags);
 
 // The preset, then each --method-option, then each analysis flag given. A usage error
-// (command_status.h) naming the flag for an unknown preset or option or a value out of range.
+// (command_status.h) naming the flag for an unknown preset or option or a value out of range
+// (ValidateAnalysisOptions, ValidateMethodScore).
 absl::StatusOr<MethodOptions> ResolveMethod(const MethodFlags& flags);
 
 // Whether the stage log is on (stderr a terminal, verbose, quiet).
@@ -63,6 +64,8 @@ struct AnalyzedAnimation {
   int triangles = 0;
   std::vector<Graph> graphs;       // one per key frame
   std::vector<FrameRange> ranges;  // frame span of each key frame
+  // Analysis::histograms: empty unless the method computes them.
+  Eigen::MatrixXd histograms;
   double read_ms = 0;
   double analysis_ms = 0;
 };

@@ -11,6 +11,7 @@
 #include "client/train_command.h"
 #include "core/io/file_util.h"
 #include "core/status_macros.h"
+#include "core/strain_histograms.h"
 #include "core/timing.h"
 
 namespace gallop::client {
@@ -42,7 +43,7 @@ CLI::App* AddRankCommand(CLI::App& app, RankFlags& flags) {
 }
 
 RankReport RankCorpus(const AnalyzedAnimation& query, const std::vector<AnalyzedAnimation>& corpus,
-                      const MotionModel& model) {
+                      const MotionModel& model, const MethodOptions& method) {
   GedCache cache(model.options().ged);
   RankReport report;
   report.query = query.path;
@@ -59,6 +60,11 @@ RankReport RankCorpus(const AnalyzedAnimation& query, const std::vector<Analyzed
     r.delta_ab = s.delta_ab;
     r.delta_aa = s.delta_aa;
     r.delta_bb = s.delta_bb;
+    r.score = r.rho;
+    if (method.histogram_weight > 0) {
+      r.histogram_affinity = HistogramAffinity(query.histograms, entry.histograms);
+      r.score = MotionScore(method, r.rho, *r.histogram_affinity);
+    }
     r.matched_frames = MatchedFrameRanges(query.ranges, entry.ranges, s.alignment.pairs);
     report.results.push_back(std::move(r));
   }
@@ -107,7 +113,7 @@ absl::Status RunRank(const RankFlags& flags, std::ostream& out, std::ostream& lo
     timings.emplace_back("train", MillisecondsSince(train_start));
   }
   const auto rank_start = Clock::now();
-  RankReport report = RankCorpus(query, corpus, *model);
+  RankReport report = RankCorpus(query, corpus, *model, method);
   timings.emplace_back("label_and_align", MillisecondsSince(rank_start));
   timings.emplace_back("total", MillisecondsSince(start));
   report.method = method.name;

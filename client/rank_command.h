@@ -33,11 +33,12 @@ struct RankFlags {
 // parsing). Returns the subcommand.
 CLI::App* AddRankCommand(CLI::App& app, RankFlags& flags);
 
-// Labels `query` and every corpus entry with `model` and returns the entries best first (rho
-// descending, ties in corpus order), each with its deltas and matched frames (query frames as
-// `a`). No I/O; the report's query, results and clusters are filled, not method or timings.
+// Labels `query` and every corpus entry with `model` and returns the entries best first (by
+// `method`'s MotionScore, ties in corpus order), each with its deltas and matched frames (query
+// frames as `a`); with method.histogram_weight > 0 the animations must carry their histograms.
+// No I/O; the report's query, results and clusters are filled, not method or timings.
 RankReport RankCorpus(const AnalyzedAnimation& query, const std::vector<AnalyzedAnimation>& corpus,
-                      const MotionModel& model);
+                      const MotionModel& model, const MethodOptions& method);
 
 // Runs the command: the ranking goes to `out`, the stage log (when enabled) to `log`. Errors as
 // RunCompare.

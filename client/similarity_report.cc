@@ -75,6 +75,8 @@ nlohmann::ordered_json CompareToJson(const CompareReport& r) {
   j["delta_ab"] = r.delta_ab;
   j["delta_aa"] = r.delta_aa;
   j["delta_bb"] = r.delta_bb;
+  j["score"] = r.score;
+  if (r.histogram_affinity) j["histogram_affinity"] = *r.histogram_affinity;
   if (r.dtw_distance) j["dtw_distance"] = *r.dtw_distance;
   j["labels"] = {{"a", r.labels_a}, {"b", r.labels_b}};
   j["matched_frames"] = MatchesJson(r.matched_frames);
@@ -92,6 +94,10 @@ std::string FormatCompareText(const CompareReport& r) {
                         r.mode == "model" ? absl::StrCat(" (", r.model, ")") : "", r.num_clusters);
   absl::StrAppendFormat(&out, "rho = %.4f  (delta_ab %.4f, delta_aa %.4f, delta_bb %.4f)\n", r.rho,
                         r.delta_ab, r.delta_aa, r.delta_bb);
+  if (r.histogram_affinity) {
+    absl::StrAppendFormat(&out, "score = %.4f  (histogram affinity %.4f)\n", r.score,
+                          *r.histogram_affinity);
+  }
   if (r.dtw_distance) {
     absl::StrAppendFormat(&out, "%s distance = %.4f per frame of the path\n", r.aligner,
                           *r.dtw_distance);
@@ -155,7 +161,7 @@ std::string FormatTrainText(const TrainReport& r) {
 
 void SortRankResults(std::vector<RankResult>* results) {
   std::stable_sort(results->begin(), results->end(),
-                   [](const RankResult& x, const RankResult& y) { return x.rho > y.rho; });
+                   [](const RankResult& x, const RankResult& y) { return x.score > y.score; });
 }
 
 nlohmann::ordered_json RankToJson(const RankReport& r) {
@@ -175,6 +181,8 @@ nlohmann::ordered_json RankToJson(const RankReport& r) {
     x["delta_ab"] = e.delta_ab;
     x["delta_aa"] = e.delta_aa;
     x["delta_bb"] = e.delta_bb;
+    x["score"] = e.score;
+    if (e.histogram_affinity) x["histogram_affinity"] = *e.histogram_affinity;
     x["key_frames"] = e.key_frames;
     x["matched_frames"] = MatchesJson(e.matched_frames);
     results.push_back(std::move(x));
@@ -189,12 +197,18 @@ std::string FormatRankText(const RankReport& r) {
   absl::StrAppendFormat(
       &out, "query %s (%d key frames), method %s, model %s, K = %d\n", r.query, r.query_key_frames,
       r.method, r.model.empty() ? std::string("trained on the corpus") : r.model, r.num_clusters);
-  absl::StrAppendFormat(&out, "%4s  %7s  %9s  %5s  %s\n", "rank", "rho", "delta_ab", "keys",
-                        "path");
+  const bool fused = std::any_of(r.results.begin(), r.results.end(),
+                                 [](const RankResult& e) { return e.histogram_affinity; });
+  absl::StrAppendFormat(&out, "%4s  %7s  %9s  ", "rank", "rho", "delta_ab");
+  if (fused) absl::StrAppendFormat(&out, "%7s  %9s  ", "score", "histogram");
+  absl::StrAppendFormat(&out, "%5s  %s\n", "keys", "path");
   for (size_t k = 0; k < r.results.size(); ++k) {
     const RankResult& e = r.results[k];
-    absl::StrAppendFormat(&out, "%4d  %7.4f  %9.4f  %5d  %s\n", static_cast<int>(k) + 1, e.rho,
-                          e.delta_ab, e.key_frames, e.path);
+    absl::StrAppendFormat(&out, "%4d  %7.4f  %9.4f  ", static_cast<int>(k) + 1, e.rho, e.delta_ab);
+    if (fused) {
+      absl::StrAppendFormat(&out, "%7.4f  %9.4f  ", e.score, e.histogram_affinity.value_or(0));
+    }
+    absl::StrAppendFormat(&out, "%5d  %s\n", e.key_frames, e.path);
   }
   if (!r.results.empty()) {
     absl::StrAppendFormat(&out, "best match %s, matched frames:\n", r.results[0].path);

@@ -39,6 +39,10 @@ struct CompareReport {
   double delta_ab = 0;
   double delta_aa = 0;
   double delta_bb = 0;
+  // The method's score (MotionScore): rho, or mixed with histogram_affinity (A's per-frame
+  // strain histograms found within B's, as a query A ranks B) when the method weighs it in.
+  double score = 0;
+  std::optional<double> histogram_affinity;
   std::vector<int> labels_a;
   std::vector<int> labels_b;
   // DTW / mDTW only: the warping path's summed key-frame edit distance over its length (frames).
@@ -48,7 +52,8 @@ struct CompareReport {
 };
 
 // Fields: a, b, method, mode, model (model mode only), aligner, frames{a, b},
-// key_frames{a, b}, clusters, rho, delta_ab, delta_aa, delta_bb, dtw_distance (dtw/mdtw only),
+// key_frames{a, b}, clusters, rho, delta_ab, delta_aa, delta_bb, score, histogram_affinity (when
+// the method computes histograms), dtw_distance (dtw/mdtw only),
 // labels{a, b}, matched_frames[{a: {first, last}, b: {first, last}}], timings_ms{name: ms}.
 nlohmann::ordered_json CompareToJson(const CompareReport& report);
 std::string FormatCompareText(const CompareReport& report);
@@ -74,9 +79,13 @@ struct RankResult {
   std::string path;
   int key_frames = 0;
   double rho = 0;
-  double delta_ab = 0;           // query against this entry
-  double delta_aa = 0;           // query against itself
-  double delta_bb = 0;           // this entry against itself
+  double delta_ab = 0;  // query against this entry
+  double delta_aa = 0;  // query against itself
+  double delta_bb = 0;  // this entry against itself
+  // What results are ordered by (MotionScore): rho unless the method weighs in the query's
+  // histogram affinity within this entry (then set).
+  double score = 0;
+  std::optional<double> histogram_affinity;
   MatchedFrames matched_frames;  // query frames (a) against this entry's (b)
 };
 
@@ -90,13 +99,15 @@ struct RankReport {
   Timings timings_ms;
 };
 
-// Orders results by rho, highest first; equal rho keeps the input order (stable).
+// Orders results by score, highest first; equal scores keep the input order (stable).
 void SortRankResults(std::vector<RankResult>* results);
 
 // Fields: query, method, model, query_key_frames, clusters, results[{rank, path, rho, delta_ab,
-// delta_aa, delta_bb, key_frames, matched_frames[...]}], timings_ms{name: ms}.
+// delta_aa, delta_bb, score, histogram_affinity (when set), key_frames, matched_frames[...]}],
+// timings_ms{name: ms}.
 nlohmann::ordered_json RankToJson(const RankReport& report);
-// A table: rank, rho, delta_ab, key frames, path; then the best match's frame ranges.
+// A table: rank, rho, delta_ab, (score and histogram affinity when set,) key frames, path; then
+// the best match's frame ranges.
 std::string FormatRankText(const RankReport& report);
 
 }  // namespace gallop::client

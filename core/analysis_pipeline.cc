@@ -110,6 +110,11 @@ absl::Status ValidateAnalysisOptions(const AnalysisOptions& options, int num_fra
     return absl::OutOfRangeError(
         absl::StrCat("temporal_smoothing_frames = ", temporal, " must be finite and >= 0"));
   }
+  if (options.compute_histograms) {
+    if (absl::Status s = ValidateStrainHistogramOptions(options.histograms); !s.ok()) {
+      return absl::OutOfRangeError(s.message());
+    }
+  }
   return absl::OkStatus();
 }
 
@@ -203,6 +208,15 @@ Analysis AnalyzeMesh(const DeformingMesh& mesh, const AnalysisOptions& options,
   analysis.spatiotemporal.voxel_component = std::vector<int32_t>();
   analysis.timings.graph_ms = MillisecondsSince(start);
   report("graph", analysis.timings.graph_ms);
+
+  if (options.compute_histograms) {
+    start = std::chrono::steady_clock::now();
+    // Validated above, and frame_rate > 0: cannot fail.
+    analysis.histograms =
+        ComputeStrainHistograms(mesh, options.frame_rate, options.histograms).value();
+    analysis.timings.histograms_ms = MillisecondsSince(start);
+    report("histograms", analysis.timings.histograms_ms);
+  }
   return analysis;
 }
 

@@ -12,6 +12,7 @@
 #include "core/evolving_graph.h"
 #include "core/spatiotemporal_segmentation.h"
 #include "core/strain.h"
+#include "core/strain_histograms.h"
 #include "core/temporal_segmentation.h"
 #include "core/types.h"
 
@@ -45,6 +46,11 @@ struct AnalysisOptions {
   TemporalOptions temporal;
   SpatioTemporalOptions spatiotemporal;
   EvolvingGraphOptions graph;
+  // Extension, off by default: per-frame strain histograms (core/strain_histograms.h) under
+  // `histograms`, kept in Analysis::histograms for a method whose score weighs them in
+  // (MethodOptions::histogram_weight). One more strain pass; independent of the stages above.
+  bool compute_histograms = false;
+  StrainHistogramOptions histograms;
 };
 
 // Wall-clock time of each stage, in milliseconds.
@@ -54,9 +60,10 @@ struct AnalysisTimings {
   double adjacency_ms = 0;       // triangle edge adjacency
   double spatiotemporal_ms = 0;  // labelling, components, rectangle merging
   double graph_ms = 0;           // key frames and their graphs
+  double histograms_ms = 0;      // compute_histograms only: their strain pass and binning
 
   double total_ms() const {
-    return strain_ms + temporal_ms + adjacency_ms + spatiotemporal_ms + graph_ms;
+    return strain_ms + temporal_ms + adjacency_ms + spatiotemporal_ms + graph_ms + histograms_ms;
   }
 };
 
@@ -88,6 +95,9 @@ struct Analysis {
   TemporalSegmentation temporal;
   SpatioTemporalSegmentation spatiotemporal;
   EvolvingGraph graph;
+  // compute_histograms only (else 0 x 0): ComputeStrainHistograms(mesh, frame_rate, histograms),
+  // (M - 1) x bins.
+  Eigen::MatrixXd histograms;
   AnalysisTimings timings;
   AnalysisOptions options;
 };
@@ -99,12 +109,13 @@ struct Analysis {
 // finite, surface_smoothing_iterations >= 0, temporal_smoothing_frames >= 0 and finite, noise_floor
 // and noise_sigma_factor >= 0 and finite, auto_smoothing_noise >= 0 and finite, previous_lag > 0
 // and finite, previous_lag_seconds and min_segment_seconds >= 0 and finite, frame_rate > 0 and
-// finite. OUT_OF_RANGE naming the field and its value otherwise.
+// finite; with compute_histograms, what ValidateStrainHistogramOptions checks. OUT_OF_RANGE
+// naming the field and its value otherwise.
 absl::Status ValidateAnalysisOptions(const AnalysisOptions& options, int num_frames);
 
 // Called after each stage with its name ("strain (rest pose)", "temporal", "strain (previous
-// pose)", "adjacency", "spatiotemporal", "graph", in that order) and its time in ms, on the
-// calling thread; for progress display only.
+// pose)", "adjacency", "spatiotemporal", "graph", then "histograms" when computed, in that order)
+// and its time in ms, on the calling thread; for progress display only.
 using AnalysisStageCallback = std::function<void(std::string_view stage, double ms)>;
 
 // Runs every stage on `mesh`. Requires ValidateAnalysisOptions(options, mesh.num_frames()) to be

@@ -161,6 +161,19 @@ const std::vector<Field>& Fields() {
       ValueField(
           "merge_isomorphic_key_frames",
           [](auto& m) -> auto& { return m.analysis.graph.merge_isomorphic_key_frames; }),
+      ValueField(
+          "histograms", [](auto& m) -> auto& { return m.analysis.compute_histograms; }),
+      ValueField(
+          "histogram_bins", [](auto& m) -> auto& { return m.analysis.histograms.bins; }),
+      ValueField(
+          "histogram_smoothing",
+          [](auto& m) -> auto& { return m.analysis.histograms.surface_smoothing_iterations; }),
+      ValueField(
+          "histogram_noise_sigma_factor",
+          [](auto& m) -> auto& { return m.analysis.histograms.noise_sigma_factor; }),
+      ValueField(
+          "histogram_lag_seconds",
+          [](auto& m) -> auto& { return m.analysis.histograms.lag_seconds; }),
       // Cluster model (MotionModelOptions).
       ValueField(
           "num_clusters", [](auto& m) -> auto& { return m.model.num_clusters; }),
@@ -193,6 +206,9 @@ const std::vector<Field>& Fields() {
           "beam_width", [](auto& m) -> auto& { return m.model.ged.beam_width; }),
       ValueField(
           "node_kind_cost", [](auto& m) -> auto& { return m.model.ged.node_kind_cost; }),
+      // Scoring.
+      ValueField(
+          "histogram_weight", [](auto& m) -> auto& { return m.histogram_weight; }),
   };
   return *fields;
 }
@@ -242,15 +258,53 @@ MethodOptions DefaultMethod() {
   return method;
 }
 
+MethodOptions FusedMethod() {
+  MethodOptions method = DefaultMethod();
+  method.name = "fused";
+  // The evolving graph's labels are coarse where a clip differs from its source (crops, later
+  // starts: the rest pose moved) and per-frame histograms of strain are not; the histograms see
+  // nothing of which parts move together, which the graphs do. Mixed, each covers the other's
+  // misses (README, Retrieval quality): P@1 0.858 (graphs) and 0.919 (these histograms) ->
+  // 0.949. A stronger surface filter than the graphs' (480 iterations) and a previous pose half
+  // a second back lift the histograms above the noise of 0.1 % vertex jitter; 0.75 on the
+  // affinity equals the benchmark's 0.6 on minus the mean L1 distance.
+  method.analysis.compute_histograms = true;
+  method.analysis.histograms.bins = 16;
+  method.analysis.histograms.surface_smoothing_iterations = 480;
+  method.analysis.histograms.noise_sigma_factor = 2.25;
+  method.analysis.histograms.lag_seconds = 0.5;
+  method.histogram_weight = 0.75;
+  return method;
+}
+
 absl::StatusOr<MethodOptions> MethodByName(std::string_view name) {
   const std::string lower = absl::AsciiStrToLower(Sv(name));
   if (lower == "thesis") return ThesisMethod();
   if (lower == "default") return DefaultMethod();
+  if (lower == "fused") return FusedMethod();
   return absl::InvalidArgumentError(absl::StrCat(
       "unknown method '", Sv(name), "'; known methods: ", absl::StrJoin(MethodNames(), ", ")));
 }
 
-std::vector<std::string> MethodNames() { return {"default", "thesis"}; }
+std::vector<std::string> MethodNames() { return {"default", "fused", "thesis"}; }
+
+absl::Status ValidateMethodScore(const MethodOptions& method) {
+  const double w = method.histogram_weight;
+  if (!(w >= 0 && w <= 1)) {
+    return absl::InvalidArgumentError(absl::StrCat("histogram_weight = ", w, " is outside [0, 1]"));
+  }
+  if (w > 0 && !method.analysis.compute_histograms) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "histogram_weight = ", w, " needs histograms=true (the method computes no histograms)"));
+  }
+  return absl::OkStatus();
+}
+
+double MotionScore(const MethodOptions& method, double rho, double histogram_affinity) {
+  const double w = method.histogram_weight;
+  if (w == 0) return rho;
+  return w * histogram_affinity + (1 - w) * rho;
+}
 
 std::vector<std::string> MethodOptionKeys() {
   std::vector<std::string> keys;

@@ -29,6 +29,9 @@ struct MethodOptions {
   AnalysisOptions analysis;
   // Graph edit distance, prototypes, PCA, K-means and the Smith-Waterman scoring.
   MotionModelOptions model;
+  // Extension, 0 = off (rho alone): the weight in [0, 1] of the strain-histogram affinity in
+  // the score results are ranked by (MotionScore). > 0 needs analysis.compute_histograms.
+  double histogram_weight = 0;
 };
 
 // SPEC.md exactly: every option at its SPEC default (section 7).
@@ -38,7 +41,13 @@ MethodOptions ThesisMethod();
 // when no method is named. See the definition for the departures from the SPEC and why.
 MethodOptions DefaultMethod();
 
-// "thesis" -> ThesisMethod(), "default" -> DefaultMethod() (ASCII case ignored).
+// DefaultMethod() plus the strain-histogram channel, weighted in the score: the retrieval
+// benchmark's best method, which only the offline commands (`gallop compare/train/rank`) serve
+// so far; gallopd refuses it until it stores histograms.
+MethodOptions FusedMethod();
+
+// "thesis" -> ThesisMethod(), "default" -> DefaultMethod(), "fused" -> FusedMethod() (ASCII case
+// ignored).
 // INVALID_ARGUMENT naming the unknown name and the known ones otherwise.
 absl::StatusOr<MethodOptions> MethodByName(std::string_view name);
 
@@ -59,6 +68,15 @@ std::vector<std::string> MethodOptionKeys();
 absl::Status SetMethodOption(std::string_view key, std::string_view value, MethodOptions* method);
 // The same for one "key=value" string; INVALID_ARGUMENT when there is no '='.
 absl::Status SetMethodOption(std::string_view key_equals_value, MethodOptions* method);
+
+// What neither ValidateAnalysisOptions nor MotionModel::Train checks: histogram_weight in [0, 1]
+// and, when > 0, analysis.compute_histograms. INVALID_ARGUMENT naming the key otherwise.
+absl::Status ValidateMethodScore(const MethodOptions& method);
+
+// The score a ranking sorts by: rho when method.histogram_weight is 0, else
+// w * histogram_affinity + (1 - w) * rho (HistogramAffinity of the query's histograms within the
+// candidate's). Both terms and the score are in [0, 1].
+double MotionScore(const MethodOptions& method, double rho, double histogram_affinity);
 
 // The graph of each key frame, in key-frame order (the sequence the model labels).
 std::vector<Graph> KeyFrameGraphs(const EvolvingGraph& graph);

@@ -9,12 +9,10 @@
 
 namespace gallop {
 
-absl::StatusOr<Eigen::MatrixXd> ComputeStrainHistograms(const DeformingMesh& mesh,
-                                                        double frame_rate,
-                                                        const StrainHistogramOptions& options) {
-  if (options.bins < 1) {
+absl::Status ValidateStrainHistogramOptions(const StrainHistogramOptions& options) {
+  if (options.bins < 1 || options.bins > 256) {
     return absl::InvalidArgumentError(
-        absl::StrCat("histogram bins = ", options.bins, ", expected >= 1"));
+        absl::StrCat("histogram bins = ", options.bins, ", expected in [1, 256]"));
   }
   if (options.surface_smoothing_iterations < 0) {
     return absl::InvalidArgumentError(absl::StrCat(
@@ -29,6 +27,13 @@ absl::StatusOr<Eigen::MatrixXd> ComputeStrainHistograms(const DeformingMesh& mes
     return absl::InvalidArgumentError(
         absl::StrCat("histogram lag_seconds = ", options.lag_seconds, ", expected >= 0"));
   }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<Eigen::MatrixXd> ComputeStrainHistograms(const DeformingMesh& mesh,
+                                                        double frame_rate,
+                                                        const StrainHistogramOptions& options) {
+  if (absl::Status s = ValidateStrainHistogramOptions(options); !s.ok()) return s;
   if (!(frame_rate > 0) || !std::isfinite(frame_rate)) {
     return absl::InvalidArgumentError(absl::StrCat("frame_rate = ", frame_rate, ", expected > 0"));
   }
@@ -65,6 +70,10 @@ double HistogramSimilarity(const Eigen::MatrixXd& q, const Eigen::MatrixXd& c) {
   const WarpingPath path = AlignSubsequenceDtw(d);
   if (path.pairs.empty()) return -2;
   return -path.cost / static_cast<double>(path.pairs.size());
+}
+
+double HistogramAffinity(const Eigen::MatrixXd& q, const Eigen::MatrixXd& c) {
+  return 1 + HistogramSimilarity(q, c) / 2;
 }
 
 }  // namespace gallop

@@ -46,6 +46,16 @@ absl::StatusOr<Eigen::MatrixXd> ComputeStrainHistograms(const DeformingMesh& mes
 // zero cost.
 double HistogramSimilarity(const Eigen::MatrixXd& q, const Eigen::MatrixXd& c);
 
+// HistogramSimilarity mapped onto [0, 1] as 1 - the mean total-variation distance between aligned
+// rows (half the L1 distance of two distributions): 1 when q equals a contiguous run of c's
+// rows, 0 when no aligned pair shares any bin. The scale rho lives on, so the two can be mixed.
+double HistogramAffinity(const Eigen::MatrixXd& q, const Eigen::MatrixXd& c);
+
+// The ranges ComputeStrainHistograms checks, without a mesh: bins in [1, 256],
+// surface_smoothing_iterations >= 0, noise_sigma_factor and lag_seconds finite and >= 0.
+// INVALID_ARGUMENT naming the option otherwise.
+absl::Status ValidateStrainHistogramOptions(const StrainHistogramOptions& options);
+
 }  // namespace gallop
 
 #endif  // GALLOP_CORE_STRAIN_HISTOGRAMS_H_

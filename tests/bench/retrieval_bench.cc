@@ -232,9 +232,11 @@ struct MethodSpec {
 std::string AnalysisKey(const MethodOptions& m) {
   // Only the analysis part of the description: the model fields come after fill_holes_fraction
   // and do not change the graphs.
+  // The histogram keys neither: histograms are computed once per HistogramOptions config.
   std::string key;
   for (const auto& [k, v] : MethodOptionValues(m)) {
     if (k == "num_clusters") break;
+    if (k.rfind("histogram", 0) == 0) continue;
     absl::StrAppend(&key, k, "=", v, " ");
   }
   return key;
@@ -504,21 +506,36 @@ int Run(const Flags& flags) {
   std::vector<AnalysisOptions> configs;
   std::vector<StrainHistogramOptions> histogram_configs;
   std::vector<int> config_of(methods.size(), -1);
+  // For a method whose score weighs in histograms (histogram_weight > 0): its histogram config.
+  std::vector<int> histograms_of(methods.size(), -1);
+  auto histogram_config = [&](const StrainHistogramOptions& h) {
+    auto it = std::find(histogram_configs.begin(), histogram_configs.end(), h);
+    if (it == histogram_configs.end()) {
+      histogram_configs.push_back(h);
+      it = histogram_configs.end() - 1;
+    }
+    return static_cast<int>(it - histogram_configs.begin());
+  };
   for (size_t i = 0; i < methods.size(); ++i) {
     if (methods[i].baseline) {
-      auto it = std::find(histogram_configs.begin(), histogram_configs.end(), methods[i].histogram);
-      if (it == histogram_configs.end()) {
-        histogram_configs.push_back(methods[i].histogram);
-        it = histogram_configs.end() - 1;
-      }
-      config_of[i] = static_cast<int>(it - histogram_configs.begin());
+      config_of[i] = histogram_config(methods[i].histogram);
       continue;
+    }
+    if (absl::Status s = ValidateMethodScore(methods[i].options); !s.ok()) {
+      std::fprintf(stderr, "retrieval_bench: %s: %s\n", methods[i].label.c_str(),
+                   std::string(s.message()).c_str());
+      return 2;
+    }
+    if (methods[i].options.histogram_weight > 0) {
+      histograms_of[i] = histogram_config(methods[i].options.analysis.histograms);
     }
     const std::string key = AnalysisKey(methods[i].options);
     auto it = std::find(config_keys.begin(), config_keys.end(), key);
     if (it == config_keys.end()) {
       config_keys.push_back(key);
       configs.push_back(methods[i].options.analysis);
+      // The same histograms as AnalyzeMesh would compute, once per distinct config (above).
+      configs.back().compute_histograms = false;
       it = config_keys.end() - 1;
     }
     config_of[i] = static_cast<int>(it - config_keys.begin());
@@ -770,6 +787,12 @@ int Run(const Flags& flags) {
             } else {
               score = d / std::sqrt(self * other);
             }
+          }
+          if (histograms_of[mi] >= 0) {
+            const int h = histograms_of[mi];
+            score = MotionScore(
+                method.options, score,
+                HistogramAffinity(query_items[q].histograms[h], corpus_items[c].histograms[h]));
           }
           scores(q, c) = score;
         }

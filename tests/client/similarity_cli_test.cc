@@ -159,13 +159,76 @@ TEST(SimilarityCliTest, RankCorpusPutsTheQueryFirstAndOrdersByRho) {
                                            Analyzed(kTube522Name), Analyzed("pony-head-nod-syn")};
   absl::StatusOr<MotionModel> model = TrainOnAnimations(corpus, DefaultMethod());
   ASSERT_TRUE(model.ok()) << model.status();
-  const RankReport report = RankCorpus(Analyzed("pony-walk-syn"), corpus, *model);
+  const RankReport report = RankCorpus(Analyzed("pony-walk-syn"), corpus, *model, DefaultMethod());
   ASSERT_EQ(report.results.size(), 4u);
   EXPECT_EQ(report.results[0].path, Files::Get().Path("pony-walk-syn"));
   EXPECT_DOUBLE_EQ(report.results[0].rho, 1.0);
-  for (size_t k = 1; k < report.results.size(); ++k) {
-    EXPECT_GE(report.results[k - 1].rho, report.results[k].rho);
+  for (size_t k = 0; k < report.results.size(); ++k) {
+    EXPECT_EQ(report.results[k].score, report.results[k].rho);
+    EXPECT_FALSE(report.results[k].histogram_affinity.has_value());
+    if (k > 0) {
+      EXPECT_GE(report.results[k - 1].rho, report.results[k].rho);
+    }
   }
+}
+
+TEST(SimilarityCliTest, TheFusedMethodRanksByTheMixOfRhoAndHistogramAffinity) {
+  const MethodOptions fused = FusedMethod();
+  const auto analyzed = [&](const std::string& name) {
+    std::ostringstream log;
+    absl::StatusOr<AnalyzedAnimation> a =
+        ReadAndAnalyze(Files::Get().Path(name), fused.analysis, log, false);
+    EXPECT_TRUE(a.ok()) << a.status();
+    return *std::move(a);
+  };
+  std::vector<AnalyzedAnimation> corpus = {analyzed(kTube520Name), analyzed("pony-walk-syn"),
+                                           analyzed(kTube522Name), analyzed("pony-head-nod-syn")};
+  for (const AnalyzedAnimation& a : corpus) {
+    EXPECT_EQ(a.histograms.rows(), a.frames - 1) << a.path;  // one per frame after the first
+    EXPECT_EQ(a.histograms.cols(), 16) << a.path;
+  }
+  absl::StatusOr<MotionModel> model = TrainOnAnimations(corpus, fused);
+  ASSERT_TRUE(model.ok()) << model.status();
+  const RankReport report = RankCorpus(corpus[1], corpus, *model, fused);
+  ASSERT_EQ(report.results.size(), 4u);
+  EXPECT_EQ(report.results[0].path, corpus[1].path);
+  EXPECT_DOUBLE_EQ(report.results[0].score, 1.0);  // rho 1, histograms found exactly
+  for (size_t k = 0; k < report.results.size(); ++k) {
+    const RankResult& r = report.results[k];
+    ASSERT_TRUE(r.histogram_affinity.has_value()) << r.path;
+    EXPECT_GE(*r.histogram_affinity, 0.0);
+    EXPECT_LE(*r.histogram_affinity, 1.0);
+    EXPECT_NEAR(r.score, 0.75 * *r.histogram_affinity + 0.25 * r.rho, 1e-12) << r.path;
+    if (k > 0) {
+      EXPECT_GE(report.results[k - 1].score, r.score);
+    }
+  }
+}
+
+TEST(SimilarityCliTest, AHistogramWeightWithoutHistogramsIsAUsageError) {
+  std::string out;
+  const absl::Status s = RunCli({"rank", Files::Get().Path(kTube520Name), Files::Get().dir(), "-q",
+                                 "--method-option", "histogram_weight=0.5"},
+                                &out);
+  EXPECT_EQ(ExitCodeFor(s), kExitUsageError) << s;
+  EXPECT_THAT(s.message(), HasSubstr("histogram_weight = 0.5 needs histograms=true"));
+}
+
+TEST(SimilarityCliTest, FusedRankJsonCarriesScoreAndHistogramAffinity) {
+  std::string out;
+  const absl::Status s = RunCli({"rank", Files::Get().Path("pony-walk-syn"), Files::Get().dir(),
+                                 "--json", "-q", "--method", "fused"},
+                                &out);
+  ASSERT_TRUE(s.ok()) << s;
+  const nlohmann::json j = nlohmann::json::parse(out);
+  EXPECT_EQ(j["method"], "fused");
+  ASSERT_EQ(j["results"].size(), 4u);
+  EXPECT_EQ(j["results"][0]["path"], Files::Get().Path("pony-walk-syn"));
+  for (const nlohmann::json& r : j["results"]) {
+    ASSERT_TRUE(r["score"].is_number()) << r;
+    ASSERT_TRUE(r["histogram_affinity"].is_number()) << r;
+  }
+  EXPECT_GE(j["results"][0]["score"].get<double>(), j["results"][1]["score"].get<double>());
 }
 
 TEST(SimilarityCliTest, SortRankResultsKeepsInputOrderOnTies) {
@@ -173,7 +236,7 @@ TEST(SimilarityCliTest, SortRankResultsKeepsInputOrderOnTies) {
   const double rho[] = {0.5, 0.9, 0.5, 0.9};
   for (int i = 0; i < 4; ++i) {
     results[i].path = std::to_string(i);
-    results[i].rho = rho[i];
+    results[i].score = rho[i];
   }
   SortRankResults(&results);
   std::vector<std::string> order;

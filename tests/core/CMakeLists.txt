@@ -18,3 +18,4 @@ gallop_add_test(graph_edit_distance_test SOURCES graph_edit_distance_test.cc LIB
 gallop_add_test(graph_canonical_test SOURCES graph_canonical_test.cc LIBS gallop_similarity)
 gallop_add_test(linear_assignment_test SOURCES linear_assignment_test.cc LIBS gallop_similarity)
 add_subdirectory(io)
+gallop_add_test(method_test SOURCES method_test.cc LIBS gallop_method gallop_synthetic)

@@ -1,0 +1,106 @@
+// Tests of the method presets and the score they rank by (core/method.h).
+#include "core/method.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "core/synthetic/tube.h"
+
+namespace gallop {
+namespace {
+
+using ::testing::HasSubstr;
+
+TEST(MethodTest, OnlyTheFusedPresetWeighsInHistograms) {
+  EXPECT_EQ(ThesisMethod().histogram_weight, 0);
+  EXPECT_FALSE(ThesisMethod().analysis.compute_histograms);
+  EXPECT_EQ(DefaultMethod().histogram_weight, 0);
+  EXPECT_FALSE(DefaultMethod().analysis.compute_histograms);
+  const MethodOptions fused = *MethodByName("Fused");
+  EXPECT_EQ(fused.name, "fused");
+  EXPECT_TRUE(fused.analysis.compute_histograms);
+  EXPECT_GT(fused.histogram_weight, 0);
+  EXPECT_TRUE(ValidateMethodScore(fused).ok());
+  // Everything else is the default method's, so the two share graphs and models.
+  MethodOptions stripped = fused;
+  stripped.name = "default";
+  stripped.histogram_weight = 0;
+  stripped.analysis.compute_histograms = false;
+  stripped.analysis.histograms = DefaultMethod().analysis.histograms;
+  EXPECT_EQ(DescribeMethod(stripped), DescribeMethod(DefaultMethod()));
+}
+
+TEST(MethodTest, HistogramKeysAreSetByNameAndDescribed) {
+  MethodOptions m = DefaultMethod();
+  ASSERT_TRUE(SetMethodOption("histograms=true", &m).ok());
+  ASSERT_TRUE(SetMethodOption("histogram_bins=8", &m).ok());
+  ASSERT_TRUE(SetMethodOption("histogram_smoothing=240", &m).ok());
+  ASSERT_TRUE(SetMethodOption("histogram_noise_sigma_factor=1.5", &m).ok());
+  ASSERT_TRUE(SetMethodOption("histogram_lag_seconds=0.25", &m).ok());
+  ASSERT_TRUE(SetMethodOption("histogram_weight=0.5", &m).ok());
+  EXPECT_EQ(m.name, "custom");
+  EXPECT_TRUE(m.analysis.compute_histograms);
+  EXPECT_EQ(m.analysis.histograms.bins, 8);
+  EXPECT_EQ(m.analysis.histograms.surface_smoothing_iterations, 240);
+  EXPECT_EQ(m.analysis.histograms.noise_sigma_factor, 1.5);
+  EXPECT_EQ(m.analysis.histograms.lag_seconds, 0.25);
+  EXPECT_EQ(m.histogram_weight, 0.5);
+  const std::string d = DescribeMethod(m);
+  EXPECT_THAT(d, HasSubstr("histograms=true histogram_bins=8 histogram_smoothing=240"));
+  EXPECT_THAT(d, HasSubstr("histogram_weight=0.5"));
+}
+
+TEST(MethodTest, AHistogramWeightNeedsHistogramsAndAUnitRange) {
+  MethodOptions m = DefaultMethod();
+  m.histogram_weight = 0.5;
+  EXPECT_THAT(ValidateMethodScore(m).message(), HasSubstr("needs histograms=true"));
+  m.analysis.compute_histograms = true;
+  EXPECT_TRUE(ValidateMethodScore(m).ok());
+  m.histogram_weight = 1.5;
+  EXPECT_THAT(ValidateMethodScore(m).message(), HasSubstr("histogram_weight = 1.5"));
+  m.histogram_weight = -0.1;
+  EXPECT_EQ(ValidateMethodScore(m).code(), absl::StatusCode::kInvalidArgument);
+}
+
+TEST(MethodTest, TheScoreIsRhoUnlessHistogramsAreWeighedIn) {
+  EXPECT_EQ(MotionScore(DefaultMethod(), 0.3, 0.9), 0.3);
+  const MethodOptions fused = FusedMethod();
+  const double w = fused.histogram_weight;
+  EXPECT_DOUBLE_EQ(MotionScore(fused, 0.3, 0.9), w * 0.9 + (1 - w) * 0.3);
+  EXPECT_DOUBLE_EQ(MotionScore(fused, 1, 1), 1);
+  EXPECT_DOUBLE_EQ(MotionScore(fused, 0, 0), 0);
+}
+
+TEST(MethodTest, TheFusedAnalysisKeepsTheHistogramsOfItsOptions) {
+  const DeformingMesh tube = synthetic::Figure522Tube();
+  MethodOptions fused = FusedMethod();
+  fused.analysis.frame_rate = 24;
+  const Analysis a = AnalyzeMesh(tube, fused.analysis);
+  const Eigen::MatrixXd expected = *ComputeStrainHistograms(tube, 24, fused.analysis.histograms);
+  EXPECT_EQ(a.histograms, expected);
+  EXPECT_EQ(a.histograms.rows(), tube.num_frames() - 1);
+  // The graphs are the default method's: the histograms are a channel of their own.
+  const Analysis plain = AnalyzeMesh(tube, [] {
+    AnalysisOptions o = DefaultMethod().analysis;
+    o.frame_rate = 24;
+    return o;
+  }());
+  EXPECT_EQ(plain.histograms.size(), 0);
+  EXPECT_EQ(KeyFrameRanges(plain.graph).size(), KeyFrameRanges(a.graph).size());
+  EXPECT_DOUBLE_EQ(HistogramAffinity(a.histograms, a.histograms), 1.0);
+}
+
+TEST(MethodTest, HistogramOptionsOutOfRangeAreNamedByTheAnalysisCheck) {
+  AnalysisOptions o = FusedMethod().analysis;
+  o.histograms.bins = 0;
+  const absl::Status s = ValidateAnalysisOptions(o, 10);
+  EXPECT_EQ(s.code(), absl::StatusCode::kOutOfRange);
+  EXPECT_THAT(s.message(), HasSubstr("histogram bins = 0"));
+  o.compute_histograms = false;  // not computed: not checked
+  EXPECT_TRUE(ValidateAnalysisOptions(o, 10).ok());
+}
+
+}  // namespace
+}  // namespace gallop
