@@ -301,7 +301,11 @@ absl::Status ValidateMethodScore(const MethodOptions& method) {
 }
 
 double MotionScore(const MethodOptions& method, double rho, double histogram_affinity) {
-  const double w = method.histogram_weight;
+  return MotionScore(method.histogram_weight, rho, histogram_affinity);
+}
+
+double MotionScore(double histogram_weight, double rho, double histogram_affinity) {
+  const double w = histogram_weight;
   if (w == 0) return rho;
   return w * histogram_affinity + (1 - w) * rho;
 }

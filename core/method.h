@@ -42,8 +42,8 @@ MethodOptions ThesisMethod();
 MethodOptions DefaultMethod();
 
 // DefaultMethod() plus the strain-histogram channel, weighted in the score: the retrieval
-// benchmark's best method, which only the offline commands (`gallop compare/train/rank`) serve
-// so far; gallopd refuses it until it stores histograms.
+// benchmark's best method (one more strain pass per analysis, and a subsequence DTW per
+// candidate at query time).
 MethodOptions FusedMethod();
 
 // "thesis" -> ThesisMethod(), "default" -> DefaultMethod(), "fused" -> FusedMethod() (ASCII case
@@ -77,6 +77,8 @@ absl::Status ValidateMethodScore(const MethodOptions& method);
 // w * histogram_affinity + (1 - w) * rho (HistogramAffinity of the query's histograms within the
 // candidate's). Both terms and the score are in [0, 1].
 double MotionScore(const MethodOptions& method, double rho, double histogram_affinity);
+// The same for a bare weight in [0, 1].
+double MotionScore(double histogram_weight, double rho, double histogram_affinity);
 
 // The graph of each key frame, in key-frame order (the sequence the model labels).
 std::vector<Graph> KeyFrameGraphs(const EvolvingGraph& graph);

@@ -9,15 +9,17 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
+#include "core/method.h"
 #include "core/status_macros.h"
+#include "core/strain_histograms.h"
 
 namespace gallop::server {
 namespace {
 
-// Strict total order of the ranking: descending rho, then ascending id. Ids are unique, so the
+// Strict total order of the ranking: descending score, then ascending id. Ids are unique, so the
 // top k of any candidate set is unique and independent of scan order and thread count.
 bool RanksBefore(const SearchHit& a, const SearchHit& b) {
-  if (a.rho != b.rho) return a.rho > b.rho;
+  if (a.score != b.score) return a.score > b.score;
   return a.animation_id < b.animation_id;
 }
 
@@ -89,6 +91,19 @@ absl::Status LabelIndex::Append(const storage::IndexedAnimation& animation, Labe
   index->row_of_id_.emplace(animation.animation_id, static_cast<uint32_t>(index->ids_.size()));
   index->ids_.push_back(animation.animation_id);
   auto entry = std::make_shared<Entry>();
+  if (!animation.histograms.empty()) {
+    const int bins = animation.histogram_bins;
+    const int rows = animation.num_frames - 1;
+    if (bins < 1 || rows < 1 ||
+        animation.histograms.size() != static_cast<size_t>(rows) * static_cast<size_t>(bins)) {
+      return absl::InvalidArgumentError(absl::StrCat(where, ": ", animation.histograms.size(),
+                                                     " histogram values for ", rows, " frames x ",
+                                                     bins, " bins"));
+    }
+    entry->histograms =
+        Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+            animation.histograms.data(), rows, bins);
+  }
   entry->name = animation.name;
   entry->tags = SortedUnique(animation.tags);
   entry->num_frames = animation.num_frames;
@@ -175,6 +190,7 @@ SearchResult LabelIndex::Search(absl::Span<const int> query, double query_self_s
   size_t longest = 0;
   for (size_t r = 0; r < n; ++r) longest = std::max<size_t>(longest, offsets_[r + 1] - offsets_[r]);
 
+  const bool fused = options.histogram_weight > 0 && options.query_histograms != nullptr;
   std::vector<TopK> partial(threads, TopK(static_cast<size_t>(options.top_k)));
   std::vector<int64_t> counts(threads, 0);
 #pragma omp parallel num_threads(threads) if (threads > 1)
@@ -206,6 +222,12 @@ SearchResult LabelIndex::Search(absl::Span<const int> query, double query_self_s
         hit.rho = hit.delta_ab / std::sqrt(query_self_score * hit.delta_bb);
       }
       if (options.min_rho.has_value() && hit.rho < *options.min_rho) continue;
+      hit.score = hit.rho;
+      if (fused) {
+        hit.histogram_affinity =
+            HistogramAffinity(*options.query_histograms, entries_[r]->histograms);
+        hit.score = MotionScore(options.histogram_weight, hit.rho, *hit.histogram_affinity);
+      }
       top.Offer(hit);
     }
     counts[t] = count;

@@ -10,6 +10,7 @@
 #ifndef GALLOP_SERVER_LABEL_INDEX_H_
 #define GALLOP_SERVER_LABEL_INDEX_H_
 
+#include <Eigen/Core>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -34,6 +35,11 @@ struct SearchOptions {
   std::vector<std::string> required_tags;
   // Leave this animation out of the results and the candidate count; 0 for none.
   int64_t exclude_id = 0;
+  // The weight of the strain-histogram affinity in the score results are ranked by
+  // (MotionScore), in [0, 1]; 0 ranks by rho. With a weight > 0, `query_histograms` (the query's
+  // Analysis::histograms, which must outlive the call) are searched within each candidate's.
+  double histogram_weight = 0;
+  const Eigen::MatrixXd* query_histograms = nullptr;
   // Threads of the scan (>= 1) once the index holds at least `parallel_threshold` sequences;
   // below it the scan runs on the calling thread (a thread team costs more than it saves).
   int threads = 2;
@@ -48,10 +54,14 @@ struct SearchHit {
   double rho = 0;
   double delta_ab = 0;
   double delta_bb = 0;
+  // What the hits are ranked by: rho, or MotionScore(histogram_weight, rho, histogram_affinity)
+  // when the search weighs in histograms (then histogram_affinity is set).
+  double score = 0;
+  std::optional<double> histogram_affinity;
 };
 
 struct SearchResult {
-  // Best first: descending rho, ties by ascending id. At most top_k.
+  // Best first: descending score, ties by ascending id. At most top_k.
   std::vector<SearchHit> hits;
   // Animations that passed the tag filter and the exclusion.
   int64_t candidates = 0;
@@ -65,8 +75,8 @@ class LabelIndex {
  public:
   // The index of `model_version` over `animations` (any order; LoadLabelSequences gives them in
   // ascending id). INVALID_ARGUMENT (naming the animation) for a label outside [0, 256), a
-  // negative or non-finite self-score, a key-frame count that differs from the label count, or a
-  // repeated id.
+  // negative or non-finite self-score, a key-frame count that differs from the label count,
+  // histograms that are not (frames - 1) x bins, or a repeated id.
   static absl::StatusOr<std::shared_ptr<const LabelIndex>> Build(
       int64_t model_version, std::vector<storage::IndexedAnimation> animations);
 
@@ -94,6 +104,8 @@ class LabelIndex {
   int num_frames(size_t row) const { return entries_[row]->num_frames; }
   // The frame range of each key frame of the row's animation.
   const std::vector<FrameRange>& key_frames(size_t row) const { return entries_[row]->key_frames; }
+  // The row's strain histograms ((frames - 1) x bins), 0 x 0 when none were stored.
+  const Eigen::MatrixXd& histograms(size_t row) const { return entries_[row]->histograms; }
 
   // Ranks every candidate by its Smith-Waterman similarity to `query` (labels in [0, K) with K
   // the size of scoring.substitution) whose self-score is `query_self_score`
@@ -112,6 +124,7 @@ class LabelIndex {
     std::vector<std::string> tags;  // sorted, unique
     int num_frames = 0;
     std::vector<FrameRange> key_frames;
+    Eigen::MatrixXd histograms;
   };
 
   LabelIndex() = default;

@@ -138,6 +138,8 @@ storage::IndexedAnimation IndexEntryFor(int64_t id, const storage::NewAnimation&
   }
   entry.labels = labels.labels;
   entry.self_score = labels.self_score;
+  entry.histogram_bins = animation.analysis.histogram_bins;
+  entry.histograms = animation.analysis.histograms;
   return entry;
 }
 

@@ -13,7 +13,9 @@
 #include "core/alignment.h"
 #include "core/analysis_pipeline.h"
 #include "core/io/draco_frames.h"
+#include "core/method.h"
 #include "core/status_macros.h"
+#include "core/strain_histograms.h"
 #include "server/grpc_status.h"
 #include "server/label_index.h"
 #include "server/proto_convert.h"
@@ -350,6 +352,7 @@ absl::Status MotionServiceImpl::DoQuery(grpc::ServerContext* context,
   double query_self_score = 0;
   std::vector<FrameRange> query_frames;
   EvolvingGraph query_graph;
+  Eigen::MatrixXd query_histograms;
   std::shared_ptr<const ServingState> state;
   std::vector<storage::StageTiming> timings;
   switch (header.target_case()) {
@@ -379,6 +382,7 @@ absl::Status MotionServiceImpl::DoQuery(grpc::ServerContext* context,
       query_labels = state->index->LabelsAsInts(*row);
       query_self_score = state->index->self_score(*row);
       query_frames = state->index->key_frames(*row);
+      query_histograms = state->index->histograms(*row);
       if (!sw) {
         ASSIGN_OR_RETURN(query_graph, store_->GetEvolvingGraph(id, storage::Detail::kSummary));
       }
@@ -404,6 +408,7 @@ absl::Status MotionServiceImpl::DoQuery(grpc::ServerContext* context,
       ASSIGN_OR_RETURN(state, models_->AwaitModel(DeadlineOf(context), cancelled));
       query_graph = std::move(analysed->analysis.graph);
       query_frames = KeyFrameRanges(query_graph);
+      query_histograms = std::move(analysed->analysis.histograms);
       if (sw) {
         const absl::Time start = absl::Now();
         const SequenceLabels labels =
@@ -424,6 +429,8 @@ absl::Status MotionServiceImpl::DoQuery(grpc::ServerContext* context,
   const absl::Time rank_start = absl::Now();
   if (sw) {
     const ScoringScheme& scoring = state->model->scoring();
+    search.histogram_weight = options_.method.histogram_weight;
+    search.query_histograms = &query_histograms;
     const SearchResult found = index.Search(query_labels, query_self_score, scoring, search);
     response->set_model_version(state->version);
     response->set_candidates(found.candidates);
@@ -437,6 +444,8 @@ absl::Status MotionServiceImpl::DoQuery(grpc::ServerContext* context,
       // The scan's values rank the results; the traceback reproduces them bit for bit.
       r->set_rho(hit.rho);
       r->set_delta_ab(hit.delta_ab);
+      r->set_score(hit.score);
+      if (hit.histogram_affinity) r->set_histogram_affinity(*hit.histogram_affinity);
     }
     timings.push_back({"search", SecondsSince(rank_start)});
   } else {
@@ -546,6 +555,12 @@ absl::Status MotionServiceImpl::DoCompare(grpc::ServerContext* context,
   response->set_delta_ab(s.delta_ab);
   response->set_delta_aa(s.delta_aa);
   response->set_delta_bb(s.delta_bb);
+  response->set_score(s.rho);
+  if (options_.method.histogram_weight > 0) {
+    const double affinity = HistogramAffinity(index.histograms(*a), index.histograms(*b));
+    response->set_histogram_affinity(affinity);
+    response->set_score(MotionScore(options_.method, s.rho, affinity));
+  }
   MatchesToProto(s.alignment.pairs, index.key_frames(*a), index.key_frames(*b),
                  response->mutable_matches());
   response->set_model_version(state->version);

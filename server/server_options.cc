@@ -54,8 +54,7 @@ void AddServerFlags(CLI::App* app, ServerOptions* o) {
   app->add_option("--log-level", o->log_level, "trace|debug|info|warn|error|critical|off")
       ->envname("GALLOP_LOG_LEVEL")
       ->capture_default_str();
-  app->add_option("--method", o->method,
-                  "analysis and model preset: default or thesis (fused: offline commands only)")
+  app->add_option("--method", o->method, "analysis and model preset: default, fused or thesis")
       ->envname("GALLOP_METHOD")
       ->capture_default_str();
   app->add_option("--method-option", o->method_options,
@@ -77,14 +76,6 @@ absl::StatusOr<MethodOptions> ResolveMethod(const ServerOptions& o) {
   if (!s.ok()) return absl::InvalidArgumentError(absl::StrCat("--method-option: ", s.message()));
   if (absl::Status score = ValidateMethodScore(*method); !score.ok()) {
     return absl::InvalidArgumentError(absl::StrCat("--method-option: ", score.message()));
-  }
-  // The query index holds label sequences only; a score that weighs in histograms would need
-  // them stored per animation (not yet): refuse rather than rank by another score than asked.
-  if (method->histogram_weight > 0) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("--method ", o.method, ": histogram_weight = ", method->histogram_weight,
-                     " is not served by gallopd yet (it stores no strain histograms); the offline "
-                     "`gallop rank/compare --method fused` compute it"));
   }
   return method;
 }

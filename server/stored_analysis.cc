@@ -66,6 +66,14 @@ storage::AnalysisRecord TakeAnalysisRecord(AnalysedFrames* analysed, const Analy
   record.degenerate_triangles = analysis.degenerate_triangles;
   record.options_json = AnalysisOptionsToJson(options, method);
   record.timings = analysed->timings;
+  const Eigen::MatrixXd& h = analysis.histograms;
+  if (h.size() > 0) {
+    record.histogram_bins = static_cast<int>(h.cols());
+    record.histograms.reserve(static_cast<size_t>(h.size()));
+    for (Eigen::Index r = 0; r < h.rows(); ++r) {
+      for (Eigen::Index c = 0; c < h.cols(); ++c) record.histograms.push_back(h(r, c));
+    }
+  }
   return record;
 }
 

@@ -3,6 +3,7 @@
 // values take one or two bytes instead of four.
 #include "storage/blob_codec.h"
 
+#include <bit>
 #include <cassert>
 #include <limits>
 
@@ -103,6 +104,23 @@ class Reader {
     return values;
   }
 
+  // `n` raw little-endian binary64 values.
+  absl::StatusOr<std::vector<double>> Doubles(uint64_t n) {
+    if (n > (blob_.size() - pos_) / 8) {
+      return Error(absl::StrCat(n, " doubles do not fit the ", blob_.size() - pos_, " bytes left"));
+    }
+    std::vector<double> values(static_cast<size_t>(n));
+    for (double& v : values) {
+      uint64_t bits = 0;
+      for (int b = 0; b < 8; ++b) {
+        bits |= uint64_t{static_cast<uint8_t>(blob_[pos_ + b])} << (8 * b);
+      }
+      pos_ += 8;
+      v = std::bit_cast<double>(bits);
+    }
+    return values;
+  }
+
   absl::Status ExpectEnd() {
     if (pos_ != blob_.size()) {
       return Error(absl::StrCat(blob_.size() - pos_, " trailing bytes"));
@@ -160,6 +178,38 @@ std::string EncodeGraph(const Graph& graph, absl::Span<const int32_t> active_seg
     previous_u = u;
   }
   return out;
+}
+
+std::string EncodeDoubleMatrix(int rows, int cols, absl::Span<const double> values) {
+  assert(rows >= 0 && cols >= 0 &&
+         values.size() == static_cast<size_t>(rows) * static_cast<size_t>(cols));
+  std::string out(1, static_cast<char>(kBlobFormatVersion));
+  out.reserve(11 + 8 * values.size());
+  PutVarint(out, static_cast<uint64_t>(rows));
+  PutVarint(out, static_cast<uint64_t>(cols));
+  for (double v : values) {
+    const auto bits = std::bit_cast<uint64_t>(v);
+    for (int b = 0; b < 8; ++b) out.push_back(static_cast<char>((bits >> (8 * b)) & 0xff));
+  }
+  return out;
+}
+
+absl::StatusOr<DecodedDoubleMatrix> DecodeDoubleMatrix(absl::string_view blob,
+                                                       absl::string_view what) {
+  Reader r(blob, what);
+  if (absl::Status s = r.ReadVersion(); !s.ok()) return s;
+  DecodedDoubleMatrix m;
+  auto rows = r.Int32();
+  if (!rows.ok()) return rows.status();
+  auto cols = r.Int32();
+  if (!cols.ok()) return cols.status();
+  m.rows = *rows;
+  m.cols = *cols;
+  auto values = r.Doubles(static_cast<uint64_t>(m.rows) * static_cast<uint64_t>(m.cols));
+  if (!values.ok()) return values.status();
+  m.values = *std::move(values);
+  if (absl::Status s = r.ExpectEnd(); !s.ok()) return s;
+  return m;
 }
 
 absl::StatusOr<std::vector<int32_t>> DecodeIntList(absl::string_view blob, absl::string_view what) {

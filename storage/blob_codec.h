@@ -9,6 +9,8 @@
 //   graph:          0x01, active segments as an ascending list body (n, first, gap...),
 //                   num_nodes, kinds (one byte each: 0 rigid, 1 deformed), sizes (varints),
 //                   num_edges, per edge (u - previous u, v - u) with edges sorted by (u, v).
+//   double matrix:  0x01, rows, cols, rows x cols IEEE-754 binary64 values, little-endian,
+//                   row-major (exact: what was stored reads back bit for bit).
 #ifndef GALLOP_STORAGE_BLOB_CODEC_H_
 #define GALLOP_STORAGE_BLOB_CODEC_H_
 
@@ -33,6 +35,9 @@ std::string EncodeAscendingList(absl::Span<const int32_t> values);
 // `active_segments` must be ascending and >= 0 (asserted).
 std::string EncodeGraph(const Graph& graph, absl::Span<const int32_t> active_segments);
 
+// `values` holds rows x cols entries, row-major (asserted).
+std::string EncodeDoubleMatrix(int rows, int cols, absl::Span<const double> values);
+
 // Decoders return DATA_LOSS naming `what` (e.g. "animation 12 key frame 3 graph") and the byte
 // offset when the blob is truncated, has trailing bytes, an unknown version, or a value out of
 // int32 range or out of order.
@@ -45,6 +50,14 @@ struct DecodedGraph {
   std::vector<int32_t> active_segments;
 };
 absl::StatusOr<DecodedGraph> DecodeGraph(absl::string_view blob, absl::string_view what);
+
+struct DecodedDoubleMatrix {
+  int rows = 0;
+  int cols = 0;
+  std::vector<double> values;  // row-major
+};
+absl::StatusOr<DecodedDoubleMatrix> DecodeDoubleMatrix(absl::string_view blob,
+                                                       absl::string_view what);
 
 }  // namespace gallop::storage
 

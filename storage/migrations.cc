@@ -1,4 +1,4 @@
-// Schema history. Design notes for version 1:
+// Schema history (version 2 adds strain_histograms; see its entry). Design notes for version 1:
 // - AUTOINCREMENT on animations and models: ids and versions are never reused after a delete,
 //   as the API promises.
 // - Every child table references animations ON DELETE CASCADE, and each has an index that
@@ -113,6 +113,16 @@ CREATE TABLE label_sequences (
   PRIMARY KEY (model_version, animation_id)
 ) WITHOUT ROWID;
 CREATE INDEX label_sequences_by_animation ON label_sequences(animation_id);
+)sql"},
+      // Version 2: per-frame strain histograms, the second descriptor of methods that weigh
+      // them in (MethodOptions::histogram_weight). A table of its own rather than a column of
+      // analyses: most methods store none, and the query index reads them in one ordered scan.
+      {2, "strain histograms", R"sql(
+CREATE TABLE strain_histograms (
+  animation_id INTEGER PRIMARY KEY REFERENCES animations(id) ON DELETE CASCADE,
+  bins INTEGER NOT NULL CHECK (bins BETWEEN 1 AND 256),
+  histograms BLOB NOT NULL
+);
 )sql"},
   };
   return *kMigrations;

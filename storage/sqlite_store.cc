@@ -42,7 +42,7 @@ constexpr char kAnimationColumns[] =
 constexpr const char* kTables[] = {
     "animations",        "animation_tags",          "frames",     "analyses",
     "temporal_segments", "spatiotemporal_segments", "key_frames", "models",
-    "label_sequences",
+    "label_sequences",   "strain_histograms",
 };
 
 template <typename... Parts>
@@ -178,6 +178,27 @@ absl::Status ValidateNewAnimation(const NewAnimation& a) {
   return absl::OkStatus();
 }
 
+// Histograms are optional; when given, one row of histogram_bins shares per frame after the first.
+absl::Status ValidateHistograms(int num_frames, const AnalysisRecord& analysis) {
+  if (analysis.histograms.empty()) return absl::OkStatus();
+  const int bins = analysis.histogram_bins;
+  if (bins < 1 || bins > 256) return Invalid("histogram_bins ", bins, " is outside [1, 256]");
+  const size_t expected = static_cast<size_t>(num_frames - 1) * static_cast<size_t>(bins);
+  if (analysis.histograms.size() != expected) {
+    return Invalid(analysis.histograms.size(), " histogram values for ", num_frames - 1,
+                   " frames x ", bins, " bins");
+  }
+  for (size_t i = 0; i < expected; ++i) {
+    // A share summed triangle by triangle can pass 1 in the last bits.
+    const double v = analysis.histograms[i];
+    if (!(v >= 0 && v <= 1 + 1e-9)) {
+      return Invalid("histogram of frame ", i / bins + 1, " bin ", i % bins, " is ", v,
+                     ", outside [0, 1]");
+    }
+  }
+  return absl::OkStatus();
+}
+
 // The analysis and evolving graph of an animation of `num_frames` frames over `num_triangles`
 // triangles (the rules NewAnimation lists).
 absl::Status ValidateAnalysisParts(int num_frames, int num_triangles,
@@ -263,10 +284,25 @@ absl::Status ValidateAnalysisParts(int num_frames, int num_triangles,
   if (!analysis.options_json.empty() && !IsJsonObject(analysis.options_json)) {
     return Invalid("options_json is not a JSON object");
   }
+  RETURN_IF_ERROR(ValidateHistograms(num_frames, analysis));
   return absl::OkStatus();
 }
 
 // ---- row readers ---------------------------------------------------------------------------
+
+// The strain_histograms row whose bins are column `column` and blob column + 1, of animation
+// `id` with `num_frames` frames; DATA_LOSS naming the animation when it does not fit.
+absl::StatusOr<std::vector<double>> DecodeHistograms(const Statement& s, int column, int64_t id,
+                                                     int num_frames) {
+  const std::string what = absl::StrCat("strain histograms of animation ", id);
+  ASSIGN_OR_RETURN(DecodedDoubleMatrix m, DecodeDoubleMatrix(s.ColumnBlob(column + 1), what));
+  if (m.cols != s.ColumnInt64(column) || m.rows != num_frames - 1) {
+    return absl::DataLossError(absl::StrCat(what, ": ", m.rows, " x ", m.cols, " stored, ",
+                                            num_frames - 1, " x ", s.ColumnInt64(column),
+                                            " expected"));
+  }
+  return std::move(m.values);
+}
 
 AnimationRecord ReadAnimationRow(const Statement& s) {
   AnimationRecord r;
@@ -462,6 +498,7 @@ struct EncodedAnalysis {
   std::vector<std::string> node_maps;   // per key frame
   std::string timings_json;
   std::string options_json;
+  std::string histograms;  // empty when the analysis has none
 };
 
 EncodedAnalysis EncodeAnalysis(const AnalysisRecord& analysis, const EvolvingGraph& graph) {
@@ -478,6 +515,11 @@ EncodedAnalysis EncodeAnalysis(const AnalysisRecord& analysis, const EvolvingGra
   }
   e.timings_json = TimingsToJson(analysis.timings);
   e.options_json = JsonOrEmptyObject(analysis.options_json);
+  if (!analysis.histograms.empty()) {
+    const int bins = analysis.histogram_bins;
+    e.histograms = EncodeDoubleMatrix(static_cast<int>(analysis.histograms.size() / bins), bins,
+                                      analysis.histograms);
+  }
   return e;
 }
 
@@ -565,6 +607,14 @@ absl::Status WriteAnalysisRows(Connection& c, int64_t id, int num_frames,
     }
   }
 
+  if (!encoded.histograms.empty()) {
+    RETURN_IF_ERROR(fault("strain_histograms"));
+    ASSIGN_OR_RETURN(Statement s,
+                     c.Prepare("INSERT INTO strain_histograms (animation_id, bins, histograms) "
+                               "VALUES (?1, ?2, ?3)"));
+    s.Bind(1, id).Bind(2, analysis.histogram_bins).BindBlobNoCopy(3, encoded.histograms);
+    RETURN_IF_ERROR(s.Run());
+  }
   return absl::OkStatus();
 }
 
@@ -857,7 +907,7 @@ absl::Status SqliteStore::ReplaceAnalysis(int64_t id, const AnalysisRecord& anal
     RETURN_IF_ERROR(
         ValidateAnalysisParts(record.num_frames, record.num_triangles, analysis, evolving_graph));
     for (const char* table : {"label_sequences", "key_frames", "spatiotemporal_segments",
-                              "temporal_segments", "analyses"}) {
+                              "temporal_segments", "strain_histograms", "analyses"}) {
       ASSIGN_OR_RETURN(Statement s,
                        c.Prepare(absl::StrCat("DELETE FROM ", table, " WHERE animation_id = ?1")));
       s.Bind(1, id);
@@ -1027,6 +1077,16 @@ absl::StatusOr<AnalysisRecord> SqliteStore::GetAnalysis(int64_t id) {
         st.segments.push_back(std::move(segment));
       }
     }
+    {
+      ASSIGN_OR_RETURN(Statement s, c.Prepare("SELECT bins, histograms FROM strain_histograms "
+                                              "WHERE animation_id = ?1"));
+      s.Bind(1, id);
+      ASSIGN_OR_RETURN(bool row, s.Step());
+      if (row) {
+        ASSIGN_OR_RETURN(r.histograms, DecodeHistograms(s, 0, id, st.num_frames));
+        r.histogram_bins = static_cast<int>(s.ColumnInt64(0));
+      }
+    }
     RETURN_IF_ERROR(txn.Commit());
     return r;
   });
@@ -1180,6 +1240,22 @@ absl::StatusOr<std::vector<IndexedAnimation>> SqliteStore::LoadLabelSequences(in
               [](IndexedAnimation& r, const Statement& s) {
                 r.key_frame_starts.push_back(static_cast<int32_t>(s.ColumnInt64(1)));
               }));
+    absl::Status histograms_ok;
+    RETURN_IF_ERROR(
+        merge("SELECT h.animation_id, h.bins, h.histograms FROM label_sequences l JOIN "
+              "strain_histograms h ON h.animation_id = l.animation_id WHERE l.model_version = ?1 "
+              "ORDER BY l.animation_id",
+              [&histograms_ok](IndexedAnimation& r, const Statement& s) {
+                absl::StatusOr<std::vector<double>> h =
+                    DecodeHistograms(s, 1, r.animation_id, r.num_frames);
+                if (!h.ok()) {
+                  histograms_ok.Update(h.status());
+                  return;
+                }
+                r.histograms = *std::move(h);
+                r.histogram_bins = static_cast<int>(s.ColumnInt64(1));
+              }));
+    RETURN_IF_ERROR(histograms_ok);
     for (size_t i = 0; i < out.size(); ++i) {
       const IndexedAnimation& r = out[i];
       if (static_cast<int64_t>(r.key_frame_starts.size()) != expected_key_frames[i] ||

@@ -50,6 +50,11 @@ struct AnalysisRecord {
   // keys; storage only checks that it is valid JSON). Empty means "{}".
   std::string options_json;
   std::vector<StageTiming> timings;
+  // Per-frame strain histograms (Analysis::histograms) when the method computes them: frames - 1
+  // rows of histogram_bins (in [1, 256]) shares in [0, 1] (up to 1e-9 of rounding), row-major;
+  // empty (bins 0) otherwise.
+  int histogram_bins = 0;
+  std::vector<double> histograms;
 };
 
 // Labels of one animation under one model: one cluster label per key frame, in key-frame order,
@@ -197,6 +202,9 @@ struct IndexedAnimation {
   // One label per key frame.
   std::vector<int32_t> labels;
   double self_score = 0;
+  // The analysis' strain histograms (AnalysisRecord::histograms), empty when none were stored.
+  int histogram_bins = 0;
+  std::vector<double> histograms;
   bool operator==(const IndexedAnimation&) const = default;
 };
 

@@ -106,17 +106,20 @@ json AnalysisToJson(const v1::Analysis& a) {
 json QueryResultToJson(const v1::QueryResult& r) {
   json matched = json::array();
   for (const v1::MatchedRange& m : r.matches()) matched.push_back(MatchedRangeToJson(m));
-  return json{{"id", r.animation_id()},
-              {"name", r.name()},
-              {"tags", json(std::vector<std::string>(r.tags().begin(), r.tags().end()))},
-              {"rho", r.rho()},
-              {"delta_ab", r.delta_ab()},
-              {"delta_aa", r.delta_aa()},
-              {"delta_bb", r.delta_bb()},
-              {"distance", r.distance()},
-              {"query_span", r.has_query_span() ? FrameRangeToJson(r.query_span()) : json()},
-              {"target_span", r.has_target_span() ? FrameRangeToJson(r.target_span()) : json()},
-              {"matched_frames", std::move(matched)}};
+  json j{{"id", r.animation_id()},
+         {"name", r.name()},
+         {"tags", json(std::vector<std::string>(r.tags().begin(), r.tags().end()))},
+         {"rho", r.rho()},
+         {"delta_ab", r.delta_ab()},
+         {"delta_aa", r.delta_aa()},
+         {"delta_bb", r.delta_bb()},
+         {"score", r.score()},
+         {"distance", r.distance()},
+         {"query_span", r.has_query_span() ? FrameRangeToJson(r.query_span()) : json()},
+         {"target_span", r.has_target_span() ? FrameRangeToJson(r.target_span()) : json()},
+         {"matched_frames", std::move(matched)}};
+  if (r.has_histogram_affinity()) j["histogram_affinity"] = r.histogram_affinity();
+  return j;
 }
 
 std::string ProtoAlignerName(v1::Aligner aligner) {

@@ -3,6 +3,7 @@
 #include <grpcpp/grpcpp.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <map>
 #include <nlohmann/json.hpp>
 
@@ -64,20 +65,34 @@ CLI::App* AddQueryCommand(CLI::App& app, QueryFlags& flags) {
 
 std::string FormatQueryTable(const v1::QueryResponse& response) {
   const bool sw = response.aligner() != v1::ALIGNER_DTW && response.aligner() != v1::ALIGNER_MDTW;
-  TextTable table({{"rank", true},
-                   {"id", true},
-                   {"name", false},
-                   {sw ? "rho" : "distance", true},
-                   {"query frames", false},
-                   {"matched frames", false},
-                   {"pairs", true}});
+  // A server whose method weighs in histograms ranks by score: show it and the affinity.
+  const bool fused =
+      sw && std::any_of(response.results().begin(), response.results().end(),
+                        [](const v1::QueryResult& r) { return r.has_histogram_affinity(); });
+  std::vector<TableColumn> columns = {
+      {"rank", true}, {"id", true}, {"name", false}, {sw ? "rho" : "distance", true}};
+  if (fused) {
+    columns.push_back({"score", true});
+    columns.push_back({"histogram", true});
+  }
+  for (const TableColumn& c : {TableColumn{"query frames", false},
+                               TableColumn{"matched frames", false}, TableColumn{"pairs", true}}) {
+    columns.push_back(c);
+  }
+  TextTable table(columns);
   int rank = 0;
   for (const v1::QueryResult& r : response.results()) {
-    table.AddRow({absl::StrCat(++rank), absl::StrCat(r.animation_id()), r.name(),
-                  sw ? absl::StrFormat("%.3f", r.rho()) : absl::StrFormat("%.4g", r.distance()),
-                  SpanOrDash(r.has_query_span(), r.query_span()),
-                  SpanOrDash(r.has_target_span(), r.target_span()),
-                  absl::StrCat(r.matches_size())});
+    std::vector<std::string> row = {
+        absl::StrCat(++rank), absl::StrCat(r.animation_id()), r.name(),
+        sw ? absl::StrFormat("%.3f", r.rho()) : absl::StrFormat("%.4g", r.distance())};
+    if (fused) {
+      row.push_back(absl::StrFormat("%.3f", r.score()));
+      row.push_back(absl::StrFormat("%.3f", r.histogram_affinity()));
+    }
+    row.push_back(SpanOrDash(r.has_query_span(), r.query_span()));
+    row.push_back(SpanOrDash(r.has_target_span(), r.target_span()));
+    row.push_back(absl::StrCat(r.matches_size()));
+    table.AddRow(row);
   }
   return table.Format();
 }

@@ -120,6 +120,8 @@ absl::Status RunRemoteCompare(const RemoteCompareFlags& flags, std::ostream& out
                                 {"delta_ab", response.delta_ab()},
                                 {"delta_aa", response.delta_aa()},
                                 {"delta_bb", response.delta_bb()}};
+    if (sw) j["score"] = response.score();
+    if (response.has_histogram_affinity()) j["histogram_affinity"] = response.histogram_affinity();
     if (!sw) j["dtw_distance"] = response.distance();
     j["matched_frames"] = std::move(matched);
     out << j.dump(2) << "\n";
@@ -130,6 +132,10 @@ absl::Status RunRemoteCompare(const RemoteCompareFlags& flags, std::ostream& out
           "delta_aa %.4f, delta_bb %.4f)\n",
           flags.first_id, flags.second_id, response.model_version(), response.rho(),
           response.delta_ab(), response.delta_aa(), response.delta_bb());
+      if (response.has_histogram_affinity()) {
+        out << absl::StrFormat("score = %.4f  (histogram affinity %.4f)\n", response.score(),
+                               response.histogram_affinity());
+      }
     } else {
       out << absl::StrFormat("animations %d and %d (%s): distance = %.4f per step of the path\n",
                              flags.first_id, flags.second_id,

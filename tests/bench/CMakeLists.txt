@@ -28,7 +28,7 @@ target_compile_definitions(retrieval_bench PRIVATE GALLOP_SOURCE_DIR="${PROJECT_
 # gallopd end to end over loopback: horse-gallop ingest against the decode floor, query latency
 # with 10 000 stored animations (1 and 8 clients), peak server memory. A program, not a test.
 add_executable(service_bench service_bench.cc)
-target_link_libraries(service_bench PRIVATE gallop_gallopd_harness gallop_storage gallop_similarity
+target_link_libraries(service_bench PRIVATE gallop_gallopd_harness gallop_storage gallop_method gallop_similarity
   gallop_io absl::strings)
 target_compile_definitions(service_bench PRIVATE GALLOPD_PATH="$<TARGET_FILE:gallopd>")
 add_dependencies(service_bench gallopd)

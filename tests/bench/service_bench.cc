@@ -7,8 +7,9 @@
 //    server, plus label sequences synthesised straight into the store under its model.
 // 3. Peak server memory (VmHWM of the gallopd process).
 // Usage: service_bench [--corpus N] [--queries N] [--repeats N] [--method NAME] [--ingest-only].
-// --method is the ingest server's method preset (default: gallopd's). Needs the shared data for
-// part 1.
+// --method is the servers' method preset (default: gallopd's); under one that weighs in
+// histograms (fused) the synthesised rows get random per-frame histograms, so every query runs a
+// subsequence DTW per candidate. Needs the shared data for part 1.
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -25,6 +26,7 @@
 #include "core/alignment.h"
 #include "core/io/draco_frames.h"
 #include "core/io/pc2.h"
+#include "core/method.h"
 #include "core/motion_model.h"
 #include "storage/sqlite_store.h"
 #include "tests/server/gallopd_harness.h"
@@ -158,8 +160,9 @@ void IngestBench(int repeats, const std::string& method) {
 }
 
 // Writes `count` animations with random label sequences (lengths 4..64) under the active model
-// straight into the store, as the index will see them; key frames are one-node graphs.
-bool SynthesiseCorpus(const std::string& db, int count) {
+// straight into the store, as the index will see them; key frames are one-node graphs, one per
+// frame. With `histogram_bins` > 0 each also gets random per-frame histograms of that many bins.
+bool SynthesiseCorpus(const std::string& db, int count, int histogram_bins) {
   auto store = storage::SqliteStore::Open(db);
   if (!store.ok()) return false;
   absl::StatusOr<storage::ModelRecord> record = (*store)->GetActiveModel();
@@ -197,6 +200,16 @@ bool SynthesiseCorpus(const std::string& db, int count) {
       key.graph.sizes = {1};
       a.evolving_graph.key_frames.push_back(std::move(key));
     }
+    if (histogram_bins > 0) {
+      std::uniform_real_distribution<double> share(0, 1);
+      a.analysis.histogram_bins = histogram_bins;
+      for (int p = 1; p < n; ++p) {
+        std::vector<double> row(static_cast<size_t>(histogram_bins));
+        double sum = 0;
+        for (double& v : row) sum += (v = share(rng));
+        for (double v : row) a.analysis.histograms.push_back(v / sum);
+      }
+    }
     std::vector<int> seq(n);
     for (int& l : seq) l = label(rng);
     labels_total += n;
@@ -210,12 +223,20 @@ bool SynthesiseCorpus(const std::string& db, int count) {
   return true;
 }
 
-void QueryBench(int corpus, int queries) {
+void QueryBench(int corpus, int queries, const std::string& method) {
   testing::TempDir dir;
   const std::string db = (dir.path() / "bench.db").string();
+  std::vector<std::string> method_args;
+  int histogram_bins = 0;
+  if (!method.empty()) {
+    method_args.push_back("--method=" + method);
+    absl::StatusOr<MethodOptions> m = MethodByName(method);
+    if (m.ok() && m->analysis.compute_histograms) histogram_bins = m->analysis.histograms.bins;
+  }
   {  // A real model from the synthetic library, trained by the server itself.
-    auto server =
-        Start(db, {absl::StrCat("--min-train-animations=", testing::SmallLibrary().size())});
+    std::vector<std::string> args = method_args;
+    args.push_back(absl::StrCat("--min-train-animations=", testing::SmallLibrary().size()));
+    auto server = Start(db, args);
     if (server == nullptr) return;
     auto stub = server->NewStub();
     int64_t last = 0;
@@ -229,12 +250,13 @@ void QueryBench(int corpus, int queries) {
     stub.reset();
     server->Stop();
   }
-  if (!SynthesiseCorpus(db, corpus)) {
+  if (!SynthesiseCorpus(db, corpus, histogram_bins)) {
     std::fprintf(stderr, "could not synthesise the corpus\n");
     return;
   }
   const auto start = Clock::now();
-  auto server = Start(db, {"--retrain-factor=0"});
+  method_args.push_back("--retrain-factor=0");
+  auto server = Start(db, method_args);
   if (server == nullptr) return;
   std::printf("server start with %d stored animations: %.0f ms (to SERVING)\n",
               corpus + static_cast<int>(testing::SmallLibrary().size()), Ms(Clock::now() - start));
@@ -295,6 +317,6 @@ int main(int argc, char** argv) {
     ++i;
   }
   gallop::IngestBench(repeats, method);
-  if (!ingest_only) gallop::QueryBench(corpus, queries);
+  if (!ingest_only) gallop::QueryBench(corpus, queries, method);
   return 0;
 }

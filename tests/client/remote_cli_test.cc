@@ -112,6 +112,8 @@ class RemoteCliTest : public ::testing::Test {
     FAIL() << "no model after 60 s";
   }
 
+  void ExpectServerEqualsOffline(const std::string& method);
+
   testing::TempDir dir_;
   std::unique_ptr<testing::GallopdProcess> server_;
 };
@@ -249,9 +251,10 @@ TEST_F(RemoteCliTest, QueryRanksTheSourceFirstWithRhoOneAndCompareAgrees) {
 
 // The service answers as the offline commands do: a model trained offline on the same files with
 // the same settings is the server's model, so `gallop compare` and `gallop rank` with it give the
-// server's rho, matched frames and ranking.
-TEST_F(RemoteCliTest, ServerCompareAndQueryEqualTheOfflineCommandsUnderTheSameModel) {
-  StartServer();
+// server's rho (and, for a method that weighs in histograms, score and histogram affinity),
+// matched frames and ranking.
+void RemoteCliTest::ExpectServerEqualsOffline(const std::string& method) {
+  StartServer({"--method=" + method});
   const std::map<std::string, int64_t> ids = IngestLibrary();
   WaitForModel(ids.begin()->second);
   std::vector<std::string> paths;
@@ -263,21 +266,29 @@ TEST_F(RemoteCliTest, ServerCompareAndQueryEqualTheOfflineCommandsUnderTheSameMo
     }
   }
   const std::string model = (dir_.path() / "offline.bin").string();
-  std::vector<std::string> train = {"train", "--out", model, "-q"};
+  std::vector<std::string> train = {"train", "--out", model, "-q", "--method", method};
   train.insert(train.end(), paths.begin(), paths.end());
   const RunResult trained = RunGallop(dir_.path(), train);
   ASSERT_EQ(trained.exit_code, 0) << trained.err;
+  const bool fused = method == "fused";
 
   const std::string a = "pony-gallop-syn", b = "greyhound-gallop-syn";
   const RunResult remote =
       Remote({"compare", std::to_string(ids.at(a)), std::to_string(ids.at(b)), "--json"});
   ASSERT_EQ(remote.exit_code, 0) << remote.err;
-  const RunResult offline =
-      RunGallop(dir_.path(), {"compare", SynthPath("pony", "gallop"),
-                              SynthPath("greyhound", "gallop"), "--model", model, "--json", "-q"});
+  const RunResult offline = RunGallop(
+      dir_.path(), {"compare", SynthPath("pony", "gallop"), SynthPath("greyhound", "gallop"),
+                    "--model", model, "--json", "-q", "--method", method});
   ASSERT_EQ(offline.exit_code, 0) << offline.err;
   const json r = ParseJson(remote), o = ParseJson(offline);
   EXPECT_NEAR(r["rho"].get<double>(), o["rho"].get<double>(), 1e-12);
+  EXPECT_NEAR(r["score"].get<double>(), o["score"].get<double>(), 1e-12);
+  EXPECT_EQ(r.contains("histogram_affinity"), fused);
+  EXPECT_EQ(o.contains("histogram_affinity"), fused);
+  if (fused) {
+    EXPECT_NEAR(r["histogram_affinity"].get<double>(), o["histogram_affinity"].get<double>(),
+                1e-12);
+  }
   ASSERT_EQ(r["matched_frames"].size(), o["matched_frames"].size());
   for (size_t i = 0; i < r["matched_frames"].size(); ++i) {
     EXPECT_EQ(r["matched_frames"][i]["a"], o["matched_frames"][i]["a"]) << i;
@@ -288,7 +299,7 @@ TEST_F(RemoteCliTest, ServerCompareAndQueryEqualTheOfflineCommandsUnderTheSameMo
   ASSERT_EQ(query.exit_code, 0) << query.err;
   std::vector<std::string> rank_args = {"rank", SynthPath("pony", "gallop")};
   rank_args.insert(rank_args.end(), paths.begin(), paths.end());
-  rank_args.insert(rank_args.end(), {"--model", model, "--json", "-q"});
+  rank_args.insert(rank_args.end(), {"--model", model, "--json", "-q", "--method", method});
   const RunResult ranked = RunGallop(dir_.path(), rank_args);
   ASSERT_EQ(ranked.exit_code, 0) << ranked.err;
   const json served = ParseJson(query)["results"], local = ParseJson(ranked)["results"];
@@ -297,7 +308,22 @@ TEST_F(RemoteCliTest, ServerCompareAndQueryEqualTheOfflineCommandsUnderTheSameMo
   for (size_t k = 0; k < paths.size(); ++k) {
     EXPECT_EQ(served[k]["name"], name_of_path.at(local[k]["path"].get<std::string>())) << k;
     EXPECT_NEAR(served[k]["rho"].get<double>(), local[k]["rho"].get<double>(), 1e-12) << k;
+    EXPECT_NEAR(served[k]["score"].get<double>(), local[k]["score"].get<double>(), 1e-12) << k;
+    EXPECT_EQ(served[k].contains("histogram_affinity"), fused) << k;
+    if (fused) {
+      EXPECT_NEAR(served[k]["histogram_affinity"].get<double>(),
+                  local[k]["histogram_affinity"].get<double>(), 1e-12)
+          << k;
+    }
   }
+}
+
+TEST_F(RemoteCliTest, ServerCompareAndQueryEqualTheOfflineCommandsUnderTheSameModel) {
+  ExpectServerEqualsOffline("default");
+}
+
+TEST_F(RemoteCliTest, UnderTheFusedMethodServerScoresAndHistogramAffinitiesEqualTheOfflineOnes) {
+  ExpectServerEqualsOffline("fused");
 }
 
 TEST_F(RemoteCliTest, RemoteTrainMakesANewModelVersionOnTheWholeCorpus) {

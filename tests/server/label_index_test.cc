@@ -7,6 +7,8 @@
 #include <random>
 
 #include "core/alignment.h"
+#include "core/method.h"
+#include "core/strain_histograms.h"
 
 namespace gallop::server {
 namespace {
@@ -184,6 +186,74 @@ TEST(LabelIndexTest, UpdatesAreCopyOnWrite) {
   EXPECT_THAT((*replaced)->labels(*(*replaced)->Find(2)), ElementsAre(0, 0));
 }
 
+// Random per-frame histograms of 4 bins for `a` (rows sum to 1), stored row-major.
+void AddHistograms(storage::IndexedAnimation* a, std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(0, 1);
+  a->histogram_bins = 4;
+  a->histograms.clear();
+  for (int p = 1; p < a->num_frames; ++p) {
+    double row[4], sum = 0;
+    for (double& v : row) sum += (v = u(rng));
+    for (double v : row) a->histograms.push_back(v / sum);
+  }
+}
+
+Eigen::MatrixXd HistogramMatrix(const storage::IndexedAnimation& a) {
+  return Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+      a.histograms.data(), a.num_frames - 1, a.histogram_bins);
+}
+
+TEST(LabelIndexTest, AHistogramWeightRanksByTheMixedScoreOfEveryCandidate) {
+  const ScoringScheme scoring = RandomScoring(6, 11);
+  std::vector<storage::IndexedAnimation> corpus = RandomCorpus(300, 6, scoring, 12);
+  std::mt19937 rng(13);
+  for (storage::IndexedAnimation& a : corpus) AddHistograms(&a, rng);
+  auto index = LabelIndex::Build(3, corpus);
+  ASSERT_TRUE(index.ok()) << index.status();
+  const double w = 0.75;
+  for (int q = 0; q < 10; ++q) {
+    const std::vector<int> query = (*index)->LabelsAsInts(q);
+    const Eigen::MatrixXd query_histograms = HistogramMatrix(corpus[q]);
+    EXPECT_EQ((*index)->histograms(q), query_histograms);
+    // Brute force: the offline formula for every candidate, sorted by (score desc, id asc).
+    std::vector<std::pair<double, int64_t>> expected;
+    for (const storage::IndexedAnimation& a : corpus) {
+      const std::vector<int> labels(a.labels.begin(), a.labels.end());
+      const double rho = ComputeSimilarity(query, labels, scoring).rho;
+      expected.push_back(
+          {MotionScore(w, rho, HistogramAffinity(query_histograms, HistogramMatrix(a))),
+           a.animation_id});
+    }
+    std::sort(expected.begin(), expected.end(), [](const auto& a, const auto& b) {
+      return a.first != b.first ? a.first > b.first : a.second < b.second;
+    });
+    for (int threads : {1, 2}) {
+      SearchOptions options;
+      options.top_k = 12;
+      options.histogram_weight = w;
+      options.query_histograms = &query_histograms;
+      options.threads = threads;
+      options.parallel_threshold = 1;
+      const SearchResult result =
+          (*index)->Search(query, (*index)->self_score(q), scoring, options);
+      ASSERT_EQ(result.hits.size(), 12u);
+      for (size_t i = 0; i < result.hits.size(); ++i) {
+        EXPECT_EQ(result.hits[i].animation_id, expected[i].second) << "query " << q << " #" << i;
+        EXPECT_EQ(result.hits[i].score, expected[i].first);  // bit for bit
+        ASSERT_TRUE(result.hits[i].histogram_affinity.has_value());
+      }
+    }
+    // Weight 0 is the rho ranking, with the score equal to rho and no affinity.
+    SearchOptions plain;
+    plain.top_k = 5;
+    const SearchResult by_rho = (*index)->Search(query, (*index)->self_score(q), scoring, plain);
+    for (const SearchHit& hit : by_rho.hits) {
+      EXPECT_EQ(hit.score, hit.rho);
+      EXPECT_FALSE(hit.histogram_affinity.has_value());
+    }
+  }
+}
+
 TEST(LabelIndexTest, BuildRejectsEntriesThatBreakTheLayout) {
   const ScoringScheme scoring = RandomScoring(3, 9);
   storage::IndexedAnimation big_label = Entry(1, {0}, scoring);
@@ -192,6 +262,9 @@ TEST(LabelIndexTest, BuildRejectsEntriesThatBreakTheLayout) {
   mismatch.key_frame_starts = {0};
   storage::IndexedAnimation negative = Entry(3, {0}, scoring);
   negative.self_score = -1;
+  storage::IndexedAnimation short_histograms = Entry(5, {0, 1}, scoring);  // 6 frames
+  short_histograms.histogram_bins = 4;
+  short_histograms.histograms.assign(4 * 4, 0.25);
   const struct {
     std::vector<storage::IndexedAnimation> entries;
     std::string message;
@@ -199,6 +272,7 @@ TEST(LabelIndexTest, BuildRejectsEntriesThatBreakTheLayout) {
       {{big_label}, "outside [0, 256)"},
       {{mismatch}, "2 labels for 1 key frames"},
       {{negative}, "self-score"},
+      {{short_histograms}, "16 histogram values for 5 frames x 4 bins"},
       {{Entry(4, {0}, scoring), Entry(4, {1}, scoring)}, "listed twice"},
   };
   for (const auto& c : cases) {

@@ -66,8 +66,6 @@ TEST(ServerOptionsTest, OutOfRangeValuesNameTheFlag) {
       {{"--method-option=no_such_key=1"}, "--method-option"},
       {{"--method-option=tau_s=7"}, "--method-option"},
       {{"--method-option=histogram_weight=2"}, "--method-option"},
-      // Offline only until the server stores histograms.
-      {{"--method=fused"}, "is not served by gallopd yet"},
   };
   for (const auto& c : cases) {
     ServerOptions o;

@@ -1,5 +1,6 @@
 #include "storage/blob_codec.h"
 
+#include <cmath>
 #include <limits>
 #include <string>
 #include <vector>
@@ -19,6 +20,28 @@ TEST(BlobCodecTest, IntListRoundTripsIncludingExtremes) {
   auto empty = DecodeIntList(EncodeIntList({}), "test");
   ASSERT_TRUE(empty.ok());
   EXPECT_TRUE(empty->empty());
+}
+
+TEST(BlobCodecTest, DoubleMatrixRoundTripsBitForBit) {
+  const std::vector<double> values = {0.0, 1.0 / 3, -0.0, 1e-300, 0.1 + 0.2, 1.0};
+  const std::string blob = EncodeDoubleMatrix(2, 3, values);
+  EXPECT_EQ(blob.size(), 3u + 8 * values.size());  // version, rows, cols, raw values
+  auto decoded = DecodeDoubleMatrix(blob, "histograms");
+  ASSERT_TRUE(decoded.ok()) << decoded.status();
+  EXPECT_EQ(decoded->rows, 2);
+  EXPECT_EQ(decoded->cols, 3);
+  ASSERT_EQ(decoded->values.size(), values.size());
+  for (size_t i = 0; i < values.size(); ++i) {
+    EXPECT_EQ(std::signbit(decoded->values[i]), std::signbit(values[i])) << i;
+    EXPECT_EQ(decoded->values[i], values[i]) << i;
+  }
+  for (size_t cut = 0; cut < blob.size(); ++cut) {
+    EXPECT_EQ(DecodeDoubleMatrix(blob.substr(0, cut), "histograms").status().code(),
+              absl::StatusCode::kDataLoss)
+        << cut;
+  }
+  EXPECT_EQ(DecodeDoubleMatrix(blob + "x", "histograms").status().code(),
+            absl::StatusCode::kDataLoss);
 }
 
 TEST(BlobCodecTest, AscendingListStoresGapsCompactly) {

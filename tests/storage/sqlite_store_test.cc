@@ -10,6 +10,7 @@
 #include <thread>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "gtest/gtest.h"
 #include "storage/content_hash.h"
 #include "tests/test_support.h"
@@ -77,6 +78,14 @@ NewAnimation MakeAnimation(int seed, std::vector<std::string> tags = {"walk", "h
   k2.graph.edges = {{0, 1}};
   k2.node_of_triangle = {1, 1, 1, 1, 1, 1, 1, 1, 0, 0, 1, 0};
   a.evolving_graph.key_frames = {k0, k1, k2};
+  // One row of 4 bins per frame after the first; binary fractions, so exact in any arithmetic.
+  a.analysis.histogram_bins = 4;
+  for (int p = 1; p < frames; ++p) {
+    const double moving = (p + seed % 4) / 16.0;
+    for (double v : {1 - moving, moving / 2, moving / 4, moving / 4}) {
+      a.analysis.histograms.push_back(v);
+    }
+  }
   return a;
 }
 
@@ -106,6 +115,8 @@ void ExpectSameAnalysis(const AnalysisRecord& got, const AnalysisRecord& want) {
   EXPECT_EQ(got.degenerate_voxels, want.degenerate_voxels);
   EXPECT_EQ(got.degenerate_triangles, want.degenerate_triangles);
   EXPECT_EQ(got.options_json, want.options_json);
+  EXPECT_EQ(got.histogram_bins, want.histogram_bins);
+  EXPECT_EQ(got.histograms, want.histograms);
   EXPECT_EQ(got.timings, want.timings);
 }
 
@@ -252,6 +263,8 @@ TEST_P(SqliteStoreTest, EmptyOptionalFieldsReadBackEmpty) {
   a.analysis.options_json.clear();
   a.analysis.timings.clear();
   a.analysis.spatiotemporal.segments.clear();
+  a.analysis.histograms.clear();
+  a.analysis.histogram_bins = 0;
   for (KeyFrame& kf : a.evolving_graph.key_frames) {
     kf.active_segments.clear();
     kf.node_of_triangle.clear();
@@ -463,6 +476,12 @@ TEST_P(SqliteStoreTest, InvalidRecordsAreRejectedNamingTheField) {
        "content_hash"},
       {"short content hash", [](NewAnimation& a) { a.content_hash = "abc"; }, "content_hash"},
       {"no triangles", [](NewAnimation& a) { a.num_triangles = 0; }, "num_triangles"},
+      {"histogram rows", [](NewAnimation& a) { a.analysis.histograms.resize(4 * 8); },
+       "32 histogram values for 7 frames x 4 bins"},
+      {"histogram bins", [](NewAnimation& a) { a.analysis.histogram_bins = 0; },
+       "histogram_bins 0"},
+      {"histogram share", [](NewAnimation& a) { a.analysis.histograms[9] = 1.5; },
+       "histogram of frame 3 bin 1 is 1.5"},
       {"boundary not at 0",
        [](NewAnimation& a) {
          a.analysis.temporal.boundaries = {1, 4};
@@ -614,6 +633,14 @@ TEST_P(SqliteStoreTest, ReplaceAnalysisSwapsAnalysisAndGraphAndDropsOnlyThatAnim
   auto other = store_->GetEvolvingGraph(b, Detail::kFull);
   ASSERT_TRUE(other.ok());
   ExpectSameGraph(*other, MakeAnimation(2).evolving_graph, /*with_node_map=*/true);
+
+  // A method without histograms replaces them with none.
+  const int64_t histogram_rows = Rows()["strain_histograms"];
+  re.analysis.histograms.clear();
+  re.analysis.histogram_bins = 0;
+  ASSERT_TRUE(store_->ReplaceAnalysis(a, re.analysis, re.evolving_graph).ok());
+  EXPECT_TRUE(store_->GetAnalysis(a)->histograms.empty());
+  EXPECT_EQ(Rows()["strain_histograms"], histogram_rows - 1);
 }
 
 TEST_P(SqliteStoreTest, ListAnalysisOptionsGivesEachAnimationsRateAndOptionsInIdOrder) {
@@ -710,8 +737,17 @@ TEST_P(SqliteStoreTest, InsertModelWithActivateSwitchesVersionAndLabelsTogether)
   auto index3 = store_->LoadLabelSequences(v3);
   ASSERT_TRUE(index1.ok() && index3.ok());
   ASSERT_EQ(index3->size(), 2u);
-  const IndexedAnimation want_a{a, "animation 1", {"gallop"}, 8, {0, 3, 6}, {2, 3, 2}, 5.0};
-  const IndexedAnimation want_b{b, "animation 2", {}, 8, {0, 3, 6}, {2, 3, 2}, 5.0};
+  const IndexedAnimation want_a{a,
+                                "animation 1",
+                                {"gallop"},
+                                8,
+                                {0, 3, 6},
+                                {2, 3, 2},
+                                5.0,
+                                4,
+                                MakeAnimation(1).analysis.histograms};
+  const IndexedAnimation want_b{
+      b, "animation 2", {}, 8, {0, 3, 6}, {2, 3, 2}, 5.0, 4, MakeAnimation(2).analysis.histograms};
   EXPECT_EQ((*index3)[0], want_a);
   EXPECT_EQ((*index3)[1], want_b);
   ASSERT_EQ(index1->size(), 2u);
@@ -850,12 +886,12 @@ TEST_F(SqliteStoreFileTest, ReopeningKeepsEverythingThatWasAcknowledged) {
     version = model->version;
     rows = *(*store)->CountRows();
   }
-  EXPECT_EQ(RawQueryInt(DbPath(), "PRAGMA user_version"), 1);
+  EXPECT_EQ(RawQueryInt(DbPath(), "PRAGMA user_version"), SchemaMigrations().back().version);
   EXPECT_EQ(RawQueryInt(DbPath(), "PRAGMA application_id"), kGallopApplicationId);
 
   auto store = SqliteStore::Open(DbPath().string());
   ASSERT_TRUE(store.ok()) << store.status();
-  EXPECT_EQ((*store)->schema_version(), 1);
+  EXPECT_EQ((*store)->schema_version(), SchemaMigrations().back().version);
   EXPECT_EQ(*(*store)->CountRows(), rows);
   auto frames = (*store)->GetFrames(id);
   ASSERT_TRUE(frames.ok());
@@ -940,14 +976,15 @@ TEST_F(SqliteStoreFileTest, PendingMigrationsRunInOrderOnTheNextOpen) {
   }
   SqliteStoreOptions options;
   options.migrations = SchemaMigrations();
-  options.migrations.push_back({2, "notes table", "CREATE TABLE notes (body TEXT NOT NULL);"});
-  options.migrations.push_back({3, "a first note", "INSERT INTO notes VALUES ('from 3');"});
+  const int next = options.migrations.back().version + 1;
+  options.migrations.push_back({next, "notes table", "CREATE TABLE notes (body TEXT NOT NULL);"});
+  options.migrations.push_back({next + 1, "a first note", "INSERT INTO notes VALUES ('x');"});
   auto store = SqliteStore::Open(DbPath().string(), options);
   ASSERT_TRUE(store.ok()) << store.status();
-  EXPECT_EQ((*store)->schema_version(), 3);
+  EXPECT_EQ((*store)->schema_version(), next + 1);
   EXPECT_TRUE((*store)->GetAnimation(id).ok());
   store->reset();
-  EXPECT_EQ(RawQueryInt(DbPath(), "PRAGMA user_version"), 3);
+  EXPECT_EQ(RawQueryInt(DbPath(), "PRAGMA user_version"), next + 1);
   EXPECT_EQ(RawQueryInt(DbPath(), "SELECT COUNT(*) FROM notes"), 1);
 }
 
@@ -960,18 +997,46 @@ TEST_F(SqliteStoreFileTest, FailedMigrationLeavesThePreviousVersionIntact) {
   }
   SqliteStoreOptions options;
   options.migrations = SchemaMigrations();
-  options.migrations.push_back({2, "notes table", "CREATE TABLE notes (body TEXT);"});
-  options.migrations.push_back({3, "broken", "ALTER TABLE no_such_table ADD COLUMN x;"});
+  const int current = options.migrations.back().version;
+  options.migrations.push_back({current + 1, "notes table", "CREATE TABLE notes (body TEXT);"});
+  options.migrations.push_back({current + 2, "broken", "ALTER TABLE no_such_table ADD COLUMN x;"});
   auto failed = SqliteStore::Open(DbPath().string(), options);
   ASSERT_FALSE(failed.ok());
-  EXPECT_NE(failed.status().message().find("schema migration 3 (broken)"), absl::string_view::npos)
+  EXPECT_NE(
+      failed.status().message().find(absl::StrCat("schema migration ", current + 2, " (broken)")),
+      absl::string_view::npos)
       << failed.status();
-  EXPECT_EQ(RawQueryInt(DbPath(), "PRAGMA user_version"), 1);
+  EXPECT_EQ(RawQueryInt(DbPath(), "PRAGMA user_version"), current);
   EXPECT_EQ(RawQueryInt(DbPath(), "SELECT COUNT(*) FROM sqlite_schema WHERE name = 'notes'"), 0)
       << "step 2 was rolled back with step 3";
   auto store = SqliteStore::Open(DbPath().string());
   ASSERT_TRUE(store.ok()) << store.status();
   EXPECT_TRUE((*store)->GetAnimation(id).ok());
+}
+
+TEST_F(SqliteStoreFileTest, AVersion1DatabaseGainsTheHistogramTableAndKeepsItsAnimations) {
+  int64_t id = 0;
+  {
+    SqliteStoreOptions v1;
+    v1.migrations = {SchemaMigrations().front()};
+    auto store = SqliteStore::Open(DbPath().string(), v1);
+    ASSERT_TRUE(store.ok()) << store.status();
+    NewAnimation a = MakeAnimation(1);
+    a.analysis.histograms.clear();  // version 1 has nowhere to put them
+    a.analysis.histogram_bins = 0;
+    id = (*store)->InsertAnimation(a)->id;
+  }
+  ASSERT_EQ(RawQueryInt(DbPath(), "PRAGMA user_version"), 1);
+  auto store = SqliteStore::Open(DbPath().string());
+  ASSERT_TRUE(store.ok()) << store.status();
+  EXPECT_EQ((*store)->schema_version(), 2);
+  auto old = (*store)->GetAnalysis(id);
+  ASSERT_TRUE(old.ok()) << old.status();
+  EXPECT_TRUE(old->histograms.empty());
+  const NewAnimation b = MakeAnimation(2);
+  auto inserted = (*store)->InsertAnimation(b);
+  ASSERT_TRUE(inserted.ok()) << inserted.status();
+  EXPECT_EQ((*store)->GetAnalysis(inserted->id)->histograms, b.analysis.histograms);
 }
 
 }  // namespace
