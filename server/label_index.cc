@@ -38,6 +38,8 @@ class TopK {
     }
   }
   std::vector<SearchHit>& hits() { return heap_; }
+  // Whether a hit scoring `score` could still enter (ties may, by id).
+  bool MightTake(double score) const { return heap_.size() < k_ || score >= heap_.front().score; }
 
  private:
   size_t k_;
@@ -203,6 +205,8 @@ SearchResult LabelIndex::Search(absl::Span<const int> query, double query_self_s
     // index at one byte per label without an allocation per candidate.
     std::vector<int> candidate(longest);
     TopK& top = partial[t];
+    std::vector<SearchHit> by_rho;
+    if (fused) by_rho.reserve(end - begin);
     int64_t count = 0;
     for (size_t r = begin; r < end; ++r) {
       if (ids_[r] == options.exclude_id) continue;
@@ -224,13 +228,29 @@ SearchResult LabelIndex::Search(absl::Span<const int> query, double query_self_s
       if (options.min_rho.has_value() && hit.rho < *options.min_rho) continue;
       hit.score = hit.rho;
       if (fused) {
-        hit.histogram_affinity =
-            HistogramAffinity(*options.query_histograms, entries_[r]->histograms);
-        hit.score = MotionScore(options.histogram_weight, hit.rho, *hit.histogram_affinity);
+        by_rho.push_back(hit);  // scored below, best rho first
+      } else {
+        top.Offer(hit);
       }
-      top.Offer(hit);
     }
     counts[t] = count;
+    if (fused) {
+      // The histogram affinity is a subsequence DTW, hundreds of times the cost of the
+      // Smith-Waterman score; since it is at most 1, a candidate whose score could not reach the
+      // k-th best even with affinity 1 is never aligned. In descending rho, once one cannot, no
+      // later one can. Skipping them changes nothing: each is below this thread's k-th best, so
+      // below the global one too.
+      std::sort(by_rho.begin(), by_rho.end(), [](const SearchHit& a, const SearchHit& b) {
+        return a.rho != b.rho ? a.rho > b.rho : a.animation_id < b.animation_id;
+      });
+      for (SearchHit& hit : by_rho) {
+        if (!top.MightTake(MotionScore(options.histogram_weight, hit.rho, 1.0))) break;
+        hit.histogram_affinity =
+            HistogramAffinity(*options.query_histograms, entries_[hit.row]->histograms);
+        hit.score = MotionScore(options.histogram_weight, hit.rho, *hit.histogram_affinity);
+        top.Offer(hit);
+      }
+    }
   }
 
   SearchResult result;
