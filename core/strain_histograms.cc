@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "absl/strings/str_cat.h"
 #include "core/alignment.h"
@@ -59,6 +60,56 @@ absl::StatusOr<Eigen::MatrixXd> ComputeStrainHistograms(const DeformingMesh& mes
     }
   }
   return h;
+}
+
+std::optional<double> HistogramMatcher::Affinity(const Eigen::MatrixXd& c, double at_least) {
+  const Eigen::Index n = q_.rows();
+  const Eigen::Index m = c.rows();
+  if (n == 0 || m == 0) return 0.0;
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  for (int r = 0; r < 2; ++r) {
+    cost_[r].resize(static_cast<size_t>(m));
+    length_[r].resize(static_cast<size_t>(m));
+  }
+  const double longest_path = static_cast<double>(n + m - 1);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    double* cost = cost_[i % 2].data();
+    int* length = length_[i % 2].data();
+    const double* up_cost = cost_[(i + 1) % 2].data();
+    const int* up_length = length_[(i + 1) % 2].data();
+    double row_min = kInf;
+    for (Eigen::Index j = 0; j < m; ++j) {
+      // The expression AlignSubsequenceDtw's callers used, so the sums round alike.
+      const double d = (q_.row(i) - c.row(j)).cwiseAbs().sum();
+      if (i == 0) {
+        cost[j] = d;  // a path may start in any column of the first row
+        length[j] = 1;
+      } else {
+        const double up = up_cost[j];
+        const double diag = j > 0 ? up_cost[j - 1] : kInf;
+        const double left = j > 0 ? cost[j - 1] : kInf;
+        // AccumulateDtw's value and TraceWarpingPath's choice (diagonal, then up, then left).
+        cost[j] = d + (j > 0 ? std::min(up, std::min(diag, left)) : up);
+        if (diag <= up && diag <= left) {
+          length[j] = up_length[j - 1] + 1;
+        } else if (up <= left) {
+          length[j] = up_length[j] + 1;
+        } else {
+          length[j] = length[j - 1] + 1;
+        }
+      }
+      row_min = std::min(row_min, cost[j]);
+    }
+    if (at_least > 0 && 1 + -(row_min / longest_path) / 2 < at_least) return std::nullopt;
+  }
+  // The first minimum of the last row, as minCoeff picks it.
+  const double* last = cost_[(n - 1) % 2].data();
+  Eigen::Index end = 0;
+  for (Eigen::Index j = 1; j < m; ++j) {
+    if (last[j] < last[end]) end = j;
+  }
+  const double similarity = -last[end] / static_cast<double>(length_[(n - 1) % 2][end]);
+  return 1 + similarity / 2;
 }
 
 double HistogramSimilarity(const Eigen::MatrixXd& q, const Eigen::MatrixXd& c) {

@@ -8,6 +8,8 @@
 #define GALLOP_CORE_STRAIN_HISTOGRAMS_H_
 
 #include <Eigen/Core>
+#include <optional>
+#include <vector>
 
 #include "absl/status/statusor.h"
 #include "core/types.h"
@@ -50,6 +52,27 @@ double HistogramSimilarity(const Eigen::MatrixXd& q, const Eigen::MatrixXd& c);
 // rows (half the L1 distance of two distributions): 1 when q equals a contiguous run of c's
 // rows, 0 when no aligned pair shares any bin. The scale rho lives on, so the two can be mixed.
 double HistogramAffinity(const Eigen::MatrixXd& q, const Eigen::MatrixXd& c);
+
+// HistogramAffinity of one query against many candidates without allocating per candidate, and
+// able to stop early: the subsequence DTW runs row by row of the query, keeping two rows of
+// accumulated cost and path length (the length the traceback of AlignSubsequenceDtw would find:
+// the same tie-breaking), so memory is O(candidate frames) and results are bit for bit
+// HistogramAffinity's. Not thread-safe; one per thread.
+class HistogramMatcher {
+ public:
+  // `query` must outlive the matcher.
+  explicit HistogramMatcher(const Eigen::MatrixXd& query) : q_(query) {}
+
+  // HistogramAffinity(query, c). With at_least > 0: nullopt as soon as the affinity is proven
+  // below at_least (every path crosses each query row and costs only grow, so the cheapest cell
+  // of a row bounds the final mean cost from below).
+  std::optional<double> Affinity(const Eigen::MatrixXd& c, double at_least = 0);
+
+ private:
+  const Eigen::MatrixXd& q_;
+  std::vector<double> cost_[2];
+  std::vector<int> length_[2];
+};
 
 // The ranges ComputeStrainHistograms checks, without a mesh: bins in [1, 256],
 // surface_smoothing_iterations >= 0, noise_sigma_factor and lag_seconds finite and >= 0.

@@ -40,6 +40,9 @@ class TopK {
   std::vector<SearchHit>& hits() { return heap_; }
   // Whether a hit scoring `score` could still enter (ties may, by id).
   bool MightTake(double score) const { return heap_.size() < k_ || score >= heap_.front().score; }
+  bool full() const { return heap_.size() >= k_; }
+  // The k-th best score; full() only.
+  double worst_score() const { return heap_.front().score; }
 
  private:
   size_t k_;
@@ -243,11 +246,18 @@ SearchResult LabelIndex::Search(absl::Span<const int> query, double query_self_s
       std::sort(by_rho.begin(), by_rho.end(), [](const SearchHit& a, const SearchHit& b) {
         return a.rho != b.rho ? a.rho > b.rho : a.animation_id < b.animation_id;
       });
+      const double w = options.histogram_weight;
+      HistogramMatcher matcher(*options.query_histograms);
       for (SearchHit& hit : by_rho) {
-        if (!top.MightTake(MotionScore(options.histogram_weight, hit.rho, 1.0))) break;
-        hit.histogram_affinity =
-            HistogramAffinity(*options.query_histograms, entries_[hit.row]->histograms);
-        hit.score = MotionScore(options.histogram_weight, hit.rho, *hit.histogram_affinity);
+        if (!top.MightTake(MotionScore(w, hit.rho, 1.0))) break;
+        // The affinity this candidate needs to reach the k-th best score, less a margin far
+        // above rounding, so that a candidate given up on scores strictly below it.
+        const double at_least = top.full() ? (top.worst_score() - (1 - w) * hit.rho) / w - 1e-9 : 0;
+        const std::optional<double> affinity =
+            matcher.Affinity(entries_[hit.row]->histograms, at_least);
+        if (!affinity.has_value()) continue;
+        hit.histogram_affinity = *affinity;
+        hit.score = MotionScore(w, hit.rho, *affinity);
         top.Offer(hit);
       }
     }

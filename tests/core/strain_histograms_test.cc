@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <cmath>
+#include <optional>
+#include <random>
 #include <vector>
 
 #include "core/synthetic/tube.h"
@@ -94,6 +97,56 @@ TEST(StrainHistogramsTest, AContiguousPartIsFoundInsideTheWholeButNotTheOtherWay
   EXPECT_LT(HistogramSimilarity(whole, still), HistogramSimilarity(whole, part));
   EXPECT_GE(HistogramSimilarity(whole, still), -2);
   EXPECT_EQ(HistogramSimilarity(Eigen::MatrixXd(0, 16), whole), -2);
+}
+
+// Rows of random shares (each row sums to 1), some rows repeated so that DTW paths tie.
+Eigen::MatrixXd RandomHistograms(int rows, int bins, std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(0, 1);
+  Eigen::MatrixXd h(rows, bins);
+  for (int r = 0; r < rows; ++r) {
+    if (r > 0 && u(rng) < 0.3) {
+      h.row(r) = h.row(r - 1);
+      continue;
+    }
+    for (int b = 0; b < bins; ++b) h(r, b) = std::floor(u(rng) * 4) / 4;  // coarse: ties
+    if (h.row(r).sum() == 0) h(r, 0) = 1;
+    h.row(r) /= h.row(r).sum();
+  }
+  return h;
+}
+
+TEST(StrainHistogramsTest, TheMatcherGivesHistogramAffinityBitForBitAndStopsOnlyBelowTheBar) {
+  std::mt19937 rng(5);
+  std::uniform_int_distribution<int> rows(1, 30);
+  int stopped = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const Eigen::MatrixXd q = RandomHistograms(rows(rng), 4, rng);
+    HistogramMatcher matcher(q);
+    for (int k = 0; k < 4; ++k) {
+      const Eigen::MatrixXd c = RandomHistograms(rows(rng), 4, rng);
+      const double want = HistogramAffinity(q, c);
+      const std::optional<double> got = matcher.Affinity(c);
+      ASSERT_TRUE(got.has_value());
+      EXPECT_EQ(*got, want) << "trial " << trial;  // the same path length, not just close
+      for (double bar : {want - 0.05, want, want + 0.05}) {
+        const std::optional<double> early = matcher.Affinity(c, bar);
+        if (early.has_value()) {
+          EXPECT_EQ(*early, want);
+        } else {
+          EXPECT_LT(want, bar) << "trial " << trial;
+          ++stopped;
+        }
+      }
+    }
+  }
+  EXPECT_GT(stopped, 0) << "the bound never stopped a hopeless candidate";
+  // Real histograms, and the empty cases.
+  const DeformingMesh tube = synthetic::Figure522Tube();
+  const Eigen::MatrixXd whole = *ComputeStrainHistograms(tube, 30, {});
+  const Eigen::MatrixXd part = whole.middleRows(20, 25);
+  EXPECT_EQ(*HistogramMatcher(part).Affinity(whole), HistogramAffinity(part, whole));
+  EXPECT_EQ(*HistogramMatcher(whole).Affinity(part), HistogramAffinity(whole, part));
+  EXPECT_EQ(*HistogramMatcher(Eigen::MatrixXd(0, 16)).Affinity(whole), 0);
 }
 
 TEST(StrainHistogramsTest, OptionsOutOfRangeAreNamed) {
