@@ -96,7 +96,7 @@ struct Analysis {
   SpatioTemporalSegmentation spatiotemporal;
   EvolvingGraph graph;
   // compute_histograms only (else 0 x 0): ComputeStrainHistograms(mesh, frame_rate, histograms),
-  // (M - 1) x bins.
+  // one row of bins per frame from the first with a pose a whole lag back.
   Eigen::MatrixXd histograms;
   AnalysisTimings timings;
   AnalysisOptions options;

@@ -265,14 +265,16 @@ MethodOptions FusedMethod() {
   // starts: the rest pose moved) and per-frame histograms of strain are not; the histograms see
   // nothing of which parts move together, which the graphs do. Mixed, each covers the other's
   // misses (README, Retrieval quality): P@1 0.858 (graphs) and 0.919 (these histograms) ->
-  // 0.949. A stronger surface filter than the graphs' (480 iterations) and a previous pose half
-  // a second back lift the histograms above the noise of 0.1 % vertex jitter; 0.75 on the
-  // affinity equals the benchmark's 0.6 on minus the mean L1 distance.
+  // 0.949. A stronger surface filter than the graphs' (480 iterations) and a previous pose some
+  // tenths of a second back lift the histograms above the noise of 0.1 % vertex jitter; 0.75 on
+  // the affinity equals the benchmark's 0.6 on minus the mean L1 distance. Since frames without
+  // a pose a whole lag back get no histogram, 0.3 s beats 0.5 s (P@1 0.956 / 0.949): the longer
+  // lag leaves a crop fewer frames.
   method.analysis.compute_histograms = true;
   method.analysis.histograms.bins = 16;
   method.analysis.histograms.surface_smoothing_iterations = 480;
   method.analysis.histograms.noise_sigma_factor = 2.25;
-  method.analysis.histograms.lag_seconds = 0.5;
+  method.analysis.histograms.lag_seconds = 0.3;
   method.histogram_weight = 0.75;
   return method;
 }

@@ -5,7 +5,6 @@
 #include <limits>
 
 #include "absl/strings/str_cat.h"
-#include "core/alignment.h"
 #include "core/strain.h"
 
 namespace gallop {
@@ -31,6 +30,13 @@ absl::Status ValidateStrainHistogramOptions(const StrainHistogramOptions& option
   return absl::OkStatus();
 }
 
+int FirstHistogramFrame(int num_frames, double lag_frames) {
+  // A frame p < lag would be compared against frame 0, a shorter lag than the others get: its
+  // strains are smaller, and in a clip cut from a longer one they differ from the longer one's.
+  const double first = std::ceil(std::max(1.0, lag_frames));
+  return static_cast<int>(std::min(first, static_cast<double>(std::max(1, num_frames - 1))));
+}
+
 absl::StatusOr<Eigen::MatrixXd> ComputeStrainHistograms(const DeformingMesh& mesh,
                                                         double frame_rate,
                                                         const StrainHistogramOptions& options) {
@@ -48,24 +54,25 @@ absl::StatusOr<Eigen::MatrixXd> ComputeStrainHistograms(const DeformingMesh& mes
   const int m = static_cast<int>(field.normalized.rows());
   const int n = static_cast<int>(field.normalized.cols());
   const int bins = options.bins;
-  Eigen::MatrixXd h = Eigen::MatrixXd::Zero(std::max(0, m - 1), bins);
+  const int first = FirstHistogramFrame(m, strain.previous_lag);
+  Eigen::MatrixXd h = Eigen::MatrixXd::Zero(std::max(0, m - first), bins);
   if (n == 0) return h;
   const double share = 1.0 / n;
-  for (int p = 1; p < m; ++p) {
+  for (int p = first; p < m; ++p) {
     const float* row = field.normalized.data() + static_cast<Eigen::Index>(p) * n;
     for (int i = 0; i < n; ++i) {
       // s_hat is in [0, 1); the clamp keeps a rounding to 1 in the last bin.
       const int bin = std::min(bins - 1, static_cast<int>(row[i] * bins));
-      h(p - 1, bin) += share;
+      h(p - first, bin) += share;
     }
   }
   return h;
 }
 
-std::optional<double> HistogramMatcher::Affinity(const Eigen::MatrixXd& c, double at_least) {
+std::optional<double> HistogramMatcher::MeanCost(const Eigen::MatrixXd& c, double at_least) {
   const Eigen::Index n = q_.rows();
   const Eigen::Index m = c.rows();
-  if (n == 0 || m == 0) return 0.0;
+  if (n == 0 || m == 0) return 2.0;
   constexpr double kInf = std::numeric_limits<double>::infinity();
   for (int r = 0; r < 2; ++r) {
     cost_[r].resize(static_cast<size_t>(m));
@@ -79,7 +86,6 @@ std::optional<double> HistogramMatcher::Affinity(const Eigen::MatrixXd& c, doubl
     const int* up_length = length_[(i + 1) % 2].data();
     double row_min = kInf;
     for (Eigen::Index j = 0; j < m; ++j) {
-      // The expression AlignSubsequenceDtw's callers used, so the sums round alike.
       const double d = (q_.row(i) - c.row(j)).cwiseAbs().sum();
       if (i == 0) {
         cost[j] = d;  // a path may start in any column of the first row
@@ -100,6 +106,7 @@ std::optional<double> HistogramMatcher::Affinity(const Eigen::MatrixXd& c, doubl
       }
       row_min = std::min(row_min, cost[j]);
     }
+    // Every path crosses each row and costs only grow: the cheapest cell bounds the final cost.
     if (at_least > 0 && 1 + -(row_min / longest_path) / 2 < at_least) return std::nullopt;
   }
   // The first minimum of the last row, as minCoeff picks it.
@@ -108,19 +115,19 @@ std::optional<double> HistogramMatcher::Affinity(const Eigen::MatrixXd& c, doubl
   for (Eigen::Index j = 1; j < m; ++j) {
     if (last[j] < last[end]) end = j;
   }
-  const double similarity = -last[end] / static_cast<double>(length_[(n - 1) % 2][end]);
-  return 1 + similarity / 2;
+  return last[end] / static_cast<double>(length_[(n - 1) % 2][end]);
+}
+
+double HistogramMatcher::Similarity(const Eigen::MatrixXd& c) { return -*MeanCost(c, 0); }
+
+std::optional<double> HistogramMatcher::Affinity(const Eigen::MatrixXd& c, double at_least) {
+  const std::optional<double> cost = MeanCost(c, at_least);
+  if (!cost) return std::nullopt;
+  return 1 + -*cost / 2;
 }
 
 double HistogramSimilarity(const Eigen::MatrixXd& q, const Eigen::MatrixXd& c) {
-  if (q.rows() == 0 || c.rows() == 0) return -2;
-  Eigen::MatrixXd d(q.rows(), c.rows());
-  for (Eigen::Index i = 0; i < q.rows(); ++i) {
-    for (Eigen::Index j = 0; j < c.rows(); ++j) d(i, j) = (q.row(i) - c.row(j)).cwiseAbs().sum();
-  }
-  const WarpingPath path = AlignSubsequenceDtw(d);
-  if (path.pairs.empty()) return -2;
-  return -path.cost / static_cast<double>(path.pairs.size());
+  return HistogramMatcher(q).Similarity(c);
 }
 
 double HistogramAffinity(const Eigen::MatrixXd& q, const Eigen::MatrixXd& c) {

@@ -24,20 +24,30 @@ struct StrainHistogramOptions {
   int surface_smoothing_iterations = 0;
   double noise_sigma_factor = 0;
   // Each frame's strain is taken against the pose this many seconds earlier (at least one
-  // frame; between frames the metrics are interpolated, and frames closer to the start than the
-  // lag use frame 0). 0 = one frame back. >= 0.
+  // frame; between frames the metrics are interpolated). 0 = one frame back. >= 0.
   double lag_seconds = 0;
 
   bool operator==(const StrainHistogramOptions&) const = default;
 };
 
-// Row p - 1 (p = 1 .. M - 1) holds the histogram of frame p's normalised previous-pose strains
-// over the triangles, as fractions of the triangles (each row sums to 1). Invariant to rigid
-// motion and uniform scale of the whole animation. Errors: INVALID_ARGUMENT naming the option
-// out of range, or a frame_rate that is not > 0.
+// Row p - f (p = f .. M - 1, f = FirstHistogramFrame(M, lag in frames)) holds the histogram of
+// frame p's normalised previous-pose strains over the triangles, as fractions of the triangles
+// (each row sums to 1). Frames before f have no pose a whole lag back and get no row, so a clip
+// cut from a longer one has the longer one's rows (up to the clip's own normalisation) rather
+// than warm-up rows of its own. Invariant to rigid motion and uniform scale of the whole
+// animation. Errors: INVALID_ARGUMENT naming the option out of range, or a frame_rate that is not
+// > 0.
 absl::StatusOr<Eigen::MatrixXd> ComputeStrainHistograms(const DeformingMesh& mesh,
                                                         double frame_rate,
                                                         const StrainHistogramOptions& options = {});
+
+// The first frame with a histogram row: ceil(lag_frames) (lag_frames >= 1), but at most M - 1 so
+// that a clip shorter than the lag keeps one row (its last frame against frame 0). 1 when M < 2.
+int FirstHistogramFrame(int num_frames, double lag_frames);
+
+// What the rows of ComputeStrainHistograms mean, for stored histograms: 2 since frames before a
+// whole lag got no row (1: every frame after the first had one).
+inline constexpr int kStrainHistogramsVersion = 2;
 
 // How alike query histograms q are to some contiguous part of c (both with the same number of
 // columns): minus the mean L1 distance between aligned rows along the subsequence-DTW path that
@@ -53,15 +63,18 @@ double HistogramSimilarity(const Eigen::MatrixXd& q, const Eigen::MatrixXd& c);
 // rows, 0 when no aligned pair shares any bin. The scale rho lives on, so the two can be mixed.
 double HistogramAffinity(const Eigen::MatrixXd& q, const Eigen::MatrixXd& c);
 
-// HistogramAffinity of one query against many candidates without allocating per candidate, and
-// able to stop early: the subsequence DTW runs row by row of the query, keeping two rows of
-// accumulated cost and path length (the length the traceback of AlignSubsequenceDtw would find:
-// the same tie-breaking), so memory is O(candidate frames) and results are bit for bit
-// HistogramAffinity's. Not thread-safe; one per thread.
+// The subsequence DTW behind HistogramSimilarity and HistogramAffinity, for one query against
+// many candidates without allocating per candidate, and able to stop early. It runs row by row of
+// the query, keeping two rows of accumulated cost and path length (the length the traceback of
+// AlignSubsequenceDtw would find: the same tie-breaking, so the mean is the one of that path), so
+// memory is O(candidate frames). Not thread-safe; one per thread.
 class HistogramMatcher {
  public:
   // `query` must outlive the matcher.
   explicit HistogramMatcher(const Eigen::MatrixXd& query) : q_(query) {}
+
+  // HistogramSimilarity(query, c).
+  double Similarity(const Eigen::MatrixXd& c);
 
   // HistogramAffinity(query, c). With at_least > 0: nullopt as soon as the affinity is proven
   // below at_least (every path crosses each query row and costs only grow, so the cheapest cell
@@ -69,6 +82,9 @@ class HistogramMatcher {
   std::optional<double> Affinity(const Eigen::MatrixXd& c, double at_least = 0);
 
  private:
+  // The mean L1 cost along the path; 2 when either side is empty; nullopt as Affinity says.
+  std::optional<double> MeanCost(const Eigen::MatrixXd& c, double at_least);
+
   const Eigen::MatrixXd& q_;
   std::vector<double> cost_[2];
   std::vector<int> length_[2];

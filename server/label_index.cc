@@ -98,12 +98,12 @@ absl::Status LabelIndex::Append(const storage::IndexedAnimation& animation, Labe
   auto entry = std::make_shared<Entry>();
   if (!animation.histograms.empty()) {
     const int bins = animation.histogram_bins;
-    const int rows = animation.num_frames - 1;
-    if (bins < 1 || rows < 1 ||
-        animation.histograms.size() != static_cast<size_t>(rows) * static_cast<size_t>(bins)) {
-      return absl::InvalidArgumentError(absl::StrCat(where, ": ", animation.histograms.size(),
-                                                     " histogram values for ", rows, " frames x ",
-                                                     bins, " bins"));
+    const size_t size = animation.histograms.size();
+    const int rows = bins < 1 ? 0 : static_cast<int>(size / static_cast<size_t>(bins));
+    if (bins < 1 || size % static_cast<size_t>(bins) != 0 || rows > animation.num_frames - 1) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(where, ": ", size, " histogram values are not rows of ", bins,
+                       " bins for at most ", animation.num_frames - 1, " frames"));
     }
     entry->histograms =
         Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(

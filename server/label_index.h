@@ -76,7 +76,7 @@ class LabelIndex {
   // The index of `model_version` over `animations` (any order; LoadLabelSequences gives them in
   // ascending id). INVALID_ARGUMENT (naming the animation) for a label outside [0, 256), a
   // negative or non-finite self-score, a key-frame count that differs from the label count,
-  // histograms that are not (frames - 1) x bins, or a repeated id.
+  // histograms that are not rows of bins for at most frames - 1 frames, or a repeated id.
   static absl::StatusOr<std::shared_ptr<const LabelIndex>> Build(
       int64_t model_version, std::vector<storage::IndexedAnimation> animations);
 
@@ -104,7 +104,7 @@ class LabelIndex {
   int num_frames(size_t row) const { return entries_[row]->num_frames; }
   // The frame range of each key frame of the row's animation.
   const std::vector<FrameRange>& key_frames(size_t row) const { return entries_[row]->key_frames; }
-  // The row's strain histograms ((frames - 1) x bins), 0 x 0 when none were stored.
+  // The row's strain histograms (up to frames - 1 rows of bins), 0 x 0 when none were stored.
   const Eigen::MatrixXd& histograms(size_t row) const { return entries_[row]->histograms; }
 
   // Ranks every candidate by its Smith-Waterman similarity to `query` (labels in [0, K) with K

@@ -6,6 +6,7 @@
 
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "core/strain_histograms.h"
 #include "nlohmann/json.hpp"
 
 namespace gallop::server {
@@ -128,6 +129,9 @@ std::string AnalysisOptionsToJson(const AnalysisOptions& options, const MethodOp
   MethodOptions effective = method;
   effective.analysis = options;
   j["described"] = DescribeMethod(effective);
+  // The rows' meaning changed once under the same options (kStrainHistogramsVersion): stored
+  // histograms of another version are redone like any other method change.
+  if (options.compute_histograms) j["histograms_version"] = kStrainHistogramsVersion;
   return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 

@@ -178,22 +178,25 @@ absl::Status ValidateNewAnimation(const NewAnimation& a) {
   return absl::OkStatus();
 }
 
-// Histograms are optional; when given, one row of histogram_bins shares per frame after the first.
+// Histograms are optional; when given, rows of histogram_bins shares for the last 1 to
+// frames - 1 frames (how many depends on the method's lag: ComputeStrainHistograms).
 absl::Status ValidateHistograms(int num_frames, const AnalysisRecord& analysis) {
   if (analysis.histograms.empty()) return absl::OkStatus();
   const int bins = analysis.histogram_bins;
   if (bins < 1 || bins > 256) return Invalid("histogram_bins ", bins, " is outside [1, 256]");
-  const size_t expected = static_cast<size_t>(num_frames - 1) * static_cast<size_t>(bins);
-  if (analysis.histograms.size() != expected) {
-    return Invalid(analysis.histograms.size(), " histogram values for ", num_frames - 1,
-                   " frames x ", bins, " bins");
+  const size_t size = analysis.histograms.size();
+  if (size % static_cast<size_t>(bins) != 0 ||
+      size > static_cast<size_t>(std::max(0, num_frames - 1)) * static_cast<size_t>(bins)) {
+    return Invalid(size, " histogram values are not rows of ", bins, " bins for at most ",
+                   num_frames - 1, " frames");
   }
-  for (size_t i = 0; i < expected; ++i) {
+  const size_t rows = size / static_cast<size_t>(bins);
+  for (size_t i = 0; i < size; ++i) {
     // A share summed triangle by triangle can pass 1 in the last bits.
     const double v = analysis.histograms[i];
     if (!(v >= 0 && v <= 1 + 1e-9)) {
-      return Invalid("histogram of frame ", i / bins + 1, " bin ", i % bins, " is ", v,
-                     ", outside [0, 1]");
+      return Invalid("histogram of frame ", static_cast<size_t>(num_frames) - rows + i / bins,
+                     " bin ", i % bins, " is ", v, ", outside [0, 1]");
     }
   }
   return absl::OkStatus();
@@ -296,9 +299,9 @@ absl::StatusOr<std::vector<double>> DecodeHistograms(const Statement& s, int col
                                                      int num_frames) {
   const std::string what = absl::StrCat("strain histograms of animation ", id);
   ASSIGN_OR_RETURN(DecodedDoubleMatrix m, DecodeDoubleMatrix(s.ColumnBlob(column + 1), what));
-  if (m.cols != s.ColumnInt64(column) || m.rows != num_frames - 1) {
-    return absl::DataLossError(absl::StrCat(what, ": ", m.rows, " x ", m.cols, " stored, ",
-                                            num_frames - 1, " x ", s.ColumnInt64(column),
+  if (m.cols != s.ColumnInt64(column) || m.rows < 1 || m.rows > num_frames - 1) {
+    return absl::DataLossError(absl::StrCat(what, ": ", m.rows, " x ", m.cols, " stored, 1 to ",
+                                            num_frames - 1, " rows x ", s.ColumnInt64(column),
                                             " expected"));
   }
   return std::move(m.values);

@@ -50,9 +50,9 @@ struct AnalysisRecord {
   // keys; storage only checks that it is valid JSON). Empty means "{}".
   std::string options_json;
   std::vector<StageTiming> timings;
-  // Per-frame strain histograms (Analysis::histograms) when the method computes them: frames - 1
-  // rows of histogram_bins (in [1, 256]) shares in [0, 1] (up to 1e-9 of rounding), row-major;
-  // empty (bins 0) otherwise.
+  // Per-frame strain histograms (Analysis::histograms) when the method computes them: rows of
+  // histogram_bins (in [1, 256]) shares in [0, 1] (up to 1e-9 of rounding) for the last 1 to
+  // frames - 1 frames, row-major; empty (bins 0) otherwise.
   int histogram_bins = 0;
   std::vector<double> histograms;
 };

@@ -22,6 +22,7 @@
 #include "client/train_command.h"
 #include "core/method.h"
 #include "core/motion_model.h"
+#include "core/strain_histograms.h"
 #include "tests/test_support.h"
 
 namespace gallop::client {
@@ -184,7 +185,10 @@ TEST(SimilarityCliTest, TheFusedMethodRanksByTheMixOfRhoAndHistogramAffinity) {
   std::vector<AnalyzedAnimation> corpus = {analyzed(kTube520Name), analyzed("pony-walk-syn"),
                                            analyzed(kTube522Name), analyzed("pony-head-nod-syn")};
   for (const AnalyzedAnimation& a : corpus) {
-    EXPECT_EQ(a.histograms.rows(), a.frames - 1) << a.path;  // one per frame after the first
+    // One per frame from the first with a pose 0.3 s back.
+    EXPECT_EQ(a.histograms.rows(),
+              a.frames - FirstHistogramFrame(a.frames, 0.3 * fused.analysis.frame_rate))
+        << a.path;
     EXPECT_EQ(a.histograms.cols(), 16) << a.path;
   }
   absl::StatusOr<MotionModel> model = TrainOnAnimations(corpus, fused);

@@ -80,7 +80,7 @@ TEST(MethodTest, TheFusedAnalysisKeepsTheHistogramsOfItsOptions) {
   const Analysis a = AnalyzeMesh(tube, fused.analysis);
   const Eigen::MatrixXd expected = *ComputeStrainHistograms(tube, 24, fused.analysis.histograms);
   EXPECT_EQ(a.histograms, expected);
-  EXPECT_EQ(a.histograms.rows(), tube.num_frames() - 1);
+  EXPECT_EQ(a.histograms.rows(), tube.num_frames() - 8);  // 0.3 s = 7.2 frames back
   // The graphs are the default method's: the histograms are a channel of their own.
   const Analysis plain = AnalyzeMesh(tube, [] {
     AnalysisOptions o = DefaultMethod().analysis;

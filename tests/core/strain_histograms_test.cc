@@ -8,6 +8,7 @@
 #include <random>
 #include <vector>
 
+#include "core/alignment.h"
 #include "core/synthetic/tube.h"
 
 namespace gallop {
@@ -34,6 +35,18 @@ DeformingMesh Frames(const DeformingMesh& mesh, int first, int count) {
   std::vector<float> positions(mesh.positions().begin() + first * per_frame,
                                mesh.positions().begin() + (first + count) * per_frame);
   return *DeformingMesh::Create(mesh.triangles(), mesh.num_vertices(), std::move(positions));
+}
+
+// HistogramSimilarity as its definition states it: the full L1 distance matrix and the
+// subsequence-DTW path with its traceback.
+double OracleSimilarity(const Eigen::MatrixXd& q, const Eigen::MatrixXd& c) {
+  if (q.rows() == 0 || c.rows() == 0) return -2;
+  Eigen::MatrixXd d(q.rows(), c.rows());
+  for (Eigen::Index i = 0; i < q.rows(); ++i) {
+    for (Eigen::Index j = 0; j < c.rows(); ++j) d(i, j) = (q.row(i) - c.row(j)).cwiseAbs().sum();
+  }
+  const WarpingPath path = AlignSubsequenceDtw(d);
+  return -path.cost / static_cast<double>(path.pairs.size());
 }
 
 TEST(StrainHistogramsTest, OneRowPerFrameAfterTheFirstEachAShareOfTheTriangles) {
@@ -84,6 +97,39 @@ TEST(StrainHistogramsTest, TheLagIsInSecondsOfTheGivenFrameRate) {
   EXPECT_EQ(*ComputeStrainHistograms(tube, 30, options), one_frame);
 }
 
+TEST(StrainHistogramsTest, FramesWithoutAPoseAWholeLagBackGetNoRow) {
+  const DeformingMesh tube = synthetic::Figure522Tube();
+  StrainHistogramOptions options;
+  options.lag_seconds = 0.2;  // 6 frames at 30 fps: frames 1 to 5 would reach before frame 0
+  EXPECT_EQ(ComputeStrainHistograms(tube, 30, options)->rows(), tube.num_frames() - 6);
+  options.lag_seconds = 0.19;  // 5.7 frames: frame 5 too
+  EXPECT_EQ(ComputeStrainHistograms(tube, 30, options)->rows(), tube.num_frames() - 6);
+  // A clip shorter than the lag keeps its last frame, against frame 0.
+  options.lag_seconds = 10;
+  EXPECT_EQ(ComputeStrainHistograms(Frames(tube, 0, 4), 30, options)->rows(), 1);
+  EXPECT_EQ(FirstHistogramFrame(1, 6), 1);
+  EXPECT_EQ(FirstHistogramFrame(0, 1), 1);
+}
+
+TEST(StrainHistogramsTest, AClipCutFromALongerOneFindsItselfThereUnderALag) {
+  // With a row for every frame, the cut's first frames would be strains against the cut's own
+  // frame 0, which the whole does not have; now only the normalisation by each clip's own mean
+  // strain differs.
+  const DeformingMesh tube = synthetic::Figure522Tube();
+  StrainHistogramOptions options;
+  options.lag_seconds = 0.2;
+  const Eigen::MatrixXd whole = *ComputeStrainHistograms(tube, 30, options);
+  const Eigen::MatrixXd cut = *ComputeStrainHistograms(Frames(tube, 15, 30), 30, options);
+  ASSERT_EQ(cut.rows(), 30 - 6);
+  const double found = HistogramAffinity(cut, whole);
+  const Eigen::MatrixXd still = *ComputeStrainHistograms(Frames(tube, 0, 8), 30, options);
+  const Eigen::MatrixXd other = *ComputeStrainHistograms(synthetic::Figure520Tube(), 30, options);
+  EXPECT_GT(found, HistogramAffinity(cut, still) + 0.1);
+  // The other tube bends too, elsewhere and at another pace. With warm-up rows the cut told the
+  // two apart by 0.016 (0.860 / 0.845); without them by 0.049 (0.873 / 0.824).
+  EXPECT_GT(found, HistogramAffinity(cut, other) + 0.03);
+}
+
 TEST(StrainHistogramsTest, AContiguousPartIsFoundInsideTheWholeButNotTheOtherWayRound) {
   const DeformingMesh tube = synthetic::Figure522Tube();
   const Eigen::MatrixXd whole = *ComputeStrainHistograms(tube, 30, {});
@@ -115,7 +161,7 @@ Eigen::MatrixXd RandomHistograms(int rows, int bins, std::mt19937& rng) {
   return h;
 }
 
-TEST(StrainHistogramsTest, TheMatcherGivesHistogramAffinityBitForBitAndStopsOnlyBelowTheBar) {
+TEST(StrainHistogramsTest, TheMatcherFollowsTheTracebacksPathBitForBitAndStopsOnlyBelowTheBar) {
   std::mt19937 rng(5);
   std::uniform_int_distribution<int> rows(1, 30);
   int stopped = 0;
@@ -124,10 +170,14 @@ TEST(StrainHistogramsTest, TheMatcherGivesHistogramAffinityBitForBitAndStopsOnly
     HistogramMatcher matcher(q);
     for (int k = 0; k < 4; ++k) {
       const Eigen::MatrixXd c = RandomHistograms(rows(rng), 4, rng);
-      const double want = HistogramAffinity(q, c);
+      const double similarity = OracleSimilarity(q, c);
+      EXPECT_EQ(matcher.Similarity(c), similarity) << "trial " << trial;  // the same path length
+      EXPECT_EQ(HistogramSimilarity(q, c), similarity) << "trial " << trial;
+      const double want = 1 + similarity / 2;
+      EXPECT_EQ(HistogramAffinity(q, c), want) << "trial " << trial;
       const std::optional<double> got = matcher.Affinity(c);
       ASSERT_TRUE(got.has_value());
-      EXPECT_EQ(*got, want) << "trial " << trial;  // the same path length, not just close
+      EXPECT_EQ(*got, want) << "trial " << trial;
       for (double bar : {want - 0.05, want, want + 0.05}) {
         const std::optional<double> early = matcher.Affinity(c, bar);
         if (early.has_value()) {
@@ -144,9 +194,10 @@ TEST(StrainHistogramsTest, TheMatcherGivesHistogramAffinityBitForBitAndStopsOnly
   const DeformingMesh tube = synthetic::Figure522Tube();
   const Eigen::MatrixXd whole = *ComputeStrainHistograms(tube, 30, {});
   const Eigen::MatrixXd part = whole.middleRows(20, 25);
-  EXPECT_EQ(*HistogramMatcher(part).Affinity(whole), HistogramAffinity(part, whole));
-  EXPECT_EQ(*HistogramMatcher(whole).Affinity(part), HistogramAffinity(whole, part));
+  EXPECT_EQ(HistogramSimilarity(part, whole), OracleSimilarity(part, whole));
+  EXPECT_EQ(HistogramSimilarity(whole, part), OracleSimilarity(whole, part));
   EXPECT_EQ(*HistogramMatcher(Eigen::MatrixXd(0, 16)).Affinity(whole), 0);
+  EXPECT_EQ(HistogramMatcher(whole).Similarity(Eigen::MatrixXd(0, 16)), -2);
 }
 
 TEST(StrainHistogramsTest, OptionsOutOfRangeAreNamed) {

@@ -4,7 +4,8 @@
 gallop_add_test(grpc_status_test SOURCES grpc_status_test.cc LIBS gallop_server)
 gallop_add_test(label_index_test SOURCES label_index_test.cc LIBS gallop_server)
 gallop_add_test(ingest_stream_test SOURCES ingest_stream_test.cc LIBS gallop_server gallop_io)
-gallop_add_test(proto_convert_test SOURCES proto_convert_test.cc LIBS gallop_server)
+gallop_add_test(proto_convert_test SOURCES proto_convert_test.cc LIBS gallop_server
+  nlohmann_json::nlohmann_json)
 gallop_add_test(server_options_test SOURCES server_options_test.cc
   LIBS gallop_server CLI11::CLI11)
 gallop_add_test(model_manager_test SOURCES model_manager_test.cc

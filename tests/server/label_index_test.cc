@@ -200,7 +200,8 @@ void AddHistograms(storage::IndexedAnimation* a, std::mt19937& rng) {
 
 Eigen::MatrixXd HistogramMatrix(const storage::IndexedAnimation& a) {
   return Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
-      a.histograms.data(), a.num_frames - 1, a.histogram_bins);
+      a.histograms.data(), static_cast<Eigen::Index>(a.histograms.size()) / a.histogram_bins,
+      a.histogram_bins);
 }
 
 TEST(LabelIndexTest, AHistogramWeightRanksByTheMixedScoreOfEveryCandidate) {
@@ -264,7 +265,7 @@ TEST(LabelIndexTest, BuildRejectsEntriesThatBreakTheLayout) {
   negative.self_score = -1;
   storage::IndexedAnimation short_histograms = Entry(5, {0, 1}, scoring);  // 6 frames
   short_histograms.histogram_bins = 4;
-  short_histograms.histograms.assign(4 * 4, 0.25);
+  short_histograms.histograms.assign(4 * 6, 0.25);
   const struct {
     std::vector<storage::IndexedAnimation> entries;
     std::string message;
@@ -272,7 +273,7 @@ TEST(LabelIndexTest, BuildRejectsEntriesThatBreakTheLayout) {
       {{big_label}, "outside [0, 256)"},
       {{mismatch}, "2 labels for 1 key frames"},
       {{negative}, "self-score"},
-      {{short_histograms}, "16 histogram values for 5 frames x 4 bins"},
+      {{short_histograms}, "24 histogram values are not rows of 4 bins for at most 5 frames"},
       {{Entry(4, {0}, scoring), Entry(4, {1}, scoring)}, "listed twice"},
   };
   for (const auto& c : cases) {

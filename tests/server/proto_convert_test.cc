@@ -3,7 +3,11 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include "absl/strings/str_cat.h"
+#include "core/method.h"
+#include "core/strain_histograms.h"
 
 namespace gallop::server {
 namespace {
@@ -99,6 +103,21 @@ TEST(ProtoConvertTest, StoredOptionsJsonEchoesTheEffectiveOptions) {
   AnalysisOptionsToProto(options, &expected);
   EXPECT_EQ(echoed.SerializeAsString(), expected.SerializeAsString());
   EXPECT_EQ(AnalysisOptionsJsonToProto("[1]", 5, &echoed).code(), absl::StatusCode::kDataLoss);
+}
+
+TEST(ProtoConvertTest, StoredOptionsNameTheHistogramRowFormatOnlyWhenThereAreHistograms) {
+  // A server compares this text with the stored one to find analyses to redo: session 7's fused
+  // histograms (a row for every frame) lack the key and are redone; the default method's stored
+  // text must not change, or every default database would be re-analysed for nothing.
+  const MethodOptions fused = FusedMethod();
+  const nlohmann::json with = nlohmann::json::parse(AnalysisOptionsToJson(fused.analysis, fused));
+  EXPECT_EQ(with.at("histograms_version"), kStrainHistogramsVersion);
+  const MethodOptions plain = DefaultMethod();
+  const nlohmann::json without =
+      nlohmann::json::parse(AnalysisOptionsToJson(plain.analysis, plain));
+  EXPECT_FALSE(without.contains("histograms_version"));
+  EXPECT_EQ(without.size(), 7u);  // theta1, theta2, tau_s, min_segment_voxels, rest_frame,
+                                  // method, described: as session 7 stored them
 }
 
 TEST(ProtoConvertTest, PageTokensRoundTripAndForeignOnesAreRejected) {
