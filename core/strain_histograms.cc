@@ -69,42 +69,75 @@ absl::StatusOr<Eigen::MatrixXd> ComputeStrainHistograms(const DeformingMesh& mes
   return h;
 }
 
+HistogramMatcher::HistogramMatcher(const Eigen::MatrixXd& query)
+    : q_(query), query_row_(static_cast<size_t>(query.size())) {
+  Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+      query_row_.data(), query.rows(), query.cols()) = query;
+}
+
 std::optional<double> HistogramMatcher::MeanCost(const Eigen::MatrixXd& c, double at_least) {
   const Eigen::Index n = q_.rows();
   const Eigen::Index m = c.rows();
-  if (n == 0 || m == 0) return 2.0;
+  if (n == 0 || m == 0 || c.cols() != q_.cols()) return 2.0;
   constexpr double kInf = std::numeric_limits<double>::infinity();
   for (int r = 0; r < 2; ++r) {
     cost_[r].resize(static_cast<size_t>(m));
     length_[r].resize(static_cast<size_t>(m));
   }
+  distance_.resize(static_cast<size_t>(m));
+  const Eigen::Index bins = q_.cols();
   const double longest_path = static_cast<double>(n + m - 1);
   for (Eigen::Index i = 0; i < n; ++i) {
+    // The L1 distances of query row i to every candidate row, bin by bin down the candidate's
+    // contiguous columns: each sum still adds its bins in order 0, 1, ..., as a sum over one
+    // row would (so the costs are the same to the last bit), but the additions of different
+    // candidate rows are independent and vectorise.
+    // Blocks of kBlock candidate rows keep their sums in registers across the bins.
+    double* distance = distance_.data();
+    const double* q = query_row_.data() + i * bins;
+    constexpr Eigen::Index kBlock = 8;
+    Eigen::Index j = 0;
+    for (; j + kBlock <= m; j += kBlock) {
+      double sum[kBlock];
+      for (Eigen::Index k = 0; k < kBlock; ++k) sum[k] = std::abs(q[0] - c.data()[j + k]);
+      for (Eigen::Index b = 1; b < bins; ++b) {
+        const double* column = c.data() + b * m + j;
+        for (Eigen::Index k = 0; k < kBlock; ++k) sum[k] += std::abs(q[b] - column[k]);
+      }
+      for (Eigen::Index k = 0; k < kBlock; ++k) distance[j + k] = sum[k];
+    }
+    for (; j < m; ++j) {
+      double sum = std::abs(q[0] - c.data()[j]);
+      for (Eigen::Index b = 1; b < bins; ++b) sum += std::abs(q[b] - c.data()[b * m + j]);
+      distance[j] = sum;
+    }
     double* cost = cost_[i % 2].data();
     int* length = length_[i % 2].data();
     const double* up_cost = cost_[(i + 1) % 2].data();
     const int* up_length = length_[(i + 1) % 2].data();
     double row_min = kInf;
-    for (Eigen::Index j = 0; j < m; ++j) {
-      const double d = (q_.row(i) - c.row(j)).cwiseAbs().sum();
-      if (i == 0) {
-        cost[j] = d;  // a path may start in any column of the first row
+    if (i == 0) {
+      for (Eigen::Index j = 0; j < m; ++j) {
+        cost[j] = distance[j];  // a path may start in any column of the first row
         length[j] = 1;
-      } else {
-        const double up = up_cost[j];
-        const double diag = j > 0 ? up_cost[j - 1] : kInf;
-        const double left = j > 0 ? cost[j - 1] : kInf;
-        // AccumulateDtw's value and TraceWarpingPath's choice (diagonal, then up, then left).
-        cost[j] = d + (j > 0 ? std::min(up, std::min(diag, left)) : up);
-        if (diag <= up && diag <= left) {
-          length[j] = up_length[j - 1] + 1;
-        } else if (up <= left) {
-          length[j] = up_length[j] + 1;
-        } else {
-          length[j] = length[j - 1] + 1;
-        }
+        row_min = std::min(row_min, cost[j]);
       }
-      row_min = std::min(row_min, cost[j]);
+    } else {
+      cost[0] = distance[0] + up_cost[0];  // only from above
+      length[0] = up_length[0] + 1;
+      row_min = cost[0];
+      for (Eigen::Index j = 1; j < m; ++j) {
+        const double up = up_cost[j];
+        const double diag = up_cost[j - 1];
+        const double left = cost[j - 1];
+        // AccumulateDtw's value and TraceWarpingPath's choice (diagonal, then up, then left),
+        // as selects rather than branches: the choice follows the data and would mispredict.
+        cost[j] = distance[j] + std::min(up, std::min(diag, left));
+        const bool from_diag = diag <= up && diag <= left;
+        const int up_or_left = up <= left ? up_length[j] : length[j - 1];
+        length[j] = (from_diag ? up_length[j - 1] : up_or_left) + 1;
+        row_min = std::min(row_min, cost[j]);
+      }
     }
     // Every path crosses each row and costs only grow: the cheapest cell bounds the final cost.
     if (at_least > 0 && 1 + -(row_min / longest_path) / 2 < at_least) return std::nullopt;

@@ -53,9 +53,9 @@ inline constexpr int kStrainHistogramsVersion = 2;
 // columns): minus the mean L1 distance between aligned rows along the subsequence-DTW path that
 // aligns every row of q (AlignSubsequenceDtw). In [-2, 0]; 0 when q equals a contiguous run of
 // c's rows. Not symmetric: a short c is not searched for inside a long q. -2 when either is
-// empty. Subsequence DTW lets a cropped query find its place in the source; the two-sided
-// AlignDtw would let a constant entry (a standing animal) absorb the query's still frames at
-// zero cost.
+// empty or their columns differ. Subsequence DTW lets a cropped query find its place in the source;
+// the two-sided AlignDtw would let a constant entry (a standing animal) absorb the query's still
+// frames at zero cost.
 double HistogramSimilarity(const Eigen::MatrixXd& q, const Eigen::MatrixXd& c);
 
 // HistogramSimilarity mapped onto [0, 1] as 1 - the mean total-variation distance between aligned
@@ -71,7 +71,7 @@ double HistogramAffinity(const Eigen::MatrixXd& q, const Eigen::MatrixXd& c);
 class HistogramMatcher {
  public:
   // `query` must outlive the matcher.
-  explicit HistogramMatcher(const Eigen::MatrixXd& query) : q_(query) {}
+  explicit HistogramMatcher(const Eigen::MatrixXd& query);
 
   // HistogramSimilarity(query, c).
   double Similarity(const Eigen::MatrixXd& c);
@@ -82,10 +82,13 @@ class HistogramMatcher {
   std::optional<double> Affinity(const Eigen::MatrixXd& c, double at_least = 0);
 
  private:
-  // The mean L1 cost along the path; 2 when either side is empty; nullopt as Affinity says.
+  // The mean L1 cost along the path; 2 when either side is empty or the bin counts differ;
+  // nullopt as Affinity says.
   std::optional<double> MeanCost(const Eigen::MatrixXd& c, double at_least);
 
   const Eigen::MatrixXd& q_;
+  std::vector<double> query_row_;  // q_ row-major: each row's bins side by side
+  std::vector<double> distance_;
   std::vector<double> cost_[2];
   std::vector<int> length_[2];
 };

@@ -38,11 +38,11 @@ class TopK {
     }
   }
   std::vector<SearchHit>& hits() { return heap_; }
-  // Whether a hit scoring `score` could still enter (ties may, by id).
-  bool MightTake(double score) const { return heap_.size() < k_ || score >= heap_.front().score; }
   bool full() const { return heap_.size() >= k_; }
   // The k-th best score; full() only.
   double worst_score() const { return heap_.front().score; }
+  // Whether a hit scoring `score` could still enter (ties may, by id).
+  bool MightTake(double score) const { return !full() || score >= worst_score(); }
 
  private:
   size_t k_;

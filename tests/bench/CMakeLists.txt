@@ -2,7 +2,8 @@ find_package(benchmark REQUIRED)
 
 # Smith-Waterman scan of one query against 100 000 stored label sequences.
 add_executable(alignment_bench alignment_bench.cc)
-target_link_libraries(alignment_bench PRIVATE gallop_similarity benchmark::benchmark OpenMP::OpenMP_CXX)
+target_link_libraries(alignment_bench PRIVATE gallop_similarity gallop_analysis benchmark::benchmark
+  OpenMP::OpenMP_CXX)
 
 # Draco decode/encode of the 48-frame horse-gallop animation (shared data; skips when absent).
 add_executable(draco_decode_bench draco_decode_bench.cc)

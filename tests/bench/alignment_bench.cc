@@ -2,7 +2,9 @@
 // length 20) against 100 000 stored sequences of 5-60 labels (normal around 20, fixed seed),
 // on 1 and 2 threads (OpenMP). Reports DP cells and sequences per second of wall time, and
 // cells per second of worker CPU time; the traceback aligner on one 20 x 20 pair is measured
-// beside it.
+// beside it. BM_HistogramAffinityScan: the fused method's second score, HistogramMatcher of one
+// query's strain histograms (40 frames x 16 bins) against 2000 candidates of 30-60 frames (random
+// shares, fixed seed), one thread, without early stops (the worst case).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -13,6 +15,7 @@
 #include <vector>
 
 #include "core/alignment.h"
+#include "core/strain_histograms.h"
 
 namespace gallop {
 namespace {
@@ -125,6 +128,39 @@ void BM_AlignSmithWatermanPair(benchmark::State& state) {
                                                      benchmark::Counter::kIsIterationInvariantRate);
 }
 BENCHMARK(BM_AlignSmithWatermanPair);
+
+Eigen::MatrixXd RandomShares(int rows, int bins, std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(0, 1);
+  Eigen::MatrixXd h(rows, bins);
+  for (int r = 0; r < rows; ++r) {
+    for (int b = 0; b < bins; ++b) h(r, b) = u(rng);
+    h.row(r) /= h.row(r).sum();
+  }
+  return h;
+}
+
+void BM_HistogramAffinityScan(benchmark::State& state) {
+  std::mt19937 rng(7);
+  const Eigen::MatrixXd query = RandomShares(40, 16, rng);
+  std::uniform_int_distribution<int> rows(30, 60);
+  std::vector<Eigen::MatrixXd> candidates;
+  int64_t cells = 0;
+  for (int c = 0; c < 2000; ++c) {
+    candidates.push_back(RandomShares(rows(rng), 16, rng));
+    cells += query.rows() * candidates.back().rows();
+  }
+  HistogramMatcher matcher(query);
+  for (auto _ : state) {
+    double sum = 0;
+    for (const Eigen::MatrixXd& c : candidates) sum += *matcher.Affinity(c);
+    benchmark::DoNotOptimize(sum);
+  }
+  state.counters["cells_per_s"] =
+      benchmark::Counter(static_cast<double>(cells), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["candidates_per_s"] =
+      benchmark::Counter(2000, benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_HistogramAffinityScan)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace gallop

@@ -198,6 +198,7 @@ TEST(StrainHistogramsTest, TheMatcherFollowsTheTracebacksPathBitForBitAndStopsOn
   EXPECT_EQ(HistogramSimilarity(whole, part), OracleSimilarity(whole, part));
   EXPECT_EQ(*HistogramMatcher(Eigen::MatrixXd(0, 16)).Affinity(whole), 0);
   EXPECT_EQ(HistogramMatcher(whole).Similarity(Eigen::MatrixXd(0, 16)), -2);
+  EXPECT_EQ(HistogramSimilarity(whole, Eigen::MatrixXd::Constant(40, 8, 0.125)), -2);
 }
 
 TEST(StrainHistogramsTest, OptionsOutOfRangeAreNamed) {
