@@ -70,31 +70,31 @@ absl::StatusOr<Eigen::MatrixXd> ComputeStrainHistograms(const DeformingMesh& mes
 }
 
 HistogramMatcher::HistogramMatcher(const Eigen::MatrixXd& query)
-    : q_(query), query_row_(static_cast<size_t>(query.size())) {
+    : rows_(query.rows()), bins_(query.cols()), query_(static_cast<size_t>(query.size())) {
   Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
-      query_row_.data(), query.rows(), query.cols()) = query;
+      query_.data(), rows_, bins_) = query;
 }
 
 std::optional<double> HistogramMatcher::MeanCost(const Eigen::MatrixXd& c, double at_least) {
-  const Eigen::Index n = q_.rows();
+  const Eigen::Index n = rows_;
   const Eigen::Index m = c.rows();
-  if (n == 0 || m == 0 || c.cols() != q_.cols()) return 2.0;
+  if (n == 0 || m == 0 || c.cols() != bins_) return 2.0;
   constexpr double kInf = std::numeric_limits<double>::infinity();
   for (int r = 0; r < 2; ++r) {
     cost_[r].resize(static_cast<size_t>(m));
     length_[r].resize(static_cast<size_t>(m));
   }
   distance_.resize(static_cast<size_t>(m));
-  const Eigen::Index bins = q_.cols();
+  const Eigen::Index bins = bins_;
   const double longest_path = static_cast<double>(n + m - 1);
   for (Eigen::Index i = 0; i < n; ++i) {
     // The L1 distances of query row i to every candidate row, bin by bin down the candidate's
     // contiguous columns: each sum still adds its bins in order 0, 1, ..., as a sum over one
     // row would (so the costs are the same to the last bit), but the additions of different
-    // candidate rows are independent and vectorise.
-    // Blocks of kBlock candidate rows keep their sums in registers across the bins.
+    // candidate rows are independent and vectorise; blocks of kBlock candidate rows keep their
+    // sums in registers across the bins.
     double* distance = distance_.data();
-    const double* q = query_row_.data() + i * bins;
+    const double* q = query_.data() + i * bins;
     constexpr Eigen::Index kBlock = 8;
     Eigen::Index j = 0;
     for (; j + kBlock <= m; j += kBlock) {

@@ -70,7 +70,7 @@ double HistogramAffinity(const Eigen::MatrixXd& q, const Eigen::MatrixXd& c);
 // memory is O(candidate frames). Not thread-safe; one per thread.
 class HistogramMatcher {
  public:
-  // `query` must outlive the matcher.
+  // Keeps a copy of `query`.
   explicit HistogramMatcher(const Eigen::MatrixXd& query);
 
   // HistogramSimilarity(query, c).
@@ -86,8 +86,9 @@ class HistogramMatcher {
   // nullopt as Affinity says.
   std::optional<double> MeanCost(const Eigen::MatrixXd& c, double at_least);
 
-  const Eigen::MatrixXd& q_;
-  std::vector<double> query_row_;  // q_ row-major: each row's bins side by side
+  Eigen::Index rows_;
+  Eigen::Index bins_;
+  std::vector<double> query_;  // row-major: each query row's bins side by side
   std::vector<double> distance_;
   std::vector<double> cost_[2];
   std::vector<int> length_[2];
