@@ -100,6 +100,11 @@ absl::Status ValidateAnalysisOptions(const AnalysisOptions& options, int num_fra
     return absl::OutOfRangeError(
         absl::StrCat("noise_sigma_factor = ", noise_sigma, " must be finite and >= 0"));
   }
+  const double fixed_sigma = options.strain.fixed_sigma;
+  if (!(std::isfinite(fixed_sigma) && fixed_sigma >= 0.0)) {
+    return absl::OutOfRangeError(
+        absl::StrCat("fixed_sigma = ", fixed_sigma, " must be finite and >= 0"));
+  }
   const double noise_target = options.strain.auto_smoothing_noise;
   if (!(std::isfinite(noise_target) && noise_target >= 0.0)) {
     return absl::OutOfRangeError(

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <functional>
+#include <optional>
 #include <type_traits>
 #include <utility>
 
@@ -23,6 +24,10 @@ struct Field {
   std::function<std::string(const MethodOptions&)> get;
   // Returns what was expected when `value` does not parse.
   std::function<std::string(std::string_view value, MethodOptions*)> set;
+  // When the printed value equals this, DescribeMethod leaves the field out: keys added after
+  // servers stored their description must not change the stored text of the methods that do
+  // not use them (a changed text makes a server redo every stored analysis).
+  std::optional<std::string> described_unless;
 };
 
 // A field reached through `ref`, a generic lambda returning a reference to it (const or not).
@@ -55,6 +60,12 @@ Field ValueField(std::string key, Ref ref) {
     }
     return "";
   };
+  return f;
+}
+
+// `f`, left out of DescribeMethod while its printed value is `value`.
+Field Undescribed(Field f, std::string value) {
+  f.described_unless = std::move(value);
   return f;
 }
 
@@ -174,6 +185,10 @@ const std::vector<Field>& Fields() {
       ValueField(
           "histogram_lag_seconds",
           [](auto& m) -> auto& { return m.analysis.histograms.lag_seconds; }),
+      Undescribed(
+          ValueField(
+              "histogram_sigma", [](auto& m) -> auto& { return m.analysis.histograms.sigma; }),
+          "0"),
       // Cluster model (MotionModelOptions).
       ValueField(
           "num_clusters", [](auto& m) -> auto& { return m.model.num_clusters; }),
@@ -269,13 +284,22 @@ MethodOptions FusedMethod() {
   // tenths of a second back lift the histograms above the noise of 0.1 % vertex jitter; 0.75 on
   // the affinity equals the benchmark's 0.6 on minus the mean L1 distance. Since frames without
   // a pose a whole lag back get no histogram, 0.3 s beats 0.5 s (P@1 0.956 / 0.949): the longer
-  // lag leaves a crop fewer frames.
+  // lag leaves a crop fewer frames. The clip's own sigma (2 x its mean strain) changes when a
+  // clip is cut, so a crop's or later start's histograms differed from the rows of its source;
+  // one width for every clip (strain is dimensionless, so it is still invariant to rigid motion
+  // and scale) keeps them: crop-60, late-start and rigid+x2+crop P@1 1.0, all 0.956 -> 0.986.
+  // Widths 0.15 / 0.3 / 0.6 / 1.0 / 1.5 give 0.956 / 0.970 / 0.973 / 0.966 / 0.946 at weight
+  // 0.75 (0.5 / 0.7: 0.980 at 0.8); the noise floor still widens it on noisy clips. With the
+  // histograms this exact, more weight on them ranks better and tells bodies apart worse:
+  // weights 0.75 / 0.8 / 0.85 / 0.9 give P@1 0.973 / 0.980 / 0.986 / 0.993 and shape pairs
+  // 0.926 / 0.924 / 0.919 / 0.908.
   method.analysis.compute_histograms = true;
   method.analysis.histograms.bins = 16;
   method.analysis.histograms.surface_smoothing_iterations = 480;
   method.analysis.histograms.noise_sigma_factor = 2.25;
   method.analysis.histograms.lag_seconds = 0.3;
-  method.histogram_weight = 0.75;
+  method.analysis.histograms.sigma = 0.6;
+  method.histogram_weight = 0.85;
   return method;
 }
 
@@ -345,7 +369,11 @@ absl::Status SetMethodOption(std::string_view key_equals_value, MethodOptions* m
 
 std::string DescribeMethod(const MethodOptions& method) {
   std::vector<std::string> parts;
-  for (const Field& f : Fields()) parts.push_back(absl::StrCat(f.key, "=", f.get(method)));
+  for (const Field& f : Fields()) {
+    std::string value = f.get(method);
+    if (f.described_unless == value) continue;
+    parts.push_back(absl::StrCat(f.key, "=", value));
+  }
   return absl::StrJoin(parts, " ");
 }
 

@@ -529,6 +529,7 @@ void ApplyNormalization(StrainNormalization normalization, double total, StrainF
   field->normalized.resize(rows, cols);
   const double count = static_cast<double>(rows) * static_cast<double>(cols);
   field->sigma = count > 0 ? 2 * total / count : 0;
+  if (field->sigma > 0 && field->options.fixed_sigma > 0) field->sigma = field->options.fixed_sigma;
   if (field->sigma > 0) field->sigma = std::max(field->sigma, field->sigma_floor);
   if (field->sigma <= 0) {
     field->sigma = 0;

@@ -94,6 +94,12 @@ struct StrainOptions {
   // are unchanged. >= 0; costs two more strain passes over a sample of the triangles (every
   // k-th, at least 4096 of them).
   double noise_sigma_factor = 0;
+  // Extension, off by default (0 = the SPEC's sigma = 2 mean(s) of the clip). When > 0, sigma
+  // is this value (still at least the noise floor above). Strain is dimensionless, so one
+  // absolute width is invariant to rigid motion and scale too; unlike the clip's own mean it
+  // does not change when the clip is cut, so a crop keeps its source's normalised strains.
+  // Finite, >= 0.
+  double fixed_sigma = 0;
   // Extension, off by default (0 = the SPEC). When > 0, ComputeStrain ignores
   // temporal_smoothing_frames and uses ChooseTemporalSmoothing(mesh, options) instead: the
   // smallest filter at which the estimated noise-to-signal ratio of the strains is at most this.
@@ -121,8 +127,8 @@ struct StrainField {
   VoxelMatrix raw;
   // M x N normalized strains s_hat (see StrainNormalization).
   VoxelMatrix normalized;
-  // The Gaussian width: max(2 * mean(raw), sigma_floor). 0 when every strain is 0 (then
-  // normalized is all 0).
+  // The Gaussian width: max(2 * mean(raw) or StrainOptions::fixed_sigma, sigma_floor). 0 when
+  // every strain is 0 (then normalized is all 0).
   double sigma = 0;
   // Voxels at which the triangle was degenerate (strain forced to 0), and distinct triangles
   // degenerate at one voxel or more. A voxel with no reference (frame 0 under kPrevious) is

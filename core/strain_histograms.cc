@@ -27,6 +27,10 @@ absl::Status ValidateStrainHistogramOptions(const StrainHistogramOptions& option
     return absl::InvalidArgumentError(
         absl::StrCat("histogram lag_seconds = ", options.lag_seconds, ", expected >= 0"));
   }
+  if (!(options.sigma >= 0) || !std::isfinite(options.sigma)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("histogram sigma = ", options.sigma, ", expected >= 0"));
+  }
   return absl::OkStatus();
 }
 
@@ -48,6 +52,7 @@ absl::StatusOr<Eigen::MatrixXd> ComputeStrainHistograms(const DeformingMesh& mes
   strain.reference = ReferencePose::kPrevious;
   strain.surface_smoothing_iterations = options.surface_smoothing_iterations;
   strain.noise_sigma_factor = options.noise_sigma_factor;
+  strain.fixed_sigma = options.sigma;
   if (options.lag_seconds > 0)
     strain.previous_lag = std::max(1.0, options.lag_seconds * frame_rate);
   const StrainField field = ComputeStrain(mesh, strain);

@@ -26,6 +26,10 @@ struct StrainHistogramOptions {
   // Each frame's strain is taken against the pose this many seconds earlier (at least one
   // frame; between frames the metrics are interpolated). 0 = one frame back. >= 0.
   double lag_seconds = 0;
+  // As StrainOptions::fixed_sigma: 0 = each clip's own sigma (the baseline). With the clip's own
+  // sigma a crop's histograms differ from its source's rows at the same frames; one width for
+  // every clip keeps them (README, Retrieval quality). Finite, >= 0.
+  double sigma = 0;
 
   bool operator==(const StrainHistogramOptions&) const = default;
 };
@@ -95,7 +99,7 @@ class HistogramMatcher {
 };
 
 // The ranges ComputeStrainHistograms checks, without a mesh: bins in [1, 256],
-// surface_smoothing_iterations >= 0, noise_sigma_factor and lag_seconds finite and >= 0.
+// surface_smoothing_iterations >= 0, noise_sigma_factor, lag_seconds and sigma finite and >= 0.
 // INVALID_ARGUMENT naming the option otherwise.
 absl::Status ValidateStrainHistogramOptions(const StrainHistogramOptions& options);
 

@@ -17,10 +17,11 @@
 // e.g. --methods=default:tau_s=0.6:num_clusters=12. Two benchmark-only experiments: ':score=query|
 // min|blendW' normalises delta_AB otherwise than rho, ':step=SECONDS' repeats each key frame's
 // label once per SECONDS it lasts before aligning. The histogram baseline takes
-// ':surface_smoothing=N:noise_sigma_factor=F:lag_seconds=S' (its strains filtered as the methods'
-// are, and against the pose S seconds back), e.g. --methods=h=baseline:surface_smoothing=120:
-// lag_seconds=0.3. --combine=A+B[@W],... adds columns scoring by W x A's scores + (1 - W) x B's
-// (W = 0.5 by default; a histogram score is minus a mean L1 distance, in [-2, 0]).
+// ':surface_smoothing=N:noise_sigma_factor=F:lag_seconds=S:sigma=W' (its strains filtered as the
+// methods' are, against the pose S seconds back, normalised by a width W for every clip), e.g.
+// --methods=h=baseline:surface_smoothing=120: lag_seconds=0.3. --combine=A+B[@W],... adds columns
+// scoring by W x A's scores + (1 - W) x B's (W = 0.5 by default; a histogram score is minus a mean
+// L1 distance, in [-2, 0]).
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <chrono>
@@ -336,10 +337,12 @@ MethodSpec ParseMethod(const std::string& text) {
         spec.histogram.noise_sigma_factor = value;
       } else if (key == "lag_seconds") {
         spec.histogram.lag_seconds = value;
+      } else if (key == "sigma") {
+        spec.histogram.sigma = value;
       } else {
         std::fprintf(stderr,
                      "retrieval_bench: baseline option '%s': expected surface_smoothing, "
-                     "noise_sigma_factor or lag_seconds\n",
+                     "noise_sigma_factor, lag_seconds or sigma\n",
                      parts[i].c_str());
         std::exit(2);
       }
@@ -895,9 +898,10 @@ int Run(const Flags& flags) {
     if (m.baseline) {
       std::printf(
           "  %s: %d-bin histograms of previous-pose s_hat per frame, L1, DTW / path length; "
-          "surface_smoothing=%d noise_sigma_factor=%g lag_seconds=%g (0: one frame)\n",
+          "surface_smoothing=%d noise_sigma_factor=%g lag_seconds=%g (0: one frame) sigma=%g (0: "
+          "the clip's)\n",
           m.label.c_str(), m.histogram.bins, m.histogram.surface_smoothing_iterations,
-          m.histogram.noise_sigma_factor, m.histogram.lag_seconds);
+          m.histogram.noise_sigma_factor, m.histogram.lag_seconds, m.histogram.sigma);
     } else {
       std::printf("  %s: %s\n", m.label.c_str(), DescribeMethod(m.options).c_str());
     }

@@ -202,7 +202,8 @@ TEST(SimilarityCliTest, TheFusedMethodRanksByTheMixOfRhoAndHistogramAffinity) {
     ASSERT_TRUE(r.histogram_affinity.has_value()) << r.path;
     EXPECT_GE(*r.histogram_affinity, 0.0);
     EXPECT_LE(*r.histogram_affinity, 1.0);
-    EXPECT_NEAR(r.score, 0.75 * *r.histogram_affinity + 0.25 * r.rho, 1e-12) << r.path;
+    const double w = fused.histogram_weight;
+    EXPECT_NEAR(r.score, w * *r.histogram_affinity + (1 - w) * r.rho, 1e-12) << r.path;
     if (k > 0) {
       EXPECT_GE(report.results[k - 1].score, r.score);
     }

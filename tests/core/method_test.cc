@@ -12,6 +12,7 @@ namespace gallop {
 namespace {
 
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 TEST(MethodTest, OnlyTheFusedPresetWeighsInHistograms) {
   EXPECT_EQ(ThesisMethod().histogram_weight, 0);
@@ -50,6 +51,25 @@ TEST(MethodTest, HistogramKeysAreSetByNameAndDescribed) {
   const std::string d = DescribeMethod(m);
   EXPECT_THAT(d, HasSubstr("histograms=true histogram_bins=8 histogram_smoothing=240"));
   EXPECT_THAT(d, HasSubstr("histogram_weight=0.5"));
+}
+
+TEST(MethodTest, TheHistogramWidthIsDescribedOnlyWhereItIsSet) {
+  // Servers store the description and redo every analysis whose stored text differs: a key
+  // added later must not change the text of the methods that leave it at 0.
+  EXPECT_THAT(DescribeMethod(DefaultMethod()), Not(HasSubstr("histogram_sigma")));
+  EXPECT_THAT(DescribeMethod(ThesisMethod()), Not(HasSubstr("histogram_sigma")));
+  EXPECT_THAT(DescribeMethod(FusedMethod()), HasSubstr("histogram_sigma=0.6"));
+  MethodOptions m = DefaultMethod();
+  ASSERT_TRUE(SetMethodOption("histogram_sigma=0.45", &m).ok());
+  EXPECT_EQ(m.analysis.histograms.sigma, 0.45);
+  EXPECT_THAT(DescribeMethod(m), HasSubstr("histogram_sigma=0.45"));
+  EXPECT_FALSE(SetMethodOption("histogram_sigma=wide", &m).ok());
+  // Every key is still listed with its value.
+  bool listed = false;
+  for (const auto& [key, value] : MethodOptionValues(DefaultMethod())) {
+    if (key == "histogram_sigma") listed = value == "0";
+  }
+  EXPECT_TRUE(listed);
 }
 
 TEST(MethodTest, AHistogramWeightNeedsHistogramsAndAUnitRange) {

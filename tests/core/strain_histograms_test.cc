@@ -130,6 +130,34 @@ TEST(StrainHistogramsTest, AClipCutFromALongerOneFindsItselfThereUnderALag) {
   EXPECT_GT(found, HistogramAffinity(cut, other) + 0.03);
 }
 
+TEST(StrainHistogramsTest, UnderOneWidthForEveryClipACutHasItsSourcesRowsExactly) {
+  // Each frame's strain against the pose a lag back does not depend on where the clip starts;
+  // only the clip's own sigma did (0.873 above). The surface filter is per frame and the tube's
+  // noise estimate is 0, so with a fixed width the cut's rows are the whole's, bit for bit.
+  const DeformingMesh tube = synthetic::Figure522Tube();
+  StrainHistogramOptions options;
+  options.lag_seconds = 0.2;
+  options.surface_smoothing_iterations = 20;
+  options.noise_sigma_factor = 2.25;
+  options.sigma = 0.6;
+  const Eigen::MatrixXd whole = *ComputeStrainHistograms(tube, 30, options);
+  const Eigen::MatrixXd cut = *ComputeStrainHistograms(Frames(tube, 15, 30), 30, options);
+  ASSERT_EQ(cut.rows(), 30 - 6);
+  EXPECT_EQ(cut, whole.middleRows(15, 30 - 6));
+  EXPECT_EQ(HistogramAffinity(cut, whole), 1);
+  // The width matters: a wider one puts the same strains in lower bins.
+  options.sigma = 1.2;
+  const Eigen::MatrixXd wider = *ComputeStrainHistograms(tube, 30, options);
+  EXPECT_LT(HistogramAffinity(cut, wider), 1 - 1e-3);
+  Eigen::VectorXd low(whole.rows()), low_wider(whole.rows());
+  for (Eigen::Index r = 0; r < whole.rows(); ++r) {
+    low[r] = whole.row(r).head(4).sum();
+    low_wider[r] = wider.row(r).head(4).sum();
+  }
+  EXPECT_TRUE((low_wider.array() >= low.array() - 1e-12).all());
+  EXPECT_GT(low_wider.sum(), low.sum() + 1e-3);
+}
+
 TEST(StrainHistogramsTest, AContiguousPartIsFoundInsideTheWholeButNotTheOtherWayRound) {
   const DeformingMesh tube = synthetic::Figure522Tube();
   const Eigen::MatrixXd whole = *ComputeStrainHistograms(tube, 30, {});
@@ -220,6 +248,11 @@ TEST(StrainHistogramsTest, OptionsOutOfRangeAreNamed) {
   o = {};
   o.lag_seconds = -1;
   EXPECT_NE(error(o).find("lag_seconds"), std::string::npos);
+  o = {};
+  o.sigma = -0.1;
+  EXPECT_NE(error(o).find("histogram sigma"), std::string::npos);
+  o.sigma = std::nan("");
+  EXPECT_NE(error(o).find("histogram sigma"), std::string::npos);
   EXPECT_NE(error({}, 0).find("frame_rate"), std::string::npos);
 }
 

@@ -609,5 +609,34 @@ TEST(StrainTest, NoiseSigmaFactorKeepsAStillMeshUnderNoiseRigidAndLeavesCleanMot
   EXPECT_GT(ShareAboveHalf(bending_floored), 0.02);
 }
 
+TEST(StrainTest, AFixedSigmaReplacesTheClipsOwnMeanButNotTheNoiseFloor) {
+  StrainOptions own;
+  own.surface_smoothing_iterations = 30;
+  own.noise_sigma_factor = 2.25;
+  StrainOptions fixed = own;
+  fixed.fixed_sigma = 0.6;
+  // Clean motion: sigma is the given width and s_hat its Gaussian form of the same raw strains.
+  const DeformingMesh clean = NoisyTube(0, 12);
+  const StrainField clean_own = ComputeStrain(clean, own);
+  const StrainField clean_fixed = ComputeStrain(clean, fixed);
+  EXPECT_NE(clean_own.sigma, 0.6);
+  EXPECT_EQ(clean_fixed.sigma, 0.6);
+  EXPECT_EQ(clean_fixed.raw, clean_own.raw);
+  const int p = clean.num_frames() - 1;
+  Eigen::Index i = 0;
+  const double s = clean_fixed.raw.row(p).maxCoeff(&i);
+  ASSERT_GT(s, 0);
+  EXPECT_NEAR(clean_fixed.normalized(p, i), 1 - std::exp(-s * s / (2 * 0.6 * 0.6)), 1e-6);
+  // A still mesh under noise: the noise floor still wins over a smaller width.
+  fixed.fixed_sigma = 1e-6;
+  const StrainField still = ComputeStrain(NoisyTube(0.02, 12, 0), fixed);
+  EXPECT_GT(still.sigma_floor, 1e-6);
+  EXPECT_EQ(still.sigma, still.sigma_floor);
+  // A mesh that does not deform stays at sigma 0, all rigid.
+  const StrainField rigid = ComputeStrain(NoisyTube(0, 12, 0), fixed);
+  EXPECT_EQ(rigid.sigma, 0);
+  EXPECT_EQ(rigid.normalized.maxCoeff(), 0);
+}
+
 }  // namespace
 }  // namespace gallop
