@@ -20,7 +20,8 @@
 namespace gallop::client {
 
 struct MethodFlags {
-  // Preset name for MethodByName: "default" (the benchmark's choice) or "thesis" (SPEC.md).
+  // Preset name for MethodByName: "default" (= "fused", the benchmark's best), "graphs" or
+  // "thesis" (SPEC.md).
   std::string method = "default";
   // KEY=VALUE overrides (SetMethodOption keys), applied after the preset, in order.
   std::vector<std::string> method_options;

@@ -236,9 +236,9 @@ MethodOptions ThesisMethod() {
   return method;
 }
 
-MethodOptions DefaultMethod() {
+MethodOptions GraphsMethod() {
   MethodOptions method = ThesisMethod();
-  method.name = "default";
+  method.name = "graphs";
   // Chosen by tests/bench/retrieval_bench (the figures are in README.md, Performance). Each
   // departure from the SPEC answers a failure the benchmark showed:
   // - Vertex noise of 0.1 % of the bounding-box diagonal is as large as the synthetic meshes'
@@ -274,7 +274,7 @@ MethodOptions DefaultMethod() {
 }
 
 MethodOptions FusedMethod() {
-  MethodOptions method = DefaultMethod();
+  MethodOptions method = GraphsMethod();
   method.name = "fused";
   // The evolving graph's labels are coarse where a clip differs from its source (crops, later
   // starts: the rest pose moved) and per-frame histograms of strain are not; the histograms see
@@ -287,18 +287,19 @@ MethodOptions FusedMethod() {
   // lag leaves a crop fewer frames. The clip's own sigma (2 x its mean strain) changes when a
   // clip is cut, so a crop's or later start's histograms differed from the rows of its source;
   // one width for every clip (strain is dimensionless, so it is still invariant to rigid motion
-  // and scale) keeps them: crop-60, late-start and rigid+x2+crop P@1 1.0, all 0.956 -> 0.986.
-  // Widths 0.15 / 0.3 / 0.6 / 1.0 / 1.5 give 0.956 / 0.970 / 0.973 / 0.966 / 0.946 at weight
-  // 0.75 (0.5 / 0.7: 0.980 at 0.8); the noise floor still widens it on noisy clips. With the
-  // histograms this exact, more weight on them ranks better and tells bodies apart worse:
-  // weights 0.75 / 0.8 / 0.85 / 0.9 give P@1 0.973 / 0.980 / 0.986 / 0.993 and shape pairs
-  // 0.926 / 0.924 / 0.919 / 0.908.
+  // and scale) keeps them: crop-60 and late-start P@1 1.0, all 0.956 -> 0.980 (README,
+  // Retrieval quality). With the histograms this exact, more weight on them ranks better and
+  // tells bodies apart worse (weights 0.8 / 0.85 / 0.9: P@1 0.963 / 0.980 / 0.986, shape pairs
+  // 0.921 / 0.914 / 0.902 at width 1.5). Widths 0.6 and 1.0 score higher still (0.986, 0.993),
+  // but on the real data they put the same horse collapsing before the bouncing cow as what
+  // moves most like horse-gallop; from 1.5 rho's preference for the cow wins the mix. The noise
+  // floor still widens the width on noisy clips.
   method.analysis.compute_histograms = true;
   method.analysis.histograms.bins = 16;
   method.analysis.histograms.surface_smoothing_iterations = 480;
   method.analysis.histograms.noise_sigma_factor = 2.25;
   method.analysis.histograms.lag_seconds = 0.3;
-  method.analysis.histograms.sigma = 0.6;
+  method.analysis.histograms.sigma = 1.5;
   method.histogram_weight = 0.85;
   return method;
 }
@@ -307,12 +308,15 @@ absl::StatusOr<MethodOptions> MethodByName(std::string_view name) {
   const std::string lower = absl::AsciiStrToLower(Sv(name));
   if (lower == "thesis") return ThesisMethod();
   if (lower == "default") return DefaultMethod();
+  if (lower == "graphs") return GraphsMethod();
   if (lower == "fused") return FusedMethod();
   return absl::InvalidArgumentError(absl::StrCat(
       "unknown method '", Sv(name), "'; known methods: ", absl::StrJoin(MethodNames(), ", ")));
 }
 
-std::vector<std::string> MethodNames() { return {"default", "fused", "thesis"}; }
+MethodOptions DefaultMethod() { return FusedMethod(); }
+
+std::vector<std::string> MethodNames() { return {"default", "fused", "graphs", "thesis"}; }
 
 absl::Status ValidateMethodScore(const MethodOptions& method) {
   const double w = method.histogram_weight;

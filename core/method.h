@@ -1,9 +1,10 @@
 // Named method presets: every option of the analysis (SPEC.md sections 1-3) and of the cluster
 // model and alignment (sections 4-6) that together decide a similarity, under one name.
-// "thesis" is SPEC.md to the letter; "default" is the variant chosen by the retrieval benchmark
-// (tests/bench/retrieval_bench.cc), which the command line and the server use unless told
-// otherwise. Also the small helpers every caller needs to turn an Analysis into the inputs of the
-// model and the aligners.
+// "thesis" is SPEC.md to the letter; "graphs" is the variant of it the retrieval benchmark
+// (tests/bench/retrieval_bench.cc) chose; "fused" adds strain histograms to it and is the
+// benchmark's best, which the command line and the server use unless told otherwise ("default").
+// Also the small helpers every caller needs to turn an Analysis into the inputs of the model and
+// the aligners.
 #ifndef GALLOP_CORE_METHOD_H_
 #define GALLOP_CORE_METHOD_H_
 
@@ -23,7 +24,7 @@
 namespace gallop {
 
 struct MethodOptions {
-  // "thesis", "default", or "custom" once a caller changed a field.
+  // "thesis", "graphs", "fused", or "custom" once a caller changed a field.
   std::string name = "thesis";
   // Strain, temporal and spatio-temporal segmentation (the evolving graph has no options).
   AnalysisOptions analysis;
@@ -37,17 +38,21 @@ struct MethodOptions {
 // SPEC.md exactly: every option at its SPEC default (section 7).
 MethodOptions ThesisMethod();
 
-// The method the retrieval benchmark chose; what `gallop compare/train/rank` and the server use
-// when no method is named. See the definition for the departures from the SPEC and why.
-MethodOptions DefaultMethod();
+// The evolving-graph method the retrieval benchmark chose among the SPEC's variants (named
+// "default", and the default, until session 9). See the definition for the departures from the
+// SPEC and why.
+MethodOptions GraphsMethod();
 
-// DefaultMethod() plus the strain-histogram channel, weighted in the score: the retrieval
+// GraphsMethod() plus the strain-histogram channel, weighted in the score: the retrieval
 // benchmark's best method (one more strain pass per analysis, and a subsequence DTW per
 // candidate at query time).
 MethodOptions FusedMethod();
 
-// "thesis" -> ThesisMethod(), "default" -> DefaultMethod(), "fused" -> FusedMethod() (ASCII case
-// ignored).
+// What `gallop compare/train/rank` and the server use when no method is named: FusedMethod().
+MethodOptions DefaultMethod();
+
+// "thesis" -> ThesisMethod(), "graphs" -> GraphsMethod(), "fused" and "default" ->
+// FusedMethod() (ASCII case ignored).
 // INVALID_ARGUMENT naming the unknown name and the known ones otherwise.
 absl::StatusOr<MethodOptions> MethodByName(std::string_view name);
 

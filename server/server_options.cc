@@ -54,7 +54,8 @@ void AddServerFlags(CLI::App* app, ServerOptions* o) {
   app->add_option("--log-level", o->log_level, "trace|debug|info|warn|error|critical|off")
       ->envname("GALLOP_LOG_LEVEL")
       ->capture_default_str();
-  app->add_option("--method", o->method, "analysis and model preset: default, fused or thesis")
+  app->add_option("--method", o->method,
+                  "analysis and model preset: default (= fused), fused, graphs or thesis")
       ->envname("GALLOP_METHOD")
       ->capture_default_str();
   app->add_option("--method-option", o->method_options,

@@ -44,9 +44,9 @@ struct ServerOptions {
   double shutdown_grace_seconds = 10;
   // trace, debug, info, warn, error, critical or off. --log-level.
   std::string log_level = "info";
-  // The analysis and model preset (core/method.h: "default" or "thesis"), and KEY=VALUE
-  // overrides of single options in it (keys as MethodOptionKeys()). --method, --method-option
-  // (repeatable).
+  // The analysis and model preset (core/method.h: "default" = "fused", "graphs" or "thesis"), and
+  // KEY=VALUE overrides of single options in it (keys as MethodOptionKeys()). --method,
+  // --method-option (repeatable).
   std::string method = "default";
   std::vector<std::string> method_options;
 };

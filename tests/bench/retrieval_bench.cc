@@ -11,10 +11,10 @@
 // once per distinct analysis configuration; graph distances are shared through one GedCache per
 // distance configuration.
 //
-// Usage: retrieval_bench [--methods=baseline,thesis,default] [--variants=rigid-scale,...]
+// Usage: retrieval_bench [--methods=baseline,thesis,graphs,fused] [--variants=rigid-scale,...]
 //   [--data=DIR | --no-shared] [--no-tubes] [--frames=48] [--pairwise] [--verbose]
 // A method is a preset name optionally followed by ':key=value' overrides (core/method.h keys),
-// e.g. --methods=default:tau_s=0.6:num_clusters=12. Two benchmark-only experiments: ':score=query|
+// e.g. --methods=graphs:tau_s=0.6:num_clusters=12. Two benchmark-only experiments: ':score=query|
 // min|blendW' normalises delta_AB otherwise than rho, ':step=SECONDS' repeats each key frame's
 // label once per SECONDS it lasts before aligning. The histogram baseline takes
 // ':surface_smoothing=N:noise_sigma_factor=F:lag_seconds=S:sigma=W' (its strains filtered as the
@@ -252,7 +252,7 @@ std::string GedKey(const GedOptions& g) {
 using ScoreMatrix = Eigen::MatrixXd;
 
 struct Flags {
-  std::vector<std::string> methods = {"baseline", "thesis", "default"};
+  std::vector<std::string> methods = {"baseline", "thesis", "graphs", "fused"};
   std::vector<std::string> variants;
   std::filesystem::path data;
   bool shared = true;
@@ -303,7 +303,7 @@ Flags ParseFlags(int argc, char** argv) {
       flags.verbose = true;
     } else {
       std::fprintf(stderr,
-                   "usage: retrieval_bench [--methods=baseline,thesis,default[:key=value...]] "
+                   "usage: retrieval_bench [--methods=baseline,thesis,graphs,fused[:key=value...]] "
                    "[--variants=KIND,...] [--data=DIR|--no-shared] [--no-tubes] [--frames=N] "
                    "[--pairwise] [--verbose]\nunknown argument: %s\n",
                    argv[i]);

@@ -228,11 +228,10 @@ void QueryBench(int corpus, int queries, const std::string& method) {
   const std::string db = (dir.path() / "bench.db").string();
   std::vector<std::string> method_args;
   int histogram_bins = 0;
-  if (!method.empty()) {
-    method_args.push_back("--method=" + method);
-    absl::StatusOr<MethodOptions> m = MethodByName(method);
-    if (m.ok() && m->analysis.compute_histograms) histogram_bins = m->analysis.histograms.bins;
-  }
+  if (!method.empty()) method_args.push_back("--method=" + method);
+  // Without --method the server runs its default, which may store histograms too.
+  absl::StatusOr<MethodOptions> m = MethodByName(method.empty() ? "default" : method);
+  if (m.ok() && m->analysis.compute_histograms) histogram_bins = m->analysis.histograms.bins;
   {  // A real model from the synthetic library, trained by the server itself.
     std::vector<std::string> args = method_args;
     args.push_back(absl::StrCat("--min-train-animations=", testing::SmallLibrary().size()));

@@ -192,8 +192,9 @@ TEST_F(RemoteCliTest, QueryRanksTheSourceFirstWithRhoOneAndCompareAgrees) {
     EXPECT_EQ(self[k]["target_key_frame"], k);
     EXPECT_EQ(self[k]["query"], self[k]["target"]);
   }
+  EXPECT_NEAR(results[0]["score"].get<double>(), 1.0, 1e-9);
   for (size_t i = 1; i < results.size(); ++i) {
-    EXPECT_GE(results[i - 1]["rho"].get<double>(), results[i]["rho"].get<double>());
+    EXPECT_GE(results[i - 1]["score"].get<double>(), results[i]["score"].get<double>());
   }
 
   // The same file uploaded analyses to the same labels: the stored copy is an exact match.
@@ -270,7 +271,7 @@ void RemoteCliTest::ExpectServerEqualsOffline(const std::string& method) {
   train.insert(train.end(), paths.begin(), paths.end());
   const RunResult trained = RunGallop(dir_.path(), train);
   ASSERT_EQ(trained.exit_code, 0) << trained.err;
-  const bool fused = method == "fused";
+  const bool fused = method == "fused" || method == "default";
 
   const std::string a = "pony-gallop-syn", b = "greyhound-gallop-syn";
   const RunResult remote =
@@ -319,6 +320,11 @@ void RemoteCliTest::ExpectServerEqualsOffline(const std::string& method) {
 }
 
 TEST_F(RemoteCliTest, ServerCompareAndQueryEqualTheOfflineCommandsUnderTheSameModel) {
+  ExpectServerEqualsOffline("graphs");
+}
+
+TEST_F(RemoteCliTest, WithoutAMethodServerAndOfflineCommandsRunTheFusedOne) {
+  // "default" on both sides is what a server and a `gallop` started without --method run.
   ExpectServerEqualsOffline("default");
 }
 

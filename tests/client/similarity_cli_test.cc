@@ -62,7 +62,7 @@ const AnalyzedAnimation& Analyzed(const std::string& name) {
   if (it == cache->end()) {
     std::ostringstream log;
     absl::StatusOr<AnalyzedAnimation> a =
-        ReadAndAnalyze(Files::Get().Path(name), DefaultMethod().analysis, log, false);
+        ReadAndAnalyze(Files::Get().Path(name), GraphsMethod().analysis, log, false);
     EXPECT_TRUE(a.ok()) << a.status();
     it = cache->emplace(name, *std::move(a)).first;
   }
@@ -99,7 +99,7 @@ absl::Status RunCli(std::vector<std::string> args, std::string* out) {
 TEST(SimilarityCliTest, AnAnimationComparedWithItselfHasRhoOneAndMatchesEveryFrame) {
   const AnalyzedAnimation& tube = Analyzed(kTube522Name);
   absl::StatusOr<CompareReport> r =
-      CompareAnimations(tube, tube, DefaultMethod(), nullptr, Aligner::kSmithWaterman);
+      CompareAnimations(tube, tube, GraphsMethod(), nullptr, Aligner::kSmithWaterman);
   ASSERT_TRUE(r.ok()) << r.status();
   EXPECT_DOUBLE_EQ(r->rho, 1.0);
   EXPECT_DOUBLE_EQ(r->delta_ab, r->delta_aa);
@@ -114,12 +114,12 @@ TEST(SimilarityCliTest, AnAnimationComparedWithItselfHasRhoOneAndMatchesEveryFra
 TEST(SimilarityCliTest, ModelModeRhoIsSymmetricAndWithinZeroOne) {
   const AnalyzedAnimation& a = Analyzed(kTube520Name);
   const AnalyzedAnimation& b = Analyzed(kTube522Name);
-  absl::StatusOr<MotionModel> model = TrainOnAnimations({a, b}, DefaultMethod());
+  absl::StatusOr<MotionModel> model = TrainOnAnimations({a, b}, GraphsMethod());
   ASSERT_TRUE(model.ok()) << model.status();
   absl::StatusOr<CompareReport> ab =
-      CompareAnimations(a, b, DefaultMethod(), &*model, Aligner::kSmithWaterman);
+      CompareAnimations(a, b, GraphsMethod(), &*model, Aligner::kSmithWaterman);
   absl::StatusOr<CompareReport> ba =
-      CompareAnimations(b, a, DefaultMethod(), &*model, Aligner::kSmithWaterman);
+      CompareAnimations(b, a, GraphsMethod(), &*model, Aligner::kSmithWaterman);
   ASSERT_TRUE(ab.ok() && ba.ok());
   EXPECT_EQ(ab->mode, "model");
   EXPECT_DOUBLE_EQ(ab->rho, ba->rho);
@@ -132,7 +132,7 @@ TEST(SimilarityCliTest, MdtwMatchesRunFromFirstToLastFramesAndDtwGivesADistance)
   const AnalyzedAnimation& a = Analyzed(kTube520Name);
   const AnalyzedAnimation& b = Analyzed("pony-walk-syn");
   for (Aligner aligner : {Aligner::kDtw, Aligner::kMdtw}) {
-    absl::StatusOr<CompareReport> r = CompareAnimations(a, b, DefaultMethod(), nullptr, aligner);
+    absl::StatusOr<CompareReport> r = CompareAnimations(a, b, GraphsMethod(), nullptr, aligner);
     ASSERT_TRUE(r.ok()) << r.status();
     EXPECT_EQ(r->aligner, AlignerName(aligner));
     ASSERT_TRUE(r->dtw_distance.has_value());
@@ -158,9 +158,9 @@ TEST(SimilarityCliTest, MdtwMatchesRunFromFirstToLastFramesAndDtwGivesADistance)
 TEST(SimilarityCliTest, RankCorpusPutsTheQueryFirstAndOrdersByRho) {
   std::vector<AnalyzedAnimation> corpus = {Analyzed(kTube520Name), Analyzed("pony-walk-syn"),
                                            Analyzed(kTube522Name), Analyzed("pony-head-nod-syn")};
-  absl::StatusOr<MotionModel> model = TrainOnAnimations(corpus, DefaultMethod());
+  absl::StatusOr<MotionModel> model = TrainOnAnimations(corpus, GraphsMethod());
   ASSERT_TRUE(model.ok()) << model.status();
-  const RankReport report = RankCorpus(Analyzed("pony-walk-syn"), corpus, *model, DefaultMethod());
+  const RankReport report = RankCorpus(Analyzed("pony-walk-syn"), corpus, *model, GraphsMethod());
   ASSERT_EQ(report.results.size(), 4u);
   EXPECT_EQ(report.results[0].path, Files::Get().Path("pony-walk-syn"));
   EXPECT_DOUBLE_EQ(report.results[0].rho, 1.0);
@@ -213,7 +213,7 @@ TEST(SimilarityCliTest, TheFusedMethodRanksByTheMixOfRhoAndHistogramAffinity) {
 TEST(SimilarityCliTest, AHistogramWeightWithoutHistogramsIsAUsageError) {
   std::string out;
   const absl::Status s = RunCli({"rank", Files::Get().Path(kTube520Name), Files::Get().dir(), "-q",
-                                 "--method-option", "histogram_weight=0.5"},
+                                 "--method", "graphs", "--method-option", "histogram_weight=0.5"},
                                 &out);
   EXPECT_EQ(ExitCodeFor(s), kExitUsageError) << s;
   EXPECT_THAT(s.message(), HasSubstr("histogram_weight = 0.5 needs histograms=true"));

@@ -14,27 +14,38 @@ namespace {
 using ::testing::HasSubstr;
 using ::testing::Not;
 
+TEST(MethodTest, WithoutANameTheBenchmarksBestIsUsed) {
+  // gallop and gallopd start from "default" unless told otherwise: the fused method.
+  const MethodOptions named = *MethodByName("default");
+  EXPECT_EQ(named.name, "fused");
+  EXPECT_EQ(DescribeMethod(named), DescribeMethod(FusedMethod()));
+  EXPECT_EQ(DescribeMethod(DefaultMethod()), DescribeMethod(FusedMethod()));
+  EXPECT_EQ(MethodByName("GRAPHS")->name, "graphs");
+  EXPECT_THAT(MethodByName("best").status().message(),
+              HasSubstr("known methods: default, fused, graphs, thesis"));
+}
+
 TEST(MethodTest, OnlyTheFusedPresetWeighsInHistograms) {
   EXPECT_EQ(ThesisMethod().histogram_weight, 0);
   EXPECT_FALSE(ThesisMethod().analysis.compute_histograms);
-  EXPECT_EQ(DefaultMethod().histogram_weight, 0);
-  EXPECT_FALSE(DefaultMethod().analysis.compute_histograms);
+  EXPECT_EQ(GraphsMethod().histogram_weight, 0);
+  EXPECT_FALSE(GraphsMethod().analysis.compute_histograms);
   const MethodOptions fused = *MethodByName("Fused");
   EXPECT_EQ(fused.name, "fused");
   EXPECT_TRUE(fused.analysis.compute_histograms);
   EXPECT_GT(fused.histogram_weight, 0);
   EXPECT_TRUE(ValidateMethodScore(fused).ok());
-  // Everything else is the default method's, so the two share graphs and models.
+  // Everything else is the graphs method's, so the two share graphs and models.
   MethodOptions stripped = fused;
-  stripped.name = "default";
+  stripped.name = "graphs";
   stripped.histogram_weight = 0;
   stripped.analysis.compute_histograms = false;
-  stripped.analysis.histograms = DefaultMethod().analysis.histograms;
-  EXPECT_EQ(DescribeMethod(stripped), DescribeMethod(DefaultMethod()));
+  stripped.analysis.histograms = GraphsMethod().analysis.histograms;
+  EXPECT_EQ(DescribeMethod(stripped), DescribeMethod(GraphsMethod()));
 }
 
 TEST(MethodTest, HistogramKeysAreSetByNameAndDescribed) {
-  MethodOptions m = DefaultMethod();
+  MethodOptions m = GraphsMethod();
   ASSERT_TRUE(SetMethodOption("histograms=true", &m).ok());
   ASSERT_TRUE(SetMethodOption("histogram_bins=8", &m).ok());
   ASSERT_TRUE(SetMethodOption("histogram_smoothing=240", &m).ok());
@@ -56,24 +67,24 @@ TEST(MethodTest, HistogramKeysAreSetByNameAndDescribed) {
 TEST(MethodTest, TheHistogramWidthIsDescribedOnlyWhereItIsSet) {
   // Servers store the description and redo every analysis whose stored text differs: a key
   // added later must not change the text of the methods that leave it at 0.
-  EXPECT_THAT(DescribeMethod(DefaultMethod()), Not(HasSubstr("histogram_sigma")));
+  EXPECT_THAT(DescribeMethod(GraphsMethod()), Not(HasSubstr("histogram_sigma")));
   EXPECT_THAT(DescribeMethod(ThesisMethod()), Not(HasSubstr("histogram_sigma")));
-  EXPECT_THAT(DescribeMethod(FusedMethod()), HasSubstr("histogram_sigma=0.6"));
-  MethodOptions m = DefaultMethod();
+  EXPECT_THAT(DescribeMethod(FusedMethod()), HasSubstr("histogram_sigma=1.5"));
+  MethodOptions m = GraphsMethod();
   ASSERT_TRUE(SetMethodOption("histogram_sigma=0.45", &m).ok());
   EXPECT_EQ(m.analysis.histograms.sigma, 0.45);
   EXPECT_THAT(DescribeMethod(m), HasSubstr("histogram_sigma=0.45"));
   EXPECT_FALSE(SetMethodOption("histogram_sigma=wide", &m).ok());
   // Every key is still listed with its value.
   bool listed = false;
-  for (const auto& [key, value] : MethodOptionValues(DefaultMethod())) {
+  for (const auto& [key, value] : MethodOptionValues(GraphsMethod())) {
     if (key == "histogram_sigma") listed = value == "0";
   }
   EXPECT_TRUE(listed);
 }
 
 TEST(MethodTest, AHistogramWeightNeedsHistogramsAndAUnitRange) {
-  MethodOptions m = DefaultMethod();
+  MethodOptions m = GraphsMethod();
   m.histogram_weight = 0.5;
   EXPECT_THAT(ValidateMethodScore(m).message(), HasSubstr("needs histograms=true"));
   m.analysis.compute_histograms = true;
@@ -85,7 +96,7 @@ TEST(MethodTest, AHistogramWeightNeedsHistogramsAndAUnitRange) {
 }
 
 TEST(MethodTest, TheScoreIsRhoUnlessHistogramsAreWeighedIn) {
-  EXPECT_EQ(MotionScore(DefaultMethod(), 0.3, 0.9), 0.3);
+  EXPECT_EQ(MotionScore(GraphsMethod(), 0.3, 0.9), 0.3);
   const MethodOptions fused = FusedMethod();
   const double w = fused.histogram_weight;
   EXPECT_DOUBLE_EQ(MotionScore(fused, 0.3, 0.9), w * 0.9 + (1 - w) * 0.3);
@@ -103,7 +114,7 @@ TEST(MethodTest, TheFusedAnalysisKeepsTheHistogramsOfItsOptions) {
   EXPECT_EQ(a.histograms.rows(), tube.num_frames() - 8);  // 0.3 s = 7.2 frames back
   // The graphs are the default method's: the histograms are a channel of their own.
   const Analysis plain = AnalyzeMesh(tube, [] {
-    AnalysisOptions o = DefaultMethod().analysis;
+    AnalysisOptions o = GraphsMethod().analysis;
     o.frame_rate = 24;
     return o;
   }());

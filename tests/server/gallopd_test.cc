@@ -89,15 +89,15 @@ bool RankedBySimilarity(const v1::QueryResponse& response) {
   for (int i = 1; i < response.results_size(); ++i) {
     const v1::QueryResult& a = response.results(i - 1);
     const v1::QueryResult& b = response.results(i);
-    if (a.rho() < b.rho() || (a.rho() == b.rho() && a.animation_id() >= b.animation_id())) {
+    if (a.score() < b.score() || (a.score() == b.score() && a.animation_id() >= b.animation_id())) {
       return false;
     }
   }
   return true;
 }
 
-// The target's own result has rho 1 and nothing ranks above it but other rho-1 results (equal
-// label sequences tie; ties go to the smaller id).
+// The target's own result has rho 1 and score 1 (its histograms are found exactly) and nothing
+// ranks above it but other score-1 results (ties go to the smaller id).
 void ExpectTargetFirstWithRhoOne(const v1::QueryResponse& response, int64_t target) {
   ASSERT_GT(response.results_size(), 0);
   int self = -1;
@@ -106,7 +106,8 @@ void ExpectTargetFirstWithRhoOne(const v1::QueryResponse& response, int64_t targ
   }
   ASSERT_GE(self, 0) << "target " << target << " missing from its own results";
   EXPECT_EQ(response.results(self).rho(), 1.0);
-  for (int i = 0; i < self; ++i) EXPECT_EQ(response.results(i).rho(), 1.0);
+  EXPECT_EQ(response.results(self).score(), 1.0);
+  for (int i = 0; i < self; ++i) EXPECT_EQ(response.results(i).score(), 1.0);
 }
 
 TEST_F(GallopdTest, HealthIsServingAndReflectionListsTheMotionService) {
@@ -163,8 +164,8 @@ TEST_F(GallopdTest, FreshServerAnswersQueriesWithTheAutomaticallyTrainedModel) {
     // Retrieval quality: the best other animation doing the same motion (10 of 12 when last
     // measured), and pairs (same motion, other body) against (same body, other motion), which
     // must mostly go to motion (62 of 72 when last measured).
-    std::map<int64_t, double> rho;
-    for (const v1::QueryResult& r : response.results()) rho[r.animation_id()] = r.rho();
+    std::map<int64_t, double> score;
+    for (const v1::QueryResult& r : response.results()) score[r.animation_id()] = r.score();
     for (const v1::QueryResult& r : response.results()) {
       if (r.animation_id() == ids[q]) continue;
       const size_t c = std::find(ids.begin(), ids.end(), r.animation_id()) - ids.begin();
@@ -177,7 +178,7 @@ TEST_F(GallopdTest, FreshServerAnswersQueriesWithTheAutomaticallyTrainedModel) {
       for (size_t b = 0; b < ids.size(); ++b) {
         if (library[b].body != library[q].body || library[b].motion == library[q].motion) continue;
         ++pairs;
-        pairs_above += rho[ids[a]] > rho[ids[b]];
+        pairs_above += score[ids[a]] > score[ids[b]];
       }
     }
   }
@@ -916,11 +917,12 @@ TEST_F(GallopdTest, RealAnimationsAreIngestedAndQueried) {
     std::cout << "[ query ] " << names[q] << " ("
               << absl::ToDoubleSeconds(absl::Now() - query_start) << " s):";
     for (const v1::QueryResult& r : response.results()) {
-      std::cout << " " << r.name() << " (rho " << r.rho() << ")";
+      std::cout << " " << r.name() << " (score " << r.score() << ", rho " << r.rho() << ")";
     }
     std::cout << "\n";
     // Motion, not shape: the same horse collapsing is not what gallops most like it (the
-    // bouncing cow is: rho 0.68 against 0.33 under this three-animation model when last measured).
+    // bouncing cow is: under the fused default and this three-animation model, rho 0.68 against
+    // 0.33 when last measured; the histograms alone prefer the collapse).
     if (names[q] == "horse-gallop") {
       ASSERT_EQ(response.results_size(), 3);
       EXPECT_EQ(response.results(1).name(), "pcow");

@@ -98,7 +98,7 @@ TEST(ProtoConvertTest, StoredOptionsJsonEchoesTheEffectiveOptions) {
   options.strain.rest_frame = 3;
   v1::AnalysisOptions echoed;
   ASSERT_TRUE(
-      AnalysisOptionsJsonToProto(AnalysisOptionsToJson(options, DefaultMethod()), 1, &echoed).ok());
+      AnalysisOptionsJsonToProto(AnalysisOptionsToJson(options, GraphsMethod()), 1, &echoed).ok());
   v1::AnalysisOptions expected;
   AnalysisOptionsToProto(options, &expected);
   EXPECT_EQ(echoed.SerializeAsString(), expected.SerializeAsString());
@@ -107,17 +107,17 @@ TEST(ProtoConvertTest, StoredOptionsJsonEchoesTheEffectiveOptions) {
 
 TEST(ProtoConvertTest, StoredOptionsNameTheHistogramRowFormatOnlyWhenThereAreHistograms) {
   // A server compares this text with the stored one to find analyses to redo: session 7's fused
-  // histograms (a row for every frame) lack the key and are redone; the default method's stored
-  // text must not change, or every default database would be re-analysed for nothing.
+  // histograms (a row for every frame) lack the key and are redone; a method without histograms
+  // does not get the key, so adding it redid no analysis of theirs.
   const MethodOptions fused = FusedMethod();
   const nlohmann::json with = nlohmann::json::parse(AnalysisOptionsToJson(fused.analysis, fused));
   EXPECT_EQ(with.at("histograms_version"), kStrainHistogramsVersion);
-  const MethodOptions plain = DefaultMethod();
+  const MethodOptions plain = GraphsMethod();
   const nlohmann::json without =
       nlohmann::json::parse(AnalysisOptionsToJson(plain.analysis, plain));
   EXPECT_FALSE(without.contains("histograms_version"));
   EXPECT_EQ(without.size(), 7u);  // theta1, theta2, tau_s, min_segment_voxels, rest_frame,
-                                  // method, described: as session 7 stored them
+                                  // method, described
 }
 
 TEST(ProtoConvertTest, PageTokensRoundTripAndForeignOnesAreRejected) {

@@ -66,7 +66,7 @@ class StoredAnalysisTest : public ::testing::Test {
   // Re-analyses under the default method and expects `good_id` redone and the one other
   // animation listed as DATA_LOSS with a message containing `naming`.
   void ExpectRedoneExceptOne(int64_t good_id, const std::string& naming) {
-    absl::StatusOr<ReanalysisReport> report = ReanalyseStale(store_.get(), DefaultMethod());
+    absl::StatusOr<ReanalysisReport> report = ReanalyseStale(store_.get(), GraphsMethod());
     ASSERT_TRUE(report.ok()) << report.status();
     EXPECT_EQ(report->checked, 2);
     EXPECT_EQ(report->reanalysed, std::vector<int64_t>{good_id});
@@ -80,13 +80,13 @@ class StoredAnalysisTest : public ::testing::Test {
 
 TEST_F(StoredAnalysisTest, AnalysesOfAnotherMethodAreRedoneKeepingTheUploadOptions) {
   const int64_t old_id = Ingest(TubeFrames(), ThesisMethod(), "under thesis", 0.45);
-  const int64_t current_id = Ingest(OtherTubeFrames(), DefaultMethod(), "under default", 0.5);
+  const int64_t current_id = Ingest(OtherTubeFrames(), GraphsMethod(), "under default", 0.5);
   ASSERT_TRUE(old_id > 0 && current_id > 0);
   const std::string current_json = store_->GetAnalysis(current_id)->options_json;
 
   int64_t last_done = 0;
   absl::StatusOr<ReanalysisReport> report =
-      ReanalyseStale(store_.get(), DefaultMethod(), [&](int64_t done, int64_t total) {
+      ReanalyseStale(store_.get(), GraphsMethod(), [&](int64_t done, int64_t total) {
         EXPECT_EQ(total, 2);
         last_done = done;
       });
@@ -97,9 +97,9 @@ TEST_F(StoredAnalysisTest, AnalysesOfAnotherMethodAreRedoneKeepingTheUploadOptio
 
   // Now stored as the default method gives it, with the upload's own tau_s.
   const nlohmann::json j = nlohmann::json::parse(store_->GetAnalysis(old_id)->options_json);
-  EXPECT_EQ(j["method"], "default");
+  EXPECT_EQ(j["method"], "graphs");
   EXPECT_DOUBLE_EQ(j["tau_s"].get<double>(), 0.45);
-  AnalysisOptions want = DefaultMethod().analysis;
+  AnalysisOptions want = GraphsMethod().analysis;
   want.spatiotemporal.tau_s = 0.45;
   want.frame_rate = 24;
   absl::StatusOr<AnalysedFrames> fresh = AnalyseFrames(TubeFrames(), want, "oracle");
@@ -115,7 +115,7 @@ TEST_F(StoredAnalysisTest, AnalysesOfAnotherMethodAreRedoneKeepingTheUploadOptio
   EXPECT_EQ(store_->GetAnalysis(current_id)->options_json, current_json) << "left alone";
 
   // A second start finds nothing to do; a start under the thesis method redoes both.
-  report = ReanalyseStale(store_.get(), DefaultMethod());
+  report = ReanalyseStale(store_.get(), GraphsMethod());
   ASSERT_TRUE(report.ok());
   EXPECT_TRUE(report->reanalysed.empty());
   report = ReanalyseStale(store_.get(), ThesisMethod());
@@ -151,7 +151,7 @@ TEST_F(StoredAnalysisTest, UndecodableStoredFramesAreReportedAsDataLossAndTheRes
   EXPECT_EQ(store_->GetAnalysis(inserted->id)->options_json, broken_before->options_json);
   EXPECT_EQ(store_->GetEvolvingGraph(inserted->id, storage::Detail::kFull)->key_frames.size(),
             broken_graph->key_frames.size());
-  EXPECT_NE(store_->GetAnalysis(good_id)->options_json.find("\"method\":\"default\""),
+  EXPECT_NE(store_->GetAnalysis(good_id)->options_json.find("\"method\":\"graphs\""),
             std::string::npos);
 }
 
