@@ -86,6 +86,8 @@ for motion in jump head-nod; do
 done
 
 echo
+echo "score: what the tables are ranked by, 0.85 x histogram + 0.15 x rho (the fused method);"
+echo "histogram: how alike the per-frame strain histograms are along their best alignment;"
 echo "rho: Smith-Waterman similarity of the key-frame label sequences (1 = same motion);"
 echo "query/matched frames: the frames the local alignment covers in each animation."
 echo "Against your own server: gallopd --db DB, then gallop ingest|query|list|show ... --server ADDR."
