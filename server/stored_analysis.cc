@@ -8,6 +8,7 @@
 #include "core/io/draco_frames.h"
 #include "core/status_macros.h"
 #include "gallop/v1/gallop.pb.h"
+#include "nlohmann/json.hpp"
 #include "server/proto_convert.h"
 
 namespace gallop::server {
@@ -36,6 +37,19 @@ absl::StatusOr<AnalysisOptions> OptionsUnder(const MethodOptions& method, std::s
   }
   options->frame_rate = frame_rate;
   return options;
+}
+
+// Whether options stored as `stored` give the analysis `current` describes. The preset's name is
+// a label, not an option: "described" lists every option, so a renamed preset with the same
+// options (session 8's "default" is now "graphs") must not redo every stored analysis.
+bool SameAnalysis(std::string_view stored, const std::string& current) {
+  if (stored == current) return true;
+  nlohmann::json a = nlohmann::json::parse(stored, nullptr, /*allow_exceptions=*/false);
+  nlohmann::json b = nlohmann::json::parse(current, nullptr, /*allow_exceptions=*/false);
+  if (!a.is_object() || !b.is_object()) return false;
+  a.erase("method");
+  b.erase("method");
+  return a == b;
 }
 
 }  // namespace
@@ -86,7 +100,9 @@ absl::Status RedoIfStale(storage::Store* store, const MethodOptions& method,
                          const storage::StoredAnalysisOptions& row, ReanalysisReport* report) {
   ASSIGN_OR_RETURN(const AnalysisOptions options,
                    OptionsUnder(method, row.options_json, row.animation_id, row.frame_rate));
-  if (AnalysisOptionsToJson(options, method) == row.options_json) return absl::OkStatus();
+  if (SameAnalysis(row.options_json, AnalysisOptionsToJson(options, method))) {
+    return absl::OkStatus();
+  }
   ASSIGN_OR_RETURN(const std::vector<std::string> frames, store->GetFrames(row.animation_id));
   const std::string source = absl::StrCat("stored animation ", row.animation_id);
   absl::StatusOr<AnalysedFrames> analysed = AnalyseFrames(frames, options, source);

@@ -123,6 +123,27 @@ TEST_F(StoredAnalysisTest, AnalysesOfAnotherMethodAreRedoneKeepingTheUploadOptio
   EXPECT_EQ(report->reanalysed.size(), 2u);
 }
 
+TEST_F(StoredAnalysisTest, APresetRenamedWithTheSameOptionsRedoesNothing) {
+  // Session 8 stored the graphs preset under the name "default": same options, same analysis.
+  MethodOptions old_name = GraphsMethod();
+  old_name.name = "default";
+  const int64_t id = Ingest(TubeFrames(), old_name, "under the old name", 0.5);
+  const std::string stored = store_->GetAnalysis(id)->options_json;
+  ASSERT_NE(stored.find("\"method\":\"default\""), std::string::npos);
+  absl::StatusOr<ReanalysisReport> report = ReanalyseStale(store_.get(), GraphsMethod());
+  ASSERT_TRUE(report.ok()) << report.status();
+  EXPECT_EQ(report->checked, 1);
+  EXPECT_TRUE(report->reanalysed.empty());
+  EXPECT_EQ(store_->GetAnalysis(id)->options_json, stored);
+  // Other options under the same name are another analysis.
+  MethodOptions changed = GraphsMethod();
+  changed.name = "default";
+  changed.analysis.spatiotemporal.fill_holes_fraction = 0.02;
+  report = ReanalyseStale(store_.get(), changed);
+  ASSERT_TRUE(report.ok()) << report.status();
+  EXPECT_EQ(report->reanalysed, std::vector<int64_t>{id});
+}
+
 TEST_F(StoredAnalysisTest, UndecodableStoredFramesAreReportedAsDataLossAndTheRestIsRedone) {
   storage::NewAnimation a;
   a.name = "broken";
