@@ -281,8 +281,9 @@ MethodOptions FusedMethod() {
   // nothing of which parts move together, which the graphs do. Mixed, each covers the other's
   // misses (README, Retrieval quality): P@1 0.858 (graphs) and 0.919 (these histograms) ->
   // 0.949. A stronger surface filter than the graphs' (480 iterations) and a previous pose some
-  // tenths of a second back lift the histograms above the noise of 0.1 % vertex jitter; 0.75 on
-  // the affinity equals the benchmark's 0.6 on minus the mean L1 distance. Since frames without
+  // tenths of a second back lift the histograms above the noise of 0.1 % vertex jitter (a weight
+  // w on the affinity ranks as the benchmark's w / (2 - w) on minus the mean L1 distance:
+  // 0.75 as its 0.6). Since frames without
   // a pose a whole lag back get no histogram, 0.3 s beats 0.5 s (P@1 0.956 / 0.949): the longer
   // lag leaves a crop fewer frames. The clip's own sigma (2 x its mean strain) changes when a
   // clip is cut, so a crop's or later start's histograms differed from the rows of its source;

@@ -19,7 +19,7 @@
 // label once per SECONDS it lasts before aligning. The histogram baseline takes
 // ':surface_smoothing=N:noise_sigma_factor=F:lag_seconds=S:sigma=W' (its strains filtered as the
 // methods' are, against the pose S seconds back, normalised by a width W for every clip), e.g.
-// --methods=h=baseline:surface_smoothing=120: lag_seconds=0.3. --combine=A+B[@W],... adds columns
+// --methods=h=baseline:surface_smoothing=120:lag_seconds=0.3. --combine=A+B[@W],... adds columns
 // scoring by W x A's scores + (1 - W) x B's (W = 0.5 by default; a histogram score is minus a mean
 // L1 distance, in [-2, 0]).
 #include <Eigen/Geometry>

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "absl/strings/str_split.h"
+#include "core/method.h"
 #include "tests/server/gallopd_harness.h"
 #include "tests/test_support.h"
 
@@ -271,7 +272,7 @@ void RemoteCliTest::ExpectServerEqualsOffline(const std::string& method) {
   train.insert(train.end(), paths.begin(), paths.end());
   const RunResult trained = RunGallop(dir_.path(), train);
   ASSERT_EQ(trained.exit_code, 0) << trained.err;
-  const bool fused = method == "fused" || method == "default";
+  const bool fused = MethodByName(method)->histogram_weight > 0;
 
   const std::string a = "pony-gallop-syn", b = "greyhound-gallop-syn";
   const RunResult remote =

@@ -163,7 +163,7 @@ TEST_F(GallopdTest, FreshServerAnswersQueriesWithTheAutomaticallyTrainedModel) {
 
     // Retrieval quality: the best other animation doing the same motion (10 of 12 when last
     // measured), and pairs (same motion, other body) against (same body, other motion), which
-    // must mostly go to motion (62 of 72 when last measured).
+    // must mostly go to motion (65 of 72 when last measured).
     std::map<int64_t, double> score;
     for (const v1::QueryResult& r : response.results()) score[r.animation_id()] = r.score();
     for (const v1::QueryResult& r : response.results()) {

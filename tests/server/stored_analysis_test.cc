@@ -63,7 +63,7 @@ class StoredAnalysisTest : public ::testing::Test {
     return inserted.ok() ? inserted->id : 0;
   }
 
-  // Re-analyses under the default method and expects `good_id` redone and the one other
+  // Re-analyses under the graphs method and expects `good_id` redone and the one other
   // animation listed as DATA_LOSS with a message containing `naming`.
   void ExpectRedoneExceptOne(int64_t good_id, const std::string& naming) {
     absl::StatusOr<ReanalysisReport> report = ReanalyseStale(store_.get(), GraphsMethod());
