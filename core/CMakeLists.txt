@@ -52,7 +52,7 @@ add_library(gallop_similarity
   kmeans.cc
   pca.cc
 )
-target_link_libraries(gallop_similarity PUBLIC gallop_types absl::synchronization PRIVATE OpenMP::OpenMP_CXX)
+target_link_libraries(gallop_similarity PUBLIC gallop_types absl::synchronization absl::flat_hash_map PRIVATE OpenMP::OpenMP_CXX)
 # The edit distance searches count bits in their inner loops; without -mpopcnt std::popcount is a
 # libgcc call. Every x86-64 CPU since 2008 (Nehalem, Barcelona) has the instruction.
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")

@@ -21,6 +21,7 @@
 #include <utility>
 #include <vector>
 
+#include "absl/container/flat_hash_map.h"
 #include "absl/synchronization/mutex.h"
 #include "core/graph_canonical.h"
 #include "core/linear_assignment.h"
@@ -697,17 +698,31 @@ std::string CanonicalForm(const Graph& g, bool with_kinds) {
 }
 
 struct GedCache::State {
-  // Key: the two canonical forms, smaller first, joined by '#' (which no form contains).
+  // Each canonical form is stored once and named by its index; a distance is keyed by the two
+  // indices, smaller first. Keying pairs by the joined forms instead cost 900 MB for the 407 000
+  // pairs of the SPEC analysis' key-frame graphs (ged_bench --matrix).
   absl::Mutex mu;
-  std::unordered_map<std::string, double> distances ABSL_GUARDED_BY(mu);
+  absl::flat_hash_map<std::string, uint32_t> class_ids ABSL_GUARDED_BY(mu);
+  absl::flat_hash_map<uint64_t, double> distances ABSL_GUARDED_BY(mu);
   std::atomic<int64_t> hits{0};
   std::atomic<int64_t> misses{0};
+
+  static constexpr uint32_t kUnknown = std::numeric_limits<uint32_t>::max();
+
+  uint32_t FindClass(const std::string& form) const ABSL_SHARED_LOCKS_REQUIRED(mu) {
+    auto it = class_ids.find(form);
+    return it == class_ids.end() ? kUnknown : it->second;
+  }
+  uint32_t InternClass(const std::string& form) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu) {
+    return class_ids.try_emplace(form, static_cast<uint32_t>(class_ids.size())).first->second;
+  }
 };
 
 namespace {
 
-std::string PairKey(const std::string& x, const std::string& y) {
-  return x <= y ? x + '#' + y : y + '#' + x;
+uint64_t PairKey(uint32_t x, uint32_t y) {
+  if (x > y) std::swap(x, y);
+  return (uint64_t{x} << 32) | y;
 }
 
 // The distance between the canonical relabellings, arguments ordered by form, so that the value
@@ -738,18 +753,21 @@ int64_t GedCache::size() const {
 double GedCache::Distance(const Graph& a, const Graph& b) {
   const CanonicalLabelling ca = CanonicalizeGraph(a, options_.node_kind_cost);
   const CanonicalLabelling cb = CanonicalizeGraph(b, options_.node_kind_cost);
-  const std::string key = PairKey(ca.form, cb.form);
   {
     absl::ReaderMutexLock lock(&state_->mu);
-    auto it = state_->distances.find(key);
-    if (it != state_->distances.end()) {
-      ++state_->hits;
-      return it->second;
+    const uint32_t x = state_->FindClass(ca.form), y = state_->FindClass(cb.form);
+    if (x != State::kUnknown && y != State::kUnknown) {
+      auto it = state_->distances.find(PairKey(x, y));
+      if (it != state_->distances.end()) {
+        ++state_->hits;
+        return it->second;
+      }
     }
   }
   const double d = ClassDistance(a, ca, b, cb, options_);
   ++state_->misses;
   absl::MutexLock lock(&state_->mu);
+  const uint64_t key = PairKey(state_->InternClass(ca.form), state_->InternClass(cb.form));
   return state_->distances.try_emplace(key, d).first->second;
 }
 
@@ -781,22 +799,29 @@ Eigen::MatrixXd GedCache::Matrix(absl::Span<const Graph> a, absl::Span<const Gra
   distinct(cb, class_b, rep_b);
   const int ka = static_cast<int>(rep_a.size()), kb = static_cast<int>(rep_b.size());
   std::vector<double> class_distance(static_cast<size_t>(ka) * kb, -1);
+  // Every class of this call gets its id now, so that its pairs are keyed by ids throughout.
+  std::vector<uint32_t> id_a(ka), id_b(kb);
+  {
+    absl::MutexLock lock(&state_->mu);
+    for (int x = 0; x < ka; ++x) id_a[x] = state_->InternClass(ca[rep_a[x]].form);
+    for (int y = 0; y < kb; ++y) id_b[y] = state_->InternClass(cb[rep_b[y]].form);
+  }
   struct Job {
     int x, y;  // class indices
-    std::string key;
+    uint64_t key;
   };
   std::vector<Job> jobs;
   {
-    std::unordered_map<std::string, int> first_job;
+    absl::flat_hash_map<uint64_t, int> first_job;
     absl::ReaderMutexLock lock(&state_->mu);
     for (int x = 0; x < ka; ++x) {
       for (int y = 0; y < kb; ++y) {
-        std::string key = PairKey(ca[rep_a[x]].form, cb[rep_b[y]].form);
+        const uint64_t key = PairKey(id_a[x], id_b[y]);
         auto it = state_->distances.find(key);
         if (it != state_->distances.end()) {
           class_distance[static_cast<size_t>(x) * kb + y] = it->second;
         } else if (first_job.try_emplace(key, static_cast<int>(jobs.size())).second) {
-          jobs.push_back({x, y, std::move(key)});
+          jobs.push_back({x, y, key});
         }
       }
     }
@@ -815,7 +840,7 @@ Eigen::MatrixXd GedCache::Matrix(absl::Span<const Graph> a, absl::Span<const Gra
     for (int x = 0; x < ka; ++x) {
       for (int y = 0; y < kb; ++y) {
         double& d = class_distance[static_cast<size_t>(x) * kb + y];
-        if (d < 0) d = state_->distances.at(PairKey(ca[rep_a[x]].form, cb[rep_b[y]].form));
+        if (d < 0) d = state_->distances.at(PairKey(id_a[x], id_b[y]));
       }
     }
   }
