@@ -11,6 +11,7 @@ endif()
 
 option(GALLOP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(GALLOP_BUILD_BENCHMARKS "Build the Google Benchmark programs under tests/bench" ON)
+option(GALLOP_BUILD_INTEGRATION_TESTS "Build the tests labelled integration (they start gallopd and gallop)" ON)
 
 add_compile_options(-Wall -Wextra)
 if(GALLOP_SANITIZE)

@@ -13,34 +13,38 @@ gallop_add_test(model_manager_test SOURCES model_manager_test.cc
 gallop_add_test(stored_analysis_test SOURCES stored_analysis_test.cc
   LIBS gallop_server gallop_synthetic gallop_io nlohmann_json::nlohmann_json)
 
-# Client stubs of the standard health and reflection services (the installed gRPC has the
-# server side only), plus the process harness shared with tests/bench/service_bench.cc. The
-# import root is this folder: generated headers are "probe/*.pb.h" under the binary dir.
-add_library(gallop_gallopd_harness
-  gallopd_harness.cc
-  probe/health_probe.proto
-  probe/reflection_probe.proto
-)
-protobuf_generate(TARGET gallop_gallopd_harness LANGUAGE cpp
-  IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR})
-protobuf_generate(TARGET gallop_gallopd_harness LANGUAGE grpc
-  IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}
-  GENERATE_EXTENSIONS .grpc.pb.h .grpc.pb.cc
-  PLUGIN protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin>)
-target_include_directories(gallop_gallopd_harness PUBLIC ${PROJECT_SOURCE_DIR}
-  ${CMAKE_CURRENT_BINARY_DIR})
-target_link_libraries(gallop_gallopd_harness
-  PUBLIC gallop_proto gallop_synthetic gallop_test_support gRPC::grpc++
-  PRIVATE gallop_io SQLite::SQLite3)
-set_source_files_properties(
-  ${CMAKE_CURRENT_BINARY_DIR}/probe/health_probe.pb.cc
-  ${CMAKE_CURRENT_BINARY_DIR}/probe/health_probe.grpc.pb.cc
-  ${CMAKE_CURRENT_BINARY_DIR}/probe/reflection_probe.pb.cc
-  ${CMAKE_CURRENT_BINARY_DIR}/probe/reflection_probe.grpc.pb.cc
-  PROPERTIES COMPILE_OPTIONS "-Wno-unused-parameter")
+if(GALLOP_BUILD_INTEGRATION_TESTS OR GALLOP_BUILD_BENCHMARKS)
+  # Client stubs of the standard health and reflection services (the installed gRPC has the
+  # server side only), plus the process harness shared with tests/bench/service_bench.cc. The
+  # import root is this folder: generated headers are "probe/*.pb.h" under the binary dir.
+  add_library(gallop_gallopd_harness
+    gallopd_harness.cc
+    probe/health_probe.proto
+    probe/reflection_probe.proto
+  )
+  protobuf_generate(TARGET gallop_gallopd_harness LANGUAGE cpp
+    IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR})
+  protobuf_generate(TARGET gallop_gallopd_harness LANGUAGE grpc
+    IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}
+    GENERATE_EXTENSIONS .grpc.pb.h .grpc.pb.cc
+    PLUGIN protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin>)
+  target_include_directories(gallop_gallopd_harness PUBLIC ${PROJECT_SOURCE_DIR}
+    ${CMAKE_CURRENT_BINARY_DIR})
+  target_link_libraries(gallop_gallopd_harness
+    PUBLIC gallop_proto gallop_synthetic gallop_test_support gRPC::grpc++
+    PRIVATE gallop_io SQLite::SQLite3)
+  set_source_files_properties(
+    ${CMAKE_CURRENT_BINARY_DIR}/probe/health_probe.pb.cc
+    ${CMAKE_CURRENT_BINARY_DIR}/probe/health_probe.grpc.pb.cc
+    ${CMAKE_CURRENT_BINARY_DIR}/probe/reflection_probe.pb.cc
+    ${CMAKE_CURRENT_BINARY_DIR}/probe/reflection_probe.grpc.pb.cc
+    PROPERTIES COMPILE_OPTIONS "-Wno-unused-parameter")
+endif()
 
-gallop_add_test(gallopd_test SOURCES gallopd_test.cc
-  LIBS gallop_gallopd_harness gallop_io absl::strings absl::str_format LABEL integration)
-target_compile_definitions(gallopd_test PRIVATE GALLOPD_PATH="$<TARGET_FILE:gallopd>"
-  GALLOP_TESTS_SERVER_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-add_dependencies(gallopd_test gallopd)
+if(GALLOP_BUILD_INTEGRATION_TESTS)
+  gallop_add_test(gallopd_test SOURCES gallopd_test.cc
+    LIBS gallop_gallopd_harness gallop_io absl::strings absl::str_format LABEL integration)
+  target_compile_definitions(gallopd_test PRIVATE GALLOPD_PATH="$<TARGET_FILE:gallopd>"
+    GALLOP_TESTS_SERVER_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  add_dependencies(gallopd_test gallopd)
+endif()
