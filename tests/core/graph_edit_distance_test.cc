@@ -470,6 +470,31 @@ TEST(GedCacheTest, MatrixEqualsPairwiseDistancesAndCountsEachClassPairOnce) {
   EXPECT_EQ(cache.misses(), k * (k + 1) / 2);
 }
 
+TEST(GedCacheTest, MatrixReusesWhatDistanceStoredAndComputesOnlyTheNewClassPairs) {
+  std::mt19937 rng(34);
+  std::vector<Graph> known, added;
+  for (int i = 0; i < 3; ++i) known.push_back(RandomGraph(rng, 3 + i, 0.5, false));
+  for (int i = 0; i < 2; ++i) added.push_back(RandomGraph(rng, 7 + i, 0.4, false));
+  GedCache cache(Mode(GedMode::kExact));
+  for (const Graph& a : known) {
+    for (const Graph& b : known) cache.Distance(a, b);
+  }
+  ASSERT_EQ(cache.size(), 6);  // 3 classes: 3 self pairs and 3 others
+  const int64_t misses_before = cache.misses();
+  // Rows: the known graphs relabelled; columns: the known ones plus two new classes.
+  std::vector<Graph> rows, columns = known;
+  for (const Graph& g : known) rows.push_back(RandomRelabelling(rng, g));
+  columns.insert(columns.end(), added.begin(), added.end());
+  const Eigen::MatrixXd m = cache.Matrix(rows, columns);
+  for (int i = 0; i < m.rows(); ++i) {
+    for (int j = 0; j < m.cols(); ++j) EXPECT_EQ(m(i, j), Exact(rows[i], columns[j]));
+  }
+  EXPECT_EQ(cache.misses() - misses_before, 3 * 2);  // known x added only
+  EXPECT_EQ(cache.size(), 6 + 3 * 2);
+  EXPECT_EQ(cache.Distance(added[1], known[0]), m(0, 4));
+  EXPECT_EQ(cache.misses() - misses_before, 3 * 2);
+}
+
 TEST(GedCacheTest, KindsSeparateClassesOnlyWhenTheyCost) {
   const Graph rd = MakeGraph(2, {{0, 1}}, "rd");
   const Graph dd = MakeGraph(2, {{0, 1}}, "dd");
