@@ -10,7 +10,8 @@ bash deploy/build.sh build/release
 (cd build/release && ctest --output-on-failure -j "$(nproc)" --timeout 900)
 
 # -O1 -g1 (line tables) instead of RelWithDebInfo's -O2 -g: sanitizer reports keep their file
-# and line, and the tree compiles in about half the time. It builds only what -L unit runs.
+# and line, and the tree compiles in about half the time. The integration tests, which -L unit
+# does not run, are not built.
 bash deploy/build.sh build/asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGALLOP_SANITIZE=ON \
   -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
   -DGALLOP_BUILD_BENCHMARKS=OFF -DGALLOP_BUILD_INTEGRATION_TESTS=OFF
