@@ -255,17 +255,22 @@ std::vector<double> TaubinChebyshevCoefficients(int iterations) {
   return c;
 }
 
-// The surface filter of StrainOptions applied to a copy of mesh's positions. The filter is the
+// The surface filter of StrainOptions applied to a copy of mesh's positions times `scale`. The
+// filter is the
 // same linear map for every frame, so frames are smoothed together in blocks (see
 // kSmoothingBlockFrames). Many iterations are applied as the Chebyshev expansion of the same
 // filter (TaubinChebyshevCoefficients), a few as the Taubin loop itself. Single precision is
 // enough: the input positions are floats (Draco-quantised ones at that), and both forms damp
 // rounding errors rather than letting them build up.
-std::vector<float> SmoothedPositions(const DeformingMesh& mesh, const StrainOptions& options) {
+std::vector<float> SmoothedPositions(const DeformingMesh& mesh, const StrainOptions& options,
+                                     float scale) {
   const int m = mesh.num_frames();
   const int v = mesh.num_vertices();
   const size_t stride = static_cast<size_t>(v) * 3;
   std::vector<float> out = mesh.positions();
+  if (scale != 1) {
+    for (float& x : out) x *= scale;
+  }
   if (options.surface_smoothing_iterations <= 0) return out;
   std::vector<int32_t> offsets, neighbours;
   VertexNeighbours(mesh, &offsets, &neighbours);
@@ -504,6 +509,11 @@ FrameStats FrameStrain(const GramFrame& u, const GramFrame& v_gram, const Refere
       std::atomic_ref<uint8_t>(triangle_degenerate[i]).store(1, std::memory_order_relaxed);
     } else if (ua[i] == va[i] && ub[i] == vb[i] && uc[i] == vc[i]) {
       out[i] = 0;  // an unchanged Gram matrix means C2 = I: exactly 0, not rounding
+    } else if (std::isnan(s[i])) {
+      // inf - inf of a triangle too thin for double arithmetic: degenerate in effect.
+      out[i] = 0;
+      ++stats.degenerate;
+      std::atomic_ref<uint8_t>(triangle_degenerate[i]).store(1, std::memory_order_relaxed);
     } else {
       // Extreme (but non-degenerate) area ratios must not become inf when stored as float.
       out[i] = static_cast<float>(std::clamp(s[i], 0.0, kMax));
@@ -531,13 +541,14 @@ void ApplyNormalization(StrainNormalization normalization, double total, StrainF
   field->sigma = count > 0 ? 2 * total / count : 0;
   if (field->sigma > 0 && field->options.fixed_sigma > 0) field->sigma = field->options.fixed_sigma;
   if (field->sigma > 0) field->sigma = std::max(field->sigma, field->sigma_floor);
-  if (field->sigma <= 0) {
+  // A sigma so small that 1 / (2 sigma^2) overflows (strains of rounding noise, below 1e-154),
+  // or one that overflowed, would turn 0 x inf into NaN: such strains normalise to 0.
+  const double inv_two_sigma2 = 1 / (2 * field->sigma * field->sigma);
+  if (!(field->sigma > 0) || !std::isfinite(field->sigma) || !std::isfinite(inv_two_sigma2)) {
     field->sigma = 0;
     field->normalized.setZero();
     return;
   }
-  const double sigma = field->sigma;
-  const double inv_two_sigma2 = 1 / (2 * sigma * sigma);
   const double floor = field->noise_floor;
 #pragma omp parallel for schedule(static)
   for (Eigen::Index p = 0; p < rows; ++p) {
@@ -564,6 +575,23 @@ void ApplyNormalization(StrainNormalization normalization, double total, StrainF
   }
 }
 
+// A power of two that brings the largest coordinate magnitude of `positions` into
+// [2^-kScaleExponent, 2^kScaleExponent], or 1 when it already is there (or every coordinate is
+// 0). Strain is scale-invariant and scaling by a power of two is exact, so this changes only the
+// range the arithmetic works in: coordinates near FLT_MAX would overflow the smoothing's float
+// sums and the Gram matrices' squares, denormal ones would underflow the Gram determinants, and
+// either turns strains into inf - inf.
+constexpr int kScaleExponent = 16;
+float WorkingScale(const std::vector<float>& positions) {
+  float largest = 0;
+  for (float x : positions) largest = std::max(largest, std::abs(x));
+  if (largest == 0) return 1;
+  int exponent = 0;
+  std::frexp(largest, &exponent);  // largest = f 2^exponent, f in [0.5, 1)
+  if (std::abs(exponent) <= kScaleExponent) return 1;
+  return std::ldexp(1.0f, -exponent);
+}
+
 // Geometry with the surface filter applied; `storage` keeps the filtered positions alive.
 Geometry FilteredGeometry(const DeformingMesh& mesh, const StrainOptions& options,
                           std::vector<float>* storage) {
@@ -571,8 +599,9 @@ Geometry FilteredGeometry(const DeformingMesh& mesh, const StrainOptions& option
   geometry.triangles = mesh.triangles().data();
   geometry.num_triangles = mesh.num_triangles();
   geometry.num_vertices = mesh.num_vertices();
-  if (options.surface_smoothing_iterations > 0) {
-    *storage = SmoothedPositions(mesh, options);
+  const float scale = WorkingScale(mesh.positions());
+  if (options.surface_smoothing_iterations > 0 || scale != 1) {
+    *storage = SmoothedPositions(mesh, options, scale);
     geometry.positions = storage->data();
   } else {
     geometry.positions = mesh.positions().data();

@@ -34,6 +34,15 @@ absl::Status ValidateStrainHistogramOptions(const StrainHistogramOptions& option
   return absl::OkStatus();
 }
 
+int HistogramBin(float s_hat, int bins) {
+  // s_hat is in [0, 1] (ComputeStrain guarantees it); the comparisons, written so that NaN fails
+  // them, keep the index in range whatever the float holds: a rounding to 1 goes to the last bin.
+  const float scaled = s_hat * static_cast<float>(bins);
+  if (!(scaled >= 1)) return 0;
+  if (!(scaled < static_cast<float>(bins))) return bins - 1;
+  return static_cast<int>(scaled);
+}
+
 int FirstHistogramFrame(int num_frames, double lag_frames) {
   // A frame p < lag would be compared against frame 0, a shorter lag than the others get: its
   // strains are smaller, and in a clip cut from a longer one they differ from the longer one's.
@@ -65,11 +74,7 @@ absl::StatusOr<Eigen::MatrixXd> ComputeStrainHistograms(const DeformingMesh& mes
   const double share = 1.0 / n;
   for (int p = first; p < m; ++p) {
     const float* row = field.normalized.data() + static_cast<Eigen::Index>(p) * n;
-    for (int i = 0; i < n; ++i) {
-      // s_hat is in [0, 1); the clamp keeps a rounding to 1 in the last bin.
-      const int bin = std::min(bins - 1, static_cast<int>(row[i] * bins));
-      h(p - first, bin) += share;
-    }
+    for (int i = 0; i < n; ++i) h(p - first, HistogramBin(row[i], bins)) += share;
   }
   return h;
 }

@@ -45,6 +45,10 @@ absl::StatusOr<Eigen::MatrixXd> ComputeStrainHistograms(const DeformingMesh& mes
                                                         double frame_rate,
                                                         const StrainHistogramOptions& options = {});
 
+// The bin of a normalised strain s_hat in [0, 1] among `bins` (>= 1) equal bins; any other
+// value, NaN included, goes to the nearest end bin, so the result is always in [0, bins).
+int HistogramBin(float s_hat, int bins);
+
 // The first frame with a histogram row: ceil(lag_frames) (lag_frames >= 1), but at most M - 1 so
 // that a clip shorter than the lag keeps one row (its last frame against frame 0). 1 when M < 2.
 int FirstHistogramFrame(int num_frames, double lag_frames);

@@ -3,6 +3,7 @@
 add_library(gallop_server
   compute_slots.cc
   grpc_status.cc
+  idle_watchdog.cc
   ingest_stream.cc
   label_index.cc
   model_manager.cc
@@ -10,12 +11,13 @@ add_library(gallop_server
   proto_convert.cc
   server_options.cc
   stored_analysis.cc
+  text_rules.cc
 )
 target_include_directories(gallop_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gallop_server
-  PUBLIC gallop_proto gallop_storage gallop_method gallop_similarity gallop_pipeline gRPC::grpc++
+  PUBLIC gallop_proto gallop_io gallop_storage gallop_method gallop_similarity gallop_pipeline gRPC::grpc++
          absl::status absl::statusor absl::synchronization absl::time absl::flat_hash_map
-  PRIVATE gallop_io CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX
+  PRIVATE CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX
           absl::strings absl::str_format)
 
 add_executable(gallopd main.cc)

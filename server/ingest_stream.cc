@@ -3,12 +3,19 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
+#include "absl/time/clock.h"
+#include "absl/time/time.h"
 #include "core/io/draco_frames.h"
 #include "core/status_macros.h"
 
 namespace gallop::server {
 
-UploadAssembler::UploadAssembler(const UploadLimits& limits) : limits_(limits) {}
+UploadAssembler::UploadAssembler(const UploadLimits& limits, UploadBudget* budget)
+    : limits_(limits), budget_(budget), decoder_("", limits.max_vertices, "--max-vertices") {}
+
+UploadAssembler::~UploadAssembler() {
+  if (budget_ != nullptr) budget_->Give(taken_);
+}
 
 absl::Status UploadAssembler::AddHeader(std::string source) {
   const int message = messages_++;
@@ -20,6 +27,7 @@ absl::Status UploadAssembler::AddHeader(std::string source) {
   }
   has_header_ = true;
   source_ = std::move(source);
+  decoder_ = DracoFrameDecoder(source_, limits_.max_vertices, "--max-vertices");
   return absl::OkStatus();
 }
 
@@ -47,19 +55,16 @@ absl::Status UploadAssembler::AddFrame(std::string frame) {
         "frame ", p, ": the upload reaches ", upload_.bytes + size, " bytes, over the limit of ",
         limits_.max_upload_bytes, " bytes per upload (--max-upload-bytes)"));
   }
+  // The frame's bytes and (once frame 0 told the vertex count) its decoded positions; frame 0's
+  // own positions are known only after its decode, which Draco bounds by the frame's size.
+  RETURN_IF_ERROR(TakeFromBudget(p, size + decoder_.bytes_per_frame()));
+  const absl::Time decode_start = absl::Now();
+  RETURN_IF_ERROR(decoder_.Add(frame));
+  upload_.decode_seconds += absl::ToDoubleSeconds(absl::Now() - decode_start);
   if (p == 0) {
-    // Decoding frame 0 (twice: a DeformingMesh needs two frames) tells the vertex and triangle
-    // counts before the rest is buffered, so a small upload that would decode to a huge mesh is
-    // refused here, and garbage is refused at frame 0 rather than after the whole stream.
-    const std::string copies[2] = {frame, frame};
-    ASSIGN_OR_RETURN(const DeformingMesh mesh, DecodeDracoFrames(copies, source_));
-    upload_.num_vertices = mesh.num_vertices();
-    upload_.num_triangles = mesh.num_triangles();
-    if (upload_.num_vertices > limits_.max_vertices) {
-      return absl::ResourceExhaustedError(absl::StrCat("frame 0 has ", upload_.num_vertices,
-                                                       " vertices, over the limit of ",
-                                                       limits_.max_vertices, " (--max-vertices)"));
-    }
+    upload_.num_vertices = decoder_.num_vertices();
+    upload_.num_triangles = decoder_.num_triangles();
+    RETURN_IF_ERROR(TakeFromBudget(p, decoder_.bytes_per_frame()));
   }
   if (static_cast<int64_t>(p + 1) * upload_.num_triangles > limits_.max_voxels) {
     return absl::ResourceExhaustedError(absl::StrCat(
@@ -69,6 +74,18 @@ absl::Status UploadAssembler::AddFrame(std::string frame) {
   hasher_.AddFrame(frame);
   upload_.bytes += size;
   upload_.frames.push_back(std::move(frame));
+  return absl::OkStatus();
+}
+
+absl::Status UploadAssembler::TakeFromBudget(int frame, int64_t bytes) {
+  if (budget_ == nullptr) return absl::OkStatus();
+  if (!budget_->TryTake(bytes)) {
+    return absl::ResourceExhaustedError(
+        absl::StrCat("frame ", frame, ": uploads in flight hold ", budget_->used(), " bytes; ",
+                     bytes, " more would pass the server's limit of ", budget_->capacity(),
+                     " bytes (--max-buffered-bytes); retry later"));
+  }
+  taken_ += bytes;
   return absl::OkStatus();
 }
 
@@ -87,6 +104,7 @@ absl::StatusOr<Upload> UploadAssembler::Finish() && {
                                                    " frame(s); an animation needs at least 2"));
   }
   upload_.content_hash = hasher_.Finish();
+  ASSIGN_OR_RETURN(upload_.mesh, decoder_.Finish());
   return std::move(upload_);
 }
 

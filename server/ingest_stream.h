@@ -1,18 +1,23 @@
 // The framing shared by Ingest and Query uploads: one header, then Draco frames in order (see
 // gallop.proto). UploadAssembler checks the order, enforces the server's limits as each frame
 // arrives (so an oversized upload is refused at the frame that crosses a limit, before the rest
-// is buffered), hashes the frames as they stream in (storage/content_hash.h) and decodes frame 0
-// on arrival to learn the vertex and triangle counts the limits need. Cost: O(bytes) for the
-// hash plus two decodes of frame 0; the full decode happens after the stream ends.
+// is buffered), hashes the frames as they stream in (storage/content_hash.h) and decodes each
+// frame on arrival (core/io/draco_frames.h DracoFrameDecoder), so a fault in frame p is reported
+// when frame p arrives and the analysis starts from decoded positions. Cost: O(bytes) for the
+// hash plus one Draco decode per frame, overlapped with receiving the next.
 #ifndef GALLOP_SERVER_INGEST_STREAM_H_
 #define GALLOP_SERVER_INGEST_STREAM_H_
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "core/io/draco_frames.h"
+#include "core/types.h"
+#include "server/upload_budget.h"
 #include "storage/content_hash.h"
 
 namespace gallop::server {
@@ -37,6 +42,10 @@ struct UploadLimits {
 struct Upload {
   // In arrival (= playback) order, at least 2.
   std::vector<std::string> frames;
+  // The frames decoded; always set.
+  std::optional<DeformingMesh> mesh;
+  // Time spent decoding the frames as they arrived.
+  double decode_seconds = 0;
   // storage::ContentHash(frames).
   std::string content_hash;
   int64_t bytes = 0;
@@ -50,14 +59,21 @@ struct Upload {
 // stream is read by one thread).
 class UploadAssembler {
  public:
-  // `limits` must outlive the assembler.
-  explicit UploadAssembler(const UploadLimits& limits);
+  // `limits` and `budget` must outlive the assembler. With a budget, every frame's bytes and its
+  // decoded positions are taken from it as the frame arrives (RESOURCE_EXHAUSTED naming
+  // --max-buffered-bytes when it is spent) and given back when the assembler is destroyed, so
+  // keep the assembler alive as long as the upload's frames are held.
+  explicit UploadAssembler(const UploadLimits& limits, UploadBudget* budget = nullptr);
+  ~UploadAssembler();
+  UploadAssembler(const UploadAssembler&) = delete;
+  UploadAssembler& operator=(const UploadAssembler&) = delete;
 
   // The next message was a header; `source` prefixes decode errors from then on ("upload
   // 'horse'"). INVALID_ARGUMENT unless it is message 0.
   absl::Status AddHeader(std::string source);
-  // The next message held a frame. INVALID_ARGUMENT when no header came first or (frame 0 only)
-  // the bytes do not decode to a valid mesh frame; RESOURCE_EXHAUSTED for a limit.
+  // The next message held a frame. INVALID_ARGUMENT when no header came first or the bytes do
+  // not decode to a frame of the same mesh as frame 0 (the message names the frame);
+  // RESOURCE_EXHAUSTED for a limit.
   absl::Status AddFrame(std::string frame);
   // The next message held neither a header nor a frame: INVALID_ARGUMENT naming it.
   absl::Status EmptyMessage() const;
@@ -67,7 +83,13 @@ class UploadAssembler {
   int frames_received() const { return static_cast<int>(upload_.frames.size()); }
 
  private:
+  // Takes `bytes` held for frame `frame` from budget_, if any.
+  absl::Status TakeFromBudget(int frame, int64_t bytes);
+
   const UploadLimits& limits_;
+  UploadBudget* const budget_;
+  int64_t taken_ = 0;  // from budget_
+  DracoFrameDecoder decoder_;
   std::string source_;
   int messages_ = 0;
   bool has_header_ = false;

@@ -9,6 +9,7 @@
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
+#include <grpcpp/resource_quota.h>
 #include <pthread.h>
 #include <signal.h>
 
@@ -65,6 +66,20 @@ std::string BoundAddress(const std::string& listen, int port) {
   const size_t colon = listen.rfind(':');
   if (colon == std::string::npos) return absl::StrCat(listen, ":", port);
   return absl::StrCat(listen.substr(0, colon), ":", port);
+}
+
+// Threads and keepalive (ServerOptions). Without a thread quota the synchronous server starts a
+// thread per call in flight, so idle streams alone could exhaust the process.
+void ApplyConnectionLimits(const ServerOptions& o, grpc::ServerBuilder* builder) {
+  grpc::ResourceQuota quota("gallopd");
+  quota.SetMaxThreads(o.max_server_threads);
+  builder->SetResourceQuota(quota);
+  const int keepalive_ms = static_cast<int>(std::min(o.keepalive_seconds * 1000, 1e9));
+  builder->AddChannelArgument(GRPC_ARG_KEEPALIVE_TIME_MS, keepalive_ms);
+  builder->AddChannelArgument(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 20'000);
+  // Clients may ping a quiet connection as often as every 10 s, and need no call in flight.
+  builder->AddChannelArgument(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);
+  builder->AddChannelArgument(GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS, 10'000);
 }
 
 constexpr int kWatchdogSlackSeconds = 30;
@@ -150,6 +165,9 @@ int main(int argc, char** argv) {
   service_options.method = *method;
   service_options.compute_slots = options.threads > 0 ? options.threads : cores;
   service_options.search_threads = std::min(2, cores);
+  service_options.max_concurrent_uploads = options.max_concurrent_uploads;
+  service_options.max_buffered_bytes = options.max_buffered_bytes;
+  service_options.upload_idle_timeout = absl::Seconds(options.upload_idle_timeout_seconds);
   gallop::server::MotionServiceImpl service(store->get(), models->get(), service_options);
 
   grpc::EnableDefaultHealthCheckService(true);
@@ -162,6 +180,7 @@ int main(int argc, char** argv) {
   // only has to let such a frame and its envelope through.
   builder.SetMaxReceiveMessageSize(
       static_cast<int>(std::min<int64_t>(options.limits.max_frame_bytes + (64 << 10), INT_MAX)));
+  ApplyConnectionLimits(options, &builder);
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (server == nullptr || port == 0) {
     return Fail(absl::UnavailableError(absl::StrCat("cannot listen on ", options.listen)));

@@ -119,10 +119,42 @@ void FillSmithWaterman(absl::Span<const int> query, absl::Span<const int> target
   }
 }
 
+// Why the call `context` serves can no longer deliver a result: the client cancelled or went
+// away, or its deadline passed. OK while it is live.
+absl::Status CallEnded(const grpc::ServerContext* context, absl::string_view what) {
+  if (context->IsCancelled()) {
+    return absl::CancelledError(absl::StrCat(what, ": the client cancelled or disconnected"));
+  }
+  if (context->deadline() <= std::chrono::system_clock::now()) {
+    return absl::DeadlineExceededError(absl::StrCat(what, ": the client's deadline passed"));
+  }
+  return absl::OkStatus();
+}
+
+// Why an upload ended before its client half-closed: the idle watch cancelled it, or the call
+// ended (see CallEnded). OK when the client half-closed.
+absl::Status UploadEnded(const grpc::ServerContext* context, const IdleWatchdog::Watch& watch,
+                         const UploadAssembler& upload, absl::Duration idle_timeout) {
+  if (watch.timed_out()) {
+    return absl::DeadlineExceededError(
+        absl::StrCat("upload idle: no message for ", absl::FormatDuration(idle_timeout), " after ",
+                     upload.frames_received(),
+                     " frame(s), the server's limit (--upload-idle-timeout); nothing was stored"));
+  }
+  return CallEnded(context,
+                   absl::StrCat("upload ended after ", upload.frames_received(), " frame(s)"));
+}
+
+// Reads frames until the client half-closes. Read() returns false alike for a half-close and
+// for a cancellation, disconnect, deadline or idle timeout; only the first ends an upload well,
+// so the call's state is checked after the last read (and again by Ingest before it commits).
 template <typename Request>
-absl::StatusOr<Upload> ReadFrames(grpc::ServerReader<Request>* reader, UploadAssembler& upload) {
+absl::StatusOr<Upload> ReadFrames(grpc::ServerContext* context, grpc::ServerReader<Request>* reader,
+                                  UploadAssembler& upload, IdleWatchdog::Watch& watch,
+                                  absl::Duration idle_timeout) {
   Request message;
   while (reader->Read(&message)) {
+    watch.Touch();
     switch (message.payload_case()) {
       case Request::kFrame:
         RETURN_IF_ERROR(upload.AddFrame(std::move(*message.mutable_frame())));
@@ -134,10 +166,38 @@ absl::StatusOr<Upload> ReadFrames(grpc::ServerReader<Request>* reader, UploadAss
         return upload.EmptyMessage();
     }
   }
+  RETURN_IF_ERROR(UploadEnded(context, watch, upload, idle_timeout));
   return std::move(upload).Finish();
 }
 
 }  // namespace
+
+// One of the server's max_concurrent_uploads places, held from admission to the end of the
+// request.
+class UploadPlace {
+ public:
+  explicit UploadPlace(std::atomic<int>* in_flight) : in_flight_(in_flight) {}
+  ~UploadPlace() {
+    if (held_) in_flight_->fetch_sub(1);
+  }
+  UploadPlace(const UploadPlace&) = delete;
+  UploadPlace& operator=(const UploadPlace&) = delete;
+
+  absl::Status Take(int limit) {
+    held_ = true;
+    const int before = in_flight_->fetch_add(1);
+    if (before >= limit) {
+      return absl::ResourceExhaustedError(
+          absl::StrCat(before, " uploads are in flight, the server's limit of ", limit,
+                       " (--max-concurrent-uploads); retry later"));
+    }
+    return absl::OkStatus();
+  }
+
+ private:
+  std::atomic<int>* const in_flight_;
+  bool held_ = false;
+};
 
 // One log line per request, written when the handler finishes.
 class MotionServiceImpl::RequestLog {
@@ -193,7 +253,16 @@ MotionServiceImpl::MotionServiceImpl(storage::Store* store, ModelManager* models
       models_(models),
       options_(options),
       slots_(options.compute_slots),
+      upload_budget_(options.max_buffered_bytes),
+      idle_watchdog_(options.upload_idle_timeout),
       default_cache_(options.method.model.ged) {}
+
+absl::Status MotionServiceImpl::AdmitUpload(grpc::ServerContext* context, UploadPlace* place,
+                                            std::unique_ptr<IdleWatchdog::Watch>* watch) {
+  RETURN_IF_ERROR(place->Take(options_.max_concurrent_uploads));
+  *watch = idle_watchdog_.Start([context] { context->TryCancel(); });
+  return absl::OkStatus();
+}
 
 absl::Time MotionServiceImpl::DeadlineOf(const grpc::ServerContext* context) const {
   const absl::Time deadline = absl::FromChrono(context->deadline());
@@ -232,9 +301,16 @@ absl::Status MotionServiceImpl::ExistingIngestResponse(int64_t id, v1::IngestRes
 absl::Status MotionServiceImpl::DoIngest(grpc::ServerContext* context,
                                          grpc::ServerReader<v1::IngestRequest>* reader,
                                          v1::IngestResponse* response, RequestLog& log) {
-  UploadAssembler upload_stream(options_.limits);
+  UploadPlace place(&uploads_in_flight_);
+  std::unique_ptr<IdleWatchdog::Watch> watch;
+  RETURN_IF_ERROR(AdmitUpload(context, &place, &watch));
+  UploadAssembler upload_stream(options_.limits, &upload_budget_);
   v1::IngestRequest first;
-  if (!reader->Read(&first)) return std::move(upload_stream).Finish().status();
+  if (!reader->Read(&first)) {
+    RETURN_IF_ERROR(UploadEnded(context, *watch, upload_stream, options_.upload_idle_timeout));
+    return std::move(upload_stream).Finish().status();
+  }
+  watch->Touch();
   const absl::Time receive_start = absl::Now();
   if (first.payload_case() == v1::IngestRequest::kFrame) {
     return upload_stream.AddFrame(std::move(*first.mutable_frame()));
@@ -246,7 +322,9 @@ absl::Status MotionServiceImpl::DoIngest(grpc::ServerContext* context,
   const std::string source = absl::StrCat("upload '", header.name, "'");
   RETURN_IF_ERROR(upload_stream.AddHeader(source));
   reader->SendInitialMetadata();  // the header is accepted (see the rpc's contract)
-  ASSIGN_OR_RETURN(Upload upload, ReadFrames(reader, upload_stream));
+  ASSIGN_OR_RETURN(Upload upload, ReadFrames(context, reader, upload_stream, *watch,
+                                             options_.upload_idle_timeout));
+  watch.reset();  // the client waits for the analysis now
   const double receive_ms = absl::ToDoubleMilliseconds(absl::Now() - receive_start);
   log.set_detail(absl::StrCat("frames=", upload.frames.size(), " bytes=", upload.bytes));
 
@@ -261,7 +339,9 @@ absl::Status MotionServiceImpl::DoIngest(grpc::ServerContext* context,
   ComputeSlots::Lease lease;
   RETURN_IF_ERROR(slots_.Acquire(
       DeadlineOf(context), [context] { return context->IsCancelled(); }, &lease));
-  ASSIGN_OR_RETURN(AnalysedFrames analysed, AnalyseFrames(upload.frames, header.options, source));
+  ASSIGN_OR_RETURN(AnalysedFrames analysed,
+                   AnalyseDecoded(*upload.mesh, header.options, upload.decode_seconds));
+  upload.mesh.reset();  // the positions are not needed past the analysis
   Analysis& analysis = analysed.analysis;
   v1::AnalysisSummary summary;
   SummaryToProto(analysis, &summary);
@@ -276,6 +356,12 @@ absl::Status MotionServiceImpl::DoIngest(grpc::ServerContext* context,
   animation.content_hash = upload.content_hash;
   animation.analysis = TakeAnalysisRecord(&analysed, header.options, options_.method);
   animation.evolving_graph = std::move(analysis.graph);
+  // The analysis took a while: a client that left meanwhile gets nothing stored. The store
+  // checks once more inside the transaction, right before it commits.
+  RETURN_IF_ERROR(CallEnded(context, "ingest"));
+  animation.abandoned = [context] {
+    return context->IsCancelled() || context->deadline() <= std::chrono::system_clock::now();
+  };
   ASSIGN_OR_RETURN(const CommitResult commit, models_->CommitAnimation(std::move(animation)));
   if (commit.inserted.already_existed) {
     // A concurrent upload of the same frames committed first.
@@ -312,9 +398,17 @@ absl::Status MotionServiceImpl::DoQuery(grpc::ServerContext* context,
                                         grpc::ServerReader<v1::QueryRequest>* reader,
                                         v1::QueryResponse* response, RequestLog& log) {
   const auto cancelled = [context] { return context->IsCancelled(); };
-  UploadAssembler upload_stream(options_.limits);
+  // A query by stored id takes no upload place, but its stream is watched all the same.
+  UploadPlace place(&uploads_in_flight_);
+  std::unique_ptr<IdleWatchdog::Watch> watch =
+      idle_watchdog_.Start([context] { context->TryCancel(); });
+  UploadAssembler upload_stream(options_.limits, &upload_budget_);
   v1::QueryRequest first;
-  if (!reader->Read(&first)) return std::move(upload_stream).Finish().status();
+  if (!reader->Read(&first)) {
+    RETURN_IF_ERROR(UploadEnded(context, *watch, upload_stream, options_.upload_idle_timeout));
+    return std::move(upload_stream).Finish().status();
+  }
+  watch->Touch();
   if (first.payload_case() == v1::QueryRequest::kFrame) {
     return upload_stream.AddFrame(std::move(*first.mutable_frame()));
   }
@@ -334,7 +428,8 @@ absl::Status MotionServiceImpl::DoQuery(grpc::ServerContext* context,
     }
     search.min_rho = header.min_rho();
   }
-  search.required_tags.assign(header.required_tags().begin(), header.required_tags().end());
+  ASSIGN_OR_RETURN(search.required_tags,
+                   RequiredTagsFromProto("header.required_tags", header.required_tags()));
   search.threads = options_.search_threads;
   ASSIGN_OR_RETURN(const v1::Aligner aligner, CheckAligner(header.aligner()));
   const bool sw = aligner == v1::ALIGNER_SMITH_WATERMAN;
@@ -365,6 +460,8 @@ absl::Status MotionServiceImpl::DoQuery(grpc::ServerContext* context,
             "header missing or out of order: message 1 follows a query by stored id; frames "
             "follow only when the target is an upload");
       }
+      RETURN_IF_ERROR(UploadEnded(context, *watch, upload_stream, options_.upload_idle_timeout));
+      watch.reset();
       if (header.exclude_target()) search.exclude_id = id;
       log.set_detail(absl::StrCat("target=", id));
       ASSIGN_OR_RETURN(state, models_->AwaitModel(DeadlineOf(context), cancelled));
@@ -392,15 +489,18 @@ absl::Status MotionServiceImpl::DoQuery(grpc::ServerContext* context,
       ASSIGN_OR_RETURN(
           const UploadHeader upload_header,
           UploadHeaderFromProto(header.upload(), /*require_name=*/false, options_.method.analysis));
+      RETURN_IF_ERROR(place.Take(options_.max_concurrent_uploads));
       RETURN_IF_ERROR(upload_stream.AddHeader("query upload"));
-      ASSIGN_OR_RETURN(const Upload upload, ReadFrames(reader, upload_stream));
+      ASSIGN_OR_RETURN(const Upload upload, ReadFrames(context, reader, upload_stream, *watch,
+                                                       options_.upload_idle_timeout));
+      watch.reset();  // the client waits for the analysis now
       log.set_detail(absl::StrCat("target=upload frames=", upload.frames.size()));
       absl::StatusOr<AnalysedFrames> analysed;
       {
         // The slot covers the analysis only, not the wait for a first model below.
         ComputeSlots::Lease lease;
         RETURN_IF_ERROR(slots_.Acquire(DeadlineOf(context), cancelled, &lease));
-        analysed = AnalyseFrames(upload.frames, upload_header.options, "query upload");
+        analysed = AnalyseDecoded(*upload.mesh, upload_header.options, upload.decode_seconds);
       }
       RETURN_IF_ERROR(analysed.status());
       timings = std::move(analysed->timings);
@@ -598,7 +698,8 @@ grpc::Status MotionServiceImpl::ListAnimations(grpc::ServerContext* context,
     list.page_size =
         request->page_size() == 0 ? kDefaultPageSize : std::min(request->page_size(), kMaxPageSize);
     ASSIGN_OR_RETURN(list.after_id, AfterIdFromPageToken(request->page_token()));
-    list.required_tags.assign(request->required_tags().begin(), request->required_tags().end());
+    ASSIGN_OR_RETURN(list.required_tags,
+                     RequiredTagsFromProto("required_tags", request->required_tags()));
     ASSIGN_OR_RETURN(const storage::AnimationPage page, store_->ListAnimations(list));
     ASSIGN_OR_RETURN(const int64_t total, store_->CountAnimations());
     // Listings carry the counts of the animation rows only: reading every analysis for the

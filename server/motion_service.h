@@ -16,8 +16,10 @@
 #include "core/method.h"
 #include "gallop/v1/gallop.grpc.pb.h"
 #include "server/compute_slots.h"
+#include "server/idle_watchdog.h"
 #include "server/ingest_stream.h"
 #include "server/model_manager.h"
+#include "server/upload_budget.h"
 #include "storage/store.h"
 
 namespace gallop::server {
@@ -35,6 +37,15 @@ struct ServiceOptions {
   absl::Duration max_model_wait = absl::Minutes(10);
   // DTW/mDTW compare frame by frame; larger frame matrices are refused (RESOURCE_EXHAUSTED).
   int64_t max_dtw_cells = int64_t{1} << 24;
+  // Ingest and Query uploads in flight at once (--max-concurrent-uploads), >= 1; one more is
+  // RESOURCE_EXHAUSTED at once.
+  int max_concurrent_uploads = 32;
+  // Bytes all uploads in flight may hold together, frames as received plus decoded positions
+  // (--max-buffered-bytes), >= 1.
+  int64_t max_buffered_bytes = int64_t{2} << 30;
+  // An upload whose client sends no message for this long is cancelled and stores nothing
+  // (--upload-idle-timeout), > 0.
+  absl::Duration upload_idle_timeout = absl::Seconds(30);
 };
 
 class MotionServiceImpl final : public v1::Motion::Service {
@@ -84,11 +95,18 @@ class MotionServiceImpl final : public v1::Motion::Service {
   // The cache DTW/mDTW use: the model's when one exists, else the service's own.
   GedCache* DtwCache(const ServingState& state);
   absl::Time DeadlineOf(const grpc::ServerContext* context) const;
+  // Takes one of the max_concurrent_uploads places into `place` (RESOURCE_EXHAUSTED when none
+  // is free) and starts the idle watch of the upload `context` serves.
+  absl::Status AdmitUpload(grpc::ServerContext* context, class UploadPlace* place,
+                           std::unique_ptr<IdleWatchdog::Watch>* watch);
 
   storage::Store* const store_;
   ModelManager* const models_;
   const ServiceOptions options_;
   ComputeSlots slots_;
+  UploadBudget upload_budget_;
+  IdleWatchdog idle_watchdog_;
+  std::atomic<int> uploads_in_flight_{0};
   // Edit distances of the method's options for DTW before any model exists.
   GedCache default_cache_;
   std::atomic<uint64_t> next_request_{1};

@@ -6,8 +6,10 @@
 
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "core/status_macros.h"
 #include "core/strain_histograms.h"
 #include "nlohmann/json.hpp"
+#include "server/text_rules.h"
 
 namespace gallop::server {
 namespace {
@@ -15,6 +17,8 @@ namespace {
 constexpr size_t kMaxNameBytes = 256;
 constexpr size_t kMaxTagBytes = 64;
 constexpr size_t kMaxTags = 32;
+// Tags a Query or ListAnimations may require (the store's own limit on a listing).
+constexpr size_t kMaxRequiredTags = 64;
 
 absl::Status Invalid(absl::string_view field, absl::string_view problem) {
   return absl::InvalidArgumentError(absl::StrCat(field, " ", problem));
@@ -76,18 +80,12 @@ absl::StatusOr<UploadHeader> UploadHeaderFromProto(const v1::AnimationHeader& he
                                                    bool require_name, const AnalysisOptions& base) {
   UploadHeader out;
   if (require_name) {
-    if (header.name().empty() || header.name().size() > kMaxNameBytes) {
-      return Invalid("header.name",
-                     absl::StrCat("is ", header.name().size(), " bytes, expected 1 to 256"));
-    }
+    RETURN_IF_ERROR(CheckDisplayText("header.name", header.name(), kMaxNameBytes));
     out.name = header.name();
   }
   for (int i = 0; i < header.tags_size(); ++i) {
     const std::string& tag = header.tags(i);
-    if (tag.empty() || tag.size() > kMaxTagBytes) {
-      return Invalid(absl::StrCat("header.tags[", i, "]"),
-                     absl::StrCat("is ", tag.size(), " bytes, expected 1 to 64"));
-    }
+    RETURN_IF_ERROR(CheckDisplayText(absl::StrCat("header.tags[", i, "]"), tag, kMaxTagBytes));
     out.tags.push_back(tag);
   }
   std::sort(out.tags.begin(), out.tags.end());
@@ -357,6 +355,22 @@ std::string PageTokenFor(int64_t after_id) {
   } while (v != 0);
   std::reverse(digits.begin(), digits.end());
   return absl::StrCat("a", digits);
+}
+
+absl::StatusOr<std::vector<std::string>> RequiredTagsFromProto(
+    absl::string_view field, const google::protobuf::RepeatedPtrField<std::string>& tags) {
+  std::vector<std::string> out;
+  for (int i = 0; i < tags.size(); ++i) {
+    RETURN_IF_ERROR(CheckDisplayText(absl::StrCat(field, "[", i, "]"), tags[i], kMaxTagBytes));
+    out.push_back(tags[i]);
+  }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  if (out.size() > kMaxRequiredTags) {
+    return Invalid(field, absl::StrCat("holds ", out.size(), " distinct tags, expected at most ",
+                                       kMaxRequiredTags));
+  }
+  return out;
 }
 
 absl::StatusOr<int64_t> AfterIdFromPageToken(std::string_view token) {

@@ -101,6 +101,12 @@ void ModelToProto(const ModelInfo& info, int64_t corpus_animations, v1::Model* o
 // ListAnimations page tokens: opaque to clients, "a" + the last id of the page in base 36.
 std::string PageTokenFor(int64_t after_id);
 // INVALID_ARGUMENT for a token PageTokenFor did not produce; "" is the first page (0).
+// The required_tags of a Query or ListAnimations request, sorted and without duplicates: each
+// 1..64 bytes of displayable text (server/text_rules.h), at most 64 distinct. INVALID_ARGUMENT
+// naming `field` and the index at fault.
+absl::StatusOr<std::vector<std::string>> RequiredTagsFromProto(
+    absl::string_view field, const google::protobuf::RepeatedPtrField<std::string>& tags);
+
 absl::StatusOr<int64_t> AfterIdFromPageToken(std::string_view token);
 
 }  // namespace gallop::server

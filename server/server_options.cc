@@ -35,6 +35,26 @@ void AddServerFlags(CLI::App* app, ServerOptions* o) {
                   "frames x triangles of one upload (bounds the analysis memory, 8 bytes each)")
       ->envname("GALLOP_MAX_VOXELS")
       ->capture_default_str();
+  app->add_option("--max-concurrent-uploads", o->max_concurrent_uploads,
+                  "uploads (Ingest, Query by upload) in flight at once")
+      ->envname("GALLOP_MAX_CONCURRENT_UPLOADS")
+      ->capture_default_str();
+  app->add_option("--max-buffered-bytes", o->max_buffered_bytes,
+                  "bytes all uploads in flight hold together (frames + decoded positions)")
+      ->envname("GALLOP_MAX_BUFFERED_BYTES")
+      ->capture_default_str();
+  app->add_option("--upload-idle-timeout", o->upload_idle_timeout_seconds,
+                  "seconds an upload may send nothing before it is cancelled")
+      ->envname("GALLOP_UPLOAD_IDLE_TIMEOUT")
+      ->capture_default_str();
+  app->add_option("--max-server-threads", o->max_server_threads,
+                  "threads gRPC runs calls on; further calls wait for one")
+      ->envname("GALLOP_MAX_SERVER_THREADS")
+      ->capture_default_str();
+  app->add_option("--keepalive-time", o->keepalive_seconds,
+                  "seconds of silence before a connection is pinged (dropped 20 s later)")
+      ->envname("GALLOP_KEEPALIVE_TIME")
+      ->capture_default_str();
   app->add_option("--retrain-factor", o->retrain_factor,
                   "retrain once the corpus has grown by this factor (0: never)")
       ->envname("GALLOP_RETRAIN_FACTOR")
@@ -98,6 +118,17 @@ absl::Status ValidateServerOptions(const ServerOptions& o) {
     return bad("--max-upload-bytes", o.limits.max_upload_bytes, ">= 1");
   }
   if (o.limits.max_voxels < 1) return bad("--max-voxels", o.limits.max_voxels, ">= 1");
+  if (o.max_concurrent_uploads < 1) {
+    return bad("--max-concurrent-uploads", o.max_concurrent_uploads, ">= 1");
+  }
+  if (o.max_buffered_bytes < 1) return bad("--max-buffered-bytes", o.max_buffered_bytes, ">= 1");
+  if (!std::isfinite(o.upload_idle_timeout_seconds) || !(o.upload_idle_timeout_seconds > 0)) {
+    return bad("--upload-idle-timeout", o.upload_idle_timeout_seconds, "a number of seconds > 0");
+  }
+  if (o.max_server_threads < 4) return bad("--max-server-threads", o.max_server_threads, ">= 4");
+  if (!std::isfinite(o.keepalive_seconds) || !(o.keepalive_seconds >= 1)) {
+    return bad("--keepalive-time", o.keepalive_seconds, "a number of seconds >= 1");
+  }
   if (!std::isfinite(o.retrain_factor) || !(o.retrain_factor == 0 || o.retrain_factor > 1)) {
     return bad("--retrain-factor", o.retrain_factor, "0 (off) or a number > 1");
   }

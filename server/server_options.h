@@ -29,6 +29,24 @@ struct ServerOptions {
   // --max-frames, --max-vertices, --max-message-bytes (one frame), --max-upload-bytes,
   // --max-voxels (frames x triangles).
   UploadLimits limits;
+  // Limits across requests, against many or slow clients at once:
+  // uploads (Ingest, Query by upload) in flight at once, >= 1; one more is RESOURCE_EXHAUSTED.
+  // --max-concurrent-uploads.
+  int max_concurrent_uploads = 32;
+  // Bytes all uploads in flight hold together (frames plus decoded positions), >= 1; the frame
+  // that would pass it is RESOURCE_EXHAUSTED. --max-buffered-bytes.
+  int64_t max_buffered_bytes = int64_t{2} << 30;
+  // Seconds an upload may go without a message before it is cancelled, > 0.
+  // --upload-idle-timeout.
+  double upload_idle_timeout_seconds = 30;
+  // Threads gRPC runs calls on (a grpc::ResourceQuota), >= 4; further calls wait in gRPC's
+  // queue (each stream still costs its connection's memory, bounded by the uploads' limits).
+  // --max-server-threads.
+  int max_server_threads = 128;
+  // Seconds of silence on a connection before the server pings it; a client that does not
+  // answer within 20 s is disconnected (its uploads end, storing nothing), >= 1.
+  // --keepalive-time.
+  double keepalive_seconds = 120;
   // Retrain automatically once the corpus has grown by this factor since the active model was
   // trained; 0 turns it off, otherwise > 1. --retrain-factor.
   double retrain_factor = 2;

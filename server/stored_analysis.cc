@@ -57,10 +57,16 @@ bool SameAnalysis(std::string_view stored, const std::string& current) {
 absl::StatusOr<AnalysedFrames> AnalyseFrames(absl::Span<const std::string> frames,
                                              const AnalysisOptions& options,
                                              const std::string& source) {
-  AnalysedFrames out;
   const absl::Time decode_start = absl::Now();
   ASSIGN_OR_RETURN(const DeformingMesh mesh, DecodeDracoFrames(frames, source));
-  out.timings.push_back({"decode", absl::ToDoubleSeconds(absl::Now() - decode_start)});
+  return AnalyseDecoded(mesh, options, absl::ToDoubleSeconds(absl::Now() - decode_start));
+}
+
+absl::StatusOr<AnalysedFrames> AnalyseDecoded(const DeformingMesh& mesh,
+                                              const AnalysisOptions& options,
+                                              double decode_seconds) {
+  AnalysedFrames out;
+  out.timings.push_back({"decode", decode_seconds});
   RETURN_IF_ERROR(ValidateAnalysisOptionsForFrames(options, mesh.num_frames()));
   out.analysis = AnalyzeMesh(mesh, options, [&](std::string_view stage, double ms) {
     out.timings.push_back({StageName(stage), ms / 1000});

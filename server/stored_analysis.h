@@ -33,6 +33,12 @@ absl::StatusOr<AnalysedFrames> AnalyseFrames(absl::Span<const std::string> frame
                                              const AnalysisOptions& options,
                                              const std::string& source);
 
+// The same for frames already decoded (in `decode_seconds`, reported as the decode stage).
+// Errors: INVALID_ARGUMENT for options the frames cannot take, and the analysis' own.
+absl::StatusOr<AnalysedFrames> AnalyseDecoded(const DeformingMesh& mesh,
+                                              const AnalysisOptions& options,
+                                              double decode_seconds);
+
 // Moves the stored parts of `analysed` (temporal and spatio-temporal segments, counts, timings)
 // into a record whose options JSON names `options` under `method`; the evolving graph stays in
 // analysed->analysis.graph.

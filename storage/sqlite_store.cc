@@ -793,6 +793,9 @@ absl::StatusOr<InsertedAnimation> SqliteStore::InsertAnimation(const NewAnimatio
           Annotate(s.Run(), absl::StrCat("labels under model version ", a.model_version)));
     }
 
+    if (a.abandoned && a.abandoned()) {
+      return absl::CancelledError("the upload was abandoned before its commit; nothing stored");
+    }
     RETURN_IF_ERROR(txn.Commit());
     return InsertedAnimation{id, /*already_existed=*/false};
   };

@@ -12,6 +12,7 @@
 #define GALLOP_STORAGE_STORE_H_
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
@@ -99,6 +100,10 @@ struct NewAnimation {
   // visible without them. 0 / empty when no model exists yet.
   int64_t model_version = 0;
   std::optional<AnimationLabels> labels;
+  // Asked inside the write transaction, right before it commits: true rolls everything back and
+  // InsertAnimation returns CANCELLED (the upload's client left while it was being written).
+  // Empty: never abandoned.
+  std::function<bool()> abandoned;
 };
 
 // What decides whether a stored analysis must be redone: the options it was made with.

@@ -92,4 +92,17 @@ CommandResult RunCommand(const std::string& binary, const std::vector<std::strin
   return result;
 }
 
+TriangleMatrix GridTriangles(int side) {
+  TriangleMatrix triangles(2 * (side - 1) * (side - 1), 3);
+  int t = 0;
+  for (int j = 0; j + 1 < side; ++j) {
+    for (int i = 0; i + 1 < side; ++i) {
+      const int a = j * side + i, b = a + 1, c = a + side, d = c + 1;
+      triangles.row(t++) << a, b, d;
+      triangles.row(t++) << a, d, c;
+    }
+  }
+  return triangles;
+}
+
 }  // namespace gallop::testing

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "core/types.h"
+
 namespace gallop::testing {
 
 // The folder of real animations: $GALLOP_DATA_DIR if set, else ../shared/data beside the source
@@ -46,6 +48,10 @@ struct CommandResult {
 // stdout captured through a pipe and stderr through the file scratch/stderr.txt.
 CommandResult RunCommand(const std::string& binary, const std::vector<std::string>& args,
                          const std::filesystem::path& scratch, const std::string& prefix = "");
+
+// The triangles of a side x side vertex grid (vertex j * side + i at column i, row j), two per
+// cell: 2 (side - 1)^2 triangles, counter-clockwise seen from +z.
+TriangleMatrix GridTriangles(int side);
 
 }  // namespace gallop::testing
 

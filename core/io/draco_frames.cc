@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <utility>
@@ -107,7 +108,7 @@ class FrameNames {
   absl::Span<const std::filesystem::path> files_;
 };
 
-absl::StatusOr<std::unique_ptr<draco::Mesh>> DecodeOne(const std::string& bytes, int p,
+absl::StatusOr<std::unique_ptr<draco::Mesh>> DecodeOne(std::string_view bytes, int p,
                                                        const FrameNames& names) {
   draco::DecoderBuffer buffer;
   buffer.Init(bytes.data(), bytes.size());
@@ -141,6 +142,10 @@ struct Layout {
 absl::StatusOr<Layout> LayoutOf(const draco::Mesh& frame0, const FrameNames& names) {
   Layout layout;
   layout.frame0 = &frame0;
+  if (frame0.num_points() > static_cast<uint32_t>(std::numeric_limits<int32_t>::max())) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(names.Prefix(0), ": ", frame0.num_points(), " points, more than int32"));
+  }
   layout.num_points = static_cast<int>(frame0.num_points());
   layout.vertex_of_point.resize(layout.num_points);
   const int id_attribute = frame0.GetAttributeIdByMetadataEntry(kNameEntry, kVertexIdName);
@@ -161,6 +166,13 @@ absl::StatusOr<Layout> LayoutOf(const draco::Mesh& frame0, const FrameNames& nam
       !frame0.GetMetadata()->GetEntryInt(kNumVerticesEntry, &num_vertices) || num_vertices < 0) {
     return absl::InvalidArgumentError(
         absl::StrCat(names.Prefix(0), ": vertex-index attribute without a vertex count"));
+  }
+  // Every vertex is some point's, so a count above the points is a lie; checking it first keeps
+  // the allocation below bounded by what was decoded rather than by a number the input wrote.
+  if (num_vertices > layout.num_points) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(names.Prefix(0), ": vertex count ", num_vertices, " (metadata ",
+                     kNumVerticesEntry, ") exceeds the ", layout.num_points, " decoded points"));
   }
   layout.num_vertices = num_vertices;
   std::vector<char> seen(static_cast<size_t>(num_vertices), 0);
@@ -226,6 +238,24 @@ absl::Status ExtractFrame(const draco::Mesh& frame, int p, const Layout& layout,
   return absl::OkStatus();
 }
 
+// Frame 0's faces in vertex numbering.
+absl::StatusOr<TriangleMatrix> TrianglesOf(const Layout& layout, const FrameNames& names) {
+  const draco::Mesh& frame0 = *layout.frame0;
+  TriangleMatrix triangles(static_cast<Eigen::Index>(frame0.num_faces()), 3);
+  for (draco::FaceIndex f(0); f < frame0.num_faces(); ++f) {
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t point = frame0.face(f)[k].value();
+      if (point >= static_cast<uint32_t>(layout.num_points)) {
+        return absl::InvalidArgumentError(absl::StrCat(names.Prefix(0), ": face ", f.value(),
+                                                       " refers to point ", point, " of ",
+                                                       layout.num_points));
+      }
+      triangles(f.value(), k) = layout.vertex_of_point[point];
+    }
+  }
+  return triangles;
+}
+
 absl::StatusOr<DeformingMesh> DecodeFrames(absl::Span<const std::string> frames,
                                            const FrameNames& names) {
   if (frames.empty()) {
@@ -247,18 +277,7 @@ absl::StatusOr<DeformingMesh> DecodeFrames(absl::Span<const std::string> frames,
   }
   for (const absl::Status& status : statuses) RETURN_IF_ERROR(status);
 
-  TriangleMatrix triangles(static_cast<Eigen::Index>(frame0->num_faces()), 3);
-  for (draco::FaceIndex f(0); f < frame0->num_faces(); ++f) {
-    for (int k = 0; k < 3; ++k) {
-      const uint32_t point = frame0->face(f)[k].value();
-      if (point >= static_cast<uint32_t>(layout.num_points)) {
-        return absl::InvalidArgumentError(absl::StrCat(names.Prefix(0), ": face ", f.value(),
-                                                       " refers to point ", point, " of ",
-                                                       layout.num_points));
-      }
-      triangles(f.value(), k) = layout.vertex_of_point[point];
-    }
-  }
+  ASSIGN_OR_RETURN(TriangleMatrix triangles, TrianglesOf(layout, names));
   return DeformingMesh::Create(std::move(triangles), layout.num_vertices, std::move(positions),
                                names.source());
 }
@@ -320,6 +339,81 @@ absl::StatusOr<std::vector<std::string>> EncodeDracoFrames(const DeformingMesh& 
   }
   for (const absl::Status& status : statuses) RETURN_IF_ERROR(status);
   return frames;
+}
+
+struct DracoFrameDecoder::State {
+  std::unique_ptr<draco::Mesh> frame0;
+  Layout layout;
+  std::vector<float> positions;
+};
+
+DracoFrameDecoder::DracoFrameDecoder(std::string source, int max_vertices,
+                                     std::string max_vertices_flag)
+    : source_(std::move(source)),
+      max_vertices_(max_vertices),
+      max_vertices_flag_(std::move(max_vertices_flag)) {}
+DracoFrameDecoder::~DracoFrameDecoder() = default;
+DracoFrameDecoder::DracoFrameDecoder(DracoFrameDecoder&&) noexcept = default;
+DracoFrameDecoder& DracoFrameDecoder::operator=(DracoFrameDecoder&&) noexcept = default;
+
+int DracoFrameDecoder::num_vertices() const {
+  return state_ == nullptr ? 0 : state_->layout.num_vertices;
+}
+
+int DracoFrameDecoder::num_triangles() const {
+  return state_ == nullptr ? 0 : static_cast<int>(state_->frame0->num_faces());
+}
+
+int64_t DracoFrameDecoder::bytes_per_frame() const {
+  return int64_t{3} * static_cast<int64_t>(sizeof(float)) * num_vertices();
+}
+
+absl::Status DracoFrameDecoder::Add(std::string_view bytes) {
+  if (failed_) {
+    return absl::FailedPreconditionError(
+        absl::StrCat(source_, ": frame ", frames_, " follows a frame that failed to decode"));
+  }
+  failed_ = true;  // until this frame is in
+  const FrameNames names(source_, {});
+  const int p = frames_;
+  ASSIGN_OR_RETURN(std::unique_ptr<draco::Mesh> mesh, DecodeOne(bytes, p, names));
+  if (p == 0) {
+    auto state = std::make_unique<State>();
+    state->frame0 = std::move(mesh);
+    ASSIGN_OR_RETURN(state->layout, LayoutOf(*state->frame0, names));
+    state->layout.frame0 = state->frame0.get();  // LayoutOf saw the same mesh
+    if (state->layout.num_vertices > max_vertices_) {
+      return absl::ResourceExhaustedError(absl::StrCat(
+          names.Prefix(0), " has ", state->layout.num_vertices, " vertices, over the limit of ",
+          max_vertices_, " (", max_vertices_flag_, ")"));
+    }
+    state_ = std::move(state);
+  }
+  std::vector<float>& positions = state_->positions;
+  const size_t frame_floats = static_cast<size_t>(state_->layout.num_vertices) * 3;
+  positions.resize(positions.size() + frame_floats);
+  const draco::Mesh& frame = p == 0 ? *state_->frame0 : *mesh;
+  const absl::Status extracted =
+      ExtractFrame(frame, p, state_->layout, names, positions.data() + p * frame_floats);
+  if (!extracted.ok()) {
+    positions.resize(positions.size() - frame_floats);
+    return extracted;
+  }
+  ++frames_;
+  failed_ = false;
+  return absl::OkStatus();
+}
+
+absl::StatusOr<DeformingMesh> DracoFrameDecoder::Finish() {
+  const FrameNames names(source_, {});
+  if (state_ == nullptr) {
+    return absl::InvalidArgumentError(absl::StrCat(names.source(), ": no frames"));
+  }
+  const std::unique_ptr<State> state = std::move(state_);
+  frames_ = 0;
+  ASSIGN_OR_RETURN(TriangleMatrix triangles, TrianglesOf(state->layout, names));
+  return DeformingMesh::Create(std::move(triangles), state->layout.num_vertices,
+                               std::move(state->positions), names.source());
 }
 
 absl::StatusOr<DeformingMesh> DecodeDracoFrames(absl::Span<const std::string> frames,

@@ -4,7 +4,9 @@
 #define GALLOP_CORE_IO_DRACO_FRAMES_H_
 
 #include <filesystem>
+#include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "absl/status/status.h"
@@ -73,6 +75,45 @@ absl::StatusOr<std::vector<std::string>> EncodeDracoFrames(const DeformingMesh& 
 // The mesh's source is `source`.
 absl::StatusOr<DeformingMesh> DecodeDracoFrames(absl::Span<const std::string> frames,
                                                 std::string source = "");
+
+// Decodes an upload one frame at a time, as its frames arrive, with the checks of
+// DecodeDracoFrames(): a fault in frame p is reported when frame p is added, and memory grows
+// only with frames that decoded (the positions, 12 bytes per vertex and frame, plus frame 0's
+// decoded mesh). Not thread-safe.
+class DracoFrameDecoder {
+ public:
+  // `source` prefixes messages ("<source>: frame p ..."). Frame 0 with more than `max_vertices`
+  // vertices is RESOURCE_EXHAUSTED naming `max_vertices_flag` (the limit's name for the user).
+  explicit DracoFrameDecoder(std::string source, int max_vertices = 0x7fffffff,
+                             std::string max_vertices_flag = "max_vertices");
+  ~DracoFrameDecoder();
+  DracoFrameDecoder(DracoFrameDecoder&&) noexcept;
+  DracoFrameDecoder& operator=(DracoFrameDecoder&&) noexcept;
+
+  // Decodes the next frame (number frames()) and appends its positions. Errors as
+  // DecodeDracoFrames() for that frame, plus the vertex limit at frame 0; after an error the
+  // decoder takes no more frames (FAILED_PRECONDITION).
+  absl::Status Add(std::string_view bytes);
+  // The mesh of every frame added; errors as DeformingMesh::Create (fewer than 2 frames, ...).
+  // The decoder is empty afterwards.
+  absl::StatusOr<DeformingMesh> Finish();
+
+  int frames() const { return frames_; }
+  // Of frame 0; 0 before it is added.
+  int num_vertices() const;
+  int num_triangles() const;
+  // Bytes that one more frame adds to what the decoder holds (its positions).
+  int64_t bytes_per_frame() const;
+
+ private:
+  struct State;
+  std::string source_;
+  int max_vertices_;
+  std::string max_vertices_flag_;
+  int frames_ = 0;
+  bool failed_ = false;
+  std::unique_ptr<State> state_;
+};
 
 // Reads each file as one frame, in the given order, and decodes them as DecodeDracoFrames() does;
 // messages name the file of the frame at fault. NOT_FOUND for a missing file.

@@ -2,6 +2,8 @@
 # the sanitizers); gallopd_test starts the real gallopd binary (label integration).
 
 gallop_add_test(grpc_status_test SOURCES grpc_status_test.cc LIBS gallop_server)
+gallop_add_test(text_rules_test SOURCES text_rules_test.cc LIBS gallop_server)
+gallop_add_test(idle_watchdog_test SOURCES idle_watchdog_test.cc LIBS gallop_server)
 gallop_add_test(label_index_test SOURCES label_index_test.cc LIBS gallop_server)
 gallop_add_test(ingest_stream_test SOURCES ingest_stream_test.cc LIBS gallop_server gallop_io)
 gallop_add_test(proto_convert_test SOURCES proto_convert_test.cc LIBS gallop_server
@@ -47,4 +49,12 @@ if(GALLOP_BUILD_INTEGRATION_TESTS)
   target_compile_definitions(gallopd_test PRIVATE GALLOPD_PATH="$<TARGET_FILE:gallopd>"
     GALLOP_TESTS_SERVER_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   add_dependencies(gallopd_test gallopd)
+endif()
+
+if(GALLOP_BUILD_INTEGRATION_TESTS)
+  gallop_add_test(gallopd_hardening_test SOURCES gallopd_hardening_test.cc
+    LIBS gallop_gallopd_harness gallop_io draco::draco absl::strings absl::time
+    LABEL integration)
+  target_compile_definitions(gallopd_hardening_test PRIVATE GALLOPD_PATH="$<TARGET_FILE:gallopd>")
+  add_dependencies(gallopd_hardening_test gallopd)
 endif()

@@ -128,5 +128,48 @@ TEST(UploadAssemblerTest, EachLimitIsResourceExhaustedAtTheFrameThatCrossesIt) {
   }
 }
 
+TEST(UploadAssemblerTest, EveryFrameIsDecodedOnArrivalAndTheUploadHoldsTheMesh) {
+  const std::vector<std::string> frames = SquareFrames(5);
+  UploadLimits limits;
+  UploadAssembler upload(limits);
+  ASSERT_TRUE(upload.AddHeader("upload 'late fault'").ok());
+  for (int p = 0; p < 3; ++p) ASSERT_TRUE(upload.AddFrame(frames[p]).ok());
+  const absl::Status s = upload.AddFrame("not draco either");
+  EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(s.message(), HasSubstr("upload 'late fault': frame 3"));
+
+  UploadAssembler whole(limits);
+  ASSERT_TRUE(whole.AddHeader("w").ok());
+  for (const std::string& f : frames) ASSERT_TRUE(whole.AddFrame(f).ok());
+  absl::StatusOr<Upload> done = std::move(whole).Finish();
+  ASSERT_TRUE(done.ok()) << done.status();
+  ASSERT_TRUE(done->mesh.has_value());
+  EXPECT_EQ(done->mesh->positions(), DecodeDracoFrames(frames)->positions());
+}
+
+TEST(UploadAssemblerTest, TheSharedBudgetIsTakenPerFrameAndGivenBackAtTheEnd) {
+  const std::vector<std::string> frames = SquareFrames(4);
+  int64_t all = 0;
+  for (const std::string& f : frames) all += static_cast<int64_t>(f.size()) + 4 * 12;
+  UploadLimits limits;
+  UploadBudget budget(all + all / 2);
+  {
+    UploadAssembler first(limits, &budget);
+    ASSERT_TRUE(first.AddHeader("first").ok());
+    for (const std::string& f : frames) ASSERT_TRUE(first.AddFrame(f).ok());
+    EXPECT_EQ(budget.used(), all);
+    UploadAssembler second(limits, &budget);
+    ASSERT_TRUE(second.AddHeader("second").ok());
+    absl::Status status;
+    for (const std::string& f : frames) {
+      status = second.AddFrame(f);
+      if (!status.ok()) break;
+    }
+    EXPECT_EQ(status.code(), absl::StatusCode::kResourceExhausted);
+    EXPECT_THAT(status.message(), HasSubstr("--max-buffered-bytes"));
+  }
+  EXPECT_EQ(budget.used(), 0);
+}
+
 }  // namespace
 }  // namespace gallop::server
