@@ -32,7 +32,7 @@ if(GALLOP_BUILD_INTEGRATION_TESTS OR GALLOP_BUILD_BENCHMARKS)
     ${CMAKE_CURRENT_BINARY_DIR})
   target_link_libraries(gallop_gallopd_harness
     PUBLIC gallop_proto gallop_synthetic gallop_test_support gRPC::grpc++
-    PRIVATE gallop_io SQLite::SQLite3)
+    PRIVATE gallop_io SQLite::SQLite3 absl::strings)
   set_source_files_properties(
     ${CMAKE_CURRENT_BINARY_DIR}/probe/health_probe.pb.cc
     ${CMAKE_CURRENT_BINARY_DIR}/probe/health_probe.grpc.pb.cc
@@ -47,4 +47,11 @@ if(GALLOP_BUILD_INTEGRATION_TESTS)
   target_compile_definitions(gallopd_test PRIVATE GALLOPD_PATH="$<TARGET_FILE:gallopd>"
     GALLOP_TESTS_SERVER_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   add_dependencies(gallopd_test gallopd)
+
+  # Rounds of SIGKILL during ingests and trainings, then integrity and completeness checks of
+  # the database a restarted server opens (about two minutes).
+  gallop_add_test(crash_consistency_test SOURCES crash_consistency_test.cc
+    LIBS gallop_gallopd_harness gallop_storage absl::strings LABEL integration)
+  target_compile_definitions(crash_consistency_test PRIVATE GALLOPD_PATH="$<TARGET_FILE:gallopd>")
+  add_dependencies(crash_consistency_test gallopd)
 endif()

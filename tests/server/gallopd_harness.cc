@@ -10,11 +10,13 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <sstream>
 #include <thread>
 
+#include "absl/strings/str_cat.h"
 #include "core/io/draco_frames.h"
 #include "core/synthetic/quadruped.h"
 #include "probe/health_probe.grpc.pb.h"
@@ -336,6 +338,57 @@ grpc::Status QueryUpload(v1::Motion::Stub& stub, const std::vector<std::string>&
   header->set_top_k(top_k);
   for (size_t p = 0; p < frames.size(); ++p) messages[p + 1].set_frame(frames[p]);
   return QueryMessages(stub, messages, response);
+}
+
+int GallopdProcess::Kill() {
+  if (pid_ <= 0 || stopped_) return -1;
+  channel_.reset();
+  kill(pid_, SIGKILL);
+  int status = 0;
+  waitpid(pid_, &status, 0);
+  stopped_ = true;
+  return WIFSIGNALED(status) ? 128 + WTERMSIG(status) : -1;
+}
+
+GallopdProcess::Resources GallopdProcess::SampleResources() const {
+  Resources r;
+  const std::string proc = "/proc/" + std::to_string(pid_);
+  std::ifstream status(proc + "/status");
+  std::string line;
+  while (std::getline(status, line)) {
+    if (line.rfind("VmRSS:", 0) == 0) r.rss_kb = std::stoll(line.substr(6));
+    if (line.rfind("Threads:", 0) == 0) r.threads = std::stoi(line.substr(8));
+  }
+  std::error_code error;
+  std::filesystem::directory_iterator fds(proc + "/fd", error);
+  if (!error) {
+    r.open_fds = static_cast<int>(std::distance(fds, std::filesystem::directory_iterator()));
+  }
+  return r;
+}
+
+absl::StatusOr<std::vector<std::string>> QueryColumnReadOnly(const std::filesystem::path& db,
+                                                             const std::string& sql) {
+  sqlite3* handle = nullptr;
+  if (sqlite3_open_v2(db.c_str(), &handle, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) {
+    const std::string message = sqlite3_errmsg(handle);
+    sqlite3_close(handle);
+    return absl::UnavailableError(absl::StrCat("sqlite3_open_v2(", db.string(), "): ", message));
+  }
+  sqlite3_busy_timeout(handle, 5000);
+  std::vector<std::string> column;
+  sqlite3_stmt* s = nullptr;
+  int rc = sqlite3_prepare_v2(handle, sql.c_str(), -1, &s, nullptr);
+  while (rc == SQLITE_OK && (rc = sqlite3_step(s)) == SQLITE_ROW) {
+    const unsigned char* text = sqlite3_column_text(s, 0);
+    column.emplace_back(text == nullptr ? "" : reinterpret_cast<const char*>(text));
+    rc = SQLITE_OK;
+  }
+  const std::string message = sqlite3_errmsg(handle);
+  sqlite3_finalize(s);
+  sqlite3_close(handle);
+  if (rc != SQLITE_DONE) return absl::InternalError(absl::StrCat("'", sql, "': ", message));
+  return column;
 }
 
 }  // namespace gallop::testing

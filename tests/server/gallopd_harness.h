@@ -1,8 +1,9 @@
 // Test and benchmark harness around the real gallopd binary: start it as a subprocess on a free
 // loopback port, read the bound address from its stdout, wait for the health service to say
 // SERVING, talk to it through the generated stubs, and stop it with SIGTERM (only the process
-// it started, by pid). Also: the synthetic upload set the tests ingest, and a read-only row count
-// of a server's SQLite file (to check that a failed request changed nothing).
+// it started, by pid), or kill it with SIGKILL to simulate a crash. Also: the synthetic upload
+// set the tests ingest, and read-only views of a server's SQLite file (row counts, to check that
+// a failed request changed nothing; any query, e.g. PRAGMA integrity_check).
 #ifndef GALLOP_TESTS_SERVER_GALLOPD_HARNESS_H_
 #define GALLOP_TESTS_SERVER_GALLOPD_HARNESS_H_
 
@@ -15,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "absl/status/statusor.h"
 #include "core/synthetic/library.h"
 #include "gallop/v1/gallop.grpc.pb.h"
 #include "tests/test_support.h"
@@ -63,6 +65,17 @@ class GallopdProcess {
   double CpuMs() const;
   // Everything the server wrote to stderr so far.
   std::string Log() const;
+  // Kills the process with SIGKILL (a crash: no shutdown code runs) and reaps it. Returns 128 +
+  // the signal it died of (137 when the SIGKILL did it), or -1 when it was already stopped.
+  int Kill();
+  // Resident memory, threads and open file descriptors now (/proc/PID/status, /proc/PID/fd);
+  // fields are -1 when /proc does not tell.
+  struct Resources {
+    int64_t rss_kb = -1;
+    int threads = -1;
+    int open_fds = -1;
+  };
+  Resources SampleResources() const;
 
  private:
   GallopdProcess() = default;
@@ -119,6 +132,13 @@ grpc::Status QueryUpload(v1::Motion::Stub& stub, const std::vector<std::string>&
 // Streams `messages` as they are to Query.
 grpc::Status QueryMessages(v1::Motion::Stub& stub, const std::vector<v1::QueryRequest>& messages,
                            v1::QueryResponse* response);
+
+// The first column of every row `sql` returns from the SQLite file at `db`, as text (NULL reads
+// ""), through a read-only connection; e.g. "PRAGMA integrity_check" gives {"ok"} for a sound
+// file. An error (the message names the call) when the file cannot be opened or the statement
+// fails.
+absl::StatusOr<std::vector<std::string>> QueryColumnReadOnly(const std::filesystem::path& db,
+                                                             const std::string& sql);
 
 }  // namespace gallop::testing
 
