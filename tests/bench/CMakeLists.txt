@@ -33,3 +33,11 @@ target_link_libraries(service_bench PRIVATE gallop_gallopd_harness gallop_storag
   gallop_io absl::strings)
 target_compile_definitions(service_bench PRIVATE GALLOPD_PATH="$<TARGET_FILE:gallopd>")
 add_dependencies(service_bench gallopd)
+
+# gallopd load and soak over loopback: mixed ingest / delete / query / list / get from N clients
+# for a set time; status codes, p50/p99 per call kind, server RSS, threads and descriptors over
+# time. A program, not a test.
+add_executable(soak_bench soak_bench.cc)
+target_link_libraries(soak_bench PRIVATE gallop_gallopd_harness absl::strings)
+target_compile_definitions(soak_bench PRIVATE GALLOPD_PATH="$<TARGET_FILE:gallopd>")
+add_dependencies(soak_bench gallopd)
