@@ -98,8 +98,8 @@ struct Variant {
 };
 
 // The small library under kVariantSeeds variation seeds, each with 0 to 10 of its 16 frames
-// dropped from the end, except the small library itself (seed 1, whole: the preload). A stream
-// must start with the frame encoded first, so only the end is trimmed.
+// dropped from the end, except the small library itself (seed 1, whole: the preload). Only the
+// end is trimmed: only the first frame of an encoded sequence carries the vertex ids.
 constexpr int kVariantSeeds = 3;
 std::vector<Variant> MakeVariants() {
   std::vector<Variant> variants;

@@ -38,8 +38,8 @@ constexpr int kRounds = 20;
 constexpr uint32_t kSeed = 13;
 // A variant drops 0 to kMaxDropped frames from the end of a library animation and skips one of
 // its frames 1 to kMaxSkipped (or none): (kMaxDropped + 1) (kMaxSkipped + 1) distinct uploads per
-// animation, the shortest 16 - kMaxDropped - 1 = 5 frames long. Frame 0 stays: a stream must
-// start with the frame encoded first.
+// animation, the shortest 16 - kMaxDropped - 1 = 5 frames long. Frame 0 stays: only the first
+// frame of an encoded sequence carries the vertex ids the decoder maps points back with.
 constexpr int kMaxDropped = 10;
 constexpr int kMaxSkipped = 5;
 // Bounds the wait for a kill point that never comes (e.g. a training finishing early).
@@ -177,8 +177,8 @@ void RunUploader(v1::Motion::Stub& stub, const std::vector<Variant>& variants, s
   }
 }
 
-// Trains one model after another (small K, so that a training takes about a second) until the
-// round stops.
+// Trains one model after another until the round stops. Small K and few prototypes keep each
+// training short (tens of ms on the preloaded corpus), so that kills land in every stage.
 void RunTrainer(v1::Motion::Stub& stub, uint64_t seed, RoundEvents& events, Ledger& ledger) {
   while (!events.stop) {
     grpc::ClientContext context;
