@@ -3,6 +3,7 @@
 add_library(gallop_storage
   blob_codec.cc
   content_hash.cc
+  database_file.cc
   migrations.cc
   sqlite_connection.cc
   sqlite_status.cc

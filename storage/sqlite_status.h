@@ -5,6 +5,7 @@
 //     NOT NULL, ...)                                 -> INVALID_ARGUMENT
 //   SQLITE_CORRUPT*, SQLITE_NOTADB                   -> DATA_LOSS
 //   SQLITE_FULL, SQLITE_NOMEM, SQLITE_TOOBIG         -> RESOURCE_EXHAUSTED
+//   SQLITE_IOERR* with errno ENOSPC, EFBIG, EDQUOT   -> RESOURCE_EXHAUSTED (SqliteError only)
 //   SQLITE_PERM, SQLITE_READONLY*, SQLITE_AUTH       -> PERMISSION_DENIED
 //   SQLITE_CANTOPEN*                                 -> FAILED_PRECONDITION (fix the path)
 //   SQLITE_INTERRUPT                                 -> CANCELLED
@@ -25,7 +26,10 @@ namespace gallop::storage {
 absl::StatusCode SqliteCodeToStatusCode(int extended_result_code);
 
 // Status for a failed SQLite call: "<context>: <message> (<code name>)". `db` may be null; when
-// given, its error message is used if it belongs to this result code.
+// given, its error message is used if it belongs to this result code. A full volume or file
+// size limit (SQLITE_FULL, or an I/O error with errno ENOSPC, EFBIG or EDQUOT from `db`) gives
+// RESOURCE_EXHAUSTED "<context>: database or disk is full: free space on the volume holding
+// '<database file>' ...".
 absl::Status SqliteError(int result_code, sqlite3* db, absl::string_view context);
 
 // `status` with "<context>: " put in front of its message; OK stays OK.

@@ -8,10 +8,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <filesystem>
 #include <functional>
 #include <limits>
-#include <system_error>
 #include <utility>
 
 #include "absl/container/flat_hash_set.h"
@@ -20,6 +18,7 @@
 #include "nlohmann/json.hpp"
 #include "storage/blob_codec.h"
 #include "storage/content_hash.h"
+#include "storage/database_file.h"
 #include "storage/sqlite_connection.h"
 #include "storage/sqlite_status.h"
 
@@ -434,9 +433,32 @@ absl::Status SetActiveModel(Connection& c, int64_t version) {
   return absl::OkStatus();
 }
 
+// Deletes every model version except the `keep` newest and the active one, inside the caller's
+// write transaction; their label sequences go through ON DELETE CASCADE. Returns how many.
+absl::StatusOr<int64_t> PruneModels(Connection& c, int keep) {
+  ASSIGN_OR_RETURN(Statement s,
+                   c.Prepare("DELETE FROM models WHERE is_active = 0 AND version NOT IN "
+                             "(SELECT version FROM models ORDER BY version DESC LIMIT ?1)"));
+  s.Bind(1, keep);
+  RETURN_IF_ERROR(s.Run());
+  return c.changes();
+}
+
+// Copies the whole WAL into the database file and truncates it. UNAVAILABLE when a reader of
+// another process kept it from completing within the busy timeout.
+absl::Status CheckpointLog(Connection& c) {
+  ASSIGN_OR_RETURN(Statement s, c.Prepare("PRAGMA wal_checkpoint(TRUNCATE)"));
+  ASSIGN_OR_RETURN(bool row, s.Step());
+  if (row && s.ColumnInt64(0) != 0) {
+    return absl::UnavailableError("a reader of another connection kept it from completing");
+  }
+  return absl::OkStatus();
+}
+
 // ---- open and migrate ----------------------------------------------------------------------
 
-absl::Status ConfigureConnection(Connection& c, bool in_memory, bool writer) {
+absl::Status ConfigureConnection(Connection& c, bool in_memory, bool writer,
+                                 int64_t max_page_count) {
   if (!in_memory && writer) {
     // Persistent in the file: set once by the writer, readers open in WAL mode afterwards.
     ASSIGN_OR_RETURN(std::string mode, c.QueryText("PRAGMA journal_mode = WAL"));
@@ -452,6 +474,10 @@ absl::Status ConfigureConnection(Connection& c, bool in_memory, bool writer) {
   }
   // Readers can never write by mistake; a write there fails instead of taking the lock.
   if (!writer) RETURN_IF_ERROR(c.Exec("PRAGMA query_only = ON"));
+  if (max_page_count > 0) {
+    RETURN_IF_ERROR(
+        c.QueryInt64(absl::StrCat("PRAGMA max_page_count = ", max_page_count)).status());
+  }
   return absl::OkStatus();
 }
 
@@ -648,26 +674,19 @@ auto SqliteStore::WithReader(Fn&& fn) {
 absl::StatusOr<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string& path,
                                                                const SqliteStoreOptions& options) {
   if (path.empty()) return Invalid("database path is empty");
-  if (options.read_connections < 0 || options.busy_timeout_ms < 0) {
-    return Invalid("read_connections and busy_timeout_ms must be >= 0");
+  if (options.read_connections < 0 || options.busy_timeout_ms < 0 || options.max_page_count < 0) {
+    return Invalid("read_connections, busy_timeout_ms and max_page_count must be >= 0");
   }
   const bool in_memory = path == ":memory:";
-  if (!in_memory) {
-    const std::filesystem::path parent = std::filesystem::path(path).parent_path();
-    std::error_code ec;
-    if (!parent.empty()) std::filesystem::create_directories(parent, ec);
-    if (ec) {
-      return absl::FailedPreconditionError(absl::StrCat(
-          "cannot create directory '", parent.string(), "' for the database: ", ec.message()));
-    }
-  }
+  if (!in_memory) RETURN_IF_ERROR(internal::CreatePrivateDatabaseFile(path));
 
   std::unique_ptr<SqliteStore> store(new SqliteStore());
   store->path_ = path;
   ASSIGN_OR_RETURN(std::unique_ptr<Connection> writer,
                    Connection::Open(path, /*create=*/true, options.busy_timeout_ms));
   const std::string where = absl::StrCat("database '", path, "'");
-  RETURN_IF_ERROR(Annotate(ConfigureConnection(*writer, in_memory, /*writer=*/true), where));
+  RETURN_IF_ERROR(Annotate(
+      ConfigureConnection(*writer, in_memory, /*writer=*/true, options.max_page_count), where));
   ASSIGN_OR_RETURN(
       store->schema_version_,
       Migrate(*writer, options.migrations.empty() ? SchemaMigrations() : options.migrations, path));
@@ -675,7 +694,9 @@ absl::StatusOr<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string
     for (int i = 0; i < options.read_connections; ++i) {
       ASSIGN_OR_RETURN(std::unique_ptr<Connection> reader,
                        Connection::Open(path, /*create=*/false, options.busy_timeout_ms));
-      RETURN_IF_ERROR(Annotate(ConfigureConnection(*reader, in_memory, /*writer=*/false), where));
+      RETURN_IF_ERROR(Annotate(
+          ConfigureConnection(*reader, in_memory, /*writer=*/false, options.max_page_count),
+          where));
       store->readers_.push_back(std::move(reader));
     }
   }
@@ -688,11 +709,25 @@ absl::StatusOr<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string
   return store;
 }
 
-SqliteStore::~SqliteStore() {
-  // Readers first: the writer's close is then the last one and folds the WAL into the file.
+SqliteStore::~SqliteStore() { Close().IgnoreError(); }
+
+absl::Status SqliteStore::Close() {
+  // Readers first: then no connection of this process holds the log while it is checkpointed.
+  {
+    absl::MutexLock lock(&pool_mu_);
+    idle_readers_.clear();
+  }
   readers_.clear();
   absl::MutexLock lock(&writer_mu_);
+  if (writer_ == nullptr) return absl::OkStatus();
+  const absl::Status checkpoint = path_ == ":memory:" ? absl::OkStatus() : CheckpointLog(*writer_);
   writer_.reset();
+  if (checkpoint.ok()) return checkpoint;
+  return absl::Status(
+      checkpoint.code(),
+      absl::StrCat("database '", path_, "': the checkpoint at close failed (", checkpoint.message(),
+                   "); the write-ahead log '", path_,
+                   "-wal' keeps every committed transaction and the next open applies it"));
 }
 
 absl::Status SqliteStore::InjectedFault(absl::string_view table) {
@@ -1139,6 +1174,9 @@ absl::StatusOr<InsertedModel> SqliteStore::InsertModel(const NewModel& model,
   if (!model.metadata_json.empty() && !IsJsonObject(model.metadata_json)) {
     return Invalid("model metadata_json is not a JSON object");
   }
+  if (model.keep_versions < 0) {
+    return Invalid("keep_versions ", model.keep_versions, " is not 0 (keep all) or >= 1");
+  }
   absl::MutexLock lock(&writer_mu_);
   Connection& c = *writer_;
   ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kWrite));
@@ -1152,8 +1190,13 @@ absl::StatusOr<InsertedModel> SqliteStore::InsertModel(const NewModel& model,
     RETURN_IF_ERROR(s.Run());
     inserted.version = c.last_insert_rowid();
   }
-  ASSIGN_OR_RETURN(inserted.labelled_animations, WriteLabelSequences(c, inserted.version, labels));
+  // Activated and pruned before the labels are written: the prune then spares the new active
+  // version, and a failure in the labels rolls the prune back with everything else.
   if (activate) RETURN_IF_ERROR(SetActiveModel(c, inserted.version));
+  if (model.keep_versions > 0) {
+    ASSIGN_OR_RETURN(inserted.pruned_versions, PruneModels(c, model.keep_versions));
+  }
+  ASSIGN_OR_RETURN(inserted.labelled_animations, WriteLabelSequences(c, inserted.version, labels));
   RETURN_IF_ERROR(txn.Commit());
   return inserted;
 }

@@ -38,6 +38,11 @@ struct SqliteStoreOptions {
   // How long a statement waits for a lock held by another process before UNAVAILABLE.
   // Default 5000 ms.
   int busy_timeout_ms = 5000;
+  // Upper bound of the database in pages (PRAGMA max_page_count; pages are 4096 bytes unless
+  // the file says otherwise), >= 0; 0 keeps SQLite's bound (no practical limit). A write that
+  // would grow the database past it fails with RESOURCE_EXHAUSTED, as on a full disk. Tests
+  // use it to fill a database. Default 0.
+  int64_t max_page_count = 0;
   // The schema steps; empty means SchemaMigrations(). Tests pass their own list to exercise
   // upgrades and failed upgrades.
   std::vector<Migration> migrations;
@@ -46,7 +51,9 @@ struct SqliteStoreOptions {
 class SqliteStore final : public Store {
  public:
   // Opens or creates the database at `path` (parent directories are created), or a fresh private
-  // in-memory database for ":memory:", and brings its schema up to date.
+  // in-memory database for ":memory:", and brings its schema up to date. A file it creates gets
+  // mode 0600 (its -wal and -shm files follow) and each folder it creates 0700, whatever the
+  // umask; an existing file keeps its mode.
   // Errors: FAILED_PRECONDITION when the directory or file cannot be created or opened, when
   // the file is an SQLite database of another application, or when its schema version is newer
   // than this build knows (nothing is changed; run a newer build); DATA_LOSS when the file is
@@ -54,8 +61,16 @@ class SqliteStore final : public Store {
   // previous version).
   static absl::StatusOr<std::unique_ptr<SqliteStore>> Open(const std::string& path,
                                                            const SqliteStoreOptions& options = {});
-  // Closes every connection; the last close checkpoints the WAL into the database file.
+  // Close()s, dropping its status.
   ~SqliteStore() override;
+
+  // Copies the write-ahead log into the database file and empties it (wal_checkpoint(TRUNCATE)),
+  // then closes every connection. OK when the checkpoint completed. Otherwise, e.g. on a full
+  // disk, the connections are closed all the same and the error (the checkpoint's code, or
+  // UNAVAILABLE when a reader of another connection held the log) names the database and says that
+  // the WAL keeps every committed transaction, which the next Open applies: nothing is lost.
+  // Idempotent (later calls return OK). No other method may be called after it.
+  absl::Status Close();
 
   // PRAGMA user_version of the open database.
   int schema_version() const { return schema_version_; }

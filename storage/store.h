@@ -169,6 +169,10 @@ struct NewModel {
   // Parameters and statistics for display (K, prototypes, PCA components, ...) as a JSON
   // object; empty means "{}".
   std::string metadata_json;
+  // Versions kept once this one is stored: the keep_versions newest (this one included) and
+  // the active one; every older version is deleted with its label sequences in the same
+  // transaction. 0 keeps every version, otherwise >= 1. Default 0.
+  int keep_versions = 0;
 };
 
 struct ModelRecord {
@@ -187,6 +191,8 @@ struct InsertedModel {
   // Label sequences written. Sequences of animations deleted since the caller read them are
   // skipped (training runs for a while; a delete in between must not fail it).
   int64_t labelled_animations = 0;
+  // Older versions deleted to honour NewModel::keep_versions.
+  int64_t pruned_versions = 0;
 };
 
 // One animation as the in-memory query index needs it: everything to filter, rank and map an
@@ -263,7 +269,9 @@ class Store {
   // when `activate`, makes it the active one, all in one transaction: readers see either the
   // old active version with its labels or the new one with its labels, never a mix. Each
   // sequence must hold one label >= 0 per key frame of its animation and a finite self_score
-  // >= 0 (INVALID_ARGUMENT otherwise, and nothing is written).
+  // >= 0 (INVALID_ARGUMENT otherwise, and nothing is written). Versions beyond
+  // model.keep_versions are pruned in the same transaction, so a crash leaves either the old
+  // set of versions or the new, pruned one.
   virtual absl::StatusOr<InsertedModel> InsertModel(const NewModel& model,
                                                     absl::Span<const AnimationLabels> labels,
                                                     bool activate) = 0;

@@ -192,13 +192,16 @@ class SqliteStoreTest : public ::testing::TestWithParam<Backing> {
     return rows.ok() ? *rows : std::map<std::string, int64_t>{};
   }
 
-  // A model with labels for `ids` (each with the fixture's three key frames).
-  int64_t TrainModel(const std::vector<int64_t>& ids, int32_t label, bool activate) {
+  // A model with labels for `ids` (each with the fixture's three key frames), keeping
+  // `keep_versions` (NewModel).
+  int64_t TrainModel(const std::vector<int64_t>& ids, int32_t label, bool activate,
+                     int keep_versions = 0) {
     std::vector<AnimationLabels> labels;
     for (int64_t id : ids) labels.push_back(Labels(id, {label, label + 1, label}, 3.0 + label));
-    auto model = store_->InsertModel(NewModel{"model-blob-" + std::to_string(label),
-                                              static_cast<int64_t>(ids.size()), R"({"k":8})"},
-                                     labels, activate);
+    auto model =
+        store_->InsertModel(NewModel{"model-blob-" + std::to_string(label),
+                                     static_cast<int64_t>(ids.size()), R"({"k":8})", keep_versions},
+                            labels, activate);
     EXPECT_TRUE(model.ok()) << model.status();
     return model.ok() ? model->version : 0;
   }
@@ -784,6 +787,53 @@ TEST_P(SqliteStoreTest, InvalidLabelsAbortTheModelInsertAndKeepTheActiveModel) {
             absl::StatusCode::kInvalidArgument);
 }
 
+// The versions stored, ascending.
+std::vector<int64_t> StoredVersions(Store& store, int64_t up_to) {
+  std::vector<int64_t> versions;
+  for (int64_t v = 1; v <= up_to; ++v) {
+    if (store.GetModel(v).ok()) versions.push_back(v);
+  }
+  return versions;
+}
+
+TEST_P(SqliteStoreTest, ModelInsertKeepsTheNewestVersionsAndTheActiveOneWithTheirLabels) {
+  const int64_t a = Insert(MakeAnimation(1));
+  const int64_t b = Insert(MakeAnimation(2));
+  int64_t newest = 0;
+  for (int i = 0; i < 5; ++i) newest = TrainModel({a, b}, i, /*activate=*/true, /*keep=*/3);
+  EXPECT_EQ(StoredVersions(*store_, newest), (std::vector<int64_t>{3, 4, 5}));
+  EXPECT_EQ(store_->GetActiveModel()->version, 5);
+  EXPECT_EQ(Rows()["models"], 3);
+  EXPECT_EQ(Rows()["label_sequences"], 3 * 2) << "only the kept versions' labels remain";
+  EXPECT_EQ(store_->LoadLabelSequences(1).status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(store_->LoadLabelSequences(3)->size(), 2u);
+
+  // An older active version outlives the newest ones; an inactive insert prunes past it.
+  ASSERT_TRUE(store_->ActivateModel(3).ok());
+  auto inserted = store_->InsertModel(NewModel{"blob", 2, "", 2}, {Labels(a, {0, 0, 0}, 1)},
+                                      /*activate=*/false);
+  ASSERT_TRUE(inserted.ok()) << inserted.status();
+  EXPECT_EQ(inserted->pruned_versions, 1);
+  EXPECT_EQ(StoredVersions(*store_, inserted->version), (std::vector<int64_t>{3, 5, 6}));
+  EXPECT_EQ(store_->GetActiveModel()->version, 3);
+  EXPECT_EQ(Rows()["label_sequences"], 2 + 2 + 1);
+  EXPECT_EQ(store_->LoadLabelSequences(4).status().code(), absl::StatusCode::kNotFound);
+}
+
+TEST_P(SqliteStoreTest, FailedModelInsertPrunesNothing) {
+  const int64_t a = Insert(MakeAnimation(1));
+  for (int i = 0; i < 3; ++i) TrainModel({a}, i, /*activate=*/true);
+  const auto rows = Rows();
+  // The labels fail after the prune ran, inside the same transaction.
+  auto failed = store_->InsertModel(NewModel{"blob", 1, "", 1}, {Labels(a, {1, 1}, 1)}, true);
+  EXPECT_EQ(failed.status().code(), absl::StatusCode::kInvalidArgument) << failed.status();
+  EXPECT_EQ(Rows(), rows);
+  EXPECT_EQ(StoredVersions(*store_, 4), (std::vector<int64_t>{1, 2, 3}));
+  EXPECT_EQ(store_->GetActiveModel()->version, 3);
+  EXPECT_EQ(store_->InsertModel(NewModel{"blob", 1, "", -1}, {}, true).status().code(),
+            absl::StatusCode::kInvalidArgument);
+}
+
 TEST_P(SqliteStoreTest, LabelsOfAnimationsDeletedDuringTrainingAreSkipped) {
   const int64_t a = Insert(MakeAnimation(1));
   const int64_t b = Insert(MakeAnimation(2));
@@ -917,6 +967,30 @@ TEST_F(SqliteStoreFileTest, ReopeningKeepsEverythingThatWasAcknowledged) {
   ASSERT_TRUE(again.ok());
   EXPECT_TRUE(again->already_existed);
   EXPECT_EQ(again->id, id);
+}
+
+TEST_F(SqliteStoreFileTest, PrunedModelsStayPrunedAfterReopening) {
+  int64_t id = 0;
+  {
+    auto store = SqliteStore::Open(DbPath().string());
+    ASSERT_TRUE(store.ok()) << store.status();
+    id = (*store)->InsertAnimation(MakeAnimation(1))->id;
+    for (int i = 0; i < 5; ++i) {
+      NewModel model{"blob " + std::to_string(i), 1, "", 3};
+      ASSERT_TRUE((*store)->InsertModel(model, {Labels(id, {i, i, i}, 1)}, true).ok());
+    }
+  }
+  EXPECT_EQ(RawQueryInt(DbPath(), "SELECT COUNT(*) FROM models"), 3);
+  EXPECT_EQ(RawQueryInt(DbPath(), "SELECT COUNT(*) FROM label_sequences WHERE model_version < 3"),
+            0);
+  auto store = SqliteStore::Open(DbPath().string());
+  ASSERT_TRUE(store.ok()) << store.status();
+  EXPECT_EQ((*store)->GetActiveModel()->version, 5);
+  EXPECT_EQ((*store)->GetActiveModel()->blob, "blob 4");
+  auto labels = (*store)->LoadLabelSequences(5);
+  ASSERT_TRUE(labels.ok()) << labels.status();
+  ASSERT_EQ(labels->size(), 1u);
+  EXPECT_EQ((*labels)[0].labels, (std::vector<int32_t>{4, 4, 4}));
 }
 
 TEST_F(SqliteStoreFileTest, FileDatabasesUseTheWriteAheadLog) {
