@@ -84,6 +84,9 @@ int main(int argc, char** argv) {
   sigaddset(&signals, SIGTERM);
   sigaddset(&signals, SIGINT);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  // Past the file size limit (ulimit -f) a write then fails with EFBIG, which the store reports
+  // as a full disk, instead of SIGXFSZ killing the process.
+  signal(SIGXFSZ, SIG_IGN);
 
   CLI::App app{"gallopd: the Gallop motion search server (gRPC service gallop.v1.Motion)"};
   ServerOptions options;
@@ -129,6 +132,7 @@ int main(int argc, char** argv) {
   model_options.retrain_at_start = !reanalysis->reanalysed.empty();
   model_options.min_train_animations = options.min_train_animations;
   model_options.retrain_factor = options.retrain_factor;
+  model_options.keep_models = options.keep_models;
   model_options.model_base = method->model;
   model_options.method_name = method->name;
   model_options.default_params.num_clusters = method->model.num_clusters;
@@ -195,6 +199,7 @@ int main(int argc, char** argv) {
   spdlog::debug("no more calls in flight");
   (*models)->Stop();
   models->reset();
+  if (absl::Status closed = (*store)->Close(); !closed.ok()) spdlog::warn("{}", closed.ToString());
   store->reset();
   spdlog::info("stopped");
   return 0;

@@ -159,6 +159,10 @@ absl::StatusOr<std::unique_ptr<ModelManager>> ModelManager::Create(
     return absl::InvalidArgumentError(absl::StrCat("retrain_factor is ", options.retrain_factor,
                                                    ", expected 0 (off) or a number > 1"));
   }
+  if (options.keep_models < 1) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("keep_models is ", options.keep_models, ", expected >= 1"));
+  }
   RETURN_IF_ERROR(ValidateTrainParams(options.default_params));
   std::unique_ptr<ModelManager> manager(new ModelManager(store, options));
   RETURN_IF_ERROR(manager->Load());
@@ -565,9 +569,14 @@ absl::StatusOr<ModelInfo> ModelManager::RunTraining(const TrainParams& params,
   record.blob = trained.Serialize();
   record.trained_on_animations = trained_on;
   record.metadata_json = MetadataJson(info, options_.method_name);
+  record.keep_versions = options_.keep_models;
   ASSIGN_OR_RETURN(const storage::InsertedModel inserted,
                    store_->InsertModel(record, labels, /*activate=*/false));
   info.version = inserted.version;
+  if (inserted.pruned_versions > 0) {
+    spdlog::info("model: deleted {} old versions and their labels (keeping the newest {})",
+                 inserted.pruned_versions, options_.keep_models);
+  }
   labels.clear();
   auto model = std::make_shared<const MotionModel>(std::move(trained));
   RETURN_IF_ERROR(check_cancelled());

@@ -131,6 +131,10 @@ struct ModelManagerOptions {
   // Labelling stops using the shared GED cache once it holds this many distance pairs (each
   // costs about two canonical forms of memory), so the cache cannot grow without bound.
   int64_t max_cache_pairs = int64_t{1} << 21;
+  // Model versions kept in the store, >= 1: each training deletes all but the newest
+  // keep_models and the active one, with their label sequences, in the transaction that stores
+  // the new version. Default 3.
+  int keep_models = 3;
 };
 
 // Labels of one animation under a model and their Smith-Waterman self-score.

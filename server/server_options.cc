@@ -43,6 +43,9 @@ void AddServerFlags(CLI::App* app, ServerOptions* o) {
                   "stored animations needed before the first model trains")
       ->envname("GALLOP_MIN_TRAIN_ANIMATIONS")
       ->capture_default_str();
+  app->add_option("--keep-models", o->keep_models, "model versions kept in the database (>= 1)")
+      ->envname("GALLOP_KEEP_MODELS")
+      ->capture_default_str();
   app->add_option("--tls-cert", o->tls_cert, "PEM certificate chain (with --tls-key)")
       ->envname("GALLOP_TLS_CERT");
   app->add_option("--tls-key", o->tls_key, "PEM private key (with --tls-cert)")
@@ -104,6 +107,7 @@ absl::Status ValidateServerOptions(const ServerOptions& o) {
   if (o.min_train_animations < 2) {
     return bad("--min-train-animations", o.min_train_animations, ">= 2");
   }
+  if (o.keep_models < 1) return bad("--keep-models", o.keep_models, ">= 1");
   if (o.tls_cert.empty() != o.tls_key.empty()) {
     return absl::InvalidArgumentError("--tls-cert and --tls-key must be given together");
   }

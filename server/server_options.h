@@ -35,6 +35,9 @@ struct ServerOptions {
   // The first model is trained automatically once this many animations are stored, >= 2; also
   // the smallest corpus TrainModel accepts. --min-train-animations.
   int min_train_animations = 2;
+  // Model versions kept in the database, >= 1 (older ones and their labels are deleted when a
+  // new one is stored; the active one is always kept). --keep-models.
+  int keep_models = 3;
   // PEM certificate chain and private key; both or neither (then plaintext). --tls-cert,
   // --tls-key.
   std::string tls_cert;

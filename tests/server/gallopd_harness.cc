@@ -55,11 +55,14 @@ std::unique_ptr<GallopdProcess> GallopdProcess::Start(const std::filesystem::pat
                                    O_WRONLY | O_CREAT | O_TRUNC, 0644);
   std::vector<std::string> args = {binary.string(), "--listen", "127.0.0.1:0", "--db", options.db};
   args.insert(args.end(), options.args.begin(), options.args.end());
+  if (options.file_size_limit_bytes > 0) {
+    const std::string limit = "--fsize=" + std::to_string(options.file_size_limit_bytes);
+    args.insert(args.begin(), {"/usr/bin/prlimit", limit, "--"});
+  }
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
-  const int spawned =
-      posix_spawn(&p->pid_, binary.c_str(), &actions, nullptr, argv.data(), environ);
+  const int spawned = posix_spawn(&p->pid_, argv[0], &actions, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&actions);
   close(out[1]);
   if (spawned != 0) {

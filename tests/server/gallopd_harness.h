@@ -31,6 +31,9 @@ struct GallopdOptions {
   // PEM root certificate to trust; non-empty makes every channel TLS (the server then needs
   // --tls-cert/--tls-key in `args`). The certificate must name "localhost".
   std::string tls_root_pem;
+  // RLIMIT_FSIZE of the server in bytes, set by prlimit(1) before it execs gallopd (same pid);
+  // 0 leaves the limit as inherited.
+  int64_t file_size_limit_bytes = 0;
 };
 
 class GallopdProcess {

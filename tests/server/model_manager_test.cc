@@ -3,11 +3,13 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <map>
 #include <set>
 
 #include "core/analysis_pipeline.h"
 #include "core/synthetic/library.h"
 #include "storage/sqlite_store.h"
+#include "tests/test_support.h"
 
 namespace gallop::server {
 namespace {
@@ -258,6 +260,42 @@ TEST_F(ModelManagerTest, DeleteRemovesTheAnimationFromTheIndex) {
   EXPECT_EQ(m->DeleteAnimation(a).code(), absl::StatusCode::kNotFound);
 }
 
+TEST_F(ModelManagerTest, TrainingKeepsTheLastKeepModelsVersionsAndOnlyTheirLabels) {
+  testing::TempDir dir;
+  const std::string path = (dir.path() / "gallop.db").string();
+  ModelManagerOptions options;
+  options.auto_train = false;
+  options.retrain_factor = 0;
+  options.keep_models = 3;
+  constexpr int kAnimations = 4;
+  {
+    auto store = storage::SqliteStore::Open(path);
+    ASSERT_TRUE(store.ok()) << store.status();
+    auto m = ModelManager::Create(store->get(), options);
+    ASSERT_TRUE(m.ok()) << m.status();
+    for (size_t i = 0; i < kAnimations; ++i)
+      ASSERT_TRUE((*m)->CommitAnimation(Animations()[i]).ok());
+    for (int i = 0; i < 5; ++i) ASSERT_TRUE((*m)->Train(ThreeClusters(), nullptr, nullptr).ok());
+    EXPECT_EQ((*m)->state()->version, 5);
+    const std::map<std::string, int64_t> rows = *(*store)->CountRows();
+    EXPECT_EQ(rows.at("models"), 3);
+    EXPECT_EQ(rows.at("label_sequences"), 3 * kAnimations);
+    for (int64_t v : {1, 2}) {
+      EXPECT_EQ((*store)->GetModel(v).status().code(), absl::StatusCode::kNotFound) << v;
+    }
+    for (int64_t v : {3, 4, 5}) {
+      EXPECT_EQ((*store)->LoadLabelSequences(v)->size(), size_t{kAnimations}) << v;
+    }
+    EXPECT_EQ((*store)->GetActiveModel()->version, 5);
+  }
+  auto store = storage::SqliteStore::Open(path);
+  ASSERT_TRUE(store.ok()) << store.status();
+  auto m = ModelManager::Create(store->get(), options);
+  ASSERT_TRUE(m.ok()) << m.status();
+  EXPECT_EQ((*m)->state()->version, 5);
+  EXPECT_EQ((*m)->state()->index->size(), size_t{kAnimations});
+}
+
 TEST_F(ModelManagerTest, OptionsOutOfRangeAreRejected) {
   ModelManagerOptions options;
   options.min_train_animations = 1;
@@ -267,6 +305,10 @@ TEST_F(ModelManagerTest, OptionsOutOfRangeAreRejected) {
   options.retrain_factor = 0.5;
   EXPECT_THAT(ModelManager::Create(store_.get(), options).status().message(),
               HasSubstr("retrain_factor"));
+  options.retrain_factor = 2;
+  options.keep_models = 0;
+  EXPECT_THAT(ModelManager::Create(store_.get(), options).status().message(),
+              HasSubstr("keep_models is 0, expected >= 1"));
 }
 
 }  // namespace

@@ -1,0 +1,120 @@
+// Integration tests of gallopd against its database files: the real binary under a file size
+// limit (a disk that cannot take more), and the pruning of old model versions (--keep-models).
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <thread>
+
+#include "absl/strings/str_cat.h"
+#include "tests/server/gallopd_harness.h"
+#include "tests/test_support.h"
+
+namespace gallop::testing {
+namespace {
+
+class GallopdStorageTest : public ::testing::Test {
+ protected:
+  // Channel first: an idle one would hold up the server's graceful close.
+  void TearDown() override {
+    stub_.reset();
+    if (server_ != nullptr) {
+      EXPECT_EQ(server_->Stop(), 0) << server_->Log();
+    }
+  }
+
+  void StartServer(GallopdOptions options) {
+    options.db = db_path().string();
+    std::string error;
+    server_ = GallopdProcess::Start(GALLOPD_PATH, options, &error);
+    ASSERT_NE(server_, nullptr) << error;
+    stub_ = server_->NewStub();
+  }
+
+  // TrainModel to the end, retried while an automatic training holds it (ABORTED).
+  grpc::Status Train() {
+    grpc::Status status;
+    for (int attempt = 0; attempt < 100; ++attempt) {
+      grpc::ClientContext context;
+      auto reader = stub_->TrainModel(&context, v1::TrainModelRequest());
+      v1::TrainModelProgress progress;
+      while (reader->Read(&progress)) {
+      }
+      status = reader->Finish();
+      if (status.error_code() != grpc::ABORTED) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    }
+    return status;
+  }
+
+  std::filesystem::path db_path() const { return dir_.path() / "gallop.db"; }
+
+  TempDir dir_;
+  std::unique_ptr<GallopdProcess> server_;
+  std::unique_ptr<v1::Motion::Stub> stub_;
+};
+
+TEST_F(GallopdStorageTest, IngestPastTheFileSizeLimitFailsAsAFullDiskAndTheServerLivesOn) {
+  GallopdOptions options;
+  // Room for the schema and a few animations of the small library, not for all of them.
+  options.file_size_limit_bytes = 1 << 20;
+  // No training: the ingests alone fill the log.
+  options.args = {"--min-train-animations=1000"};
+  StartServer(options);
+  grpc::Status failed;
+  int stored = 0;
+  for (const SyntheticUpload& u : SmallLibrary()) {
+    v1::IngestResponse response;
+    failed = IngestFrames(*stub_, u.name, {u.body}, u.frames, &response);
+    if (!failed.ok()) break;
+    ++stored;
+  }
+  ASSERT_FALSE(failed.ok()) << "the small library fit in " << options.file_size_limit_bytes
+                            << " bytes; lower the limit";
+  EXPECT_GT(stored, 0);
+  EXPECT_EQ(failed.error_code(), grpc::RESOURCE_EXHAUSTED) << failed.error_message();
+  EXPECT_NE(failed.error_message().find(
+                absl::StrCat("database or disk is full: free space on the volume holding '",
+                             db_path().string(), "' or raise the file size limit (ulimit -f)")),
+            std::string::npos)
+      << failed.error_message();
+  EXPECT_EQ(failed.error_message().find("--max"), std::string::npos) << failed.error_message();
+  EXPECT_EQ(server_->Health(), 1) << server_->Log();
+  // Reads go on; the failed ingest left nothing behind.
+  grpc::ClientContext context;
+  v1::ListAnimationsResponse list;
+  ASSERT_TRUE(stub_->ListAnimations(&context, v1::ListAnimationsRequest(), &list).ok());
+  EXPECT_EQ(list.animations_size(), stored);
+}
+
+TEST_F(GallopdStorageTest, KeepModelsKeepsTheNewestVersionsWithTheirLabels) {
+  GallopdOptions options;
+  options.args = {"--keep-models=2", "--min-train-animations=4"};
+  StartServer(options);
+  constexpr int kAnimations = 4;
+  for (int i = 0; i < kAnimations; ++i) {
+    const SyntheticUpload& u = SmallLibrary()[i];
+    v1::IngestResponse response;
+    ASSERT_TRUE(IngestFrames(*stub_, u.name, {u.body}, u.frames, &response).ok());
+  }
+  for (int i = 0; i < 3; ++i) ASSERT_TRUE(Train().ok());
+  grpc::ClientContext context;
+  v1::Model active;
+  ASSERT_TRUE(stub_->GetModel(&context, v1::GetModelRequest(), &active).ok());
+  EXPECT_GE(active.version(), 3);
+  const std::map<std::string, int64_t> rows = CountRowsReadOnly(db_path());
+  EXPECT_EQ(rows.at("models"), 2);
+  EXPECT_EQ(rows.at("label_sequences"), 2 * kAnimations);
+}
+
+TEST_F(GallopdStorageTest, KeepModelsBelowOneIsRefusedNamingTheFlag) {
+  GallopdOptions options;
+  options.db = db_path().string();
+  options.args = {"--keep-models=0"};
+  std::string error;
+  EXPECT_EQ(GallopdProcess::Start(GALLOPD_PATH, options, &error), nullptr);
+  EXPECT_NE(error.find("--keep-models is 0, expected >= 1"), std::string::npos) << error;
+}
+
+}  // namespace
+}  // namespace gallop::testing
