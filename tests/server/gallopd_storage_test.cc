@@ -47,6 +47,19 @@ class GallopdStorageTest : public ::testing::Test {
     return status;
   }
 
+  // Ingests SmallLibrary()[first, first + count) in order; returns how many were acknowledged.
+  int Ingest(size_t first, size_t count) {
+    int stored = 0;
+    for (size_t i = first; i < first + count; ++i) {
+      const SyntheticUpload& u = SmallLibrary()[i];
+      v1::IngestResponse response;
+      const grpc::Status status = IngestFrames(*stub_, u.name, {u.body}, u.frames, &response);
+      EXPECT_TRUE(status.ok()) << u.name << ": " << status.error_message();
+      if (status.ok()) ++stored;
+    }
+    return stored;
+  }
+
   std::filesystem::path db_path() const { return dir_.path() / "gallop.db"; }
 
   TempDir dir_;
@@ -87,16 +100,42 @@ TEST_F(GallopdStorageTest, IngestPastTheFileSizeLimitFailsAsAFullDiskAndTheServe
   EXPECT_EQ(list.animations_size(), stored);
 }
 
+TEST_F(GallopdStorageTest, ShutdownWarnsWhenTheDiskHasNoRoomForTheCheckpointAndLosesNothing) {
+  GallopdOptions options;
+  options.args = {"--min-train-animations=1000"};
+  StartServer(options);
+  ASSERT_EQ(Ingest(0, 4), 4);
+  stub_.reset();
+  ASSERT_EQ(server_->Stop(), 0) << server_->Log();
+  // The log of one more ingest fits under the limit; the database file cannot take it in.
+  options.file_size_limit_bytes =
+      static_cast<int64_t>(std::filesystem::file_size(db_path())) + (16 << 10);
+  StartServer(options);
+  ASSERT_EQ(Ingest(4, 1), 1);
+  stub_.reset();
+  EXPECT_EQ(server_->Stop(), 0);
+  const std::string log = server_->Log();
+  EXPECT_NE(
+      log.find(absl::StrCat("database '", db_path().string(), "': the checkpoint at close failed")),
+      std::string::npos)
+      << log;
+  EXPECT_NE(log.find("-wal' keeps every committed transaction and the next open applies it"),
+            std::string::npos)
+      << log;
+  options.file_size_limit_bytes = 0;
+  StartServer(options);
+  grpc::ClientContext context;
+  v1::ListAnimationsResponse list;
+  ASSERT_TRUE(stub_->ListAnimations(&context, v1::ListAnimationsRequest(), &list).ok());
+  EXPECT_EQ(list.animations_size(), 5);
+}
+
 TEST_F(GallopdStorageTest, KeepModelsKeepsTheNewestVersionsWithTheirLabels) {
   GallopdOptions options;
   options.args = {"--keep-models=2", "--min-train-animations=4"};
   StartServer(options);
   constexpr int kAnimations = 4;
-  for (int i = 0; i < kAnimations; ++i) {
-    const SyntheticUpload& u = SmallLibrary()[i];
-    v1::IngestResponse response;
-    ASSERT_TRUE(IngestFrames(*stub_, u.name, {u.body}, u.frames, &response).ok());
-  }
+  ASSERT_EQ(Ingest(0, kAnimations), kAnimations);
   for (int i = 0; i < 3; ++i) ASSERT_TRUE(Train().ok());
   grpc::ClientContext context;
   v1::Model active;
