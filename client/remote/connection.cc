@@ -80,10 +80,6 @@ absl::Status FromGrpcStatus(const grpc::Status& status, const RemoteFlags& flags
     case grpc::StatusCode::FAILED_PRECONDITION:
       message = absl::StrCat(what, ": ", status.error_message(), " (", name, ")");
       break;
-    case grpc::StatusCode::RESOURCE_EXHAUSTED:
-      message = absl::StrCat(what, ": ", status.error_message(), " (", name,
-                             "; the server's limits are set by its --max-* flags)");
-      break;
     case grpc::StatusCode::UNAUTHENTICATED:
       message =
           absl::StrCat(what, ": ", status.error_message(), " (", name, "; check --tls/--tls-ca)");

@@ -48,7 +48,8 @@ if(GALLOP_BUILD_INTEGRATION_TESTS)
     GALLOP_TESTS_SERVER_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   add_dependencies(gallopd_test gallopd)
   gallop_add_test(gallopd_storage_test SOURCES gallopd_storage_test.cc
-    LIBS gallop_gallopd_harness absl::strings LABEL integration)
-  target_compile_definitions(gallopd_storage_test PRIVATE GALLOPD_PATH="$<TARGET_FILE:gallopd>")
-  add_dependencies(gallopd_storage_test gallopd)
+    LIBS gallop_gallopd_harness absl::strings absl::str_format LABEL integration)
+  target_compile_definitions(gallopd_storage_test PRIVATE GALLOPD_PATH="$<TARGET_FILE:gallopd>"
+    GALLOP_CLI_BINARY="$<TARGET_FILE:gallop>")
+  add_dependencies(gallopd_storage_test gallopd gallop)
 endif()

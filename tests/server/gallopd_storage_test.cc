@@ -4,9 +4,11 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <fstream>
 #include <thread>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 #include "tests/server/gallopd_harness.h"
 #include "tests/test_support.h"
 
@@ -98,6 +100,33 @@ TEST_F(GallopdStorageTest, IngestPastTheFileSizeLimitFailsAsAFullDiskAndTheServe
   v1::ListAnimationsResponse list;
   ASSERT_TRUE(stub_->ListAnimations(&context, v1::ListAnimationsRequest(), &list).ok());
   EXPECT_EQ(list.animations_size(), stored);
+}
+
+// The server's message says what to free; the client adds no hint about upload limits, which a
+// full disk has nothing to do with (the messages of the upload limits name their own flag).
+TEST_F(GallopdStorageTest, TheClientShowsAFullDiskAsOneWithoutBlamingTheUploadLimits) {
+  GallopdOptions options;
+  options.file_size_limit_bytes = 512 << 10;
+  options.args = {"--min-train-animations=1000"};
+  StartServer(options);
+  std::vector<std::string> args = {"ingest"};
+  for (size_t i = 0; i < 4; ++i) {
+    const SyntheticUpload& u = SmallLibrary()[i];
+    const std::filesystem::path folder = dir_.path() / u.name;
+    std::filesystem::create_directories(folder);
+    for (size_t p = 0; p < u.frames.size(); ++p) {
+      std::ofstream(folder / absl::StrFormat("frame_%03d.drc", p), std::ios::binary) << u.frames[p];
+    }
+    args.push_back(folder.string());
+  }
+  args.insert(args.end(), {"--server", server_->address()});
+  const CommandResult r = RunCommand(GALLOP_CLI_BINARY, args, dir_.path(), "env -u GALLOP_SERVER");
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("database or disk is full: free space on the volume holding"),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("RESOURCE_EXHAUSTED"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("--max"), std::string::npos) << r.err;
 }
 
 TEST_F(GallopdStorageTest, ShutdownWarnsWhenTheDiskHasNoRoomForTheCheckpointAndLosesNothing) {
