@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <fstream>
 #include <thread>
 
@@ -182,6 +183,13 @@ TEST_F(GallopdStorageTest, KeepModelsBelowOneIsRefusedNamingTheFlag) {
   std::string error;
   EXPECT_EQ(GallopdProcess::Start(GALLOPD_PATH, options, &error), nullptr);
   EXPECT_NE(error.find("--keep-models is 0, expected >= 1"), std::string::npos) << error;
+  // The same through the environment (the server inherits the test's).
+  options.args.clear();
+  setenv("GALLOP_KEEP_MODELS", "-2", 1);
+  error.clear();
+  EXPECT_EQ(GallopdProcess::Start(GALLOPD_PATH, options, &error), nullptr);
+  unsetenv("GALLOP_KEEP_MODELS");
+  EXPECT_NE(error.find("--keep-models is -2, expected >= 1"), std::string::npos) << error;
 }
 
 }  // namespace
