@@ -56,12 +56,16 @@ if(GALLOP_BUILD_INTEGRATION_TESTS)
     LIBS gallop_gallopd_harness gallop_storage absl::strings LABEL integration)
   target_compile_definitions(crash_consistency_test PRIVATE GALLOPD_PATH="$<TARGET_FILE:gallopd>")
   add_dependencies(crash_consistency_test gallopd)
-endif()
 
-if(GALLOP_BUILD_INTEGRATION_TESTS)
   gallop_add_test(gallopd_hardening_test SOURCES gallopd_hardening_test.cc
     LIBS gallop_gallopd_harness gallop_io draco::draco absl::strings absl::time
     LABEL integration)
   target_compile_definitions(gallopd_hardening_test PRIVATE GALLOPD_PATH="$<TARGET_FILE:gallopd>")
   add_dependencies(gallopd_hardening_test gallopd)
+
+  gallop_add_test(gallopd_storage_test SOURCES gallopd_storage_test.cc
+    LIBS gallop_gallopd_harness absl::strings absl::str_format LABEL integration)
+  target_compile_definitions(gallopd_storage_test PRIVATE GALLOPD_PATH="$<TARGET_FILE:gallopd>"
+    GALLOP_CLI_BINARY="$<TARGET_FILE:gallop>")
+  add_dependencies(gallopd_storage_test gallopd gallop)
 endif()
