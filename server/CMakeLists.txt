@@ -1,6 +1,10 @@
 # server/: gallopd, the gRPC service over storage/ and core/. The library holds everything but
 # main() so the tests can link the service pieces.
 add_library(gallop_server
+  auth.cc
+  auth_authenticator.cc
+  auth_flags.cc
+  auth_service.cc
   compute_slots.cc
   grpc_status.cc
   ingest_stream.cc
@@ -16,7 +20,7 @@ target_link_libraries(gallop_server
   PUBLIC gallop_proto gallop_storage gallop_method gallop_similarity gallop_pipeline gRPC::grpc++
          absl::status absl::statusor absl::synchronization absl::time absl::flat_hash_map
   PRIVATE gallop_io CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX
-          absl::strings absl::str_format)
+          absl::strings absl::str_format OpenSSL::Crypto)
 
 add_executable(gallopd main.cc)
 target_link_libraries(gallopd PRIVATE gallop_server gRPC::grpc++_reflection CLI11::CLI11

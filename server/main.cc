@@ -5,7 +5,9 @@
 // ones get --shutdown-grace seconds, background training stops, the database is closed (its
 // WAL checkpointed), and the process exits 0. One edit-distance pass of a training cannot be
 // interrupted and may hold the exit up; a watchdog ends the process with exit code 2 once the
-// grace plus 30 s has passed (SQLite's WAL keeps every committed write either way).
+// grace plus 30 s has passed (SQLite's WAL keeps every committed write either way). SIGHUP
+// re-reads --token-file (a file that does not parse leaves the loaded tokens in force). A
+// non-loopback --listen without TLS and caller credentials, and without --insecure, exits 2.
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
@@ -19,6 +21,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <iostream>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -29,6 +32,8 @@
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
 #include "absl/time/time.h"
+#include "server/auth_flags.h"
+#include "server/auth_service.h"
 #include "server/model_manager.h"
 #include "server/motion_service.h"
 #include "server/server_options.h"
@@ -57,6 +62,12 @@ absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> Credentials(const Serve
   if (!key.ok()) return key.status();
   grpc::SslServerCredentialsOptions ssl;
   ssl.pem_key_cert_pairs.push_back({*key, *cert});
+  if (!o.tls_client_ca.empty()) {
+    absl::StatusOr<std::string> client_ca = ReadFile(o.tls_client_ca);
+    if (!client_ca.ok()) return client_ca.status();
+    ssl.pem_root_certs = *client_ca;
+    ssl.client_certificate_request = GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY;
+  }
   return grpc::SslServerCredentials(ssl);
 }
 
@@ -74,6 +85,28 @@ int Fail(const absl::Status& status) {
   return 1;
 }
 
+// --hash-token: the token file line for the token on stdin, on stdout.
+int PrintHashTokenLine(const ServerOptions& o) {
+  std::ostringstream token;
+  token << std::cin.rdbuf();
+  absl::StatusOr<std::string> line = gallop::server::HashTokenLine(o.hash_token, token.str());
+  if (!line.ok()) return Fail(line.status());
+  std::printf("%s\n", line->c_str());
+  return 0;
+}
+
+void ReloadTokens(gallop::server::Authenticator& authenticator, const ServerOptions& o) {
+  if (o.token_file.empty()) {
+    spdlog::info("SIGHUP received: no --token-file to reload");
+  } else if (absl::Status s = authenticator.Reload(); s.ok()) {
+    spdlog::info("SIGHUP received: {} reloaded ({} tokens)", o.token_file,
+                 authenticator.num_tokens());
+  } else {
+    spdlog::error("SIGHUP received: {}; the {} tokens loaded before stay in force", s.ToString(),
+                  authenticator.num_tokens());
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -83,6 +116,7 @@ int main(int argc, char** argv) {
   sigemptyset(&signals);
   sigaddset(&signals, SIGTERM);
   sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGHUP);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
   CLI::App app{"gallopd: the Gallop motion search server (gRPC service gallop.v1.Motion)"};
@@ -95,7 +129,15 @@ int main(int argc, char** argv) {
   spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %^%l%$ %v");
   spdlog::set_level(spdlog::level::from_str(options.log_level));
 
+  if (!options.hash_token.empty()) return PrintHashTokenLine(options);
   if (absl::Status s = gallop::server::ValidateServerOptions(options); !s.ok()) return Fail(s);
+  if (absl::Status s = gallop::server::CheckListenExposure(options); !s.ok()) {
+    spdlog::critical("{}", std::string(s.message()));
+    return 2;
+  }
+  absl::StatusOr<std::unique_ptr<gallop::server::Authenticator>> authenticator =
+      gallop::server::Authenticator::Create(gallop::server::AuthOptionsFromFlags(options));
+  if (!authenticator.ok()) return Fail(authenticator.status());
   absl::StatusOr<gallop::MethodOptions> method = gallop::server::ResolveMethod(options);
   if (!method.ok()) return Fail(method.status());
   absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> credentials = Credentials(options);
@@ -151,13 +193,19 @@ int main(int argc, char** argv) {
   service_options.compute_slots = options.threads > 0 ? options.threads : cores;
   service_options.search_threads = std::min(2, cores);
   gallop::server::MotionServiceImpl service(store->get(), models->get(), service_options);
+  gallop::server::AuthorizingService authorized(&service, authenticator->get());
+  const bool authenticate = !options.token_file.empty() || !options.tls_client_ca.empty();
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
   int port = 0;
   builder.AddListeningPort(options.listen, *credentials, &port);
-  builder.RegisterService(&service);
+  if (authenticate) {
+    builder.RegisterService(&authorized);
+  } else {
+    builder.RegisterService(&service);
+  }
   // The per-frame limit is enforced with a precise message by the service; gRPC's own limit
   // only has to let such a frame and its envelope through.
   builder.SetMaxReceiveMessageSize(
@@ -174,9 +222,19 @@ int main(int argc, char** argv) {
                options.tls_cert.empty() ? "plaintext" : "TLS", service_options.compute_slots,
                method->name);
   spdlog::debug("method options: {}", gallop::DescribeMethod(*method));
+  if (authenticate) {
+    spdlog::info("callers need {}{}{} (health and reflection stay open)",
+                 options.token_file.empty() ? "" : "a token of " + options.token_file,
+                 !options.token_file.empty() && !options.tls_client_ca.empty() ? " and " : "",
+                 options.tls_client_ca.empty() ? "" : "a client certificate");
+  } else {
+    spdlog::info("callers are not authenticated (no --token-file or --tls-client-ca)");
+  }
 
   int signal_number = 0;
-  sigwait(&signals, &signal_number);
+  while (sigwait(&signals, &signal_number) == 0 && signal_number == SIGHUP) {
+    ReloadTokens(**authenticator, options);
+  }
   spdlog::info("{} received: shutting down (grace {} s)",
                signal_number == SIGTERM ? "SIGTERM" : "SIGINT", options.shutdown_grace_seconds);
   std::thread([grace = options.shutdown_grace_seconds] {

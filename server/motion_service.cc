@@ -16,6 +16,7 @@
 #include "core/method.h"
 #include "core/status_macros.h"
 #include "core/strain_histograms.h"
+#include "server/auth_service.h"
 #include "server/grpc_status.h"
 #include "server/label_index.h"
 #include "server/proto_convert.h"
@@ -143,7 +144,7 @@ absl::StatusOr<Upload> ReadFrames(grpc::ServerReader<Request>* reader, UploadAss
 class MotionServiceImpl::RequestLog {
  public:
   RequestLog(const char* rpc, grpc::ServerContext* context, std::atomic<uint64_t>* counter)
-      : rpc_(rpc), context_(context), start_(absl::Now()) {
+      : rpc_(rpc), context_(context), start_(absl::Now()), caller_(CurrentCallerName()) {
     // A client-chosen id (metadata x-request-id, printable, <= 64 bytes) lets logs on both
     // sides be matched; otherwise a per-process counter.
     const auto& metadata = context->client_metadata();
@@ -164,7 +165,8 @@ class MotionServiceImpl::RequestLog {
     const double ms = absl::ToDoubleMilliseconds(absl::Now() - start_);
     context_->AddTrailingMetadata("x-request-id", id_);
     const std::string code = absl::StatusCodeToString(status.code());
-    const std::string detail = detail_.empty() ? "" : " " + detail_;
+    const std::string detail =
+        absl::StrCat(" caller=", caller_, detail_.empty() ? "" : " ", detail_);
     if (status.ok()) {
       spdlog::info("{} {} {} {:.1f} ms{}", id_, rpc_, code, ms, detail);
     } else if (status.code() == absl::StatusCode::kInternal ||
@@ -183,6 +185,8 @@ class MotionServiceImpl::RequestLog {
   const char* rpc_;
   grpc::ServerContext* context_;
   absl::Time start_;
+  // The authenticated caller (server/auth_service.h), "-" without authentication.
+  std::string caller_;
   std::string id_;
   std::string detail_;
 };

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
+#include "server/auth_flags.h"
 
 namespace gallop::server {
 
@@ -60,6 +61,7 @@ void AddServerFlags(CLI::App* app, ServerOptions* o) {
       ->capture_default_str();
   app->add_option("--method-option", o->method_options,
                   "KEY=VALUE override of one option of the preset (repeatable)");
+  AddAuthFlags(app, o);
 }
 
 absl::StatusOr<MethodOptions> ResolveMethod(const ServerOptions& o) {
@@ -107,6 +109,7 @@ absl::Status ValidateServerOptions(const ServerOptions& o) {
   if (o.tls_cert.empty() != o.tls_key.empty()) {
     return absl::InvalidArgumentError("--tls-cert and --tls-key must be given together");
   }
+  if (absl::Status s = ValidateAuthFlags(o); !s.ok()) return s;
   if (!std::isfinite(o.shutdown_grace_seconds) || o.shutdown_grace_seconds < 0) {
     return bad("--shutdown-grace", o.shutdown_grace_seconds, "a number of seconds >= 0");
   }

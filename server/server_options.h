@@ -49,14 +49,26 @@ struct ServerOptions {
   // --method-option (repeatable).
   std::string method = "default";
   std::vector<std::string> method_options;
+
+  // Authentication (server/auth.h, server/auth_authenticator.h). --token-file: the callers'
+  // token hashes, names and roles, reloaded on SIGHUP. --tls-client-ca: PEM roots that client
+  // certificates must chain to (needs --tls-cert). --tls-client-role: the role of a caller known
+  // by certificate only. --insecure: listen on a non-loopback address without TLS and callers'
+  // credentials. --hash-token NAME ROLE: print the token file line of the token on stdin, exit.
+  std::string token_file;
+  std::string tls_client_ca;
+  std::string tls_client_role = "reader";
+  bool insecure = false;
+  std::vector<std::string> hash_token;
 };
 
 // Registers every flag of ServerOptions on `app`, writing into `*options` (which must outlive
 // the parse), with its environment variable and its default shown in --help.
 void AddServerFlags(CLI::App* app, ServerOptions* options);
 
-// INVALID_ARGUMENT naming the flag for a value out of range, a lone --tls-cert/--tls-key, or a
-// method or method option that does not resolve.
+// INVALID_ARGUMENT naming the flag for a value out of range, a lone --tls-cert/--tls-key,
+// --tls-client-ca without them, an unknown --tls-client-role, or a method or method option that
+// does not resolve.
 absl::Status ValidateServerOptions(const ServerOptions& options);
 
 // The preset --method names with every --method-option applied; INVALID_ARGUMENT naming the

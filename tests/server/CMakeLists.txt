@@ -8,6 +8,7 @@ gallop_add_test(proto_convert_test SOURCES proto_convert_test.cc LIBS gallop_ser
   nlohmann_json::nlohmann_json)
 gallop_add_test(server_options_test SOURCES server_options_test.cc
   LIBS gallop_server CLI11::CLI11)
+gallop_add_test(auth_test SOURCES auth_test.cc LIBS gallop_server)
 gallop_add_test(model_manager_test SOURCES model_manager_test.cc
   LIBS gallop_server gallop_synthetic gallop_pipeline)
 gallop_add_test(stored_analysis_test SOURCES stored_analysis_test.cc
@@ -32,7 +33,7 @@ if(GALLOP_BUILD_INTEGRATION_TESTS OR GALLOP_BUILD_BENCHMARKS)
     ${CMAKE_CURRENT_BINARY_DIR})
   target_link_libraries(gallop_gallopd_harness
     PUBLIC gallop_proto gallop_synthetic gallop_test_support gRPC::grpc++
-    PRIVATE gallop_io SQLite::SQLite3)
+    PRIVATE gallop_io gallop_remote SQLite::SQLite3)
   set_source_files_properties(
     ${CMAKE_CURRENT_BINARY_DIR}/probe/health_probe.pb.cc
     ${CMAKE_CURRENT_BINARY_DIR}/probe/health_probe.grpc.pb.cc
@@ -47,4 +48,9 @@ if(GALLOP_BUILD_INTEGRATION_TESTS)
   target_compile_definitions(gallopd_test PRIVATE GALLOPD_PATH="$<TARGET_FILE:gallopd>"
     GALLOP_TESTS_SERVER_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   add_dependencies(gallopd_test gallopd)
+
+  gallop_add_test(gallopd_auth_test SOURCES gallopd_auth_test.cc
+    LIBS gallop_gallopd_harness LABEL integration)
+  target_compile_definitions(gallopd_auth_test PRIVATE GALLOPD_PATH="$<TARGET_FILE:gallopd>")
+  add_dependencies(gallopd_auth_test gallopd)
 endif()

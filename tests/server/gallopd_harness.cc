@@ -15,6 +15,7 @@
 #include <sstream>
 #include <thread>
 
+#include "client/remote/connection.h"
 #include "core/io/draco_frames.h"
 #include "core/synthetic/quadruped.h"
 #include "probe/health_probe.grpc.pb.h"
@@ -30,6 +31,41 @@ constexpr char kAddressLine[] = "gallopd listening on ";
 std::chrono::system_clock::time_point SecondsFromNow(double seconds) {
   return std::chrono::system_clock::now() +
          std::chrono::milliseconds(static_cast<int64_t>(seconds * 1000));
+}
+
+// A bound "host:port" as a client dials it: a wildcard host becomes 127.0.0.1.
+std::string DialAddress(const std::string& bound) {
+  const size_t colon = bound.rfind(':');
+  if (colon == std::string::npos) return bound;
+  const std::string host = bound.substr(0, colon);
+  if (host == "0.0.0.0" || host == "[::]" || host.empty()) {
+    return "127.0.0.1" + bound.substr(colon);
+  }
+  return bound;
+}
+
+// Runs `openssl args...` in `dir`; false and *error (with its stderr) when it fails.
+bool RunOpenssl(const std::filesystem::path& dir, const std::vector<std::string>& args,
+                std::string* error) {
+  const CommandResult r =
+      RunCommand("openssl", args, dir, "cd " + ShellQuote(dir.string()) + " &&");
+  if (r.exit_code == 0) return true;
+  *error =
+      "openssl " + args.front() + " failed (exit " + std::to_string(r.exit_code) + "): " + r.err;
+  return false;
+}
+
+bool ReadCertificate(const std::filesystem::path& dir, const std::string& name,
+                     TestCertificate* out, std::string* error) {
+  out->cert_path = dir / (name + ".pem");
+  out->key_path = dir / (name + ".key");
+  out->cert_pem = ReadFileOrEmpty(out->cert_path);
+  out->key_pem = ReadFileOrEmpty(out->key_path);
+  if (out->cert_pem.empty() || out->key_pem.empty()) {
+    *error = "openssl wrote no " + out->cert_path.string() + " or " + out->key_path.string();
+    return false;
+  }
+  return true;
 }
 
 }  // namespace
@@ -53,7 +89,7 @@ std::unique_ptr<GallopdProcess> GallopdProcess::Start(const std::filesystem::pat
   posix_spawn_file_actions_addclose(&actions, out[1]);
   posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, p->log_path_.c_str(),
                                    O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  std::vector<std::string> args = {binary.string(), "--listen", "127.0.0.1:0", "--db", options.db};
+  std::vector<std::string> args = {binary.string(), "--listen", options.listen, "--db", options.db};
   args.insert(args.end(), options.args.begin(), options.args.end());
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(a.data());
@@ -95,8 +131,9 @@ std::unique_ptr<GallopdProcess> GallopdProcess::Start(const std::filesystem::pat
     *error = "unexpected first line '" + line + "'";
     return nullptr;
   }
-  p->address_ = line.substr(sizeof(kAddressLine) - 1);
+  p->address_ = DialAddress(line.substr(sizeof(kAddressLine) - 1));
   p->tls_root_pem_ = options.tls_root_pem;
+  p->identity_ = options.identity;
   p->channel_ = p->NewChannel();
   if (!p->WaitUntilServing(options.start_timeout_seconds, error)) return nullptr;
   return p;
@@ -144,23 +181,34 @@ int GallopdProcess::Stop(int timeout_seconds) {
   return -1;
 }
 
-std::shared_ptr<grpc::Channel> GallopdProcess::NewChannel() const {
-  if (tls_root_pem_.empty()) {
-    return grpc::CreateChannel(address_, grpc::InsecureChannelCredentials());
-  }
-  grpc::SslCredentialsOptions ssl;
-  ssl.pem_root_certs = tls_root_pem_;
+std::shared_ptr<grpc::Channel> GallopdProcess::NewChannel() const { return NewChannel(identity_); }
+
+std::shared_ptr<grpc::Channel> GallopdProcess::NewChannel(const ClientIdentity& identity) const {
   grpc::ChannelArguments args;
-  args.SetSslTargetNameOverride("localhost");
-  return grpc::CreateCustomChannel(address_, grpc::SslCredentials(ssl), args);
+  std::shared_ptr<grpc::ChannelCredentials> credentials = grpc::InsecureChannelCredentials();
+  if (!tls_root_pem_.empty()) {
+    grpc::SslCredentialsOptions ssl;
+    ssl.pem_root_certs = tls_root_pem_;
+    ssl.pem_cert_chain = identity.tls_cert_pem;
+    ssl.pem_private_key = identity.tls_key_pem;
+    credentials = grpc::SslCredentials(ssl);
+    args.SetSslTargetNameOverride("localhost");
+  }
+  return client::CreateChannelWithToken(address_, credentials, args, identity.bearer_token);
 }
 
 std::unique_ptr<v1::Motion::Stub> GallopdProcess::NewStub() const {
   return v1::Motion::NewStub(NewChannel());
 }
 
-int GallopdProcess::Health() const {
-  auto stub = grpc::health::v1::Health::NewStub(NewChannel());
+std::unique_ptr<v1::Motion::Stub> GallopdProcess::NewStub(const ClientIdentity& identity) const {
+  return v1::Motion::NewStub(NewChannel(identity));
+}
+
+int GallopdProcess::Health() const { return Health(identity_); }
+
+int GallopdProcess::Health(const ClientIdentity& identity) const {
+  auto stub = grpc::health::v1::Health::NewStub(NewChannel(identity));
   grpc::ClientContext context;
   context.set_deadline(SecondsFromNow(2));
   grpc::health::v1::HealthCheckRequest request;
@@ -214,6 +262,35 @@ std::string GallopdProcess::Log() const {
   std::ostringstream s;
   s << in.rdbuf();
   return s.str();
+}
+
+bool MakeTestCa(const std::filesystem::path& dir, const std::string& name, TestCertificate* ca,
+                std::string* error) {
+  return RunOpenssl(dir,
+                    {"req", "-x509", "-newkey", "ec", "-pkeyopt", "ec_paramgen_curve:prime256v1",
+                     "-nodes", "-keyout", name + ".key", "-out", name + ".pem", "-days", "2",
+                     "-subj", "/CN=" + name},
+                    error) &&
+         ReadCertificate(dir, name, ca, error);
+}
+
+bool IssueTestCertificate(const TestCertificate& ca, const std::filesystem::path& dir,
+                          const std::string& common_name, TestCertificate* certificate,
+                          std::string* error) {
+  const std::string extensions = common_name + ".ext";
+  std::ofstream(dir / extensions)
+      << "basicConstraints=CA:FALSE\nsubjectAltName=DNS:localhost,IP:127.0.0.1\n";
+  return RunOpenssl(dir,
+                    {"req", "-new", "-newkey", "ec", "-pkeyopt", "ec_paramgen_curve:prime256v1",
+                     "-nodes", "-keyout", common_name + ".key", "-out", common_name + ".csr",
+                     "-subj", "/CN=" + common_name},
+                    error) &&
+         RunOpenssl(dir,
+                    {"x509", "-req", "-in", common_name + ".csr", "-CA", ca.cert_path.string(),
+                     "-CAkey", ca.key_path.string(), "-CAcreateserial", "-days", "2", "-out",
+                     common_name + ".pem", "-extfile", extensions},
+                    error) &&
+         ReadCertificate(dir, common_name, certificate, error);
 }
 
 std::string ReadFileOrEmpty(const std::filesystem::path& path) {

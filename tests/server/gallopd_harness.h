@@ -1,8 +1,9 @@
 // Test and benchmark harness around the real gallopd binary: start it as a subprocess on a free
 // loopback port, read the bound address from its stdout, wait for the health service to say
 // SERVING, talk to it through the generated stubs, and stop it with SIGTERM (only the process
-// it started, by pid). Also: the synthetic upload set the tests ingest, and a read-only row count
-// of a server's SQLite file (to check that a failed request changed nothing).
+// it started, by pid). Also: the synthetic upload set the tests ingest, a read-only row count
+// of a server's SQLite file (to check that a failed request changed nothing), and test
+// certificates made with the openssl command line.
 #ifndef GALLOP_TESTS_SERVER_GALLOPD_HARNESS_H_
 #define GALLOP_TESTS_SERVER_GALLOPD_HARNESS_H_
 
@@ -21,7 +22,17 @@
 
 namespace gallop::testing {
 
+// What a test client presents: a bearer token (metadata "authorization: Bearer <token>") and a
+// TLS client certificate, each optional.
+struct ClientIdentity {
+  std::string bearer_token;
+  std::string tls_cert_pem;
+  std::string tls_key_pem;
+};
+
 struct GallopdOptions {
+  // --listen value. A wildcard host (0.0.0.0, [::]) is dialled as 127.0.0.1.
+  std::string listen = "127.0.0.1:0";
   // --db value: a file path or ":memory:".
   std::string db = ":memory:";
   // Further flags, e.g. {"--min-train-animations=12"}.
@@ -31,11 +42,13 @@ struct GallopdOptions {
   // PEM root certificate to trust; non-empty makes every channel TLS (the server then needs
   // --tls-cert/--tls-key in `args`). The certificate must name "localhost".
   std::string tls_root_pem;
+  // What NewChannel(), NewStub() and the start-up health check present.
+  ClientIdentity identity;
 };
 
 class GallopdProcess {
  public:
-  // Starts the binary at `binary` (--listen 127.0.0.1:0 plus options). On failure returns null
+  // Starts the binary at `binary` (--listen options.listen plus options). On failure returns null
   // and sets *error (with the server's stderr when it printed any).
   static std::unique_ptr<GallopdProcess> Start(const std::filesystem::path& binary,
                                                const GallopdOptions& options, std::string* error);
@@ -49,12 +62,17 @@ class GallopdProcess {
   int Stop(int timeout_seconds = 60);
 
   pid_t pid() const { return pid_; }
+  // Where to dial: the bound address, 127.0.0.1 for a wildcard host.
   const std::string& address() const { return address_; }
   std::unique_ptr<v1::Motion::Stub> NewStub() const;
-  // A new channel to the server (TLS when the options said so).
+  std::unique_ptr<v1::Motion::Stub> NewStub(const ClientIdentity& identity) const;
+  // A new channel to the server (TLS when the options said so) presenting the options'
+  // identity, or `identity`.
   std::shared_ptr<grpc::Channel> NewChannel() const;
+  std::shared_ptr<grpc::Channel> NewChannel(const ClientIdentity& identity) const;
   // The health service's answer for the whole server: 1 SERVING, 2 NOT_SERVING, -1 on error.
   int Health() const;
+  int Health(const ClientIdentity& identity) const;
   // Service names the reflection service lists; empty on error.
   std::vector<std::string> ReflectedServices() const;
   // VmHWM of the process in kB (peak resident memory), -1 when /proc does not tell.
@@ -73,10 +91,30 @@ class GallopdProcess {
   bool stopped_ = false;
   std::string address_;
   std::string tls_root_pem_;
+  ClientIdentity identity_;
   std::unique_ptr<TempDir> log_dir_;
   std::filesystem::path log_path_;
   std::shared_ptr<grpc::Channel> channel_;
 };
+
+// A certificate and its private key, as PEM files and their contents.
+struct TestCertificate {
+  std::filesystem::path cert_path;
+  std::filesystem::path key_path;
+  std::string cert_pem;
+  std::string key_pem;
+};
+
+// A self-signed certificate authority with common name `name` (P-256, valid 2 days), written
+// to dir/name.pem and dir/name.key by the openssl command line. False and *error on failure.
+bool MakeTestCa(const std::filesystem::path& dir, const std::string& name, TestCertificate* ca,
+                std::string* error);
+
+// A certificate for `common_name` signed by `ca` (not a CA itself; subjectAltName localhost and
+// 127.0.0.1, so it serves as a server or a client certificate), written to dir/common_name.*.
+bool IssueTestCertificate(const TestCertificate& ca, const std::filesystem::path& dir,
+                          const std::string& common_name, TestCertificate* certificate,
+                          std::string* error);
 
 // The contents of a file, or "" when it cannot be read.
 std::string ReadFileOrEmpty(const std::filesystem::path& path);
