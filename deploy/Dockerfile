@@ -3,7 +3,7 @@
 # uses it; `docker exec` users get the remote commands).
 #
 #   docker build -f deploy/Dockerfile -t gallop .       (from the repository root)
-#   docker run -p 50051:50051 -v gallop-data:/var/lib/gallop gallop
+#   docker run -p 127.0.0.1:50051:50051 -v gallop-data:/var/lib/gallop gallop
 #   deploy/docker-compose.yml does both, with a health check.
 #
 # Stage 1 builds with the very scripts CI runs (deploy/install-deps.sh, deploy/build.sh), so the
@@ -42,10 +42,18 @@ WORKDIR /var/lib/gallop
 VOLUME ["/var/lib/gallop"]
 EXPOSE 50051
 # gallopd reads GALLOP_<FLAG> when the flag is not given: these equal
-# `gallopd --listen 0.0.0.0:50051 --db /var/lib/gallop/gallop.db`, and `docker run gallop
-# --threads 4` still works (a flag given twice would be an error).
+# `gallopd --listen 0.0.0.0:50051 --db /var/lib/gallop/gallop.db --insecure`, and `docker run
+# gallop --threads 4` still works (a flag given twice would be an error).
+# --insecure: inside the container gallopd must listen on 0.0.0.0 to be reachable through the
+# published port, and gallopd refuses a non-loopback address without TLS and tokens. The image
+# serves plaintext without authentication, so publish the port on loopback only
+# (-p 127.0.0.1:50051:50051, as docker-compose.yml does). To expose it to other machines, mount
+# a certificate, key and token file and set GALLOP_TLS_CERT, GALLOP_TLS_KEY and
+# GALLOP_TOKEN_FILE (README, "Authentication"); tokens are enforced whenever a token file is
+# given, --insecure or not.
 ENV GALLOP_LISTEN=0.0.0.0:50051 \
-    GALLOP_DB=/var/lib/gallop/gallop.db
+    GALLOP_DB=/var/lib/gallop/gallop.db \
+    GALLOP_INSECURE=true
 HEALTHCHECK --interval=30s --timeout=10s --start-period=30s --retries=3 \
   CMD ["gallop", "health", "--server", "127.0.0.1:50051", "--quiet"]
 # SIGTERM makes gallopd drain in-flight requests for --shutdown-grace (10 s) and close the

@@ -13,10 +13,17 @@ services:
     restart: unless-stopped
     # tini as PID 1: forwards SIGTERM to gallopd and reaps children.
     init: true
+    # Published on the host's loopback only: the image runs gallopd with --insecure (plaintext,
+    # no tokens; see deploy/Dockerfile). Before publishing on other interfaces, configure TLS and
+    # a token file (README, "Authentication") and set GALLOP_INSECURE: "false"; with TLS the
+    # health check below needs --tls-ca too.
     ports:
-      - "50051:50051"
+      - "127.0.0.1:50051:50051"
     environment:
       GALLOP_LOG_LEVEL: info
+      # GALLOP_TLS_CERT: /run/secrets/gallop-cert.pem
+      # GALLOP_TLS_KEY: /run/secrets/gallop-key.pem
+      # GALLOP_TOKEN_FILE: /run/secrets/gallop-tokens
       # GALLOP_THREADS: "4"
       # GALLOP_RETRAIN_FACTOR: "2"
     volumes:

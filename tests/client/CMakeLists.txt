@@ -16,6 +16,12 @@ if(GALLOP_BUILD_INTEGRATION_TESTS)
   target_compile_definitions(remote_cli_test PRIVATE GALLOP_CLI_BINARY="$<TARGET_FILE:gallop>"
     GALLOPD_PATH="$<TARGET_FILE:gallopd>")
   add_dependencies(remote_cli_test gallop gallopd)
+
+  gallop_add_test(remote_auth_cli_test SOURCES remote_auth_cli_test.cc
+    LIBS gallop_gallopd_harness LABEL integration)
+  target_compile_definitions(remote_auth_cli_test PRIVATE GALLOP_CLI_BINARY="$<TARGET_FILE:gallop>"
+    GALLOPD_PATH="$<TARGET_FILE:gallopd>")
+  add_dependencies(remote_auth_cli_test gallop gallopd)
 endif()
 
 # compare / train / rank in process on tubes and small synthetic quadrupeds.

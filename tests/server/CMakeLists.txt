@@ -8,7 +8,7 @@ gallop_add_test(proto_convert_test SOURCES proto_convert_test.cc LIBS gallop_ser
   nlohmann_json::nlohmann_json)
 gallop_add_test(server_options_test SOURCES server_options_test.cc
   LIBS gallop_server CLI11::CLI11)
-gallop_add_test(auth_test SOURCES auth_test.cc LIBS gallop_server)
+gallop_add_test(auth_test SOURCES auth_test.cc LIBS gallop_server CLI11::CLI11)
 gallop_add_test(model_manager_test SOURCES model_manager_test.cc
   LIBS gallop_server gallop_synthetic gallop_pipeline)
 gallop_add_test(stored_analysis_test SOURCES stored_analysis_test.cc

@@ -2,7 +2,9 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <stdlib.h>
 
+#include <CLI/CLI.hpp>
 #include <set>
 #include <string>
 
@@ -163,6 +165,23 @@ TEST(AuthTest, AuthFlagsAreValidatedByName) {
   const AuthOptions auth = AuthOptionsFromFlags(o);
   EXPECT_TRUE(auth.client_certificates);
   EXPECT_EQ(auth.client_certificate_role, Role::kWriter);
+}
+
+// The container image sets GALLOP_INSECURE=true instead of passing --insecure (deploy/Dockerfile).
+TEST(AuthTest, AuthFlagsReadTheirEnvironmentVariables) {
+  setenv("GALLOP_INSECURE", "true", 1);
+  setenv("GALLOP_TOKEN_FILE", "/etc/gallop/tokens", 1);
+  ServerOptions o;
+  CLI::App app;
+  AddServerFlags(&app, &o);
+  const char* argv[] = {"gallopd", "--tls-client-role", "admin"};
+  ASSERT_NO_THROW(app.parse(3, argv));
+  unsetenv("GALLOP_INSECURE");
+  unsetenv("GALLOP_TOKEN_FILE");
+  EXPECT_TRUE(o.insecure);
+  EXPECT_EQ(o.token_file, "/etc/gallop/tokens");
+  EXPECT_EQ(o.tls_client_role, "admin");
+  EXPECT_TRUE(o.hash_token.empty());
 }
 
 }  // namespace
