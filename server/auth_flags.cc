@@ -70,10 +70,24 @@ absl::StatusOr<std::string> HashTokenLine(const std::vector<std::string>& name_r
   return line;
 }
 
+bool AuthenticatesCallers(const ServerOptions& o) {
+  return !o.token_file.empty() || !o.tls_client_ca.empty();
+}
+
+std::string DescribeAuthentication(const ServerOptions& o) {
+  if (!AuthenticatesCallers(o)) {
+    return "callers are not authenticated (no --token-file or --tls-client-ca)";
+  }
+  const bool both = !o.token_file.empty() && !o.tls_client_ca.empty();
+  return absl::StrCat("callers need ", o.token_file.empty() ? "" : "a token of ", o.token_file,
+                      both ? " and " : "", o.tls_client_ca.empty() ? "" : "a client certificate",
+                      " (health and reflection stay open)");
+}
+
 absl::Status CheckListenExposure(const ServerOptions& o) {
   if (o.insecure || IsLoopbackListenAddress(o.listen)) return absl::OkStatus();
   const bool tls = !o.tls_cert.empty();
-  const bool callers_authenticated = !o.token_file.empty() || !o.tls_client_ca.empty();
+  const bool callers_authenticated = AuthenticatesCallers(o);
   if (tls && callers_authenticated) return absl::OkStatus();
   std::string missing;
   if (!tls) missing = "--tls-cert and --tls-key";

@@ -34,6 +34,13 @@ AuthOptions AuthOptionsFromFlags(const ServerOptions& options);
 absl::StatusOr<std::string> HashTokenLine(const std::vector<std::string>& name_role,
                                           absl::string_view input);
 
+// True when calls need credentials: --token-file or --tls-client-ca is given.
+bool AuthenticatesCallers(const ServerOptions& options);
+
+// One line for the start-up log: what callers must present ("callers need a token of FILE and
+// a client certificate (health and reflection stay open)"), or that they are not authenticated.
+std::string DescribeAuthentication(const ServerOptions& options);
+
 // FAILED_PRECONDITION saying which flags to add when --listen is reachable from other machines
 // (not loopback, server/auth.h IsLoopbackListenAddress) and calls would arrive in plaintext or
 // unauthenticated: such a listener needs --tls-cert/--tls-key and --token-file or

@@ -194,18 +194,15 @@ int main(int argc, char** argv) {
   service_options.search_threads = std::min(2, cores);
   gallop::server::MotionServiceImpl service(store->get(), models->get(), service_options);
   gallop::server::AuthorizingService authorized(&service, authenticator->get());
-  const bool authenticate = !options.token_file.empty() || !options.tls_client_ca.empty();
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
   int port = 0;
   builder.AddListeningPort(options.listen, *credentials, &port);
-  if (authenticate) {
-    builder.RegisterService(&authorized);
-  } else {
-    builder.RegisterService(&service);
-  }
+  builder.RegisterService(gallop::server::AuthenticatesCallers(options)
+                              ? static_cast<grpc::Service*>(&authorized)
+                              : &service);
   // The per-frame limit is enforced with a precise message by the service; gRPC's own limit
   // only has to let such a frame and its envelope through.
   builder.SetMaxReceiveMessageSize(
@@ -222,14 +219,7 @@ int main(int argc, char** argv) {
                options.tls_cert.empty() ? "plaintext" : "TLS", service_options.compute_slots,
                method->name);
   spdlog::debug("method options: {}", gallop::DescribeMethod(*method));
-  if (authenticate) {
-    spdlog::info("callers need {}{}{} (health and reflection stay open)",
-                 options.token_file.empty() ? "" : "a token of " + options.token_file,
-                 !options.token_file.empty() && !options.tls_client_ca.empty() ? " and " : "",
-                 options.tls_client_ca.empty() ? "" : "a client certificate");
-  } else {
-    spdlog::info("callers are not authenticated (no --token-file or --tls-client-ca)");
-  }
+  spdlog::info("{}", gallop::server::DescribeAuthentication(options));
 
   int signal_number = 0;
   while (sigwait(&signals, &signal_number) == 0 && signal_number == SIGHUP) {

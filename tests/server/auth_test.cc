@@ -165,6 +165,14 @@ TEST(AuthTest, AuthFlagsAreValidatedByName) {
   const AuthOptions auth = AuthOptionsFromFlags(o);
   EXPECT_TRUE(auth.client_certificates);
   EXPECT_EQ(auth.client_certificate_role, Role::kWriter);
+  EXPECT_TRUE(AuthenticatesCallers(o));
+  EXPECT_EQ(DescribeAuthentication(o),
+            "callers need a client certificate (health and reflection stay open)");
+  o.token_file = "tokens";
+  EXPECT_EQ(DescribeAuthentication(o),
+            "callers need a token of tokens and a client certificate (health and reflection stay "
+            "open)");
+  EXPECT_FALSE(AuthenticatesCallers(ServerOptions()));
 }
 
 // The container image sets GALLOP_INSECURE=true instead of passing --insecure (deploy/Dockerfile).
