@@ -269,9 +269,16 @@ class CrashConsistencyTest : public ::testing::Test {
     if (!ledger_.trained.empty() && active.size() == 1) {
       EXPECT_GE(std::stoll(active[0]), ledger_.trained.back());
     }
+    // The server keeps the newest --keep-models (default 3) versions: a training the client saw
+    // finish is there unless that many newer versions replaced it.
+    constexpr int64_t kKeptModels = 3;
     for (int64_t version : ledger_.trained) {
-      EXPECT_EQ(Column(absl::StrCat("SELECT count(*) FROM models WHERE version = ", version)),
-                std::vector<std::string>{"1"})
+      const std::vector<std::string> same =
+          Column(absl::StrCat("SELECT count(*) FROM models WHERE version = ", version));
+      const std::vector<std::string> newer =
+          Column(absl::StrCat("SELECT count(*) FROM models WHERE version > ", version));
+      if (same.size() != 1 || newer.size() != 1) continue;  // Column() failed the test already
+      EXPECT_TRUE(same[0] == "1" || std::stoll(newer[0]) >= kKeptModels)
           << "trained model version " << version << " is missing";
     }
   }

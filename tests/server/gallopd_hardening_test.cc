@@ -352,6 +352,30 @@ TEST_F(HardenedGallopdTest, IdleStreamsCannotMultiplyThreads) {
   EXPECT_TRUE(IngestFrames(*stub_, "after", {}, SmallLibrary()[0].frames, &response).ok());
 }
 
+TEST_F(HardenedGallopdTest, AClientThatPingsTooOftenIsDisconnected) {
+  Start({"--keepalive-time=1"});
+  // Pings every 100 ms with no data between them: past the server's 10 s minimum interval the
+  // server answers with GOAWAY, and the upload that was open on the connection stores nothing.
+  grpc::ChannelArguments args;
+  args.SetInt(GRPC_ARG_KEEPALIVE_TIME_MS, 100);
+  args.SetInt(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);
+  args.SetInt(GRPC_ARG_HTTP2_MAX_PINGS_WITHOUT_DATA, 0);
+  args.SetInt(GRPC_ARG_HTTP2_MIN_SENT_PING_INTERVAL_WITHOUT_DATA_MS, 100);
+  auto stub = v1::Motion::NewStub(
+      grpc::CreateCustomChannel(server_->address(), grpc::InsecureChannelCredentials(), args));
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(20));
+  v1::IngestResponse response;
+  auto writer = stub->Ingest(&context, &response);
+  ASSERT_TRUE(writer->Write(Header("pinger")));
+  ASSERT_TRUE(writer->Write(Frame(SmallLibrary()[0].frames[0])));
+  const grpc::Status status = writer->Finish();
+  EXPECT_EQ(status.error_code(), grpc::UNAVAILABLE) << status.error_message();
+  ASSERT_TRUE(LogEventually("Ingest CANCELLED")) << server_->Log();
+  EXPECT_EQ(StoredAnimations(), 0);
+  EXPECT_EQ(server_->Health(), 1);
+}
+
 TEST_F(HardenedGallopdTest, NamesAndTagsMustBeDisplayableText) {
   Start();
   const std::vector<std::string>& frames = SmallLibrary()[0].frames;
