@@ -107,6 +107,7 @@ absl::StatusOr<ObjMesh> ParseObj(absl::string_view text, absl::string_view sourc
                                     vertices_so_far, " read so far)"));
         }
         if (resolved > INT32_MAX) return error(absl::StrCat("face corner ", index, " too large"));
+        // Resolved indices go up to INT32_MAX, so messages print them + 1 in 64 bits.
         polygon.push_back(static_cast<int32_t>(resolved));
       }
       if (polygon.size() < 3) {
@@ -115,7 +116,7 @@ absl::StatusOr<ObjMesh> ParseObj(absl::string_view text, absl::string_view sourc
       for (size_t i = 0; i < polygon.size(); ++i) {
         for (size_t j = i + 1; j < polygon.size(); ++j) {
           if (polygon[i] == polygon[j]) {
-            return error(absl::StrCat("face repeats vertex ", polygon[i] + 1));
+            return error(absl::StrCat("face repeats vertex ", int64_t{polygon[i]} + 1));
           }
         }
       }
@@ -130,8 +131,8 @@ absl::StatusOr<ObjMesh> ParseObj(absl::string_view text, absl::string_view sourc
   for (size_t c = 0; c < corners.size(); ++c) {
     if (corners[c] >= num_vertices) {
       line_number = mesh.triangle_lines[c / 3];
-      return error(absl::StrCat("face refers to vertex ", corners[c] + 1, " but the file has ",
-                                num_vertices, " vertices"));
+      return error(absl::StrCat("face refers to vertex ", int64_t{corners[c]} + 1,
+                                " but the file has ", num_vertices, " vertices"));
     }
     mesh.triangles.data()[c] = corners[c];
   }

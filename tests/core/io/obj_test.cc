@@ -89,6 +89,25 @@ TEST(ObjTest, RejectsEachMalformedInputNamingFileAndLine) {
   }
 }
 
+// 2147483648 is the largest index that resolves to an int32 vertex (INT32_MAX); the messages
+// print it back as written, so the + 1 must not overflow int32.
+TEST(ObjTest, RejectsTheLargestIndicesNamingThemAsWritten) {
+  const BadObj cases[] = {
+      {"largest index out of range", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 2147483648\n",
+       "big.obj:4: face refers to vertex 2147483648 but the file has 3 vertices"},
+      {"largest index repeated", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 2147483648 1 2147483648\n",
+       "big.obj:4: face repeats vertex 2147483648"},
+      {"index beyond int32", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 2147483649\n",
+       "big.obj:4: face corner 2147483649 too large"},
+  };
+  for (const BadObj& c : cases) {
+    auto mesh = ParseObj(c.text, "big.obj");
+    ASSERT_FALSE(mesh.ok()) << c.name;
+    EXPECT_EQ(mesh.status().code(), absl::StatusCode::kInvalidArgument) << c.name;
+    EXPECT_THAT(std::string(mesh.status().message()), HasSubstr(c.message)) << c.name;
+  }
+}
+
 TEST(ObjTest, FolderRoundTripIsBitExact) {
   const DeformingMesh mesh = testing::WavyGrid();
   testing::TempDir dir;
