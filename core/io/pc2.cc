@@ -12,7 +12,6 @@
 
 #include "absl/strings/str_cat.h"
 #include "core/io/file_util.h"
-#include "core/io/obj.h"
 #include "core/status_macros.h"
 
 namespace gallop {
@@ -57,13 +56,18 @@ absl::StatusOr<DeformingMesh> ReadObjPc2(const std::filesystem::path& obj_or_pc2
   ASSIGN_OR_RETURN(const PairPaths paths, PairOf(obj_or_pc2));
   ASSIGN_OR_RETURN(ObjMesh obj, ReadObjFile(paths.obj));
   ASSIGN_OR_RETURN(const std::string data, io_internal::ReadFileToString(paths.pc2));
-  const std::string where = paths.pc2.string();
-  if (data.size() < kHeaderBytes) {
+  return ParsePc2(data, paths.pc2.string(), std::move(obj), paths.obj.string());
+}
+
+absl::StatusOr<DeformingMesh> ParsePc2(absl::string_view pc2, std::string pc2_name, ObjMesh obj,
+                                       absl::string_view obj_name) {
+  const std::string& where = pc2_name;
+  if (pc2.size() < kHeaderBytes) {
     return absl::InvalidArgumentError(
-        absl::StrCat(where, ": ", data.size(), " bytes, shorter than the 32-byte header"));
+        absl::StrCat(where, ": ", pc2.size(), " bytes, shorter than the 32-byte header"));
   }
   Pc2Header header;
-  std::memcpy(&header, data.data(), kHeaderBytes);
+  std::memcpy(&header, pc2.data(), kHeaderBytes);
   if (std::memcmp(header.magic, kMagic, sizeof(kMagic)) != 0) {
     return absl::InvalidArgumentError(
         absl::StrCat(where, ": field magic is not \"POINTCACHE2\\0\""));
@@ -74,26 +78,32 @@ absl::StatusOr<DeformingMesh> ReadObjPc2(const std::filesystem::path& obj_or_pc2
   }
   if (header.points != obj.num_vertices()) {
     return absl::InvalidArgumentError(absl::StrCat(where, ": field points is ", header.points,
-                                                   ", but ", paths.obj.string(), " has ",
-                                                   obj.num_vertices(), " vertices"));
+                                                   ", but ", obj_name, " has ", obj.num_vertices(),
+                                                   " vertices"));
   }
   if (header.samples < 1) {
     return absl::InvalidArgumentError(
         absl::StrCat(where, ": field samples is ", header.samples, ", expected at least 1"));
   }
+  // Both factors are non-negative int32, so the products fit in 64 bits; the size check comes
+  // before the allocation, which therefore never exceeds the input.
   const uint64_t floats =
       static_cast<uint64_t>(header.samples) * static_cast<uint64_t>(header.points) * 3;
   const uint64_t expected_bytes = kHeaderBytes + floats * sizeof(float);
-  if (data.size() != expected_bytes) {
+  if (pc2.size() != expected_bytes) {
     return absl::InvalidArgumentError(
-        absl::StrCat(where, ": ", data.size(), " bytes, but field samples = ", header.samples,
+        absl::StrCat(where, ": ", pc2.size(), " bytes, but field samples = ", header.samples,
                      " and points = ", header.points, " need ", expected_bytes,
-                     data.size() < expected_bytes ? " (truncated)" : " (trailing data)"));
+                     pc2.size() < expected_bytes ? " (truncated)" : " (trailing data)"));
   }
   std::vector<float> positions(static_cast<size_t>(floats));
-  std::memcpy(positions.data(), data.data() + kHeaderBytes, positions.size() * sizeof(float));
+  // An OBJ without vertices leaves positions empty, and memcpy must not see its null data().
+  if (!positions.empty()) {
+    std::memcpy(positions.data(), pc2.data() + kHeaderBytes, positions.size() * sizeof(float));
+  }
   const int num_vertices = obj.num_vertices();
-  return DeformingMesh::Create(std::move(obj.triangles), num_vertices, std::move(positions), where);
+  return DeformingMesh::Create(std::move(obj.triangles), num_vertices, std::move(positions),
+                               std::move(pc2_name));
 }
 
 absl::Status WriteObjPc2(const DeformingMesh& mesh, const std::filesystem::path& obj_or_pc2) {

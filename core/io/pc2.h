@@ -4,9 +4,12 @@
 #define GALLOP_CORE_IO_PC2_H_
 
 #include <filesystem>
+#include <string>
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
+#include "core/io/obj.h"
 #include "core/types.h"
 
 namespace gallop {
@@ -19,6 +22,12 @@ namespace gallop {
 // a file size other than 32 + samples * points * 12 bytes (truncated or trailing data), OBJ parse
 // errors, and whatever DeformingMesh::Create rejects. The mesh's source is the PC2 path.
 absl::StatusOr<DeformingMesh> ReadObjPc2(const std::filesystem::path& obj_or_pc2);
+
+// What ReadObjPc2() does once both files are read: `pc2` holds the PC2 file's bytes and
+// `pc2_name` names it (the mesh's source and the prefix of every message); `obj` is the parsed
+// OBJ, named `obj_name` in the `points` message. Errors: INVALID_ARGUMENT as ReadObjPc2().
+absl::StatusOr<DeformingMesh> ParsePc2(absl::string_view pc2, std::string pc2_name, ObjMesh obj,
+                                       absl::string_view obj_name);
 
 // Writes NAME.obj (frame 0 and the triangles, shortest round-trip decimals) and NAME.pc2 (all
 // frames, start_frame 0, sample_rate 1), replacing existing files; `obj_or_pc2` names either.

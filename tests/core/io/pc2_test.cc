@@ -115,6 +115,37 @@ TEST(Pc2Test, MissingPartnerIsNotFoundAndOtherExtensionsAreInvalid) {
   EXPECT_EQ(WriteObjPc2(mesh, dir.path() / "m.txt").code(), absl::StatusCode::kInvalidArgument);
 }
 
+TEST(Pc2Test, ParsesFromMemoryAsFromFilesNamingBothInputs) {
+  const DeformingMesh mesh = testing::WavyGrid(3, 3, 2);
+  testing::TempDir dir;
+  ASSERT_TRUE(WriteObjPc2(mesh, dir.path() / "m.obj").ok());
+  auto obj = ReadObjFile(dir.path() / "m.obj");
+  auto data = io_internal::ReadFileToString(dir.path() / "m.pc2");
+  ASSERT_TRUE(obj.ok() && data.ok());
+  auto parsed = ParsePc2(*data, "memory.pc2", *obj, "memory.obj");
+  ASSERT_TRUE(parsed.ok()) << parsed.status();
+  EXPECT_EQ(parsed->positions(), mesh.positions());
+  EXPECT_EQ(parsed->triangles(), mesh.triangles());
+  EXPECT_EQ(parsed->source(), "memory.pc2");
+
+  ObjMesh fewer = *obj;
+  fewer.positions.resize(fewer.positions.size() - 3);
+  auto mismatch = ParsePc2(*data, "memory.pc2", fewer, "memory.obj");
+  EXPECT_EQ(mismatch.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(mismatch.status().message()),
+              HasSubstr("memory.pc2: field points is 9, but memory.obj has 8 vertices"));
+}
+
+// points = 0 over an OBJ without vertices leaves no payload to copy; the reader must reject the
+// empty animation without handing memcpy the null data() of an empty vector (UBSan nonnull).
+TEST(Pc2Test, ObjWithoutVerticesIsRejected) {
+  // magic, version 1, points 0, start_frame 0, sample_rate 1, samples 2; no payload.
+  std::string data("POINTCACHE2\0\x01\0\0\0\0\0\0\0\0\0\0\0\0\0\x80\x3f\x02\0\0\0", 32);
+  auto read = ParsePc2(data, "empty.pc2", ObjMesh{}, "empty.obj");
+  ASSERT_EQ(read.status().code(), absl::StatusCode::kInvalidArgument) << read.status();
+  EXPECT_THAT(std::string(read.status().message()), HasSubstr("empty.pc2: has no triangles"));
+}
+
 TEST(Pc2Test, ReadsHorseGallop) {
   GALLOP_REQUIRE_SHARED_DATA(data);
   auto mesh = ReadObjPc2(data / "horse-gallop.obj");
