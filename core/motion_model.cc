@@ -677,6 +677,14 @@ absl::StatusOr<MotionModel> MotionModel::Deserialize(std::string_view blob) {
     return r.Invalid("centres",
                      absl::StrCat(k, " clusters, expected 1 to ", model.options_.num_clusters));
   }
+  // The count above only covers the k x rank centres; the k x k substitution matrix after them
+  // must fit too before it is allocated (k <= 2^32 and rank <= 2^32, so k + rank cannot wrap).
+  if (k + rank > r.remaining() / 8 / k) {
+    return r.Invalid(
+        "centres",
+        absl::StrCat(k, " clusters need ", k, " x ", rank, " centres and a ", k, " x ", k,
+                     " substitution matrix, more than the ", r.remaining(), " bytes left"));
+  }
   model.centres_.resize(k, rank);
   for (size_t c = 0; c < k; ++c) {
     for (size_t j = 0; j < rank; ++j) RETURN_IF_ERROR(r.Finite("centres", &model.centres_(c, j)));

@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -514,6 +516,52 @@ TEST(MotionModelTest, BadMagicAndTrailingBytesAreDataLoss) {
   EXPECT_EQ(trailing.status().code(), absl::StatusCode::kDataLoss);
   EXPECT_NE(trailing.status().message().find("after the checksum"), std::string::npos);
   EXPECT_EQ(MotionModel::Deserialize("").status().code(), absl::StatusCode::kDataLoss);
+}
+
+// Appends little-endian fields in the model blob's layout.
+class LittleEndian {
+ public:
+  LittleEndian& U8(uint8_t v) {
+    out_.push_back(static_cast<char>(v));
+    return *this;
+  }
+  LittleEndian& U32(uint32_t v) { return Bytes(v, 4); }
+  LittleEndian& U64(uint64_t v) { return Bytes(v, 8); }
+  LittleEndian& F64(double v) { return Bytes(std::bit_cast<uint64_t>(v), 8); }
+  std::string& data() { return out_; }
+
+ private:
+  LittleEndian& Bytes(uint64_t v, int n) {
+    for (int i = 0; i < n; ++i) out_.push_back(static_cast<char>((v >> (8 * i)) & 0xFF));
+    return *this;
+  }
+  std::string out_;
+};
+
+// A cluster count that the k x 1 centres fit but the k x k substitution matrix (8 TB) does not
+// must be refused before anything of size k x k is allocated.
+TEST(MotionModelTest, ClusterCountWhoseSubstitutionMatrixCannotFitIsDataLoss) {
+  constexpr uint32_t kClusters = 1u << 20;
+  LittleEndian w;
+  w.data() = "GLPMODEL";
+  w.U32(1);
+  // Options: num_clusters, pca_variance, pca_components, max_prototypes, kmeans_restarts,
+  // kmeans_max_iterations, seed, gap_beta, distinct_prototypes, ged mode, exact_max_nodes,
+  // beam_width, node_kind_cost.
+  w.U32(1u << 30).F64(0.9).U32(0).U32(200).U32(1).U32(10).U64(0).F64(0).U8(0).U8(0).U32(8);
+  w.U32(16).U8(0);
+  // One prototype: one rigid node of size 1, no edges.
+  w.U32(1).U32(1).U8(0).U32(1).U32(0);
+  // PCA: dimension 1, one component; mean, eigenvalue, basis.
+  w.U32(1).U32(1).F64(0).F64(1).F64(1);
+  w.U32(kClusters);
+  w.data().append(size_t{8} * kClusters, '\0');  // the k x 1 centres, all 0.0
+  auto model = MotionModel::Deserialize(w.data());
+  ASSERT_EQ(model.status().code(), absl::StatusCode::kDataLoss) << model.status();
+  EXPECT_NE(model.status().message().find("field centres"), std::string::npos) << model.status();
+  EXPECT_NE(model.status().message().find("1048576 x 1048576 substitution matrix"),
+            std::string::npos)
+      << model.status();
 }
 
 // Regenerates tests/testdata/motion_model_v1.bin; run by hand only when the v1 fixture must be
