@@ -53,10 +53,12 @@ class Reader {
     for (int shift = 0; shift < 64; shift += 7) {
       if (pos_ >= blob_.size()) return Error("truncated varint");
       const auto byte = static_cast<uint8_t>(blob_[pos_++]);
+      // The tenth byte carries bit 63 only: the shift would silently drop anything above it.
+      if (shift == 63 && byte > 1) return Error("varint longer than 64 bits");
       v |= uint64_t{byte & 0x7fu} << shift;
       if ((byte & 0x80) == 0) return v;
     }
-    return Error("varint longer than 10 bytes");
+    return Error("varint longer than 64 bits");
   }
 
   absl::StatusOr<int32_t> Int32() {
@@ -94,6 +96,10 @@ class Reader {
       auto v = Varint();
       if (!v.ok()) return v.status();
       if (previous >= 0 && *v == 0) return Error("zero gap in an ascending list");
+      // Bounding the gap first keeps previous + gap from wrapping around to a smaller value.
+      if (*v > static_cast<uint64_t>(std::numeric_limits<int32_t>::max())) {
+        return Error(absl::StrCat(previous < 0 ? "value " : "gap ", *v, " out of int32 range"));
+      }
       const uint64_t value = previous < 0 ? *v : static_cast<uint64_t>(previous) + *v;
       if (value > static_cast<uint64_t>(std::numeric_limits<int32_t>::max())) {
         return Error(absl::StrCat("value ", value, " out of int32 range"));

@@ -120,5 +120,25 @@ TEST(BlobCodecTest, MalformedBlobsAreDataLoss) {
   }
 }
 
+// Inputs that decoded to wrong values: a gap of 2^64 - 1 wrapped 5 + gap around to 4 (a
+// descending list), and a tenth varint byte of 2 lost its bit in the shift (read as 0).
+TEST(BlobCodecTest, VarintsBeyondTheirRangeAreDataLossNamingTheProblem) {
+  const std::string wrapping_gap =
+      std::string("\x01\x02\x05", 3) + std::string(9, '\xff') + std::string("\x01", 1);
+  auto list = DecodeAscendingList(wrapping_gap, "footprint");
+  ASSERT_EQ(list.status().code(), absl::StatusCode::kDataLoss) << list.status();
+  EXPECT_NE(list.status().message().find("footprint: gap 18446744073709551615 out of int32 range"),
+            std::string::npos)
+      << list.status();
+
+  const std::string overlong =
+      std::string("\x01\x01", 2) + std::string(9, '\x80') + std::string("\x02", 1);
+  auto ints = DecodeIntList(overlong, "node map");
+  ASSERT_EQ(ints.status().code(), absl::StatusCode::kDataLoss) << ints.status();
+  EXPECT_NE(ints.status().message().find("node map: varint longer than 64 bits at byte 12"),
+            std::string::npos)
+      << ints.status();
+}
+
 }  // namespace
 }  // namespace gallop::storage
