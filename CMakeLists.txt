@@ -12,10 +12,20 @@ endif()
 option(GALLOP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(GALLOP_BUILD_BENCHMARKS "Build the Google Benchmark programs under tests/bench" ON)
 option(GALLOP_BUILD_INTEGRATION_TESTS "Build the tests labelled integration (they start gallopd and gallop)" ON)
+option(GALLOP_BUILD_FUZZERS "Build the libFuzzer targets under tests/fuzz (clang only; instruments every library for them)" OFF)
 
 add_compile_options(-Wall -Wextra)
 if(GALLOP_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(GALLOP_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "GALLOP_BUILD_FUZZERS needs clang (configure with CC=clang CXX=clang++)")
+  endif()
+  # Coverage instrumentation without libFuzzer's main(); only the fuzz targets link -fsanitize=fuzzer.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -43,3 +53,6 @@ add_subdirectory(client)
 
 enable_testing()
 add_subdirectory(tests)
+if(GALLOP_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
+endif()

@@ -10,6 +10,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev nlohmann-json3-dev libpng-dev zlib1g-dev
   clang-format python3-networkx
+  clang libclang-rt-14-dev libomp-dev
 )
 
 missing=()

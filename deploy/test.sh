@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs the dependencies, builds Gallop and runs every test:
 #   1. Release build, all tests (unit + integration);
-#   2. ASan + UBSan build, the unit tests.
+#   2. ASan + UBSan build, the unit tests;
+#   3. clang libFuzzer build, every fuzz target for 8 s from its seed corpus (fails on a finding).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash deploy/install-deps.sh
@@ -17,3 +18,7 @@ bash deploy/build.sh build/asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGALLOP_SANIT
   -DGALLOP_BUILD_BENCHMARKS=OFF -DGALLOP_BUILD_INTEGRATION_TESTS=OFF
 (cd build/asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --output-on-failure -j "$(nproc)" -L unit --timeout 900)
+
+# The fuzz tree builds only the libraries the targets read with (core io, model, storage codecs,
+# the upload assembler); deploy/fuzz.sh SECONDS runs longer sessions.
+bash deploy/fuzz.sh 8

@@ -1,0 +1,203 @@
+// Writes the seed corpus of every fuzz target: make_corpus SOURCE_DIR OUT_DIR creates
+// OUT_DIR/<target>/<seed> from small meshes, models and blobs built here and from the Draco and
+// model fixtures in SOURCE_DIR/tests/testdata. Run once when an input layout changes; the output
+// is checked in under tests/fuzz/corpus/.
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "core/io/draco_frames.h"
+#include "core/io/file_util.h"
+#include "core/io/obj.h"
+#include "core/motion_model.h"
+#include "storage/blob_codec.h"
+#include "tests/fuzz/fuzz_input.h"
+
+namespace gallop::fuzz {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Seed {
+  std::string name;
+  std::string bytes;
+};
+
+// A 3 x 3 vertex grid (8 triangles) over `frames` frames, each frame lifting the centre vertex.
+DeformingMesh SmallGrid(int frames) {
+  TriangleMatrix triangles(8, 3);
+  triangles << 0, 1, 4, 0, 4, 3, 1, 2, 5, 1, 5, 4, 3, 4, 7, 3, 7, 6, 4, 5, 8, 4, 8, 7;
+  std::vector<float> positions;
+  for (int p = 0; p < frames; ++p) {
+    for (int v = 0; v < 9; ++v) {
+      positions.insert(positions.end(), {0.5f * (v % 3), 0.5f * (v / 3), v == 4 ? 0.1f * p : 0});
+    }
+  }
+  auto mesh = DeformingMesh::Create(std::move(triangles), 9, std::move(positions), "grid");
+  GALLOP_FUZZ_CHECK(mesh.ok());
+  return *std::move(mesh);
+}
+
+std::string Concat(const std::vector<std::string>& frames) {
+  std::string out;
+  for (const std::string& f : frames) out += f;
+  return out;
+}
+
+std::vector<std::string> ReadFrames(const fs::path& dir) {
+  auto files = io_internal::ListFramesByNumber(dir, ".drc");
+  GALLOP_FUZZ_CHECK(files.ok());
+  std::vector<std::string> frames;
+  for (const fs::path& file : *files) {
+    auto bytes = io_internal::ReadFileToString(file);
+    GALLOP_FUZZ_CHECK(bytes.ok());
+    frames.push_back(*std::move(bytes));
+  }
+  return frames;
+}
+
+std::vector<std::string> Encode(const DeformingMesh& mesh, DracoMethod method, int bits) {
+  DracoEncodeOptions options;
+  options.method = method;
+  options.position_quantization_bits = bits;
+  auto frames = EncodeDracoFrames(mesh, options);
+  GALLOP_FUZZ_CHECK(frames.ok());
+  return *std::move(frames);
+}
+
+std::vector<Seed> ObjSeeds() {
+  const DeformingMesh grid = SmallGrid(1 + 1);
+  return {
+      {"grid.obj", FormatObj(absl::MakeConstSpan(grid.positions().data(), 27), grid.triangles())},
+      {"forms.obj",
+       "# comment\nv 0 0 0\nv 1.5 0 0 1.0\nvt 0 0\nvn 0 0 1\nv 0 +2 0 0.5 0.5 0.5\n"
+       "v 1 1 -1e-1\r\ng part\nf 1 2 3\nf 2/1 4/1 3/1\nf 1//1 2//1 4//1\nf -4/1/1 -3/1/1 -1/1/1\n"},
+      {"polygon.obj", "f 1 2 3 4 5\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0.5 2 0\nv 0 1 0\n"},
+      {"bad_index.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 2147483648\n"},
+  };
+}
+
+std::string Pc2(int points, int samples, size_t payload_floats) {
+  std::string out("POINTCACHE2\0", 12);
+  const int32_t version = 1;
+  const float start = 0, rate = 1;
+  out.append(reinterpret_cast<const char*>(&version), 4);
+  out.append(reinterpret_cast<const char*>(&points), 4);
+  out.append(reinterpret_cast<const char*>(&start), 4);
+  out.append(reinterpret_cast<const char*>(&rate), 4);
+  out.append(reinterpret_cast<const char*>(&samples), 4);
+  for (size_t i = 0; i < payload_floats; ++i) {
+    const float v = 0.25f * static_cast<float>(i % 7);
+    out.append(reinterpret_cast<const char*>(&v), 4);
+  }
+  return out;
+}
+
+std::vector<Seed> Pc2Seeds() {
+  return {{"two_samples.pc2", Pc2(4, 2, 24)},
+          {"three_samples.pc2", Pc2(4, 3, 36)},
+          {"truncated.pc2", Pc2(4, 3, 30)}};
+}
+
+std::vector<Seed> DracoSeeds(const fs::path& testdata) {
+  const DeformingMesh grid = SmallGrid(3);
+  return {
+      {"grid_lossless.drc3", Concat(ReadFrames(testdata / "draco_grid_lossless"))},
+      {"grid_q12_sequential.drc3", Concat(ReadFrames(testdata / "draco_grid_q12_sequential"))},
+      {"small_edgebreaker_q10.drc3", Concat(Encode(grid, DracoMethod::kEdgebreaker, 10))},
+      {"small_sequential_lossless.drc3", Concat(Encode(grid, DracoMethod::kSequential, 0))},
+  };
+}
+
+std::string Upload(absl::string_view header, const std::vector<std::string>& frames, bool end) {
+  std::string out;
+  AppendUploadMessage(UploadOp::kHeader, header, &out);
+  for (const std::string& f : frames) AppendUploadMessage(UploadOp::kFrame, f, &out);
+  if (end) AppendUploadMessage(UploadOp::kEnd, "", &out);
+  return out;
+}
+
+std::vector<Seed> UploadSeeds(const fs::path& testdata) {
+  const std::vector<std::string> lossless = ReadFrames(testdata / "draco_grid_lossless");
+  const std::vector<std::string> small = Encode(SmallGrid(2), DracoMethod::kSequential, 12);
+  std::string frame_first;
+  AppendUploadMessage(UploadOp::kFrame, small[0], &frame_first);
+  AppendUploadMessage(UploadOp::kHeader, "late", &frame_first);
+  return {
+      {"three_frames.msg", Upload("upload 'grid'", lossless, true)},
+      {"two_frames_no_end.msg", Upload("small", small, false)},
+      {"frame_before_header.msg", frame_first},
+  };
+}
+
+// A model of three small graphs, trained here so the seed is a few hundred bytes.
+std::string SmallModelBlob() {
+  Graph a{{NodeKind::kDeformed, NodeKind::kRigid}, {3, 1}, {{0, 1}}};
+  Graph b{{NodeKind::kRigid, NodeKind::kRigid, NodeKind::kDeformed}, {1, 1, 2}, {{0, 1}, {1, 2}}};
+  Graph c{{NodeKind::kRigid}, {5}, {}};
+  MotionModelOptions options;
+  options.num_clusters = 2;
+  auto model = MotionModel::Train(std::vector<Graph>{a, b, c, a}, options);
+  GALLOP_FUZZ_CHECK(model.ok());
+  return model->Serialize();
+}
+
+// The model target appends the CRC-32 itself, so its seeds stop before the checksum.
+std::string WithoutCrc(const std::string& blob) { return blob.substr(0, blob.size() - 4); }
+
+std::vector<Seed> ModelSeeds(const fs::path& testdata) {
+  auto v1 = io_internal::ReadFileToString(testdata / "motion_model_v1.bin");
+  GALLOP_FUZZ_CHECK(v1.ok());
+  return {{"v1_fixture.body", WithoutCrc(*v1)},
+          {"small.body", WithoutCrc(SmallModelBlob())},
+          {"small_with_crc.blob", SmallModelBlob()}};
+}
+
+std::string Tagged(BlobKind kind, std::string blob) {
+  return std::string(1, static_cast<char>(kind)) + blob;
+}
+
+std::vector<Seed> BlobSeeds() {
+  Graph g{{NodeKind::kRigid, NodeKind::kDeformed, NodeKind::kRigid}, {7, 300, 0}, {{0, 1}, {0, 2}}};
+  return {
+      {"int_list", Tagged(BlobKind::kIntList, storage::EncodeIntList({0, 5, 200, 70000}))},
+      {"ascending_list",
+       Tagged(BlobKind::kAscendingList, storage::EncodeAscendingList({1, 2, 130, 20000}))},
+      {"graph", Tagged(BlobKind::kGraph, storage::EncodeGraph(g, {0, 3}))},
+      {"double_matrix", Tagged(BlobKind::kDoubleMatrix,
+                               storage::EncodeDoubleMatrix(2, 3, {1, -2, 0.5, 0, 1e300, 3}))},
+  };
+}
+
+void WriteSeeds(const fs::path& dir, const std::vector<Seed>& seeds) {
+  fs::create_directories(dir);
+  for (const Seed& seed : seeds) {
+    GALLOP_FUZZ_CHECK(io_internal::WriteStringToFile(dir / seed.name, seed.bytes).ok());
+  }
+  std::printf("%s: %zu seeds\n", dir.string().c_str(), seeds.size());
+}
+
+}  // namespace
+}  // namespace gallop::fuzz
+
+int main(int argc, char** argv) {
+  using namespace gallop::fuzz;
+  if (argc != 3) {
+    std::fprintf(stderr, "usage: %s SOURCE_DIR OUT_DIR\n", argv[0]);
+    return 2;
+  }
+  const fs::path testdata = fs::path(argv[1]) / "tests" / "testdata";
+  const fs::path out = argv[2];
+  WriteSeeds(out / "obj_fuzzer", ObjSeeds());
+  WriteSeeds(out / "pc2_fuzzer", Pc2Seeds());
+  WriteSeeds(out / "draco_frames_fuzzer", DracoSeeds(testdata));
+  WriteSeeds(out / "upload_assembler_fuzzer", UploadSeeds(testdata));
+  WriteSeeds(out / "motion_model_fuzzer", ModelSeeds(testdata));
+  WriteSeeds(out / "blob_codec_fuzzer", BlobSeeds());
+  return 0;
+}
