@@ -32,6 +32,11 @@ TEST(ServerOptionsTest, DefaultsAreTheDocumentedOnes) {
   EXPECT_EQ(o.db, "./var/gallop.db");
   EXPECT_EQ(o.retrain_factor, 2);
   EXPECT_EQ(o.min_train_animations, 2);
+  EXPECT_EQ(o.max_concurrent_uploads, 32);
+  EXPECT_EQ(o.max_buffered_bytes, int64_t{2} << 30);
+  EXPECT_EQ(o.upload_idle_timeout_seconds, 30);
+  EXPECT_EQ(o.max_server_threads, 128);
+  EXPECT_EQ(o.keepalive_seconds, 120);
 }
 
 TEST(ServerOptionsTest, FlagsWinOverEnvironmentWhichWinsOverDefaults) {
@@ -57,6 +62,11 @@ TEST(ServerOptionsTest, OutOfRangeValuesNameTheFlag) {
       {{"--max-message-bytes=0"}, "--max-message-bytes"},
       {{"--max-upload-bytes=0"}, "--max-upload-bytes"},
       {{"--max-voxels=0"}, "--max-voxels"},
+      {{"--max-concurrent-uploads=0"}, "--max-concurrent-uploads"},
+      {{"--max-buffered-bytes=0"}, "--max-buffered-bytes"},
+      {{"--upload-idle-timeout=0"}, "--upload-idle-timeout"},
+      {{"--max-server-threads=3"}, "--max-server-threads"},
+      {{"--keepalive-time=0.5"}, "--keepalive-time"},
       {{"--retrain-factor=1"}, "--retrain-factor"},
       {{"--retrain-factor=-2"}, "--retrain-factor"},
       {{"--min-train-animations=1"}, "--min-train-animations"},
