@@ -13,6 +13,7 @@ add_library(gallop_io
   io/obj.cc
   io/pc2.cc
   io/draco_frames.cc
+  io/draco_header.cc
   io/ply.cc
   io/read_any.cc
 )

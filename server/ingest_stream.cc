@@ -11,7 +11,9 @@
 namespace gallop::server {
 
 UploadAssembler::UploadAssembler(const UploadLimits& limits, UploadBudget* budget)
-    : limits_(limits), budget_(budget), decoder_("", limits.max_vertices, "--max-vertices") {}
+    : limits_(limits),
+      budget_(budget),
+      decoder_("", limits.max_vertices, "--max-vertices", limits.max_voxels / 2, "--max-voxels") {}
 
 UploadAssembler::~UploadAssembler() {
   if (budget_ != nullptr) budget_->Give(taken_);
@@ -27,7 +29,9 @@ absl::Status UploadAssembler::AddHeader(std::string source) {
   }
   has_header_ = true;
   source_ = std::move(source);
-  decoder_ = DracoFrameDecoder(source_, limits_.max_vertices, "--max-vertices");
+  // An animation has at least 2 frames, so a frame may hold max_voxels / 2 triangles.
+  decoder_ = DracoFrameDecoder(source_, limits_.max_vertices, "--max-vertices",
+                               limits_.max_voxels / 2, "--max-voxels");
   return absl::OkStatus();
 }
 

@@ -14,6 +14,7 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
+#include "core/io/draco_header.h"
 #include "core/io/file_util.h"
 #include "core/status_macros.h"
 #include "draco/attributes/point_attribute.h"
@@ -108,8 +109,27 @@ class FrameNames {
   absl::Span<const std::filesystem::path> files_;
 };
 
+// Integer and floating-point attribute types. Draco's value conversion reads a DT_BOOL value
+// as a C++ bool, which is undefined for bytes other than 0 and 1, so such attributes (which no
+// mesh writer produces for positions or ids) are refused before any value is read.
+bool IsNumber(draco::DataType type) { return type >= draco::DT_INT8 && type <= draco::DT_FLOAT64; }
+
+// Faces or points a frame may declare per byte of it before it is refused undecoded: Draco
+// encodes a face of a real mesh in a few bits and a point in a few bytes, so 256 per byte only
+// ever refuses a header whose counts its data cannot back.
+constexpr uint64_t kMaxElementsPerByte = 256;
+constexpr uint64_t kMinElementBound = 1 << 16;
+
 absl::StatusOr<std::unique_ptr<draco::Mesh>> DecodeOne(std::string_view bytes, int p,
                                                        const FrameNames& names) {
+  if (const std::optional<DracoDeclaredCounts> counts = ReadDracoDeclaredCounts(bytes)) {
+    const uint64_t bound = kMaxElementsPerByte * bytes.size() + kMinElementBound;
+    if (counts->faces > bound || counts->points > bound) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(names.Prefix(p), ": declares ", counts->faces, " faces and ", counts->points,
+                       " points in ", bytes.size(), " bytes, more than the data can hold"));
+    }
+  }
   draco::DecoderBuffer buffer;
   buffer.Init(bytes.data(), bytes.size());
   draco::Decoder decoder;
@@ -127,6 +147,11 @@ absl::StatusOr<std::unique_ptr<draco::Mesh>> DecodeOne(std::string_view bytes, i
   if (position == nullptr || position->num_components() != 3) {
     return absl::InvalidArgumentError(
         absl::StrCat(names.Prefix(p), ": has no 3-component position attribute"));
+  }
+  if (!IsNumber(position->data_type())) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(names.Prefix(p), ": position attribute of data type ", position->data_type(),
+                     ", expected an integer or floating-point type"));
   }
   return mesh;
 }
@@ -156,10 +181,10 @@ absl::StatusOr<Layout> LayoutOf(const draco::Mesh& frame0, const FrameNames& nam
     return layout;
   }
   const draco::PointAttribute* ids = frame0.attribute(id_attribute);
-  if (ids->num_components() != 1) {
-    return absl::InvalidArgumentError(absl::StrCat(names.Prefix(0), ": vertex-index attribute has ",
-                                                   ids->num_components(),
-                                                   " components, expected 1"));
+  if (ids->num_components() != 1 || !IsNumber(ids->data_type())) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        names.Prefix(0), ": vertex-index attribute has ", ids->num_components(),
+        " components of type ", ids->data_type(), ", expected 1 integer or floating-point one"));
   }
   int32_t num_vertices = -1;
   if (frame0.GetMetadata() == nullptr ||
@@ -348,10 +373,30 @@ struct DracoFrameDecoder::State {
 };
 
 DracoFrameDecoder::DracoFrameDecoder(std::string source, int max_vertices,
-                                     std::string max_vertices_flag)
+                                     std::string max_vertices_flag, int64_t max_triangles,
+                                     std::string max_triangles_flag)
     : source_(std::move(source)),
       max_vertices_(max_vertices),
-      max_vertices_flag_(std::move(max_vertices_flag)) {}
+      max_vertices_flag_(std::move(max_vertices_flag)),
+      max_triangles_(max_triangles),
+      max_triangles_flag_(std::move(max_triangles_flag)) {}
+
+absl::Status DracoFrameDecoder::CheckDeclaredCounts(std::string_view bytes, int p) const {
+  const std::optional<DracoDeclaredCounts> counts = ReadDracoDeclaredCounts(bytes);
+  if (!counts.has_value()) return absl::OkStatus();  // the decoder says what is wrong
+  const std::string prefix = FrameNames(source_, {}).Prefix(p);
+  if (counts->points > static_cast<uint64_t>(std::max(0, max_vertices_))) {
+    return absl::ResourceExhaustedError(absl::StrCat(prefix, " declares ", counts->points,
+                                                     " points, over the limit of ", max_vertices_,
+                                                     " vertices (", max_vertices_flag_, ")"));
+  }
+  if (counts->faces > static_cast<uint64_t>(std::max<int64_t>(0, max_triangles_))) {
+    return absl::ResourceExhaustedError(
+        absl::StrCat(prefix, " declares ", counts->faces, " triangles, over the limit of ",
+                     max_triangles_, " (", max_triangles_flag_, ")"));
+  }
+  return absl::OkStatus();
+}
 DracoFrameDecoder::~DracoFrameDecoder() = default;
 DracoFrameDecoder::DracoFrameDecoder(DracoFrameDecoder&&) noexcept = default;
 DracoFrameDecoder& DracoFrameDecoder::operator=(DracoFrameDecoder&&) noexcept = default;
@@ -376,6 +421,7 @@ absl::Status DracoFrameDecoder::Add(std::string_view bytes) {
   failed_ = true;  // until this frame is in
   const FrameNames names(source_, {});
   const int p = frames_;
+  RETURN_IF_ERROR(CheckDeclaredCounts(bytes, p));
   ASSIGN_OR_RETURN(std::unique_ptr<draco::Mesh> mesh, DecodeOne(bytes, p, names));
   if (p == 0) {
     auto state = std::make_unique<State>();

@@ -3,6 +3,7 @@
 #ifndef GALLOP_CORE_IO_DRACO_FRAMES_H_
 #define GALLOP_CORE_IO_DRACO_FRAMES_H_
 
+#include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -82,10 +83,13 @@ absl::StatusOr<DeformingMesh> DecodeDracoFrames(absl::Span<const std::string> fr
 // decoded mesh). Not thread-safe.
 class DracoFrameDecoder {
  public:
-  // `source` prefixes messages ("<source>: frame p ..."). Frame 0 with more than `max_vertices`
-  // vertices is RESOURCE_EXHAUSTED naming `max_vertices_flag` (the limit's name for the user).
+  // `source` prefixes messages ("<source>: frame p ..."). A frame with more than
+  // `max_vertices` vertices or `max_triangles` triangles (as decoded, or as its header declares
+  // them before Draco sizes anything by them) is RESOURCE_EXHAUSTED naming the limit's flag.
   explicit DracoFrameDecoder(std::string source, int max_vertices = 0x7fffffff,
-                             std::string max_vertices_flag = "max_vertices");
+                             std::string max_vertices_flag = "max_vertices",
+                             int64_t max_triangles = int64_t{0x7fffffff},
+                             std::string max_triangles_flag = "max_triangles");
   ~DracoFrameDecoder();
   DracoFrameDecoder(DracoFrameDecoder&&) noexcept;
   DracoFrameDecoder& operator=(DracoFrameDecoder&&) noexcept;
@@ -107,9 +111,13 @@ class DracoFrameDecoder {
 
  private:
   struct State;
+  absl::Status CheckDeclaredCounts(std::string_view bytes, int p) const;
+
   std::string source_;
   int max_vertices_;
   std::string max_vertices_flag_;
+  int64_t max_triangles_;
+  std::string max_triangles_flag_;
   int frames_ = 0;
   bool failed_ = false;
   std::unique_ptr<State> state_;

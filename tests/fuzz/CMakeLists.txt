@@ -7,7 +7,7 @@
 add_library(gallop_fuzz_upload STATIC ${PROJECT_SOURCE_DIR}/server/ingest_stream.cc)
 target_include_directories(gallop_fuzz_upload PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gallop_fuzz_upload PUBLIC gallop_io gallop_storage absl::status
-                                                absl::statusor absl::strings)
+                                                absl::statusor absl::strings absl::time)
 
 function(gallop_add_fuzzer name)
   cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})

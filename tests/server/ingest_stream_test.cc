@@ -111,7 +111,7 @@ TEST(UploadAssemblerTest, EachLimitIsResourceExhaustedAtTheFrameThatCrossesIt) {
       {with([&](UploadLimits& l) { l.max_upload_bytes = first_three; }), "--max-upload-bytes",
        "frame 3"},
       {with([](UploadLimits& l) { l.max_vertices = 3; }), "--max-vertices",
-       "frame 0 has 4 vertices"},
+       "frame 0 declares 4 points"},
       {with([](UploadLimits& l) { l.max_voxels = 9; }), "--max-voxels", "frame 4"},
   };
   for (const auto& c : cases) {

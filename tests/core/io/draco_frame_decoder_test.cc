@@ -3,10 +3,13 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "core/io/draco_frames.h"
+#include "core/io/draco_header.h"
 #include "tests/core/io/test_meshes.h"
 
 namespace gallop {
@@ -54,7 +57,8 @@ TEST(DracoFrameDecoderTest, TheVertexLimitIsCheckedAtFrameZero) {
   DracoFrameDecoder decoder("u", mesh.num_vertices() - 1, "--max-vertices");
   const absl::Status s = decoder.Add(frames[0]);
   EXPECT_EQ(s.code(), absl::StatusCode::kResourceExhausted);
-  EXPECT_THAT(s.message(), HasSubstr("u: frame 0 has 30 vertices, over the limit of 29 "
+  // Refused from the header's count, before Draco decoded the frame.
+  EXPECT_THAT(s.message(), HasSubstr("u: frame 0 declares 30 points, over the limit of 29 vertices "
                                      "(--max-vertices)"));
 }
 
@@ -64,6 +68,43 @@ TEST(DracoFrameDecoderTest, OneFrameIsNotAnAnimation) {
   EXPECT_EQ(decoder.Finish().status().code(), absl::StatusCode::kInvalidArgument);
   DracoFrameDecoder empty("e");
   EXPECT_THAT(empty.Finish().status().message(), HasSubstr("e: no frames"));
+}
+
+TEST(DracoFrameDecoderTest, DeclaredCountsAreReadFromBothCodecsHeaders) {
+  const DeformingMesh mesh = WavyGrid(6, 5, 2);
+  for (const DracoMethod method : {DracoMethod::kSequential, DracoMethod::kEdgebreaker}) {
+    const std::string frame = EncodeDracoFrames(mesh, {.method = method})->front();
+    const std::optional<DracoDeclaredCounts> counts = ReadDracoDeclaredCounts(frame);
+    ASSERT_TRUE(counts.has_value());
+    EXPECT_EQ(counts->faces, static_cast<uint64_t>(mesh.num_triangles()));
+    EXPECT_EQ(counts->points, static_cast<uint64_t>(mesh.num_vertices()));
+  }
+  EXPECT_FALSE(ReadDracoDeclaredCounts("DRACO").has_value());
+  EXPECT_FALSE(ReadDracoDeclaredCounts("not draco at all").has_value());
+}
+
+// An edgebreaker header without data that declares 260 million faces: Draco would size its
+// corner table by it (3 GB) before finding the data missing.
+std::string FrameDeclaringHugeCounts() {
+  std::string frame("DRACO\x02\x02\x01\x01\x00\x00", 11);
+  frame += '\0';    // standard traversal
+  frame += '\x14';  // 20 encoded vertices
+  for (uint64_t faces = 260'000'000; faces != 0; faces >>= 7) {
+    frame += static_cast<char>((faces & 0x7F) | (faces >= 0x80 ? 0x80 : 0));
+  }
+  return frame;
+}
+
+TEST(DracoFrameDecoderTest, AHeaderDeclaringMoreThanItsBytesHoldIsRefusedUndecoded) {
+  const std::string frame = FrameDeclaringHugeCounts();
+  const absl::Status batch = DecodeDracoFrames({frame, frame}, "u").status();
+  EXPECT_EQ(batch.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(batch.message(), HasSubstr("u: frame 0: declares 260000000 faces and 20 points"));
+  DracoFrameDecoder decoder("v", 1000, "--max-vertices", 50'000'000, "--max-voxels");
+  const absl::Status streamed = decoder.Add(frame);
+  EXPECT_EQ(streamed.code(), absl::StatusCode::kResourceExhausted);
+  EXPECT_THAT(streamed.message(), HasSubstr("v: frame 0 declares 260000000 triangles, over the "
+                                            "limit of 50000000 (--max-voxels)"));
 }
 
 }  // namespace
