@@ -10,10 +10,19 @@
 
 namespace gallop::server {
 
+namespace {
+
+// The decoder of one upload named `source`, under `limits`. An animation has at least 2 frames,
+// so a frame may hold max_voxels / 2 triangles.
+DracoFrameDecoder UploadDecoder(std::string source, const UploadLimits& limits) {
+  return DracoFrameDecoder(std::move(source), limits.max_vertices, "--max-vertices",
+                           limits.max_voxels / 2, "--max-voxels");
+}
+
+}  // namespace
+
 UploadAssembler::UploadAssembler(const UploadLimits& limits, UploadBudget* budget)
-    : limits_(limits),
-      budget_(budget),
-      decoder_("", limits.max_vertices, "--max-vertices", limits.max_voxels / 2, "--max-voxels") {}
+    : limits_(limits), budget_(budget), decoder_(UploadDecoder("", limits)) {}
 
 UploadAssembler::~UploadAssembler() {
   if (budget_ != nullptr) budget_->Give(taken_);
@@ -29,9 +38,7 @@ absl::Status UploadAssembler::AddHeader(std::string source) {
   }
   has_header_ = true;
   source_ = std::move(source);
-  // An animation has at least 2 frames, so a frame may hold max_voxels / 2 triangles.
-  decoder_ = DracoFrameDecoder(source_, limits_.max_vertices, "--max-vertices",
-                               limits_.max_voxels / 2, "--max-voxels");
+  decoder_ = UploadDecoder(source_, limits_);
   return absl::OkStatus();
 }
 

@@ -120,16 +120,19 @@ void FillSmithWaterman(absl::Span<const int> query, absl::Span<const int> target
   }
 }
 
-// Why the call `context` serves can no longer deliver a result: the client cancelled or went
-// away, or its deadline passed. OK while it is live.
+// Whether the call `context` serves can no longer deliver a result: the client cancelled or
+// went away, or its deadline passed.
+bool CallOver(const grpc::ServerContext* context) {
+  return context->IsCancelled() || context->deadline() <= std::chrono::system_clock::now();
+}
+
+// CANCELLED or DEADLINE_EXCEEDED naming `what` once CallOver(context); OK while it is live.
 absl::Status CallEnded(const grpc::ServerContext* context, absl::string_view what) {
+  if (!CallOver(context)) return absl::OkStatus();
   if (context->IsCancelled()) {
     return absl::CancelledError(absl::StrCat(what, ": the client cancelled or disconnected"));
   }
-  if (context->deadline() <= std::chrono::system_clock::now()) {
-    return absl::DeadlineExceededError(absl::StrCat(what, ": the client's deadline passed"));
-  }
-  return absl::OkStatus();
+  return absl::DeadlineExceededError(absl::StrCat(what, ": the client's deadline passed"));
 }
 
 // Why an upload ended before its client half-closed: the idle watch cancelled it, or the call
@@ -363,9 +366,7 @@ absl::Status MotionServiceImpl::DoIngest(grpc::ServerContext* context,
   // The analysis took a while: a client that left meanwhile gets nothing stored. The store
   // checks once more inside the transaction, right before it commits.
   RETURN_IF_ERROR(CallEnded(context, "ingest"));
-  animation.abandoned = [context] {
-    return context->IsCancelled() || context->deadline() <= std::chrono::system_clock::now();
-  };
+  animation.abandoned = [context] { return CallOver(context); };
   ASSIGN_OR_RETURN(const CommitResult commit, models_->CommitAnimation(std::move(animation)));
   if (commit.inserted.already_existed) {
     // A concurrent upload of the same frames committed first.
