@@ -40,6 +40,7 @@ add_library(gallop_synthetic
   synthetic/quadruped.cc
   synthetic/library.cc
   synthetic/skinning.cc
+  synthetic/variants.cc
 )
 target_link_libraries(gallop_synthetic PUBLIC gallop_types PRIVATE OpenMP::OpenMP_CXX)
 
@@ -49,6 +50,7 @@ add_library(gallop_similarity
   graph_canonical.cc
   linear_assignment.cc
   alignment.cc
+  significance.cc
   motion_model.cc
   kmeans.cc
   pca.cc

@@ -21,8 +21,9 @@ add_executable(analysis_bench analysis_bench.cc)
 target_link_libraries(analysis_bench PRIVATE gallop_analysis gallop_io gallop_test_support benchmark::benchmark)
 
 # Retrieval quality of the methods (core/method.h) against the strain-histogram DTW baseline:
-# synthetic library + tubes + shared data, transformed queries; prints P@1 / MRR / shape tables.
-add_executable(retrieval_bench retrieval_bench.cc)
+# a tuning and a held-out part (retrieval_parts.h), transformed queries; prints P@1 / MRR / shape
+# tables for both parts and the shape-robustness curves of the real clips.
+add_executable(retrieval_bench retrieval_bench.cc retrieval_parts.cc)
 target_link_libraries(retrieval_bench PRIVATE gallop_method gallop_io gallop_synthetic OpenMP::OpenMP_CXX)
 target_compile_definitions(retrieval_bench PRIVATE GALLOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
