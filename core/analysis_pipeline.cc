@@ -91,6 +91,11 @@ absl::Status ValidateAnalysisOptions(const AnalysisOptions& options, int num_fra
         absl::StrCat("surface_smoothing_iterations = ", options.strain.surface_smoothing_iterations,
                      " must be >= 0"));
   }
+  const double edge = options.strain.surface_smoothing_edge;
+  if (!(std::isfinite(edge) && edge >= 0.0)) {
+    return absl::OutOfRangeError(
+        absl::StrCat("surface_smoothing_edge = ", edge, " must be finite and >= 0"));
+  }
   const double floor = options.strain.noise_floor;
   if (!(std::isfinite(floor) && floor >= 0.0)) {
     return absl::OutOfRangeError(absl::StrCat("noise_floor = ", floor, " must be finite and >= 0"));

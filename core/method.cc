@@ -125,6 +125,10 @@ const std::vector<Field>& Fields() {
       ValueField(
           "surface_smoothing",
           [](auto& m) -> auto& { return m.analysis.strain.surface_smoothing_iterations; }),
+      Undescribed(ValueField(
+                      "smoothing_edge",
+                      [](auto& m) -> auto& { return m.analysis.strain.surface_smoothing_edge; }),
+                  "0"),
       ValueField(
           "temporal_smoothing",
           [](auto& m) -> auto& { return m.analysis.strain.temporal_smoothing_frames; }),
@@ -179,6 +183,11 @@ const std::vector<Field>& Fields() {
       ValueField(
           "histogram_smoothing",
           [](auto& m) -> auto& { return m.analysis.histograms.surface_smoothing_iterations; }),
+      Undescribed(ValueField(
+                      "histogram_smoothing_edge", [](auto& m) -> auto& {
+                        return m.analysis.histograms.surface_smoothing_edge;
+                      }),
+                  "0"),
       ValueField(
           "histogram_noise_sigma_factor",
           [](auto& m) -> auto& { return m.analysis.histograms.noise_sigma_factor; }),

@@ -593,8 +593,10 @@ float WorkingScale(const std::vector<float>& positions) {
 }
 
 // Geometry with the surface filter applied; `storage` keeps the filtered positions alive.
-Geometry FilteredGeometry(const DeformingMesh& mesh, const StrainOptions& options,
+Geometry FilteredGeometry(const DeformingMesh& mesh, const StrainOptions& requested,
                           std::vector<float>* storage) {
+  StrainOptions options = requested;
+  options.surface_smoothing_iterations = SurfaceSmoothingIterations(mesh, requested);
   Geometry geometry;
   geometry.triangles = mesh.triangles().data();
   geometry.num_triangles = mesh.num_triangles();
@@ -704,6 +706,31 @@ NoiseEstimate EstimateNoise(const Geometry& geometry, const GramSource& source) 
 }
 
 }  // namespace
+
+double RelativeMeanEdge(const DeformingMesh& mesh) {
+  const auto x = mesh.frame(0);
+  const TriangleMatrix& t = mesh.triangles();
+  double edges = 0;
+  for (Eigen::Index i = 0; i < t.rows(); ++i) {
+    for (int k = 0; k < 3; ++k) {
+      edges += (x.row(t(i, k)) - x.row(t(i, (k + 1) % 3))).cast<double>().norm();
+    }
+  }
+  const double diagonal = (x.colwise().maxCoeff() - x.colwise().minCoeff()).cast<double>().norm();
+  if (!(diagonal > 0) || t.rows() == 0) return 0;
+  return edges / (3.0 * static_cast<double>(t.rows())) / diagonal;
+}
+
+int SurfaceSmoothingIterations(const DeformingMesh& mesh, const StrainOptions& options) {
+  const int base = options.surface_smoothing_iterations;
+  if (base <= 0 || !(options.surface_smoothing_edge > 0)) return base;
+  const double edge = RelativeMeanEdge(mesh);
+  if (!(edge > 0) || edge >= options.surface_smoothing_edge) return base;
+  const double ratio = options.surface_smoothing_edge / edge;
+  const double scaled = std::round(base * ratio * ratio);
+  return static_cast<int>(
+      std::min<double>(std::max<double>(base, scaled), kMaxSurfaceSmoothingIterations));
+}
 
 double ChooseTemporalSmoothing(const DeformingMesh& mesh, const StrainOptions& options) {
   if (mesh.num_frames() < 3) return 0;

@@ -69,6 +69,16 @@ struct StrainOptions {
   // the result stays invariant to rigid motion and uniform scale, and it barely shrinks the
   // mesh. >= 0; costs O(iterations M V).
   int surface_smoothing_iterations = 0;
+  // Extension, off by default (0). When > 0, a mesh finer than this resolution gets more
+  // Taubin iterations, so that the filter reaches as far over the surface, relative to the
+  // body's size, as surface_smoothing_iterations reach on a mesh whose mean edge is this
+  // fraction of its bounding-box diagonal: round(iterations (this / e)^2) for a mesh of relative
+  // mean edge e = RelativeMeanEdge(mesh) below it (the iterated filter's reach grows as the
+  // square root of the iterations, counted in edges), at most kMaxSurfaceSmoothingIterations.
+  // Vertex noise of one size relative to the body then leaves the same strain on every
+  // resolution instead of more on finer meshes, whose smaller triangles turn the same noise
+  // into larger strains. Coarser meshes keep surface_smoothing_iterations. Finite, >= 0.
+  double surface_smoothing_edge = 0;
   // Extension, off by default (0 = the SPEC). Each triangle's metric (its edge Gram matrix, the
   // first fundamental form) is averaged over time with a Gaussian of this standard deviation,
   // in frames (truncated at 3 sigma, renormalised at the ends and over the frames where the
@@ -109,6 +119,17 @@ struct StrainOptions {
   // ones get just enough filtering. >= 0.
   double auto_smoothing_noise = 0;
 };
+
+// The most surface-filter iterations StrainOptions::surface_smoothing_edge asks for.
+inline constexpr int kMaxSurfaceSmoothingIterations = 20000;
+
+// The mean length of frame 0's triangle edges (each triangle's three) over the diagonal of
+// frame 0's bounding box; 0 for a degenerate frame 0 (all vertices at one point).
+double RelativeMeanEdge(const DeformingMesh& mesh);
+
+// The Taubin iterations ComputeStrain runs on `mesh` under `options` (see
+// StrainOptions::surface_smoothing_edge).
+int SurfaceSmoothingIterations(const DeformingMesh& mesh, const StrainOptions& options);
 
 // The temporal_smoothing_frames that auto_smoothing_noise selects for `mesh`. 0 unless the
 // mean one-frame strain of the unfiltered mesh is more than twice that of the mesh after

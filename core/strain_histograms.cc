@@ -23,6 +23,10 @@ absl::Status ValidateStrainHistogramOptions(const StrainHistogramOptions& option
     return absl::InvalidArgumentError(absl::StrCat(
         "histogram noise_sigma_factor = ", options.noise_sigma_factor, ", expected >= 0"));
   }
+  if (!(options.surface_smoothing_edge >= 0) || !std::isfinite(options.surface_smoothing_edge)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "histogram surface_smoothing_edge = ", options.surface_smoothing_edge, ", expected >= 0"));
+  }
   if (!(options.lag_seconds >= 0) || !std::isfinite(options.lag_seconds)) {
     return absl::InvalidArgumentError(
         absl::StrCat("histogram lag_seconds = ", options.lag_seconds, ", expected >= 0"));
@@ -60,6 +64,7 @@ absl::StatusOr<Eigen::MatrixXd> ComputeStrainHistograms(const DeformingMesh& mes
   StrainOptions strain;
   strain.reference = ReferencePose::kPrevious;
   strain.surface_smoothing_iterations = options.surface_smoothing_iterations;
+  strain.surface_smoothing_edge = options.surface_smoothing_edge;
   strain.noise_sigma_factor = options.noise_sigma_factor;
   strain.fixed_sigma = options.sigma;
   if (options.lag_seconds > 0)

@@ -23,6 +23,8 @@ struct StrainHistogramOptions {
   // the baseline's unfiltered strains.
   int surface_smoothing_iterations = 0;
   double noise_sigma_factor = 0;
+  // As StrainOptions::surface_smoothing_edge (finite, >= 0). Default 0: iterations fixed.
+  double surface_smoothing_edge = 0;
   // Each frame's strain is taken against the pose this many seconds earlier (at least one
   // frame; between frames the metrics are interpolated). 0 = one frame back. >= 0.
   double lag_seconds = 0;
@@ -103,7 +105,8 @@ class HistogramMatcher {
 };
 
 // The ranges ComputeStrainHistograms checks, without a mesh: bins in [1, 256],
-// surface_smoothing_iterations >= 0, noise_sigma_factor, lag_seconds and sigma finite and >= 0.
+// surface_smoothing_iterations >= 0, noise_sigma_factor, surface_smoothing_edge, lag_seconds and
+// sigma finite and >= 0.
 // INVALID_ARGUMENT naming the option otherwise.
 absl::Status ValidateStrainHistogramOptions(const StrainHistogramOptions& options);
 

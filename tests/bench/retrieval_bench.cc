@@ -42,6 +42,7 @@
 #include "core/method.h"
 #include "core/motion_model.h"
 #include "core/significance.h"
+#include "core/strain.h"
 #include "core/strain_histograms.h"
 #include "tests/bench/retrieval_parts.h"
 
@@ -712,6 +713,11 @@ class PartRun {
     }
     std::printf("[%s] corpus: %zu animations analysed, %.1f s\n", part_.name.c_str(),
                 corpus_.size(), Seconds(start));
+    std::vector<double> edges;
+    for (const DeformingMesh& mesh : part_.meshes) edges.push_back(RelativeMeanEdge(mesh));
+    std::sort(edges.begin(), edges.end());
+    std::printf("[%s] relative mean edge (core/strain.h) min %.5f median %.5f max %.5f\n",
+                part_.name.c_str(), edges.front(), edges[edges.size() / 2], edges.back());
     start = Clock::now();
     for (size_t s = 0; s < part_.meshes.size(); ++s) {
       for (const VariantKind& kind : part_.variants) {
