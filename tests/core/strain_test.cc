@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/synthetic/tube.h"
+#include "core/synthetic/variants.h"
 
 namespace gallop {
 namespace {
@@ -636,6 +637,29 @@ TEST(StrainTest, AFixedSigmaReplacesTheClipsOwnMeanButNotTheNoiseFloor) {
   const StrainField rigid = ComputeStrain(NoisyTube(0, 12, 0), fixed);
   EXPECT_EQ(rigid.sigma, 0);
   EXPECT_EQ(rigid.normalized.maxCoeff(), 0);
+}
+
+TEST(StrainTest, FinerMeshesGetMoreSmoothingIterationsToReachAsFarOverTheSurface) {
+  const DeformingMesh tube = synthetic::Figure520Tube();
+  const absl::StatusOr<DeformingMesh> fine =
+      synthetic::SubdivideUntil(tube, 4 * tube.num_triangles());
+  ASSERT_TRUE(fine.ok()) << fine.status();
+  const double edge = RelativeMeanEdge(tube);
+  ASSERT_GT(edge, 0);
+  // Midpoint subdivision halves every edge.
+  EXPECT_NEAR(RelativeMeanEdge(*fine), edge / 2, 1e-6);
+  StrainOptions options;
+  options.surface_smoothing_iterations = 100;
+  EXPECT_EQ(SurfaceSmoothingIterations(*fine, options), 100);  // off by default
+  options.surface_smoothing_edge = edge;
+  EXPECT_EQ(SurfaceSmoothingIterations(tube, options), 100);
+  EXPECT_NEAR(SurfaceSmoothingIterations(*fine, options), 400, 1);
+  options.surface_smoothing_edge = edge / 4;  // both are coarser: they keep the iterations
+  EXPECT_EQ(SurfaceSmoothingIterations(*fine, options), 100);
+  options.surface_smoothing_edge = 1;  // capped
+  EXPECT_EQ(SurfaceSmoothingIterations(*fine, options), kMaxSurfaceSmoothingIterations);
+  options.surface_smoothing_iterations = 0;  // no filter stays no filter
+  EXPECT_EQ(SurfaceSmoothingIterations(*fine, options), 0);
 }
 
 }  // namespace
