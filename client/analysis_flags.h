@@ -1,5 +1,5 @@
-// The analysis option flags (SPEC.md section 7 and the extensions of AnalysisOptions) that every
-// command analysing animations takes.
+// The analysis option flags (docs/method.md#parameters and the extensions of AnalysisOptions) that
+// every command analysing animations takes.
 #ifndef GALLOP_CLIENT_ANALYSIS_FLAGS_H_
 #define GALLOP_CLIENT_ANALYSIS_FLAGS_H_
 

@@ -1,5 +1,5 @@
 // `gallop analyze PATH...`: reads one deforming mesh in any supported form, runs the analysis of
-// SPEC.md sections 1-3 (as the chosen method preset sets it up) and prints a summary (text or
+// docs/method.md (as the chosen method preset sets it up) and prints a summary (text or
 // JSON), optionally writing one coloured PLY per key frame and the temporal dissimilarity matrix as
 // a PNG.
 #ifndef GALLOP_CLIENT_ANALYZE_COMMAND_H_
@@ -33,8 +33,8 @@ struct AnalyzeFlags {
   MethodFlags method;
 };
 
-// Registers the subcommand and its flags (SPEC.md section 7 analysis options among them) on
-// `app`, bound to `flags`, which must outlive parsing. Returns the subcommand.
+// Registers the subcommand and its flags (the analysis options of docs/method.md#parameters among
+// them) on `app`, bound to `flags`, which must outlive parsing. Returns the subcommand.
 CLI::App* AddAnalyzeCommand(CLI::App& app, AnalyzeFlags& flags);
 
 // Runs the command: the report goes to `out`, the stage log (when `log_stages`) to `log`.

@@ -1,10 +1,10 @@
-// `gallop compare A B`: how alike the motions of two animations are (SPEC.md sections 4-6),
-// offline. Both are analysed under the chosen method; in pairwise mode (the thesis' protocol,
-// the default) a cluster model is fitted on the two animations' key-frame graphs alone, in model
-// mode (--model FILE, as written by `gallop train`) the stored model labels them. Prints rho with
-// its deltas, the matched frame ranges of the chosen aligner (Smith-Waterman, DTW or mDTW of
-// thesis section 5.6.2) and timings; --png-out draws the frame distance matrix with all three
-// alignment paths (thesis Figures 5-13 to 5-16).
+// `gallop compare A B`: how alike the motions of two animations are
+// (docs/method.md#smith-waterman), offline. Both are analysed under the chosen method; in pairwise
+// mode (the thesis' protocol, the default) a cluster model is fitted on the two animations'
+// key-frame graphs alone, in model mode (--model FILE, as written by `gallop train`) the stored
+// model labels them. Prints rho with its deltas, the matched frame ranges of the chosen aligner
+// (Smith-Waterman, DTW or mDTW of thesis section 5.6.2) and timings; --png-out draws the frame
+// distance matrix with all three alignment paths (thesis Figures 5-13 to 5-16).
 #ifndef GALLOP_CLIENT_COMPARE_COMMAND_H_
 #define GALLOP_CLIENT_COMPARE_COMMAND_H_
 

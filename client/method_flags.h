@@ -21,7 +21,7 @@ namespace gallop::client {
 
 struct MethodFlags {
   // Preset name for MethodByName: "default" (= "fused", the benchmark's best), "graphs" or
-  // "thesis" (SPEC.md).
+  // "thesis" (the thesis' method exactly).
   std::string method = "default";
   // KEY=VALUE overrides (SetMethodOption keys), applied after the preset, in order.
   std::vector<std::string> method_options;

@@ -34,7 +34,8 @@ struct CompareReport {
   int key_frames_a = 0;
   int key_frames_b = 0;
   int num_clusters = 0;
-  // Smith-Waterman similarity of the label sequences (SPEC section 6), always computed.
+  // Smith-Waterman similarity of the label sequences (docs/method.md#smith-waterman), always
+  // computed.
   double rho = 0;
   double delta_ab = 0;
   double delta_aa = 0;

@@ -1,5 +1,5 @@
-// `gallop train PATH... --out model.bin`: fits the cluster model of SPEC.md section 5 on the
-// key-frame graphs of a corpus of animations, offline, and writes its versioned blob
+// `gallop train PATH... --out model.bin`: fits the cluster model of docs/method.md#cluster-model on
+// the key-frame graphs of a corpus of animations, offline, and writes its versioned blob
 // (MotionModel::Serialize) for `gallop compare --model` and `gallop rank --model`. The model
 // only labels graphs made the same way: compare and rank must use the method (and analysis
 // flags) the model was trained with; the summary names it.

@@ -20,7 +20,7 @@ add_library(gallop_io
 target_link_libraries(gallop_io PUBLIC gallop_types PRIVATE draco::draco OpenMP::OpenMP_CXX)
 target_include_directories(gallop_io PRIVATE ${DRACO_INCLUDE_DIRS})
 
-# SPEC.md sections 1-3: strain, temporal and spatio-temporal segmentation, evolving graph.
+# The analysis (docs/method.md): strain, temporal and spatio-temporal segmentation, evolving graph.
 add_library(gallop_analysis
   strain.cc
   strain_histograms.cc
@@ -43,7 +43,7 @@ add_library(gallop_synthetic
 )
 target_link_libraries(gallop_synthetic PUBLIC gallop_types PRIVATE OpenMP::OpenMP_CXX)
 
-# SPEC.md sections 4-6: graph edit distance, cluster model, alignment and similarity.
+# Similarity (docs/method.md): graph edit distance, cluster model, alignment and similarity.
 add_library(gallop_similarity
   graph_edit_distance.cc
   graph_canonical.cc
@@ -60,10 +60,10 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   set_source_files_properties(graph_edit_distance.cc PROPERTIES COMPILE_OPTIONS "-mpopcnt")
 endif()
 
-# The analysis chain of SPEC.md sections 1-3 as one call, shared by the command line and the server.
+# The analysis stages chained in one call, shared by the command line and the server.
 add_library(gallop_pipeline analysis_pipeline.cc)
 target_link_libraries(gallop_pipeline PUBLIC gallop_analysis)
 
-# Named method presets (SPEC "thesis" and the benchmark-chosen "default") over pipeline + model.
+# Named method presets (docs/method.md#presets: thesis, graphs, fused) over pipeline + model.
 add_library(gallop_method method.cc)
 target_link_libraries(gallop_method PUBLIC gallop_pipeline gallop_similarity absl::strings)

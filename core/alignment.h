@@ -1,7 +1,7 @@
-// Sequence alignment of key-frame label sequences (SPEC.md section 6, thesis sections 5.4.2 and
-// 5.5): Smith-Waterman local alignment with a substitution (affinity) matrix and a linear gap
-// cost, O(|a| |b|) time; the similarity rho = d_AB / sqrt(d_AA d_BB); and DTW / mDTW over a
-// key-frame distance matrix as the comparison aligners of section 5.6.2.
+// Sequence alignment of key-frame label sequences (docs/method.md#smith-waterman, thesis
+// sections 5.4.2 and 5.5): Smith-Waterman local alignment with a substitution (affinity) matrix and
+// a linear gap cost, O(|a| |b|) time; the similarity rho = d_AB / sqrt(d_AA d_BB); and DTW / mDTW
+// over a key-frame distance matrix as the comparison aligners of section 5.6.2.
 #ifndef GALLOP_CORE_ALIGNMENT_H_
 #define GALLOP_CORE_ALIGNMENT_H_
 

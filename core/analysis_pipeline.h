@@ -1,7 +1,8 @@
-// The offline analysis of one deforming mesh (SPEC.md sections 1-3): rest-pose strain -> temporal
-// segmentation, previous-pose strain -> spatio-temporal segmentation -> evolving graph. The one
-// place that chains the stages, shared by the `gallop` command line and the server. Cost is that
-// of the stages: O(M N) for strain, segmentation and graphs, O(M^2 N) for the temporal Gram matrix.
+// The offline analysis of one deforming mesh (docs/method.md, strain to evolving graph): rest-pose
+// strain -> temporal segmentation, previous-pose strain -> spatio-temporal segmentation -> evolving
+// graph. The one place that chains the stages, shared by the `gallop` command line and the server.
+// Cost is that of the stages: O(M N) for strain, segmentation and graphs, O(M^2 N) for the temporal
+// Gram matrix.
 #ifndef GALLOP_CORE_ANALYSIS_PIPELINE_H_
 #define GALLOP_CORE_ANALYSIS_PIPELINE_H_
 
@@ -20,10 +21,11 @@ namespace gallop {
 
 struct AnalysisOptions {
   // Shared by both strain fields: rest_frame, degenerate_area_ratio and normalization apply to
-  // both. `reference` is ignored: the temporal stage always uses the rest pose (SPEC section 2),
-  // the spatio-temporal stage the pose `segment_reference` names.
+  // both. `reference` is ignored: the temporal stage always uses the rest pose
+  // (docs/method.md#temporal-segmentation), the spatio-temporal stage the pose `segment_reference`
+  // names.
   StrainOptions strain;
-  // The strain field the spatio-temporal stage segments. kPrevious is the SPEC (section 3).
+  // The strain field the spatio-temporal stage segments. kPrevious is the thesis' choice.
   // Extension: kRest segments the rest-pose field the temporal stage used (one strain pass
   // fewer). Previous-pose strains see only what changed since the last frame, so vertex noise of
   // the size of one frame's motion swamps them, while a pose away from rest accumulates strain

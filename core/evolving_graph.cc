@@ -1,6 +1,6 @@
-// Key frames and the evolving graph, SPEC.md section 3 (thesis section 5.3.2, Figure 5-6(d)).
-// The active set only changes where a segment starts (t0) or has just ended (t1 + 1), so the key
-// frames are those event frames plus frame 0. Every key frame's graph is built on 'atoms':
+// Key frames and the evolving graph, docs/method.md#evolving-graph (thesis section 5.3.2, Figure
+// 5-6(d)). The active set only changes where a segment starts (t0) or has just ended (t1 + 1), so
+// the key frames are those event frames plus frame 0. Every key frame's graph is built on 'atoms':
 // connected sets of triangles lying in exactly the same segment footprints. An atom is wholly
 // inside a deformed node or wholly rigid at every frame, so each key frame needs only a
 // union-find over the atom graph plus one O(N) pass to write node_of_triangle, instead of a

@@ -1,9 +1,9 @@
-// Key frames and the evolving graph (SPEC.md section 3, thesis section 5.3.2): at frame p each
-// active segment is one 'deformed' node; the remaining triangles split into connected components,
-// each a 'rigid' node; an edge joins nodes holding adjacent triangles. Key frames are frame 0 and
-// every frame whose set of active segments differs from the previous frame's. Options: absorbing
-// short key frames (O(K^2) for K key frames), and footprints local to each key frame (one pass
-// over the voxels of each key frame plus a union-find over its triangles, O(M N + K N)).
+// Key frames and the evolving graph (docs/method.md#evolving-graph, thesis section 5.3.2): at frame
+// p each active segment is one 'deformed' node; the remaining triangles split into connected
+// components, each a 'rigid' node; an edge joins nodes holding adjacent triangles. Key frames are
+// frame 0 and every frame whose set of active segments differs from the previous frame's. Options:
+// absorbing short key frames (O(K^2) for K key frames), and footprints local to each key frame (one
+// pass over the voxels of each key frame plus a union-find over its triangles, O(M N + K N)).
 #ifndef GALLOP_CORE_EVOLVING_GRAPH_H_
 #define GALLOP_CORE_EVOLVING_GRAPH_H_
 
@@ -32,7 +32,7 @@ struct KeyFrame {
 };
 
 struct EvolvingGraphOptions {
-  // Extension, off by default (0 = the SPEC). Key frames standing for fewer than this fraction
+  // Extension, off by default (0 = the thesis). Key frames standing for fewer than this fraction
   // of the M frames are absorbed, shortest first (ties: earliest), into the key frame before
   // them (the first one into the one after it), like the theta2 merging of temporal segments.
   // Two segment events one frame apart make a one-frame state that a lower frame rate does not
@@ -40,11 +40,11 @@ struct EvolvingGraphOptions {
   // reads 'all rigid'); a length relative to M keeps the key frames of one motion alike at any
   // frame rate. In [0, 1].
   double min_key_frame_fraction = 0;
-  // Extension, off by default (false = the SPEC). A deformed node holds only the triangles its
+  // Extension, off by default (false = the thesis). A deformed node holds only the triangles its
   // components hold during the key frame, not the segment's footprint over its whole span: the
   // key frames are the start and end events of the kept components (before rectangles,
   // SpatioTemporalSegmentation::component_spans), and a key frame's deformed nodes are its
-  // active components, joined where they share a triangle within the key frame. Under the SPEC
+  // active components, joined where they share a triangle within the key frame. In the thesis
   // a footprint is the union over the whole span and overlapping rectangles merge transitively,
   // so a frame's graph depends on frames far away: cropping the clip or changing its rate then
   // changes graphs everywhere.
@@ -53,7 +53,7 @@ struct EvolvingGraphOptions {
   // deformed node join it (the local counterpart of SpatioTemporalOptions::fill_holes_fraction,
   // which shapes segment footprints). In [0, 1).
   double hole_fraction = 0;
-  // Extension, off by default (false = the SPEC). Consecutive key frames whose graphs are
+  // Extension, off by default (false = the thesis). Consecutive key frames whose graphs are
   // isomorphic (node kinds included, graph_canonical.h) become one key frame showing the first
   // one's graph: an event that changes which segments are active without changing the graph
   // adds nothing a label sequence can see, except length, and how many such events fall between

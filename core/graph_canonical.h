@@ -1,6 +1,6 @@
 // Canonical labelling of small undirected graphs, the key of the graph edit distance cache
-// (SPEC.md section 4). Individualisation-refinement in the manner of McKay's nauty (McKay &
-// Piperno 2014): colour refinement to an equitable partition, then branching on the first
+// (docs/method.md#graph-edit-distance). Individualisation-refinement in the manner of McKay's nauty
+// (McKay & Piperno 2014): colour refinement to an equitable partition, then branching on the first
 // non-singleton cell; the canonical labelling is the leaf of least adjacency code.
 // Branches are pruned by twin classes (vertices with equal neighbourhoods) and by automorphisms
 // found as equal leaves (with a jump back to the common ancestor). O(n^2 log n) per tree node;

@@ -700,7 +700,7 @@ std::string CanonicalForm(const Graph& g, bool with_kinds) {
 struct GedCache::State {
   // Each canonical form is stored once and named by its index; a distance is keyed by the two
   // indices, smaller first. Keying pairs by the joined forms instead cost 900 MB for the 407 000
-  // pairs of the SPEC analysis' key-frame graphs (ged_bench --matrix).
+  // pairs of the thesis analysis' key-frame graphs (ged_bench --matrix).
   absl::Mutex mu;
   absl::flat_hash_map<std::string, uint32_t> class_ids ABSL_GUARDED_BY(mu);
   absl::flat_hash_map<uint64_t, double> distances ABSL_GUARDED_BY(mu);

@@ -1,8 +1,9 @@
-// Graph edit distance between key-frame graphs (SPEC.md section 4, thesis section 5.4.1), unit
-// costs: node insertion/deletion 1, edge insertion/deletion 1, node substitution 0 (1 when kinds
-// differ, if enabled). Exact depth-first branch and bound for small graphs, the beam search of
-// Neuhaus, Riesen & Bunke (2006) for large ones, and the bipartite upper bound of Riesen & Bunke
-// (2009) that seeds both. Results are symmetric: d(a, b) == d(b, a) in every mode.
+// Graph edit distance between key-frame graphs (docs/method.md#graph-edit-distance, thesis
+// section 5.4.1), unit costs: node insertion/deletion 1, edge insertion/deletion 1, node
+// substitution 0 (1 when kinds differ, if enabled). Exact depth-first branch and bound for small
+// graphs, the beam search of Neuhaus, Riesen & Bunke (2006) for large ones, and the bipartite upper
+// bound of Riesen & Bunke (2009) that seeds both. Results are symmetric: d(a, b) == d(b, a) in
+// every mode.
 #ifndef GALLOP_CORE_GRAPH_EDIT_DISTANCE_H_
 #define GALLOP_CORE_GRAPH_EDIT_DISTANCE_H_
 
@@ -23,13 +24,13 @@ enum class GedMode {
 };
 
 struct GedOptions {
-  // Which algorithm. Default: auto (SPEC: exact up to 10 nodes, beam w = 10 above).
+  // Which algorithm. Default: auto (exact up to 10 nodes, beam w = 10 above, as the thesis).
   GedMode mode = GedMode::kAuto;
   // Largest graph (node count) that kAuto still solves exactly. Default 10.
   int exact_max_nodes = 10;
   // Beam width w of the beam search; values below 1 count as 1. Default 10.
   int beam_width = 10;
-  // When true, substituting a node by one of the other kind costs 1 (SPEC 4 option). Default false.
+  // When true, substituting a node by one of the other kind costs 1 (an option). Default false.
   bool node_kind_cost = false;
 };
 

@@ -1,8 +1,8 @@
 // Weighted K-means (Lloyd 1982) with k-means++ seeding (Arthur & Vassilvitskii 2007) and several
-// restarts keeping the lowest inertia (SPEC.md section 5). Deterministic: every restart draws from
-// its own std::mt19937_64 derived from one seed, ties go to the lower index, and restarts run in
-// parallel without changing the result. O(restarts * iterations * m * k * dim) for m distinct
-// points.
+// restarts keeping the lowest inertia (docs/method.md#cluster-model). Deterministic: every restart
+// draws from its own std::mt19937_64 derived from one seed, ties go to the lower index, and
+// restarts run in parallel without changing the result. O(restarts * iterations * m * k * dim) for
+// m distinct points.
 #ifndef GALLOP_CORE_KMEANS_H_
 #define GALLOP_CORE_KMEANS_H_
 

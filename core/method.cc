@@ -240,7 +240,7 @@ MethodOptions GraphsMethod() {
   MethodOptions method = ThesisMethod();
   method.name = "graphs";
   // Chosen by tests/bench/retrieval_bench (the figures are in README.md, Performance). Each
-  // departure from the SPEC answers a failure the benchmark showed:
+  // departure from the thesis answers a failure the benchmark showed:
   // - Vertex noise of 0.1 % of the bounding-box diagonal is as large as the synthetic meshes'
   //   triangles: every per-triangle strain is then mostly noise. Taubin smoothing (low-pass,
   //   nearly volume preserving, invariant to rigid motion and scale) removes it before strains
@@ -266,7 +266,7 @@ MethodOptions GraphsMethod() {
   // 8 clusters lumped different poses together. K is capped by the number of prototypes.
   method.model.num_clusters = 48;
   // A crop's or later start's labels differ from its source's where the rest pose moved; a
-  // cheaper gap (0.08 instead of the SPEC's 1/6 of the mean cluster distance) lets the local
+  // cheaper gap (0.08 instead of the thesis' 1/6 of the mean cluster distance) lets the local
   // alignment bridge them: crop-60 P@1 0.811 -> 0.865, shape pairs better on every variant
   // (0.886 -> 0.896), late starts one query worse (0.05-0.08 score alike, 0.3 worse).
   method.model.gap_beta = 0.08;

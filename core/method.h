@@ -1,6 +1,6 @@
-// Named method presets: every option of the analysis (SPEC.md sections 1-3) and of the cluster
+// Named method presets: every option of the analysis (docs/method.md#presets) and of the cluster
 // model and alignment (sections 4-6) that together decide a similarity, under one name.
-// "thesis" is SPEC.md to the letter; "graphs" is the variant of it the retrieval benchmark
+// "thesis" is the thesis' method exactly; "graphs" is the variant of it the retrieval benchmark
 // (tests/bench/retrieval_bench.cc) chose; "fused" adds strain histograms to it and is the
 // benchmark's best, which the command line and the server use unless told otherwise ("default").
 // Also the small helpers every caller needs to turn an Analysis into the inputs of the model and
@@ -35,12 +35,12 @@ struct MethodOptions {
   double histogram_weight = 0;
 };
 
-// SPEC.md exactly: every option at its SPEC default (section 7).
+// The thesis' method exactly: every option at its thesis default (docs/method.md#parameters).
 MethodOptions ThesisMethod();
 
-// The evolving-graph method the retrieval benchmark chose among the SPEC's variants (named
+// The evolving-graph method the retrieval benchmark chose among the thesis' variants (named
 // "default", and the default, until session 9). See the definition for the departures from the
-// SPEC and why.
+// thesis and why (docs/method.md#graphs-departures).
 MethodOptions GraphsMethod();
 
 // GraphsMethod() plus the strain-histogram channel, weighted in the score: the retrieval

@@ -1,5 +1,5 @@
-// Training, labelling and the versioned blob of the cluster model (SPEC.md section 5, thesis
-// section 5.4.1). Prototypes: all distinct graphs up to a cap, beyond it the farthest-point
+// Training, labelling and the versioned blob of the cluster model (docs/method.md#cluster-model,
+// thesis section 5.4.1). Prototypes: all distinct graphs up to a cap, beyond it the farthest-point
 // k-centres heuristic (Gonzalez 1985, a 2-approximation of the covering radius) from the first
 // training graph. Distances come from GedCache, so each distinct pair is computed once. The blob
 // is written field by field in little-endian order, never by copying structs, so it reads the same

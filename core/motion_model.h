@@ -1,6 +1,6 @@
-// The cluster model of key-frame graphs (SPEC.md section 5, thesis section 5.4.1): graphs are
-// embedded as their edit distances to a prototype set P (Riesen & Bunke 2009), reduced by PCA and
-// clustered by K-means; a graph's label is its nearest centre, and the centres give the
+// The cluster model of key-frame graphs (docs/method.md#cluster-model, thesis section 5.4.1):
+// graphs are embedded as their edit distances to a prototype set P (Riesen & Bunke 2009), reduced
+// by PCA and clustered by K-means; a graph's label is its nearest centre, and the centres give the
 // Smith-Waterman scoring (affinity theta_kl = mean(D) - D_kl, gap beta * mean(D)). Training costs
 // O(m |P|) graph edit distances for m distinct graphs (cached by canonical form), plus
 // O(m |P|^2 + |P|^3) for PCA; labelling a graph costs |P| distances and O(|P| r + K r).
@@ -29,7 +29,7 @@ struct MotionModelOptions {
   // were used).
   int num_clusters = 8;
   // Fraction of the embedding variance, in (0, 1], the PCA components must explain when
-  // pca_components is 0. Default 0.95 (SPEC). Higher keeps more dimensions.
+  // pca_components is 0. Default 0.95 (thesis). Higher keeps more dimensions.
   double pca_variance = 0.95;
   // Fixed number of PCA components r >= 0; 0 = choose r by pca_variance. Clamped to |P|.
   // Default 0.
@@ -44,7 +44,7 @@ struct MotionModelOptions {
   int kmeans_max_iterations = 100;
   // Seed of the k-means generators. Default 1234; the same seed and graphs give the same model.
   uint64_t seed = 1234;
-  // Gap cost factor beta >= 0: the alignment gap is beta * mean(D). Default 1/6 (SPEC, thesis).
+  // Gap cost factor beta >= 0: the alignment gap is beta * mean(D). Default 1/6 (thesis).
   double gap_beta = 1.0 / 6;
   // When true (default), P holds each graph once up to isomorphism. When false and the training
   // set has at most max_prototypes graphs, P is every training graph in input order, duplicates

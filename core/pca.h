@@ -1,7 +1,8 @@
-// Principal component analysis of weighted points (SPEC.md section 5, thesis section 5.4.1): the
-// weighted mean and the eigenvectors of the weighted covariance, kept up to a variance fraction or
-// a fixed count. Split as faiss PCAMatrix: FitPca() trains once, PcaProjection::Project() applies.
-// Fit costs O(n d^2 + d^3) for n points of dimension d; Project costs O(d r).
+// Principal component analysis of weighted points (docs/method.md#cluster-model, thesis
+// section 5.4.1): the weighted mean and the eigenvectors of the weighted covariance, kept up to a
+// variance fraction or a fixed count. Split as faiss PCAMatrix: FitPca() trains once,
+// PcaProjection::Project() applies. Fit costs O(n d^2 + d^3) for n points of dimension d; Project
+// costs O(d r).
 #ifndef GALLOP_CORE_PCA_H_
 #define GALLOP_CORE_PCA_H_
 

@@ -1,9 +1,9 @@
-// Spatio-temporal segmentation, SPEC.md section 3 (thesis section 5.3.1, Algorithm 5-1 and
-// Figure 5-6). Union-find over the M x N voxel grid replaces the thesis' region growing: spatial
-// unions run per frame in parallel (each frame owns its slice of the forest), temporal unions
-// follow in frame order. Roots are always the smallest voxel index of their set, so one ascending
-// pass turns the forest into component ids numbered by first voxel. Total O(M N alpha) plus the
-// rectangle merging, O(F log F) per round for F footprint entries.
+// Spatio-temporal segmentation, docs/method.md#spatio-temporal-segmentation (thesis section 5.3.1,
+// Algorithm 5-1 and Figure 5-6). Union-find over the M x N voxel grid replaces the thesis' region
+// growing: spatial unions run per frame in parallel (each frame owns its slice of the forest),
+// temporal unions follow in frame order. Roots are always the smallest voxel index of their set, so
+// one ascending pass turns the forest into component ids numbered by first voxel. Total O(M N
+// alpha) plus the rectangle merging, O(F log F) per round for F footprint entries.
 #include "core/spatiotemporal_segmentation.h"
 
 #include <algorithm>

@@ -1,8 +1,8 @@
-// Spatio-temporal segmentation (SPEC.md section 3, thesis section 5.3.1): voxels whose normalized
-// previous-pose strain is >= tau_s are 'deformed'; connected components of deformed voxels
-// (adjacent triangles in one frame, the same triangle in consecutive frames) are found with
-// union-find in O(M N alpha); each component becomes a segment footprint x frame span, and
-// segments whose rectangles share a voxel are merged until none overlap (rounds of a sweep over
+// Spatio-temporal segmentation (docs/method.md#spatio-temporal-segmentation, thesis section 5.3.1):
+// voxels whose normalized previous-pose strain is >= tau_s are 'deformed'; connected components of
+// deformed voxels (adjacent triangles in one frame, the same triangle in consecutive frames) are
+// found with union-find in O(M N alpha); each component becomes a segment footprint x frame span,
+// and segments whose rectangles share a voxel are merged until none overlap (rounds of a sweep over
 // each triangle's segments sorted by first frame, O(F log F) for F footprint entries per round).
 // Optional hole filling costs O(B h) per footprint for B boundary triangles and holes of <= h.
 #ifndef GALLOP_CORE_SPATIOTEMPORAL_SEGMENTATION_H_
@@ -24,7 +24,7 @@ struct SpatioTemporalOptions {
   // Components with fewer voxels than this are dropped before rectangles are formed (noise).
   // Default 0 (thesis: keep all).
   int64_t min_segment_voxels = 0;
-  // Extension, off by default (0 = the SPEC). Each footprint's holes -- connected components of
+  // Extension, off by default (0 = the thesis). Each footprint's holes -- connected components of
   // the remaining triangles -- holding at most this fraction of the mesh's triangles are added to
   // the footprint before rectangles are merged, making the segment the 'solid' region the thesis
   // draws (Figure 5-6(c)). Without it a triangle whose strain stays low inside a deforming
@@ -34,22 +34,22 @@ struct SpatioTemporalOptions {
   // along an open boundary) is absorbed too: keep the fraction below the smallest part that
   // should stay a node of its own (0.01 suits the synthetic tubes). In [0, 1).
   double fill_holes_fraction = 0;
-  // Extension, off by default (0 = the SPEC). Components with fewer voxels than this fraction of
+  // Extension, off by default (0 = the thesis). Components with fewer voxels than this fraction of
   // all M x N voxels are dropped as well (the larger of the two limits applies): a size relative
   // to the mesh and the clip, so that one setting suits meshes of 2k and 20k triangles. In [0, 1].
   double min_segment_fraction = 0;
-  // Extension, off by default (1 = the SPEC). Hysteresis on tau_s: voxels with s_hat >=
+  // Extension, off by default (1 = the thesis). Hysteresis on tau_s: voxels with s_hat >=
   // hysteresis_ratio * tau_s are candidates and connect as usual, but a component is kept only
   // when one of its voxels reaches tau_s itself. Joints whose strain dips below tau_s for a few
   // frames (or at a few triangles) stay one segment instead of breaking into flickering pieces,
   // without letting weak strain start segments of its own. In (0, 1].
   double hysteresis_ratio = 1;
-  // Extension, off by default (false = the SPEC). "Temporal segmentation before the spatial one"
+  // Extension, off by default (false = the thesis). "Temporal segmentation before the spatial one"
   // (thesis section 1.2): no component continues across a temporal segment boundary, so every
   // spatio-temporal segment lies inside one temporal segment. SegmentSpatioTemporally only obeys
   // the cut frames it is given; AnalyzeMesh passes its temporal boundaries when this is set.
   bool split_at_temporal_boundaries = false;
-  // Extension, off by default (0 = the SPEC). Components whose footprint (the distinct
+  // Extension, off by default (0 = the thesis). Components whose footprint (the distinct
   // triangles they hold at any frame) is smaller than this fraction of the N triangles are
   // dropped as well: a limit that depends neither on the clip length nor on the frame rate,
   // unlike a voxel count. In [0, 1].
@@ -96,9 +96,10 @@ struct SpatioTemporalSegmentation {
 };
 
 // Segments the voxels of strain.normalized (M x N); `strain` should hold previous-pose strains
-// (SPEC 3). `adjacency` must be built from the same mesh (N triangles, asserted). Voxels of
-// frames p - 1 and p are never connected for p in `cut_frames` (frames outside [1, M) are
-// ignored; empty = the SPEC). Requires M * N < 2^31. Deterministic; thread-safe.
+// (docs/method.md#spatio-temporal-segmentation). `adjacency` must be built from the same mesh (N
+// triangles, asserted). Voxels of frames p - 1 and p are never connected for p in `cut_frames`
+// (frames outside [1, M) are ignored; empty = the thesis). Requires M * N < 2^31. Deterministic;
+// thread-safe.
 SpatioTemporalSegmentation SegmentSpatioTemporally(const StrainField& strain,
                                                    const TriangleAdjacency& adjacency,
                                                    const SpatioTemporalOptions& options = {},

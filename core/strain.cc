@@ -1,4 +1,4 @@
-// Per-voxel strain, SPEC.md section 1 (thesis section 3.2, after Sumner & Popovic's deformation
+// Per-voxel strain, docs/method.md#strain (thesis section 3.2, after Sumner & Popovic's deformation
 // gradient). The reference triangle is expressed in its own orthonormal in-plane frame (first
 // edge along x), V2 = [[l1, p], [0, h]]; the deformed one enters only through its edge Gram
 // matrix G = U2^T U2 (frame-free, no square root), so C2 = F2^T F2 = V2^-T G V2^-1 with

@@ -1,4 +1,4 @@
-// Per-voxel strain (SPEC.md section 1, thesis section 3.2): for triangle i at frame p, the
+// Per-voxel strain (docs/method.md#strain, thesis section 3.2): for triangle i at frame p, the
 // deformation gradient F = U V^-1 of the triangle (plus its unit normal) against a reference
 // pose, C = F^T F, and s = lambda_max + 1/lambda_min - 2 over the two in-plane eigenvalues of C,
 // computed in closed form from the 2x2 in-plane problem. s >= 0 and s == 0 exactly for rigid
@@ -16,13 +16,13 @@
 namespace gallop {
 
 enum class ReferencePose {
-  kRest,      // every frame against StrainOptions::rest_frame (temporal segmentation, SPEC 2)
-  kPrevious,  // frame p against frame p-lag (lag 1: SPEC 3), frame 0 reads 0
+  kRest,      // every frame against StrainOptions::rest_frame (temporal segmentation)
+  kPrevious,  // frame p against frame p-lag (lag 1: the thesis), frame 0 reads 0
 };
 
 // Which pose ReferencePose::kRest compares against.
 enum class RestPose {
-  kFrame,  // frame StrainOptions::rest_frame (the SPEC)
+  kFrame,  // frame StrainOptions::rest_frame (the thesis)
   // Extension: each triangle's metric (edge Gram matrix) averaged over the clip's frames. Frame
   // 0 of a clip is wherever the clip happens to start; a crop or a later start of the same
   // motion gets another frame 0 but nearly the same average pose, so its strains stay close
@@ -34,7 +34,7 @@ enum class RestPose {
 };
 
 enum class StrainNormalization {
-  kGaussian,       // SPEC: s_hat = 1 - exp(-s^2 / (2 sigma^2)); high = deformed
+  kGaussian,       // the default: s_hat = 1 - exp(-s^2 / (2 sigma^2)); high = deformed
   kThesisPrinted,  // the formula as printed in the thesis: exp(-s / (2 sigma^2)); rigid reads 1
   kNone,           // s_hat = s (raw strain), for inspection
 };
@@ -46,7 +46,7 @@ struct StrainOptions {
   int rest_frame = 0;
   // What ReferencePose::kRest compares against; kFrame reads rest_frame, the others ignore it.
   RestPose rest_pose = RestPose::kFrame;
-  // Extension for ReferencePose::kPrevious, 1 = the SPEC: frame p is compared against the pose
+  // Extension for ReferencePose::kPrevious, 1 = the thesis: frame p is compared against the pose
   // at time p - previous_lag frames, frame 0 when that is before the clip (frame 0 reads 0). A
   // fractional time takes the triangles' metrics (edge Gram matrices) linearly interpolated
   // between its two frames, which keeps rigid motion at zero strain; so a lag given in seconds
@@ -58,9 +58,10 @@ struct StrainOptions {
   // A triangle whose area, in either the reference or the current pose, is below this ratio
   // times the mean triangle area of frame 0 is degenerate at that voxel and gets strain 0.
   double degenerate_area_ratio = 1e-12;
-  // How raw strains become normalized ones. Default: the SPEC's Gaussian form.
+  // How raw strains become normalized ones. Default: the Gaussian form
+  // (docs/method.md#normalisation).
   StrainNormalization normalization = StrainNormalization::kGaussian;
-  // Extension, off by default (0 = the SPEC). Vertex positions are low-pass filtered over the
+  // Extension, off by default (0 = the thesis). Vertex positions are low-pass filtered over the
   // surface before strains are taken: this many Taubin lambda|mu iterations (Taubin 1995,
   // lambda = 0.5, mu = -0.53, uniform weights over each vertex's edge neighbours) on every frame.
   // Independent vertex noise is white in space while articulated deformation is smooth, and
@@ -69,7 +70,7 @@ struct StrainOptions {
   // the result stays invariant to rigid motion and uniform scale, and it barely shrinks the
   // mesh. >= 0; costs O(iterations M V).
   int surface_smoothing_iterations = 0;
-  // Extension, off by default (0 = the SPEC). Each triangle's metric (its edge Gram matrix, the
+  // Extension, off by default (0 = the thesis). Each triangle's metric (its edge Gram matrix, the
   // first fundamental form) is averaged over time with a Gaussian of this standard deviation,
   // in frames (truncated at 3 sigma, renormalised at the ends and over the frames where the
   // triangle is not degenerate), before strains are taken from it. Noise between consecutive
@@ -77,7 +78,7 @@ struct StrainOptions {
   // positions leaves a rigidly moving triangle's metric, hence its zero strain, untouched
   // (averaged positions of a rotating limb would shrink it). >= 0; costs O(sigma M N).
   double temporal_smoothing_frames = 0;
-  // Extension, off by default (0 = the SPEC). Normalised strains are taken of the raw strain
+  // Extension, off by default (0 = the thesis). Normalised strains are taken of the raw strain
   // lowered by this factor times the estimated mean noise strain and clamped at 0; sigma stays
   // 2 mean(raw). The noise strain is the mean one-frame strain under the temporal filter used
   // minus the signal part S / (S + N) of the unfiltered one (estimated as for
@@ -85,22 +86,22 @@ struct StrainOptions {
   // keeps its strains; a still one under vertex noise, all noise, reads rigid instead of
   // having its noise normalised into 'deformation'. >= 0; costs two more strain passes.
   double noise_floor = 0;
-  // Extension, off by default (0 = the SPEC). The normalisation width sigma is at least this
+  // Extension, off by default (0 = the thesis). The normalisation width sigma is at least this
   // factor times 2 x the estimated mean noise strain (the unfiltered noise part of the one-frame
   // strains, estimated as for auto_smoothing_noise on the surface-filtered positions). Under
-  // pure noise the rest-pose sigma is about 2 x that noise strain, so the SPEC's relative
+  // pure noise the rest-pose sigma is about 2 x that noise strain, so the thesis' relative
   // normalisation turns a still animal's noise into 'deformation' at tau_s; with the floor,
   // strains of the noise's size stay below it. A clean animation's estimate is 0: its strains
   // are unchanged. >= 0; costs two more strain passes over a sample of the triangles (every
   // k-th, at least 4096 of them).
   double noise_sigma_factor = 0;
-  // Extension, off by default (0 = the SPEC's sigma = 2 mean(s) of the clip). When > 0, sigma
+  // Extension, off by default (0 = the thesis' sigma = 2 mean(s) of the clip). When > 0, sigma
   // is this value (still at least the noise floor above). Strain is dimensionless, so one
   // absolute width is invariant to rigid motion and scale too; unlike the clip's own mean it
   // does not change when the clip is cut, so a crop keeps its source's normalised strains.
   // Finite, >= 0.
   double fixed_sigma = 0;
-  // Extension, off by default (0 = the SPEC). When > 0, ComputeStrain ignores
+  // Extension, off by default (0 = the thesis). When > 0, ComputeStrain ignores
   // temporal_smoothing_frames and uses ChooseTemporalSmoothing(mesh, options) instead: the
   // smallest filter at which the estimated noise-to-signal ratio of the strains is at most this.
   // Smooth deformation accumulates over frames (a triangle's strain against two frames back is

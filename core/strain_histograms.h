@@ -2,8 +2,8 @@
 // compared by subsequence DTW. The issue "Similarity" names them as the retrieval baseline (one
 // frame back, unfiltered); with the default method's surface filter and noise floor and a
 // previous pose some tenths of a second back they are a strong descriptor of their own
-// (README, Retrieval quality). Cost: one ComputeStrain() plus O(M N) to bin; comparing two clips
-// of M and M' frames costs O(M M' bins).
+// (docs/benchmarks.md#retrieval-quality). Cost: one ComputeStrain() plus O(M N) to bin; comparing
+// two clips of M and M' frames costs O(M M' bins).
 #ifndef GALLOP_CORE_STRAIN_HISTOGRAMS_H_
 #define GALLOP_CORE_STRAIN_HISTOGRAMS_H_
 
@@ -28,7 +28,7 @@ struct StrainHistogramOptions {
   double lag_seconds = 0;
   // As StrainOptions::fixed_sigma: 0 = each clip's own sigma (the baseline). With the clip's own
   // sigma a crop's histograms differ from its source's rows at the same frames; one width for
-  // every clip keeps them (README, Retrieval quality). Finite, >= 0.
+  // every clip keeps them (docs/benchmarks.md#retrieval-quality). Finite, >= 0.
   double sigma = 0;
 
   bool operator==(const StrainHistogramOptions&) const = default;

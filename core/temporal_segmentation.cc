@@ -1,4 +1,4 @@
-// Temporal segmentation, SPEC.md section 2 (thesis section 4.2, Algorithm 4-1).
+// Temporal segmentation, docs/method.md#temporal-segmentation (thesis section 4.2, Algorithm 4-1).
 // A comes from one Gram product (its upper triangle, in parallel GEMM tiles, O(M^2 N)); Ds from
 // the column recurrence S(p,q) = S(p,q-1) + sum_{n=p}^{q-1} A(n,q), a 2-D prefix sum
 // specialised to the upper triangle, in O(M^2). The longest-first window search is made

@@ -1,9 +1,9 @@
-// Temporal segmentation (SPEC.md section 2, thesis section 4.2): frames are vectors of
-// normalized rest-pose strains; A(p,q) = ||s_p - s_q||_2 from one Gram matrix; the within-segment
-// dissimilarity Ds(p,q) (mean of A over all pairs inside [p,q]) comes from 2-D prefix sums in
-// O(M^2); windows are taken longest first under rho = theta1 * max Ds, recursively, and segments
-// shorter than theta2 * M frames are merged into the neighbour giving the smaller merged Ds.
-// Cost: the Gram matrix O(M^2 N) (Eigen GEMM), everything else O(M^2) time and memory.
+// Temporal segmentation (docs/method.md#temporal-segmentation, thesis section 4.2): frames are
+// vectors of normalized rest-pose strains; A(p,q) = ||s_p - s_q||_2 from one Gram matrix; the
+// within-segment dissimilarity Ds(p,q) (mean of A over all pairs inside [p,q]) comes from 2-D
+// prefix sums in O(M^2); windows are taken longest first under rho = theta1 * max Ds, recursively,
+// and segments shorter than theta2 * M frames are merged into the neighbour giving the smaller
+// merged Ds. Cost: the Gram matrix O(M^2 N) (Eigen GEMM), everything else O(M^2) time and memory.
 #ifndef GALLOP_CORE_TEMPORAL_SEGMENTATION_H_
 #define GALLOP_CORE_TEMPORAL_SEGMENTATION_H_
 
@@ -40,7 +40,7 @@ struct TemporalSegmentation {
 };
 
 // Segments the frames of strain.normalized (M x N, M >= 1); `strain` should hold rest-pose
-// strains (SPEC 2). Decisions beyond the SPEC: when max Ds == 0 (every frame alike) the result is
+// strains. Decisions the thesis leaves open: when max Ds == 0 (every frame alike) the result is
 // one segment, since no window can satisfy Ds < rho = 0; the theta2 merging takes the shortest
 // short segment first (ties: the earliest) and, when both merged Ds are equal, the left
 // neighbour. Squared frame distances below the Gram product's rounding level
@@ -49,9 +49,9 @@ struct TemporalSegmentation {
 TemporalSegmentation SegmentTemporally(const StrainField& strain,
                                        const TemporalOptions& options = {});
 
-// The M x M within-segment dissimilarity of SPEC 2 for frame vectors `frames` (M x N, one row per
-// frame): Ds(p,q) = mean of ||x_n - x_m|| over p <= n < m <= q, mirrored, diagonal 0.
-// SegmentTemporally uses it; exposed for inspection and tests.
+// The M x M within-segment dissimilarity of docs/method.md#temporal-segmentation for frame vectors
+// `frames` (M x N, one row per frame): Ds(p,q) = mean of ||x_n - x_m|| over p <= n < m <= q,
+// mirrored, diagonal 0. SegmentTemporally uses it; exposed for inspection and tests.
 Eigen::MatrixXd WithinSegmentDissimilarity(const VoxelMatrix& frames);
 
 }  // namespace gallop

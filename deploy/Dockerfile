@@ -49,7 +49,7 @@ EXPOSE 50051
 # serves plaintext without authentication, so publish the port on loopback only
 # (-p 127.0.0.1:50051:50051, as docker-compose.yml does). To expose it to other machines, mount
 # a certificate, key and token file and set GALLOP_TLS_CERT, GALLOP_TLS_KEY and
-# GALLOP_TOKEN_FILE (README, "Authentication"); tokens are enforced whenever a token file is
+# GALLOP_TOKEN_FILE (docs/api.md#authentication); tokens are enforced whenever a token file is
 # given, --insecure or not.
 ENV GALLOP_LISTEN=0.0.0.0:50051 \
     GALLOP_DB=/var/lib/gallop/gallop.db \

@@ -15,7 +15,7 @@ services:
     init: true
     # Published on the host's loopback only: the image runs gallopd with --insecure (plaintext,
     # no tokens; see deploy/Dockerfile). Before publishing on other interfaces, configure TLS and
-    # a token file (README, "Authentication") and set GALLOP_INSECURE: "false"; with TLS the
+    # a token file (docs/api.md#authentication) and set GALLOP_INSECURE: "false"; with TLS the
     # health check below needs --tls-ca too.
     ports:
       - "127.0.0.1:50051:50051"

@@ -1,9 +1,9 @@
 // The in-memory query index of one model version: every stored animation's key-frame label
 // sequence in one contiguous byte array (labels < 256; K <= 64) with offsets, self-scores and
 // ids in parallel arrays, plus the metadata a result needs (name, tags, key-frame frame ranges).
-// A query is a Smith-Waterman score scan over all candidates (SPEC.md section 6): O(sum |q| |c|)
-// scalar work with no allocation per candidate, split over two threads for large corpora, top-k
-// by rho kept in a bounded heap; only the k winners are aligned again with a traceback by the
+// A query is a Smith-Waterman score scan over all candidates (docs/method.md#smith-waterman): O(sum
+// |q| |c|) scalar work with no allocation per candidate, split over two threads for large corpora,
+// top-k by rho kept in a bounded heap; only the k winners are aligned again with a traceback by the
 // caller. The index is immutable: an ingest or delete builds a new one (copy-on-write, O(n)
 // memcpy and pointer copies; the per-animation metadata is shared between versions), so readers
 // hold a std::shared_ptr<const LabelIndex> snapshot and never lock.

@@ -1,6 +1,7 @@
 // The model lifecycle of the service: which cluster model is active, the label index that goes
-// with it, labelling of new animations, and training (SPEC.md section 5). Training builds a new
-// version from the whole stored corpus, relabels every animation and switches in one step:
+// with it, labelling of new animations, and training (docs/method.md#cluster-model). Training
+// builds a new version from the whole stored corpus, relabels every animation and switches in one
+// step:
 // - the model and every label sequence are written in one transaction while the model is still
 //   inactive, then ActivateModel() makes it current in another, and the in-memory state (model +
 //   index) is swapped under the same exclusive lock, so readers see the old version with its

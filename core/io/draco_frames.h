@@ -34,8 +34,8 @@ struct DracoEncodeOptions {
   // losslessly (no quantization, no prediction). Draco spans the grid over each frame's own
   // bounding box, so the error (at most half a step, extent / (2^bits - 1) / 2 per axis) changes
   // from frame to frame and reads as deformation to previous-pose strain: on horse-gallop, 16 bits
-  // flip 3326 of 59277 'deformed' voxel labels (SPEC 3), 20 bits flip 48 (max error 6e-5 of the
-  // mean edge, 46 KB/frame), lossless flips none (103 KB/frame) and decodes fastest. Default 0:
+  // flip 3326 of 59277 'deformed' voxel labels (thesis method), 20 bits flip 48 (max error 6e-5 of
+  // the mean edge, 46 KB/frame), lossless flips none (103 KB/frame) and decodes fastest. Default 0:
   // results then do not depend on whether the user sent OBJ, PC2 or Draco. 20 is the compact
   // choice.
   int position_quantization_bits = 0;

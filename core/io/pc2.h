@@ -1,5 +1,5 @@
 // OBJ + PC2 (POINTCACHE2) pairs <-> DeformingMesh: the OBJ gives the triangles and the vertex
-// count, the PC2 beside it (same stem) every frame's positions. Format: shared/data/README.md.
+// count, the PC2 beside it (same stem) every frame's positions. Format: docs/formats.md#pc2.
 #ifndef GALLOP_CORE_IO_PC2_H_
 #define GALLOP_CORE_IO_PC2_H_
 

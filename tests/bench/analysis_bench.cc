@@ -1,4 +1,4 @@
-// Benchmarks of the analysis stages (SPEC.md sections 1-3).
+// Benchmarks of the analysis stages (docs/method.md, strain to evolving graph).
 // - Horse*: horse-gallop (16843 triangles x 48 frames, the thesis' Horse_1, 2.8 s in Matlab for
 //   the spatio-temporal segmentation) from the shared data folder; skipped when it is absent.
 //   HorsePipeline = both strain fields + adjacency + spatio-temporal segmentation + evolving graph.

@@ -1,4 +1,4 @@
-// Graph edit distance benchmarks (SPEC.md section 4).
+// Graph edit distance benchmarks (docs/method.md#graph-edit-distance).
 // 1. Google Benchmark cases: exact, beam and bipartite GED and the canonical form on random
 //    key-frame-like graphs (a random tree plus a few chords, random kinds; fixed seeds), one pair
 //    per iteration; approximations report their mean excess over the exact distance.
@@ -7,7 +7,7 @@
 //    ones by canonical form, the modes side by side on 300 sampled distinct pairs, and the time
 //    of the full GED matrix through GedCache (default options: exact up to 10 nodes, beam w = 10
 //    above). The thesis needed about 2 hours for 1135 graphs. `--method=NAME` (default thesis,
-//    the SPEC's analysis) names the preset whose analysis gives the graphs. `--save-graphs=FILE`
+//    the thesis' analysis) names the preset whose analysis gives the graphs. `--save-graphs=FILE`
 //    keeps the key-frame graphs, `--graphs=FILE` reads them instead of analysing the animations
 //    again,
 //    `--sample-only` stops before the full matrix.

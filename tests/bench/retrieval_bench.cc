@@ -223,9 +223,9 @@ struct MethodSpec {
   bool baseline = false;
   StrainHistogramOptions histogram;  // when baseline
   MethodOptions options;
-  // Benchmark-only experiments: how delta_ab is normalised ("rho" = SPEC).
+  // Benchmark-only experiments: how delta_ab is normalised ("rho" = the thesis).
   std::string score = "rho";
-  // Benchmark-only experiment, 0 = off (the SPEC: one label per key frame): each key frame's
+  // Benchmark-only experiment, 0 = off (the thesis: one label per key frame): each key frame's
   // label repeated once per this many seconds it lasts (at least once).
   double label_step_seconds = 0;
 };

@@ -31,8 +31,8 @@ AnalysisOptions NonDefaultOptions() {
   return options;
 }
 
-// The oracle: the stages called by hand as SPEC.md prescribes (rest pose for the temporal
-// stage, previous pose for the spatio-temporal one).
+// The oracle: the stages called by hand as docs/method.md describes them (rest pose for the
+// temporal stage, previous pose for the spatio-temporal one).
 TEST(AnalysisPipelineTest, ChainsTheStagesWithTheReferencePoseEachOneNeeds) {
   const AnalysisOptions options = NonDefaultOptions();
   const Analysis analysis = AnalyzeMesh(Tube(), options);

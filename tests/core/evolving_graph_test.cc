@@ -131,7 +131,8 @@ TEST(EvolvingGraphTest, TwoActiveSegmentsAreSeparateDeformedNodes) {
   EXPECT_EQ(PathKinds(g), "RDDRDR");
 }
 
-// Runs SPEC 1 + 3 on `mesh` (previous-pose strain, default normalization and tau_s).
+// Runs the thesis' strain and spatio-temporal segmentation on `mesh` (previous-pose strain, default
+// normalization and tau_s).
 EvolvingGraph Analyse(const DeformingMesh& mesh, const SpatioTemporalOptions& options,
                       TriangleAdjacency* adjacency_out = nullptr) {
   StrainOptions strain_options;
@@ -171,7 +172,7 @@ TEST(EvolvingGraphTest, Figure520BendingTubeGivesRigidThenPathTwiceWithFilledFoo
 }
 
 TEST(EvolvingGraphTest, Figure520LiteralPipelineLeavesNeutralAxisPinholesAsRigidNodes) {
-  // With the SPEC defaults the deformed band has pinholes: on the neutral axis of the bend, at
+  // With the thesis defaults the deformed band has pinholes: on the neutral axis of the bend, at
   // the pivot, linear blend skinning scales the surface almost uniformly and the strain
   // lmax + 1/lmin - 2 grows only quadratically with a uniform scale, so a few triangles never
   // reach tau_s. Each pinhole becomes its own rigid node attached to the deformed node only.
@@ -224,8 +225,8 @@ TEST(EvolvingGraphTest, Figure522TwoJointTubeGivesRigidThenOneThenTwoBendsThenRi
   EXPECT_THAT(eg.key_frames[2].active_segments, ElementsAre(0, 1));
 }
 
-// The SPEC's definition, directly: per key frame, label footprints, flood-fill the rest in
-// ascending seed order, collect node pairs across adjacent triangles.
+// The definition of docs/method.md#evolving-graph, directly: per key frame, label footprints,
+// flood-fill the rest in ascending seed order, collect node pairs across adjacent triangles.
 KeyFrame DirectGraph(const SpatioTemporalSegmentation& st, const TriangleAdjacency& adjacency,
                      const std::vector<int32_t>& active) {
   KeyFrame key;

@@ -99,7 +99,7 @@ TEST(TemporalSegmentationTest, HeldPosesGiveTheirBoundaries) {
 
 TEST(TemporalSegmentationTest, LongestQualifyingWindowWinsAtTheDefaultThreshold) {
   // Two poses 1 apart, 20 frames each: max Ds = 1 (two frames across the cut), and the whole
-  // sequence has Ds = 400 / 780 = 0.513 < rho = 0.6, so SPEC 2 keeps it as one segment.
+  // sequence has Ds = 400 / 780 = 0.513 < rho = 0.6, so the window search keeps it as one segment.
   const std::vector<std::vector<float>> poses = {{0, 0}, {1, 0}};
   const TemporalSegmentation result =
       SegmentTemporally(FrameSequence(poses, Held({{0, 20}, {1, 20}})));
@@ -180,7 +180,8 @@ TEST(TemporalSegmentationTest, MergingRepeatsUntilNoSegmentIsShort) {
   }
 }
 
-// SPEC 2's window search as written: every length from the longest down, every start.
+// The window search of docs/method.md#temporal-segmentation as written: every length from the
+// longest down, every start.
 void DirectSearch(const Eigen::MatrixXd& ds, double rho, int a, int b, std::vector<int>* starts) {
   if (a > b) return;
   for (int len = b - a + 1; len >= 2; --len) {

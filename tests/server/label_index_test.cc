@@ -16,7 +16,8 @@ namespace {
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
 
-// The cluster affinity of SPEC 6 for random centres: theta = mean(D) - D, gap = mean(D) / 6.
+// The cluster affinity of docs/method.md#cluster-model for random centres: theta = mean(D) - D, gap
+// = mean(D) / 6.
 ScoringScheme RandomScoring(int k, uint32_t seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(-1, 1);
