@@ -51,41 +51,46 @@ AnalysisFlagSet AddAnalysisFlags(CLI::App* cmd, AnalysisOptions& o) {
        [](const AnalysisOptions& f, AnalysisOptions* t) {
          t->spatiotemporal.min_segment_voxels = f.spatiotemporal.min_segment_voxels;
        });
-  bind(cmd->add_option("--fill-holes-fraction", o.spatiotemporal.fill_holes_fraction,
-                       "Extension (0 = SPEC): add enclosed rigid pieces up to this fraction of the "
-                       "triangles to each deformed footprint")
+  bind(cmd->add_option(
+              "--fill-holes-fraction", o.spatiotemporal.fill_holes_fraction,
+              "Extension (0 = the thesis): add enclosed rigid pieces up to this fraction of the "
+              "triangles to each deformed footprint")
            ->check(CLI::Range(0.0, 0.999999))
            ->capture_default_str(),
        [](const AnalysisOptions& f, AnalysisOptions* t) {
          t->spatiotemporal.fill_holes_fraction = f.spatiotemporal.fill_holes_fraction;
        });
-  bind(cmd->add_option("--min-segment-fraction", o.spatiotemporal.min_segment_fraction,
-                       "Extension (0 = SPEC): also drop components with fewer voxels than this "
-                       "fraction of frames x triangles")
+  bind(cmd->add_option(
+              "--min-segment-fraction", o.spatiotemporal.min_segment_fraction,
+              "Extension (0 = the thesis): also drop components with fewer voxels than this "
+              "fraction of frames x triangles")
            ->check(CLI::Range(0.0, 1.0))
            ->capture_default_str(),
        [](const AnalysisOptions& f, AnalysisOptions* t) {
          t->spatiotemporal.min_segment_fraction = f.spatiotemporal.min_segment_fraction;
        });
-  bind(cmd->add_option("--min-segment-seconds", o.min_segment_seconds,
-                       "Extension (0 = SPEC): also drop components smaller than this share of the "
-                       "triangles times seconds (reads --frame-rate)")
+  bind(cmd->add_option(
+              "--min-segment-seconds", o.min_segment_seconds,
+              "Extension (0 = the thesis): also drop components smaller than this share of the "
+              "triangles times seconds (reads --frame-rate)")
            ->check(CLI::NonNegativeNumber)
            ->capture_default_str(),
        [](const AnalysisOptions& f, AnalysisOptions* t) {
          t->min_segment_seconds = f.min_segment_seconds;
        });
-  bind(cmd->add_option("--previous-lag-seconds", o.previous_lag_seconds,
-                       "Extension (0 = SPEC): previous-pose strains against the pose this many "
-                       "seconds back (reads --frame-rate)")
+  bind(cmd->add_option(
+              "--previous-lag-seconds", o.previous_lag_seconds,
+              "Extension (0 = the thesis): previous-pose strains against the pose this many "
+              "seconds back (reads --frame-rate)")
            ->check(CLI::NonNegativeNumber)
            ->capture_default_str(),
        [](const AnalysisOptions& f, AnalysisOptions* t) {
          t->previous_lag_seconds = f.previous_lag_seconds;
        });
-  bind(cmd->add_option("--hysteresis-ratio", o.spatiotemporal.hysteresis_ratio,
-                       "Extension (1 = SPEC): voxels >= ratio * tau_s join components that reach "
-                       "tau_s")
+  bind(cmd->add_option(
+              "--hysteresis-ratio", o.spatiotemporal.hysteresis_ratio,
+              "Extension (1 = the thesis): voxels >= ratio * tau_s join components that reach "
+              "tau_s")
            ->check(CLI::Range(1e-9, 1.0))
            ->capture_default_str(),
        [](const AnalysisOptions& f, AnalysisOptions* t) {
@@ -93,59 +98,64 @@ AnalysisFlagSet AddAnalysisFlags(CLI::App* cmd, AnalysisOptions& o) {
        });
   bind(cmd->add_flag("--temporal-first,!--no-temporal-first",
                      o.spatiotemporal.split_at_temporal_boundaries,
-                     "Extension (off = SPEC): no spatio-temporal segment crosses a temporal "
+                     "Extension (off = the thesis): no spatio-temporal segment crosses a temporal "
                      "segment boundary"),
        [](const AnalysisOptions& f, AnalysisOptions* t) {
          t->spatiotemporal.split_at_temporal_boundaries =
              f.spatiotemporal.split_at_temporal_boundaries;
        });
-  bind(cmd->add_option("--min-key-frame-fraction", o.graph.min_key_frame_fraction,
-                       "Extension (0 = SPEC): key frames shorter than this fraction of the frames "
-                       "are absorbed into their neighbour")
+  bind(cmd->add_option(
+              "--min-key-frame-fraction", o.graph.min_key_frame_fraction,
+              "Extension (0 = the thesis): key frames shorter than this fraction of the frames "
+              "are absorbed into their neighbour")
            ->check(CLI::Range(0.0, 1.0))
            ->capture_default_str(),
        [](const AnalysisOptions& f, AnalysisOptions* t) {
          t->graph.min_key_frame_fraction = f.graph.min_key_frame_fraction;
        });
   bind(cmd->add_flag("--local-footprints,!--no-local-footprints", o.graph.local_footprints,
-                     "Extension (off = SPEC): a deformed node holds only the triangles its "
+                     "Extension (off = the thesis): a deformed node holds only the triangles its "
                      "components hold during the key frame"),
        [](const AnalysisOptions& f, AnalysisOptions* t) {
          t->graph.local_footprints = f.graph.local_footprints;
        });
-  bind(cmd->add_option("--hole-fraction", o.graph.hole_fraction,
-                       "Extension (0 = SPEC), with --local-footprints: rigid regions up to this "
-                       "fraction of the triangles touching a deformed node join it")
+  bind(cmd->add_option(
+              "--hole-fraction", o.graph.hole_fraction,
+              "Extension (0 = the thesis), with --local-footprints: rigid regions up to this "
+              "fraction of the triangles touching a deformed node join it")
            ->check(CLI::Range(0.0, 0.999999))
            ->capture_default_str(),
        [](const AnalysisOptions& f, AnalysisOptions* t) {
          t->graph.hole_fraction = f.graph.hole_fraction;
        });
-  bind(cmd->add_flag("--merge-isomorphic-key-frames,!--no-merge-isomorphic-key-frames",
-                     o.graph.merge_isomorphic_key_frames,
-                     "Extension (off = SPEC): consecutive key frames with isomorphic graphs become "
-                     "one"),
+  bind(cmd->add_flag(
+           "--merge-isomorphic-key-frames,!--no-merge-isomorphic-key-frames",
+           o.graph.merge_isomorphic_key_frames,
+           "Extension (off = the thesis): consecutive key frames with isomorphic graphs become "
+           "one"),
        [](const AnalysisOptions& f, AnalysisOptions* t) {
          t->graph.merge_isomorphic_key_frames = f.graph.merge_isomorphic_key_frames;
        });
-  bind(cmd->add_option("--min-footprint-fraction", o.spatiotemporal.min_footprint_fraction,
-                       "Extension (0 = SPEC): drop components whose footprint is smaller than "
-                       "this fraction of the triangles")
-           ->check(CLI::Range(0.0, 1.0))
-           ->capture_default_str(),
-       [](const AnalysisOptions& f, AnalysisOptions* t) {
-         t->spatiotemporal.min_footprint_fraction = f.spatiotemporal.min_footprint_fraction;
-       });
-  bind(cmd->add_option("--surface-smoothing", o.strain.surface_smoothing_iterations,
-                       "Extension (0 = SPEC): Taubin smoothing iterations of every frame before "
-                       "strains")
+  bind(
+      cmd->add_option("--min-footprint-fraction", o.spatiotemporal.min_footprint_fraction,
+                      "Extension (0 = the thesis): drop components whose footprint is smaller than "
+                      "this fraction of the triangles")
+          ->check(CLI::Range(0.0, 1.0))
+          ->capture_default_str(),
+      [](const AnalysisOptions& f, AnalysisOptions* t) {
+        t->spatiotemporal.min_footprint_fraction = f.spatiotemporal.min_footprint_fraction;
+      });
+  bind(cmd->add_option(
+              "--surface-smoothing", o.strain.surface_smoothing_iterations,
+              "Extension (0 = the thesis): Taubin smoothing iterations of every frame before "
+              "strains")
            ->check(CLI::NonNegativeNumber)
            ->capture_default_str(),
        [](const AnalysisOptions& f, AnalysisOptions* t) {
          t->strain.surface_smoothing_iterations = f.strain.surface_smoothing_iterations;
        });
   bind(cmd->add_option("--temporal-smoothing", o.strain.temporal_smoothing_frames,
-                       "Extension (0 = SPEC): Gaussian filter of vertex trajectories before "
+                       "Extension (0 = the thesis): Gaussian filter of vertex trajectories before "
                        "strains, standard deviation in frames")
            ->check(CLI::NonNegativeNumber)
            ->capture_default_str(),
@@ -153,7 +163,7 @@ AnalysisFlagSet AddAnalysisFlags(CLI::App* cmd, AnalysisOptions& o) {
          t->strain.temporal_smoothing_frames = f.strain.temporal_smoothing_frames;
        });
   bind(cmd->add_option("--auto-smoothing-noise", o.strain.auto_smoothing_noise,
-                       "Extension (0 = SPEC): choose --temporal-smoothing per animation, the "
+                       "Extension (0 = the thesis): choose --temporal-smoothing per animation, the "
                        "least at which the estimated strain noise-to-signal ratio is this or less")
            ->check(CLI::NonNegativeNumber)
            ->capture_default_str(),
@@ -161,7 +171,7 @@ AnalysisFlagSet AddAnalysisFlags(CLI::App* cmd, AnalysisOptions& o) {
          t->strain.auto_smoothing_noise = f.strain.auto_smoothing_noise;
        });
   bind(cmd->add_option("--noise-floor", o.strain.noise_floor,
-                       "Extension (0 = SPEC): subtract this times the estimated mean noise "
+                       "Extension (0 = the thesis): subtract this times the estimated mean noise "
                        "strain from every strain before normalisation")
            ->check(CLI::NonNegativeNumber)
            ->capture_default_str(),
@@ -169,7 +179,7 @@ AnalysisFlagSet AddAnalysisFlags(CLI::App* cmd, AnalysisOptions& o) {
          t->strain.noise_floor = f.strain.noise_floor;
        });
   bind(cmd->add_option("--noise-sigma-factor", o.strain.noise_sigma_factor,
-                       "Extension (0 = SPEC): normalise strains by a width of at least this "
+                       "Extension (0 = the thesis): normalise strains by a width of at least this "
                        "times twice the estimated mean noise strain")
            ->check(CLI::NonNegativeNumber)
            ->capture_default_str(),
@@ -192,8 +202,9 @@ AnalysisFlagSet AddAnalysisFlags(CLI::App* cmd, AnalysisOptions& o) {
       {"gaussian", StrainNormalization::kGaussian},
       {"thesis", StrainNormalization::kThesisPrinted},
       {"none", StrainNormalization::kNone}};
-  bind(cmd->add_option("--normalization", o.strain.normalization,
-                       "Strain normalization: gaussian (SPEC), thesis (as printed), none (raw)")
+  bind(cmd->add_option(
+              "--normalization", o.strain.normalization,
+              "Strain normalization: gaussian (the thesis), thesis (as printed), none (raw)")
            ->transform(CLI::CheckedTransformer(normalizations, CLI::ignore_case))
            ->default_str(NormalizationName(o.strain.normalization)),
        [](const AnalysisOptions& f, AnalysisOptions* t) {

@@ -30,7 +30,7 @@ bool HasExtension(const std::filesystem::path& p, const char* ext) {
 void AddMethodFlags(CLI::App* cmd, MethodFlags& flags) {
   cmd->add_option("--method", flags.method,
                   absl::StrCat("Method preset: ", absl::StrJoin(MethodNames(), ", "),
-                               " (thesis = SPEC.md exactly); analysis flags and "
+                               " (thesis = the thesis' method exactly); analysis flags and "
                                "--method-option override it"))
       ->capture_default_str();
   cmd->add_option("--method-option", flags.method_options,

@@ -270,7 +270,59 @@ SearchResult LabelIndex::Search(absl::Span<const int> query, double query_self_s
   }
   std::sort(result.hits.begin(), result.hits.end(), RanksBefore);
   if (result.hits.size() > static_cast<size_t>(options.top_k)) result.hits.resize(options.top_k);
+  if (options.significance) AddSignificance(query, query_self_score, scoring, options, &result);
   return result;
+}
+
+double LabelIndex::FullScore(size_t row, absl::Span<const int> query, double query_self_score,
+                             const ScoringScheme& scoring, const SearchOptions& options,
+                             HistogramMatcher* matcher, std::vector<int>* buffer) const {
+  const uint32_t first = offsets_[row];
+  const uint32_t len = offsets_[row + 1] - first;
+  buffer->resize(len);
+  for (uint32_t i = 0; i < len; ++i) (*buffer)[i] = labels_[first + i];
+  const double delta_ab = SmithWatermanScore(query, *buffer, scoring);
+  double rho = 0;
+  if (query_self_score > 0 && self_scores_[row] > 0) {
+    rho = delta_ab / std::sqrt(query_self_score * self_scores_[row]);
+  }
+  if (matcher == nullptr) return rho;
+  return MotionScore(options.histogram_weight, rho, *matcher->Affinity(entries_[row]->histograms));
+}
+
+void LabelIndex::AddSignificance(absl::Span<const int> query, double query_self_score,
+                                 const ScoringScheme& scoring, const SearchOptions& options,
+                                 SearchResult* result) const {
+  if (result->candidates < kMinNullScores) return;
+  const std::vector<std::string> required = SortedUnique(options.required_tags);
+  const size_t stride =
+      (static_cast<size_t>(result->candidates) + kSignificanceSample - 1) / kSignificanceSample;
+  std::vector<size_t> sample;
+  size_t seen = 0;
+  for (size_t r = 0; r < ids_.size(); ++r) {
+    if (ids_[r] == options.exclude_id) continue;
+    if (!required.empty() && !HasTags(r, required)) continue;
+    if (seen++ % stride == 0) sample.push_back(r);
+  }
+  const bool fused = options.histogram_weight > 0 && options.query_histograms != nullptr;
+  std::vector<double> scores(sample.size());
+  const int threads = sample.size() >= 64 && fused ? std::max(1, options.threads) : 1;
+#pragma omp parallel num_threads(threads) if (threads > 1)
+  {
+    std::optional<HistogramMatcher> matcher;
+    if (fused) matcher.emplace(*options.query_histograms);
+    std::vector<int> buffer;
+#pragma omp for schedule(dynamic)
+    for (size_t i = 0; i < sample.size(); ++i) {
+      scores[i] = FullScore(sample[i], query, query_self_score, scoring, options,
+                            matcher ? &*matcher : nullptr, &buffer);
+    }
+  }
+  const absl::StatusOr<SearchSignificance> fit = SearchEValues(scores);
+  if (!fit.ok()) return;
+  result->chance = fit->fit;
+  const double n = static_cast<double>(result->candidates);
+  for (SearchHit& hit : result->hits) hit.e_value = n * GumbelSurvival(fit->fit, hit.score);
 }
 
 }  // namespace gallop::server

@@ -22,6 +22,8 @@
 #include "absl/status/statusor.h"
 #include "absl/types/span.h"
 #include "core/alignment.h"
+#include "core/significance.h"
+#include "core/strain_histograms.h"
 #include "storage/store.h"
 
 namespace gallop::server {
@@ -44,7 +46,14 @@ struct SearchOptions {
   // below it the scan runs on the calling thread (a thread team costs more than it saves).
   int threads = 2;
   size_t parallel_threshold = 2048;
+  // Give each hit an E-value (SearchHit::e_value). Costs the full score of up to
+  // kSignificanceSample candidates more (the scan abandons most histogram alignments early).
+  bool significance = true;
 };
+
+// Candidates whose full scores make the chance distribution E-values are read from: every
+// ceil(candidates / this)-th candidate in row order.
+inline constexpr size_t kSignificanceSample = 256;
 
 struct SearchHit {
   // Row of the hit in the index that produced it.
@@ -58,6 +67,11 @@ struct SearchHit {
   // when the search weighs in histograms (then histogram_affinity is set).
   double score = 0;
   std::optional<double> histogram_affinity;
+  // The expected number of candidates unrelated to the query that score at least `score` by
+  // chance: candidates x P(S >= score) under a Gumbel distribution fitted to the scores of a
+  // sample of the candidates (core/significance.h). Unset when the search was asked for none
+  // or the sample, less its hits, holds fewer than kMinNullScores scores or no spread.
+  std::optional<double> e_value;
 };
 
 struct SearchResult {
@@ -65,6 +79,8 @@ struct SearchResult {
   std::vector<SearchHit> hits;
   // Animations that passed the tag filter and the exclusion.
   int64_t candidates = 0;
+  // The chance distribution behind the hits' E-values, when they have them.
+  std::optional<GumbelFit> chance;
 };
 
 // Key frame k covers [starts[k], starts[k + 1] - 1]; the last one ends at num_frames - 1.
@@ -128,6 +144,14 @@ class LabelIndex {
   };
 
   LabelIndex() = default;
+  // The score the scan would give row `row` with nothing abandoned early.
+  double FullScore(size_t row, absl::Span<const int> query, double query_self_score,
+                   const ScoringScheme& scoring, const SearchOptions& options,
+                   HistogramMatcher* matcher, std::vector<int>* buffer) const;
+  // SearchResult::chance and every hit's E-value (SearchOptions::significance).
+  void AddSignificance(absl::Span<const int> query, double query_self_score,
+                       const ScoringScheme& scoring, const SearchOptions& options,
+                       SearchResult* result) const;
   static absl::Status Append(const storage::IndexedAnimation& animation, LabelIndex* index);
   bool HasTags(size_t row, absl::Span<const std::string> sorted_tags) const;
 

@@ -551,6 +551,7 @@ absl::Status MotionServiceImpl::DoQuery(grpc::ServerContext* context,
       r->set_delta_ab(hit.delta_ab);
       r->set_score(hit.score);
       if (hit.histogram_affinity) r->set_histogram_affinity(*hit.histogram_affinity);
+      if (hit.e_value) r->set_e_value(*hit.e_value);
     }
     timings.push_back({"search", SecondsSince(rank_start)});
   } else {

@@ -119,6 +119,7 @@ json QueryResultToJson(const v1::QueryResult& r) {
          {"target_span", r.has_target_span() ? FrameRangeToJson(r.target_span()) : json()},
          {"matched_frames", std::move(matched)}};
   if (r.has_histogram_affinity()) j["histogram_affinity"] = r.histogram_affinity();
+  if (r.has_e_value()) j["e_value"] = r.e_value();
   return j;
 }
 

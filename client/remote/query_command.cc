@@ -75,6 +75,10 @@ std::string FormatQueryTable(const v1::QueryResponse& response) {
     columns.push_back({"score", true});
     columns.push_back({"histogram", true});
   }
+  const bool significance =
+      sw && std::any_of(response.results().begin(), response.results().end(),
+                        [](const v1::QueryResult& r) { return r.has_e_value(); });
+  if (significance) columns.push_back({"E-value", true});
   for (const TableColumn& c : {TableColumn{"query frames", false},
                                TableColumn{"matched frames", false}, TableColumn{"pairs", true}}) {
     columns.push_back(c);
@@ -89,6 +93,7 @@ std::string FormatQueryTable(const v1::QueryResponse& response) {
       row.push_back(absl::StrFormat("%.3f", r.score()));
       row.push_back(absl::StrFormat("%.3f", r.histogram_affinity()));
     }
+    if (significance) row.push_back(r.has_e_value() ? absl::StrFormat("%.2g", r.e_value()) : "-");
     row.push_back(SpanOrDash(r.has_query_span(), r.query_span()));
     row.push_back(SpanOrDash(r.has_target_span(), r.target_span()));
     row.push_back(absl::StrCat(r.matches_size()));

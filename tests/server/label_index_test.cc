@@ -122,6 +122,53 @@ TEST(LabelIndexTest, ParallelScanGivesTheSerialResult) {
   EXPECT_EQ(a.candidates, b.candidates);
 }
 
+TEST(LabelIndexTest, CopiesOfTheQueryGetSmallEValuesAndChanceMatchesDoNot) {
+  const ScoringScheme scoring = RandomScoring(8, 5);
+  std::vector<storage::IndexedAnimation> corpus = RandomCorpus(400, 8, scoring, 6);
+  const std::vector<int32_t> motion = {0, 3, 3, 5, 1, 7, 2, 6, 4, 0, 5, 2, 7, 1, 3, 6, 2, 4};
+  for (int64_t id : {5001, 5002, 5003}) corpus.push_back(Entry(id, motion, scoring));
+  auto index = LabelIndex::Build(1, corpus);
+  ASSERT_TRUE(index.ok()) << index.status();
+  const std::vector<int> query(motion.begin(), motion.end());
+  const double self = SmithWatermanScore(query, query, scoring);
+  SearchOptions options;
+  options.top_k = 30;
+  const SearchResult result = (*index)->Search(query, self, scoring, options);
+  ASSERT_TRUE(result.chance.has_value());
+  ASSERT_EQ(result.hits.size(), 30u);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(result.hits[i].animation_id, 5001 + i);
+    ASSERT_TRUE(result.hits[i].e_value.has_value());
+    EXPECT_LT(*result.hits[i].e_value, 0.01) << "copy " << i;
+  }
+  // The best random sequence of 400 is what chance gives: an E-value near 1, not below 0.01.
+  int chance_hits = 0;
+  for (size_t i = 3; i < result.hits.size(); ++i) {
+    ASSERT_TRUE(result.hits[i].e_value.has_value());
+    EXPECT_GE(*result.hits[i].e_value, *result.hits[i - 1].e_value);  // E falls with the score
+    chance_hits += *result.hits[i].e_value < 0.01;
+  }
+  EXPECT_EQ(chance_hits, 0);
+  EXPECT_GT(*result.hits[3].e_value, 0.05);
+
+  options.significance = false;
+  const SearchResult without = (*index)->Search(query, self, scoring, options);
+  EXPECT_FALSE(without.chance.has_value());
+  EXPECT_FALSE(without.hits[0].e_value.has_value());
+  EXPECT_EQ(without.hits[0].score, result.hits[0].score);
+}
+
+TEST(LabelIndexTest, ACorpusTooSmallToFitGivesNoEValues) {
+  const ScoringScheme scoring = RandomScoring(6, 7);
+  auto index = LabelIndex::Build(1, RandomCorpus(kMinNullScores - 1, 6, scoring, 8));
+  ASSERT_TRUE(index.ok());
+  const std::vector<int> query = (*index)->LabelsAsInts(0);
+  const SearchResult result =
+      (*index)->Search(query, (*index)->self_score(0), scoring, SearchOptions{});
+  EXPECT_FALSE(result.chance.has_value());
+  for (const SearchHit& hit : result.hits) EXPECT_FALSE(hit.e_value.has_value());
+}
+
 TEST(LabelIndexTest, EqualSequencesTieAndTheSmallerIdRanksFirst) {
   const ScoringScheme scoring = RandomScoring(4, 5);
   auto index = LabelIndex::Build(
