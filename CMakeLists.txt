@@ -45,6 +45,27 @@ find_package(Threads REQUIRED)
 find_package(Protobuf REQUIRED)
 find_package(gRPC CONFIG REQUIRED)
 
+# Generates the C++ messages of TARGET's .proto sources and, with GRPC, their service stubs, into
+# PROTOC_OUT_DIR (default: the calling folder's binary dir). protoc's import root is the calling
+# folder, so a proto's path below it is its name in descriptors and the path of its outputs.
+# Generated code is not ours to keep warning-free: its sources compile without -Wunused-parameter.
+function(gallop_protobuf_generate target)
+  cmake_parse_arguments(ARG "GRPC" "PROTOC_OUT_DIR" "" ${ARGN})
+  set(out_dir)
+  if(ARG_PROTOC_OUT_DIR)
+    set(out_dir PROTOC_OUT_DIR ${ARG_PROTOC_OUT_DIR})
+  endif()
+  protobuf_generate(TARGET ${target} LANGUAGE cpp ${out_dir} OUT_VAR generated)
+  if(ARG_GRPC)
+    protobuf_generate(TARGET ${target} LANGUAGE grpc ${out_dir} OUT_VAR stubs
+      GENERATE_EXTENSIONS .grpc.pb.h .grpc.pb.cc
+      PLUGIN protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin>)
+    list(APPEND generated ${stubs})
+  endif()
+  list(FILTER generated INCLUDE REGEX "\\.cc$")
+  set_source_files_properties(${generated} PROPERTIES COMPILE_OPTIONS "-Wno-unused-parameter")
+endfunction()
+
 add_subdirectory(core)
 add_subdirectory(proto)
 add_subdirectory(storage)

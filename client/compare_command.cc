@@ -13,6 +13,7 @@
 #include "client/heatmap_png.h"
 #include "core/io/file_util.h"
 #include "core/status_macros.h"
+#include "core/status_util.h"
 #include "core/strain_histograms.h"
 #include "core/timing.h"
 
@@ -139,7 +140,7 @@ absl::StatusOr<MotionModel> ReadModel(const std::string& path) {
   ASSIGN_OR_RETURN(const std::string blob, io_internal::ReadFileToString(path));
   absl::StatusOr<MotionModel> model = MotionModel::Deserialize(blob);
   if (!model.ok()) {
-    return absl::Status(model.status().code(), absl::StrCat(path, ": ", model.status().message()));
+    return Annotate(model.status(), path);
   }
   return model;
 }

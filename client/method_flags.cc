@@ -14,6 +14,7 @@
 #include "client/command_status.h"
 #include "core/io/read_any.h"
 #include "core/status_macros.h"
+#include "core/status_util.h"
 #include "core/timing.h"
 
 namespace gallop::client {
@@ -115,8 +116,7 @@ absl::StatusOr<Analysis> AnalyzeWithStageLog(const DeformingMesh& mesh, const st
         << std::flush;
   }
   if (absl::Status s = ValidateAnalysisOptions(options, mesh.num_frames()); !s.ok()) {
-    return AsUsageError(
-        absl::Status(s.code(), absl::StrCat("option for ", source, ": ", s.message())));
+    return AsUsageError(Annotate(s, absl::StrCat("option for ", source)));
   }
   AnalysisStageCallback on_stage;
   if (log_stages) {

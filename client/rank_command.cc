@@ -11,6 +11,7 @@
 #include "client/train_command.h"
 #include "core/io/file_util.h"
 #include "core/status_macros.h"
+#include "core/status_util.h"
 #include "core/strain_histograms.h"
 #include "core/timing.h"
 
@@ -84,8 +85,7 @@ absl::Status RunRank(const RankFlags& flags, std::ostream& out, std::ostream& lo
     ASSIGN_OR_RETURN(const std::string blob, io_internal::ReadFileToString(flags.model));
     absl::StatusOr<MotionModel> read = MotionModel::Deserialize(blob);
     if (!read.ok()) {
-      return absl::Status(read.status().code(),
-                          absl::StrCat(flags.model, ": ", read.status().message()));
+      return Annotate(read.status(), flags.model);
     }
     model = *std::move(read);
     model_ms = MillisecondsSince(model_start);

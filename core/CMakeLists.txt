@@ -3,6 +3,8 @@
 add_library(gallop_types
   types.cc
   mesh_topology.cc
+  crc32.cc
+  status_util.cc
 )
 target_include_directories(gallop_types PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gallop_types PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings absl::span)

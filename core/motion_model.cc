@@ -20,6 +20,8 @@
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/string_view.h"
+#include "core/coding.h"
+#include "core/crc32.h"
 #include "core/status_macros.h"
 
 namespace gallop {
@@ -120,37 +122,15 @@ GedCache* ChooseCache(GedCache* cache, const GedOptions& options,
   return local.get();
 }
 
-// CRC-32 (IEEE 802.3, reflected polynomial 0xEDB88320), as zlib computes it.
-constexpr std::array<uint32_t, 256> MakeCrcTable() {
-  std::array<uint32_t, 256> table{};
-  for (uint32_t i = 0; i < 256; ++i) {
-    uint32_t c = i;
-    for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-    table[i] = c;
-  }
-  return table;
-}
-
-uint32_t Crc32(std::string_view data) {
-  static constexpr std::array<uint32_t, 256> kTable = MakeCrcTable();
-  uint32_t c = 0xFFFFFFFFu;
-  for (char ch : data) c = kTable[(c ^ static_cast<uint8_t>(ch)) & 0xFF] ^ (c >> 8);
-  return c ^ 0xFFFFFFFFu;
-}
-
 class BlobWriter {
  public:
   void Bytes(std::string_view s) { out_.append(s); }
   void U8(uint8_t v) { out_.push_back(static_cast<char>(v)); }
-  void U32(uint32_t v) {
-    for (int i = 0; i < 4; ++i) out_.push_back(static_cast<char>((v >> (8 * i)) & 0xFF));
-  }
-  void U64(uint64_t v) {
-    for (int i = 0; i < 8; ++i) out_.push_back(static_cast<char>((v >> (8 * i)) & 0xFF));
-  }
+  void U32(uint32_t v) { PutFixed32(&out_, v); }
+  void U64(uint64_t v) { PutFixed64(&out_, v); }
   void I32(int32_t v) { U32(static_cast<uint32_t>(v)); }
   void Bool(bool v) { U8(v ? 1 : 0); }
-  void F64(double v) { U64(std::bit_cast<uint64_t>(v)); }
+  void F64(double v) { PutDouble(&out_, v); }
   void Count(size_t n) { U32(static_cast<uint32_t>(n)); }
   std::string Take() { return std::move(out_); }
   const std::string& data() const { return out_; }
@@ -180,14 +160,14 @@ class BlobReader {
   }
   absl::Status U32(absl::string_view field, uint32_t* v) {
     RETURN_IF_ERROR(Need(field, 4));
-    *v = 0;
-    for (int i = 0; i < 4; ++i) *v |= uint32_t{static_cast<uint8_t>(data_[offset_++])} << (8 * i);
+    *v = DecodeFixed32(data_.data() + offset_);
+    offset_ += 4;
     return absl::OkStatus();
   }
   absl::Status U64(absl::string_view field, uint64_t* v) {
     RETURN_IF_ERROR(Need(field, 8));
-    *v = 0;
-    for (int i = 0; i < 8; ++i) *v |= uint64_t{static_cast<uint8_t>(data_[offset_++])} << (8 * i);
+    *v = DecodeFixed64(data_.data() + offset_);
+    offset_ += 8;
     return absl::OkStatus();
   }
   absl::Status I32(absl::string_view field, int32_t* v) {

@@ -18,6 +18,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <numbers>
 #include <utility>
 #include <vector>
 
@@ -231,7 +232,7 @@ std::vector<double> TaubinChebyshevCoefficients(int iterations) {
   // its three-term recurrence: one cosine per node rather than one per node and degree.
   std::vector<double> c(static_cast<size_t>(exact_degree) + 1, 0.0);
   for (int q = 0; q < nodes; ++q) {
-    const double x = std::cos(M_PI * (q + 0.5) / nodes);
+    const double x = std::cos(std::numbers::pi * (q + 0.5) / nodes);
     const double k = x + 1;
     const double f = std::pow((1 - kTaubinLambda * k) * (1 - kTaubinMu * k), iterations);
     double previous = 1, current = x;

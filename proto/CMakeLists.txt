@@ -10,15 +10,4 @@ add_library(gallop_proto gallop/v1/gallop.proto)
 target_include_directories(gallop_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(gallop_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
 
-protobuf_generate(TARGET gallop_proto LANGUAGE cpp
-  IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR})
-protobuf_generate(TARGET gallop_proto LANGUAGE grpc
-  IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}
-  GENERATE_EXTENSIONS .grpc.pb.h .grpc.pb.cc
-  PLUGIN protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin>)
-
-# Generated code is not ours to keep warning-free.
-set_source_files_properties(
-  ${CMAKE_CURRENT_BINARY_DIR}/gallop/v1/gallop.pb.cc
-  ${CMAKE_CURRENT_BINARY_DIR}/gallop/v1/gallop.grpc.pb.cc
-  PROPERTIES COMPILE_OPTIONS "-Wno-unused-parameter")
+gallop_protobuf_generate(gallop_proto GRPC)

@@ -21,7 +21,6 @@
 #include <climits>
 #include <cstdio>
 #include <cstdlib>
-#include <fstream>
 #include <iostream>
 #include <memory>
 #include <sstream>
@@ -33,6 +32,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/time/clock.h"
 #include "absl/time/time.h"
+#include "core/io/file_util.h"
 #include "server/auth_flags.h"
 #include "server/auth_service.h"
 #include "server/model_manager.h"
@@ -47,24 +47,16 @@ namespace {
 
 using gallop::server::ServerOptions;
 
-absl::StatusOr<std::string> ReadFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return absl::NotFoundError(absl::StrCat(path, ": cannot open"));
-  std::ostringstream content;
-  content << in.rdbuf();
-  return content.str();
-}
-
 absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> Credentials(const ServerOptions& o) {
   if (o.tls_cert.empty()) return grpc::InsecureServerCredentials();
-  absl::StatusOr<std::string> cert = ReadFile(o.tls_cert);
+  absl::StatusOr<std::string> cert = gallop::io_internal::ReadFileToString(o.tls_cert);
   if (!cert.ok()) return cert.status();
-  absl::StatusOr<std::string> key = ReadFile(o.tls_key);
+  absl::StatusOr<std::string> key = gallop::io_internal::ReadFileToString(o.tls_key);
   if (!key.ok()) return key.status();
   grpc::SslServerCredentialsOptions ssl;
   ssl.pem_key_cert_pairs.push_back({*key, *cert});
   if (!o.tls_client_ca.empty()) {
-    absl::StatusOr<std::string> client_ca = ReadFile(o.tls_client_ca);
+    absl::StatusOr<std::string> client_ca = gallop::io_internal::ReadFileToString(o.tls_client_ca);
     if (!client_ca.ok()) return client_ca.status();
     ssl.pem_root_certs = *client_ca;
     ssl.client_certificate_request = GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY;

@@ -3,12 +3,12 @@
 // values take one or two bytes instead of four.
 #include "storage/blob_codec.h"
 
-#include <bit>
 #include <cassert>
 #include <limits>
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "core/coding.h"
 
 namespace gallop::storage {
 namespace {
@@ -117,12 +117,8 @@ class Reader {
     }
     std::vector<double> values(static_cast<size_t>(n));
     for (double& v : values) {
-      uint64_t bits = 0;
-      for (int b = 0; b < 8; ++b) {
-        bits |= uint64_t{static_cast<uint8_t>(blob_[pos_ + b])} << (8 * b);
-      }
+      v = DecodeDouble(blob_.data() + pos_);
       pos_ += 8;
-      v = std::bit_cast<double>(bits);
     }
     return values;
   }
@@ -193,10 +189,7 @@ std::string EncodeDoubleMatrix(int rows, int cols, absl::Span<const double> valu
   out.reserve(11 + 8 * values.size());
   PutVarint(out, static_cast<uint64_t>(rows));
   PutVarint(out, static_cast<uint64_t>(cols));
-  for (double v : values) {
-    const auto bits = std::bit_cast<uint64_t>(v);
-    for (int b = 0; b < 8; ++b) out.push_back(static_cast<char>((bits >> (8 * b)) & 0xff));
-  }
+  for (double v : values) PutDouble(&out, v);
   return out;
 }
 

@@ -121,9 +121,4 @@ absl::Status SqliteError(int result_code, sqlite3* db, absl::string_view context
                          generic == message ? "" : ", ", generic == message ? "" : generic, ")"));
 }
 
-absl::Status Annotate(const absl::Status& status, absl::string_view context) {
-  if (status.ok()) return status;
-  return absl::Status(status.code(), absl::StrCat(context, ": ", status.message()));
-}
-
 }  // namespace gallop::storage

@@ -32,9 +32,6 @@ absl::StatusCode SqliteCodeToStatusCode(int extended_result_code);
 // '<database file>' ...".
 absl::Status SqliteError(int result_code, sqlite3* db, absl::string_view context);
 
-// `status` with "<context>: " put in front of its message; OK stays OK.
-absl::Status Annotate(const absl::Status& status, absl::string_view context);
-
 }  // namespace gallop::storage
 
 #endif  // GALLOP_STORAGE_SQLITE_STATUS_H_

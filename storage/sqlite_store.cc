@@ -15,6 +15,7 @@
 #include "absl/container/flat_hash_set.h"
 #include "absl/strings/str_cat.h"
 #include "core/status_macros.h"
+#include "core/status_util.h"
 #include "nlohmann/json.hpp"
 #include "storage/blob_codec.h"
 #include "storage/content_hash.h"

@@ -3,6 +3,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstdio>
 #include <cstdlib>
@@ -103,6 +104,22 @@ TriangleMatrix GridTriangles(int side) {
     }
   }
   return triangles;
+}
+
+Graph MakeGraph(int n, std::vector<std::pair<int32_t, int32_t>> edges, std::string_view kinds) {
+  Graph g;
+  g.kinds.assign(n, NodeKind::kRigid);
+  for (int i = 0; i < n && i < static_cast<int>(kinds.size()); ++i) {
+    if (kinds[i] == 'd') g.kinds[i] = NodeKind::kDeformed;
+  }
+  g.sizes.assign(n, 1);
+  for (auto& [u, v] : edges) {
+    if (u > v) std::swap(u, v);
+  }
+  std::sort(edges.begin(), edges.end());
+  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+  g.edges = std::move(edges);
+  return g;
 }
 
 }  // namespace gallop::testing

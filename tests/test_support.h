@@ -2,11 +2,15 @@
 #ifndef GALLOP_TESTS_TEST_SUPPORT_H_
 #define GALLOP_TESTS_TEST_SUPPORT_H_
 
+#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <string_view>
+#include <utility>
 #include <vector>
 
+#include "core/graph.h"
 #include "core/types.h"
 
 namespace gallop::testing {
@@ -52,6 +56,11 @@ CommandResult RunCommand(const std::string& binary, const std::vector<std::strin
 // The triangles of a side x side vertex grid (vertex j * side + i at column i, row j), two per
 // cell: 2 (side - 1)^2 triangles, counter-clockwise seen from +z.
 TriangleMatrix GridTriangles(int side);
+
+// A key-frame graph on `n` nodes of size 1. `edges` may name each pair in either order and more
+// than once; they are normalised to u < v, sorted and deduplicated, as Graph requires. `kinds`
+// has one letter per node, 'd' deformed and anything else rigid; nodes past its end are rigid.
+Graph MakeGraph(int n, std::vector<std::pair<int32_t, int32_t>> edges, std::string_view kinds = "");
 
 }  // namespace gallop::testing
 

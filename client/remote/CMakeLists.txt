@@ -21,13 +21,9 @@ add_library(gallop_remote
 # "client/remote/health_check.pb.h" like every other header of the tree.
 set(gallop_remote_gen ${CMAKE_CURRENT_BINARY_DIR}/gen)
 file(MAKE_DIRECTORY ${gallop_remote_gen}/client/remote)
-protobuf_generate(TARGET gallop_remote LANGUAGE cpp
-  PROTOC_OUT_DIR ${gallop_remote_gen}/client/remote)
+gallop_protobuf_generate(gallop_remote PROTOC_OUT_DIR ${gallop_remote_gen}/client/remote)
 target_include_directories(gallop_remote PUBLIC ${PROJECT_SOURCE_DIR} ${gallop_remote_gen})
 target_link_libraries(gallop_remote
   PUBLIC gallop_client gallop_proto gRPC::grpc++ CLI11::CLI11 nlohmann_json::nlohmann_json
          absl::status absl::statusor absl::strings absl::str_format absl::time
   PRIVATE gallop_io)
-set_source_files_properties(
-  ${gallop_remote_gen}/client/remote/health_check.pb.cc
-  PROPERTIES COMPILE_OPTIONS "-Wno-unused-parameter")

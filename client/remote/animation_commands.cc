@@ -15,6 +15,7 @@
 #include "client/remote/proto_json.h"
 #include "client/remote/table.h"
 #include "core/io/file_util.h"
+#include "core/status_util.h"
 #include "gallop/v1/gallop.grpc.pb.h"
 
 namespace gallop::client {
@@ -301,7 +302,7 @@ absl::Status RunExport(const ExportFlags& flags, std::ostream& out, std::ostream
   const std::filesystem::path dir(flags.dir);
   // Stale frames beside the new ones would read back as one longer animation.
   if (absl::Status s = io_internal::PrepareEmptyFrameFolder(dir, ".drc"); !s.ok()) {
-    return absl::Status(s.code(), absl::StrCat("export ", flags.id, ": ", s.message()));
+    return Annotate(s, absl::StrCat("export ", flags.id));
   }
 
   grpc::ClientContext context;
@@ -344,8 +345,7 @@ absl::Status RunExport(const ExportFlags& flags, std::ostream& out, std::ostream
     }
   }
   if (!write_error.ok()) {
-    return absl::Status(write_error.code(),
-                        absl::StrCat("export ", flags.id, ": ", write_error.message()));
+    return Annotate(write_error, absl::StrCat("export ", flags.id));
   }
   if (!status.ok()) {
     return FromGrpcStatus(status, flags.remote, absl::StrCat("export ", flags.id));

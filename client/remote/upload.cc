@@ -8,6 +8,7 @@
 #include "core/io/draco_frames.h"
 #include "core/io/file_util.h"
 #include "core/io/read_any.h"
+#include "core/status_util.h"
 
 namespace gallop::client {
 namespace {
@@ -25,7 +26,7 @@ std::string DefaultName(const std::string& path) {
 // A reader's status with `path` in front unless its message already names it.
 absl::Status NamingPath(const absl::Status& status, const std::string& path) {
   if (absl::StrContains(status.message(), path)) return status;
-  return absl::Status(status.code(), absl::StrCat(path, ": ", status.message()));
+  return Annotate(status, path);
 }
 
 bool IsDracoFolder(const fs::path& path) {

@@ -7,6 +7,7 @@
 #include <cassert>
 #include <cmath>
 #include <functional>
+#include <numbers>
 #include <utility>
 
 #include "absl/status/status.h"
@@ -17,9 +18,7 @@
 namespace gallop::synthetic {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-
-double Rad(double degrees) { return degrees * kPi / 180.0; }
+double Rad(double degrees) { return degrees * std::numbers::pi / 180.0; }
 double Frac(double x) { return x - std::floor(x); }
 double Smoothstep(double t) {
   t = std::clamp(t, 0.0, 1.0);
@@ -100,7 +99,7 @@ struct Gait {
 
 void SwingLegs(const Gait& gait, double phase, const Variation& var, SkeletonPose& pose) {
   for (int leg = 0; leg < 4; ++leg) {
-    const double a = 2 * kPi * (phase + gait.offset[leg] + var.leg_shift[leg]);
+    const double a = 2 * std::numbers::pi * (phase + gait.offset[leg] + var.leg_shift[leg]);
     const double fold = std::max(0.0, std::cos(a));
     SetPitch(pose, kUpperJoint[leg], -Rad(gait.swing_deg) * std::sin(a));
     SetPitch(pose, kLowerJoint[leg], Rad(gait.fold_deg) * fold * fold);
@@ -157,7 +156,7 @@ struct TorsoGrid {
   int Vertex(int k, int j) const { return k * segments + Mod(j, segments); }
   int RearPole() const { return rings * segments; }
   int FrontPole() const { return rings * segments + 1; }
-  double Angle(int j) const { return 2 * kPi * j / segments; }
+  double Angle(int j) const { return 2 * std::numbers::pi * j / segments; }
   Eigen::Vector3d RingPoint(int k, int j) const {
     const double a = Angle(j);
     return {x[k], ry * scale[k] * std::sin(a), z_axis - rz * scale[k] * std::cos(a)};
@@ -382,7 +381,7 @@ absl::StatusOr<Patch> RigBuilder::FootprintPatch(const Eigen::Vector3d& exit,
   const double reach = 4 * (grid_.rz + grid_.ry + grid_.cap_depth);
   double x_min = exit.x(), x_max = exit.x(), a_min = 0, a_max = 0;
   for (int m = 0; m < 32; ++m) {
-    const double t = 2 * kPi * m / 32;
+    const double t = 2 * std::numbers::pi * m / 32;
     const Eigen::Vector3d q = exit + radius * (std::cos(t) * e1 + std::sin(t) * e2);
     // Bracket the surface crossing of the line q + u * axis, inside at lo, outside at hi.
     double lo = 0, hi = 0;
@@ -408,7 +407,7 @@ absl::StatusOr<Patch> RigBuilder::FootprintPatch(const Eigen::Vector3d& exit,
     const Eigen::Vector3d p = q + hi * axis;
     x_min = std::min(x_min, p.x());
     x_max = std::max(x_max, p.x());
-    const double da = std::remainder(grid_.AngleOf(p) - center_angle, 2 * kPi);
+    const double da = std::remainder(grid_.AngleOf(p) - center_angle, 2 * std::numbers::pi);
     a_min = std::min(a_min, da);
     a_max = std::max(a_max, da);
   }
@@ -430,7 +429,7 @@ absl::StatusOr<Patch> RigBuilder::FootprintPatch(const Eigen::Vector3d& exit,
       ++patch.k1;
     }
   }
-  const double da = 2 * kPi / grid_.segments;
+  const double da = 2 * std::numbers::pi / grid_.segments;
   patch.j0 = static_cast<int>(std::lround((center_angle + a_min) / da));
   patch.j1 = static_cast<int>(std::lround((center_angle + a_max) / da));
   while (patch.j1 - patch.j0 < 2) {
@@ -479,7 +478,8 @@ absl::Status RigBuilder::AddTube(const TubeSpec& tube, std::vector<int> loop) {
     const Eigen::Vector3d a = positions_[loop[k]] - centroid;
     angle[k] = std::atan2(a.dot(e2), a.dot(e1));
     if (k > 0) {
-      angle[k] = angle[0] + std::fmod(angle[k] - angle[0] + 4 * kPi, 2 * kPi);
+      angle[k] =
+          angle[0] + std::fmod(angle[k] - angle[0] + 4 * std::numbers::pi, 2 * std::numbers::pi);
       if (!(angle[k] > angle[k - 1])) {
         return absl::InternalError(absl::StrCat("body '", body_.name, "': the attachment of the ",
                                                 tube.name, " is not star-shaped"));
@@ -501,7 +501,7 @@ absl::Status RigBuilder::AddTube(const TubeSpec& tube, std::vector<int> loop) {
     const SkinInfluences skin = TubeSkin(tube, s);
     const BodyPart part = tube.part(s);
     for (int k = 0; k < n; ++k) {
-      const double a = (1 - lambda) * angle[k] + lambda * (angle[0] + 2 * kPi * k / n);
+      const double a = (1 - lambda) * angle[k] + lambda * (angle[0] + 2 * std::numbers::pi * k / n);
       ring[k] = AddVertex(c + r * (std::cos(a) * e1 + std::sin(a) * f2), skin, part);
     }
     for (int k = 0; k < n; ++k) {
@@ -528,7 +528,7 @@ absl::Status RigBuilder::AddTube(const TubeSpec& tube, std::vector<int> loop) {
   for (const auto& [offset, radius] : cap) {
     const Eigen::Vector3d c = tube.line->Point(s_end) + offset * t_end;
     for (int k = 0; k < n; ++k) {
-      const double a = angle[0] + 2 * kPi * k / n;
+      const double a = angle[0] + 2 * std::numbers::pi * k / n;
       ring[k] = AddVertex(c + radius * (std::cos(a) * e1 + std::sin(a) * f2_end), skin, part);
     }
     for (int k = 0; k < n; ++k) {
@@ -841,7 +841,7 @@ TorsoGrid MakeTorsoGrid(const BodyShape& b) {
   g.z_axis = b.leg_length + 0.5 * b.torso_radius;
   // Cap rings at even polar angles from the pole, so cap quads keep a sane aspect ratio.
   for (int c = 1; c <= b.cap_rings; ++c) {
-    const double polar = 0.5 * kPi * c / (b.cap_rings + 1);
+    const double polar = 0.5 * std::numbers::pi * c / (b.cap_rings + 1);
     g.x.push_back(-g.half_length - g.cap_depth * std::cos(polar));
     g.scale.push_back(std::sin(polar));
   }
@@ -850,7 +850,7 @@ TorsoGrid MakeTorsoGrid(const BodyShape& b) {
     g.scale.push_back(1);
   }
   for (int c = b.cap_rings; c >= 1; --c) {
-    const double polar = 0.5 * kPi * c / (b.cap_rings + 1);
+    const double polar = 0.5 * std::numbers::pi * c / (b.cap_rings + 1);
     g.x.push_back(g.half_length + g.cap_depth * std::cos(polar));
     g.scale.push_back(std::sin(polar));
   }
@@ -940,7 +940,7 @@ SkeletonPose PoseAt(Motion motion, double phase, uint64_t seed) {
   SkeletonPose pose;
   const Variation var = MakeVariation(motion, seed);
   const double p = Frac(phase);
-  const double w = 2 * kPi * p;
+  const double w = 2 * std::numbers::pi * p;
   switch (motion) {
     case Motion::kWalk:
       // Four-beat lateral sequence: hind left, front left, hind right, front right.
@@ -986,7 +986,7 @@ SkeletonPose PoseAt(Motion motion, double phase, uint64_t seed) {
     }
     case Motion::kHeadNod:
       SetPitch(pose, Joint::kNeck, Rad(18) * std::sin(w));
-      SetPitch(pose, Joint::kHead, Rad(14) * std::sin(w - 0.5 * kPi));
+      SetPitch(pose, Joint::kHead, Rad(14) * std::sin(w - 0.5 * std::numbers::pi));
       break;
     case Motion::kStand:
       break;

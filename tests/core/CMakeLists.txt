@@ -1,5 +1,8 @@
 gallop_add_test(types_test SOURCES types_test.cc LIBS gallop_types)
 gallop_add_test(mesh_topology_test SOURCES mesh_topology_test.cc LIBS gallop_types)
+gallop_add_test(coding_test SOURCES coding_test.cc LIBS gallop_types)
+gallop_add_test(crc32_test SOURCES crc32_test.cc LIBS gallop_types)
+gallop_add_test(status_util_test SOURCES status_util_test.cc LIBS gallop_types)
 gallop_add_test(strain_test SOURCES strain_test.cc LIBS gallop_analysis gallop_synthetic OpenMP::OpenMP_CXX)
 gallop_add_test(strain_histograms_test SOURCES strain_histograms_test.cc LIBS gallop_analysis gallop_synthetic)
 gallop_add_test(temporal_segmentation_test SOURCES temporal_segmentation_test.cc LIBS gallop_analysis OpenMP::OpenMP_CXX)

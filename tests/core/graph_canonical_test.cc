@@ -11,27 +11,14 @@
 #include <vector>
 
 #include "core/graph_edit_distance.h"
+#include "tests/test_support.h"
 
 namespace gallop {
 namespace {
 
 using Edges = std::vector<std::pair<int32_t, int32_t>>;
 
-Graph MakeGraph(int n, Edges edges, const std::string& kinds = "") {
-  Graph g;
-  g.kinds.assign(n, NodeKind::kRigid);
-  for (int i = 0; i < static_cast<int>(kinds.size()); ++i) {
-    if (kinds[i] == 'd') g.kinds[i] = NodeKind::kDeformed;
-  }
-  g.sizes.assign(n, 1);
-  for (auto& [u, v] : edges) {
-    if (u > v) std::swap(u, v);
-  }
-  std::sort(edges.begin(), edges.end());
-  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
-  g.edges = std::move(edges);
-  return g;
-}
+using testing::MakeGraph;
 
 Graph Relabel(std::mt19937& rng, const Graph& g) {
   std::vector<int32_t> order(g.num_nodes());

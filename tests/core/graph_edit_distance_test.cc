@@ -14,27 +14,14 @@
 #include <vector>
 
 #include "core/graph_canonical.h"
+#include "tests/test_support.h"
 
 namespace gallop {
 namespace {
 
 using Edges = std::vector<std::pair<int32_t, int32_t>>;
 
-// kinds: one letter per node, 'r' rigid or 'd' deformed; empty means all rigid.
-Graph MakeGraph(int n, Edges edges, const std::string& kinds = "") {
-  Graph g;
-  g.kinds.assign(n, NodeKind::kRigid);
-  for (int i = 0; i < static_cast<int>(kinds.size()); ++i) {
-    if (kinds[i] == 'd') g.kinds[i] = NodeKind::kDeformed;
-  }
-  g.sizes.assign(n, 1);
-  for (auto& [u, v] : edges) {
-    if (u > v) std::swap(u, v);
-  }
-  std::sort(edges.begin(), edges.end());
-  g.edges = std::move(edges);
-  return g;
-}
+using testing::MakeGraph;
 
 Graph RandomGraph(std::mt19937& rng, int n, double p, bool random_kinds) {
   std::bernoulli_distribution edge(p), deformed(0.5);

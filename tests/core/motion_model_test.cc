@@ -3,7 +3,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
@@ -15,24 +14,18 @@
 #include <utility>
 #include <vector>
 
+#include "core/coding.h"
 #include "core/graph_edit_distance.h"
+#include "tests/test_support.h"
 
 namespace gallop {
 namespace {
 
-// Undirected graph on n nodes (edges normalised to u < v, sorted); node 0 is 'deformed' and
-// sizes vary, which the default distance ignores.
+// testing::MakeGraph with node 0 deformed and sizes that vary, which the default distance
+// ignores.
 Graph MakeGraph(int n, std::vector<std::pair<int32_t, int32_t>> edges) {
-  Graph g;
-  for (int i = 0; i < n; ++i) {
-    g.kinds.push_back(i == 0 ? NodeKind::kDeformed : NodeKind::kRigid);
-    g.sizes.push_back(10 + 3 * i);
-  }
-  for (auto& [u, v] : edges) {
-    if (u > v) std::swap(u, v);
-  }
-  std::sort(edges.begin(), edges.end());
-  g.edges = std::move(edges);
+  Graph g = testing::MakeGraph(n, std::move(edges), "d");
+  for (int i = 0; i < n; ++i) g.sizes[i] = 10 + 3 * i;
   return g;
 }
 
@@ -525,16 +518,21 @@ class LittleEndian {
     out_.push_back(static_cast<char>(v));
     return *this;
   }
-  LittleEndian& U32(uint32_t v) { return Bytes(v, 4); }
-  LittleEndian& U64(uint64_t v) { return Bytes(v, 8); }
-  LittleEndian& F64(double v) { return Bytes(std::bit_cast<uint64_t>(v), 8); }
+  LittleEndian& U32(uint32_t v) {
+    PutFixed32(&out_, v);
+    return *this;
+  }
+  LittleEndian& U64(uint64_t v) {
+    PutFixed64(&out_, v);
+    return *this;
+  }
+  LittleEndian& F64(double v) {
+    PutDouble(&out_, v);
+    return *this;
+  }
   std::string& data() { return out_; }
 
  private:
-  LittleEndian& Bytes(uint64_t v, int n) {
-    for (int i = 0; i < n; ++i) out_.push_back(static_cast<char>((v >> (8 * i)) & 0xFF));
-    return *this;
-  }
   std::string out_;
 };
 

@@ -9,9 +9,12 @@
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "absl/strings/string_view.h"
+#include "core/coding.h"
+#include "core/crc32.h"
 
 // Aborts (a libFuzzer finding) when `condition` is false; active in every build type.
 #define GALLOP_FUZZ_CHECK(condition)                                                          \
@@ -57,21 +60,11 @@ inline void AppendUploadMessage(UploadOp op, absl::string_view payload, std::str
   out->append(payload.data(), n);
 }
 
-// The model target appends this CRC-32 (zlib's) to its input, so mutations reach every field
-// after the checksum check instead of stopping at it. Bitwise: speed does not matter here.
-inline uint32_t Crc32(absl::string_view data) {
-  uint32_t c = 0xFFFFFFFFu;
-  for (const char ch : data) {
-    c ^= static_cast<uint8_t>(ch);
-    for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xEDB88320u & (0u - (c & 1u)));
-  }
-  return c ^ 0xFFFFFFFFu;
-}
-
+// The model target appends the blob's CRC-32 (core/crc32.h) to its input, so mutations reach
+// every field after the checksum check instead of stopping at it.
 inline std::string WithCrc32(absl::string_view data) {
   std::string out(data);
-  const uint32_t crc = Crc32(data);
-  for (int i = 0; i < 4; ++i) out.push_back(static_cast<char>((crc >> (8 * i)) & 0xFF));
+  PutFixed32(&out, Crc32(std::string_view(data.data(), data.size())));
   return out;
 }
 

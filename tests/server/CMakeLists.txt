@@ -25,23 +25,12 @@ if(GALLOP_BUILD_INTEGRATION_TESTS OR GALLOP_BUILD_BENCHMARKS)
     probe/health_probe.proto
     probe/reflection_probe.proto
   )
-  protobuf_generate(TARGET gallop_gallopd_harness LANGUAGE cpp
-    IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR})
-  protobuf_generate(TARGET gallop_gallopd_harness LANGUAGE grpc
-    IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}
-    GENERATE_EXTENSIONS .grpc.pb.h .grpc.pb.cc
-    PLUGIN protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin>)
+  gallop_protobuf_generate(gallop_gallopd_harness GRPC)
   target_include_directories(gallop_gallopd_harness PUBLIC ${PROJECT_SOURCE_DIR}
     ${CMAKE_CURRENT_BINARY_DIR})
   target_link_libraries(gallop_gallopd_harness
     PUBLIC gallop_proto gallop_synthetic gallop_test_support gRPC::grpc++
     PRIVATE gallop_io gallop_remote SQLite::SQLite3 absl::strings)
-  set_source_files_properties(
-    ${CMAKE_CURRENT_BINARY_DIR}/probe/health_probe.pb.cc
-    ${CMAKE_CURRENT_BINARY_DIR}/probe/health_probe.grpc.pb.cc
-    ${CMAKE_CURRENT_BINARY_DIR}/probe/reflection_probe.pb.cc
-    ${CMAKE_CURRENT_BINARY_DIR}/probe/reflection_probe.grpc.pb.cc
-    PROPERTIES COMPILE_OPTIONS "-Wno-unused-parameter")
 endif()
 
 if(GALLOP_BUILD_INTEGRATION_TESTS)

@@ -60,12 +60,5 @@ TEST(SqliteStatusTest, ErrorNamesTheContextAndTheConnectionMessage) {
       << status;
 }
 
-TEST(SqliteStatusTest, AnnotateKeepsTheCodeAndOk) {
-  EXPECT_TRUE(Annotate(absl::OkStatus(), "ctx").ok());
-  const absl::Status s = Annotate(absl::NotFoundError("animation 3 not found"), "export");
-  EXPECT_EQ(s.code(), absl::StatusCode::kNotFound);
-  EXPECT_EQ(s.message(), "export: animation 3 not found");
-}
-
 }  // namespace
 }  // namespace gallop::storage

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstring>
 #include <map>
+#include <numbers>
 #include <set>
 #include <string>
 #include <utility>
@@ -17,8 +18,6 @@
 
 namespace gallop::synthetic {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 std::vector<QuadrupedRig> StandardRigs() {
   std::vector<QuadrupedRig> rigs;
@@ -353,13 +352,13 @@ TEST(QuadrupedTest, EveryMotionButStandMovesJoints) {
       EXPECT_EQ(root_peak, 0);
       continue;
     }
-    EXPECT_GT(moved, 5 * kPi / 180);
+    EXPECT_GT(moved, 5 * std::numbers::pi / 180);
     if (motion == Motion::kHeadNod) {
       for (int j = 0; j < kNumJoints; ++j) {
         const bool nods =
             j == static_cast<int>(Joint::kNeck) || j == static_cast<int>(Joint::kHead);
         if (nods) {
-          EXPECT_GT(peak[j], 5 * kPi / 180) << JointName(static_cast<Joint>(j));
+          EXPECT_GT(peak[j], 5 * std::numbers::pi / 180) << JointName(static_cast<Joint>(j));
         } else {
           EXPECT_EQ(peak[j], 0) << JointName(static_cast<Joint>(j));
         }
@@ -367,7 +366,7 @@ TEST(QuadrupedTest, EveryMotionButStandMovesJoints) {
       EXPECT_EQ(root_peak, 0);
     } else {
       for (int j = static_cast<int>(Joint::kHipLeft); j < kNumJoints; ++j) {
-        EXPECT_GT(peak[j], 10 * kPi / 180) << JointName(static_cast<Joint>(j));
+        EXPECT_GT(peak[j], 10 * std::numbers::pi / 180) << JointName(static_cast<Joint>(j));
       }
     }
   }

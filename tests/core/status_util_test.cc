@@ -1,0 +1,23 @@
+#include "core/status_util.h"
+
+#include <gtest/gtest.h>
+
+namespace gallop {
+namespace {
+
+TEST(StatusUtilTest, AnnotateKeepsTheCodeAndOk) {
+  EXPECT_TRUE(Annotate(absl::OkStatus(), "ctx").ok());
+  const absl::Status s = Annotate(absl::NotFoundError("animation 3 not found"), "export");
+  EXPECT_EQ(s.code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(s.message(), "export: animation 3 not found");
+}
+
+TEST(StatusUtilTest, AnnotationsNestOutermostFirst) {
+  const absl::Status s =
+      Annotate(Annotate(absl::DataLossError("truncated"), "model.bin"), "rank --model");
+  EXPECT_EQ(s.code(), absl::StatusCode::kDataLoss);
+  EXPECT_EQ(s.message(), "rank --model: model.bin: truncated");
+}
+
+}  // namespace
+}  // namespace gallop
