@@ -17,8 +17,10 @@ endfunction()
 
 add_library(gallop_test_support test_support.cc)
 target_include_directories(gallop_test_support PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(gallop_test_support PUBLIC gallop_types)
+target_link_libraries(gallop_test_support PUBLIC gallop_types absl::status absl::statusor GTest::gmock)
 target_compile_definitions(gallop_test_support PRIVATE GALLOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+gallop_add_test(test_support_test SOURCES test_support_test.cc)
 
 add_subdirectory(core)
 add_subdirectory(client)

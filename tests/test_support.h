@@ -1,4 +1,5 @@
-// Helpers shared by the tests: where the real animations live, and temporary directories.
+// Helpers shared by the tests: where the real animations live, temporary directories, small
+// graphs, and gmock matchers for absl::Status and absl::StatusOr.
 #ifndef GALLOP_TESTS_TEST_SUPPORT_H_
 #define GALLOP_TESTS_TEST_SUPPORT_H_
 
@@ -10,8 +11,11 @@
 #include <utility>
 #include <vector>
 
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
 #include "core/graph.h"
 #include "core/types.h"
+#include "gmock/gmock.h"
 
 namespace gallop::testing {
 
@@ -61,6 +65,42 @@ TriangleMatrix GridTriangles(int side);
 // than once; they are normalised to u < v, sorted and deduplicated, as Graph requires. `kinds`
 // has one letter per node, 'd' deformed and anything else rigid; nodes past its end are rigid.
 Graph MakeGraph(int n, std::vector<std::pair<int32_t, int32_t>> edges, std::string_view kinds = "");
+
+// The status of an absl::Status or absl::StatusOr<T>, for the matchers below.
+inline const absl::Status& StatusOf(const absl::Status& status) { return status; }
+template <typename T>
+const absl::Status& StatusOf(const absl::StatusOr<T>& status_or) {
+  return status_or.status();
+}
+
+// Matches an OK absl::Status or absl::StatusOr; a failure prints the status.
+//   ASSERT_THAT(store->DeleteAnimation(id), IsOk());
+MATCHER(IsOk, negation ? "is not OK" : "is OK") {
+  const absl::Status& status = ::gallop::testing::StatusOf(arg);
+  if (!status.ok()) *result_listener << "whose status is " << status;
+  return status.ok();
+}
+
+// Matches an absl::Status or absl::StatusOr whose code is `code` and, in the two-argument form,
+// whose message matches `message_matcher` (a string or a matcher of std::string).
+//   EXPECT_THAT(Decode(blob), StatusIs(absl::StatusCode::kDataLoss, HasSubstr("truncated")));
+MATCHER_P(StatusIs, code,
+          std::string(negation ? "has a code other than " : "has code ") +
+              absl::StatusCodeToString(code)) {
+  const absl::Status& status = ::gallop::testing::StatusOf(arg);
+  *result_listener << "whose status is " << status;
+  return status.code() == code;
+}
+MATCHER_P2(StatusIs, code, message_matcher,
+           std::string(negation ? "does not have " : "has ") + "code " +
+               absl::StatusCodeToString(code) + " and a message that " +
+               ::testing::DescribeMatcher<std::string>(message_matcher)) {
+  const absl::Status& status = ::gallop::testing::StatusOf(arg);
+  *result_listener << "whose status is " << status;
+  if (status.code() != code) return false;
+  return ::testing::ExplainMatchResult(message_matcher, std::string(status.message()),
+                                       result_listener);
+}
 
 }  // namespace gallop::testing
 

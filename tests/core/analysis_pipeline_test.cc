@@ -9,9 +9,13 @@
 
 #include "core/mesh_topology.h"
 #include "core/synthetic/tube.h"
+#include "tests/test_support.h"
 
 namespace gallop {
 namespace {
+
+using ::gallop::testing::IsOk;
+using ::gallop::testing::StatusIs;
 
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
@@ -106,7 +110,7 @@ TEST(AnalysisPipelineTest, RestSegmentReferenceKeepsAHeldBendDeformed) {
   joint.schedule = {{0, 0}, {10, 60}};
   tube.joints = {joint};
   const absl::StatusOr<DeformingMesh> mesh = synthetic::MakeTube(tube);
-  ASSERT_TRUE(mesh.ok()) << mesh.status();
+  ASSERT_THAT(mesh, IsOk());
   AnalysisOptions rest;
   rest.segment_reference = ReferencePose::kRest;
   const Analysis held = AnalyzeMesh(*mesh, rest);
@@ -218,7 +222,7 @@ TEST(AnalysisPipelineTest, ValidationRejectsEachOutOfRangeOption) {
     AnalysisOptions options;
     c.mutate(options);
     const absl::Status status = ValidateAnalysisOptions(options, 10);
-    EXPECT_EQ(status.code(), absl::StatusCode::kOutOfRange) << c.name;
+    EXPECT_THAT(status, StatusIs(absl::StatusCode::kOutOfRange)) << c.name;
     EXPECT_THAT(status.message(), HasSubstr(c.message)) << c.name;
   }
   EXPECT_TRUE(ValidateAnalysisOptions({}, 10).ok());

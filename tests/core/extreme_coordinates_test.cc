@@ -17,6 +17,8 @@
 namespace gallop {
 namespace {
 
+using ::gallop::testing::IsOk;
+
 // A 4 x 4 grid (18 triangles) over `frames` frames, each coordinate drawn by `mode`.
 DeformingMesh ExtremeGrid(int frames, int mode, std::mt19937& rng) {
   constexpr int kSide = 4;
@@ -77,7 +79,7 @@ TEST(ExtremeCoordinatesTest, EveryStageGivesFiniteStrainsAndDistributions) {
     }
     const absl::StatusOr<Eigen::MatrixXd> h =
         ComputeStrainHistograms(mesh, 30, method.analysis.histograms);
-    ASSERT_TRUE(h.ok()) << h.status();
+    ASSERT_THAT(h, IsOk());
     for (Eigen::Index r = 0; r < h->rows(); ++r) {
       ASSERT_NEAR(h->row(r).sum(), 1, 1e-9) << "row " << r;
       ASSERT_GE(h->row(r).minCoeff(), 0) << "row " << r;

@@ -8,8 +8,13 @@
 #include <set>
 #include <vector>
 
+#include "tests/test_support.h"
+
 namespace gallop {
 namespace {
+
+using ::gallop::testing::IsOk;
+using ::gallop::testing::StatusIs;
 
 double Uniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
 
@@ -38,7 +43,7 @@ TEST(KMeansTest, RecoversWellSeparatedBlobs) {
   const int per_blob = 25;
   const Eigen::MatrixXd x = Blobs(corners, per_blob, 1.0, 42);
   auto result = KMeans(x, {}, {.k = 4, .restarts = 5, .seed = 1234});
-  ASSERT_TRUE(result.ok()) << result.status();
+  ASSERT_THAT(result, IsOk());
   ASSERT_EQ(result->k(), 4);
   std::set<int> blob_labels;
   for (int b = 0; b < 4; ++b) {
@@ -102,7 +107,7 @@ TEST(KMeansTest, KIsClampedToTheDistinctPoints) {
   Eigen::MatrixXd x(6, 2);
   x << 0, 0, 1, 1, 0, 0, 5, 5, 1, 1, 5, 5;
   auto result = KMeans(x, {}, {.k = 5});
-  ASSERT_TRUE(result.ok()) << result.status();
+  ASSERT_THAT(result, IsOk());
   EXPECT_EQ(result->num_distinct_points, 3);
   EXPECT_EQ(result->k(), 3);
   EXPECT_EQ(result->inertia, 0);
@@ -137,7 +142,7 @@ TEST(KMeansTest, WeightsEqualRepeatedPoints) {
 TEST(KMeansTest, BestRestartHasTheLowestInertiaAndTheLowestIndexOnTies) {
   const Eigen::MatrixXd x = Blobs(SquareCorners(), 15, 5.0, 21);
   auto result = KMeans(x, {}, {.k = 4, .restarts = 8});
-  ASSERT_TRUE(result.ok()) << result.status();
+  ASSERT_THAT(result, IsOk());
   ASSERT_EQ(result->restart_inertia.size(), 8u);
   const auto min_it =
       std::min_element(result->restart_inertia.begin(), result->restart_inertia.end());
@@ -149,7 +154,7 @@ TEST(KMeansTest, IterationStatsTraceEachRestart) {
   const Eigen::MatrixXd x = Blobs(SquareCorners(), 15, 5.0, 8);
   const int max_iterations = 50;
   auto result = KMeans(x, {}, {.k = 4, .restarts = 3, .max_iterations = max_iterations});
-  ASSERT_TRUE(result.ok()) << result.status();
+  ASSERT_THAT(result, IsOk());
   int expected_restart = 0;
   for (size_t i = 0; i < result->iterations.size(); ++i) {
     const KMeansIterationStats& it = result->iterations[i];
@@ -176,7 +181,7 @@ TEST(KMeansTest, IterationStatsTraceEachRestart) {
 TEST(KMeansTest, LabelsAreNearestCentres) {
   const Eigen::MatrixXd x = Blobs(SquareCorners(), 12, 6.0, 4);
   auto result = KMeans(x, {}, {.k = 5, .max_iterations = 2});
-  ASSERT_TRUE(result.ok()) << result.status();
+  ASSERT_THAT(result, IsOk());
   for (int i = 0; i < x.rows(); ++i) {
     EXPECT_EQ(result->labels[i], NearestCentre(result->centres, x.row(i).transpose())) << i;
   }
@@ -187,7 +192,7 @@ TEST(KMeansTest, OneClusterIsTheWeightedMean) {
   x << 0, 1, 4;
   const std::vector<double> weights = {1, 2, 1};
   auto result = KMeans(x, weights, {.k = 1});
-  ASSERT_TRUE(result.ok()) << result.status();
+  ASSERT_THAT(result, IsOk());
   EXPECT_DOUBLE_EQ(result->centres(0, 0), 1.5);
   EXPECT_DOUBLE_EQ(result->inertia, 1 * 2.25 + 2 * 0.25 + 1 * 6.25);
 }
@@ -227,7 +232,7 @@ TEST(KMeansTest, RejectsInvalidInput) {
   };
   for (const auto& c : cases) {
     auto result = KMeans(c.points, c.weights, c.options);
-    EXPECT_EQ(result.status().code(), absl::StatusCode::kInvalidArgument) << c.name;
+    EXPECT_THAT(result, StatusIs(absl::StatusCode::kInvalidArgument)) << c.name;
   }
 }
 

@@ -21,6 +21,10 @@
 namespace gallop {
 namespace {
 
+using ::gallop::testing::IsOk;
+using ::gallop::testing::StatusIs;
+using ::testing::HasSubstr;
+
 // testing::MakeGraph with node 0 deformed and sizes that vary, which the default distance
 // ignores.
 Graph MakeGraph(int n, std::vector<std::pair<int32_t, int32_t>> edges) {
@@ -117,7 +121,7 @@ MotionModelOptions FamilyOptions() {
 
 MotionModel TrainFamilies(const MotionModelOptions& options = FamilyOptions()) {
   auto model = MotionModel::Train(FamilyCorpus().graphs, options);
-  EXPECT_TRUE(model.ok()) << model.status();
+  EXPECT_THAT(model, IsOk());
   return *std::move(model);
 }
 
@@ -253,7 +257,7 @@ TEST(MotionModelTest, AffinityIsSymmetricWithTheMeanDistanceOnTheDiagonal) {
 TEST(MotionModelTest, ClusterCountIsClampedToTheDistinctGraphs) {
   const std::vector<Graph> graphs = {Path(1), Path(3), Path(1), Path(3)};
   auto model = MotionModel::Train(graphs);  // K = 8 by default
-  ASSERT_TRUE(model.ok()) << model.status();
+  ASSERT_THAT(model, IsOk());
   EXPECT_EQ(model->num_clusters(), 2);
   EXPECT_EQ(model->stats().num_clusters_requested, 8);
   EXPECT_EQ(model->stats().num_clusters, 2);
@@ -263,7 +267,7 @@ TEST(MotionModelTest, ClusterCountIsClampedToTheDistinctGraphs) {
 TEST(MotionModelTest, SingleDistinctGraphGivesOneClusterAndZeroScoring) {
   const std::vector<Graph> graphs = {Star(3), Star(3)};
   auto model = MotionModel::Train(graphs);
-  ASSERT_TRUE(model.ok()) << model.status();
+  ASSERT_THAT(model, IsOk());
   EXPECT_EQ(model->num_clusters(), 1);
   EXPECT_EQ(model->pca().components(), 1);
   EXPECT_EQ(model->scoring().substitution(0, 0), 0);
@@ -324,7 +328,7 @@ TEST(MotionModelTest, TrainingIsDeterministicWithOrWithoutASharedCache) {
   GedCache cache(options.ged);
   cache.Matrix(corpus.graphs, std::vector<Graph>{Path(3), Star(2)});  // unrelated warm-up
   auto with_cache = MotionModel::Train(corpus.graphs, options, &cache);
-  ASSERT_TRUE(with_cache.ok()) << with_cache.status();
+  ASSERT_THAT(with_cache, IsOk());
   EXPECT_EQ(with_cache->Serialize(), TrainFamilies(options).Serialize());
   EXPECT_EQ(with_cache->Serialize(), TrainFamilies(options).Serialize());
 }
@@ -335,7 +339,7 @@ TEST(MotionModelTest, CacheWithOtherGedOptionsIsRejectedByTrainAndIgnoredByLabel
   other.node_kind_cost = true;
   GedCache cache(other);
   auto model = MotionModel::Train(corpus.graphs, FamilyOptions(), &cache);
-  EXPECT_EQ(model.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(model, StatusIs(absl::StatusCode::kInvalidArgument));
   const MotionModel trained = TrainFamilies();
   EXPECT_EQ(trained.Label(corpus.graphs, &cache), trained.training_labels());
   EXPECT_EQ(cache.hits() + cache.misses(), 0);
@@ -381,7 +385,7 @@ TEST(MotionModelTest, TrainRejectsInvalidInput) {
   };
   for (const auto& c : cases) {
     auto model = MotionModel::Train(c.graphs, c.options);
-    EXPECT_EQ(model.status().code(), absl::StatusCode::kInvalidArgument) << c.name;
+    EXPECT_THAT(model, StatusIs(absl::StatusCode::kInvalidArgument)) << c.name;
   }
 }
 
@@ -390,7 +394,7 @@ TEST(MotionModelTest, SerializeRoundTripIsBitIdentical) {
   const MotionModel model = TrainFamilies();
   const std::string blob = model.Serialize();
   auto copy = MotionModel::Deserialize(blob);
-  ASSERT_TRUE(copy.ok()) << copy.status();
+  ASSERT_THAT(copy, IsOk());
   EXPECT_EQ(copy->Serialize(), blob);
   EXPECT_EQ(copy->prototypes(), model.prototypes());
   EXPECT_EQ(copy->centres(), model.centres());
@@ -423,7 +427,7 @@ TEST(MotionModelTest, SerializeRoundTripKeepsEveryOption) {
   options.ged.node_kind_cost = true;
   const MotionModel model = TrainFamilies(options);
   auto copy = MotionModel::Deserialize(model.Serialize());
-  ASSERT_TRUE(copy.ok()) << copy.status();
+  ASSERT_THAT(copy, IsOk());
   const MotionModelOptions& o = copy->options();
   EXPECT_EQ(o.num_clusters, options.num_clusters);
   EXPECT_EQ(o.pca_variance, options.pca_variance);
@@ -452,7 +456,7 @@ TEST(MotionModelTest, EveryTruncationIsDataLoss) {
   const std::string blob = TrainFamilies().Serialize();
   for (size_t length = 0; length < blob.size(); ++length) {
     auto model = MotionModel::Deserialize(std::string_view(blob).substr(0, length));
-    ASSERT_EQ(model.status().code(), absl::StatusCode::kDataLoss) << "length " << length;
+    ASSERT_THAT(model, StatusIs(absl::StatusCode::kDataLoss)) << "length " << length;
   }
   auto in_version = MotionModel::Deserialize(std::string_view(blob).substr(0, 10));
   EXPECT_NE(in_version.status().message().find("field version"), std::string::npos)
@@ -483,8 +487,7 @@ TEST(MotionModelTest, ChecksumMismatchIsNamed) {
   // The last double before the checksum is stats.mean_cluster_distance: any value is plausible.
   blob[blob.size() - 5] ^= 0x01;
   auto model = MotionModel::Deserialize(blob);
-  EXPECT_EQ(model.status().code(), absl::StatusCode::kDataLoss);
-  EXPECT_NE(model.status().message().find("checksum"), std::string::npos) << model.status();
+  EXPECT_THAT(model, StatusIs(absl::StatusCode::kDataLoss, HasSubstr("checksum")));
 }
 
 TEST(MotionModelTest, UnknownVersionIsDataLossNamingTheVersion) {
@@ -493,7 +496,7 @@ TEST(MotionModelTest, UnknownVersionIsDataLossNamingTheVersion) {
     std::string future = blob;
     for (int b = 0; b < 4; ++b) future[8 + b] = static_cast<char>((version >> (8 * b)) & 0xFF);
     auto model = MotionModel::Deserialize(future);
-    EXPECT_EQ(model.status().code(), absl::StatusCode::kDataLoss);
+    EXPECT_THAT(model, StatusIs(absl::StatusCode::kDataLoss));
     EXPECT_NE(model.status().message().find("version " + std::to_string(version)),
               std::string::npos)
         << model.status();
@@ -504,11 +507,10 @@ TEST(MotionModelTest, BadMagicAndTrailingBytesAreDataLoss) {
   const std::string blob = TrainFamilies().Serialize();
   std::string other = blob;
   other[0] = 'X';
-  EXPECT_EQ(MotionModel::Deserialize(other).status().code(), absl::StatusCode::kDataLoss);
+  EXPECT_THAT(MotionModel::Deserialize(other), StatusIs(absl::StatusCode::kDataLoss));
   auto trailing = MotionModel::Deserialize(blob + std::string(1, '\0'));
-  EXPECT_EQ(trailing.status().code(), absl::StatusCode::kDataLoss);
-  EXPECT_NE(trailing.status().message().find("after the checksum"), std::string::npos);
-  EXPECT_EQ(MotionModel::Deserialize("").status().code(), absl::StatusCode::kDataLoss);
+  EXPECT_THAT(trailing, StatusIs(absl::StatusCode::kDataLoss, HasSubstr("after the checksum")));
+  EXPECT_THAT(MotionModel::Deserialize(""), StatusIs(absl::StatusCode::kDataLoss));
 }
 
 // Appends little-endian fields in the model blob's layout.
@@ -555,8 +557,7 @@ TEST(MotionModelTest, ClusterCountWhoseSubstitutionMatrixCannotFitIsDataLoss) {
   w.U32(kClusters);
   w.data().append(size_t{8} * kClusters, '\0');  // the k x 1 centres, all 0.0
   auto model = MotionModel::Deserialize(w.data());
-  ASSERT_EQ(model.status().code(), absl::StatusCode::kDataLoss) << model.status();
-  EXPECT_NE(model.status().message().find("field centres"), std::string::npos) << model.status();
+  ASSERT_THAT(model, StatusIs(absl::StatusCode::kDataLoss, HasSubstr("field centres")));
   EXPECT_NE(model.status().message().find("1048576 x 1048576 substitution matrix"),
             std::string::npos)
       << model.status();
@@ -579,7 +580,7 @@ TEST(MotionModelTest, ReadsTheCheckedInVersion1Blob) {
   const std::string blob((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   ASSERT_EQ(blob.substr(8, 4), std::string("\x01\x00\x00\x00", 4)) << "fixture is not version 1";
   auto model = MotionModel::Deserialize(blob);
-  ASSERT_TRUE(model.ok()) << model.status();
+  ASSERT_THAT(model, IsOk());
 
   const Corpus corpus = FamilyCorpus();
   const MotionModelOptions defaults;
@@ -613,7 +614,7 @@ TEST(LabelPairTest, EqualSequencesGetIdenticalLabels) {
   MotionModelOptions options;
   options.num_clusters = 3;
   auto labels = LabelPair(a, a, options);
-  ASSERT_TRUE(labels.ok()) << labels.status();
+  ASSERT_THAT(labels, IsOk());
   EXPECT_EQ(labels->a, labels->b);
   EXPECT_EQ(labels->a.size(), a.size());
   EXPECT_EQ(labels->scoring.substitution.rows(), 3);
@@ -626,7 +627,7 @@ TEST(LabelPairTest, LabelsComeFromAModelOfBothSequencesWithEveryGraphAPrototype)
   MotionModelOptions options = FamilyOptions();
   options.max_prototypes = 2;  // lifted: pairwise mode uses every distinct graph
   auto pair = LabelPair(a, b, options);
-  ASSERT_TRUE(pair.ok()) << pair.status();
+  ASSERT_THAT(pair, IsOk());
   const MotionModel model = TrainFamilies();
   EXPECT_EQ(pair->a, model.Label(a));
   EXPECT_EQ(pair->b, model.Label(b));
@@ -637,10 +638,10 @@ TEST(LabelPairTest, LabelsComeFromAModelOfBothSequencesWithEveryGraphAPrototype)
 TEST(LabelPairTest, OneEmptySequenceIsAllowedAndTwoAreInvalid) {
   const std::vector<Graph> a = {Path(1), Path(4)};
   auto one = LabelPair(a, {});
-  ASSERT_TRUE(one.ok()) << one.status();
+  ASSERT_THAT(one, IsOk());
   EXPECT_EQ(one->a.size(), 2u);
   EXPECT_TRUE(one->b.empty());
-  EXPECT_EQ(LabelPair({}, {}).status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(LabelPair({}, {}), StatusIs(absl::StatusCode::kInvalidArgument));
 }
 
 }  // namespace

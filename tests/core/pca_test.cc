@@ -6,8 +6,13 @@
 #include <random>
 #include <vector>
 
+#include "tests/test_support.h"
+
 namespace gallop {
 namespace {
+
+using ::gallop::testing::IsOk;
+using ::gallop::testing::StatusIs;
 
 double Uniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
 
@@ -42,7 +47,7 @@ Eigen::MatrixXd AxisPoints() {
 TEST(PcaTest, FindsTheRankOfLowRankData) {
   const Eigen::MatrixXd x = LowRankPoints(60, 10, 3, 7);
   auto pca = FitPca(x, {}, {.variance = 1.0});
-  ASSERT_TRUE(pca.ok()) << pca.status();
+  ASSERT_THAT(pca, IsOk());
   EXPECT_EQ(pca->components(), 3);
   EXPECT_GT(pca->eigenvalues[2], 1e-3);
   EXPECT_LT(pca->eigenvalues[3], 1e-10 * pca->eigenvalues[0]);
@@ -64,7 +69,7 @@ TEST(PcaTest, VarianceFractionPicksTheSmallestSufficientComponentCount) {
   } cases[] = {{0.5, 1}, {0.6, 2}, {0.8, 2}, {0.85, 3}, {0.95, 4}, {1.0, 4}};
   for (const auto& c : cases) {
     auto pca = FitPca(x, {}, {.variance = c.variance});
-    ASSERT_TRUE(pca.ok()) << pca.status();
+    ASSERT_THAT(pca, IsOk());
     EXPECT_EQ(pca->components(), c.expected) << "variance " << c.variance;
     EXPECT_GE(pca->explained_variance(), c.variance - 1e-12);
   }
@@ -72,7 +77,7 @@ TEST(PcaTest, VarianceFractionPicksTheSmallestSufficientComponentCount) {
 
 TEST(PcaTest, EigenvaluesAreTheVariancesInDecreasingOrder) {
   auto pca = FitPca(AxisPoints());
-  ASSERT_TRUE(pca.ok()) << pca.status();
+  ASSERT_THAT(pca, IsOk());
   const double expected[4] = {8, 4, 2, 1};
   for (int i = 0; i < 4; ++i) EXPECT_NEAR(pca->eigenvalues[i], expected[i], 1e-12);
   // Axis-aligned data: component i is +e_i (sign-fixed).
@@ -84,16 +89,16 @@ TEST(PcaTest, EigenvaluesAreTheVariancesInDecreasingOrder) {
 TEST(PcaTest, FixedComponentCountOverridesVarianceAndIsClamped) {
   const Eigen::MatrixXd x = LowRankPoints(30, 6, 2, 3);
   auto two = FitPca(x, {}, {.variance = 0.5, .components = 5});
-  ASSERT_TRUE(two.ok()) << two.status();
+  ASSERT_THAT(two, IsOk());
   EXPECT_EQ(two->components(), 5);
   auto clamped = FitPca(x, {}, {.components = 40});
-  ASSERT_TRUE(clamped.ok()) << clamped.status();
+  ASSERT_THAT(clamped, IsOk());
   EXPECT_EQ(clamped->components(), 6);
 }
 
 TEST(PcaTest, BasisIsOrthonormalWithLargestEntryPositive) {
   auto pca = FitPca(LowRankPoints(50, 8, 8, 11), {}, {.variance = 1.0});
-  ASSERT_TRUE(pca.ok()) << pca.status();
+  ASSERT_THAT(pca, IsOk());
   const Eigen::MatrixXd gram = pca->basis.transpose() * pca->basis;
   EXPECT_TRUE(gram.isIdentity(1e-10));
   for (int j = 0; j < pca->components(); ++j) {
@@ -123,7 +128,7 @@ TEST(PcaTest, WeightsActAsRepeatedPoints) {
 TEST(PcaTest, ProjectionsAreCentredAndDecorrelated) {
   const Eigen::MatrixXd x = LowRankPoints(40, 5, 5, 13);
   auto pca = FitPca(x, {}, {.variance = 1.0});
-  ASSERT_TRUE(pca.ok()) << pca.status();
+  ASSERT_THAT(pca, IsOk());
   Eigen::MatrixXd y(x.rows(), pca->components());
   for (int i = 0; i < x.rows(); ++i) y.row(i) = pca->Project(x.row(i).transpose()).transpose();
   EXPECT_LT(y.colwise().mean().norm(), 1e-10);
@@ -135,7 +140,7 @@ TEST(PcaTest, ProjectionsAreCentredAndDecorrelated) {
 TEST(PcaTest, ConstantDataKeepsOneZeroVarianceComponent) {
   const Eigen::MatrixXd x = Eigen::MatrixXd::Constant(4, 3, 2.5);
   auto pca = FitPca(x);
-  ASSERT_TRUE(pca.ok()) << pca.status();
+  ASSERT_THAT(pca, IsOk());
   EXPECT_EQ(pca->components(), 1);
   EXPECT_EQ(pca->eigenvalues.sum(), 0);
   EXPECT_EQ(pca->explained_variance(), 1.0);
@@ -167,7 +172,7 @@ TEST(PcaTest, RejectsInvalidInput) {
   };
   for (const auto& c : cases) {
     auto pca = FitPca(c.points, c.weights, c.options);
-    EXPECT_EQ(pca.status().code(), absl::StatusCode::kInvalidArgument) << c.name;
+    EXPECT_THAT(pca, StatusIs(absl::StatusCode::kInvalidArgument)) << c.name;
   }
 }
 

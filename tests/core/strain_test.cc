@@ -11,9 +11,12 @@
 #include <vector>
 
 #include "core/synthetic/tube.h"
+#include "tests/test_support.h"
 
 namespace gallop {
 namespace {
+
+using ::gallop::testing::IsOk;
 
 using Frames = std::vector<std::vector<Eigen::Vector3d>>;
 
@@ -26,7 +29,7 @@ DeformingMesh MakeMesh(const TriangleMatrix& triangles, const Frames& frames) {
   }
   absl::StatusOr<DeformingMesh> mesh = DeformingMesh::Create(
       triangles, static_cast<int>(frames.front().size()), std::move(positions), "strain test");
-  EXPECT_TRUE(mesh.ok()) << mesh.status();
+  EXPECT_THAT(mesh, IsOk());
   return *std::move(mesh);
 }
 
@@ -420,7 +423,7 @@ TEST(StrainTest, LaggedStrainsOfACutClipEqualTheLongClipsAfterTheLag) {
   std::vector<float> cut(tube.positions().begin() + first * stride, tube.positions().end());
   absl::StatusOr<DeformingMesh> clip =
       DeformingMesh::Create(tube.triangles(), tube.num_vertices(), std::move(cut), "cut");
-  ASSERT_TRUE(clip.ok()) << clip.status();
+  ASSERT_THAT(clip, IsOk());
   StrainOptions lagged = Previous();
   lagged.previous_lag = 2;
   const StrainField whole = ComputeStrain(tube, lagged);
@@ -503,14 +506,14 @@ DeformingMesh NoisyTube(double noise, int frames, double bend = 50) {
   joint.schedule = {{0, 0}, {frames - 1, bend}};
   options.joints = {joint};
   absl::StatusOr<DeformingMesh> tube = synthetic::MakeTube(options);
-  EXPECT_TRUE(tube.ok()) << tube.status();
+  EXPECT_THAT(tube, IsOk());
   std::vector<float> positions = tube->positions();
   std::mt19937 rng(7);
   std::normal_distribution<double> normal(0, noise);
   for (float& x : positions) x = static_cast<float>(x + normal(rng));
   absl::StatusOr<DeformingMesh> noisy = DeformingMesh::Create(
       tube->triangles(), tube->num_vertices(), std::move(positions), "noisy tube");
-  EXPECT_TRUE(noisy.ok()) << noisy.status();
+  EXPECT_THAT(noisy, IsOk());
   return *std::move(noisy);
 }
 

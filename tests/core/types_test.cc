@@ -6,8 +6,13 @@
 #include <cmath>
 #include <limits>
 
+#include "tests/test_support.h"
+
 namespace gallop {
 namespace {
+
+using ::gallop::testing::IsOk;
+using ::gallop::testing::StatusIs;
 
 using ::testing::HasSubstr;
 
@@ -25,7 +30,7 @@ std::vector<float> Frames(int frames, int vertices) {
 
 TEST(DeformingMeshTest, ValidMeshKeepsItsFrames) {
   auto mesh = DeformingMesh::Create(OneTriangle(0, 1, 2), 3, Frames(2, 3), "tri");
-  ASSERT_TRUE(mesh.ok()) << mesh.status();
+  ASSERT_THAT(mesh, IsOk());
   EXPECT_EQ(mesh->num_frames(), 2);
   EXPECT_EQ(mesh->num_vertices(), 3);
   EXPECT_EQ(mesh->num_triangles(), 1);
@@ -56,7 +61,7 @@ TEST(DeformingMeshTest, RejectsEachInvalidInputNamingTheFault) {
   for (const auto& c : cases) {
     auto mesh = DeformingMesh::Create(c.triangles, c.vertices, c.positions, "bad.obj");
     ASSERT_FALSE(mesh.ok()) << c.name;
-    EXPECT_EQ(mesh.status().code(), absl::StatusCode::kInvalidArgument) << c.name;
+    EXPECT_THAT(mesh, StatusIs(absl::StatusCode::kInvalidArgument)) << c.name;
     EXPECT_THAT(std::string(mesh.status().message()), HasSubstr(c.message)) << c.name;
     EXPECT_THAT(std::string(mesh.status().message()), HasSubstr("bad.obj")) << c.name;
   }

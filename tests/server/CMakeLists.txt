@@ -15,6 +15,8 @@ gallop_add_test(model_manager_test SOURCES model_manager_test.cc
   LIBS gallop_server gallop_synthetic gallop_pipeline)
 gallop_add_test(stored_analysis_test SOURCES stored_analysis_test.cc
   LIBS gallop_server gallop_synthetic gallop_io nlohmann_json::nlohmann_json)
+gallop_add_test(motion_service_test SOURCES motion_service_test.cc
+  LIBS gallop_server gallop_synthetic gallop_io)
 
 if(GALLOP_BUILD_INTEGRATION_TESTS OR GALLOP_BUILD_BENCHMARKS)
   # Client stubs of the standard health and reflection services (the installed gRPC has the

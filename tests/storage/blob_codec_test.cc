@@ -6,15 +6,19 @@
 #include <vector>
 
 #include "gtest/gtest.h"
+#include "tests/test_support.h"
 
 namespace gallop::storage {
 namespace {
+
+using ::gallop::testing::IsOk;
+using ::gallop::testing::StatusIs;
 
 TEST(BlobCodecTest, IntListRoundTripsIncludingExtremes) {
   const std::vector<int32_t> values = {
       0, 1, 127, 128, 300, 16383, 16384, std::numeric_limits<int32_t>::max(), 5};
   auto decoded = DecodeIntList(EncodeIntList(values), "test");
-  ASSERT_TRUE(decoded.ok()) << decoded.status();
+  ASSERT_THAT(decoded, IsOk());
   EXPECT_EQ(*decoded, values);
 
   auto empty = DecodeIntList(EncodeIntList({}), "test");
@@ -27,7 +31,7 @@ TEST(BlobCodecTest, DoubleMatrixRoundTripsBitForBit) {
   const std::string blob = EncodeDoubleMatrix(2, 3, values);
   EXPECT_EQ(blob.size(), 3u + 8 * values.size());  // version, rows, cols, raw values
   auto decoded = DecodeDoubleMatrix(blob, "histograms");
-  ASSERT_TRUE(decoded.ok()) << decoded.status();
+  ASSERT_THAT(decoded, IsOk());
   EXPECT_EQ(decoded->rows, 2);
   EXPECT_EQ(decoded->cols, 3);
   ASSERT_EQ(decoded->values.size(), values.size());
@@ -51,7 +55,7 @@ TEST(BlobCodecTest, AscendingListStoresGapsCompactly) {
   // Version, a 2-byte count, a 3-byte first value, then one byte per gap.
   EXPECT_EQ(blob.size(), 1u + 2u + 3u + (values.size() - 1));
   auto decoded = DecodeAscendingList(blob, "test");
-  ASSERT_TRUE(decoded.ok()) << decoded.status();
+  ASSERT_THAT(decoded, IsOk());
   EXPECT_EQ(*decoded, values);
 }
 
@@ -62,12 +66,12 @@ TEST(BlobCodecTest, GraphRoundTrips) {
   g.edges = {{0, 2}, {0, 3}, {1, 2}, {2, 3}};
   const std::vector<int32_t> active = {4, 9};
   auto decoded = DecodeGraph(EncodeGraph(g, active), "test");
-  ASSERT_TRUE(decoded.ok()) << decoded.status();
+  ASSERT_THAT(decoded, IsOk());
   EXPECT_EQ(decoded->graph, g);
   EXPECT_EQ(decoded->active_segments, active);
 
   auto empty = DecodeGraph(EncodeGraph(Graph{}, {}), "test");
-  ASSERT_TRUE(empty.ok()) << empty.status();
+  ASSERT_THAT(empty, IsOk());
   EXPECT_EQ(empty->graph, Graph{});
 }
 
@@ -81,7 +85,7 @@ TEST(BlobCodecTest, EveryTruncationIsDataLossNamingTheBlob) {
   for (size_t n = 0; n < graph_blob.size(); ++n) {
     auto decoded = DecodeGraph(graph_blob.substr(0, n), "animation 7 key frame 2 graph");
     ASSERT_FALSE(decoded.ok()) << "prefix " << n;
-    EXPECT_EQ(decoded.status().code(), absl::StatusCode::kDataLoss);
+    EXPECT_THAT(decoded, StatusIs(absl::StatusCode::kDataLoss));
     EXPECT_NE(decoded.status().message().find("animation 7 key frame 2 graph"),
               absl::string_view::npos);
   }
@@ -116,7 +120,7 @@ TEST(BlobCodecTest, MalformedBlobsAreDataLoss) {
     const absl::Status status = c.kind == kGraph       ? DecodeGraph(c.blob, "x").status()
                                 : c.kind == kAscending ? DecodeAscendingList(c.blob, "x").status()
                                                        : DecodeIntList(c.blob, "x").status();
-    EXPECT_EQ(status.code(), absl::StatusCode::kDataLoss) << c.name << ": " << status;
+    EXPECT_THAT(status, StatusIs(absl::StatusCode::kDataLoss)) << c.name << ": " << status;
   }
 }
 
@@ -126,7 +130,7 @@ TEST(BlobCodecTest, VarintsBeyondTheirRangeAreDataLossNamingTheProblem) {
   const std::string wrapping_gap =
       std::string("\x01\x02\x05", 3) + std::string(9, '\xff') + std::string("\x01", 1);
   auto list = DecodeAscendingList(wrapping_gap, "footprint");
-  ASSERT_EQ(list.status().code(), absl::StatusCode::kDataLoss) << list.status();
+  ASSERT_THAT(list, StatusIs(absl::StatusCode::kDataLoss));
   EXPECT_NE(list.status().message().find("footprint: gap 18446744073709551615 out of int32 range"),
             std::string::npos)
       << list.status();
@@ -134,7 +138,7 @@ TEST(BlobCodecTest, VarintsBeyondTheirRangeAreDataLossNamingTheProblem) {
   const std::string overlong =
       std::string("\x01\x01", 2) + std::string(9, '\x80') + std::string("\x02", 1);
   auto ints = DecodeIntList(overlong, "node map");
-  ASSERT_EQ(ints.status().code(), absl::StatusCode::kDataLoss) << ints.status();
+  ASSERT_THAT(ints, StatusIs(absl::StatusCode::kDataLoss));
   EXPECT_NE(ints.status().message().find("node map: varint longer than 64 bits at byte 12"),
             std::string::npos)
       << ints.status();

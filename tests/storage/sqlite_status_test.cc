@@ -3,9 +3,12 @@
 #include <sqlite3.h>
 
 #include "gtest/gtest.h"
+#include "tests/test_support.h"
 
 namespace gallop::storage {
 namespace {
+
+using ::gallop::testing::StatusIs;
 
 TEST(SqliteStatusTest, ResultCodesMapToCanonicalCodes) {
   struct Case {
@@ -54,7 +57,7 @@ TEST(SqliteStatusTest, ErrorNamesTheContextAndTheConnectionMessage) {
   const absl::Status status = SqliteError(sqlite3_extended_errcode(db), db, "insert into t");
   sqlite3_close(db);
   EXPECT_EQ(rc, SQLITE_CONSTRAINT_PRIMARYKEY);
-  EXPECT_EQ(status.code(), absl::StatusCode::kAlreadyExists);
+  EXPECT_THAT(status, StatusIs(absl::StatusCode::kAlreadyExists));
   EXPECT_NE(status.message().find("insert into t: UNIQUE constraint failed: t.x"),
             absl::string_view::npos)
       << status;

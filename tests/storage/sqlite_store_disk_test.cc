@@ -19,6 +19,9 @@
 namespace gallop::storage {
 namespace {
 
+using ::gallop::testing::IsOk;
+using ::gallop::testing::StatusIs;
+
 using ::testing::HasSubstr;
 using ::testing::Not;
 
@@ -98,7 +101,7 @@ class SqliteStoreDiskTest : public ::testing::Test {
   std::unique_ptr<SqliteStore> OpenStore(const SqliteStoreOptions& options = {}) {
     absl::StatusOr<std::unique_ptr<SqliteStore>> store =
         SqliteStore::Open(DbPath().string(), options);
-    EXPECT_TRUE(store.ok()) << store.status();
+    EXPECT_THAT(store, IsOk());
     return store.ok() ? *std::move(store) : nullptr;
   }
 
@@ -135,7 +138,7 @@ TEST_F(SqliteStoreDiskTest, FullDatabaseIsResourceExhaustedNamingTheVolumeAndNoU
   const auto [inserted, status] = InsertBulky(*store, 0, 100, 16 << 10);
   ASSERT_FALSE(status.ok()) << "100 x 64 KB fit in 400 KB";
   EXPECT_GT(inserted, 0);
-  EXPECT_EQ(status.code(), absl::StatusCode::kResourceExhausted) << status;
+  EXPECT_THAT(status, StatusIs(absl::StatusCode::kResourceExhausted));
   EXPECT_THAT(status.message(),
               HasSubstr(absl::StrCat("database or disk is full: free space on the volume holding '",
                                      DbPath().string(), "'")));
@@ -159,7 +162,7 @@ TEST_F(SqliteStoreDiskTest, WriteThatPassesTheFileSizeLimitIsReportedAsAFullDisk
   }
   const auto& [inserted, status] = result;
   ASSERT_FALSE(status.ok()) << "100 x 64 KB fit in a log of 256 KB";
-  EXPECT_EQ(status.code(), absl::StatusCode::kResourceExhausted) << status;
+  EXPECT_THAT(status, StatusIs(absl::StatusCode::kResourceExhausted));
   EXPECT_THAT(status.message(), HasSubstr("database or disk is full: free space on the volume"));
   EXPECT_THAT(status.message(), HasSubstr("ulimit -f"));
   // Without the limit the store goes on.
@@ -189,7 +192,7 @@ TEST_F(SqliteStoreDiskTest, CloseReportsACheckpointTheDiskHasNoRoomForAndTheNext
     ASSERT_EQ(InsertBulky(*store, 100, 20, kFrameBytes).second, absl::OkStatus());
     closed = store->Close();
   }
-  EXPECT_EQ(closed.code(), absl::StatusCode::kResourceExhausted) << closed;
+  EXPECT_THAT(closed, StatusIs(absl::StatusCode::kResourceExhausted));
   EXPECT_THAT(closed.message(), HasSubstr(absl::StrCat("database '", DbPath().string(),
                                                        "': the checkpoint at close failed")));
   EXPECT_THAT(closed.message(), HasSubstr("database or disk is full"));
@@ -221,7 +224,7 @@ TEST_F(SqliteStoreDiskTest, CloseReportsACheckpointAReaderOfAnotherConnectionHel
   const absl::Status closed = store->Close();
   sqlite3_exec(reader, "COMMIT", nullptr, nullptr, nullptr);
   sqlite3_close(reader);
-  EXPECT_EQ(closed.code(), absl::StatusCode::kUnavailable) << closed;
+  EXPECT_THAT(closed, StatusIs(absl::StatusCode::kUnavailable));
   EXPECT_THAT(closed.message(), HasSubstr("-wal' keeps every committed transaction"));
   auto reopened = OpenStore();
   ASSERT_NE(reopened, nullptr);

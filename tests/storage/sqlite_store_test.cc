@@ -18,6 +18,10 @@
 namespace gallop::storage {
 namespace {
 
+using ::gallop::testing::IsOk;
+using ::gallop::testing::StatusIs;
+using ::testing::HasSubstr;
+
 constexpr int kTriangles = 12;
 
 // A small, fully populated record. Frames are arbitrary bytes (storage never decodes them), with
@@ -174,13 +178,13 @@ class SqliteStoreTest : public ::testing::TestWithParam<Backing> {
     path_ =
         GetParam() == Backing::kMemory ? ":memory:" : (dir_.path() / "db" / "gallop.db").string();
     auto store = SqliteStore::Open(path_);
-    ASSERT_TRUE(store.ok()) << store.status();
+    ASSERT_THAT(store, IsOk());
     store_ = *std::move(store);
   }
 
   int64_t Insert(const NewAnimation& a) {
     auto inserted = store_->InsertAnimation(a);
-    EXPECT_TRUE(inserted.ok()) << inserted.status();
+    EXPECT_THAT(inserted, IsOk());
     if (!inserted.ok()) return 0;
     EXPECT_FALSE(inserted->already_existed);
     return inserted->id;
@@ -188,7 +192,7 @@ class SqliteStoreTest : public ::testing::TestWithParam<Backing> {
 
   std::map<std::string, int64_t> Rows() {
     auto rows = store_->CountRows();
-    EXPECT_TRUE(rows.ok()) << rows.status();
+    EXPECT_THAT(rows, IsOk());
     return rows.ok() ? *rows : std::map<std::string, int64_t>{};
   }
 
@@ -202,7 +206,7 @@ class SqliteStoreTest : public ::testing::TestWithParam<Backing> {
         store_->InsertModel(NewModel{"model-blob-" + std::to_string(label),
                                      static_cast<int64_t>(ids.size()), R"({"k":8})", keep_versions},
                             labels, activate);
-    EXPECT_TRUE(model.ok()) << model.status();
+    EXPECT_THAT(model, IsOk());
     return model.ok() ? model->version : 0;
   }
 
@@ -223,7 +227,7 @@ TEST_P(SqliteStoreTest, InsertedAnimationReadsBackIntact) {
   ASSERT_GT(id, 0);
 
   auto record = store_->GetAnimation(id);
-  ASSERT_TRUE(record.ok()) << record.status();
+  ASSERT_THAT(record, IsOk());
   EXPECT_EQ(record->id, id);
   EXPECT_EQ(record->name, a.name);
   EXPECT_EQ(record->tags, (std::vector<std::string>{"horse", "walk"}));
@@ -242,22 +246,22 @@ TEST_P(SqliteStoreTest, InsertedAnimationReadsBackIntact) {
   EXPECT_LT(record->created_at, absl::Now() + absl::Seconds(1));
 
   auto frames = store_->GetFrames(id);
-  ASSERT_TRUE(frames.ok()) << frames.status();
+  ASSERT_THAT(frames, IsOk());
   EXPECT_EQ(*frames, a.frames);
   auto frame5 = store_->GetFrame(id, 5);
-  ASSERT_TRUE(frame5.ok()) << frame5.status();
+  ASSERT_THAT(frame5, IsOk());
   EXPECT_EQ(*frame5, a.frames[5]);
 
   auto analysis = store_->GetAnalysis(id);
-  ASSERT_TRUE(analysis.ok()) << analysis.status();
+  ASSERT_THAT(analysis, IsOk());
   ExpectSameAnalysis(*analysis, a.analysis);
   EXPECT_EQ(analysis->temporal.ds.size(), 0) << "the M x M matrix is not stored";
 
   auto full = store_->GetEvolvingGraph(id, Detail::kFull);
-  ASSERT_TRUE(full.ok()) << full.status();
+  ASSERT_THAT(full, IsOk());
   ExpectSameGraph(*full, a.evolving_graph, /*with_node_map=*/true);
   auto summary = store_->GetEvolvingGraph(id, Detail::kSummary);
-  ASSERT_TRUE(summary.ok()) << summary.status();
+  ASSERT_THAT(summary, IsOk());
   ExpectSameGraph(*summary, a.evolving_graph, /*with_node_map=*/false);
 }
 
@@ -274,33 +278,33 @@ TEST_P(SqliteStoreTest, EmptyOptionalFieldsReadBackEmpty) {
   }
   const int64_t id = Insert(a);
   auto record = store_->GetAnimation(id);
-  ASSERT_TRUE(record.ok()) << record.status();
+  ASSERT_THAT(record, IsOk());
   EXPECT_TRUE(record->tags.empty());
   auto analysis = store_->GetAnalysis(id);
-  ASSERT_TRUE(analysis.ok()) << analysis.status();
+  ASSERT_THAT(analysis, IsOk());
   a.analysis.options_json = "{}";
   ExpectSameAnalysis(*analysis, a.analysis);
   auto graph = store_->GetEvolvingGraph(id, Detail::kFull);
-  ASSERT_TRUE(graph.ok()) << graph.status();
+  ASSERT_THAT(graph, IsOk());
   ExpectSameGraph(*graph, a.evolving_graph, /*with_node_map=*/true);
 }
 
 TEST_P(SqliteStoreTest, UnknownIdsAreNotFound) {
   const int64_t id = Insert(MakeAnimation(1));
   const int64_t missing = id + 100;
-  EXPECT_EQ(store_->GetAnimation(missing).status().code(), absl::StatusCode::kNotFound);
-  EXPECT_EQ(store_->GetFrames(missing).status().code(), absl::StatusCode::kNotFound);
-  EXPECT_EQ(store_->GetFrame(missing, 0).status().code(), absl::StatusCode::kNotFound);
-  EXPECT_EQ(store_->GetFrame(id, 8).status().code(), absl::StatusCode::kNotFound);
-  EXPECT_EQ(store_->GetFrame(id, -1).status().code(), absl::StatusCode::kNotFound);
-  EXPECT_EQ(store_->GetAnalysis(missing).status().code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(store_->GetAnimation(missing), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_THAT(store_->GetFrames(missing), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_THAT(store_->GetFrame(missing, 0), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_THAT(store_->GetFrame(id, 8), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_THAT(store_->GetFrame(id, -1), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_THAT(store_->GetAnalysis(missing), StatusIs(absl::StatusCode::kNotFound));
   EXPECT_EQ(store_->GetEvolvingGraph(missing, Detail::kFull).status().code(),
             absl::StatusCode::kNotFound);
   const absl::Status deleted = store_->DeleteAnimation(missing);
-  EXPECT_EQ(deleted.code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(deleted, StatusIs(absl::StatusCode::kNotFound));
   EXPECT_NE(deleted.message().find(std::to_string(missing)), absl::string_view::npos) << deleted;
   auto found = store_->FindByContentHash(ContentHash({"nothing"}));
-  ASSERT_TRUE(found.ok()) << found.status();
+  ASSERT_THAT(found, IsOk());
   EXPECT_FALSE(found->has_value());
 }
 
@@ -313,7 +317,7 @@ TEST_P(SqliteStoreTest, ListPagesInIdOrderUntilTheLastPage) {
   int pages = 0;
   for (;;) {
     auto page = store_->ListAnimations(request);
-    ASSERT_TRUE(page.ok()) << page.status();
+    ASSERT_THAT(page, IsOk());
     ++pages;
     EXPECT_LE(page->animations.size(), 3u);
     for (const AnimationRecord& r : page->animations) {
@@ -347,7 +351,7 @@ TEST_P(SqliteStoreTest, ListFiltersByEveryRequiredTag) {
     ListRequest request;
     request.required_tags = std::move(tags);
     auto page = store_->ListAnimations(request);
-    EXPECT_TRUE(page.ok()) << page.status();
+    EXPECT_THAT(page, IsOk());
     std::vector<int64_t> ids;
     if (page.ok()) {
       for (const auto& r : page->animations) ids.push_back(r.id);
@@ -371,7 +375,7 @@ TEST_P(SqliteStoreTest, ListRejectsPageSizesOutOfRange) {
   }
   ListRequest negative;
   negative.after_id = -5;
-  EXPECT_EQ(store_->ListAnimations(negative).status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(store_->ListAnimations(negative), StatusIs(absl::StatusCode::kInvalidArgument));
 }
 
 TEST_P(SqliteStoreTest, SameFramesReturnTheExistingIdAndWriteNothing) {
@@ -382,7 +386,7 @@ TEST_P(SqliteStoreTest, SameFramesReturnTheExistingIdAndWriteNothing) {
   NewAnimation again = MakeAnimation(1, {"other"});
   again.name = "renamed upload";
   auto second = store_->InsertAnimation(again);
-  ASSERT_TRUE(second.ok()) << second.status();
+  ASSERT_THAT(second, IsOk());
   EXPECT_TRUE(second->already_existed);
   EXPECT_EQ(second->id, id);
   EXPECT_EQ(Rows(), rows);
@@ -391,7 +395,7 @@ TEST_P(SqliteStoreTest, SameFramesReturnTheExistingIdAndWriteNothing) {
   EXPECT_EQ(record->name, a.name) << "the first upload's metadata is kept";
 
   auto found = store_->FindByContentHash(ContentHash(a.frames));
-  ASSERT_TRUE(found.ok()) << found.status();
+  ASSERT_THAT(found, IsOk());
   ASSERT_TRUE(found->has_value());
   EXPECT_EQ(**found, id);
 
@@ -399,7 +403,7 @@ TEST_P(SqliteStoreTest, SameFramesReturnTheExistingIdAndWriteNothing) {
   NewAnimation prehashed = MakeAnimation(1);
   prehashed.content_hash = ContentHash(prehashed.frames);
   auto fourth = store_->InsertAnimation(prehashed);
-  ASSERT_TRUE(fourth.ok()) << fourth.status();
+  ASSERT_THAT(fourth, IsOk());
   EXPECT_TRUE(fourth->already_existed);
   EXPECT_EQ(fourth->id, id);
 
@@ -407,7 +411,7 @@ TEST_P(SqliteStoreTest, SameFramesReturnTheExistingIdAndWriteNothing) {
   NewAnimation changed = MakeAnimation(1);
   changed.frames[3] += "x";
   auto third = store_->InsertAnimation(changed);
-  ASSERT_TRUE(third.ok()) << third.status();
+  ASSERT_THAT(third, IsOk());
   EXPECT_FALSE(third->already_existed);
   EXPECT_NE(third->id, id);
 }
@@ -424,7 +428,7 @@ TEST_P(SqliteStoreTest, FailureBeforeAnyTableOfTheIngestLeavesNothingBehind) {
         "spatiotemporal_segments", "key_frames", "label_sequences"}) {
     store_->FailNextInsertBeforeTableForTesting(table);
     auto inserted = store_->InsertAnimation(a);
-    EXPECT_EQ(inserted.status().code(), absl::StatusCode::kInternal) << table;
+    EXPECT_THAT(inserted, StatusIs(absl::StatusCode::kInternal)) << table;
     EXPECT_NE(inserted.status().message().find(table), absl::string_view::npos)
         << inserted.status();
     EXPECT_EQ(Rows(), rows) << "after a fault before " << table;
@@ -434,7 +438,7 @@ TEST_P(SqliteStoreTest, FailureBeforeAnyTableOfTheIngestLeavesNothingBehind) {
   }
   // The hook is one-shot and the store still works.
   auto inserted = store_->InsertAnimation(a);
-  ASSERT_TRUE(inserted.ok()) << inserted.status();
+  ASSERT_THAT(inserted, IsOk());
   EXPECT_FALSE(inserted->already_existed);
   EXPECT_EQ(Rows()["label_sequences"], rows.at("label_sequences") + 1);
 }
@@ -446,7 +450,7 @@ TEST_P(SqliteStoreTest, ConstraintViolationInTheLastInsertRollsBackTheWholeInges
   a.model_version = 42;  // no such model: the label_sequences foreign key fails, last of all
   a.labels = Labels(0, {1, 2, 1}, 4.5);
   auto inserted = store_->InsertAnimation(a);
-  EXPECT_EQ(inserted.status().code(), absl::StatusCode::kInvalidArgument) << inserted.status();
+  EXPECT_THAT(inserted, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_NE(inserted.status().message().find("model version 42"), absl::string_view::npos)
       << inserted.status();
   EXPECT_NE(inserted.status().message().find("FOREIGN KEY"), absl::string_view::npos)
@@ -563,7 +567,7 @@ TEST_P(SqliteStoreTest, InvalidRecordsAreRejectedNamingTheField) {
     NewAnimation a = MakeAnimation(1);
     c.mutate(a);
     auto inserted = store_->InsertAnimation(a);
-    EXPECT_EQ(inserted.status().code(), absl::StatusCode::kInvalidArgument) << c.name;
+    EXPECT_THAT(inserted, StatusIs(absl::StatusCode::kInvalidArgument)) << c.name;
     EXPECT_NE(inserted.status().message().find(c.message), absl::string_view::npos)
         << c.name << ": " << inserted.status();
   }
@@ -585,10 +589,10 @@ TEST_P(SqliteStoreTest, DeleteCascadesToEveryTableAndKeepsOtherAnimations) {
   rows["label_sequences"] = 0;
   rows["models"] = 0;
   EXPECT_EQ(rows, one) << "every other table is back to one animation's rows";
-  EXPECT_EQ(store_->GetAnimation(gone).status().code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(store_->GetAnimation(gone), StatusIs(absl::StatusCode::kNotFound));
   for (int64_t v : {v1, v2}) {
     auto index = store_->LoadLabelSequences(v);
-    ASSERT_TRUE(index.ok()) << index.status();
+    ASSERT_THAT(index, IsOk());
     ASSERT_EQ(index->size(), 1u);
     EXPECT_EQ((*index)[0].animation_id, keep);
   }
@@ -618,10 +622,10 @@ TEST_P(SqliteStoreTest, ReplaceAnalysisSwapsAnalysisAndGraphAndDropsOnlyThatAnim
   ASSERT_TRUE(store_->ReplaceAnalysis(a, re.analysis, re.evolving_graph).ok());
 
   auto analysis = store_->GetAnalysis(a);
-  ASSERT_TRUE(analysis.ok()) << analysis.status();
+  ASSERT_THAT(analysis, IsOk());
   ExpectSameAnalysis(*analysis, re.analysis);
   auto graph = store_->GetEvolvingGraph(a, Detail::kFull);
-  ASSERT_TRUE(graph.ok()) << graph.status();
+  ASSERT_THAT(graph, IsOk());
   ExpectSameGraph(*graph, re.evolving_graph, /*with_node_map=*/true);
   auto record = store_->GetAnimation(a);
   ASSERT_TRUE(record.ok());
@@ -655,7 +659,7 @@ TEST_P(SqliteStoreTest, ListAnalysisOptionsGivesEachAnimationsRateAndOptionsInId
   const int64_t a = Insert(first);
   const int64_t b = Insert(second);
   auto rows = store_->ListAnalysisOptions();
-  ASSERT_TRUE(rows.ok()) << rows.status();
+  ASSERT_THAT(rows, IsOk());
   EXPECT_EQ(*rows, (std::vector<StoredAnalysisOptions>{{a, 25, first.analysis.options_json},
                                                        {b, 26, "{}"}}));
   ASSERT_TRUE(store_->DeleteAnimation(a).ok());
@@ -674,7 +678,7 @@ TEST_P(SqliteStoreTest, FailedReplaceAnalysisLeavesTheOldAnalysisAndLabels) {
        {"analyses", "temporal_segments", "spatiotemporal_segments", "key_frames"}) {
     store_->FailNextInsertBeforeTableForTesting(table);
     const absl::Status status = store_->ReplaceAnalysis(a, re.analysis, re.evolving_graph);
-    EXPECT_EQ(status.code(), absl::StatusCode::kInternal) << table;
+    EXPECT_THAT(status, StatusIs(absl::StatusCode::kInternal)) << table;
     EXPECT_EQ(Rows(), rows) << "after a fault before " << table;
   }
   ExpectSameAnalysis(*store_->GetAnalysis(a), MakeAnimation(1).analysis);
@@ -683,8 +687,7 @@ TEST_P(SqliteStoreTest, FailedReplaceAnalysisLeavesTheOldAnalysisAndLabels) {
   NewAnimation bad = MakeAnimation(3);
   bad.evolving_graph.key_frames.back().last_frame = 9;  // past the 8 stored frames
   const absl::Status invalid = store_->ReplaceAnalysis(a, bad.analysis, bad.evolving_graph);
-  EXPECT_EQ(invalid.code(), absl::StatusCode::kInvalidArgument) << invalid;
-  EXPECT_NE(invalid.message().find("key frame 2"), absl::string_view::npos) << invalid;
+  EXPECT_THAT(invalid, StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("key frame 2")));
   EXPECT_EQ(store_->ReplaceAnalysis(a + 100, re.analysis, re.evolving_graph).code(),
             absl::StatusCode::kNotFound);
   EXPECT_EQ(Rows(), rows);
@@ -701,12 +704,12 @@ TEST_P(SqliteStoreTest, IdsAreNotReusedAfterDelete) {
 
 TEST_P(SqliteStoreTest, NoModelIsActiveBeforeTheFirstOneIsTrained) {
   auto active = store_->GetActiveModel();
-  EXPECT_EQ(active.status().code(), absl::StatusCode::kNotFound);
-  EXPECT_EQ(store_->GetModel(1).status().code(), absl::StatusCode::kNotFound);
-  EXPECT_EQ(store_->LoadLabelSequences(1).status().code(), absl::StatusCode::kNotFound);
-  EXPECT_EQ(store_->ListUnlabelled(1).status().code(), absl::StatusCode::kNotFound);
-  EXPECT_EQ(store_->PutLabelSequences(1, {}).status().code(), absl::StatusCode::kNotFound);
-  EXPECT_EQ(store_->ActivateModel(1).code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(active, StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_THAT(store_->GetModel(1), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_THAT(store_->LoadLabelSequences(1), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_THAT(store_->ListUnlabelled(1), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_THAT(store_->PutLabelSequences(1, {}), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_THAT(store_->ActivateModel(1), StatusIs(absl::StatusCode::kNotFound));
 }
 
 TEST_P(SqliteStoreTest, InsertModelWithActivateSwitchesVersionAndLabelsTogether) {
@@ -714,7 +717,7 @@ TEST_P(SqliteStoreTest, InsertModelWithActivateSwitchesVersionAndLabelsTogether)
   const int64_t b = Insert(MakeAnimation(2, {}));
   const int64_t v1 = TrainModel({a, b}, 0, /*activate=*/true);
   auto active = store_->GetActiveModel();
-  ASSERT_TRUE(active.ok()) << active.status();
+  ASSERT_THAT(active, IsOk());
   EXPECT_EQ(active->version, v1);
   EXPECT_TRUE(active->is_active);
   EXPECT_EQ(active->blob, "model-blob-0");
@@ -733,7 +736,7 @@ TEST_P(SqliteStoreTest, InsertModelWithActivateSwitchesVersionAndLabelsTogether)
   EXPECT_EQ(active->version, v3);
   for (int64_t v : {v1, v2}) {
     auto m = store_->GetModel(v);
-    ASSERT_TRUE(m.ok()) << m.status();
+    ASSERT_THAT(m, IsOk());
     EXPECT_FALSE(m->is_active) << "version " << v;
   }
 
@@ -762,7 +765,7 @@ TEST_P(SqliteStoreTest, InsertModelWithActivateSwitchesVersionAndLabelsTogether)
   // Rolling back to an old version is one call.
   ASSERT_TRUE(store_->ActivateModel(v1).ok());
   EXPECT_EQ(store_->GetActiveModel()->version, v1);
-  EXPECT_EQ(store_->ActivateModel(v3 + 10).code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(store_->ActivateModel(v3 + 10), StatusIs(absl::StatusCode::kNotFound));
   EXPECT_EQ(store_->GetActiveModel()->version, v1) << "a failed activation changes nothing";
 }
 
@@ -779,7 +782,7 @@ TEST_P(SqliteStoreTest, InvalidLabelsAbortTheModelInsertAndKeepTheActiveModel) {
   };
   for (size_t i = 0; i < bad.size(); ++i) {
     auto model = store_->InsertModel(NewModel{"blob", 2, ""}, bad[i], /*activate=*/true);
-    EXPECT_EQ(model.status().code(), absl::StatusCode::kInvalidArgument) << "case " << i;
+    EXPECT_THAT(model, StatusIs(absl::StatusCode::kInvalidArgument)) << "case " << i;
     EXPECT_EQ(Rows(), rows) << "case " << i;
     EXPECT_EQ(store_->GetActiveModel()->version, v1) << "case " << i;
   }
@@ -805,19 +808,19 @@ TEST_P(SqliteStoreTest, ModelInsertKeepsTheNewestVersionsAndTheActiveOneWithThei
   EXPECT_EQ(store_->GetActiveModel()->version, 5);
   EXPECT_EQ(Rows()["models"], 3);
   EXPECT_EQ(Rows()["label_sequences"], 3 * 2) << "only the kept versions' labels remain";
-  EXPECT_EQ(store_->LoadLabelSequences(1).status().code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(store_->LoadLabelSequences(1), StatusIs(absl::StatusCode::kNotFound));
   EXPECT_EQ(store_->LoadLabelSequences(3)->size(), 2u);
 
   // An older active version outlives the newest ones; an inactive insert prunes past it.
   ASSERT_TRUE(store_->ActivateModel(3).ok());
   auto inserted = store_->InsertModel(NewModel{"blob", 2, "", 2}, {Labels(a, {0, 0, 0}, 1)},
                                       /*activate=*/false);
-  ASSERT_TRUE(inserted.ok()) << inserted.status();
+  ASSERT_THAT(inserted, IsOk());
   EXPECT_EQ(inserted->pruned_versions, 1);
   EXPECT_EQ(StoredVersions(*store_, inserted->version), (std::vector<int64_t>{3, 5, 6}));
   EXPECT_EQ(store_->GetActiveModel()->version, 3);
   EXPECT_EQ(Rows()["label_sequences"], 2 + 2 + 1);
-  EXPECT_EQ(store_->LoadLabelSequences(4).status().code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(store_->LoadLabelSequences(4), StatusIs(absl::StatusCode::kNotFound));
 }
 
 TEST_P(SqliteStoreTest, FailedModelInsertPrunesNothing) {
@@ -826,7 +829,7 @@ TEST_P(SqliteStoreTest, FailedModelInsertPrunesNothing) {
   const auto rows = Rows();
   // The labels fail after the prune ran, inside the same transaction.
   auto failed = store_->InsertModel(NewModel{"blob", 1, "", 1}, {Labels(a, {1, 1}, 1)}, true);
-  EXPECT_EQ(failed.status().code(), absl::StatusCode::kInvalidArgument) << failed.status();
+  EXPECT_THAT(failed, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_EQ(Rows(), rows);
   EXPECT_EQ(StoredVersions(*store_, 4), (std::vector<int64_t>{1, 2, 3}));
   EXPECT_EQ(store_->GetActiveModel()->version, 3);
@@ -840,7 +843,7 @@ TEST_P(SqliteStoreTest, LabelsOfAnimationsDeletedDuringTrainingAreSkipped) {
   ASSERT_TRUE(store_->DeleteAnimation(b).ok());
   auto model = store_->InsertModel(NewModel{"blob", 2, ""},
                                    {Labels(a, {0, 1, 2}, 2), Labels(b, {0, 1, 2}, 2)}, true);
-  ASSERT_TRUE(model.ok()) << model.status();
+  ASSERT_THAT(model, IsOk());
   EXPECT_EQ(model->labelled_animations, 1);
   auto index = store_->LoadLabelSequences(model->version);
   ASSERT_TRUE(index.ok());
@@ -858,18 +861,18 @@ TEST_P(SqliteStoreTest, AnimationsIngestedAfterTrainingAreListedUnlabelledUntilP
   const int64_t with_labels = Insert(labelled);
 
   auto unlabelled = store_->ListUnlabelled(v);
-  ASSERT_TRUE(unlabelled.ok()) << unlabelled.status();
+  ASSERT_THAT(unlabelled, IsOk());
   EXPECT_EQ(*unlabelled, (std::vector<int64_t>{late}));
 
   auto written = store_->PutLabelSequences(v, {Labels(late, {2, 2, 2}, 6)});
-  ASSERT_TRUE(written.ok()) << written.status();
+  ASSERT_THAT(written, IsOk());
   EXPECT_EQ(*written, 1);
   EXPECT_TRUE(store_->ListUnlabelled(v)->empty());
 
   // Put replaces an existing sequence rather than adding a second one.
   ASSERT_TRUE(store_->PutLabelSequences(v, {Labels(late, {3, 3, 3}, 9)}).ok());
   auto index = store_->LoadLabelSequences(v);
-  ASSERT_TRUE(index.ok()) << index.status();
+  ASSERT_THAT(index, IsOk());
   ASSERT_EQ(index->size(), 3u);
   EXPECT_EQ((*index)[0].animation_id, a);
   EXPECT_EQ((*index)[1].animation_id, late);
@@ -928,13 +931,13 @@ TEST_F(SqliteStoreFileTest, ReopeningKeepsEverythingThatWasAcknowledged) {
   std::map<std::string, int64_t> rows;
   {
     auto store = SqliteStore::Open(DbPath().string());
-    ASSERT_TRUE(store.ok()) << store.status();
+    ASSERT_THAT(store, IsOk());
     auto inserted = (*store)->InsertAnimation(a);
-    ASSERT_TRUE(inserted.ok()) << inserted.status();
+    ASSERT_THAT(inserted, IsOk());
     id = inserted->id;
     auto model = (*store)->InsertModel(NewModel{std::string("bl\0b", 4), 1, ""},
                                        {Labels(id, {1, 0, 1}, 2.5)}, true);
-    ASSERT_TRUE(model.ok()) << model.status();
+    ASSERT_THAT(model, IsOk());
     version = model->version;
     rows = *(*store)->CountRows();
   }
@@ -942,7 +945,7 @@ TEST_F(SqliteStoreFileTest, ReopeningKeepsEverythingThatWasAcknowledged) {
   EXPECT_EQ(RawQueryInt(DbPath(), "PRAGMA application_id"), kGallopApplicationId);
 
   auto store = SqliteStore::Open(DbPath().string());
-  ASSERT_TRUE(store.ok()) << store.status();
+  ASSERT_THAT(store, IsOk());
   EXPECT_EQ((*store)->schema_version(), SchemaMigrations().back().version);
   EXPECT_EQ(*(*store)->CountRows(), rows);
   auto frames = (*store)->GetFrames(id);
@@ -955,7 +958,7 @@ TEST_F(SqliteStoreFileTest, ReopeningKeepsEverythingThatWasAcknowledged) {
   ASSERT_TRUE(graph.ok());
   ExpectSameGraph(*graph, a.evolving_graph, true);
   auto model = (*store)->GetActiveModel();
-  ASSERT_TRUE(model.ok()) << model.status();
+  ASSERT_THAT(model, IsOk());
   EXPECT_EQ(model->version, version);
   EXPECT_EQ(model->blob, std::string("bl\0b", 4));
   auto index = (*store)->LoadLabelSequences(version);
@@ -973,7 +976,7 @@ TEST_F(SqliteStoreFileTest, PrunedModelsStayPrunedAfterReopening) {
   int64_t id = 0;
   {
     auto store = SqliteStore::Open(DbPath().string());
-    ASSERT_TRUE(store.ok()) << store.status();
+    ASSERT_THAT(store, IsOk());
     id = (*store)->InsertAnimation(MakeAnimation(1))->id;
     for (int i = 0; i < 5; ++i) {
       NewModel model{"blob " + std::to_string(i), 1, "", 3};
@@ -984,18 +987,18 @@ TEST_F(SqliteStoreFileTest, PrunedModelsStayPrunedAfterReopening) {
   EXPECT_EQ(RawQueryInt(DbPath(), "SELECT COUNT(*) FROM label_sequences WHERE model_version < 3"),
             0);
   auto store = SqliteStore::Open(DbPath().string());
-  ASSERT_TRUE(store.ok()) << store.status();
+  ASSERT_THAT(store, IsOk());
   EXPECT_EQ((*store)->GetActiveModel()->version, 5);
   EXPECT_EQ((*store)->GetActiveModel()->blob, "blob 4");
   auto labels = (*store)->LoadLabelSequences(5);
-  ASSERT_TRUE(labels.ok()) << labels.status();
+  ASSERT_THAT(labels, IsOk());
   ASSERT_EQ(labels->size(), 1u);
   EXPECT_EQ((*labels)[0].labels, (std::vector<int32_t>{4, 4, 4}));
 }
 
 TEST_F(SqliteStoreFileTest, FileDatabasesUseTheWriteAheadLog) {
   auto store = SqliteStore::Open(DbPath().string());
-  ASSERT_TRUE(store.ok()) << store.status();
+  ASSERT_THAT(store, IsOk());
   store->reset();
   sqlite3* db = nullptr;
   ASSERT_EQ(sqlite3_open(DbPath().c_str(), &db), SQLITE_OK);
@@ -1012,7 +1015,7 @@ TEST_F(SqliteStoreFileTest, NewerSchemaVersionFailsWithoutChangingTheFile) {
   RawExec(DbPath(), "PRAGMA user_version = 7");
   auto store = SqliteStore::Open(DbPath().string());
   ASSERT_FALSE(store.ok());
-  EXPECT_EQ(store.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(store, StatusIs(absl::StatusCode::kFailedPrecondition));
   EXPECT_NE(store.status().message().find("schema version 7"), absl::string_view::npos)
       << store.status();
   EXPECT_EQ(RawQueryInt(DbPath(), "PRAGMA user_version"), 7);
@@ -1023,7 +1026,7 @@ TEST_F(SqliteStoreFileTest, ForeignSqliteDatabaseIsRefused) {
   RawExec(DbPath(), "CREATE TABLE accounts (id INTEGER PRIMARY KEY)");
   auto store = SqliteStore::Open(DbPath().string());
   ASSERT_FALSE(store.ok());
-  EXPECT_EQ(store.status().code(), absl::StatusCode::kFailedPrecondition) << store.status();
+  EXPECT_THAT(store, StatusIs(absl::StatusCode::kFailedPrecondition));
   EXPECT_EQ(RawQueryInt(DbPath(), "SELECT COUNT(*) FROM sqlite_schema"), 1);
 }
 
@@ -1032,7 +1035,7 @@ TEST_F(SqliteStoreFileTest, FileThatIsNotADatabaseIsDataLoss) {
   std::ofstream(DbPath()) << std::string(4096, 'z');
   auto store = SqliteStore::Open(DbPath().string());
   ASSERT_FALSE(store.ok());
-  EXPECT_EQ(store.status().code(), absl::StatusCode::kDataLoss) << store.status();
+  EXPECT_THAT(store, StatusIs(absl::StatusCode::kDataLoss));
 }
 
 TEST_F(SqliteStoreFileTest, UnwritableDirectoryIsFailedPrecondition) {
@@ -1040,7 +1043,7 @@ TEST_F(SqliteStoreFileTest, UnwritableDirectoryIsFailedPrecondition) {
   std::ofstream(dir_.path() / "plain-file") << "x";
   auto store = SqliteStore::Open((dir_.path() / "plain-file" / "gallop.db").string());
   ASSERT_FALSE(store.ok());
-  EXPECT_EQ(store.status().code(), absl::StatusCode::kFailedPrecondition) << store.status();
+  EXPECT_THAT(store, StatusIs(absl::StatusCode::kFailedPrecondition));
 }
 
 TEST_F(SqliteStoreFileTest, PendingMigrationsRunInOrderOnTheNextOpen) {
@@ -1056,7 +1059,7 @@ TEST_F(SqliteStoreFileTest, PendingMigrationsRunInOrderOnTheNextOpen) {
   options.migrations.push_back({next, "notes table", "CREATE TABLE notes (body TEXT NOT NULL);"});
   options.migrations.push_back({next + 1, "a first note", "INSERT INTO notes VALUES ('x');"});
   auto store = SqliteStore::Open(DbPath().string(), options);
-  ASSERT_TRUE(store.ok()) << store.status();
+  ASSERT_THAT(store, IsOk());
   EXPECT_EQ((*store)->schema_version(), next + 1);
   EXPECT_TRUE((*store)->GetAnimation(id).ok());
   store->reset();
@@ -1086,7 +1089,7 @@ TEST_F(SqliteStoreFileTest, FailedMigrationLeavesThePreviousVersionIntact) {
   EXPECT_EQ(RawQueryInt(DbPath(), "SELECT COUNT(*) FROM sqlite_schema WHERE name = 'notes'"), 0)
       << "step 2 was rolled back with step 3";
   auto store = SqliteStore::Open(DbPath().string());
-  ASSERT_TRUE(store.ok()) << store.status();
+  ASSERT_THAT(store, IsOk());
   EXPECT_TRUE((*store)->GetAnimation(id).ok());
 }
 
@@ -1096,7 +1099,7 @@ TEST_F(SqliteStoreFileTest, AVersion1DatabaseGainsTheHistogramTableAndKeepsItsAn
     SqliteStoreOptions v1;
     v1.migrations = {SchemaMigrations().front()};
     auto store = SqliteStore::Open(DbPath().string(), v1);
-    ASSERT_TRUE(store.ok()) << store.status();
+    ASSERT_THAT(store, IsOk());
     NewAnimation a = MakeAnimation(1);
     a.analysis.histograms.clear();  // version 1 has nowhere to put them
     a.analysis.histogram_bins = 0;
@@ -1104,14 +1107,14 @@ TEST_F(SqliteStoreFileTest, AVersion1DatabaseGainsTheHistogramTableAndKeepsItsAn
   }
   ASSERT_EQ(RawQueryInt(DbPath(), "PRAGMA user_version"), 1);
   auto store = SqliteStore::Open(DbPath().string());
-  ASSERT_TRUE(store.ok()) << store.status();
+  ASSERT_THAT(store, IsOk());
   EXPECT_EQ((*store)->schema_version(), 2);
   auto old = (*store)->GetAnalysis(id);
-  ASSERT_TRUE(old.ok()) << old.status();
+  ASSERT_THAT(old, IsOk());
   EXPECT_TRUE(old->histograms.empty());
   const NewAnimation b = MakeAnimation(2);
   auto inserted = (*store)->InsertAnimation(b);
-  ASSERT_TRUE(inserted.ok()) << inserted.status();
+  ASSERT_THAT(inserted, IsOk());
   EXPECT_EQ((*store)->GetAnalysis(inserted->id)->histograms, b.analysis.histograms);
 }
 

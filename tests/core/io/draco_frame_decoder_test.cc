@@ -11,9 +11,13 @@
 #include "core/io/draco_frames.h"
 #include "core/io/draco_header.h"
 #include "tests/core/io/test_meshes.h"
+#include "tests/test_support.h"
 
 namespace gallop {
 namespace {
+
+using ::gallop::testing::IsOk;
+using ::gallop::testing::StatusIs;
 
 using ::gallop::testing::WavyGrid;
 using ::testing::HasSubstr;
@@ -28,7 +32,7 @@ TEST(DracoFrameDecoderTest, FrameByFrameGivesTheBatchDecodeBitForBit) {
   EXPECT_EQ(decoder.num_triangles(), mesh.num_triangles());
   EXPECT_EQ(decoder.bytes_per_frame(), 12 * mesh.num_vertices());
   const absl::StatusOr<DeformingMesh> streamed = decoder.Finish();
-  ASSERT_TRUE(streamed.ok()) << streamed.status();
+  ASSERT_THAT(streamed, IsOk());
   const DeformingMesh batch = *DecodeDracoFrames(frames, "upload");
   EXPECT_EQ(streamed->positions(), batch.positions());
   EXPECT_EQ(streamed->triangles(), batch.triangles());
@@ -42,9 +46,9 @@ TEST(DracoFrameDecoderTest, AFaultIsReportedAtItsFrameAndStopsTheDecoder) {
   ASSERT_TRUE(decoder.Add(frames[0]).ok());
   ASSERT_TRUE(decoder.Add(frames[1]).ok());
   const absl::Status wrong_mesh = decoder.Add(other[0]);
-  EXPECT_EQ(wrong_mesh.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(wrong_mesh, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(wrong_mesh.message(), HasSubstr("upload 'u': frame 2"));
-  EXPECT_EQ(decoder.Add(frames[2]).code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(decoder.Add(frames[2]), StatusIs(absl::StatusCode::kFailedPrecondition));
   EXPECT_EQ(decoder.frames(), 2);
 
   DracoFrameDecoder garbage("g");
@@ -56,7 +60,7 @@ TEST(DracoFrameDecoderTest, TheVertexLimitIsCheckedAtFrameZero) {
   const std::vector<std::string> frames = *EncodeDracoFrames(mesh);
   DracoFrameDecoder decoder("u", mesh.num_vertices() - 1, "--max-vertices");
   const absl::Status s = decoder.Add(frames[0]);
-  EXPECT_EQ(s.code(), absl::StatusCode::kResourceExhausted);
+  EXPECT_THAT(s, StatusIs(absl::StatusCode::kResourceExhausted));
   // Refused from the header's count, before Draco decoded the frame.
   EXPECT_THAT(s.message(), HasSubstr("u: frame 0 declares 30 points, over the limit of 29 vertices "
                                      "(--max-vertices)"));
@@ -65,7 +69,7 @@ TEST(DracoFrameDecoderTest, TheVertexLimitIsCheckedAtFrameZero) {
 TEST(DracoFrameDecoderTest, OneFrameIsNotAnAnimation) {
   DracoFrameDecoder decoder("u");
   ASSERT_TRUE(decoder.Add(EncodeDracoFrames(WavyGrid())->front()).ok());
-  EXPECT_EQ(decoder.Finish().status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(decoder.Finish(), StatusIs(absl::StatusCode::kInvalidArgument));
   DracoFrameDecoder empty("e");
   EXPECT_THAT(empty.Finish().status().message(), HasSubstr("e: no frames"));
 }
@@ -98,11 +102,11 @@ std::string FrameDeclaringHugeCounts() {
 TEST(DracoFrameDecoderTest, AHeaderDeclaringMoreThanItsBytesHoldIsRefusedUndecoded) {
   const std::string frame = FrameDeclaringHugeCounts();
   const absl::Status batch = DecodeDracoFrames({frame, frame}, "u").status();
-  EXPECT_EQ(batch.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(batch, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(batch.message(), HasSubstr("u: frame 0: declares 260000000 faces and 20 points"));
   DracoFrameDecoder decoder("v", 1000, "--max-vertices", 50'000'000, "--max-voxels");
   const absl::Status streamed = decoder.Add(frame);
-  EXPECT_EQ(streamed.code(), absl::StatusCode::kResourceExhausted);
+  EXPECT_THAT(streamed, StatusIs(absl::StatusCode::kResourceExhausted));
   EXPECT_THAT(streamed.message(), HasSubstr("v: frame 0 declares 260000000 triangles, over the "
                                             "limit of 50000000 (--max-voxels)"));
 }

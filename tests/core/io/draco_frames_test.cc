@@ -16,6 +16,9 @@
 namespace gallop {
 namespace {
 
+using ::gallop::testing::IsOk;
+using ::gallop::testing::StatusIs;
+
 using ::testing::HasSubstr;
 
 // Draco quantizes each frame on a grid of 2^bits - 1 steps over the frame's largest extent, so a
@@ -46,7 +49,7 @@ DeformingMesh Bowtie() {
   std::vector<float> positions = {0, 0, 0, 1, 0, 0, 0.5f, 1, 0, 0, 2, 0, 1, 2,    0,
                                   0, 0, 1, 1, 0, 1, 0.5f, 1, 1, 0, 2, 1, 1, 2.5f, 1};
   auto mesh = DeformingMesh::Create(triangles, 5, positions, "bowtie");
-  EXPECT_TRUE(mesh.ok()) << mesh.status();
+  EXPECT_THAT(mesh, IsOk());
   return *std::move(mesh);
 }
 
@@ -55,10 +58,10 @@ TEST(DracoFramesTest, LosslessRoundTripRestoresTheUsersVertexOrder) {
   DracoEncodeOptions options;
   options.position_quantization_bits = 0;
   auto frames = EncodeDracoFrames(mesh, options);
-  ASSERT_TRUE(frames.ok()) << frames.status();
+  ASSERT_THAT(frames, IsOk());
   ASSERT_EQ(frames->size(), 4u);
   auto decoded = DecodeDracoFrames(*frames, "grid.drc");
-  ASSERT_TRUE(decoded.ok()) << decoded.status();
+  ASSERT_THAT(decoded, IsOk());
   EXPECT_EQ(decoded->source(), "grid.drc");
   EXPECT_EQ(decoded->positions(), mesh.positions());
   EXPECT_EQ(testing::TriangleSet(decoded->triangles()), testing::TriangleSet(mesh.triangles()));
@@ -68,9 +71,9 @@ TEST(DracoFramesTest, LosslessRoundTripRestoresTheUsersVertexOrder) {
 TEST(DracoFramesTest, EdgebreakerReordersTrianglesButKeepsOrientation) {
   const DeformingMesh mesh = testing::WavyGrid(8, 7, 2);
   auto frames = EncodeDracoFrames(mesh);
-  ASSERT_TRUE(frames.ok()) << frames.status();
+  ASSERT_THAT(frames, IsOk());
   auto decoded = DecodeDracoFrames(*frames);
-  ASSERT_TRUE(decoded.ok()) << decoded.status();
+  ASSERT_THAT(decoded, IsOk());
   // The reorder is what makes the vertex-index attribute necessary; if Draco ever kept the order
   // this test would say so.
   EXPECT_NE(decoded->triangles(), mesh.triangles());
@@ -85,9 +88,9 @@ TEST(DracoFramesTest, QuantizedRoundTripStaysWithinHalfAGridStep) {
       options.position_quantization_bits = bits;
       options.method = method;
       auto frames = EncodeDracoFrames(mesh, options);
-      ASSERT_TRUE(frames.ok()) << frames.status();
+      ASSERT_THAT(frames, IsOk());
       auto decoded = DecodeDracoFrames(*frames);
-      ASSERT_TRUE(decoded.ok()) << decoded.status();
+      ASSERT_THAT(decoded, IsOk());
       SCOPED_TRACE(::testing::Message()
                    << "bits " << bits << " method " << static_cast<int>(method));
       ExpectWithinQuantization(mesh, *decoded, bits);
@@ -100,9 +103,9 @@ TEST(DracoFramesTest, DefaultOptionsAreWithinTheirQuantizationBound) {
   const DeformingMesh mesh = testing::WavyGrid();
   const DracoEncodeOptions defaults;
   auto frames = EncodeDracoFrames(mesh);
-  ASSERT_TRUE(frames.ok()) << frames.status();
+  ASSERT_THAT(frames, IsOk());
   auto decoded = DecodeDracoFrames(*frames);
-  ASSERT_TRUE(decoded.ok()) << decoded.status();
+  ASSERT_THAT(decoded, IsOk());
   if (defaults.position_quantization_bits == 0) {
     EXPECT_EQ(decoded->positions(), mesh.positions());
   } else {
@@ -116,7 +119,7 @@ TEST(DracoFramesTest, SequentialKeepsTriangleOrder) {
   options.method = DracoMethod::kSequential;
   options.position_quantization_bits = 0;
   auto decoded = DecodeDracoFrames(*EncodeDracoFrames(mesh, options));
-  ASSERT_TRUE(decoded.ok()) << decoded.status();
+  ASSERT_THAT(decoded, IsOk());
   EXPECT_EQ(decoded->triangles(), mesh.triangles());
   EXPECT_EQ(decoded->positions(), mesh.positions());
 }
@@ -129,7 +132,7 @@ TEST(DracoFramesTest, EveryCompressionLevelDecodesInOneConsistentOrder) {
       options.compression_level = level;
       options.position_quantization_bits = bits;
       auto frames = EncodeDracoFrames(mesh, options);
-      ASSERT_TRUE(frames.ok()) << frames.status();
+      ASSERT_THAT(frames, IsOk());
       // Decoding fails unless every frame came out in frame 0's vertex and face order.
       auto decoded = DecodeDracoFrames(*frames);
       ASSERT_TRUE(decoded.ok()) << "bits " << bits << " level " << level << ": "
@@ -148,7 +151,7 @@ TEST(DracoFramesTest, NonManifoldVertexSplitByEdgebreakerIsMergedBack) {
   DracoEncodeOptions options;
   options.position_quantization_bits = 0;
   auto decoded = DecodeDracoFrames(*EncodeDracoFrames(mesh, options));
-  ASSERT_TRUE(decoded.ok()) << decoded.status();
+  ASSERT_THAT(decoded, IsOk());
   EXPECT_EQ(decoded->num_vertices(), 5);
   EXPECT_EQ(decoded->positions(), mesh.positions());
   EXPECT_EQ(testing::TriangleSet(decoded->triangles()), testing::TriangleSet(mesh.triangles()));
@@ -165,11 +168,11 @@ TEST(DracoFramesTest, UnusedVertexIsRejectedByEdgebreakerAndKeptBySequential) {
     positions.insert(positions.end(), {5.0f, -1.0f, 0.5f * p});
   }
   auto mesh = DeformingMesh::Create(grid.triangles(), used + 1, positions, "lonely");
-  ASSERT_TRUE(mesh.ok()) << mesh.status();
+  ASSERT_THAT(mesh, IsOk());
 
   auto edgebreaker = EncodeDracoFrames(*mesh);
   ASSERT_FALSE(edgebreaker.ok());
-  EXPECT_EQ(edgebreaker.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(edgebreaker, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(std::string(edgebreaker.status().message()),
               HasSubstr("lonely: vertex 12 is used by no triangle"));
 
@@ -177,7 +180,7 @@ TEST(DracoFramesTest, UnusedVertexIsRejectedByEdgebreakerAndKeptBySequential) {
   options.method = DracoMethod::kSequential;
   options.position_quantization_bits = 0;
   auto decoded = DecodeDracoFrames(*EncodeDracoFrames(*mesh, options));
-  ASSERT_TRUE(decoded.ok()) << decoded.status();
+  ASSERT_THAT(decoded, IsOk());
   EXPECT_EQ(decoded->num_vertices(), used + 1);
   EXPECT_EQ(decoded->positions(), mesh->positions());
 }
@@ -186,11 +189,11 @@ TEST(DracoFramesTest, MoreVerticesThanCornersIsRejectedAtEncode) {
   TriangleMatrix triangles(1, 3);
   triangles << 0, 1, 2;
   auto mesh = DeformingMesh::Create(triangles, 4, std::vector<float>(2 * 4 * 3, 1.0f), "sparse");
-  ASSERT_TRUE(mesh.ok()) << mesh.status();
+  ASSERT_THAT(mesh, IsOk());
   DracoEncodeOptions options;
   options.method = DracoMethod::kSequential;
   auto frames = EncodeDracoFrames(*mesh, options);
-  EXPECT_EQ(frames.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(frames, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(std::string(frames.status().message()),
               HasSubstr("sparse: 4 vertices for 1 triangles"));
 }
@@ -237,7 +240,7 @@ TEST(DracoFramesTest, RejectsEachInvalidFrameSetNamingTheFrame) {
   for (const BadFrames& c : cases) {
     auto decoded = DecodeDracoFrames(c.frames, "s");
     ASSERT_FALSE(decoded.ok()) << c.name;
-    EXPECT_EQ(decoded.status().code(), absl::StatusCode::kInvalidArgument) << c.name;
+    EXPECT_THAT(decoded, StatusIs(absl::StatusCode::kInvalidArgument)) << c.name;
     EXPECT_THAT(std::string(decoded.status().message()), HasSubstr(c.message)) << c.name;
   }
 }
@@ -259,7 +262,7 @@ TEST(DracoFramesTest, FolderRoundTripAndFileErrorsNameTheFile) {
   testing::TempDir dir;
   ASSERT_TRUE(WriteDracoFolder(mesh, dir.path() / "anim").ok());
   auto read = ReadDracoFolder(dir.path() / "anim");
-  ASSERT_TRUE(read.ok()) << read.status();
+  ASSERT_THAT(read, IsOk());
   EXPECT_EQ(read->source(), (dir.path() / "anim").string());
   ExpectWithinQuantization(mesh, *read, DracoEncodeOptions().position_quantization_bits);
   EXPECT_EQ(WriteDracoFolder(mesh, dir.path() / "anim").code(),
@@ -268,19 +271,19 @@ TEST(DracoFramesTest, FolderRoundTripAndFileErrorsNameTheFile) {
   const std::vector<std::filesystem::path> files = {dir.path() / "anim" / "frame_0000.drc",
                                                     dir.path() / "anim" / "frame_0002.drc"};
   auto two = ReadDracoFrames(files);
-  ASSERT_TRUE(two.ok()) << two.status();
+  ASSERT_THAT(two, IsOk());
   EXPECT_EQ(two->num_frames(), 2);
 
   ASSERT_TRUE(io_internal::WriteStringToFile(dir.path() / "anim" / "frame_0003.drc", "junk").ok());
   auto bad = ReadDracoFolder(dir.path() / "anim");
   ASSERT_FALSE(bad.ok());
-  EXPECT_EQ(bad.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(bad, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(std::string(bad.status().message()),
               HasSubstr("frame_0003.drc: frame 3: not a Draco mesh"));
 
   const std::vector<std::filesystem::path> missing = {files[0], dir.path() / "nope.drc"};
-  EXPECT_EQ(ReadDracoFrames(missing).status().code(), absl::StatusCode::kNotFound);
-  EXPECT_EQ(ReadDracoFolder(dir.path() / "none").status().code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(ReadDracoFrames(missing), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_THAT(ReadDracoFolder(dir.path() / "none"), StatusIs(absl::StatusCode::kNotFound));
 }
 
 // The fixtures in tests/testdata were written by WriteDracoFolder from WavyGrid(5, 4, 3) with the
@@ -304,12 +307,12 @@ TEST(DracoFramesTest, CheckedInFixturesDecodeToTheGridTheyWereMadeFrom) {
             .ok());
   }
   auto exact = ReadDracoFolder(testing::TestDataPath("draco_grid_lossless"));
-  ASSERT_TRUE(exact.ok()) << exact.status();
+  ASSERT_THAT(exact, IsOk());
   EXPECT_EQ(exact->positions(), mesh.positions());
   EXPECT_EQ(testing::TriangleSet(exact->triangles()), testing::TriangleSet(mesh.triangles()));
 
   auto coarse = ReadDracoFolder(testing::TestDataPath("draco_grid_q12_sequential"));
-  ASSERT_TRUE(coarse.ok()) << coarse.status();
+  ASSERT_THAT(coarse, IsOk());
   ExpectWithinQuantization(mesh, *coarse, 12);
   EXPECT_EQ(coarse->triangles(), mesh.triangles());
 }
@@ -317,15 +320,15 @@ TEST(DracoFramesTest, CheckedInFixturesDecodeToTheGridTheyWereMadeFrom) {
 TEST(DracoFramesTest, HorseGallopSurvivesEncodeAndDecode) {
   GALLOP_REQUIRE_SHARED_DATA(data);
   auto mesh = ReadObjPc2(data / "horse-gallop.pc2");
-  ASSERT_TRUE(mesh.ok()) << mesh.status();
+  ASSERT_THAT(mesh, IsOk());
   ASSERT_EQ(mesh->num_frames(), 48);
   ASSERT_EQ(mesh->num_vertices(), 8431);
   ASSERT_EQ(mesh->num_triangles(), 16843);
   const DracoEncodeOptions defaults;
   auto frames = EncodeDracoFrames(*mesh, defaults);
-  ASSERT_TRUE(frames.ok()) << frames.status();
+  ASSERT_THAT(frames, IsOk());
   auto decoded = DecodeDracoFrames(*frames, "horse-gallop");
-  ASSERT_TRUE(decoded.ok()) << decoded.status();
+  ASSERT_THAT(decoded, IsOk());
   EXPECT_EQ(decoded->num_frames(), 48);
   EXPECT_EQ(decoded->num_vertices(), 8431);
   EXPECT_EQ(decoded->num_triangles(), 16843);

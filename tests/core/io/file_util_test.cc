@@ -8,6 +8,9 @@
 namespace gallop::io_internal {
 namespace {
 
+using ::gallop::testing::IsOk;
+using ::gallop::testing::StatusIs;
+
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
 
@@ -27,7 +30,7 @@ TEST(FileUtilTest, ListsFramesNumericallyAndIgnoresOtherExtensions) {
   }
   std::filesystem::create_directories(dir.path() / "f_0.drc");  // a folder, not a frame
   auto files = ListFramesByNumber(dir.path(), ".drc");
-  ASSERT_TRUE(files.ok()) << files.status();
+  ASSERT_THAT(files, IsOk());
   std::vector<std::string> names;
   for (const auto& f : *files) names.push_back(f.filename().string());
   EXPECT_THAT(names, ElementsAre("f_9.DRC", "f_10.drc", "f_100.drc"));
@@ -36,9 +39,9 @@ TEST(FileUtilTest, ListsFramesNumericallyAndIgnoresOtherExtensions) {
 TEST(FileUtilTest, ReadingAMissingFileIsNotFoundNamingIt) {
   testing::TempDir dir;
   auto data = ReadFileToString(dir.path() / "gone.bin");
-  EXPECT_EQ(data.status().code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(data, StatusIs(absl::StatusCode::kNotFound));
   EXPECT_THAT(std::string(data.status().message()), HasSubstr("gone.bin"));
-  EXPECT_EQ(ReadFileToString(dir.path()).status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(ReadFileToString(dir.path()), StatusIs(absl::StatusCode::kInvalidArgument));
 }
 
 }  // namespace

@@ -13,6 +13,9 @@
 namespace gallop {
 namespace {
 
+using ::gallop::testing::IsOk;
+using ::gallop::testing::StatusIs;
+
 using ::testing::HasSubstr;
 
 void WriteText(const std::filesystem::path& file, const std::string& text) {
@@ -35,7 +38,7 @@ TEST(ObjTest, ParsesEveryFaceCornerFormAndNegativeIndices) {
       "f 1//1 2//1 4//1\n"
       "f -4/1/1 -3/1/1 -1/1/1\n";
   auto mesh = ParseObj(text, "forms.obj");
-  ASSERT_TRUE(mesh.ok()) << mesh.status();
+  ASSERT_THAT(mesh, IsOk());
   ASSERT_EQ(mesh->num_vertices(), 4);
   EXPECT_EQ(mesh->positions[3], 1.5f);
   EXPECT_EQ(mesh->positions[7], 2.0f);
@@ -48,7 +51,7 @@ TEST(ObjTest, ParsesEveryFaceCornerFormAndNegativeIndices) {
 
 TEST(ObjTest, FanTriangulatesPolygons) {
   auto mesh = ParseObj("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0.5 2 0\nv 0 1 0\nf 1 2 3 4 5\n", "pent.obj");
-  ASSERT_TRUE(mesh.ok()) << mesh.status();
+  ASSERT_THAT(mesh, IsOk());
   TriangleMatrix expected(3, 3);
   expected << 0, 1, 2, 0, 2, 3, 0, 3, 4;
   EXPECT_EQ(mesh->triangles, expected);
@@ -56,7 +59,7 @@ TEST(ObjTest, FanTriangulatesPolygons) {
 
 TEST(ObjTest, PositiveIndicesMayNameVerticesDefinedLater) {
   auto mesh = ParseObj("f 1 2 3\nv 0 0 0\nv 1 0 0\nv 0 1 0\n", "late.obj");
-  ASSERT_TRUE(mesh.ok()) << mesh.status();
+  ASSERT_THAT(mesh, IsOk());
   EXPECT_EQ(mesh->triangles.rows(), 1);
 }
 
@@ -84,7 +87,7 @@ TEST(ObjTest, RejectsEachMalformedInputNamingFileAndLine) {
   for (const BadObj& c : cases) {
     auto mesh = ParseObj(c.text, "bad.obj");
     ASSERT_FALSE(mesh.ok()) << c.name;
-    EXPECT_EQ(mesh.status().code(), absl::StatusCode::kInvalidArgument) << c.name;
+    EXPECT_THAT(mesh, StatusIs(absl::StatusCode::kInvalidArgument)) << c.name;
     EXPECT_THAT(std::string(mesh.status().message()), HasSubstr(c.message)) << c.name;
   }
 }
@@ -103,7 +106,7 @@ TEST(ObjTest, RejectsTheLargestIndicesNamingThemAsWritten) {
   for (const BadObj& c : cases) {
     auto mesh = ParseObj(c.text, "big.obj");
     ASSERT_FALSE(mesh.ok()) << c.name;
-    EXPECT_EQ(mesh.status().code(), absl::StatusCode::kInvalidArgument) << c.name;
+    EXPECT_THAT(mesh, StatusIs(absl::StatusCode::kInvalidArgument)) << c.name;
     EXPECT_THAT(std::string(mesh.status().message()), HasSubstr(c.message)) << c.name;
   }
 }
@@ -113,7 +116,7 @@ TEST(ObjTest, FolderRoundTripIsBitExact) {
   testing::TempDir dir;
   ASSERT_TRUE(WriteObjFolder(mesh, dir.path() / "anim").ok());
   auto read = ReadObjFolder(dir.path() / "anim");
-  ASSERT_TRUE(read.ok()) << read.status();
+  ASSERT_THAT(read, IsOk());
   EXPECT_EQ(read->num_frames(), mesh.num_frames());
   EXPECT_EQ(read->triangles(), mesh.triangles());
   EXPECT_EQ(read->positions(), mesh.positions());
@@ -134,7 +137,7 @@ TEST(ObjTest, FolderFramesAreOrderedByTheLastNumberInTheirNames) {
   }
   WriteText(dir.path() / "notes.txt", "not a frame");
   auto read = ReadObjFolder(dir.path());
-  ASSERT_TRUE(read.ok()) << read.status();
+  ASSERT_THAT(read, IsOk());
   EXPECT_EQ(read->positions(), mesh.positions());
 }
 
@@ -152,7 +155,7 @@ TEST(ObjTest, FolderRejectsAFrameWithOtherConnectivityNamingFileAndFace) {
       FormatObj(absl::MakeConstSpan(mesh.positions().data() + frame_floats, frame_floats), other));
   auto read = ReadObjFolder(dir.path());
   ASSERT_FALSE(read.ok());
-  EXPECT_EQ(read.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(read, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(std::string(read.status().message()), HasSubstr("frame_1.obj:"));
   EXPECT_THAT(std::string(read.status().message()), HasSubstr("face 5 is"));
   EXPECT_THAT(std::string(read.status().message()), HasSubstr("as in frame_0.obj"));
@@ -184,21 +187,21 @@ TEST(ObjTest, FolderRejectsEachInvalidLayout) {
     for (const auto& [name, text] : c.files) WriteText(dir.path() / name, text);
     auto read = ReadObjFolder(dir.path());
     ASSERT_FALSE(read.ok()) << c.name;
-    EXPECT_EQ(read.status().code(), absl::StatusCode::kInvalidArgument) << c.name;
+    EXPECT_THAT(read, StatusIs(absl::StatusCode::kInvalidArgument)) << c.name;
     EXPECT_THAT(std::string(read.status().message()), HasSubstr(c.message)) << c.name;
   }
 }
 
 TEST(ObjTest, MissingFolderIsNotFound) {
   testing::TempDir dir;
-  EXPECT_EQ(ReadObjFolder(dir.path() / "absent").status().code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(ReadObjFolder(dir.path() / "absent"), StatusIs(absl::StatusCode::kNotFound));
 }
 
 TEST(ObjTest, WriteRefusesAFolderThatAlreadyHoldsFrames) {
   const DeformingMesh mesh = testing::WavyGrid(3, 3, 2);
   testing::TempDir dir;
   ASSERT_TRUE(WriteObjFolder(mesh, dir.path()).ok());
-  EXPECT_EQ(WriteObjFolder(mesh, dir.path()).code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(WriteObjFolder(mesh, dir.path()), StatusIs(absl::StatusCode::kFailedPrecondition));
 }
 
 }  // namespace

@@ -15,6 +15,9 @@
 namespace gallop {
 namespace {
 
+using ::gallop::testing::IsOk;
+using ::gallop::testing::StatusIs;
+
 using ::testing::HasSubstr;
 
 TEST(Pc2Test, RoundTripIsBitExactFromEitherFileName) {
@@ -24,7 +27,7 @@ TEST(Pc2Test, RoundTripIsBitExactFromEitherFileName) {
   EXPECT_TRUE(std::filesystem::exists(dir.path() / "wave.obj"));
   for (const char* name : {"wave.obj", "wave.pc2"}) {
     auto read = ReadObjPc2(dir.path() / name);
-    ASSERT_TRUE(read.ok()) << read.status();
+    ASSERT_THAT(read, IsOk());
     EXPECT_EQ(read->num_frames(), mesh.num_frames());
     EXPECT_EQ(read->triangles(), mesh.triangles());
     EXPECT_EQ(read->positions(), mesh.positions()) << name;
@@ -82,7 +85,7 @@ TEST(Pc2Test, RejectsEachBadHeaderFieldNamingIt) {
     ASSERT_TRUE(io_internal::WriteStringToFile(dir.path() / "m.pc2", *data).ok());
     auto read = ReadObjPc2(dir.path() / "m.obj");
     ASSERT_FALSE(read.ok()) << c.name;
-    EXPECT_EQ(read.status().code(), absl::StatusCode::kInvalidArgument) << c.name;
+    EXPECT_THAT(read, StatusIs(absl::StatusCode::kInvalidArgument)) << c.name;
     EXPECT_THAT(std::string(read.status().message()), HasSubstr("m.pc2")) << c.name;
     EXPECT_THAT(std::string(read.status().message()), HasSubstr(c.message)) << c.name;
   }
@@ -109,10 +112,11 @@ TEST(Pc2Test, MissingPartnerIsNotFoundAndOtherExtensionsAreInvalid) {
   ASSERT_TRUE(WriteObjPc2(mesh, dir.path() / "m.obj").ok());
   std::filesystem::remove(dir.path() / "m.pc2");
   auto read = ReadObjPc2(dir.path() / "m.obj");
-  EXPECT_EQ(read.status().code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(read, StatusIs(absl::StatusCode::kNotFound));
   EXPECT_THAT(std::string(read.status().message()), HasSubstr("m.pc2"));
-  EXPECT_EQ(ReadObjPc2(dir.path() / "m.txt").status().code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_EQ(WriteObjPc2(mesh, dir.path() / "m.txt").code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(ReadObjPc2(dir.path() / "m.txt"), StatusIs(absl::StatusCode::kInvalidArgument));
+  EXPECT_THAT(WriteObjPc2(mesh, dir.path() / "m.txt"),
+              StatusIs(absl::StatusCode::kInvalidArgument));
 }
 
 TEST(Pc2Test, ParsesFromMemoryAsFromFilesNamingBothInputs) {
@@ -123,7 +127,7 @@ TEST(Pc2Test, ParsesFromMemoryAsFromFilesNamingBothInputs) {
   auto data = io_internal::ReadFileToString(dir.path() / "m.pc2");
   ASSERT_TRUE(obj.ok() && data.ok());
   auto parsed = ParsePc2(*data, "memory.pc2", *obj, "memory.obj");
-  ASSERT_TRUE(parsed.ok()) << parsed.status();
+  ASSERT_THAT(parsed, IsOk());
   EXPECT_EQ(parsed->positions(), mesh.positions());
   EXPECT_EQ(parsed->triangles(), mesh.triangles());
   EXPECT_EQ(parsed->source(), "memory.pc2");
@@ -131,7 +135,7 @@ TEST(Pc2Test, ParsesFromMemoryAsFromFilesNamingBothInputs) {
   ObjMesh fewer = *obj;
   fewer.positions.resize(fewer.positions.size() - 3);
   auto mismatch = ParsePc2(*data, "memory.pc2", fewer, "memory.obj");
-  EXPECT_EQ(mismatch.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(mismatch, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(std::string(mismatch.status().message()),
               HasSubstr("memory.pc2: field points is 9, but memory.obj has 8 vertices"));
 }
@@ -142,14 +146,14 @@ TEST(Pc2Test, ObjWithoutVerticesIsRejected) {
   // magic, version 1, points 0, start_frame 0, sample_rate 1, samples 2; no payload.
   std::string data("POINTCACHE2\0\x01\0\0\0\0\0\0\0\0\0\0\0\0\0\x80\x3f\x02\0\0\0", 32);
   auto read = ParsePc2(data, "empty.pc2", ObjMesh{}, "empty.obj");
-  ASSERT_EQ(read.status().code(), absl::StatusCode::kInvalidArgument) << read.status();
+  ASSERT_THAT(read, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(std::string(read.status().message()), HasSubstr("empty.pc2: has no triangles"));
 }
 
 TEST(Pc2Test, ReadsHorseGallop) {
   GALLOP_REQUIRE_SHARED_DATA(data);
   auto mesh = ReadObjPc2(data / "horse-gallop.obj");
-  ASSERT_TRUE(mesh.ok()) << mesh.status();
+  ASSERT_THAT(mesh, IsOk());
   EXPECT_EQ(mesh->num_frames(), 48);
   EXPECT_EQ(mesh->num_vertices(), 8431);
   EXPECT_EQ(mesh->num_triangles(), 16843);

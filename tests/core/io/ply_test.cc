@@ -13,6 +13,8 @@
 namespace gallop {
 namespace {
 
+using ::gallop::testing::StatusIs;
+
 using ::testing::HasSubstr;
 
 TEST(PlyTest, WritesBinaryLittleEndianWithOneColourPerFace) {
@@ -63,12 +65,12 @@ TEST(PlyTest, RejectsMismatchedColoursAndOutOfRangeIndices) {
   testing::TempDir dir;
   const auto file = dir.path() / "bad.ply";
   auto few = WritePlyWithFaceColors(file, vertices, triangles, {});
-  EXPECT_EQ(few.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(few, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(std::string(few.message()), HasSubstr("0 face colours for 1 triangles"));
   triangles << 0, 1, 3;
   const std::vector<std::array<uint8_t, 3>> colours = {{{0, 0, 0}}};
   auto range = WritePlyWithFaceColors(file, vertices, triangles, colours);
-  EXPECT_EQ(range.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(range, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(std::string(range.message()), HasSubstr("triangle 0 refers to vertex 3"));
   EXPECT_FALSE(std::filesystem::exists(file));
 }

@@ -16,6 +16,9 @@
 namespace gallop {
 namespace {
 
+using ::gallop::testing::IsOk;
+using ::gallop::testing::StatusIs;
+
 using ::testing::HasSubstr;
 
 TEST(ReadAnyTest, ReadsEveryInputForm) {
@@ -39,13 +42,13 @@ TEST(ReadAnyTest, ReadsEveryInputForm) {
     list.push_back(dir.path() / "drcs" / ("frame_000" + std::to_string(p) + ".drc"));
   }
   auto from_list = ReadDeformingMesh(absl::MakeConstSpan(list));
-  ASSERT_TRUE(from_list.ok()) << from_list.status();
+  ASSERT_THAT(from_list, IsOk());
   EXPECT_EQ(from_list->positions(), mesh.positions());
 }
 
 TEST(ReadAnyTest, MissingPathsAreNotFound) {
   testing::TempDir dir;
-  EXPECT_EQ(ReadDeformingMesh(dir.path() / "nothing").status().code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(ReadDeformingMesh(dir.path() / "nothing"), StatusIs(absl::StatusCode::kNotFound));
   const std::vector<std::filesystem::path> list = {dir.path() / "a.drc", dir.path() / "b.drc"};
   EXPECT_EQ(ReadDeformingMesh(absl::MakeConstSpan(list)).status().code(),
             absl::StatusCode::kNotFound);
@@ -69,7 +72,7 @@ TEST(ReadAnyTest, UnrecognisedFormsAreInvalidArguments) {
   for (const auto& [path, message] : cases) {
     auto read = ReadDeformingMesh(path);
     ASSERT_FALSE(read.ok()) << path;
-    EXPECT_EQ(read.status().code(), absl::StatusCode::kInvalidArgument) << path;
+    EXPECT_THAT(read, StatusIs(absl::StatusCode::kInvalidArgument)) << path;
     EXPECT_THAT(std::string(read.status().message()), HasSubstr(message)) << path;
   }
   const std::vector<std::filesystem::path> not_drc = {dir.path() / "drcs" / "frame_0000.drc",
@@ -83,7 +86,7 @@ TEST(ReadAnyTest, UnrecognisedFormsAreInvalidArguments) {
 TEST(ReadAnyTest, ReadsHorseGallopFromItsObjPc2Pair) {
   GALLOP_REQUIRE_SHARED_DATA(data);
   auto mesh = ReadDeformingMesh(data / "horse-gallop.obj");
-  ASSERT_TRUE(mesh.ok()) << mesh.status();
+  ASSERT_THAT(mesh, IsOk());
   EXPECT_EQ(mesh->num_frames(), 48);
   EXPECT_EQ(mesh->num_vertices(), 8431);
   EXPECT_EQ(mesh->num_triangles(), 16843);

@@ -7,8 +7,12 @@
 #include <string>
 #include <vector>
 
+#include "tests/test_support.h"
+
 namespace gallop::synthetic {
 namespace {
+
+using ::gallop::testing::IsOk;
 
 bool SamePositions(const DeformingMesh& a, const DeformingMesh& b) {
   return a.positions().size() == b.positions().size() &&
@@ -53,7 +57,7 @@ TEST(LibraryTest, EntriesEqualTheQuadrupedsTheyName) {
   quadruped.seed = 5;
   const absl::StatusOr<DeformingMesh> direct =
       GenerateQuadruped(*FindStandardBody("dachshund"), Motion::kJump, quadruped);
-  ASSERT_TRUE(direct.ok()) << direct.status();
+  ASSERT_THAT(direct, IsOk());
   EXPECT_TRUE(SamePositions(library[0].mesh, *direct));
   EXPECT_EQ(library[0].mesh.triangles(), direct->triangles());
 }

@@ -15,9 +15,13 @@
 
 #include "core/mesh_topology.h"
 #include "core/strain.h"
+#include "tests/test_support.h"
 
 namespace gallop::synthetic {
 namespace {
+
+using ::gallop::testing::IsOk;
+using ::gallop::testing::StatusIs;
 
 std::vector<QuadrupedRig> StandardRigs() {
   std::vector<QuadrupedRig> rigs;
@@ -239,8 +243,8 @@ TEST(QuadrupedTest, GenerationIsDeterministicAndSeeded) {
   options.frames = 12;
   const absl::StatusOr<DeformingMesh> a = GenerateQuadruped(horse, Motion::kGallop, options);
   const absl::StatusOr<DeformingMesh> b = GenerateQuadruped(horse, Motion::kGallop, options);
-  ASSERT_TRUE(a.ok()) << a.status();
-  ASSERT_TRUE(b.ok()) << b.status();
+  ASSERT_THAT(a, IsOk());
+  ASSERT_THAT(b, IsOk());
   ASSERT_EQ(a->positions().size(), b->positions().size());
   EXPECT_EQ(std::memcmp(a->positions().data(), b->positions().data(),
                         a->positions().size() * sizeof(float)),
@@ -248,7 +252,7 @@ TEST(QuadrupedTest, GenerationIsDeterministicAndSeeded) {
   EXPECT_EQ(a->source(), "synthetic:horse-gallop");
   options.seed = 2;
   const absl::StatusOr<DeformingMesh> c = GenerateQuadruped(horse, Motion::kGallop, options);
-  ASSERT_TRUE(c.ok()) << c.status();
+  ASSERT_THAT(c, IsOk());
   EXPECT_NE(a->positions(), c->positions());
 }
 
@@ -258,7 +262,7 @@ TEST(QuadrupedTest, StandIsExactlyStill) {
     options.frames = 10;
     options.seed = 7;
     const absl::StatusOr<DeformingMesh> mesh = AnimateQuadruped(rig, Motion::kStand, options);
-    ASSERT_TRUE(mesh.ok()) << mesh.status();
+    ASSERT_THAT(mesh, IsOk());
     for (int f = 1; f < mesh->num_frames(); ++f) {
       EXPECT_TRUE(SameFrame(*mesh, f, *mesh, 0)) << rig.body << " frame " << f;
     }
@@ -274,7 +278,7 @@ TEST(QuadrupedTest, HeadNodMovesOnlyNeckAndHead) {
     QuadrupedOptions options;
     options.frames = 16;
     const absl::StatusOr<DeformingMesh> mesh = AnimateQuadruped(rig, Motion::kHeadNod, options);
-    ASSERT_TRUE(mesh.ok()) << mesh.status();
+    ASSERT_THAT(mesh, IsOk());
     double head_motion = 0;
     for (int v = 0; v < mesh->num_vertices(); ++v) {
       const bool nods = rig.part[v] == BodyPart::kNeck || rig.part[v] == BodyPart::kHead;
@@ -303,7 +307,7 @@ TEST(QuadrupedTest, SameMotionTurnsEveryBodysBonesAlike) {
     std::vector<std::vector<std::array<Eigen::Matrix3d, kNumJoints>>> measured(rigs.size());
     for (size_t r = 0; r < rigs.size(); ++r) {
       const absl::StatusOr<DeformingMesh> mesh = AnimateQuadruped(rigs[r], motion, options);
-      ASSERT_TRUE(mesh.ok()) << mesh.status();
+      ASSERT_THAT(mesh, IsOk());
       for (int f = 0; f < mesh->num_frames(); ++f) {
         const auto expected =
             WorldRotations(PoseAt(motion, FramePhase(motion, options, f), options.seed));
@@ -427,7 +431,7 @@ TEST(QuadrupedTest, StrainConcentratesAtTheJoints) {
     QuadrupedOptions options;
     options.frames = 12;
     const absl::StatusOr<DeformingMesh> mesh = AnimateQuadruped(rig, Motion::kGallop, options);
-    ASSERT_TRUE(mesh.ok()) << mesh.status();
+    ASSERT_THAT(mesh, IsOk());
     StrainOptions strain_options;
     strain_options.reference = ReferencePose::kPrevious;
     strain_options.normalization = StrainNormalization::kNone;
@@ -455,7 +459,7 @@ TEST(QuadrupedTest, StrainConcentratesAtTheJoints) {
 
 TEST(QuadrupedTest, PhaseOptionShiftsTheClip) {
   const absl::StatusOr<QuadrupedRig> rig = BuildQuadrupedRig(*FindStandardBody("pony"));
-  ASSERT_TRUE(rig.ok()) << rig.status();
+  ASSERT_THAT(rig, IsOk());
   QuadrupedOptions options;  // 60 frames, 2 cycles: frame 15 is phase 0.5
   const absl::StatusOr<DeformingMesh> base = AnimateQuadruped(*rig, Motion::kTrot, options);
   options.phase = 0.5;
@@ -467,7 +471,7 @@ TEST(QuadrupedTest, PhaseOptionShiftsTheClip) {
 
 TEST(QuadrupedTest, TravelTranslatesTheWholeBody) {
   const absl::StatusOr<QuadrupedRig> rig = BuildQuadrupedRig(*FindStandardBody("greyhound"));
-  ASSERT_TRUE(rig.ok()) << rig.status();
+  ASSERT_THAT(rig, IsOk());
   QuadrupedOptions options;
   options.frames = 8;
   const absl::StatusOr<DeformingMesh> still = AnimateQuadruped(*rig, Motion::kGallop, options);
@@ -532,7 +536,7 @@ TEST(QuadrupedTest, RejectsInvalidBodies) {
     c.mutate(body);
     const absl::StatusOr<QuadrupedRig> rig = BuildQuadrupedRig(body);
     ASSERT_FALSE(rig.ok()) << c.field;
-    EXPECT_EQ(rig.status().code(), absl::StatusCode::kInvalidArgument) << c.field;
+    EXPECT_THAT(rig, StatusIs(absl::StatusCode::kInvalidArgument)) << c.field;
     EXPECT_NE(rig.status().message().find(c.field), absl::string_view::npos) << rig.status();
     EXPECT_NE(rig.status().message().find("horse"), absl::string_view::npos) << rig.status();
   }
@@ -540,7 +544,7 @@ TEST(QuadrupedTest, RejectsInvalidBodies) {
 
 TEST(QuadrupedTest, RejectsInvalidOptions) {
   const absl::StatusOr<QuadrupedRig> rig = BuildQuadrupedRig(BodyShape{});
-  ASSERT_TRUE(rig.ok()) << rig.status();
+  ASSERT_THAT(rig, IsOk());
   struct Case {
     const char* field;
     void (*mutate)(QuadrupedOptions&);
@@ -557,7 +561,7 @@ TEST(QuadrupedTest, RejectsInvalidOptions) {
     c.mutate(options);
     const absl::StatusOr<DeformingMesh> mesh = AnimateQuadruped(*rig, Motion::kWalk, options);
     ASSERT_FALSE(mesh.ok()) << c.field;
-    EXPECT_EQ(mesh.status().code(), absl::StatusCode::kInvalidArgument) << c.field;
+    EXPECT_THAT(mesh, StatusIs(absl::StatusCode::kInvalidArgument)) << c.field;
     EXPECT_NE(mesh.status().message().find(c.field), absl::string_view::npos) << mesh.status();
   }
 }

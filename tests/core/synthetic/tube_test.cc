@@ -8,9 +8,13 @@
 #include <vector>
 
 #include "core/mesh_topology.h"
+#include "tests/test_support.h"
 
 namespace gallop::synthetic {
 namespace {
+
+using ::gallop::testing::IsOk;
+using ::gallop::testing::StatusIs;
 
 Eigen::Vector3d Position(const DeformingMesh& mesh, int frame, int vertex) {
   return mesh.frame(frame).row(vertex).transpose().cast<double>();
@@ -30,13 +34,13 @@ TubeOptions OneJoint(std::vector<BendKey> schedule) {
 TEST(TubeTest, CountsFollowRingsSegmentsAndCaps) {
   TubeOptions o = OneJoint({});
   absl::StatusOr<DeformingMesh> capped = MakeTube(o);
-  ASSERT_TRUE(capped.ok()) << capped.status();
+  ASSERT_THAT(capped, IsOk());
   EXPECT_EQ(capped->num_vertices(), 13 * 8 + 2);
   EXPECT_EQ(capped->num_triangles(), 2 * 12 * 8 + 2 * 8);
   EXPECT_EQ(capped->num_frames(), 5);
   o.capped = false;
   absl::StatusOr<DeformingMesh> open = MakeTube(o);
-  ASSERT_TRUE(open.ok()) << open.status();
+  ASSERT_THAT(open, IsOk());
   EXPECT_EQ(open->num_vertices(), 13 * 8);
   EXPECT_EQ(open->num_triangles(), 2 * 12 * 8);
 }
@@ -156,7 +160,7 @@ TEST(TubeTest, InvalidOptionsAreRejectedNamingTheField) {
     TubeOptions o = OneJoint({{0, 0}, {4, 45}});
     c.edit(o);
     const absl::StatusOr<DeformingMesh> mesh = MakeTube(o);
-    EXPECT_EQ(mesh.status().code(), absl::StatusCode::kInvalidArgument) << c.name;
+    EXPECT_THAT(mesh, StatusIs(absl::StatusCode::kInvalidArgument)) << c.name;
     EXPECT_THAT(std::string(mesh.status().message()), ::testing::HasSubstr(c.message)) << c.name;
   }
 }
