@@ -6,8 +6,12 @@
 #include <random>
 #include <vector>
 
+#include "tests/test_support.h"
+
 namespace gallop {
 namespace {
+
+using ::gallop::testing::IsOk;
 
 // n draws of a Gumbel of maxima by the inverse of its distribution function.
 std::vector<double> GumbelDraws(double location, double scale, int n, uint64_t seed) {
@@ -21,7 +25,7 @@ std::vector<double> GumbelDraws(double location, double scale, int n, uint64_t s
 TEST(SignificanceTest, FitRecoversTheLocationAndScaleOfGumbelScores) {
   const std::vector<double> x = GumbelDraws(0.6, 0.05, 20000, 1);
   const absl::StatusOr<GumbelFit> fit = FitGumbel(x);
-  ASSERT_TRUE(fit.ok()) << fit.status();
+  ASSERT_THAT(fit, IsOk());
   EXPECT_NEAR(fit->location, 0.6, 0.002);
   EXPECT_NEAR(fit->scale, 0.05, 0.001);
   EXPECT_EQ(fit->samples, 20000);
@@ -48,7 +52,7 @@ TEST(SignificanceTest, HitsAmongChanceScoresGetSmallEValuesAndChanceDoesNot) {
   scores.push_back(1.1);
   scores.push_back(1.3);
   const absl::StatusOr<SearchSignificance> s = SearchEValues(scores);
-  ASSERT_TRUE(s.ok()) << s.status();
+  ASSERT_THAT(s, IsOk());
   ASSERT_EQ(s->e_values.size(), scores.size());
   EXPECT_NEAR(std::log(s->e_values[17]), std::log(303 * std::exp(-17.5)), 1.5);
   EXPECT_LT(s->e_values[scores.size() - 2], 1e-3);

@@ -12,9 +12,12 @@
 
 #include "core/synthetic/tube.h"
 #include "core/synthetic/variants.h"
+#include "tests/test_support.h"
 
 namespace gallop {
 namespace {
+
+using ::gallop::testing::IsOk;
 
 using Frames = std::vector<std::vector<Eigen::Vector3d>>;
 
@@ -27,7 +30,7 @@ DeformingMesh MakeMesh(const TriangleMatrix& triangles, const Frames& frames) {
   }
   absl::StatusOr<DeformingMesh> mesh = DeformingMesh::Create(
       triangles, static_cast<int>(frames.front().size()), std::move(positions), "strain test");
-  EXPECT_TRUE(mesh.ok()) << mesh.status();
+  EXPECT_THAT(mesh, IsOk());
   return *std::move(mesh);
 }
 
@@ -421,7 +424,7 @@ TEST(StrainTest, LaggedStrainsOfACutClipEqualTheLongClipsAfterTheLag) {
   std::vector<float> cut(tube.positions().begin() + first * stride, tube.positions().end());
   absl::StatusOr<DeformingMesh> clip =
       DeformingMesh::Create(tube.triangles(), tube.num_vertices(), std::move(cut), "cut");
-  ASSERT_TRUE(clip.ok()) << clip.status();
+  ASSERT_THAT(clip, IsOk());
   StrainOptions lagged = Previous();
   lagged.previous_lag = 2;
   const StrainField whole = ComputeStrain(tube, lagged);
@@ -504,14 +507,14 @@ DeformingMesh NoisyTube(double noise, int frames, double bend = 50) {
   joint.schedule = {{0, 0}, {frames - 1, bend}};
   options.joints = {joint};
   absl::StatusOr<DeformingMesh> tube = synthetic::MakeTube(options);
-  EXPECT_TRUE(tube.ok()) << tube.status();
+  EXPECT_THAT(tube, IsOk());
   std::vector<float> positions = tube->positions();
   std::mt19937 rng(7);
   std::normal_distribution<double> normal(0, noise);
   for (float& x : positions) x = static_cast<float>(x + normal(rng));
   absl::StatusOr<DeformingMesh> noisy = DeformingMesh::Create(
       tube->triangles(), tube->num_vertices(), std::move(positions), "noisy tube");
-  EXPECT_TRUE(noisy.ok()) << noisy.status();
+  EXPECT_THAT(noisy, IsOk());
   return *std::move(noisy);
 }
 
@@ -643,7 +646,7 @@ TEST(StrainTest, FinerMeshesGetMoreSmoothingIterationsToReachAsFarOverTheSurface
   const DeformingMesh tube = synthetic::Figure520Tube();
   const absl::StatusOr<DeformingMesh> fine =
       synthetic::SubdivideUntil(tube, 4 * tube.num_triangles());
-  ASSERT_TRUE(fine.ok()) << fine.status();
+  ASSERT_THAT(fine, IsOk());
   const double edge = RelativeMeanEdge(tube);
   ASSERT_GT(edge, 0);
   // Midpoint subdivision halves every edge.

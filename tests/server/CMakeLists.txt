@@ -15,6 +15,8 @@ gallop_add_test(model_manager_test SOURCES model_manager_test.cc
   LIBS gallop_server gallop_synthetic gallop_pipeline)
 gallop_add_test(stored_analysis_test SOURCES stored_analysis_test.cc
   LIBS gallop_server gallop_synthetic gallop_io nlohmann_json::nlohmann_json)
+gallop_add_test(motion_service_test SOURCES motion_service_test.cc
+  LIBS gallop_server gallop_synthetic gallop_io)
 
 if(GALLOP_BUILD_INTEGRATION_TESTS OR GALLOP_BUILD_BENCHMARKS)
   # Client stubs of the standard health and reflection services (the installed gRPC has the
@@ -25,23 +27,12 @@ if(GALLOP_BUILD_INTEGRATION_TESTS OR GALLOP_BUILD_BENCHMARKS)
     probe/health_probe.proto
     probe/reflection_probe.proto
   )
-  protobuf_generate(TARGET gallop_gallopd_harness LANGUAGE cpp
-    IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR})
-  protobuf_generate(TARGET gallop_gallopd_harness LANGUAGE grpc
-    IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}
-    GENERATE_EXTENSIONS .grpc.pb.h .grpc.pb.cc
-    PLUGIN protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin>)
+  gallop_protobuf_generate(gallop_gallopd_harness GRPC)
   target_include_directories(gallop_gallopd_harness PUBLIC ${PROJECT_SOURCE_DIR}
     ${CMAKE_CURRENT_BINARY_DIR})
   target_link_libraries(gallop_gallopd_harness
     PUBLIC gallop_proto gallop_synthetic gallop_test_support gRPC::grpc++
     PRIVATE gallop_io gallop_remote SQLite::SQLite3 absl::strings)
-  set_source_files_properties(
-    ${CMAKE_CURRENT_BINARY_DIR}/probe/health_probe.pb.cc
-    ${CMAKE_CURRENT_BINARY_DIR}/probe/health_probe.grpc.pb.cc
-    ${CMAKE_CURRENT_BINARY_DIR}/probe/reflection_probe.pb.cc
-    ${CMAKE_CURRENT_BINARY_DIR}/probe/reflection_probe.grpc.pb.cc
-    PROPERTIES COMPILE_OPTIONS "-Wno-unused-parameter")
 endif()
 
 if(GALLOP_BUILD_INTEGRATION_TESTS)

@@ -8,9 +8,12 @@
 
 #include "core/strain.h"
 #include "core/synthetic/quadruped.h"
+#include "tests/test_support.h"
 
 namespace gallop::synthetic {
 namespace {
+
+using ::gallop::testing::IsOk;
 
 // The horse walking, 12 frames: a closed, outward-oriented mesh.
 const DeformingMesh& Horse() {
@@ -39,7 +42,7 @@ TEST(VariantsTest, NormalOffsetMovesEveryVertexByTheFractionOfTheDiagonalOutward
   const DeformingMesh& horse = Horse();
   const double diagonal = BoundingBoxDiagonal(horse);
   const absl::StatusOr<DeformingMesh> thick = NormalOffset(horse, 0.02);
-  ASSERT_TRUE(thick.ok()) << thick.status();
+  ASSERT_THAT(thick, IsOk());
   ASSERT_EQ(thick->num_vertices(), horse.num_vertices());
   for (int f : {0, 11}) {
     for (int v = 0; v < horse.num_vertices(); v += 97) {
@@ -56,7 +59,7 @@ TEST(VariantsTest, NormalOffsetMovesEveryVertexByTheFractionOfTheDiagonalOutward
 TEST(VariantsTest, AxisStretchScalesOneCoordinateAboutTheFirstFramesCentre) {
   const DeformingMesh& horse = Horse();
   const absl::StatusOr<DeformingMesh> long_horse = AxisStretch(horse, 0, 1.6);
-  ASSERT_TRUE(long_horse.ok()) << long_horse.status();
+  ASSERT_THAT(long_horse, IsOk());
   const auto before = horse.frame(0);
   const auto after = long_horse->frame(0);
   EXPECT_NEAR(after.col(0).maxCoeff() - after.col(0).minCoeff(),
@@ -72,7 +75,7 @@ TEST(VariantsTest, AxisStretchScalesOneCoordinateAboutTheFirstFramesCentre) {
 TEST(VariantsTest, SubdivisionQuadruplesTrianglesAndKeepsTheSurfaceAndItsStrains) {
   const DeformingMesh& horse = Horse();
   const absl::StatusOr<DeformingMesh> fine = SubdivideUntil(horse, 4 * horse.num_triangles());
-  ASSERT_TRUE(fine.ok()) << fine.status();
+  ASSERT_THAT(fine, IsOk());
   EXPECT_EQ(fine->num_triangles(), 4 * horse.num_triangles());
   EXPECT_EQ(fine->num_frames(), horse.num_frames());
   // A closed mesh: V - E + F = 2, so each level adds E = 3F / 2 vertices.
