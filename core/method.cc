@@ -248,36 +248,32 @@ MethodOptions ThesisMethod() {
 MethodOptions GraphsMethod() {
   MethodOptions method = ThesisMethod();
   method.name = "graphs";
-  // Chosen by tests/bench/retrieval_bench (the figures are in README.md, Performance). Each
-  // departure from the thesis answers a failure the benchmark showed:
-  // - Vertex noise of 0.1 % of the bounding-box diagonal is as large as the synthetic meshes'
-  //   triangles: every per-triangle strain is then mostly noise. Taubin smoothing (low-pass,
-  //   nearly volume preserving, invariant to rigid motion and scale) removes it before strains
-  //   are taken; joint bending is smooth over the surface and survives.
+  // Each departure from the thesis answers a failure of the retrieval benchmark; the reasons are
+  // in docs/method.md#where-graphs-departs-from-the-thesis-and-why, the figures in
+  // docs/benchmarks.md.
+  // Vertex noise of 0.1 % of the diagonal is as large as a coarse mesh's triangles: Taubin
+  // smoothing (low-pass, nearly volume preserving, invariant to rigid motion and scale) removes
+  // it before strains are taken, while joint bending, smooth over the surface, survives.
   method.analysis.strain.surface_smoothing_iterations = 120;
-  // What smoothing leaves of the noise still filled still animals with 'deformed' voxels,
-  // because sigma is relative to the clip's own (tiny) strains: sigma is at least 2.25 x the
-  // estimated noise strain's sigma (2-2.5 all score alike; noise P@1 0.757 -> 0.838, rigid +
-  // late + noise 0.649 -> 0.757, clean clips unchanged). An absolute floor on sigma (0.2)
-  // helped noise as much but cost crops of low-motion clips (head nods).
+  // sigma is relative to the clip's own strains, so what smoothing leaves of the noise would
+  // still fill still animals with 'deformed' voxels: sigma is at least 2.25 x the estimated noise
+  // strain's sigma.
   method.analysis.strain.noise_sigma_factor = 2.25;
-  // Previous-pose strain of one frame's motion stays below the noise even after smoothing; a
-  // pose's strain against the rest pose accumulates far above it.
+  // One frame's previous-pose strain stays below the noise even after smoothing; a pose's strain
+  // against the rest pose accumulates far above it.
   method.analysis.segment_reference = ReferencePose::kRest;
-  // Specks of a few voxels became nodes of their own: segments must hold 0.32 % of the
-  // triangles for a second (a limit relative to the mesh, so that one value suits 2k and 20k
-  // triangles, and not to the clip: a share of the M x N voxels let crops and later starts keep
-  // segments their source dropped, P@1 on crop-60 0.68 -> 0.81), and rigid islands of up to 1 %
-  // of the triangles enclosed by a segment join it.
+  // Specks of a few voxels would become nodes of their own: a segment must hold 0.32 % of the
+  // triangles for a second (relative to the mesh, so one value suits 2k and 20k triangles, and
+  // not to the clip, whose crops would otherwise keep segments their source drops); rigid islands
+  // of up to 1 % of the triangles enclosed by a segment join it.
   method.analysis.min_segment_seconds = 0.0032;
   method.analysis.spatiotemporal.fill_holes_fraction = 0.01;
-  // With the graphs this small, few distinct graphs recur (58 in the synthetic library's 378);
-  // 8 clusters lumped different poses together. K is capped by the number of prototypes.
+  // Graphs this small recur (few distinct graphs per library): 8 clusters would lump different
+  // poses together. K is capped by the number of prototypes.
   method.model.num_clusters = 48;
   // A crop's or later start's labels differ from its source's where the rest pose moved; a
-  // cheaper gap (0.08 instead of the thesis' 1/6 of the mean cluster distance) lets the local
-  // alignment bridge them: crop-60 P@1 0.811 -> 0.865, shape pairs better on every variant
-  // (0.886 -> 0.896), late starts one query worse (0.05-0.08 score alike, 0.3 worse).
+  // cheaper gap than the thesis' 1/6 of the mean cluster distance lets the local alignment bridge
+  // them.
   method.model.gap_beta = 0.08;
   return method;
 }
@@ -285,25 +281,18 @@ MethodOptions GraphsMethod() {
 MethodOptions FusedMethod() {
   MethodOptions method = GraphsMethod();
   method.name = "fused";
-  // The evolving graph's labels are coarse where a clip differs from its source (crops, later
-  // starts: the rest pose moved) and per-frame histograms of strain are not; the histograms see
-  // nothing of which parts move together, which the graphs do. Mixed, each covers the other's
-  // misses (README, Retrieval quality): P@1 0.858 (graphs) and 0.919 (these histograms) ->
-  // 0.949. A stronger surface filter than the graphs' (480 iterations) and a previous pose some
-  // tenths of a second back lift the histograms above the noise of 0.1 % vertex jitter (a weight
-  // w on the affinity ranks as the benchmark's w / (2 - w) on minus the mean L1 distance:
-  // 0.75 as its 0.6). Since frames without
-  // a pose a whole lag back get no histogram, 0.3 s beats 0.5 s (P@1 0.956 / 0.949): the longer
-  // lag leaves a crop fewer frames. The clip's own sigma (2 x its mean strain) changes when a
-  // clip is cut, so a crop's or later start's histograms differed from the rows of its source;
-  // one width for every clip (strain is dimensionless, so it is still invariant to rigid motion
-  // and scale) keeps them: crop-60 and late-start P@1 1.0, all 0.956 -> 0.980 (README,
-  // Retrieval quality). With the histograms this exact, more weight on them ranks better and
-  // tells bodies apart worse (weights 0.8 / 0.85 / 0.9: P@1 0.963 / 0.980 / 0.986, shape pairs
-  // 0.921 / 0.914 / 0.902 at width 1.5). Widths 0.6 and 1.0 score higher still (0.986, 0.993),
-  // but on the real data they put the same horse collapsing before the bouncing cow as what
-  // moves most like horse-gallop; from 1.5 rho's preference for the cow wins the mix. The noise
-  // floor still widens the width on noisy clips.
+  // The evolving graph's labels are coarse where a clip differs from its source, per-frame strain
+  // histograms are not; the histograms see nothing of which parts move together, which the graphs
+  // do. Mixed, each covers the other's misses (docs/method.md#what-fused-adds-and-why).
+  // - A stronger surface filter than the graphs' and a previous pose some tenths of a second back
+  //   lift the histograms above 0.1 % vertex jitter; frames without a pose a whole lag back get no
+  //   histogram, so a short lag leaves a crop more frames.
+  // - One histogram width for every clip (strain is dimensionless, so still invariant to rigid
+  //   motion and scale) keeps a crop's rows equal to its source's, which a width relative to the
+  //   clip's own strains would not; the noise floor still widens it on noisy clips. Narrower
+  //   widths rank the synthetic library better but let a body's build outweigh its motion on the
+  //   real clips.
+  // - More weight on the histograms ranks better and tells bodies apart worse: 0.85 balances them.
   method.analysis.compute_histograms = true;
   method.analysis.histograms.bins = 16;
   method.analysis.histograms.surface_smoothing_iterations = 480;

@@ -38,9 +38,9 @@ struct MethodOptions {
 // The thesis' method exactly: every option at its thesis default (docs/method.md#parameters).
 MethodOptions ThesisMethod();
 
-// The evolving-graph method the retrieval benchmark chose among the thesis' variants (named
-// "default", and the default, until session 9). See the definition for the departures from the
-// thesis and why (docs/method.md#graphs-departures).
+// The evolving-graph method the retrieval benchmark chose among the thesis' variants: its
+// departures from the thesis and why are in
+// docs/method.md#where-graphs-departs-from-the-thesis-and-why.
 MethodOptions GraphsMethod();
 
 // GraphsMethod() plus the strain-histogram channel, weighted in the score: the retrieval

@@ -41,7 +41,8 @@ absl::StatusOr<AnalysisOptions> OptionsUnder(const MethodOptions& method, std::s
 
 // Whether options stored as `stored` give the analysis `current` describes. The preset's name is
 // a label, not an option: "described" lists every option, so a renamed preset with the same
-// options (session 8's "default" is now "graphs") must not redo every stored analysis.
+// options (a database may hold the graphs preset stored as "default") must not redo every stored
+// analysis.
 bool SameAnalysis(std::string_view stored, const std::string& current) {
   if (stored == current) return true;
   nlohmann::json a = nlohmann::json::parse(stored, nullptr, /*allow_exceptions=*/false);

@@ -124,7 +124,7 @@ TEST_F(StoredAnalysisTest, AnalysesOfAnotherMethodAreRedoneKeepingTheUploadOptio
 }
 
 TEST_F(StoredAnalysisTest, APresetRenamedWithTheSameOptionsRedoesNothing) {
-  // Session 8 stored the graphs preset under the name "default": same options, same analysis.
+  // A database may hold the graphs preset under the name "default": same options, same analysis.
   MethodOptions old_name = GraphsMethod();
   old_name.name = "default";
   const int64_t id = Ingest(TubeFrames(), old_name, "under the old name", 0.5);
