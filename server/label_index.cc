@@ -55,6 +55,13 @@ std::vector<std::string> SortedUnique(std::vector<std::string> tags) {
   return tags;
 }
 
+// The scale on which chance scores are fitted: -ln(1 - score). Scores are bounded by 1
+// (identical motion), so their upper tail is thinner than a Gumbel's and a fit on the scores
+// themselves overstates how often chance comes close to 1; stretched towards infinity at 1, the
+// tail decays about exponentially, as the Gumbel's does. Monotone, so E-values fall as scores
+// rise; capped at 1 - 1e-9 so that identical motions (score 1) stay finite outliers of the fit.
+double ChanceScale(double score) { return -std::log1p(-std::min(score, 1.0 - 1e-9)); }
+
 }  // namespace
 
 std::vector<FrameRange> KeyFrameRangesFromStarts(absl::Span<const int32_t> starts, int num_frames) {
@@ -318,11 +325,14 @@ void LabelIndex::AddSignificance(absl::Span<const int> query, double query_self_
                             matcher ? &*matcher : nullptr, &buffer);
     }
   }
+  for (double& s : scores) s = ChanceScale(s);
   const absl::StatusOr<SearchSignificance> fit = SearchEValues(scores);
   if (!fit.ok()) return;
   result->chance = fit->fit;
   const double n = static_cast<double>(result->candidates);
-  for (SearchHit& hit : result->hits) hit.e_value = n * GumbelSurvival(fit->fit, hit.score);
+  for (SearchHit& hit : result->hits) {
+    hit.e_value = n * GumbelSurvival(fit->fit, ChanceScale(hit.score));
+  }
 }
 
 }  // namespace gallop::server

@@ -141,7 +141,8 @@ TEST(LabelIndexTest, CopiesOfTheQueryGetSmallEValuesAndChanceMatchesDoNot) {
     ASSERT_TRUE(result.hits[i].e_value.has_value());
     EXPECT_LT(*result.hits[i].e_value, 0.01) << "copy " << i;
   }
-  // The best random sequence of 400 is what chance gives: an E-value near 1, not below 0.01.
+  // The best random sequence of 400 is what chance gives: an E-value of 1 or more (the fit errs
+  // on the side of chance), never below 0.01.
   int chance_hits = 0;
   for (size_t i = 3; i < result.hits.size(); ++i) {
     ASSERT_TRUE(result.hits[i].e_value.has_value());
@@ -149,7 +150,7 @@ TEST(LabelIndexTest, CopiesOfTheQueryGetSmallEValuesAndChanceMatchesDoNot) {
     chance_hits += *result.hits[i].e_value < 0.01;
   }
   EXPECT_EQ(chance_hits, 0);
-  EXPECT_GT(*result.hits[3].e_value, 0.05);
+  EXPECT_GT(*result.hits[3].e_value, 0.5);
 
   options.significance = false;
   const SearchResult without = (*index)->Search(query, self, scoring, options);
