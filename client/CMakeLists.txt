@@ -25,4 +25,5 @@ target_compile_definitions(gallop_client PRIVATE GALLOP_VERSION="${PROJECT_VERSI
 add_subdirectory(remote)
 
 add_executable(gallop main.cc)
+target_compile_definitions(gallop PRIVATE GALLOP_VERSION="${PROJECT_VERSION}")
 target_link_libraries(gallop PRIVATE gallop_client gallop_remote)

@@ -16,6 +16,7 @@
 
 int main(int argc, char** argv) {
   CLI::App app{"Gallop: finds deforming-mesh animations that move alike.", "gallop"};
+  app.set_version_flag("--version", "gallop " GALLOP_VERSION);
   app.require_subcommand(1);
   gallop::client::AnalyzeFlags analyze_flags;
   gallop::client::SynthFlags synth_flags;

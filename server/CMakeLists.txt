@@ -25,5 +25,6 @@ target_link_libraries(gallop_server
           absl::strings absl::str_format OpenSSL::Crypto)
 
 add_executable(gallopd main.cc)
+target_compile_definitions(gallopd PRIVATE GALLOP_VERSION="${PROJECT_VERSION}")
 target_link_libraries(gallopd PRIVATE gallop_server gRPC::grpc++_reflection CLI11::CLI11
                                       spdlog::spdlog)

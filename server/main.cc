@@ -7,7 +7,8 @@
 // interrupted and may hold the exit up; a watchdog ends the process with exit code 2 once the
 // grace plus 30 s has passed (SQLite's WAL keeps every committed write either way). SIGHUP
 // re-reads --token-file (a file that does not parse leaves the loaded tokens in force). A
-// non-loopback --listen without TLS and caller credentials, and without --insecure, exits 2.
+// non-loopback --listen without TLS and caller credentials, and without --insecure, exits 2, as
+// does any flag that does not parse or lies out of its range. --version prints the version.
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
@@ -86,6 +87,8 @@ void ApplyConnectionLimits(const ServerOptions& o, grpc::ServerBuilder* builder)
 }
 
 constexpr int kWatchdogSlackSeconds = 30;
+// A flag that does not parse or a value out of its range; other failures to start exit 1.
+constexpr int kExitUsageError = 2;
 
 int Fail(const absl::Status& status) {
   spdlog::critical("{}", status.ToString());
@@ -132,7 +135,14 @@ int main(int argc, char** argv) {
   CLI::App app{"gallopd: the Gallop motion search server (gRPC service gallop.v1.Motion)"};
   ServerOptions options;
   gallop::server::AddServerFlags(&app, &options);
-  CLI11_PARSE(app, argc, argv);
+  app.set_version_flag("--version", "gallopd " GALLOP_VERSION);
+  // Usage errors (an unknown flag, a value out of its set) exit 2, as gallop's do.
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : kExitUsageError;
+  }
 
   auto logger = spdlog::stderr_color_mt("gallopd");
   spdlog::set_default_logger(logger);
@@ -140,10 +150,13 @@ int main(int argc, char** argv) {
   spdlog::set_level(spdlog::level::from_str(options.log_level));
 
   if (!options.hash_token.empty()) return PrintHashTokenLine(options);
-  if (absl::Status s = gallop::server::ValidateServerOptions(options); !s.ok()) return Fail(s);
+  if (absl::Status s = gallop::server::ValidateServerOptions(options); !s.ok()) {
+    Fail(s);
+    return kExitUsageError;
+  }
   if (absl::Status s = gallop::server::CheckListenExposure(options); !s.ok()) {
     spdlog::critical("{}", std::string(s.message()));
-    return 2;
+    return kExitUsageError;
   }
   absl::StatusOr<std::unique_ptr<gallop::server::Authenticator>> authenticator =
       gallop::server::Authenticator::Create(gallop::server::AuthOptionsFromFlags(options));

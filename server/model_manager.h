@@ -206,6 +206,8 @@ class ModelManager {
   // null (labelling then dedupes within each call only), for labelling outside the manager.
   GedCache* LabellingCache(const ServingState& state) const;
 
+  // The parameters of a training that sets none: the server method's (Options::default_params).
+  const TrainParams& default_params() const { return options_.default_params; }
   // Stored animations, as counted by the manager (ingests and deletes keep it current).
   int64_t corpus_size() const { return corpus_.load(); }
   // True while a training runs (for tests and logs).

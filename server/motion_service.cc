@@ -798,7 +798,8 @@ absl::Status MotionServiceImpl::DoTrain(grpc::ServerContext* context,
                                         const v1::TrainModelRequest& request,
                                         grpc::ServerWriter<v1::TrainModelProgress>* writer,
                                         RequestLog& log) {
-  ASSIGN_OR_RETURN(const TrainParams params, TrainParamsFromProto(request));
+  ASSIGN_OR_RETURN(const TrainParams params,
+                   TrainParamsFromProto(request, models_->default_params()));
   bool client_gone = false;
   const ProgressSink sink = [&](const TrainProgress& progress) {
     // STAGE_DONE goes out below, with the model.

@@ -292,8 +292,9 @@ void MatchesToProto(absl::Span<const std::pair<int, int>> pairs,
   }
 }
 
-absl::StatusOr<TrainParams> TrainParamsFromProto(const v1::TrainModelRequest& request) {
-  TrainParams params;
+absl::StatusOr<TrainParams> TrainParamsFromProto(const v1::TrainModelRequest& request,
+                                                 const TrainParams& defaults) {
+  TrainParams params = defaults;
   if (request.num_clusters() != 0) params.num_clusters = request.num_clusters();
   if (request.has_pca_variance()) params.pca_variance = request.pca_variance();
   if (request.max_prototypes() != 0) params.max_prototypes = request.max_prototypes();

@@ -91,9 +91,10 @@ void MatchesToProto(absl::Span<const std::pair<int, int>> pairs,
                     absl::Span<const FrameRange> target_key_frames,
                     google::protobuf::RepeatedPtrField<v1::MatchedRange>* out);
 
-// TrainModelRequest with the documented defaults applied (0 / unset fields); INVALID_ARGUMENT
-// naming the field when out of range.
-absl::StatusOr<TrainParams> TrainParamsFromProto(const v1::TrainModelRequest& request);
+// TrainModelRequest with its 0 / unset fields taken from `defaults` (the server method's
+// parameters); INVALID_ARGUMENT naming the field when out of range.
+absl::StatusOr<TrainParams> TrainParamsFromProto(const v1::TrainModelRequest& request,
+                                                 const TrainParams& defaults);
 v1::TrainModelProgress::Stage StageToProto(TrainStage stage);
 // `corpus_animations` is the stored animation count now.
 void ModelToProto(const ModelInfo& info, int64_t corpus_animations, v1::Model* out);

@@ -9,6 +9,12 @@
 namespace gallop::server {
 
 void AddServerFlags(CLI::App* app, ServerOptions* o) {
+  // CLI11 reads the file before the command line, so a flag given on both takes the command
+  // line's value; a key that names no flag is an error, as an unknown flag is.
+  app->set_config("--config", "",
+                  "TOML file of flags, one `flag = value` per line without the dashes, e.g. "
+                  "listen = \"127.0.0.1:50051\" (the command line wins)");
+  app->allow_config_extras(CLI::config_extras_mode::error);
   app->add_option("--listen", o->listen, "host:port to listen on (port 0: any free port)")
       ->envname("GALLOP_LISTEN")
       ->capture_default_str();
@@ -77,6 +83,7 @@ void AddServerFlags(CLI::App* app, ServerOptions* o) {
       ->capture_default_str();
   app->add_option("--log-level", o->log_level, "trace|debug|info|warn|error|critical|off")
       ->envname("GALLOP_LOG_LEVEL")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
       ->capture_default_str();
   app->add_option("--method", o->method,
                   "analysis and model preset: default (= fused), fused, graphs or thesis")

@@ -70,24 +70,25 @@ void AddRemoteTrainFlags(CLI::App* train_cmd, RemoteTrainFlags& flags) {
   }
   train_cmd
       ->add_option("--clusters", flags.num_clusters,
-                   "Server training: clusters K, in [2, 64] (0: the server's 8)")
+                   "Server training: clusters K, in [2, 64] (0: the server method's)")
       ->check(CLI::Range(0, 64))
       ->type_name("K");
   train_cmd
       ->add_option_function<double>(
           "--pca-variance", [&flags](const double& v) { flags.pca_variance = v; },
-          "Server training: fraction of the embedding variance kept, in (0, 1] (default 0.95)")
+          "Server training: fraction of the embedding variance kept, in (0, 1] (default: the "
+          "server method's)")
       ->check(CLI::Range(0.0, 1.0))
       ->type_name("F");
   train_cmd
       ->add_option("--max-prototypes", flags.max_prototypes,
-                   "Server training: prototype graphs, in [1, 4096] (0: the server's 256)")
+                   "Server training: prototype graphs, in [1, 4096] (0: the server method's)")
       ->check(CLI::Range(0, 4096))
       ->type_name("N");
   train_cmd
       ->add_option_function<uint64_t>(
           "--seed", [&flags](const uint64_t& v) { flags.seed = v; },
-          "Server training: seed of k-means++ and the prototypes (default 1234)")
+          "Server training: seed of k-means++ and the prototypes (default: the server method's)")
       ->type_name("S");
   AddRemoteFlags(train_cmd, flags.remote);
   train_cmd->footer(

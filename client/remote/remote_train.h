@@ -24,8 +24,8 @@ struct TrainFlags;  // client/train_command.h
 
 struct RemoteTrainFlags {
   RemoteFlags remote;
-  // TrainModelRequest fields; 0 / unset take the server's defaults (8 clusters, 0.95 of the
-  // variance, 256 prototypes, seed 1234).
+  // TrainModelRequest fields; 0 / unset take the server method's values (48 clusters under
+  // fused and graphs, 8 under thesis; 0.95 of the variance, 200 prototypes, seed 1234).
   int num_clusters = 0;
   std::optional<double> pca_variance;
   int max_prototypes = 0;

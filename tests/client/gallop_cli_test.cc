@@ -179,6 +179,12 @@ TEST_F(GallopCliTest, UsageErrorsExitWithTwo) {
   EXPECT_THAT(r.err, HasSubstr("rest_frame"));
 }
 
+TEST_F(GallopCliTest, VersionPrintsTheProjectVersion) {
+  const RunResult r = RunGallop(dir_.path(), {"--version"});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.out, "gallop " GALLOP_PROJECT_VERSION "\n");
+}
+
 TEST_F(GallopCliTest, PlyOutWritesOneColouredPlyPerKeyFrame) {
   const fs::path pc2 = dir_.path() / "tube.pc2";
   const fs::path plys = dir_.path() / "plys";

@@ -39,7 +39,7 @@ if(GALLOP_BUILD_INTEGRATION_TESTS)
   gallop_add_test(gallopd_test SOURCES gallopd_test.cc
     LIBS gallop_gallopd_harness gallop_io absl::strings absl::str_format LABEL integration)
   target_compile_definitions(gallopd_test PRIVATE GALLOPD_PATH="$<TARGET_FILE:gallopd>"
-    GALLOP_TESTS_SERVER_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+    GALLOP_TESTS_SERVER_DIR="${CMAKE_CURRENT_SOURCE_DIR}" GALLOP_PROJECT_VERSION="${PROJECT_VERSION}")
   add_dependencies(gallopd_test gallopd)
 
   # Rounds of SIGKILL during ingests and trainings, then integrity and completeness checks of

@@ -1,6 +1,7 @@
 // Integration tests of gallopd: the real binary on a free loopback port with a temporary
 // database, driven through the generated stub. Every test stops its server with SIGTERM and
 // expects exit code 0 (a clean shutdown that closed the database).
+#include <gmock/gmock.h>
 #include <google/protobuf/util/message_differencer.h>
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
@@ -9,6 +10,8 @@
 #include <algorithm>
 #include <atomic>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <limits>
 #include <map>
@@ -108,6 +111,71 @@ void ExpectTargetFirstWithRhoOne(const v1::QueryResponse& response, int64_t targ
   EXPECT_EQ(response.results(self).rho(), 1.0);
   EXPECT_EQ(response.results(self).score(), 1.0);
   for (int i = 0; i < self; ++i) EXPECT_EQ(response.results(i).score(), 1.0);
+}
+
+TEST(GallopdCommandLine, VersionPrintsTheProjectVersion) {
+  TempDir dir;
+  const CommandResult r = RunCommand(GALLOPD_PATH, {"--version"}, dir.path(), "timeout 60");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.out, "gallopd " GALLOP_PROJECT_VERSION "\n");
+}
+
+TEST(GallopdCommandLine, UsageErrorsExitTwoNamingTheFlagAndNeverListen) {
+  TempDir dir;
+  // `timeout`: a server that wrongly starts must not hang the test.
+  const auto run = [&](std::vector<std::string> args) {
+    args.insert(args.end(), {"--listen", "127.0.0.1:0", "--db", ":memory:"});
+    return RunCommand(GALLOPD_PATH, args, dir.path(), "timeout 60");
+  };
+  const CommandResult unknown = run({"--frobnicate"});
+  EXPECT_EQ(unknown.exit_code, 2);
+  EXPECT_THAT(unknown.err, ::testing::HasSubstr("--frobnicate"));
+  const CommandResult level = run({"--log-level", "loud"});
+  EXPECT_EQ(level.exit_code, 2);
+  EXPECT_THAT(level.err, ::testing::HasSubstr("--log-level"));
+  const CommandResult range = run({"--max-frames", "1"});
+  EXPECT_EQ(range.exit_code, 2);
+  EXPECT_THAT(range.err, ::testing::HasSubstr("--max-frames is 1, expected >= 2"));
+  for (const CommandResult* r : {&unknown, &level, &range}) {
+    EXPECT_EQ(r->out.find("listening"), std::string::npos) << r->out;
+  }
+}
+
+TEST(GallopdCommandLine, AConfigFileWithAnUnknownKeyOrMissingExitsTwo) {
+  TempDir dir;
+  const std::filesystem::path config = dir.path() / "gallopd.toml";
+  std::ofstream(config) << "max-frames = 100\nfrobnicate = 3\n";
+  const auto run = [&](const std::filesystem::path& file) {
+    return RunCommand(GALLOPD_PATH,
+                      {"--config", file.string(), "--listen", "127.0.0.1:0", "--db", ":memory:"},
+                      dir.path(), "timeout 60");
+  };
+  const CommandResult unknown = run(config);
+  EXPECT_EQ(unknown.exit_code, 2);
+  EXPECT_THAT(unknown.err, ::testing::HasSubstr("frobnicate"));
+  const CommandResult missing = run(dir.path() / "absent.toml");
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_THAT(missing.err, ::testing::HasSubstr("absent.toml"));
+  for (const CommandResult* r : {&unknown, &missing}) {
+    EXPECT_EQ(r->out.find("listening"), std::string::npos) << r->out;
+  }
+}
+
+TEST_F(GallopdTest, AConfigFileSetsFlagsAndTheCommandLineWins) {
+  const std::vector<std::string>& frames = SmallLibrary()[0].frames;  // 16 frames
+  const std::filesystem::path config = dir_.path() / "gallopd.toml";
+  std::ofstream(config) << "# limits of this deployment\nmax-frames = 8\nmax-vertices = 100\n";
+  StartServer({"--config", config.string(), "--max-vertices=1000000"});
+  v1::IngestResponse response;
+  // max-frames from the file applies ...
+  const grpc::Status too_long = IngestFrames(
+      *stub_, "nine", {}, std::vector<std::string>(frames.begin(), frames.begin() + 9), &response);
+  EXPECT_EQ(too_long.error_code(), grpc::RESOURCE_EXHAUSTED);
+  EXPECT_THAT(too_long.error_message(), ::testing::HasSubstr("--max-frames"));
+  // ... and the command line's --max-vertices overrides the file's.
+  EXPECT_TRUE(IngestFrames(*stub_, "eight", {},
+                           std::vector<std::string>(frames.begin(), frames.begin() + 8), &response)
+                  .ok());
 }
 
 TEST_F(GallopdTest, HealthIsServingAndReflectionListsTheMotionService) {

@@ -106,8 +106,8 @@ TEST(ProtoConvertTest, StoredOptionsJsonEchoesTheEffectiveOptions) {
 }
 
 TEST(ProtoConvertTest, StoredOptionsNameTheHistogramRowFormatOnlyWhenThereAreHistograms) {
-  // A server compares this text with the stored one to find analyses to redo: session 7's fused
-  // histograms (a row for every frame) lack the key and are redone; a method without histograms
+  // A server compares this text with the stored one to find analyses to redo: fused histograms
+  // stored with a row for every frame lack the key and are redone; a method without histograms
   // does not get the key, so adding it redid no analysis of theirs.
   const MethodOptions fused = FusedMethod();
   const nlohmann::json with = nlohmann::json::parse(AnalysisOptionsToJson(fused.analysis, fused));
@@ -134,24 +134,40 @@ TEST(ProtoConvertTest, PageTokensRoundTripAndForeignOnesAreRejected) {
   }
 }
 
-TEST(ProtoConvertTest, TrainParamsTakeTheDocumentedDefaultsAndRanges) {
-  absl::StatusOr<TrainParams> defaults = TrainParamsFromProto(v1::TrainModelRequest());
-  ASSERT_TRUE(defaults.ok());
-  EXPECT_EQ(defaults->num_clusters, 8);
-  EXPECT_EQ(defaults->pca_variance, 0.95);
-  EXPECT_EQ(defaults->max_prototypes, 256);
-  EXPECT_EQ(defaults->seed, 1234u);
+TEST(ProtoConvertTest, TrainParamsTakeTheServerMethodsValuesWhereUnsetAndCheckRanges) {
+  TrainParams method;
+  method.num_clusters = 48;
+  method.pca_variance = 0.9;
+  method.max_prototypes = 200;
+  method.seed = 7;
+  absl::StatusOr<TrainParams> unset = TrainParamsFromProto(v1::TrainModelRequest(), method);
+  ASSERT_TRUE(unset.ok());
+  EXPECT_EQ(unset->num_clusters, 48);
+  EXPECT_EQ(unset->pca_variance, 0.9);
+  EXPECT_EQ(unset->max_prototypes, 200);
+  EXPECT_EQ(unset->seed, 7u);
+  v1::TrainModelRequest set;
+  set.set_num_clusters(5);
+  set.set_pca_variance(0.5);
+  set.set_max_prototypes(30);
+  set.set_seed(9);
+  absl::StatusOr<TrainParams> given = TrainParamsFromProto(set, method);
+  ASSERT_TRUE(given.ok());
+  EXPECT_EQ(given->num_clusters, 5);
+  EXPECT_EQ(given->pca_variance, 0.5);
+  EXPECT_EQ(given->max_prototypes, 30);
+  EXPECT_EQ(given->seed, 9u);
   v1::TrainModelRequest r;
   r.set_num_clusters(1);
-  EXPECT_THAT(TrainParamsFromProto(r).status().message(), HasSubstr("num_clusters"));
+  EXPECT_THAT(TrainParamsFromProto(r, method).status().message(), HasSubstr("num_clusters"));
   r.set_num_clusters(65);
-  EXPECT_THAT(TrainParamsFromProto(r).status().message(), HasSubstr("num_clusters"));
+  EXPECT_THAT(TrainParamsFromProto(r, method).status().message(), HasSubstr("num_clusters"));
   r.set_num_clusters(4);
   r.set_pca_variance(0);
-  EXPECT_THAT(TrainParamsFromProto(r).status().message(), HasSubstr("pca_variance"));
+  EXPECT_THAT(TrainParamsFromProto(r, method).status().message(), HasSubstr("pca_variance"));
   r.set_pca_variance(1);
   r.set_max_prototypes(5000);
-  EXPECT_THAT(TrainParamsFromProto(r).status().message(), HasSubstr("max_prototypes"));
+  EXPECT_THAT(TrainParamsFromProto(r, method).status().message(), HasSubstr("max_prototypes"));
 }
 
 TEST(ProtoConvertTest, MatchesCarryTheKeyFrameRanges) {
