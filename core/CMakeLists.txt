@@ -6,7 +6,8 @@ add_library(gallop_types
   crc32.cc
   status_util.cc
 )
-target_include_directories(gallop_types PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(gallop_types PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+                                                $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/gallop>)
 target_link_libraries(gallop_types PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings absl::span)
 
 # File and bitstream formats <-> DeformingMesh. The only library that includes Draco.

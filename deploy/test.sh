@@ -1,14 +1,16 @@
 #!/usr/bin/env bash
 # Installs the dependencies, builds Gallop and runs every test:
 #   1. Release build, all tests (unit + integration);
-#   2. ASan + UBSan build, the unit tests;
-#   3. clang libFuzzer build, every fuzz target for 8 s from its seed corpus (fails on a finding).
+#   2. the Debian package of that build, installed and used (deploy/package-test.sh);
+#   3. ASan + UBSan build, the unit tests;
+#   4. clang libFuzzer build, every fuzz target for 8 s from its seed corpus (fails on a finding).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash deploy/install-deps.sh
 
 bash deploy/build.sh build/release
 (cd build/release && ctest --output-on-failure -j "$(nproc)" --timeout 900)
+bash deploy/package-test.sh build/release
 
 # -O1 -g1 (line tables) instead of RelWithDebInfo's -O2 -g: sanitizer reports keep their file
 # and line, and the tree compiles in about half the time. The integration tests, which -L unit

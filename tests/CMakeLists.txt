@@ -27,6 +27,14 @@ add_subdirectory(client)
 add_subdirectory(storage)
 add_subdirectory(server)
 
+# The install as a user gets it (tests/install/install_test.sh): needs the whole build.
+if(GALLOP_BUILD_INTEGRATION_TESTS)
+  add_test(NAME install_test
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/install_test.sh ${PROJECT_SOURCE_DIR}
+            ${PROJECT_BINARY_DIR} ${PROJECT_VERSION})
+  set_tests_properties(install_test PROPERTIES LABELS integration)
+endif()
+
 if(GALLOP_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()

@@ -1,0 +1,73 @@
+#!/usr/bin/env bash
+# Builds the Debian package from BUILD_DIR (default build/release) with CPack, installs it with
+# dpkg, and uses it as a user would: both programs' --version and man pages, gallopd serving on
+# a loopback port and answering `gallop health` and an ingest, and examples/compare.cc built
+# against the installed CMake package. Removes the package again on exit. Needs root or sudo.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+build_dir=${1:-build/release}
+sudo_cmd=()
+[[ $(id -u) -ne 0 ]] && sudo_cmd=(sudo)
+work=$(mktemp -d)
+server_pid=
+cleanup() {
+  [[ -n $server_pid ]] && kill "$server_pid" 2>/dev/null && wait "$server_pid" || true
+  "${sudo_cmd[@]}" dpkg -r gallop >/dev/null 2>&1 || true
+  rm -rf "$work"
+}
+trap cleanup EXIT
+fail() {
+  echo "package-test: FAIL: $*" >&2
+  exit 1
+}
+
+(cd "$build_dir" && cpack -G DEB >"$work/cpack.log") || {
+  cat "$work/cpack.log"
+  fail "cpack"
+}
+version=$(sed -n 's/^project(gallop VERSION \([0-9.]*\).*/\1/p' CMakeLists.txt)
+deb=$build_dir/gallop_${version}_$(dpkg --print-architecture).deb
+[[ -f $deb ]] || fail "no $deb"
+"${sudo_cmd[@]}" dpkg -i "$deb" >"$work/dpkg.log" || {
+  cat "$work/dpkg.log"
+  fail "dpkg -i"
+}
+
+for program in gallop gallopd; do
+  [[ $(command -v $program) == /usr/bin/$program ]] || fail "$program is not /usr/bin/$program"
+  [[ $($program --version) == "$program $version" ]] || fail "$program --version"
+  [[ -s /usr/share/man/man1/$program.1 ]] || fail "no man page for $program"
+done
+
+gallop synth --out "$work/anim" --bodies horse,giraffe --motions gallop --no-tubes --frames 32 \
+  >/dev/null
+gallopd --listen 127.0.0.1:0 --db "$work/gallop.db" >"$work/gallopd.out" 2>"$work/gallopd.err" &
+server_pid=$!
+address=
+for _ in $(seq 300); do
+  address=$(sed -n 's/^gallopd listening on //p' "$work/gallopd.out")
+  [[ -n $address ]] && break
+  kill -0 "$server_pid" 2>/dev/null || break
+  sleep 0.1
+done
+[[ -n $address ]] || {
+  cat "$work/gallopd.err"
+  fail "the installed gallopd did not start"
+}
+gallop health --server "$address" -q || fail "gallop health"
+gallop ingest --server "$address" "$work/anim/horse-gallop-syn.obj" >/dev/null || fail "ingest"
+gallop list --server "$address" | grep -q horse-gallop-syn || fail "list does not show the ingest"
+kill "$server_pid"
+wait "$server_pid" || fail "gallopd did not exit 0 on SIGTERM"
+server_pid=
+
+generator=()
+command -v ninja >/dev/null && generator=(-G Ninja)
+cmake -S examples -B "$work/examples" "${generator[@]}" -DCMAKE_BUILD_TYPE=Release >/dev/null
+cmake --build "$work/examples" >"$work/examples.log" 2>&1 || {
+  cat "$work/examples.log"
+  fail "examples/compare.cc against the installed package"
+}
+"$work/examples/compare" "$work/anim/horse-gallop-syn.obj" "$work/anim/giraffe-gallop-syn.obj" |
+  grep -q '^rho ' || fail "compare printed no rho"
+echo "package-test: $deb installs and works"
