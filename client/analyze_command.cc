@@ -76,15 +76,16 @@ absl::Status RunAnalyze(const AnalyzeFlags& flags, std::ostream& out, std::ostre
   const std::string source = DescribeInputs(flags.inputs);
   if (log_stages) log << "gallop: reading " << source << " ..." << std::endl;
   const auto read_start = std::chrono::steady_clock::now();
-  ASSIGN_OR_RETURN(const DeformingMesh mesh, ReadInputs(flags.inputs));
+  GALLOP_ASSIGN_OR_RETURN(const DeformingMesh mesh, ReadInputs(flags.inputs));
   const double read_ms = MillisecondsSince(read_start);
-  ASSIGN_OR_RETURN(const MethodOptions method, ResolveMethod(flags.method));
-  ASSIGN_OR_RETURN(const Analysis analysis,
-                   AnalyzeWithStageLog(mesh, source, read_ms, method.analysis, log, log_stages));
+  GALLOP_ASSIGN_OR_RETURN(const MethodOptions method, ResolveMethod(flags.method));
+  GALLOP_ASSIGN_OR_RETURN(
+      const Analysis analysis,
+      AnalyzeWithStageLog(mesh, source, read_ms, method.analysis, log, log_stages));
 
   if (!flags.ply_out.empty()) {
-    ASSIGN_OR_RETURN(const std::vector<std::filesystem::path> files,
-                     WriteKeyFramePlys(flags.ply_out, mesh, analysis.graph));
+    GALLOP_ASSIGN_OR_RETURN(const std::vector<std::filesystem::path> files,
+                            WriteKeyFramePlys(flags.ply_out, mesh, analysis.graph));
     if (log_stages) {
       log << "gallop:   wrote " << files.size() << " PLY files to " << flags.ply_out << std::endl;
     }
@@ -110,7 +111,7 @@ absl::Status RunAnalyze(const AnalyzeFlags& flags, std::ostream& out, std::ostre
       heatmap.row_markers.push_back(analysis.temporal.boundaries[k]);
       heatmap.column_markers.push_back(analysis.temporal.boundaries[k]);
     }
-    RETURN_IF_ERROR(WriteHeatmapPng(flags.png_out, ds, heatmap));
+    GALLOP_RETURN_IF_ERROR(WriteHeatmapPng(flags.png_out, ds, heatmap));
     if (log_stages) log << "gallop:   wrote " << flags.png_out << std::endl;
   }
 

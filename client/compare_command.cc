@@ -63,7 +63,8 @@ absl::StatusOr<Comparison> Compare(const AnalyzedAnimation& a, const AnalyzedAni
     scoring = model->scoring();
     r.num_clusters = model->num_clusters();
   } else {
-    ASSIGN_OR_RETURN(PairwiseLabels labels, LabelPair(a.graphs, b.graphs, method.model, &cache));
+    GALLOP_ASSIGN_OR_RETURN(PairwiseLabels labels,
+                            LabelPair(a.graphs, b.graphs, method.model, &cache));
     r.labels_a = std::move(labels.a);
     r.labels_b = std::move(labels.b);
     scoring = std::move(labels.scoring);
@@ -137,7 +138,7 @@ absl::Status WriteAlignmentPng(const std::string& file, const AnalyzedAnimation&
 }
 
 absl::StatusOr<MotionModel> ReadModel(const std::string& path) {
-  ASSIGN_OR_RETURN(const std::string blob, io_internal::ReadFileToString(path));
+  GALLOP_ASSIGN_OR_RETURN(const std::string blob, ReadFileToString(path));
   absl::StatusOr<MotionModel> model = MotionModel::Deserialize(blob);
   if (!model.ok()) {
     return Annotate(model.status(), path);
@@ -191,27 +192,27 @@ absl::StatusOr<CompareReport> CompareAnimations(const AnalyzedAnimation& a,
                                                 const AnalyzedAnimation& b,
                                                 const MethodOptions& method,
                                                 const MotionModel* model, Aligner aligner) {
-  ASSIGN_OR_RETURN(Comparison c, Compare(a, b, method, model, aligner, false));
+  GALLOP_ASSIGN_OR_RETURN(Comparison c, Compare(a, b, method, model, aligner, false));
   return std::move(c.report);
 }
 
 absl::Status RunCompare(const CompareFlags& flags, std::ostream& out, std::ostream& log) {
   const auto start = Clock::now();
-  ASSIGN_OR_RETURN(const MethodOptions method, ResolveMethod(flags.method));
+  GALLOP_ASSIGN_OR_RETURN(const MethodOptions method, ResolveMethod(flags.method));
   const bool log_stages = ShouldLogStages(flags.method);
   std::optional<MotionModel> model;
   double model_ms = 0;
   if (!flags.model.empty()) {
     const auto model_start = Clock::now();
-    ASSIGN_OR_RETURN(model, ReadModel(flags.model));
+    GALLOP_ASSIGN_OR_RETURN(model, ReadModel(flags.model));
     model_ms = MillisecondsSince(model_start);
   }
-  ASSIGN_OR_RETURN(const AnalyzedAnimation a,
-                   ReadAndAnalyze(flags.a, method.analysis, log, log_stages));
-  ASSIGN_OR_RETURN(const AnalyzedAnimation b,
-                   ReadAndAnalyze(flags.b, method.analysis, log, log_stages));
-  ASSIGN_OR_RETURN(Comparison c, Compare(a, b, method, model ? &*model : nullptr, flags.aligner,
-                                         !flags.png_out.empty()));
+  GALLOP_ASSIGN_OR_RETURN(const AnalyzedAnimation a,
+                          ReadAndAnalyze(flags.a, method.analysis, log, log_stages));
+  GALLOP_ASSIGN_OR_RETURN(const AnalyzedAnimation b,
+                          ReadAndAnalyze(flags.b, method.analysis, log, log_stages));
+  GALLOP_ASSIGN_OR_RETURN(Comparison c, Compare(a, b, method, model ? &*model : nullptr,
+                                                flags.aligner, !flags.png_out.empty()));
   CompareReport& report = c.report;
   report.model = flags.model;
   Timings timings = {{"read_a", a.read_ms},
@@ -222,7 +223,7 @@ absl::Status RunCompare(const CompareFlags& flags, std::ostream& out, std::ostre
   timings.insert(timings.end(), report.timings_ms.begin(), report.timings_ms.end());
   if (!flags.png_out.empty()) {
     const auto png_start = Clock::now();
-    RETURN_IF_ERROR(WriteAlignmentPng(flags.png_out, a, b, c));
+    GALLOP_RETURN_IF_ERROR(WriteAlignmentPng(flags.png_out, a, b, c));
     timings.emplace_back("png", MillisecondsSince(png_start));
     if (log_stages) log << "gallop:   wrote " << flags.png_out << std::endl;
   }

@@ -12,21 +12,13 @@
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "client/command_status.h"
+#include "core/io/file_util.h"
 #include "core/io/read_any.h"
 #include "core/status_macros.h"
 #include "core/status_util.h"
 #include "core/timing.h"
 
 namespace gallop::client {
-namespace {
-
-bool HasExtension(const std::filesystem::path& p, const char* ext) {
-  std::string e = p.extension().string();
-  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return std::tolower(c); });
-  return e == ext;
-}
-
-}  // namespace
 
 void AddMethodFlags(CLI::App* cmd, MethodFlags& flags) {
   cmd->add_option("--method", flags.method,
@@ -136,14 +128,14 @@ absl::StatusOr<AnalyzedAnimation> ReadAndAnalyze(const std::string& path,
   }
   if (log_stages) log << "gallop: reading " << path << " ..." << std::endl;
   const auto read_start = std::chrono::steady_clock::now();
-  ASSIGN_OR_RETURN(const DeformingMesh mesh, ReadDeformingMesh(path));
+  GALLOP_ASSIGN_OR_RETURN(const DeformingMesh mesh, ReadDeformingMesh(path));
   AnalyzedAnimation out;
   out.path = path;
   out.read_ms = MillisecondsSince(read_start);
   out.frames = mesh.num_frames();
   out.triangles = mesh.num_triangles();
-  ASSIGN_OR_RETURN(const Analysis analysis,
-                   AnalyzeWithStageLog(mesh, path, out.read_ms, options, log, log_stages));
+  GALLOP_ASSIGN_OR_RETURN(const Analysis analysis,
+                          AnalyzeWithStageLog(mesh, path, out.read_ms, options, log, log_stages));
   out.analysis_ms = analysis.timings.total_ms();
   out.graphs = KeyFrameGraphs(analysis.graph);
   out.ranges = KeyFrameRanges(analysis.graph);

@@ -75,14 +75,14 @@ RankReport RankCorpus(const AnalyzedAnimation& query, const std::vector<Analyzed
 
 absl::Status RunRank(const RankFlags& flags, std::ostream& out, std::ostream& log) {
   const auto start = Clock::now();
-  ASSIGN_OR_RETURN(const MethodOptions method, ResolveMethod(flags.method));
+  GALLOP_ASSIGN_OR_RETURN(const MethodOptions method, ResolveMethod(flags.method));
   const bool log_stages = ShouldLogStages(flags.method);
-  ASSIGN_OR_RETURN(const std::vector<std::string> paths, ExpandAnimationPaths(flags.corpus));
+  GALLOP_ASSIGN_OR_RETURN(const std::vector<std::string> paths, ExpandAnimationPaths(flags.corpus));
   std::optional<MotionModel> model;
   double model_ms = 0;
   if (!flags.model.empty()) {
     const auto model_start = Clock::now();
-    ASSIGN_OR_RETURN(const std::string blob, io_internal::ReadFileToString(flags.model));
+    GALLOP_ASSIGN_OR_RETURN(const std::string blob, ReadFileToString(flags.model));
     absl::StatusOr<MotionModel> read = MotionModel::Deserialize(blob);
     if (!read.ok()) {
       return Annotate(read.status(), flags.model);
@@ -90,12 +90,13 @@ absl::Status RunRank(const RankFlags& flags, std::ostream& out, std::ostream& lo
     model = *std::move(read);
     model_ms = MillisecondsSince(model_start);
   }
-  ASSIGN_OR_RETURN(const AnalyzedAnimation query,
-                   ReadAndAnalyze(flags.query, method.analysis, log, log_stages));
+  GALLOP_ASSIGN_OR_RETURN(const AnalyzedAnimation query,
+                          ReadAndAnalyze(flags.query, method.analysis, log, log_stages));
   std::vector<AnalyzedAnimation> corpus;
   double read_ms = query.read_ms, analysis_ms = query.analysis_ms;
   for (const std::string& path : paths) {
-    ASSIGN_OR_RETURN(AnalyzedAnimation a, ReadAndAnalyze(path, method.analysis, log, log_stages));
+    GALLOP_ASSIGN_OR_RETURN(AnalyzedAnimation a,
+                            ReadAndAnalyze(path, method.analysis, log, log_stages));
     read_ms += a.read_ms;
     analysis_ms += a.analysis_ms;
     corpus.push_back(std::move(a));

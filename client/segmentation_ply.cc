@@ -104,7 +104,7 @@ absl::StatusOr<std::vector<std::filesystem::path>> WriteKeyFramePlys(
     const std::filesystem::path path = dir / KeyFramePlyName(static_cast<int>(k), key_frame);
     const PositionMatrix positions = mesh.frame(key_frame.first_frame);
     const std::vector<FaceColor> colors = KeyFrameFaceColors(key_frame);
-    RETURN_IF_ERROR(WritePlyWithFaceColors(path, positions, mesh.triangles(), colors));
+    GALLOP_RETURN_IF_ERROR(WritePlyWithFaceColors(path, positions, mesh.triangles(), colors));
     written.push_back(path);
   }
   return written;

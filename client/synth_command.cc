@@ -27,17 +27,17 @@ absl::StatusOr<fs::path> WriteAnimation(const DeformingMesh& mesh, const std::st
   switch (format) {
     case SynthFormat::kObjPc2: {
       const fs::path path = out / (name + ".obj");
-      RETURN_IF_ERROR(WriteObjPc2(mesh, path));
+      GALLOP_RETURN_IF_ERROR(WriteObjPc2(mesh, path));
       return path;
     }
     case SynthFormat::kDrc: {
       const fs::path path = out / name;
-      RETURN_IF_ERROR(WriteDracoFolder(mesh, path));
+      GALLOP_RETURN_IF_ERROR(WriteDracoFolder(mesh, path));
       return path;
     }
     case SynthFormat::kObjDir: {
       const fs::path path = out / name;
-      RETURN_IF_ERROR(WriteObjFolder(mesh, path));
+      GALLOP_RETURN_IF_ERROR(WriteObjFolder(mesh, path));
       return path;
     }
   }
@@ -114,7 +114,7 @@ absl::Status RunSynth(const SynthFlags& flags, std::ostream& out) {
   }
 
   auto write = [&](const DeformingMesh& mesh, const std::string& name) -> absl::Status {
-    ASSIGN_OR_RETURN(const fs::path path, WriteAnimation(mesh, name, dir, flags.format));
+    GALLOP_ASSIGN_OR_RETURN(const fs::path path, WriteAnimation(mesh, name, dir, flags.format));
     out << absl::StrFormat("%-28s %5d frames %6d vertices %6d triangles  %s\n", name,
                            mesh.num_frames(), mesh.num_vertices(), mesh.num_triangles(),
                            path.string());
@@ -123,13 +123,13 @@ absl::Status RunSynth(const SynthFlags& flags, std::ostream& out) {
   };
 
   if (!flags.no_tubes) {
-    RETURN_IF_ERROR(write(synthetic::Figure520Tube(), kTube520Name));
-    RETURN_IF_ERROR(write(synthetic::Figure522Tube(), kTube522Name));
+    GALLOP_RETURN_IF_ERROR(write(synthetic::Figure520Tube(), kTube520Name));
+    GALLOP_RETURN_IF_ERROR(write(synthetic::Figure522Tube(), kTube522Name));
   }
   const std::vector<synthetic::SyntheticAnimation> animations =
       synthetic::GenerateSyntheticLibrary(library);
   for (const synthetic::SyntheticAnimation& a : animations) {
-    RETURN_IF_ERROR(write(a.mesh, a.name));
+    GALLOP_RETURN_IF_ERROR(write(a.mesh, a.name));
   }
   // The library skips a body whose rig fails to build rather than failing as a whole; a user
   // asking for it must hear about it.

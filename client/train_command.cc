@@ -45,17 +45,18 @@ absl::StatusOr<MotionModel> TrainOnAnimations(const std::vector<AnalyzedAnimatio
 
 absl::Status RunTrain(const TrainFlags& flags, std::ostream& out, std::ostream& log) {
   const auto start = Clock::now();
-  ASSIGN_OR_RETURN(const MethodOptions method, ResolveMethod(flags.method));
+  GALLOP_ASSIGN_OR_RETURN(const MethodOptions method, ResolveMethod(flags.method));
   if (flags.out.empty()) return UsageError("train: --out is empty");
   const bool log_stages = ShouldLogStages(flags.method);
-  ASSIGN_OR_RETURN(const std::vector<std::string> paths, ExpandAnimationPaths(flags.inputs));
+  GALLOP_ASSIGN_OR_RETURN(const std::vector<std::string> paths, ExpandAnimationPaths(flags.inputs));
   TrainReport report;
   report.method = method.name;
   report.out = flags.out;
   std::vector<AnalyzedAnimation> corpus;
   double read_ms = 0, analysis_ms = 0;
   for (const std::string& path : paths) {
-    ASSIGN_OR_RETURN(AnalyzedAnimation a, ReadAndAnalyze(path, method.analysis, log, log_stages));
+    GALLOP_ASSIGN_OR_RETURN(AnalyzedAnimation a,
+                            ReadAndAnalyze(path, method.analysis, log, log_stages));
     read_ms += a.read_ms;
     analysis_ms += a.analysis_ms;
     report.inputs.push_back(a.path);
@@ -69,7 +70,7 @@ absl::Status RunTrain(const TrainFlags& flags, std::ostream& out, std::ostream& 
   const double train_ms = MillisecondsSince(train_start);
   const std::string blob = model->Serialize();
   auto write_start = Clock::now();
-  RETURN_IF_ERROR(io_internal::WriteStringToFile(flags.out, blob));
+  GALLOP_RETURN_IF_ERROR(WriteStringToFile(flags.out, blob));
   report.bytes = static_cast<int64_t>(blob.size());
   report.stats = model->stats();
   report.timings_ms = {{"read", read_ms},

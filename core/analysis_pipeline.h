@@ -53,6 +53,8 @@ struct AnalysisOptions {
   // (MethodOptions::histogram_weight). One more strain pass; independent of the stages above.
   bool compute_histograms = false;
   StrainHistogramOptions histograms;
+
+  bool operator==(const AnalysisOptions&) const = default;
 };
 
 // Wall-clock time of each stage, in milliseconds.

@@ -59,6 +59,8 @@ struct EvolvingGraphOptions {
   // adds nothing a label sequence can see, except length, and how many such events fall between
   // two others depends on the frame rate.
   bool merge_isomorphic_key_frames = false;
+
+  bool operator==(const EvolvingGraphOptions&) const = default;
 };
 
 struct EvolvingGraph {

@@ -32,6 +32,8 @@ struct GedOptions {
   int beam_width = 10;
   // When true, substituting a node by one of the other kind costs 1 (an option). Default false.
   bool node_kind_cost = false;
+
+  bool operator==(const GedOptions&) const = default;
 };
 
 struct GedResult {

@@ -28,6 +28,8 @@ struct KMeansOptions {
   // Seed of the random generators (faiss's default). The same seed and input give the same
   // result on every platform.
   uint64_t seed = 1234;
+
+  bool operator==(const KMeansOptions&) const = default;
 };
 
 // One assignment step of one restart (faiss ClusteringIterationStats in spirit). Iteration 0 is

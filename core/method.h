@@ -33,6 +33,8 @@ struct MethodOptions {
   // Extension, 0 = off (rho alone): the weight in [0, 1] of the strain-histogram affinity in
   // the score results are ranked by (MotionScore). > 0 needs analysis.compute_histograms.
   double histogram_weight = 0;
+
+  bool operator==(const MethodOptions&) const = default;
 };
 
 // The thesis' method exactly: every option at its thesis default (docs/method.md#parameters).

@@ -80,15 +80,9 @@ std::string GraphError(const Graph& g) {
   return "";
 }
 
-// SameGedOptions, WriteOptions and ReadOptions list every GedOptions field; a new field must be
-// added to all three (and, if it changes distances, to a new blob version).
-static_assert(sizeof(GedOptions) == 16,
-              "GedOptions changed: update the model blob and cache check");
-
-bool SameGedOptions(const GedOptions& a, const GedOptions& b) {
-  return a.mode == b.mode && a.exact_max_nodes == b.exact_max_nodes &&
-         a.beam_width == b.beam_width && a.node_kind_cost == b.node_kind_cost;
-}
+// WriteOptions and ReadOptions list every GedOptions field; a new field must be added to both
+// (and, if it changes distances, to a new blob version).
+static_assert(sizeof(GedOptions) == 16, "GedOptions changed: update the model blob");
 
 // Stable codes for the blob, independent of the enum's declaration order.
 uint8_t GedModeCode(GedMode mode) {
@@ -117,7 +111,7 @@ bool GedModeFromCode(uint8_t code, GedMode* mode) {
 // one owned by `local`.
 GedCache* ChooseCache(GedCache* cache, const GedOptions& options,
                       std::unique_ptr<GedCache>& local) {
-  if (cache != nullptr && SameGedOptions(cache->options(), options)) return cache;
+  if (cache != nullptr && cache->options() == options) return cache;
   local = std::make_unique<GedCache>(options);
   return local.get();
 }
@@ -148,55 +142,55 @@ class BlobReader {
   size_t remaining() const { return data_.size() - offset_; }
 
   absl::Status Bytes(absl::string_view field, size_t n, std::string_view* out) {
-    RETURN_IF_ERROR(Need(field, n));
+    GALLOP_RETURN_IF_ERROR(Need(field, n));
     *out = data_.substr(offset_, n);
     offset_ += n;
     return absl::OkStatus();
   }
   absl::Status U8(absl::string_view field, uint8_t* v) {
-    RETURN_IF_ERROR(Need(field, 1));
+    GALLOP_RETURN_IF_ERROR(Need(field, 1));
     *v = static_cast<uint8_t>(data_[offset_++]);
     return absl::OkStatus();
   }
   absl::Status U32(absl::string_view field, uint32_t* v) {
-    RETURN_IF_ERROR(Need(field, 4));
+    GALLOP_RETURN_IF_ERROR(Need(field, 4));
     *v = DecodeFixed32(data_.data() + offset_);
     offset_ += 4;
     return absl::OkStatus();
   }
   absl::Status U64(absl::string_view field, uint64_t* v) {
-    RETURN_IF_ERROR(Need(field, 8));
+    GALLOP_RETURN_IF_ERROR(Need(field, 8));
     *v = DecodeFixed64(data_.data() + offset_);
     offset_ += 8;
     return absl::OkStatus();
   }
   absl::Status I32(absl::string_view field, int32_t* v) {
     uint32_t u = 0;
-    RETURN_IF_ERROR(U32(field, &u));
+    GALLOP_RETURN_IF_ERROR(U32(field, &u));
     *v = static_cast<int32_t>(u);
     return absl::OkStatus();
   }
   absl::Status Bool(absl::string_view field, bool* v) {
     uint8_t u = 0;
-    RETURN_IF_ERROR(U8(field, &u));
+    GALLOP_RETURN_IF_ERROR(U8(field, &u));
     if (u > 1) return Invalid(field, absl::StrCat("boolean byte is ", u, ", expected 0 or 1"));
     *v = u == 1;
     return absl::OkStatus();
   }
   absl::Status F64(absl::string_view field, double* v) {
     uint64_t u = 0;
-    RETURN_IF_ERROR(U64(field, &u));
+    GALLOP_RETURN_IF_ERROR(U64(field, &u));
     *v = std::bit_cast<double>(u);
     return absl::OkStatus();
   }
   // A double that must be finite (every double in the blob is).
   absl::Status Finite(absl::string_view field, double* v) {
-    RETURN_IF_ERROR(F64(field, v));
+    GALLOP_RETURN_IF_ERROR(F64(field, v));
     if (!std::isfinite(*v)) return Invalid(field, absl::StrCat("value ", *v, " is not finite"));
     return absl::OkStatus();
   }
   absl::Status NonNegative(absl::string_view field, int32_t* v) {
-    RETURN_IF_ERROR(I32(field, v));
+    GALLOP_RETURN_IF_ERROR(I32(field, v));
     if (*v < 0) return Invalid(field, absl::StrCat("value ", *v, " is negative"));
     return absl::OkStatus();
   }
@@ -204,7 +198,7 @@ class BlobReader {
   // of the blob, so a corrupt count can neither over-allocate nor run past the end.
   absl::Status Count(absl::string_view field, size_t element_size, size_t* count) {
     uint32_t n = 0;
-    RETURN_IF_ERROR(U32(field, &n));
+    GALLOP_RETURN_IF_ERROR(U32(field, &n));
     if (element_size != 0 && n > remaining() / element_size) {
       return absl::DataLossError(absl::StrCat("model blob field ", field, " at byte ", offset_ - 4,
                                               " claims ", n, " entries of ", element_size,
@@ -215,7 +209,7 @@ class BlobReader {
   }
   // A vector of `n` finite doubles (the count was already checked against the blob size).
   absl::Status FiniteVector(absl::string_view field, size_t n, double* out) {
-    for (size_t i = 0; i < n; ++i) RETURN_IF_ERROR(Finite(field, &out[i]));
+    for (size_t i = 0; i < n; ++i) GALLOP_RETURN_IF_ERROR(Finite(field, &out[i]));
     return absl::OkStatus();
   }
 
@@ -257,23 +251,23 @@ void WriteOptions(const MotionModelOptions& o, BlobWriter& w) {
 }
 
 absl::Status ReadOptions(BlobReader& r, MotionModelOptions* o) {
-  RETURN_IF_ERROR(r.I32("options.num_clusters", &o->num_clusters));
-  RETURN_IF_ERROR(r.F64("options.pca_variance", &o->pca_variance));
-  RETURN_IF_ERROR(r.I32("options.pca_components", &o->pca_components));
-  RETURN_IF_ERROR(r.I32("options.max_prototypes", &o->max_prototypes));
-  RETURN_IF_ERROR(r.I32("options.kmeans_restarts", &o->kmeans_restarts));
-  RETURN_IF_ERROR(r.I32("options.kmeans_max_iterations", &o->kmeans_max_iterations));
-  RETURN_IF_ERROR(r.U64("options.seed", &o->seed));
-  RETURN_IF_ERROR(r.F64("options.gap_beta", &o->gap_beta));
-  RETURN_IF_ERROR(r.Bool("options.distinct_prototypes", &o->distinct_prototypes));
+  GALLOP_RETURN_IF_ERROR(r.I32("options.num_clusters", &o->num_clusters));
+  GALLOP_RETURN_IF_ERROR(r.F64("options.pca_variance", &o->pca_variance));
+  GALLOP_RETURN_IF_ERROR(r.I32("options.pca_components", &o->pca_components));
+  GALLOP_RETURN_IF_ERROR(r.I32("options.max_prototypes", &o->max_prototypes));
+  GALLOP_RETURN_IF_ERROR(r.I32("options.kmeans_restarts", &o->kmeans_restarts));
+  GALLOP_RETURN_IF_ERROR(r.I32("options.kmeans_max_iterations", &o->kmeans_max_iterations));
+  GALLOP_RETURN_IF_ERROR(r.U64("options.seed", &o->seed));
+  GALLOP_RETURN_IF_ERROR(r.F64("options.gap_beta", &o->gap_beta));
+  GALLOP_RETURN_IF_ERROR(r.Bool("options.distinct_prototypes", &o->distinct_prototypes));
   uint8_t mode = 0;
-  RETURN_IF_ERROR(r.U8("options.ged.mode", &mode));
+  GALLOP_RETURN_IF_ERROR(r.U8("options.ged.mode", &mode));
   if (!GedModeFromCode(mode, &o->ged.mode)) {
     return r.Invalid("options.ged.mode", absl::StrCat("unknown GED mode code ", mode));
   }
-  RETURN_IF_ERROR(r.I32("options.ged.exact_max_nodes", &o->ged.exact_max_nodes));
-  RETURN_IF_ERROR(r.I32("options.ged.beam_width", &o->ged.beam_width));
-  RETURN_IF_ERROR(r.Bool("options.ged.node_kind_cost", &o->ged.node_kind_cost));
+  GALLOP_RETURN_IF_ERROR(r.I32("options.ged.exact_max_nodes", &o->ged.exact_max_nodes));
+  GALLOP_RETURN_IF_ERROR(r.I32("options.ged.beam_width", &o->ged.beam_width));
+  GALLOP_RETURN_IF_ERROR(r.Bool("options.ged.node_kind_cost", &o->ged.node_kind_cost));
   if (const std::string error = OptionsError(*o); !error.empty()) {
     return r.Invalid("options", error);
   }
@@ -294,22 +288,22 @@ void WriteGraph(const Graph& g, BlobWriter& w) {
 absl::Status ReadGraph(BlobReader& r, const std::string& field, Graph* g) {
   size_t nodes = 0;
   // Each node takes 1 kind byte and a 4-byte size.
-  RETURN_IF_ERROR(r.Count(field + ".nodes", 5, &nodes));
+  GALLOP_RETURN_IF_ERROR(r.Count(field + ".nodes", 5, &nodes));
   g->kinds.resize(nodes);
   g->sizes.resize(nodes);
   for (size_t i = 0; i < nodes; ++i) {
     uint8_t kind = 0;
-    RETURN_IF_ERROR(r.U8(field + ".kinds", &kind));
+    GALLOP_RETURN_IF_ERROR(r.U8(field + ".kinds", &kind));
     if (kind > 1) return r.Invalid(field + ".kinds", absl::StrCat("node kind ", kind));
     g->kinds[i] = static_cast<NodeKind>(kind);
   }
-  for (size_t i = 0; i < nodes; ++i) RETURN_IF_ERROR(r.I32(field + ".sizes", &g->sizes[i]));
+  for (size_t i = 0; i < nodes; ++i) GALLOP_RETURN_IF_ERROR(r.I32(field + ".sizes", &g->sizes[i]));
   size_t edges = 0;
-  RETURN_IF_ERROR(r.Count(field + ".edges", 8, &edges));
+  GALLOP_RETURN_IF_ERROR(r.Count(field + ".edges", 8, &edges));
   g->edges.resize(edges);
   for (auto& [u, v] : g->edges) {
-    RETURN_IF_ERROR(r.I32(field + ".edges", &u));
-    RETURN_IF_ERROR(r.I32(field + ".edges", &v));
+    GALLOP_RETURN_IF_ERROR(r.I32(field + ".edges", &u));
+    GALLOP_RETURN_IF_ERROR(r.I32(field + ".edges", &v));
   }
   if (const std::string error = GraphError(*g); !error.empty()) return r.Invalid(field, error);
   return absl::OkStatus();
@@ -343,38 +337,38 @@ void WriteStats(const TrainingStats& s, BlobWriter& w) {
 }
 
 absl::Status ReadStats(BlobReader& r, TrainingStats* s) {
-  RETURN_IF_ERROR(r.NonNegative("stats.num_graphs", &s->num_graphs));
-  RETURN_IF_ERROR(r.NonNegative("stats.num_distinct_graphs", &s->num_distinct_graphs));
-  RETURN_IF_ERROR(r.NonNegative("stats.num_prototypes", &s->num_prototypes));
-  RETURN_IF_ERROR(r.Bool("stats.prototypes_capped", &s->prototypes_capped));
-  RETURN_IF_ERROR(r.Finite("stats.prototype_radius", &s->prototype_radius));
-  RETURN_IF_ERROR(r.NonNegative("stats.pca_components", &s->pca_components));
-  RETURN_IF_ERROR(r.Finite("stats.explained_variance", &s->explained_variance));
-  RETURN_IF_ERROR(r.NonNegative("stats.num_clusters_requested", &s->num_clusters_requested));
-  RETURN_IF_ERROR(r.NonNegative("stats.num_clusters", &s->num_clusters));
-  RETURN_IF_ERROR(r.NonNegative("stats.num_distinct_points", &s->num_distinct_points));
-  RETURN_IF_ERROR(r.Finite("stats.inertia", &s->inertia));
-  RETURN_IF_ERROR(r.NonNegative("stats.best_restart", &s->best_restart));
+  GALLOP_RETURN_IF_ERROR(r.NonNegative("stats.num_graphs", &s->num_graphs));
+  GALLOP_RETURN_IF_ERROR(r.NonNegative("stats.num_distinct_graphs", &s->num_distinct_graphs));
+  GALLOP_RETURN_IF_ERROR(r.NonNegative("stats.num_prototypes", &s->num_prototypes));
+  GALLOP_RETURN_IF_ERROR(r.Bool("stats.prototypes_capped", &s->prototypes_capped));
+  GALLOP_RETURN_IF_ERROR(r.Finite("stats.prototype_radius", &s->prototype_radius));
+  GALLOP_RETURN_IF_ERROR(r.NonNegative("stats.pca_components", &s->pca_components));
+  GALLOP_RETURN_IF_ERROR(r.Finite("stats.explained_variance", &s->explained_variance));
+  GALLOP_RETURN_IF_ERROR(r.NonNegative("stats.num_clusters_requested", &s->num_clusters_requested));
+  GALLOP_RETURN_IF_ERROR(r.NonNegative("stats.num_clusters", &s->num_clusters));
+  GALLOP_RETURN_IF_ERROR(r.NonNegative("stats.num_distinct_points", &s->num_distinct_points));
+  GALLOP_RETURN_IF_ERROR(r.Finite("stats.inertia", &s->inertia));
+  GALLOP_RETURN_IF_ERROR(r.NonNegative("stats.best_restart", &s->best_restart));
   size_t n = 0;
-  RETURN_IF_ERROR(r.Count("stats.restart_inertia", 8, &n));
+  GALLOP_RETURN_IF_ERROR(r.Count("stats.restart_inertia", 8, &n));
   s->restart_inertia.resize(n);
-  RETURN_IF_ERROR(r.FiniteVector("stats.restart_inertia", n, s->restart_inertia.data()));
+  GALLOP_RETURN_IF_ERROR(r.FiniteVector("stats.restart_inertia", n, s->restart_inertia.data()));
   if (s->best_restart >= static_cast<int>(n)) {
     return r.Invalid("stats.best_restart",
                      absl::StrCat("restart ", s->best_restart, " of ", n, " restarts"));
   }
-  RETURN_IF_ERROR(r.Count("stats.iterations", 20, &n));
+  GALLOP_RETURN_IF_ERROR(r.Count("stats.iterations", 20, &n));
   s->iterations.resize(n);
   for (KMeansIterationStats& it : s->iterations) {
-    RETURN_IF_ERROR(r.NonNegative("stats.iterations.restart", &it.restart));
-    RETURN_IF_ERROR(r.NonNegative("stats.iterations.iteration", &it.iteration));
-    RETURN_IF_ERROR(r.Finite("stats.iterations.inertia", &it.inertia));
-    RETURN_IF_ERROR(r.NonNegative("stats.iterations.changed", &it.changed));
+    GALLOP_RETURN_IF_ERROR(r.NonNegative("stats.iterations.restart", &it.restart));
+    GALLOP_RETURN_IF_ERROR(r.NonNegative("stats.iterations.iteration", &it.iteration));
+    GALLOP_RETURN_IF_ERROR(r.Finite("stats.iterations.inertia", &it.inertia));
+    GALLOP_RETURN_IF_ERROR(r.NonNegative("stats.iterations.changed", &it.changed));
   }
-  RETURN_IF_ERROR(r.Count("stats.cluster_sizes", 4, &n));
+  GALLOP_RETURN_IF_ERROR(r.Count("stats.cluster_sizes", 4, &n));
   s->cluster_sizes.resize(n);
-  for (int& v : s->cluster_sizes) RETURN_IF_ERROR(r.NonNegative("stats.cluster_sizes", &v));
-  RETURN_IF_ERROR(r.Finite("stats.mean_cluster_distance", &s->mean_cluster_distance));
+  for (int& v : s->cluster_sizes) GALLOP_RETURN_IF_ERROR(r.NonNegative("stats.cluster_sizes", &v));
+  GALLOP_RETURN_IF_ERROR(r.Finite("stats.mean_cluster_distance", &s->mean_cluster_distance));
   return absl::OkStatus();
 }
 
@@ -417,7 +411,7 @@ absl::StatusOr<MotionModel> MotionModel::Train(absl::Span<const Graph> graphs,
       return absl::InvalidArgumentError(absl::StrCat("training graph ", i, " ", error));
     }
   }
-  if (cache != nullptr && !SameGedOptions(cache->options(), options.ged)) {
+  if (cache != nullptr && cache->options() != options.ged) {
     return absl::InvalidArgumentError(
         "GedCache was built with GED options other than MotionModelOptions::ged");
   }
@@ -489,8 +483,8 @@ absl::StatusOr<MotionModel> MotionModel::Train(absl::Span<const Graph> graphs,
   }
   stats.num_prototypes = static_cast<int>(model.prototypes_.size());
 
-  ASSIGN_OR_RETURN(model.pca_,
-                   FitPca(embedding, multiplicity, {options.pca_variance, options.pca_components}));
+  GALLOP_ASSIGN_OR_RETURN(
+      model.pca_, FitPca(embedding, multiplicity, {options.pca_variance, options.pca_components}));
   stats.pca_components = model.pca_.components();
   stats.explained_variance = model.pca_.explained_variance();
 
@@ -499,9 +493,10 @@ absl::StatusOr<MotionModel> MotionModel::Train(absl::Span<const Graph> graphs,
   for (int i = 0; i < m; ++i) {
     projected.row(i) = model.pca_.Project(embedding.row(i).transpose()).transpose();
   }
-  ASSIGN_OR_RETURN(KMeansResult clusters, KMeans(projected, multiplicity,
-                                                 {options.num_clusters, options.kmeans_restarts,
-                                                  options.kmeans_max_iterations, options.seed}));
+  GALLOP_ASSIGN_OR_RETURN(KMeansResult clusters,
+                          KMeans(projected, multiplicity,
+                                 {options.num_clusters, options.kmeans_restarts,
+                                  options.kmeans_max_iterations, options.seed}));
   const int k = clusters.k();
 
   // Number clusters by first appearance in the training order; clusters holding no training
@@ -610,10 +605,10 @@ std::string MotionModel::Serialize() const {
 absl::StatusOr<MotionModel> MotionModel::Deserialize(std::string_view blob) {
   BlobReader r(blob);
   std::string_view magic;
-  RETURN_IF_ERROR(r.Bytes("magic", kMagic.size(), &magic));
+  GALLOP_RETURN_IF_ERROR(r.Bytes("magic", kMagic.size(), &magic));
   if (magic != kMagic) return r.Invalid("magic", "not a Gallop motion model (expected GLPMODEL)");
   uint32_t version = 0;
-  RETURN_IF_ERROR(r.U32("version", &version));
+  GALLOP_RETURN_IF_ERROR(r.U32("version", &version));
   if (version < 1 || version > kFormatVersion) {
     return absl::DataLossError(absl::StrCat("model blob field version: format version ", version,
                                             " is not supported (this build reads 1 to ",
@@ -621,24 +616,25 @@ absl::StatusOr<MotionModel> MotionModel::Deserialize(std::string_view blob) {
   }
 
   MotionModel model;
-  RETURN_IF_ERROR(ReadOptions(r, &model.options_));
+  GALLOP_RETURN_IF_ERROR(ReadOptions(r, &model.options_));
 
   size_t num_prototypes = 0;
   // A graph takes at least its two 4-byte counts.
-  RETURN_IF_ERROR(r.Count("prototypes", 8, &num_prototypes));
+  GALLOP_RETURN_IF_ERROR(r.Count("prototypes", 8, &num_prototypes));
   if (num_prototypes == 0) return r.Invalid("prototypes", "the model has no prototypes");
   model.prototypes_.resize(num_prototypes);
   for (size_t p = 0; p < num_prototypes; ++p) {
-    RETURN_IF_ERROR(ReadGraph(r, absl::StrCat("prototypes[", p, "]"), &model.prototypes_[p]));
+    GALLOP_RETURN_IF_ERROR(
+        ReadGraph(r, absl::StrCat("prototypes[", p, "]"), &model.prototypes_[p]));
   }
 
   size_t d = 0;
   size_t rank = 0;
-  RETURN_IF_ERROR(r.Count("pca.dimension", 16, &d));
+  GALLOP_RETURN_IF_ERROR(r.Count("pca.dimension", 16, &d));
   if (d != num_prototypes) {
     return r.Invalid("pca.dimension", absl::StrCat(d, " for ", num_prototypes, " prototypes"));
   }
-  RETURN_IF_ERROR(r.Count("pca.components", 8 * d, &rank));
+  GALLOP_RETURN_IF_ERROR(r.Count("pca.components", 8 * d, &rank));
   if (rank < 1 || rank > d) {
     return r.Invalid("pca.components", absl::StrCat(rank, ", expected 1 to ", d));
   }
@@ -646,13 +642,13 @@ absl::StatusOr<MotionModel> MotionModel::Deserialize(std::string_view blob) {
   pca.mean.resize(d);
   pca.eigenvalues.resize(d);
   pca.basis.resize(d, rank);
-  RETURN_IF_ERROR(r.FiniteVector("pca.mean", d, pca.mean.data()));
-  RETURN_IF_ERROR(r.FiniteVector("pca.eigenvalues", d, pca.eigenvalues.data()));
+  GALLOP_RETURN_IF_ERROR(r.FiniteVector("pca.mean", d, pca.mean.data()));
+  GALLOP_RETURN_IF_ERROR(r.FiniteVector("pca.eigenvalues", d, pca.eigenvalues.data()));
   if ((pca.eigenvalues.array() < 0).any()) return r.Invalid("pca.eigenvalues", "negative value");
-  RETURN_IF_ERROR(r.FiniteVector("pca.basis", d * rank, pca.basis.data()));
+  GALLOP_RETURN_IF_ERROR(r.FiniteVector("pca.basis", d * rank, pca.basis.data()));
 
   size_t k = 0;
-  RETURN_IF_ERROR(r.Count("centres", 8 * rank, &k));
+  GALLOP_RETURN_IF_ERROR(r.Count("centres", 8 * rank, &k));
   if (k < 1 || k > static_cast<size_t>(model.options_.num_clusters)) {
     return r.Invalid("centres",
                      absl::StrCat(k, " clusters, expected 1 to ", model.options_.num_clusters));
@@ -667,33 +663,34 @@ absl::StatusOr<MotionModel> MotionModel::Deserialize(std::string_view blob) {
   }
   model.centres_.resize(k, rank);
   for (size_t c = 0; c < k; ++c) {
-    for (size_t j = 0; j < rank; ++j) RETURN_IF_ERROR(r.Finite("centres", &model.centres_(c, j)));
+    for (size_t j = 0; j < rank; ++j)
+      GALLOP_RETURN_IF_ERROR(r.Finite("centres", &model.centres_(c, j)));
   }
   model.scoring_.substitution.resize(k, k);
   for (size_t a = 0; a < k; ++a) {
     for (size_t b = 0; b < k; ++b) {
-      RETURN_IF_ERROR(r.Finite("scoring.substitution", &model.scoring_.substitution(a, b)));
+      GALLOP_RETURN_IF_ERROR(r.Finite("scoring.substitution", &model.scoring_.substitution(a, b)));
     }
   }
   if (!(model.scoring_.substitution == model.scoring_.substitution.transpose())) {
     return r.Invalid("scoring.substitution", "matrix is not symmetric");
   }
-  RETURN_IF_ERROR(r.Finite("scoring.gap", &model.scoring_.gap));
+  GALLOP_RETURN_IF_ERROR(r.Finite("scoring.gap", &model.scoring_.gap));
   if (model.scoring_.gap < 0) return r.Invalid("scoring.gap", "negative gap cost");
 
   size_t n = 0;
-  RETURN_IF_ERROR(r.Count("training_labels", 4, &n));
+  GALLOP_RETURN_IF_ERROR(r.Count("training_labels", 4, &n));
   if (n == 0) return r.Invalid("training_labels", "no training graphs");
   model.training_labels_.resize(n);
   for (int& label : model.training_labels_) {
-    RETURN_IF_ERROR(r.I32("training_labels", &label));
+    GALLOP_RETURN_IF_ERROR(r.I32("training_labels", &label));
     if (label < 0 || label >= static_cast<int>(k)) {
       return r.Invalid("training_labels", absl::StrCat("label ", label, " of ", k, " clusters"));
     }
   }
 
   TrainingStats& stats = model.stats_;
-  RETURN_IF_ERROR(ReadStats(r, &stats));
+  GALLOP_RETURN_IF_ERROR(ReadStats(r, &stats));
   if (stats.num_graphs != static_cast<int>(n) ||
       stats.num_prototypes != static_cast<int>(num_prototypes) ||
       stats.pca_components != static_cast<int>(rank) || stats.num_clusters != static_cast<int>(k) ||
@@ -707,7 +704,7 @@ absl::StatusOr<MotionModel> MotionModel::Deserialize(std::string_view blob) {
 
   const size_t checked = r.offset();
   uint32_t stored_crc = 0;
-  RETURN_IF_ERROR(r.U32("checksum", &stored_crc));
+  GALLOP_RETURN_IF_ERROR(r.U32("checksum", &stored_crc));
   const uint32_t crc = Crc32(blob.substr(0, checked));
   if (crc != stored_crc) {
     return absl::DataLossError(absl::StrCat("model blob field checksum: stored CRC-32 ",
@@ -727,7 +724,7 @@ absl::StatusOr<PairwiseLabels> LabelPair(absl::Span<const Graph> a, absl::Span<c
   if (both.empty()) return absl::InvalidArgumentError("LabelPair got two empty graph sequences");
   MotionModelOptions pair_options = options;
   pair_options.max_prototypes = std::max(options.max_prototypes, static_cast<int>(both.size()));
-  ASSIGN_OR_RETURN(const MotionModel model, MotionModel::Train(both, pair_options, cache));
+  GALLOP_ASSIGN_OR_RETURN(const MotionModel model, MotionModel::Train(both, pair_options, cache));
   // Training labels are what Label() returns for these graphs, without recomputing distances.
   const std::vector<int>& labels = model.training_labels();
   PairwiseLabels result;

@@ -54,6 +54,8 @@ struct MotionModelOptions {
   // Graph edit distance used for the embedding (costs, exact/beam). Node kinds count in the
   // isomorphism test exactly when ged.node_kind_cost is set.
   GedOptions ged;
+
+  bool operator==(const MotionModelOptions&) const = default;
 };
 
 // What Train did, as data (faiss ClusteringIterationStats in spirit). Stored in the model blob.

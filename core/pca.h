@@ -21,6 +21,8 @@ struct PcaOptions {
   // Fixed number of components r >= 0; 0 = choose r by `variance`. Values above the dimension d
   // are clamped to d. Default 0.
   int components = 0;
+
+  bool operator==(const PcaOptions&) const = default;
 };
 
 // A fitted projection y = basis^T (x - mean). Plain value: copyable, immutable once fitted.

@@ -71,6 +71,10 @@ double GumbelSurvival(const GumbelFit& fit, double s) {
   return std::clamp(-std::expm1(-std::exp(-z)), 0.0, 1.0);
 }
 
+double ChanceScale(double bounded_score) {
+  return -std::log1p(-std::min(bounded_score, 1.0 - 1e-9));
+}
+
 absl::StatusOr<SearchSignificance> SearchEValues(absl::Span<const double> scores) {
   const double n = static_cast<double>(scores.size());
   std::vector<char> in_null(scores.size(), 1);

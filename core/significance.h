@@ -31,6 +31,13 @@ absl::StatusOr<GumbelFit> FitGumbel(absl::Span<const double> samples);
 // P(S >= s) under `fit`, in [0, 1].
 double GumbelSurvival(const GumbelFit& fit, double s);
 
+// The scale on which scores bounded by 1 (rho, the fused score; 1 = identical motion) are fitted:
+// -ln(1 - score). Their upper tail is thinner than a Gumbel's, so a fit on the scores themselves
+// overstates how often chance comes close to 1; stretched towards infinity at 1, the tail decays
+// about exponentially, as the Gumbel's does. Monotone, so E-values fall as scores rise. Scores
+// above 1 - 1e-9 count as 1 - 1e-9, so identical motions stay finite outliers of the fit.
+double ChanceScale(double bounded_score);
+
 // Fewest scores left after excluding hits for which a search's statistics are reported.
 inline constexpr int kMinNullScores = 20;
 // Rounds of hit exclusion and refitting.

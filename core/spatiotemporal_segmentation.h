@@ -54,6 +54,8 @@ struct SpatioTemporalOptions {
   // dropped as well: a limit that depends neither on the clip length nor on the frame rate,
   // unlike a voxel count. In [0, 1].
   double min_footprint_fraction = 0;
+
+  bool operator==(const SpatioTemporalOptions&) const = default;
 };
 
 struct SpatioTemporalSegment {

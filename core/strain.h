@@ -119,6 +119,8 @@ struct StrainOptions {
   // correlates it, which the estimate accounts for), so clean animations keep sigma 0 and noisy
   // ones get just enough filtering. >= 0.
   double auto_smoothing_noise = 0;
+
+  bool operator==(const StrainOptions&) const = default;
 };
 
 // The most surface-filter iterations StrainOptions::surface_smoothing_edge asks for.

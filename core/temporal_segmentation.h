@@ -19,6 +19,8 @@ struct TemporalOptions {
   double theta1 = 0.6;
   // Segments shorter than theta2 * M frames are merged into a neighbour. In [0, 1]. Default 0.02.
   double theta2 = 0.02;
+
+  bool operator==(const TemporalOptions&) const = default;
 };
 
 struct TemporalSegmentation {

@@ -12,11 +12,12 @@ bash deploy/build.sh build/release
 (cd build/release && ctest --output-on-failure -j "$(nproc)" --timeout 900)
 bash deploy/package-test.sh build/release
 
-# -O1 -g1 (line tables) instead of RelWithDebInfo's -O2 -g: sanitizer reports keep their file
-# and line, and the tree compiles in about half the time. The integration tests, which -L unit
-# does not run, are not built.
+# -O1 -g1 (line tables) instead of RelWithDebInfo's -O2 -g -DNDEBUG: sanitizer reports keep
+# their file and line, the tree compiles in about half the time, and without NDEBUG the asserts
+# of the code and Eigen's index checks run. The integration tests, which -L unit does not run,
+# are not built.
 bash deploy/build.sh build/asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGALLOP_SANITIZE=ON \
-  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1" \
   -DGALLOP_BUILD_BENCHMARKS=OFF -DGALLOP_BUILD_INTEGRATION_TESTS=OFF
 (cd build/asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --output-on-failure -j "$(nproc)" -L unit --timeout 900)

@@ -68,14 +68,14 @@ absl::Status UploadAssembler::AddFrame(std::string frame) {
   }
   // The frame's bytes and (once frame 0 told the vertex count) its decoded positions; frame 0's
   // own positions are known only after its decode, which Draco bounds by the frame's size.
-  RETURN_IF_ERROR(TakeFromBudget(p, size + decoder_.bytes_per_frame()));
+  GALLOP_RETURN_IF_ERROR(TakeFromBudget(p, size + decoder_.bytes_per_frame()));
   const absl::Time decode_start = absl::Now();
-  RETURN_IF_ERROR(decoder_.Add(frame));
+  GALLOP_RETURN_IF_ERROR(decoder_.Add(frame));
   upload_.decode_seconds += absl::ToDoubleSeconds(absl::Now() - decode_start);
   if (p == 0) {
     upload_.num_vertices = decoder_.num_vertices();
     upload_.num_triangles = decoder_.num_triangles();
-    RETURN_IF_ERROR(TakeFromBudget(p, decoder_.bytes_per_frame()));
+    GALLOP_RETURN_IF_ERROR(TakeFromBudget(p, decoder_.bytes_per_frame()));
   }
   if (static_cast<int64_t>(p + 1) * upload_.num_triangles > limits_.max_voxels) {
     return absl::ResourceExhaustedError(absl::StrCat(
@@ -115,7 +115,7 @@ absl::StatusOr<Upload> UploadAssembler::Finish() && {
                                                    " frame(s); an animation needs at least 2"));
   }
   upload_.content_hash = hasher_.Finish();
-  ASSIGN_OR_RETURN(upload_.mesh, decoder_.Finish());
+  GALLOP_ASSIGN_OR_RETURN(upload_.mesh, decoder_.Finish());
   return std::move(upload_);
 }
 

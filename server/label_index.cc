@@ -54,14 +54,6 @@ std::vector<std::string> SortedUnique(std::vector<std::string> tags) {
   tags.erase(std::unique(tags.begin(), tags.end()), tags.end());
   return tags;
 }
-
-// The scale on which chance scores are fitted: -ln(1 - score). Scores are bounded by 1
-// (identical motion), so their upper tail is thinner than a Gumbel's and a fit on the scores
-// themselves overstates how often chance comes close to 1; stretched towards infinity at 1, the
-// tail decays about exponentially, as the Gumbel's does. Monotone, so E-values fall as scores
-// rise; capped at 1 - 1e-9 so that identical motions (score 1) stay finite outliers of the fit.
-double ChanceScale(double score) { return -std::log1p(-std::min(score, 1.0 - 1e-9)); }
-
 }  // namespace
 
 std::vector<FrameRange> KeyFrameRangesFromStarts(absl::Span<const int32_t> starts, int num_frames) {
@@ -136,7 +128,8 @@ absl::StatusOr<std::shared_ptr<const LabelIndex>> LabelIndex::Build(
   index->ids_.reserve(animations.size());
   index->entries_.reserve(animations.size());
   index->row_of_id_.reserve(animations.size());
-  for (const storage::IndexedAnimation& a : animations) RETURN_IF_ERROR(Append(a, index.get()));
+  for (const storage::IndexedAnimation& a : animations)
+    GALLOP_RETURN_IF_ERROR(Append(a, index.get()));
   return std::shared_ptr<const LabelIndex>(std::move(index));
 }
 
@@ -148,7 +141,7 @@ absl::StatusOr<std::shared_ptr<const LabelIndex>> LabelIndex::WithAnimation(
   } else {
     copy = std::shared_ptr<LabelIndex>(new LabelIndex(*this));
   }
-  RETURN_IF_ERROR(Append(animation, copy.get()));
+  GALLOP_RETURN_IF_ERROR(Append(animation, copy.get()));
   return std::shared_ptr<const LabelIndex>(std::move(copy));
 }
 

@@ -50,14 +50,14 @@ using gallop::server::ServerOptions;
 
 absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> Credentials(const ServerOptions& o) {
   if (o.tls_cert.empty()) return grpc::InsecureServerCredentials();
-  absl::StatusOr<std::string> cert = gallop::io_internal::ReadFileToString(o.tls_cert);
+  absl::StatusOr<std::string> cert = gallop::ReadFileToString(o.tls_cert);
   if (!cert.ok()) return cert.status();
-  absl::StatusOr<std::string> key = gallop::io_internal::ReadFileToString(o.tls_key);
+  absl::StatusOr<std::string> key = gallop::ReadFileToString(o.tls_key);
   if (!key.ok()) return key.status();
   grpc::SslServerCredentialsOptions ssl;
   ssl.pem_key_cert_pairs.push_back({*key, *cert});
   if (!o.tls_client_ca.empty()) {
-    absl::StatusOr<std::string> client_ca = gallop::io_internal::ReadFileToString(o.tls_client_ca);
+    absl::StatusOr<std::string> client_ca = gallop::ReadFileToString(o.tls_client_ca);
     if (!client_ca.ok()) return client_ca.status();
     ssl.pem_root_certs = *client_ca;
     ssl.client_certificate_request = GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY;

@@ -163,26 +163,26 @@ absl::StatusOr<std::unique_ptr<ModelManager>> ModelManager::Create(
     return absl::InvalidArgumentError(
         absl::StrCat("keep_models is ", options.keep_models, ", expected >= 1"));
   }
-  RETURN_IF_ERROR(ValidateTrainParams(options.default_params));
+  GALLOP_RETURN_IF_ERROR(ValidateTrainParams(options.default_params));
   std::unique_ptr<ModelManager> manager(new ModelManager(store, options));
-  RETURN_IF_ERROR(manager->Load());
+  GALLOP_RETURN_IF_ERROR(manager->Load());
   manager->background_ = std::thread([m = manager.get()] { m->BackgroundLoop(); });
   manager->MaybeRequestTraining();
   return manager;
 }
 
 absl::Status ModelManager::Load() {
-  ASSIGN_OR_RETURN(const int64_t count, store_->CountAnimations());
+  GALLOP_ASSIGN_OR_RETURN(const int64_t count, store_->CountAnimations());
   corpus_ = count;
   auto state = std::make_shared<ServingState>();
-  ASSIGN_OR_RETURN(state->index, LabelIndex::Build(0, {}));
+  GALLOP_ASSIGN_OR_RETURN(state->index, LabelIndex::Build(0, {}));
   absl::StatusOr<storage::ModelRecord> active = store_->GetActiveModel();
   if (absl::IsNotFound(active.status())) {
     absl::MutexLock lock(&mu_);
     state_ = std::move(state);
     return absl::OkStatus();
   }
-  RETURN_IF_ERROR(active.status());
+  GALLOP_RETURN_IF_ERROR(active.status());
   absl::StatusOr<MotionModel> model = MotionModel::Deserialize(active->blob);
   if (!model.ok()) {
     return absl::DataLossError(absl::StrCat("active model version ", active->version,
@@ -193,10 +193,10 @@ absl::Status ModelManager::Load() {
   state->model = shared;
   state->cache = std::make_shared<GedCache>(shared->options().ged);
   state->info = InfoFrom(*active, *shared);
-  RETURN_IF_ERROR(LabelStragglers(state->version, *shared, state->cache.get()));
-  ASSIGN_OR_RETURN(std::vector<storage::IndexedAnimation> sequences,
-                   store_->LoadLabelSequences(state->version));
-  ASSIGN_OR_RETURN(state->index, LabelIndex::Build(state->version, std::move(sequences)));
+  GALLOP_RETURN_IF_ERROR(LabelStragglers(state->version, *shared, state->cache.get()));
+  GALLOP_ASSIGN_OR_RETURN(std::vector<storage::IndexedAnimation> sequences,
+                          store_->LoadLabelSequences(state->version));
+  GALLOP_ASSIGN_OR_RETURN(state->index, LabelIndex::Build(state->version, std::move(sequences)));
   absl::MutexLock lock(&mu_);
   state_ = std::move(state);
   return absl::OkStatus();
@@ -296,7 +296,7 @@ absl::StatusOr<CommitResult> ModelManager::CommitAnimation(storage::NewAnimation
       animation.analysis.timings.push_back({"labelling", result.labelling_seconds});
     }
     const absl::Time store_start = absl::Now();
-    ASSIGN_OR_RETURN(result.inserted, store_->InsertAnimation(animation));
+    GALLOP_ASSIGN_OR_RETURN(result.inserted, store_->InsertAnimation(animation));
     result.store_seconds = SecondsSince(store_start);
     if (result.inserted.already_existed) return result;
     ++corpus_;
@@ -328,7 +328,7 @@ absl::StatusOr<CommitResult> ModelManager::CommitAnimation(storage::NewAnimation
 absl::Status ModelManager::DeleteAnimation(int64_t id) {
   {
     absl::ReaderMutexLock switch_lock(&switch_mu_);
-    RETURN_IF_ERROR(store_->DeleteAnimation(id));
+    GALLOP_RETURN_IF_ERROR(store_->DeleteAnimation(id));
     --corpus_;
     absl::MutexLock index_lock(&index_mu_);
     const std::shared_ptr<const ServingState> latest = state();
@@ -345,28 +345,28 @@ absl::Status ModelManager::DeleteAnimation(int64_t id) {
 
 absl::Status ModelManager::LabelStragglers(int64_t version, const MotionModel& model,
                                            GedCache* cache) {
-  ASSIGN_OR_RETURN(const std::vector<int64_t> ids, store_->ListUnlabelled(version));
+  GALLOP_ASSIGN_OR_RETURN(const std::vector<int64_t> ids, store_->ListUnlabelled(version));
   std::vector<storage::AnimationLabels> batch;
   for (size_t i = 0; i < ids.size(); ++i) {
     absl::StatusOr<EvolvingGraph> graph =
         store_->GetEvolvingGraph(ids[i], storage::Detail::kSummary);
     if (absl::IsNotFound(graph.status())) continue;  // deleted since it was listed
-    RETURN_IF_ERROR(graph.status());
+    GALLOP_RETURN_IF_ERROR(graph.status());
     SequenceLabels labels = LabelKeyFrames(model, cache, graph->key_frames);
     batch.push_back({ids[i], std::move(labels.labels), labels.self_score});
     if (batch.size() == kStragglerBatch) {
-      RETURN_IF_ERROR(store_->PutLabelSequences(version, batch).status());
+      GALLOP_RETURN_IF_ERROR(store_->PutLabelSequences(version, batch).status());
       batch.clear();
     }
   }
-  if (!batch.empty()) RETURN_IF_ERROR(store_->PutLabelSequences(version, batch).status());
+  if (!batch.empty()) GALLOP_RETURN_IF_ERROR(store_->PutLabelSequences(version, batch).status());
   return absl::OkStatus();
 }
 
 absl::StatusOr<ModelInfo> ModelManager::Train(const TrainParams& params,
                                               const ProgressSink& progress,
                                               const CancelCheck& cancelled) {
-  RETURN_IF_ERROR(ValidateTrainParams(params));
+  GALLOP_RETURN_IF_ERROR(ValidateTrainParams(params));
   {
     absl::MutexLock lock(&mu_);
     if (stop_) return absl::UnavailableError("the server is shutting down");
@@ -461,7 +461,7 @@ absl::StatusOr<ModelInfo> ModelManager::RunTraining(const TrainParams& params,
   storage::ListRequest list;
   list.page_size = kListPageSize;
   while (true) {
-    ASSIGN_OR_RETURN(storage::AnimationPage page, store_->ListAnimations(list));
+    GALLOP_ASSIGN_OR_RETURN(storage::AnimationPage page, store_->ListAnimations(list));
     for (const storage::AnimationRecord& a : page.animations) ids.push_back(a.id);
     if (page.next_after_id == 0) break;
     list.after_id = page.next_after_id;
@@ -481,11 +481,11 @@ absl::StatusOr<ModelInfo> ModelManager::RunTraining(const TrainParams& params,
     absl::StatusOr<EvolvingGraph> graph =
         store_->GetEvolvingGraph(ids[i], storage::Detail::kSummary);
     if (absl::IsNotFound(graph.status())) continue;
-    RETURN_IF_ERROR(graph.status());
+    GALLOP_RETURN_IF_ERROR(graph.status());
     sequences.push_back({ids[i], graphs.size(), graph->key_frames.size()});
     for (KeyFrame& k : graph->key_frames) graphs.push_back(std::move(k.graph));
     if ((i + 1) % step == 0 || i + 1 == ids.size()) {
-      RETURN_IF_ERROR(check_cancelled());
+      GALLOP_RETURN_IF_ERROR(check_cancelled());
       report(TrainStage::kLoading, 0.1 * static_cast<double>(i + 1) / ids.size(),
              absl::StrCat("read ", i + 1, "/", ids.size(), " evolving graphs"));
     }
@@ -510,14 +510,15 @@ absl::StatusOr<ModelInfo> ModelManager::RunTraining(const TrainParams& params,
          absl::StrCat("choosing up to ", params.max_prototypes, " prototypes among ", distinct,
                       " distinct graphs (", graphs.size(), " key frames of ", trained_on,
                       " animations)"));
-  RETURN_IF_ERROR(check_cancelled());
+  GALLOP_RETURN_IF_ERROR(check_cancelled());
   report(TrainStage::kEmbedding, 0.2,
          absl::StrCat("embedding ", distinct, " distinct graphs against ",
                       std::min<size_t>(distinct, params.max_prototypes),
                       " prototypes (graph edit distances)"));
   auto cache = std::make_shared<GedCache>(model_options.ged);
-  ASSIGN_OR_RETURN(MotionModel trained, MotionModel::Train(graphs, model_options, cache.get()));
-  RETURN_IF_ERROR(check_cancelled());
+  GALLOP_ASSIGN_OR_RETURN(MotionModel trained,
+                          MotionModel::Train(graphs, model_options, cache.get()));
+  GALLOP_RETURN_IF_ERROR(check_cancelled());
   const TrainingStats& stats = trained.stats();
   report(TrainStage::kPca, 0.75,
          absl::StrFormat("PCA kept %d components (%.1f%% of the variance); %d prototypes",
@@ -559,7 +560,7 @@ absl::StatusOr<ModelInfo> ModelManager::RunTraining(const TrainParams& params,
   report(
       TrainStage::kLabelling, 0.85,
       absl::StrCat("labelled ", sequences.size(), " animations (", graphs.size(), " key frames)"));
-  RETURN_IF_ERROR(check_cancelled());
+  GALLOP_RETURN_IF_ERROR(check_cancelled());
 
   // Storing: model and labels in one transaction, inactive; catch up on animations ingested
   // meanwhile; then, under the exclusive lock, the last stragglers, the index, and the switch.
@@ -570,8 +571,8 @@ absl::StatusOr<ModelInfo> ModelManager::RunTraining(const TrainParams& params,
   record.trained_on_animations = trained_on;
   record.metadata_json = MetadataJson(info, options_.method_name);
   record.keep_versions = options_.keep_models;
-  ASSIGN_OR_RETURN(const storage::InsertedModel inserted,
-                   store_->InsertModel(record, labels, /*activate=*/false));
+  GALLOP_ASSIGN_OR_RETURN(const storage::InsertedModel inserted,
+                          store_->InsertModel(record, labels, /*activate=*/false));
   info.version = inserted.version;
   if (inserted.pruned_versions > 0) {
     spdlog::info("model: deleted {} old versions and their labels (keeping the newest {})",
@@ -579,21 +580,21 @@ absl::StatusOr<ModelInfo> ModelManager::RunTraining(const TrainParams& params,
   }
   labels.clear();
   auto model = std::make_shared<const MotionModel>(std::move(trained));
-  RETURN_IF_ERROR(check_cancelled());
-  RETURN_IF_ERROR(LabelStragglers(inserted.version, *model, cache.get()));
+  GALLOP_RETURN_IF_ERROR(check_cancelled());
+  GALLOP_RETURN_IF_ERROR(LabelStragglers(inserted.version, *model, cache.get()));
   {
     absl::WriterMutexLock switch_lock(&switch_mu_);
-    RETURN_IF_ERROR(LabelStragglers(inserted.version, *model, cache.get()));
-    RETURN_IF_ERROR(check_cancelled());
-    ASSIGN_OR_RETURN(std::vector<storage::IndexedAnimation> indexed,
-                     store_->LoadLabelSequences(inserted.version));
-    ASSIGN_OR_RETURN(std::shared_ptr<const LabelIndex> index,
-                     LabelIndex::Build(inserted.version, std::move(indexed)));
-    ASSIGN_OR_RETURN(const storage::ModelRecord stored, store_->GetModel(inserted.version));
+    GALLOP_RETURN_IF_ERROR(LabelStragglers(inserted.version, *model, cache.get()));
+    GALLOP_RETURN_IF_ERROR(check_cancelled());
+    GALLOP_ASSIGN_OR_RETURN(std::vector<storage::IndexedAnimation> indexed,
+                            store_->LoadLabelSequences(inserted.version));
+    GALLOP_ASSIGN_OR_RETURN(std::shared_ptr<const LabelIndex> index,
+                            LabelIndex::Build(inserted.version, std::move(indexed)));
+    GALLOP_ASSIGN_OR_RETURN(const storage::ModelRecord stored, store_->GetModel(inserted.version));
     info.trained_at = stored.created_at;
     // The one step that makes the new version current, in the database and then in memory;
     // nothing after it can fail.
-    RETURN_IF_ERROR(store_->ActivateModel(inserted.version));
+    GALLOP_RETURN_IF_ERROR(store_->ActivateModel(inserted.version));
     auto next = std::make_shared<ServingState>();
     next->version = inserted.version;
     next->model = model;

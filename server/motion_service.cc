@@ -161,16 +161,16 @@ absl::StatusOr<Upload> ReadFrames(grpc::ServerContext* context, grpc::ServerRead
     watch.Touch();
     switch (message.payload_case()) {
       case Request::kFrame:
-        RETURN_IF_ERROR(upload.AddFrame(std::move(*message.mutable_frame())));
+        GALLOP_RETURN_IF_ERROR(upload.AddFrame(std::move(*message.mutable_frame())));
         break;
       case Request::kHeader:
-        RETURN_IF_ERROR(upload.AddHeader(""));
+        GALLOP_RETURN_IF_ERROR(upload.AddHeader(""));
         break;
       default:
         return upload.EmptyMessage();
     }
   }
-  RETURN_IF_ERROR(UploadEnded(context, watch, upload, idle_timeout));
+  GALLOP_RETURN_IF_ERROR(UploadEnded(context, watch, upload, idle_timeout));
   return std::move(upload).Finish();
 }
 
@@ -266,7 +266,7 @@ MotionServiceImpl::MotionServiceImpl(storage::Store* store, ModelManager* models
 
 absl::Status MotionServiceImpl::AdmitUpload(grpc::ServerContext* context, UploadPlace* place,
                                             std::unique_ptr<IdleWatchdog::Watch>* watch) {
-  RETURN_IF_ERROR(place->Take(options_.max_concurrent_uploads));
+  GALLOP_RETURN_IF_ERROR(place->Take(options_.max_concurrent_uploads));
   *watch = idle_watchdog_.Start([context] { context->TryCancel(); });
   return absl::OkStatus();
 }
@@ -292,8 +292,8 @@ grpc::Status MotionServiceImpl::Ingest(grpc::ServerContext* context,
 }
 
 absl::Status MotionServiceImpl::ExistingIngestResponse(int64_t id, v1::IngestResponse* response) {
-  ASSIGN_OR_RETURN(const storage::AnimationRecord record, store_->GetAnimation(id));
-  ASSIGN_OR_RETURN(const storage::AnalysisRecord analysis, store_->GetAnalysis(id));
+  GALLOP_ASSIGN_OR_RETURN(const storage::AnimationRecord record, store_->GetAnimation(id));
+  GALLOP_ASSIGN_OR_RETURN(const storage::AnalysisRecord analysis, store_->GetAnalysis(id));
   response->Clear();
   response->set_animation_id(id);
   response->set_already_existed(true);
@@ -310,11 +310,12 @@ absl::Status MotionServiceImpl::DoIngest(grpc::ServerContext* context,
                                          v1::IngestResponse* response, RequestLog& log) {
   UploadPlace place(&uploads_in_flight_);
   std::unique_ptr<IdleWatchdog::Watch> watch;
-  RETURN_IF_ERROR(AdmitUpload(context, &place, &watch));
+  GALLOP_RETURN_IF_ERROR(AdmitUpload(context, &place, &watch));
   UploadAssembler upload_stream(options_.limits, &upload_budget_);
   v1::IngestRequest first;
   if (!reader->Read(&first)) {
-    RETURN_IF_ERROR(UploadEnded(context, *watch, upload_stream, options_.upload_idle_timeout));
+    GALLOP_RETURN_IF_ERROR(
+        UploadEnded(context, *watch, upload_stream, options_.upload_idle_timeout));
     return std::move(upload_stream).Finish().status();
   }
   watch->Touch();
@@ -323,31 +324,31 @@ absl::Status MotionServiceImpl::DoIngest(grpc::ServerContext* context,
     return upload_stream.AddFrame(std::move(*first.mutable_frame()));
   }
   if (first.payload_case() != v1::IngestRequest::kHeader) return upload_stream.EmptyMessage();
-  ASSIGN_OR_RETURN(
+  GALLOP_ASSIGN_OR_RETURN(
       const UploadHeader header,
       UploadHeaderFromProto(first.header(), /*require_name=*/true, options_.method.analysis));
   const std::string source = absl::StrCat("upload '", header.name, "'");
-  RETURN_IF_ERROR(upload_stream.AddHeader(source));
+  GALLOP_RETURN_IF_ERROR(upload_stream.AddHeader(source));
   reader->SendInitialMetadata();  // the header is accepted (see the rpc's contract)
-  ASSIGN_OR_RETURN(Upload upload, ReadFrames(context, reader, upload_stream, *watch,
-                                             options_.upload_idle_timeout));
+  GALLOP_ASSIGN_OR_RETURN(Upload upload, ReadFrames(context, reader, upload_stream, *watch,
+                                                    options_.upload_idle_timeout));
   watch.reset();  // the client waits for the analysis now
   const double receive_ms = absl::ToDoubleMilliseconds(absl::Now() - receive_start);
   log.set_detail(absl::StrCat("frames=", upload.frames.size(), " bytes=", upload.bytes));
 
   // Idempotency: the same frames again are answered from the database without analysing.
-  ASSIGN_OR_RETURN(const std::optional<int64_t> existing,
-                   store_->FindByContentHash(upload.content_hash));
+  GALLOP_ASSIGN_OR_RETURN(const std::optional<int64_t> existing,
+                          store_->FindByContentHash(upload.content_hash));
   if (existing.has_value()) {
     log.set_detail(absl::StrCat("id=", *existing, " already_existed"));
     return ExistingIngestResponse(*existing, response);
   }
 
   ComputeSlots::Lease lease;
-  RETURN_IF_ERROR(slots_.Acquire(
+  GALLOP_RETURN_IF_ERROR(slots_.Acquire(
       DeadlineOf(context), [context] { return context->IsCancelled(); }, &lease));
-  ASSIGN_OR_RETURN(AnalysedFrames analysed,
-                   AnalyseDecoded(*upload.mesh, header.options, upload.decode_seconds));
+  GALLOP_ASSIGN_OR_RETURN(AnalysedFrames analysed,
+                          AnalyseDecoded(*upload.mesh, header.options, upload.decode_seconds));
   upload.mesh.reset();  // the positions are not needed past the analysis
   Analysis& analysis = analysed.analysis;
   v1::AnalysisSummary summary;
@@ -365,9 +366,10 @@ absl::Status MotionServiceImpl::DoIngest(grpc::ServerContext* context,
   animation.evolving_graph = std::move(analysis.graph);
   // The analysis took a while: a client that left meanwhile gets nothing stored. The store
   // checks once more inside the transaction, right before it commits.
-  RETURN_IF_ERROR(CallEnded(context, "ingest"));
+  GALLOP_RETURN_IF_ERROR(CallEnded(context, "ingest"));
   animation.abandoned = [context] { return CallOver(context); };
-  ASSIGN_OR_RETURN(const CommitResult commit, models_->CommitAnimation(std::move(animation)));
+  GALLOP_ASSIGN_OR_RETURN(const CommitResult commit,
+                          models_->CommitAnimation(std::move(animation)));
   if (commit.inserted.already_existed) {
     // A concurrent upload of the same frames committed first.
     log.set_detail(absl::StrCat("id=", commit.inserted.id, " already_existed"));
@@ -410,7 +412,8 @@ absl::Status MotionServiceImpl::DoQuery(grpc::ServerContext* context,
   UploadAssembler upload_stream(options_.limits, &upload_budget_);
   v1::QueryRequest first;
   if (!reader->Read(&first)) {
-    RETURN_IF_ERROR(UploadEnded(context, *watch, upload_stream, options_.upload_idle_timeout));
+    GALLOP_RETURN_IF_ERROR(
+        UploadEnded(context, *watch, upload_stream, options_.upload_idle_timeout));
     return std::move(upload_stream).Finish().status();
   }
   watch->Touch();
@@ -433,10 +436,10 @@ absl::Status MotionServiceImpl::DoQuery(grpc::ServerContext* context,
     }
     search.min_rho = header.min_rho();
   }
-  ASSIGN_OR_RETURN(search.required_tags,
-                   RequiredTagsFromProto("header.required_tags", header.required_tags()));
+  GALLOP_ASSIGN_OR_RETURN(search.required_tags,
+                          RequiredTagsFromProto("header.required_tags", header.required_tags()));
   search.threads = options_.search_threads;
-  ASSIGN_OR_RETURN(const v1::Aligner aligner, CheckAligner(header.aligner()));
+  GALLOP_ASSIGN_OR_RETURN(const v1::Aligner aligner, CheckAligner(header.aligner()));
   const bool sw = aligner == v1::ALIGNER_SMITH_WATERMAN;
   if (!sw) search.min_rho.reset();  // documented as ignored by DTW/MDTW
 
@@ -458,22 +461,23 @@ absl::Status MotionServiceImpl::DoQuery(grpc::ServerContext* context,
   switch (header.target_case()) {
     case v1::QueryHeader::kAnimationId: {
       const int64_t id = header.animation_id();
-      RETURN_IF_ERROR(CheckId("header.animation_id", id));
+      GALLOP_RETURN_IF_ERROR(CheckId("header.animation_id", id));
       v1::QueryRequest extra;
       if (reader->Read(&extra)) {
         return absl::InvalidArgumentError(
             "header missing or out of order: message 1 follows a query by stored id; frames "
             "follow only when the target is an upload");
       }
-      RETURN_IF_ERROR(UploadEnded(context, *watch, upload_stream, options_.upload_idle_timeout));
+      GALLOP_RETURN_IF_ERROR(
+          UploadEnded(context, *watch, upload_stream, options_.upload_idle_timeout));
       watch.reset();
       if (header.exclude_target()) search.exclude_id = id;
       log.set_detail(absl::StrCat("target=", id));
-      ASSIGN_OR_RETURN(state, models_->AwaitModel(DeadlineOf(context), cancelled));
+      GALLOP_ASSIGN_OR_RETURN(state, models_->AwaitModel(DeadlineOf(context), cancelled));
       std::optional<size_t> row = state->index->Find(id);
       if (!row.has_value()) {
         // Unknown, or committed after the snapshot was taken: look again once.
-        RETURN_IF_ERROR(store_->GetAnimation(id).status());
+        GALLOP_RETURN_IF_ERROR(store_->GetAnimation(id).status());
         state = models_->state();
         row = state->index->Find(id);
         if (!row.has_value()) {
@@ -486,31 +490,33 @@ absl::Status MotionServiceImpl::DoQuery(grpc::ServerContext* context,
       query_frames = state->index->key_frames(*row);
       query_histograms = state->index->histograms(*row);
       if (!sw) {
-        ASSIGN_OR_RETURN(query_graph, store_->GetEvolvingGraph(id, storage::Detail::kSummary));
+        GALLOP_ASSIGN_OR_RETURN(query_graph,
+                                store_->GetEvolvingGraph(id, storage::Detail::kSummary));
       }
       break;
     }
     case v1::QueryHeader::kUpload: {
-      ASSIGN_OR_RETURN(
+      GALLOP_ASSIGN_OR_RETURN(
           const UploadHeader upload_header,
           UploadHeaderFromProto(header.upload(), /*require_name=*/false, options_.method.analysis));
-      RETURN_IF_ERROR(place.Take(options_.max_concurrent_uploads));
-      RETURN_IF_ERROR(upload_stream.AddHeader("query upload"));
-      ASSIGN_OR_RETURN(const Upload upload, ReadFrames(context, reader, upload_stream, *watch,
-                                                       options_.upload_idle_timeout));
+      GALLOP_RETURN_IF_ERROR(place.Take(options_.max_concurrent_uploads));
+      GALLOP_RETURN_IF_ERROR(upload_stream.AddHeader("query upload"));
+      GALLOP_ASSIGN_OR_RETURN(
+          const Upload upload,
+          ReadFrames(context, reader, upload_stream, *watch, options_.upload_idle_timeout));
       watch.reset();  // the client waits for the analysis now
       log.set_detail(absl::StrCat("target=upload frames=", upload.frames.size()));
       absl::StatusOr<AnalysedFrames> analysed;
       {
         // The slot covers the analysis only, not the wait for a first model below.
         ComputeSlots::Lease lease;
-        RETURN_IF_ERROR(slots_.Acquire(DeadlineOf(context), cancelled, &lease));
+        GALLOP_RETURN_IF_ERROR(slots_.Acquire(DeadlineOf(context), cancelled, &lease));
         analysed = AnalyseDecoded(*upload.mesh, upload_header.options, upload.decode_seconds);
       }
-      RETURN_IF_ERROR(analysed.status());
+      GALLOP_RETURN_IF_ERROR(analysed.status());
       timings = std::move(analysed->timings);
       SummaryToProto(analysed->analysis, response->mutable_target_summary());
-      ASSIGN_OR_RETURN(state, models_->AwaitModel(DeadlineOf(context), cancelled));
+      GALLOP_ASSIGN_OR_RETURN(state, models_->AwaitModel(DeadlineOf(context), cancelled));
       query_graph = std::move(analysed->analysis.graph);
       query_frames = KeyFrameRanges(query_graph);
       query_histograms = std::move(analysed->analysis.histograms);
@@ -575,10 +581,11 @@ absl::Status MotionServiceImpl::DoQuery(grpc::ServerContext* context,
       if (cancelled()) return absl::CancelledError("query cancelled");
       absl::StatusOr<EvolvingGraph> graph = store_->GetEvolvingGraph(id, storage::Detail::kSummary);
       if (absl::IsNotFound(graph.status())) continue;  // deleted meanwhile
-      RETURN_IF_ERROR(graph.status());
+      GALLOP_RETURN_IF_ERROR(graph.status());
       ++candidates;
-      ASSIGN_OR_RETURN(DtwAlignment a, AlignByDtw(query_graph, *graph, aligner == v1::ALIGNER_MDTW,
-                                                  cache, options_.max_dtw_cells));
+      GALLOP_ASSIGN_OR_RETURN(DtwAlignment a,
+                              AlignByDtw(query_graph, *graph, aligner == v1::ALIGNER_MDTW, cache,
+                                         options_.max_dtw_cells));
       ranked.push_back({a.distance, id, row, std::move(a.key_frame_pairs)});
     }
     std::sort(ranked.begin(), ranked.end(), [](const Ranked& a, const Ranked& b) {
@@ -624,17 +631,19 @@ grpc::Status MotionServiceImpl::Compare(grpc::ServerContext* context,
 absl::Status MotionServiceImpl::DoCompare(grpc::ServerContext* context,
                                           const v1::CompareRequest& request,
                                           v1::CompareResponse* response) {
-  RETURN_IF_ERROR(CheckId("first_id", request.first_id()));
-  RETURN_IF_ERROR(CheckId("second_id", request.second_id()));
-  ASSIGN_OR_RETURN(const v1::Aligner aligner, CheckAligner(request.aligner()));
+  GALLOP_RETURN_IF_ERROR(CheckId("first_id", request.first_id()));
+  GALLOP_RETURN_IF_ERROR(CheckId("second_id", request.second_id()));
+  GALLOP_ASSIGN_OR_RETURN(const v1::Aligner aligner, CheckAligner(request.aligner()));
   response->set_aligner(aligner);
   if (aligner != v1::ALIGNER_SMITH_WATERMAN) {
-    ASSIGN_OR_RETURN(const EvolvingGraph a,
-                     store_->GetEvolvingGraph(request.first_id(), storage::Detail::kSummary));
-    ASSIGN_OR_RETURN(const EvolvingGraph b,
-                     store_->GetEvolvingGraph(request.second_id(), storage::Detail::kSummary));
+    GALLOP_ASSIGN_OR_RETURN(
+        const EvolvingGraph a,
+        store_->GetEvolvingGraph(request.first_id(), storage::Detail::kSummary));
+    GALLOP_ASSIGN_OR_RETURN(
+        const EvolvingGraph b,
+        store_->GetEvolvingGraph(request.second_id(), storage::Detail::kSummary));
     const std::shared_ptr<const ServingState> state = models_->state();
-    ASSIGN_OR_RETURN(
+    GALLOP_ASSIGN_OR_RETURN(
         const DtwAlignment aligned,
         AlignByDtw(a, b, aligner == v1::ALIGNER_MDTW, DtwCache(*state), options_.max_dtw_cells));
     response->set_distance(aligned.distance);
@@ -644,9 +653,9 @@ absl::Status MotionServiceImpl::DoCompare(grpc::ServerContext* context,
     return absl::OkStatus();
   }
   // Unknown ids are NOT_FOUND even before a model exists.
-  RETURN_IF_ERROR(store_->GetAnimation(request.first_id()).status());
-  RETURN_IF_ERROR(store_->GetAnimation(request.second_id()).status());
-  ASSIGN_OR_RETURN(
+  GALLOP_RETURN_IF_ERROR(store_->GetAnimation(request.first_id()).status());
+  GALLOP_RETURN_IF_ERROR(store_->GetAnimation(request.second_id()).status());
+  GALLOP_ASSIGN_OR_RETURN(
       const std::shared_ptr<const ServingState> state,
       models_->AwaitModel(DeadlineOf(context), [context] { return context->IsCancelled(); }));
   const LabelIndex& index = *state->index;
@@ -682,9 +691,11 @@ grpc::Status MotionServiceImpl::GetAnimation(grpc::ServerContext* context,
   RequestLog log("GetAnimation", context, &next_request_);
   log.set_detail(absl::StrCat("id=", request->id()));
   const auto run = [&]() -> absl::Status {
-    RETURN_IF_ERROR(CheckId("id", request->id()));
-    ASSIGN_OR_RETURN(const storage::AnimationRecord record, store_->GetAnimation(request->id()));
-    ASSIGN_OR_RETURN(const storage::AnalysisRecord analysis, store_->GetAnalysis(request->id()));
+    GALLOP_RETURN_IF_ERROR(CheckId("id", request->id()));
+    GALLOP_ASSIGN_OR_RETURN(const storage::AnimationRecord record,
+                            store_->GetAnimation(request->id()));
+    GALLOP_ASSIGN_OR_RETURN(const storage::AnalysisRecord analysis,
+                            store_->GetAnalysis(request->id()));
     AnimationToProto(record, &analysis, response);
     return absl::OkStatus();
   };
@@ -703,11 +714,11 @@ grpc::Status MotionServiceImpl::ListAnimations(grpc::ServerContext* context,
     storage::ListRequest list;
     list.page_size =
         request->page_size() == 0 ? kDefaultPageSize : std::min(request->page_size(), kMaxPageSize);
-    ASSIGN_OR_RETURN(list.after_id, AfterIdFromPageToken(request->page_token()));
-    ASSIGN_OR_RETURN(list.required_tags,
-                     RequiredTagsFromProto("required_tags", request->required_tags()));
-    ASSIGN_OR_RETURN(const storage::AnimationPage page, store_->ListAnimations(list));
-    ASSIGN_OR_RETURN(const int64_t total, store_->CountAnimations());
+    GALLOP_ASSIGN_OR_RETURN(list.after_id, AfterIdFromPageToken(request->page_token()));
+    GALLOP_ASSIGN_OR_RETURN(list.required_tags,
+                            RequiredTagsFromProto("required_tags", request->required_tags()));
+    GALLOP_ASSIGN_OR_RETURN(const storage::AnimationPage page, store_->ListAnimations(list));
+    GALLOP_ASSIGN_OR_RETURN(const int64_t total, store_->CountAnimations());
     // Listings carry the counts of the animation rows only: reading every analysis for the
     // voxel counts would cost a decode per row. GetAnimation gives the full summary.
     for (const storage::AnimationRecord& record : page.animations) {
@@ -727,7 +738,7 @@ grpc::Status MotionServiceImpl::DeleteAnimation(grpc::ServerContext* context,
   RequestLog log("DeleteAnimation", context, &next_request_);
   log.set_detail(absl::StrCat("id=", request->id()));
   const auto run = [&]() -> absl::Status {
-    RETURN_IF_ERROR(CheckId("id", request->id()));
+    GALLOP_RETURN_IF_ERROR(CheckId("id", request->id()));
     return models_->DeleteAnimation(request->id());
   };
   return log.Finish(run());
@@ -740,13 +751,13 @@ grpc::Status MotionServiceImpl::GetAnalysis(grpc::ServerContext* context,
   log.set_detail(absl::StrCat("id=", request->id()));
   const auto run = [&]() -> absl::Status {
     const int64_t id = request->id();
-    RETURN_IF_ERROR(CheckId("id", id));
-    ASSIGN_OR_RETURN(const storage::AnimationRecord record, store_->GetAnimation(id));
-    ASSIGN_OR_RETURN(const storage::AnalysisRecord analysis, store_->GetAnalysis(id));
-    ASSIGN_OR_RETURN(const EvolvingGraph graph,
-                     store_->GetEvolvingGraph(id, request->include_node_of_triangle()
-                                                      ? storage::Detail::kFull
-                                                      : storage::Detail::kSummary));
+    GALLOP_RETURN_IF_ERROR(CheckId("id", id));
+    GALLOP_ASSIGN_OR_RETURN(const storage::AnimationRecord record, store_->GetAnimation(id));
+    GALLOP_ASSIGN_OR_RETURN(const storage::AnalysisRecord analysis, store_->GetAnalysis(id));
+    GALLOP_ASSIGN_OR_RETURN(const EvolvingGraph graph,
+                            store_->GetEvolvingGraph(id, request->include_node_of_triangle()
+                                                             ? storage::Detail::kFull
+                                                             : storage::Detail::kSummary));
     const std::shared_ptr<const ServingState> state = models_->state();
     const std::optional<size_t> row = state->index->Find(id);
     const absl::Span<const uint8_t> labels =
@@ -769,16 +780,18 @@ grpc::Status MotionServiceImpl::ExportAnimation(
 absl::Status MotionServiceImpl::DoExport(grpc::ServerContext* context,
                                          const v1::ExportAnimationRequest& request,
                                          grpc::ServerWriter<v1::ExportAnimationResponse>* writer) {
-  RETURN_IF_ERROR(CheckId("id", request.id()));
-  ASSIGN_OR_RETURN(const storage::AnimationRecord record, store_->GetAnimation(request.id()));
-  ASSIGN_OR_RETURN(const storage::AnalysisRecord analysis, store_->GetAnalysis(request.id()));
+  GALLOP_RETURN_IF_ERROR(CheckId("id", request.id()));
+  GALLOP_ASSIGN_OR_RETURN(const storage::AnimationRecord record,
+                          store_->GetAnimation(request.id()));
+  GALLOP_ASSIGN_OR_RETURN(const storage::AnalysisRecord analysis,
+                          store_->GetAnalysis(request.id()));
   v1::ExportAnimationResponse message;
   AnimationToProto(record, &analysis, message.mutable_animation());
   if (!writer->Write(message)) return absl::CancelledError("the client went away");
   // One frame in memory at a time, however long the animation.
   for (int p = 0; p < record.num_frames; ++p) {
     if (context->IsCancelled()) return absl::CancelledError("export cancelled");
-    ASSIGN_OR_RETURN(*message.mutable_frame(), store_->GetFrame(request.id(), p));
+    GALLOP_ASSIGN_OR_RETURN(*message.mutable_frame(), store_->GetFrame(request.id(), p));
     if (!writer->Write(message)) return absl::CancelledError("the client went away");
   }
   return absl::OkStatus();
@@ -798,8 +811,8 @@ absl::Status MotionServiceImpl::DoTrain(grpc::ServerContext* context,
                                         const v1::TrainModelRequest& request,
                                         grpc::ServerWriter<v1::TrainModelProgress>* writer,
                                         RequestLog& log) {
-  ASSIGN_OR_RETURN(const TrainParams params,
-                   TrainParamsFromProto(request, models_->default_params()));
+  GALLOP_ASSIGN_OR_RETURN(const TrainParams params,
+                          TrainParamsFromProto(request, models_->default_params()));
   bool client_gone = false;
   const ProgressSink sink = [&](const TrainProgress& progress) {
     // STAGE_DONE goes out below, with the model.
@@ -811,7 +824,7 @@ absl::Status MotionServiceImpl::DoTrain(grpc::ServerContext* context,
     if (!writer->Write(message)) client_gone = true;
   };
   const CancelCheck cancelled = [&] { return client_gone || context->IsCancelled(); };
-  ASSIGN_OR_RETURN(const ModelInfo info, models_->Train(params, sink, cancelled));
+  GALLOP_ASSIGN_OR_RETURN(const ModelInfo info, models_->Train(params, sink, cancelled));
   v1::TrainModelProgress done;
   done.set_stage(v1::TrainModelProgress::STAGE_DONE);
   done.set_fraction(1);

@@ -80,12 +80,13 @@ absl::StatusOr<UploadHeader> UploadHeaderFromProto(const v1::AnimationHeader& he
                                                    bool require_name, const AnalysisOptions& base) {
   UploadHeader out;
   if (require_name) {
-    RETURN_IF_ERROR(CheckDisplayText("header.name", header.name(), kMaxNameBytes));
+    GALLOP_RETURN_IF_ERROR(CheckDisplayText("header.name", header.name(), kMaxNameBytes));
     out.name = header.name();
   }
   for (int i = 0; i < header.tags_size(); ++i) {
     const std::string& tag = header.tags(i);
-    RETURN_IF_ERROR(CheckDisplayText(absl::StrCat("header.tags[", i, "]"), tag, kMaxTagBytes));
+    GALLOP_RETURN_IF_ERROR(
+        CheckDisplayText(absl::StrCat("header.tags[", i, "]"), tag, kMaxTagBytes));
     out.tags.push_back(tag);
   }
   std::sort(out.tags.begin(), out.tags.end());
@@ -362,7 +363,8 @@ absl::StatusOr<std::vector<std::string>> RequiredTagsFromProto(
     absl::string_view field, const google::protobuf::RepeatedPtrField<std::string>& tags) {
   std::vector<std::string> out;
   for (int i = 0; i < tags.size(); ++i) {
-    RETURN_IF_ERROR(CheckDisplayText(absl::StrCat(field, "[", i, "]"), tags[i], kMaxTagBytes));
+    GALLOP_RETURN_IF_ERROR(
+        CheckDisplayText(absl::StrCat(field, "[", i, "]"), tags[i], kMaxTagBytes));
     out.push_back(tags[i]);
   }
   std::sort(out.begin(), out.end());

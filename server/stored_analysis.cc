@@ -29,7 +29,7 @@ std::string StageName(std::string_view stage) {
 absl::StatusOr<AnalysisOptions> OptionsUnder(const MethodOptions& method, std::string_view json,
                                              int64_t id, double frame_rate) {
   v1::AnalysisOptions upload;
-  RETURN_IF_ERROR(AnalysisOptionsJsonToProto(json, id, &upload));
+  GALLOP_RETURN_IF_ERROR(AnalysisOptionsJsonToProto(json, id, &upload));
   absl::StatusOr<AnalysisOptions> options = AnalysisOptionsFromProto(upload, method.analysis);
   if (!options.ok()) {
     return absl::DataLossError(
@@ -59,7 +59,7 @@ absl::StatusOr<AnalysedFrames> AnalyseFrames(absl::Span<const std::string> frame
                                              const AnalysisOptions& options,
                                              const std::string& source) {
   const absl::Time decode_start = absl::Now();
-  ASSIGN_OR_RETURN(const DeformingMesh mesh, DecodeDracoFrames(frames, source));
+  GALLOP_ASSIGN_OR_RETURN(const DeformingMesh mesh, DecodeDracoFrames(frames, source));
   return AnalyseDecoded(mesh, options, absl::ToDoubleSeconds(absl::Now() - decode_start));
 }
 
@@ -68,7 +68,7 @@ absl::StatusOr<AnalysedFrames> AnalyseDecoded(const DeformingMesh& mesh,
                                               double decode_seconds) {
   AnalysedFrames out;
   out.timings.push_back({"decode", decode_seconds});
-  RETURN_IF_ERROR(ValidateAnalysisOptionsForFrames(options, mesh.num_frames()));
+  GALLOP_RETURN_IF_ERROR(ValidateAnalysisOptionsForFrames(options, mesh.num_frames()));
   out.analysis = AnalyzeMesh(mesh, options, [&](std::string_view stage, double ms) {
     out.timings.push_back({StageName(stage), ms / 1000});
   });
@@ -105,12 +105,13 @@ namespace {
 // errors are the store's.
 absl::Status RedoIfStale(storage::Store* store, const MethodOptions& method,
                          const storage::StoredAnalysisOptions& row, ReanalysisReport* report) {
-  ASSIGN_OR_RETURN(const AnalysisOptions options,
-                   OptionsUnder(method, row.options_json, row.animation_id, row.frame_rate));
+  GALLOP_ASSIGN_OR_RETURN(const AnalysisOptions options,
+                          OptionsUnder(method, row.options_json, row.animation_id, row.frame_rate));
   if (SameAnalysis(row.options_json, AnalysisOptionsToJson(options, method))) {
     return absl::OkStatus();
   }
-  ASSIGN_OR_RETURN(const std::vector<std::string> frames, store->GetFrames(row.animation_id));
+  GALLOP_ASSIGN_OR_RETURN(const std::vector<std::string> frames,
+                          store->GetFrames(row.animation_id));
   const std::string source = absl::StrCat("stored animation ", row.animation_id);
   absl::StatusOr<AnalysedFrames> analysed = AnalyseFrames(frames, options, source);
   if (!analysed.ok()) {
@@ -118,7 +119,8 @@ absl::Status RedoIfStale(storage::Store* store, const MethodOptions& method,
         absl::StrCat("re-analysis of ", source, ": ", analysed.status().message()));
   }
   const storage::AnalysisRecord record = TakeAnalysisRecord(&*analysed, options, method);
-  RETURN_IF_ERROR(store->ReplaceAnalysis(row.animation_id, record, analysed->analysis.graph));
+  GALLOP_RETURN_IF_ERROR(
+      store->ReplaceAnalysis(row.animation_id, record, analysed->analysis.graph));
   report->reanalysed.push_back(row.animation_id);
   return absl::OkStatus();
 }
@@ -128,8 +130,8 @@ absl::Status RedoIfStale(storage::Store* store, const MethodOptions& method,
 absl::StatusOr<ReanalysisReport> ReanalyseStale(storage::Store* store, const MethodOptions& method,
                                                 const ReanalysisProgress& progress) {
   ReanalysisReport report;
-  ASSIGN_OR_RETURN(const std::vector<storage::StoredAnalysisOptions> stored,
-                   store->ListAnalysisOptions());
+  GALLOP_ASSIGN_OR_RETURN(const std::vector<storage::StoredAnalysisOptions> stored,
+                          store->ListAnalysisOptions());
   const int64_t total = static_cast<int64_t>(stored.size());
   for (const storage::StoredAnalysisOptions& row : stored) {
     ++report.checked;

@@ -24,7 +24,7 @@ absl::Status CannotCreate(absl::string_view what, const std::filesystem::path& p
 absl::Status CreateMissingFolders(const std::filesystem::path& folder) {
   std::error_code ec;
   if (folder.empty() || std::filesystem::is_directory(folder, ec)) return absl::OkStatus();
-  RETURN_IF_ERROR(CreateMissingFolders(folder.parent_path()));
+  GALLOP_RETURN_IF_ERROR(CreateMissingFolders(folder.parent_path()));
   if (mkdir(folder.c_str(), kDatabaseFolderMode) != 0) {
     // EEXIST: another process made it meanwhile, or it is a file; opening the database in it
     // then reports what is wrong.
@@ -42,7 +42,7 @@ absl::Status CreateMissingFolders(const std::filesystem::path& folder) {
 
 absl::Status CreatePrivateDatabaseFile(const std::string& path) {
   const std::filesystem::path file(path);
-  RETURN_IF_ERROR(CreateMissingFolders(file.parent_path()));
+  GALLOP_RETURN_IF_ERROR(CreateMissingFolders(file.parent_path()));
   const int fd = open(path.c_str(), O_RDWR | O_CREAT | O_EXCL | O_CLOEXEC, kDatabaseFileMode);
   if (fd < 0) {
     if (errno == EEXIST) return absl::OkStatus();

@@ -163,7 +163,8 @@ absl::Status ValidateNewAnimation(const NewAnimation& a) {
   const int num_frames = static_cast<int>(a.frames.size());
   if (a.num_vertices < 0) return Invalid("num_vertices ", a.num_vertices, " is negative");
   if (a.num_triangles < 1) return Invalid("num_triangles ", a.num_triangles, " is not >= 1");
-  RETURN_IF_ERROR(ValidateAnalysisParts(num_frames, a.num_triangles, a.analysis, a.evolving_graph));
+  GALLOP_RETURN_IF_ERROR(
+      ValidateAnalysisParts(num_frames, a.num_triangles, a.analysis, a.evolving_graph));
 
   if (a.labels.has_value()) {
     if (a.model_version <= 0) return Invalid("labels given without a model_version");
@@ -171,7 +172,7 @@ absl::Status ValidateNewAnimation(const NewAnimation& a) {
       return Invalid(a.labels->labels.size(), " labels for ", a.evolving_graph.key_frames.size(),
                      " key frames");
     }
-    RETURN_IF_ERROR(ValidateLabelValues(a.labels->labels, a.labels->self_score, "labels"));
+    GALLOP_RETURN_IF_ERROR(ValidateLabelValues(a.labels->labels, a.labels->self_score, "labels"));
   } else if (a.model_version != 0) {
     return Invalid("model_version ", a.model_version, " given without labels");
   }
@@ -253,7 +254,7 @@ absl::Status ValidateAnalysisParts(int num_frames, int num_triangles,
                      "] in order, this one starting at ", expected_first);
     }
     const std::string what = absl::StrCat("key frame ", k, " graph");
-    RETURN_IF_ERROR(ValidateGraph(kf.graph, what));
+    GALLOP_RETURN_IF_ERROR(ValidateGraph(kf.graph, what));
     for (size_t i = 0; i < kf.active_segments.size(); ++i) {
       const int32_t s = kf.active_segments[i];
       if (s < 0 || s >= static_cast<int64_t>(segments.size()) ||
@@ -287,7 +288,7 @@ absl::Status ValidateAnalysisParts(int num_frames, int num_triangles,
   if (!analysis.options_json.empty() && !IsJsonObject(analysis.options_json)) {
     return Invalid("options_json is not a JSON object");
   }
-  RETURN_IF_ERROR(ValidateHistograms(num_frames, analysis));
+  GALLOP_RETURN_IF_ERROR(ValidateHistograms(num_frames, analysis));
   return absl::OkStatus();
 }
 
@@ -298,7 +299,8 @@ absl::Status ValidateAnalysisParts(int num_frames, int num_triangles,
 absl::StatusOr<std::vector<double>> DecodeHistograms(const Statement& s, int column, int64_t id,
                                                      int num_frames) {
   const std::string what = absl::StrCat("strain histograms of animation ", id);
-  ASSIGN_OR_RETURN(DecodedDoubleMatrix m, DecodeDoubleMatrix(s.ColumnBlob(column + 1), what));
+  GALLOP_ASSIGN_OR_RETURN(DecodedDoubleMatrix m,
+                          DecodeDoubleMatrix(s.ColumnBlob(column + 1), what));
   if (m.cols != s.ColumnInt64(column) || m.rows < 1 || m.rows > num_frames - 1) {
     return absl::DataLossError(absl::StrCat(what, ": ", m.rows, " x ", m.cols, " stored, 1 to ",
                                             num_frames - 1, " rows x ", s.ColumnInt64(column),
@@ -328,18 +330,18 @@ AnimationRecord ReadAnimationRow(const Statement& s) {
 absl::StatusOr<AnimationRecord> ReadAnimation(Connection& c, int64_t id) {
   AnimationRecord record;
   {
-    ASSIGN_OR_RETURN(Statement s, c.Prepare(absl::StrCat("SELECT ", kAnimationColumns,
-                                                         " FROM animations WHERE id = ?1")));
+    GALLOP_ASSIGN_OR_RETURN(Statement s, c.Prepare(absl::StrCat("SELECT ", kAnimationColumns,
+                                                                " FROM animations WHERE id = ?1")));
     s.Bind(1, id);
-    ASSIGN_OR_RETURN(bool row, s.Step());
+    GALLOP_ASSIGN_OR_RETURN(bool row, s.Step());
     if (!row) return AnimationNotFound(id);
     record = ReadAnimationRow(s);
   }
-  ASSIGN_OR_RETURN(Statement tags, c.Prepare("SELECT tag FROM animation_tags WHERE "
-                                             "animation_id = ?1 ORDER BY tag"));
+  GALLOP_ASSIGN_OR_RETURN(Statement tags, c.Prepare("SELECT tag FROM animation_tags WHERE "
+                                                    "animation_id = ?1 ORDER BY tag"));
   tags.Bind(1, id);
   for (;;) {
-    ASSIGN_OR_RETURN(bool row, tags.Step());
+    GALLOP_ASSIGN_OR_RETURN(bool row, tags.Step());
     if (!row) break;
     record.tags.push_back(tags.ColumnText(0));
   }
@@ -347,28 +349,28 @@ absl::StatusOr<AnimationRecord> ReadAnimation(Connection& c, int64_t id) {
 }
 
 absl::Status RequireAnimation(Connection& c, int64_t id) {
-  ASSIGN_OR_RETURN(Statement s, c.Prepare("SELECT 1 FROM animations WHERE id = ?1"));
+  GALLOP_ASSIGN_OR_RETURN(Statement s, c.Prepare("SELECT 1 FROM animations WHERE id = ?1"));
   s.Bind(1, id);
-  ASSIGN_OR_RETURN(bool row, s.Step());
+  GALLOP_ASSIGN_OR_RETURN(bool row, s.Step());
   return row ? absl::OkStatus() : AnimationNotFound(id);
 }
 
 absl::Status RequireModel(Connection& c, int64_t version) {
-  ASSIGN_OR_RETURN(Statement s, c.Prepare("SELECT 1 FROM models WHERE version = ?1"));
+  GALLOP_ASSIGN_OR_RETURN(Statement s, c.Prepare("SELECT 1 FROM models WHERE version = ?1"));
   s.Bind(1, version);
-  ASSIGN_OR_RETURN(bool row, s.Step());
+  GALLOP_ASSIGN_OR_RETURN(bool row, s.Step());
   return row ? absl::OkStatus() : ModelNotFound(version);
 }
 
 // The model of `version`, or the active one when `version` is nullopt.
 absl::StatusOr<ModelRecord> ReadModel(Connection& c, std::optional<int64_t> version) {
-  ASSIGN_OR_RETURN(Statement s,
-                   c.Prepare(absl::StrCat("SELECT version, blob, created_at_us, "
-                                          "trained_on_animations, metadata_json, is_active "
-                                          "FROM models WHERE ",
-                                          version ? "version = ?1" : "is_active = 1")));
+  GALLOP_ASSIGN_OR_RETURN(Statement s,
+                          c.Prepare(absl::StrCat("SELECT version, blob, created_at_us, "
+                                                 "trained_on_animations, metadata_json, is_active "
+                                                 "FROM models WHERE ",
+                                                 version ? "version = ?1" : "is_active = 1")));
   if (version) s.Bind(1, *version);
-  ASSIGN_OR_RETURN(bool row, s.Step());
+  GALLOP_ASSIGN_OR_RETURN(bool row, s.Step());
   if (!row) {
     return version ? ModelNotFound(*version)
                    : absl::NotFoundError("no model is active (none has been trained yet)");
@@ -391,20 +393,21 @@ absl::StatusOr<int64_t> WriteLabelSequences(Connection& c, int64_t version,
   for (const AnimationLabels& l : labels) {
     const std::string what = absl::StrCat("labels of animation ", l.animation_id);
     if (!seen.insert(l.animation_id).second) return Invalid(what, " given twice");
-    RETURN_IF_ERROR(ValidateLabelValues(l.labels, l.self_score, what));
+    GALLOP_RETURN_IF_ERROR(ValidateLabelValues(l.labels, l.self_score, what));
   }
-  ASSIGN_OR_RETURN(Statement key_frames,
-                   c.Prepare("SELECT num_key_frames FROM animations WHERE id = ?1"));
-  ASSIGN_OR_RETURN(Statement insert,
-                   c.Prepare("INSERT INTO label_sequences (model_version, animation_id, labels, "
-                             "self_score) VALUES (?1, ?2, ?3, ?4) "
-                             "ON CONFLICT (model_version, animation_id) DO UPDATE SET "
-                             "labels = excluded.labels, self_score = excluded.self_score"));
+  GALLOP_ASSIGN_OR_RETURN(Statement key_frames,
+                          c.Prepare("SELECT num_key_frames FROM animations WHERE id = ?1"));
+  GALLOP_ASSIGN_OR_RETURN(
+      Statement insert,
+      c.Prepare("INSERT INTO label_sequences (model_version, animation_id, labels, "
+                "self_score) VALUES (?1, ?2, ?3, ?4) "
+                "ON CONFLICT (model_version, animation_id) DO UPDATE SET "
+                "labels = excluded.labels, self_score = excluded.self_score"));
   int64_t written = 0;
   for (const AnimationLabels& l : labels) {
     key_frames.Reset();
     key_frames.Bind(1, l.animation_id);
-    ASSIGN_OR_RETURN(bool exists, key_frames.Step());
+    GALLOP_ASSIGN_OR_RETURN(bool exists, key_frames.Step());
     if (!exists) continue;
     const int64_t expected = key_frames.ColumnInt64(0);
     if (static_cast<int64_t>(l.labels.size()) != expected) {
@@ -414,7 +417,7 @@ absl::StatusOr<int64_t> WriteLabelSequences(Connection& c, int64_t version,
     insert.Reset();
     insert.Bind(1, version).Bind(2, l.animation_id).BindBlob(3, EncodeIntList(l.labels));
     insert.Bind(4, l.self_score);
-    RETURN_IF_ERROR(insert.Run());
+    GALLOP_RETURN_IF_ERROR(insert.Run());
     ++written;
   }
   return written;
@@ -423,13 +426,14 @@ absl::StatusOr<int64_t> WriteLabelSequences(Connection& c, int64_t version,
 absl::Status SetActiveModel(Connection& c, int64_t version) {
   {
     // Clear first: models_single_active allows one row with is_active = 1 at any moment.
-    ASSIGN_OR_RETURN(Statement clear,
-                     c.Prepare("UPDATE models SET is_active = 0 WHERE is_active = 1"));
-    RETURN_IF_ERROR(clear.Run());
+    GALLOP_ASSIGN_OR_RETURN(Statement clear,
+                            c.Prepare("UPDATE models SET is_active = 0 WHERE is_active = 1"));
+    GALLOP_RETURN_IF_ERROR(clear.Run());
   }
-  ASSIGN_OR_RETURN(Statement set, c.Prepare("UPDATE models SET is_active = 1 WHERE version = ?1"));
+  GALLOP_ASSIGN_OR_RETURN(Statement set,
+                          c.Prepare("UPDATE models SET is_active = 1 WHERE version = ?1"));
   set.Bind(1, version);
-  RETURN_IF_ERROR(set.Run());
+  GALLOP_RETURN_IF_ERROR(set.Run());
   if (c.changes() != 1) return ModelNotFound(version);
   return absl::OkStatus();
 }
@@ -437,19 +441,19 @@ absl::Status SetActiveModel(Connection& c, int64_t version) {
 // Deletes every model version except the `keep` newest and the active one, inside the caller's
 // write transaction; their label sequences go through ON DELETE CASCADE. Returns how many.
 absl::StatusOr<int64_t> PruneModels(Connection& c, int keep) {
-  ASSIGN_OR_RETURN(Statement s,
-                   c.Prepare("DELETE FROM models WHERE is_active = 0 AND version NOT IN "
-                             "(SELECT version FROM models ORDER BY version DESC LIMIT ?1)"));
+  GALLOP_ASSIGN_OR_RETURN(Statement s,
+                          c.Prepare("DELETE FROM models WHERE is_active = 0 AND version NOT IN "
+                                    "(SELECT version FROM models ORDER BY version DESC LIMIT ?1)"));
   s.Bind(1, keep);
-  RETURN_IF_ERROR(s.Run());
+  GALLOP_RETURN_IF_ERROR(s.Run());
   return c.changes();
 }
 
 // Copies the whole WAL into the database file and truncates it. UNAVAILABLE when a reader of
 // another process kept it from completing within the busy timeout.
 absl::Status CheckpointLog(Connection& c) {
-  ASSIGN_OR_RETURN(Statement s, c.Prepare("PRAGMA wal_checkpoint(TRUNCATE)"));
-  ASSIGN_OR_RETURN(bool row, s.Step());
+  GALLOP_ASSIGN_OR_RETURN(Statement s, c.Prepare("PRAGMA wal_checkpoint(TRUNCATE)"));
+  GALLOP_ASSIGN_OR_RETURN(bool row, s.Step());
   if (row && s.ColumnInt64(0) != 0) {
     return absl::UnavailableError("a reader of another connection kept it from completing");
   }
@@ -462,21 +466,21 @@ absl::Status ConfigureConnection(Connection& c, bool in_memory, bool writer,
                                  int64_t max_page_count) {
   if (!in_memory && writer) {
     // Persistent in the file: set once by the writer, readers open in WAL mode afterwards.
-    ASSIGN_OR_RETURN(std::string mode, c.QueryText("PRAGMA journal_mode = WAL"));
+    GALLOP_ASSIGN_OR_RETURN(std::string mode, c.QueryText("PRAGMA journal_mode = WAL"));
     if (mode != "wal") {
       return absl::FailedPreconditionError(
           absl::StrCat("cannot use a write-ahead log (journal mode is '", mode, "')"));
     }
   }
-  RETURN_IF_ERROR(c.Exec("PRAGMA foreign_keys = ON; PRAGMA synchronous = FULL;"));
-  ASSIGN_OR_RETURN(int64_t foreign_keys, c.QueryInt64("PRAGMA foreign_keys"));
+  GALLOP_RETURN_IF_ERROR(c.Exec("PRAGMA foreign_keys = ON; PRAGMA synchronous = FULL;"));
+  GALLOP_ASSIGN_OR_RETURN(int64_t foreign_keys, c.QueryInt64("PRAGMA foreign_keys"));
   if (foreign_keys != 1) {
     return absl::FailedPreconditionError("this SQLite build does not enforce foreign keys");
   }
   // Readers can never write by mistake; a write there fails instead of taking the lock.
-  if (!writer) RETURN_IF_ERROR(c.Exec("PRAGMA query_only = ON"));
+  if (!writer) GALLOP_RETURN_IF_ERROR(c.Exec("PRAGMA query_only = ON"));
   if (max_page_count > 0) {
-    RETURN_IF_ERROR(
+    GALLOP_RETURN_IF_ERROR(
         c.QueryInt64(absl::StrCat("PRAGMA max_page_count = ", max_page_count)).status());
   }
   return absl::OkStatus();
@@ -493,11 +497,11 @@ absl::StatusOr<int> Migrate(Connection& c, const std::vector<Migration>& steps,
   const int latest = steps.empty() ? 0 : steps.back().version;
   // One write transaction around the check and every step: a second process opening the same
   // file waits on the lock and then sees the migrated version.
-  ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kWrite));
-  ASSIGN_OR_RETURN(int64_t version, c.QueryInt64("PRAGMA user_version"));
-  ASSIGN_OR_RETURN(int64_t application_id, c.QueryInt64("PRAGMA application_id"));
-  ASSIGN_OR_RETURN(int64_t tables,
-                   c.QueryInt64("SELECT COUNT(*) FROM sqlite_schema WHERE type = 'table'"));
+  GALLOP_ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kWrite));
+  GALLOP_ASSIGN_OR_RETURN(int64_t version, c.QueryInt64("PRAGMA user_version"));
+  GALLOP_ASSIGN_OR_RETURN(int64_t application_id, c.QueryInt64("PRAGMA application_id"));
+  GALLOP_ASSIGN_OR_RETURN(int64_t tables,
+                          c.QueryInt64("SELECT COUNT(*) FROM sqlite_schema WHERE type = 'table'"));
   const bool ours = application_id == kGallopApplicationId;
   if (!ours && (version != 0 || tables != 0)) {
     return absl::FailedPreconditionError(
@@ -511,13 +515,14 @@ absl::StatusOr<int> Migrate(Connection& c, const std::vector<Migration>& steps,
   }
   for (const Migration& step : steps) {
     if (step.version <= version) continue;
-    RETURN_IF_ERROR(Annotate(c.Exec(step.sql), absl::StrCat("schema migration ", step.version, " (",
-                                                            step.description, ")")));
+    GALLOP_RETURN_IF_ERROR(
+        Annotate(c.Exec(step.sql),
+                 absl::StrCat("schema migration ", step.version, " (", step.description, ")")));
   }
   if (latest > version) {
-    RETURN_IF_ERROR(c.Exec(absl::StrCat("PRAGMA user_version = ", latest)));
+    GALLOP_RETURN_IF_ERROR(c.Exec(absl::StrCat("PRAGMA user_version = ", latest)));
   }
-  RETURN_IF_ERROR(txn.Commit());
+  GALLOP_RETURN_IF_ERROR(txn.Commit());
   return latest;
 }
 
@@ -570,9 +575,9 @@ absl::Status WriteAnalysisRows(Connection& c, int64_t id, int num_frames,
   const auto& node_maps = encoded.node_maps;
   const std::string& options_json = encoded.options_json;
   const std::string& timings_json = encoded.timings_json;
-  RETURN_IF_ERROR(fault("analyses"));
+  GALLOP_RETURN_IF_ERROR(fault("analyses"));
   {
-    ASSIGN_OR_RETURN(
+    GALLOP_ASSIGN_OR_RETURN(
         Statement s,
         c.Prepare("INSERT INTO analyses (animation_id, theta1, theta2, tau_s, "
                   "min_segment_voxels, temporal_threshold, deformed_voxels, num_components, "
@@ -585,27 +590,27 @@ absl::Status WriteAnalysisRows(Connection& c, int64_t id, int num_frames,
     s.Bind(9, st.dropped_components).Bind(10, st.dropped_voxels);
     s.Bind(11, analysis.degenerate_voxels).Bind(12, analysis.degenerate_triangles);
     s.BindText(13, options_json).BindText(14, timings_json);
-    RETURN_IF_ERROR(s.Run());
+    GALLOP_RETURN_IF_ERROR(s.Run());
   }
 
-  RETURN_IF_ERROR(fault("temporal_segments"));
+  GALLOP_RETURN_IF_ERROR(fault("temporal_segments"));
   {
-    ASSIGN_OR_RETURN(Statement s,
-                     c.Prepare("INSERT INTO temporal_segments (animation_id, segment_index, "
-                               "first_frame, last_frame, ds) VALUES (?1, ?2, ?3, ?4, ?5)"));
+    GALLOP_ASSIGN_OR_RETURN(Statement s,
+                            c.Prepare("INSERT INTO temporal_segments (animation_id, segment_index, "
+                                      "first_frame, last_frame, ds) VALUES (?1, ?2, ?3, ?4, ?5)"));
     const auto& b = temporal.boundaries;
     for (size_t k = 0; k < b.size(); ++k) {
       const int last = k + 1 < b.size() ? b[k + 1] - 1 : num_frames - 1;
       s.Reset();
       s.Bind(1, id).Bind(2, static_cast<int64_t>(k)).Bind(3, b[k]).Bind(4, last);
       s.Bind(5, temporal.segment_ds[k]);
-      RETURN_IF_ERROR(s.Run());
+      GALLOP_RETURN_IF_ERROR(s.Run());
     }
   }
 
-  RETURN_IF_ERROR(fault("spatiotemporal_segments"));
+  GALLOP_RETURN_IF_ERROR(fault("spatiotemporal_segments"));
   {
-    ASSIGN_OR_RETURN(
+    GALLOP_ASSIGN_OR_RETURN(
         Statement s,
         c.Prepare("INSERT INTO spatiotemporal_segments (animation_id, segment_index, "
                   "first_frame, last_frame, deformed_voxels, triangle_count, footprint) "
@@ -616,13 +621,13 @@ absl::Status WriteAnalysisRows(Connection& c, int64_t id, int num_frames,
       s.Bind(4, segments[k].last_frame).Bind(5, segments[k].deformed_voxels);
       s.Bind(6, static_cast<int64_t>(segments[k].triangles.size()));
       s.BindBlobNoCopy(7, footprints[k]);
-      RETURN_IF_ERROR(s.Run());
+      GALLOP_RETURN_IF_ERROR(s.Run());
     }
   }
 
-  RETURN_IF_ERROR(fault("key_frames"));
+  GALLOP_RETURN_IF_ERROR(fault("key_frames"));
   {
-    ASSIGN_OR_RETURN(
+    GALLOP_ASSIGN_OR_RETURN(
         Statement s,
         c.Prepare("INSERT INTO key_frames (animation_id, key_frame_index, first_frame, "
                   "last_frame, num_nodes, num_edges, graph, node_of_triangle) "
@@ -633,17 +638,17 @@ absl::Status WriteAnalysisRows(Connection& c, int64_t id, int num_frames,
       s.Bind(1, id).Bind(2, static_cast<int64_t>(k)).Bind(3, kf.first_frame);
       s.Bind(4, kf.last_frame).Bind(5, kf.graph.num_nodes()).Bind(6, kf.graph.num_edges());
       s.BindBlobNoCopy(7, graphs[k]).BindBlobNoCopy(8, node_maps[k]);
-      RETURN_IF_ERROR(s.Run());
+      GALLOP_RETURN_IF_ERROR(s.Run());
     }
   }
 
   if (!encoded.histograms.empty()) {
-    RETURN_IF_ERROR(fault("strain_histograms"));
-    ASSIGN_OR_RETURN(Statement s,
-                     c.Prepare("INSERT INTO strain_histograms (animation_id, bins, histograms) "
+    GALLOP_RETURN_IF_ERROR(fault("strain_histograms"));
+    GALLOP_ASSIGN_OR_RETURN(
+        Statement s, c.Prepare("INSERT INTO strain_histograms (animation_id, bins, histograms) "
                                "VALUES (?1, ?2, ?3)"));
     s.Bind(1, id).Bind(2, analysis.histogram_bins).BindBlobNoCopy(3, encoded.histograms);
-    RETURN_IF_ERROR(s.Run());
+    GALLOP_RETURN_IF_ERROR(s.Run());
   }
   return absl::OkStatus();
 }
@@ -679,23 +684,23 @@ absl::StatusOr<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string
     return Invalid("read_connections, busy_timeout_ms and max_page_count must be >= 0");
   }
   const bool in_memory = path == ":memory:";
-  if (!in_memory) RETURN_IF_ERROR(internal::CreatePrivateDatabaseFile(path));
+  if (!in_memory) GALLOP_RETURN_IF_ERROR(internal::CreatePrivateDatabaseFile(path));
 
   std::unique_ptr<SqliteStore> store(new SqliteStore());
   store->path_ = path;
-  ASSIGN_OR_RETURN(std::unique_ptr<Connection> writer,
-                   Connection::Open(path, /*create=*/true, options.busy_timeout_ms));
+  GALLOP_ASSIGN_OR_RETURN(std::unique_ptr<Connection> writer,
+                          Connection::Open(path, /*create=*/true, options.busy_timeout_ms));
   const std::string where = absl::StrCat("database '", path, "'");
-  RETURN_IF_ERROR(Annotate(
+  GALLOP_RETURN_IF_ERROR(Annotate(
       ConfigureConnection(*writer, in_memory, /*writer=*/true, options.max_page_count), where));
-  ASSIGN_OR_RETURN(
+  GALLOP_ASSIGN_OR_RETURN(
       store->schema_version_,
       Migrate(*writer, options.migrations.empty() ? SchemaMigrations() : options.migrations, path));
   if (!in_memory) {
     for (int i = 0; i < options.read_connections; ++i) {
-      ASSIGN_OR_RETURN(std::unique_ptr<Connection> reader,
-                       Connection::Open(path, /*create=*/false, options.busy_timeout_ms));
-      RETURN_IF_ERROR(Annotate(
+      GALLOP_ASSIGN_OR_RETURN(std::unique_ptr<Connection> reader,
+                              Connection::Open(path, /*create=*/false, options.busy_timeout_ms));
+      GALLOP_RETURN_IF_ERROR(Annotate(
           ConfigureConnection(*reader, in_memory, /*writer=*/false, options.max_page_count),
           where));
       store->readers_.push_back(std::move(reader));
@@ -743,7 +748,8 @@ void SqliteStore::FailNextInsertBeforeTableForTesting(std::string table) {
 }
 
 absl::StatusOr<InsertedAnimation> SqliteStore::InsertAnimation(const NewAnimation& a) {
-  RETURN_IF_ERROR(Annotate(ValidateNewAnimation(a), absl::StrCat("animation '", a.name, "'")));
+  GALLOP_RETURN_IF_ERROR(
+      Annotate(ValidateNewAnimation(a), absl::StrCat("animation '", a.name, "'")));
 
   // Everything per-triangle is encoded before taking the writer lock.
   const std::string hash = a.content_hash.empty() ? ContentHash(a.frames) : a.content_hash;
@@ -762,20 +768,21 @@ absl::StatusOr<InsertedAnimation> SqliteStore::InsertAnimation(const NewAnimatio
   const FaultHook fault = [this](absl::string_view table)
                               ABSL_NO_THREAD_SAFETY_ANALYSIS { return InjectedFault(table); };
   auto insert = [&]() -> absl::StatusOr<InsertedAnimation> {
-    ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kWrite));
+    GALLOP_ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kWrite));
     // Checked inside the write transaction, so two concurrent uploads of the same frames
     // cannot both insert.
     {
-      ASSIGN_OR_RETURN(Statement s, c.Prepare("SELECT id FROM animations WHERE content_hash = ?1"));
+      GALLOP_ASSIGN_OR_RETURN(Statement s,
+                              c.Prepare("SELECT id FROM animations WHERE content_hash = ?1"));
       s.BindText(1, hash);
-      ASSIGN_OR_RETURN(bool row, s.Step());
+      GALLOP_ASSIGN_OR_RETURN(bool row, s.Step());
       if (row) return InsertedAnimation{s.ColumnInt64(0), /*already_existed=*/true};
     }
 
-    RETURN_IF_ERROR(fault("animations"));
+    GALLOP_RETURN_IF_ERROR(fault("animations"));
     int64_t id = 0;
     {
-      ASSIGN_OR_RETURN(
+      GALLOP_ASSIGN_OR_RETURN(
           Statement s,
           c.Prepare("INSERT INTO animations (name, frame_rate, num_frames, num_vertices, "
                     "num_triangles, num_key_frames, num_temporal_segments, "
@@ -786,53 +793,55 @@ absl::StatusOr<InsertedAnimation> SqliteStore::InsertAnimation(const NewAnimatio
       s.Bind(7, static_cast<int64_t>(temporal.boundaries.size()));
       s.Bind(8, static_cast<int64_t>(segments.size())).BindText(9, hash).Bind(10, draco_bytes);
       s.Bind(11, ToMicros(absl::Now()));
-      RETURN_IF_ERROR(s.Run());
+      GALLOP_RETURN_IF_ERROR(s.Run());
       id = c.last_insert_rowid();
     }
 
-    RETURN_IF_ERROR(fault("animation_tags"));
+    GALLOP_RETURN_IF_ERROR(fault("animation_tags"));
     {
-      ASSIGN_OR_RETURN(Statement s, c.Prepare("INSERT INTO animation_tags (animation_id, tag) "
-                                              "VALUES (?1, ?2)"));
+      GALLOP_ASSIGN_OR_RETURN(Statement s,
+                              c.Prepare("INSERT INTO animation_tags (animation_id, tag) "
+                                        "VALUES (?1, ?2)"));
       for (const std::string& tag : tags) {
         s.Reset();
         s.Bind(1, id).BindText(2, tag);
-        RETURN_IF_ERROR(s.Run());
+        GALLOP_RETURN_IF_ERROR(s.Run());
       }
     }
 
-    RETURN_IF_ERROR(fault("frames"));
+    GALLOP_RETURN_IF_ERROR(fault("frames"));
     {
-      ASSIGN_OR_RETURN(Statement s, c.Prepare("INSERT INTO frames (animation_id, frame_index, "
-                                              "draco) VALUES (?1, ?2, ?3)"));
+      GALLOP_ASSIGN_OR_RETURN(Statement s,
+                              c.Prepare("INSERT INTO frames (animation_id, frame_index, "
+                                        "draco) VALUES (?1, ?2, ?3)"));
       for (int p = 0; p < num_frames; ++p) {
         s.Reset();
         // No copy: `a` outlives the transaction.
         s.Bind(1, id).Bind(2, p).BindBlobNoCopy(3, a.frames[p]);
-        RETURN_IF_ERROR(s.Run());
+        GALLOP_RETURN_IF_ERROR(s.Run());
       }
     }
 
-    RETURN_IF_ERROR(
+    GALLOP_RETURN_IF_ERROR(
         WriteAnalysisRows(c, id, num_frames, a.analysis, a.evolving_graph, encoded, fault));
 
     if (a.labels.has_value()) {
-      RETURN_IF_ERROR(fault("label_sequences"));
+      GALLOP_RETURN_IF_ERROR(fault("label_sequences"));
       // A model_version that does not exist fails the foreign key here, rolling back all of the
       // above.
-      ASSIGN_OR_RETURN(Statement s,
-                       c.Prepare("INSERT INTO label_sequences (model_version, animation_id, "
-                                 "labels, self_score) VALUES (?1, ?2, ?3, ?4)"));
+      GALLOP_ASSIGN_OR_RETURN(Statement s,
+                              c.Prepare("INSERT INTO label_sequences (model_version, animation_id, "
+                                        "labels, self_score) VALUES (?1, ?2, ?3, ?4)"));
       s.Bind(1, a.model_version).Bind(2, id).BindBlob(3, EncodeIntList(a.labels->labels));
       s.Bind(4, a.labels->self_score);
-      RETURN_IF_ERROR(
+      GALLOP_RETURN_IF_ERROR(
           Annotate(s.Run(), absl::StrCat("labels under model version ", a.model_version)));
     }
 
     if (a.abandoned && a.abandoned()) {
       return absl::CancelledError("the upload was abandoned before its commit; nothing stored");
     }
-    RETURN_IF_ERROR(txn.Commit());
+    GALLOP_RETURN_IF_ERROR(txn.Commit());
     return InsertedAnimation{id, /*already_existed=*/false};
   };
   absl::StatusOr<InsertedAnimation> result = insert();
@@ -845,9 +854,10 @@ absl::StatusOr<InsertedAnimation> SqliteStore::InsertAnimation(const NewAnimatio
 absl::StatusOr<std::optional<int64_t>> SqliteStore::FindByContentHash(
     const std::string& content_hash) {
   return WithReader([&](Connection& c) -> absl::StatusOr<std::optional<int64_t>> {
-    ASSIGN_OR_RETURN(Statement s, c.Prepare("SELECT id FROM animations WHERE content_hash = ?1"));
+    GALLOP_ASSIGN_OR_RETURN(Statement s,
+                            c.Prepare("SELECT id FROM animations WHERE content_hash = ?1"));
     s.BindText(1, content_hash);
-    ASSIGN_OR_RETURN(bool row, s.Step());
+    GALLOP_ASSIGN_OR_RETURN(bool row, s.Step());
     if (!row) return std::nullopt;
     return s.ColumnInt64(0);
   });
@@ -855,9 +865,9 @@ absl::StatusOr<std::optional<int64_t>> SqliteStore::FindByContentHash(
 
 absl::StatusOr<AnimationRecord> SqliteStore::GetAnimation(int64_t id) {
   return WithReader([&](Connection& c) -> absl::StatusOr<AnimationRecord> {
-    ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kRead));
-    ASSIGN_OR_RETURN(AnimationRecord record, ReadAnimation(c, id));
-    RETURN_IF_ERROR(txn.Commit());
+    GALLOP_ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kRead));
+    GALLOP_ASSIGN_OR_RETURN(AnimationRecord record, ReadAnimation(c, id));
+    GALLOP_RETURN_IF_ERROR(txn.Commit());
     return record;
   });
 }
@@ -883,15 +893,15 @@ absl::StatusOr<AnimationPage> SqliteStore::ListAnimations(const ListRequest& req
   absl::StrAppend(&sql, " ORDER BY id LIMIT ?2");
 
   return WithReader([&](Connection& c) -> absl::StatusOr<AnimationPage> {
-    ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kRead));
+    GALLOP_ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kRead));
     AnimationPage page;
     {
-      ASSIGN_OR_RETURN(Statement s, c.Prepare(sql));
+      GALLOP_ASSIGN_OR_RETURN(Statement s, c.Prepare(sql));
       // One row more than asked tells whether another page follows.
       s.Bind(1, request.after_id).Bind(2, request.page_size + 1);
       for (size_t i = 0; i < tags.size(); ++i) s.BindText(static_cast<int>(i) + 3, tags[i]);
       for (;;) {
-        ASSIGN_OR_RETURN(bool row, s.Step());
+        GALLOP_ASSIGN_OR_RETURN(bool row, s.Step());
         if (!row) break;
         page.animations.push_back(ReadAnimationRow(s));
       }
@@ -902,13 +912,13 @@ absl::StatusOr<AnimationPage> SqliteStore::ListAnimations(const ListRequest& req
     }
     if (!page.animations.empty()) {
       // The tags of the whole id range in one scan, merged by id (both sides ascending).
-      ASSIGN_OR_RETURN(Statement s, c.Prepare("SELECT animation_id, tag FROM animation_tags "
-                                              "WHERE animation_id BETWEEN ?1 AND ?2 "
-                                              "ORDER BY animation_id, tag"));
+      GALLOP_ASSIGN_OR_RETURN(Statement s, c.Prepare("SELECT animation_id, tag FROM animation_tags "
+                                                     "WHERE animation_id BETWEEN ?1 AND ?2 "
+                                                     "ORDER BY animation_id, tag"));
       s.Bind(1, page.animations.front().id).Bind(2, page.animations.back().id);
       size_t cursor = 0;
       for (;;) {
-        ASSIGN_OR_RETURN(bool row, s.Step());
+        GALLOP_ASSIGN_OR_RETURN(bool row, s.Step());
         if (!row) break;
         const int64_t id = s.ColumnInt64(0);
         while (cursor < page.animations.size() && page.animations[cursor].id < id) ++cursor;
@@ -917,7 +927,7 @@ absl::StatusOr<AnimationPage> SqliteStore::ListAnimations(const ListRequest& req
         }
       }
     }
-    RETURN_IF_ERROR(txn.Commit());
+    GALLOP_RETURN_IF_ERROR(txn.Commit());
     return page;
   });
 }
@@ -925,12 +935,12 @@ absl::StatusOr<AnimationPage> SqliteStore::ListAnimations(const ListRequest& req
 absl::Status SqliteStore::DeleteAnimation(int64_t id) {
   absl::MutexLock lock(&writer_mu_);
   Connection& c = *writer_;
-  ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kWrite));
+  GALLOP_ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kWrite));
   {
     // Children go through ON DELETE CASCADE.
-    ASSIGN_OR_RETURN(Statement s, c.Prepare("DELETE FROM animations WHERE id = ?1"));
+    GALLOP_ASSIGN_OR_RETURN(Statement s, c.Prepare("DELETE FROM animations WHERE id = ?1"));
     s.Bind(1, id);
-    RETURN_IF_ERROR(s.Run());
+    GALLOP_RETURN_IF_ERROR(s.Run());
   }
   if (c.changes() == 0) return AnimationNotFound(id);
   return txn.Commit();
@@ -944,28 +954,28 @@ absl::Status SqliteStore::ReplaceAnalysis(int64_t id, const AnalysisRecord& anal
   const FaultHook fault = [this](absl::string_view table)
                               ABSL_NO_THREAD_SAFETY_ANALYSIS { return InjectedFault(table); };
   auto replace = [&]() -> absl::Status {
-    ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kWrite));
-    ASSIGN_OR_RETURN(const AnimationRecord record, ReadAnimation(c, id));
-    RETURN_IF_ERROR(
+    GALLOP_ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kWrite));
+    GALLOP_ASSIGN_OR_RETURN(const AnimationRecord record, ReadAnimation(c, id));
+    GALLOP_RETURN_IF_ERROR(
         ValidateAnalysisParts(record.num_frames, record.num_triangles, analysis, evolving_graph));
     for (const char* table : {"label_sequences", "key_frames", "spatiotemporal_segments",
                               "temporal_segments", "strain_histograms", "analyses"}) {
-      ASSIGN_OR_RETURN(Statement s,
-                       c.Prepare(absl::StrCat("DELETE FROM ", table, " WHERE animation_id = ?1")));
+      GALLOP_ASSIGN_OR_RETURN(
+          Statement s, c.Prepare(absl::StrCat("DELETE FROM ", table, " WHERE animation_id = ?1")));
       s.Bind(1, id);
-      RETURN_IF_ERROR(s.Run());
+      GALLOP_RETURN_IF_ERROR(s.Run());
     }
-    RETURN_IF_ERROR(
+    GALLOP_RETURN_IF_ERROR(
         WriteAnalysisRows(c, id, record.num_frames, analysis, evolving_graph, encoded, fault));
     {
-      ASSIGN_OR_RETURN(Statement s,
-                       c.Prepare("UPDATE animations SET num_key_frames = ?2, "
+      GALLOP_ASSIGN_OR_RETURN(
+          Statement s, c.Prepare("UPDATE animations SET num_key_frames = ?2, "
                                  "num_temporal_segments = ?3, num_spatiotemporal_segments = ?4 "
                                  "WHERE id = ?1"));
       s.Bind(1, id).Bind(2, static_cast<int64_t>(evolving_graph.key_frames.size()));
       s.Bind(3, static_cast<int64_t>(analysis.temporal.boundaries.size()));
       s.Bind(4, static_cast<int64_t>(analysis.spatiotemporal.segments.size()));
-      RETURN_IF_ERROR(s.Run());
+      GALLOP_RETURN_IF_ERROR(s.Run());
     }
     return txn.Commit();
   };
@@ -974,19 +984,19 @@ absl::Status SqliteStore::ReplaceAnalysis(int64_t id, const AnalysisRecord& anal
 
 absl::StatusOr<std::vector<StoredAnalysisOptions>> SqliteStore::ListAnalysisOptions() {
   return WithReader([](Connection& c) -> absl::StatusOr<std::vector<StoredAnalysisOptions>> {
-    ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kRead));
+    GALLOP_ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kRead));
     std::vector<StoredAnalysisOptions> rows;
     {
-      ASSIGN_OR_RETURN(Statement s,
-                       c.Prepare("SELECT a.id, a.frame_rate, n.options_json FROM animations a "
+      GALLOP_ASSIGN_OR_RETURN(
+          Statement s, c.Prepare("SELECT a.id, a.frame_rate, n.options_json FROM animations a "
                                  "JOIN analyses n ON n.animation_id = a.id ORDER BY a.id"));
       for (;;) {
-        ASSIGN_OR_RETURN(bool row, s.Step());
+        GALLOP_ASSIGN_OR_RETURN(bool row, s.Step());
         if (!row) break;
         rows.push_back({s.ColumnInt64(0), s.ColumnDouble(1), s.ColumnText(2)});
       }
     }
-    RETURN_IF_ERROR(txn.Commit());
+    GALLOP_RETURN_IF_ERROR(txn.Commit());
     return rows;
   });
 }
@@ -997,23 +1007,24 @@ absl::StatusOr<int64_t> SqliteStore::CountAnimations() {
 
 absl::StatusOr<std::vector<std::string>> SqliteStore::GetFrames(int64_t id) {
   return WithReader([&](Connection& c) -> absl::StatusOr<std::vector<std::string>> {
-    ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kRead));
+    GALLOP_ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kRead));
     int64_t num_frames = 0;
     {
-      ASSIGN_OR_RETURN(Statement s, c.Prepare("SELECT num_frames FROM animations WHERE id = ?1"));
+      GALLOP_ASSIGN_OR_RETURN(Statement s,
+                              c.Prepare("SELECT num_frames FROM animations WHERE id = ?1"));
       s.Bind(1, id);
-      ASSIGN_OR_RETURN(bool row, s.Step());
+      GALLOP_ASSIGN_OR_RETURN(bool row, s.Step());
       if (!row) return AnimationNotFound(id);
       num_frames = s.ColumnInt64(0);
     }
     std::vector<std::string> frames;
     frames.reserve(static_cast<size_t>(num_frames));
     {
-      ASSIGN_OR_RETURN(Statement s, c.Prepare("SELECT frame_index, draco FROM frames WHERE "
-                                              "animation_id = ?1 ORDER BY frame_index"));
+      GALLOP_ASSIGN_OR_RETURN(Statement s, c.Prepare("SELECT frame_index, draco FROM frames WHERE "
+                                                     "animation_id = ?1 ORDER BY frame_index"));
       s.Bind(1, id);
       for (;;) {
-        ASSIGN_OR_RETURN(bool row, s.Step());
+        GALLOP_ASSIGN_OR_RETURN(bool row, s.Step());
         if (!row) break;
         if (s.ColumnInt64(0) != static_cast<int64_t>(frames.size())) {
           return absl::DataLossError(
@@ -1026,39 +1037,40 @@ absl::StatusOr<std::vector<std::string>> SqliteStore::GetFrames(int64_t id) {
       return absl::DataLossError(absl::StrCat("animation ", id, ": ", frames.size(), " of ",
                                               num_frames, " frames are stored"));
     }
-    RETURN_IF_ERROR(txn.Commit());
+    GALLOP_RETURN_IF_ERROR(txn.Commit());
     return frames;
   });
 }
 
 absl::StatusOr<std::string> SqliteStore::GetFrame(int64_t id, int frame_index) {
   return WithReader([&](Connection& c) -> absl::StatusOr<std::string> {
-    ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kRead));
+    GALLOP_ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kRead));
     std::string frame;
     {
-      ASSIGN_OR_RETURN(Statement s, c.Prepare("SELECT draco FROM frames WHERE animation_id = ?1 "
-                                              "AND frame_index = ?2"));
+      GALLOP_ASSIGN_OR_RETURN(Statement s,
+                              c.Prepare("SELECT draco FROM frames WHERE animation_id = ?1 "
+                                        "AND frame_index = ?2"));
       s.Bind(1, id).Bind(2, frame_index);
-      ASSIGN_OR_RETURN(bool row, s.Step());
+      GALLOP_ASSIGN_OR_RETURN(bool row, s.Step());
       if (row) frame = std::string(s.ColumnBlob(0));
       if (!row) {
-        RETURN_IF_ERROR(RequireAnimation(c, id));
+        GALLOP_RETURN_IF_ERROR(RequireAnimation(c, id));
         return absl::NotFoundError(absl::StrCat("animation ", id, " has no frame ", frame_index));
       }
     }
-    RETURN_IF_ERROR(txn.Commit());
+    GALLOP_RETURN_IF_ERROR(txn.Commit());
     return frame;
   });
 }
 
 absl::StatusOr<AnalysisRecord> SqliteStore::GetAnalysis(int64_t id) {
   return WithReader([&](Connection& c) -> absl::StatusOr<AnalysisRecord> {
-    ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kRead));
+    GALLOP_ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kRead));
     AnalysisRecord r;
     TemporalSegmentation& t = r.temporal;
     SpatioTemporalSegmentation& st = r.spatiotemporal;
     {
-      ASSIGN_OR_RETURN(
+      GALLOP_ASSIGN_OR_RETURN(
           Statement s,
           c.Prepare("SELECT a.num_frames, a.num_triangles, n.theta1, n.theta2, n.tau_s, "
                     "n.min_segment_voxels, n.temporal_threshold, n.deformed_voxels, "
@@ -1066,7 +1078,7 @@ absl::StatusOr<AnalysisRecord> SqliteStore::GetAnalysis(int64_t id) {
                     "n.degenerate_voxels, n.degenerate_triangles, n.options_json, n.timings_json "
                     "FROM animations a JOIN analyses n ON n.animation_id = a.id WHERE a.id = ?1"));
       s.Bind(1, id);
-      ASSIGN_OR_RETURN(bool row, s.Step());
+      GALLOP_ASSIGN_OR_RETURN(bool row, s.Step());
       if (!row) return AnimationNotFound(id);
       st.num_frames = static_cast<int>(s.ColumnInt64(0));
       st.num_triangles = static_cast<int>(s.ColumnInt64(1));
@@ -1082,27 +1094,28 @@ absl::StatusOr<AnalysisRecord> SqliteStore::GetAnalysis(int64_t id) {
       r.degenerate_voxels = s.ColumnInt64(11);
       r.degenerate_triangles = static_cast<int>(s.ColumnInt64(12));
       r.options_json = s.ColumnText(13);
-      ASSIGN_OR_RETURN(r.timings, TimingsFromJson(s.ColumnText(14), id));
+      GALLOP_ASSIGN_OR_RETURN(r.timings, TimingsFromJson(s.ColumnText(14), id));
     }
     {
-      ASSIGN_OR_RETURN(Statement s, c.Prepare("SELECT first_frame, ds FROM temporal_segments "
-                                              "WHERE animation_id = ?1 ORDER BY segment_index"));
+      GALLOP_ASSIGN_OR_RETURN(Statement s,
+                              c.Prepare("SELECT first_frame, ds FROM temporal_segments "
+                                        "WHERE animation_id = ?1 ORDER BY segment_index"));
       s.Bind(1, id);
       for (;;) {
-        ASSIGN_OR_RETURN(bool row, s.Step());
+        GALLOP_ASSIGN_OR_RETURN(bool row, s.Step());
         if (!row) break;
         t.boundaries.push_back(static_cast<int>(s.ColumnInt64(0)));
         t.segment_ds.push_back(s.ColumnDouble(1));
       }
     }
     {
-      ASSIGN_OR_RETURN(Statement s,
-                       c.Prepare("SELECT segment_index, first_frame, last_frame, deformed_voxels, "
+      GALLOP_ASSIGN_OR_RETURN(
+          Statement s, c.Prepare("SELECT segment_index, first_frame, last_frame, deformed_voxels, "
                                  "triangle_count, footprint FROM spatiotemporal_segments "
                                  "WHERE animation_id = ?1 ORDER BY segment_index"));
       s.Bind(1, id);
       for (;;) {
-        ASSIGN_OR_RETURN(bool row, s.Step());
+        GALLOP_ASSIGN_OR_RETURN(bool row, s.Step());
         if (!row) break;
         SpatioTemporalSegment segment;
         segment.first_frame = static_cast<int>(s.ColumnInt64(1));
@@ -1110,7 +1123,7 @@ absl::StatusOr<AnalysisRecord> SqliteStore::GetAnalysis(int64_t id) {
         segment.deformed_voxels = s.ColumnInt64(3);
         const std::string what =
             absl::StrCat("animation ", id, " spatio-temporal segment ", s.ColumnInt64(0));
-        ASSIGN_OR_RETURN(segment.triangles, DecodeAscendingList(s.ColumnBlob(5), what));
+        GALLOP_ASSIGN_OR_RETURN(segment.triangles, DecodeAscendingList(s.ColumnBlob(5), what));
         if (static_cast<int64_t>(segment.triangles.size()) != s.ColumnInt64(4)) {
           return absl::DataLossError(absl::StrCat(what, ": footprint holds ",
                                                   segment.triangles.size(), " triangles, ",
@@ -1120,32 +1133,34 @@ absl::StatusOr<AnalysisRecord> SqliteStore::GetAnalysis(int64_t id) {
       }
     }
     {
-      ASSIGN_OR_RETURN(Statement s, c.Prepare("SELECT bins, histograms FROM strain_histograms "
-                                              "WHERE animation_id = ?1"));
+      GALLOP_ASSIGN_OR_RETURN(Statement s,
+                              c.Prepare("SELECT bins, histograms FROM strain_histograms "
+                                        "WHERE animation_id = ?1"));
       s.Bind(1, id);
-      ASSIGN_OR_RETURN(bool row, s.Step());
+      GALLOP_ASSIGN_OR_RETURN(bool row, s.Step());
       if (row) {
-        ASSIGN_OR_RETURN(r.histograms, DecodeHistograms(s, 0, id, st.num_frames));
+        GALLOP_ASSIGN_OR_RETURN(r.histograms, DecodeHistograms(s, 0, id, st.num_frames));
         r.histogram_bins = static_cast<int>(s.ColumnInt64(0));
       }
     }
-    RETURN_IF_ERROR(txn.Commit());
+    GALLOP_RETURN_IF_ERROR(txn.Commit());
     return r;
   });
 }
 
 absl::StatusOr<EvolvingGraph> SqliteStore::GetEvolvingGraph(int64_t id, Detail detail) {
   return WithReader([&](Connection& c) -> absl::StatusOr<EvolvingGraph> {
-    ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kRead));
-    RETURN_IF_ERROR(RequireAnimation(c, id));
+    GALLOP_ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kRead));
+    GALLOP_RETURN_IF_ERROR(RequireAnimation(c, id));
     EvolvingGraph graph;
     {
-      ASSIGN_OR_RETURN(Statement s, c.Prepare("SELECT key_frame_index, first_frame, last_frame, "
-                                              "graph, node_of_triangle FROM key_frames WHERE "
-                                              "animation_id = ?1 ORDER BY key_frame_index"));
+      GALLOP_ASSIGN_OR_RETURN(Statement s,
+                              c.Prepare("SELECT key_frame_index, first_frame, last_frame, "
+                                        "graph, node_of_triangle FROM key_frames WHERE "
+                                        "animation_id = ?1 ORDER BY key_frame_index"));
       s.Bind(1, id);
       for (;;) {
-        ASSIGN_OR_RETURN(bool row, s.Step());
+        GALLOP_ASSIGN_OR_RETURN(bool row, s.Step());
         if (!row) break;
         const std::string what = absl::StrCat("animation ", id, " key frame ", s.ColumnInt64(0));
         if (s.ColumnInt64(0) != static_cast<int64_t>(graph.key_frames.size())) {
@@ -1155,16 +1170,16 @@ absl::StatusOr<EvolvingGraph> SqliteStore::GetEvolvingGraph(int64_t id, Detail d
         KeyFrame kf;
         kf.first_frame = static_cast<int>(s.ColumnInt64(1));
         kf.last_frame = static_cast<int>(s.ColumnInt64(2));
-        ASSIGN_OR_RETURN(DecodedGraph decoded, DecodeGraph(s.ColumnBlob(3), what));
+        GALLOP_ASSIGN_OR_RETURN(DecodedGraph decoded, DecodeGraph(s.ColumnBlob(3), what));
         kf.graph = std::move(decoded.graph);
         kf.active_segments = std::move(decoded.active_segments);
         if (detail == Detail::kFull) {
-          ASSIGN_OR_RETURN(kf.node_of_triangle, DecodeIntList(s.ColumnBlob(4), what));
+          GALLOP_ASSIGN_OR_RETURN(kf.node_of_triangle, DecodeIntList(s.ColumnBlob(4), what));
         }
         graph.key_frames.push_back(std::move(kf));
       }
     }
-    RETURN_IF_ERROR(txn.Commit());
+    GALLOP_RETURN_IF_ERROR(txn.Commit());
     return graph;
   });
 }
@@ -1183,34 +1198,35 @@ absl::StatusOr<InsertedModel> SqliteStore::InsertModel(const NewModel& model,
   }
   absl::MutexLock lock(&writer_mu_);
   Connection& c = *writer_;
-  ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kWrite));
+  GALLOP_ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kWrite));
   InsertedModel inserted;
   {
-    ASSIGN_OR_RETURN(Statement s,
-                     c.Prepare("INSERT INTO models (blob, created_at_us, trained_on_animations, "
+    GALLOP_ASSIGN_OR_RETURN(
+        Statement s, c.Prepare("INSERT INTO models (blob, created_at_us, trained_on_animations, "
                                "metadata_json) VALUES (?1, ?2, ?3, ?4)"));
     s.BindBlobNoCopy(1, model.blob).Bind(2, ToMicros(absl::Now()));
     s.Bind(3, model.trained_on_animations).BindText(4, JsonOrEmptyObject(model.metadata_json));
-    RETURN_IF_ERROR(s.Run());
+    GALLOP_RETURN_IF_ERROR(s.Run());
     inserted.version = c.last_insert_rowid();
   }
   // Activated and pruned before the labels are written: the prune then spares the new active
   // version, and a failure in the labels rolls the prune back with everything else.
-  if (activate) RETURN_IF_ERROR(SetActiveModel(c, inserted.version));
+  if (activate) GALLOP_RETURN_IF_ERROR(SetActiveModel(c, inserted.version));
   if (model.keep_versions > 0) {
-    ASSIGN_OR_RETURN(inserted.pruned_versions, PruneModels(c, model.keep_versions));
+    GALLOP_ASSIGN_OR_RETURN(inserted.pruned_versions, PruneModels(c, model.keep_versions));
   }
-  ASSIGN_OR_RETURN(inserted.labelled_animations, WriteLabelSequences(c, inserted.version, labels));
-  RETURN_IF_ERROR(txn.Commit());
+  GALLOP_ASSIGN_OR_RETURN(inserted.labelled_animations,
+                          WriteLabelSequences(c, inserted.version, labels));
+  GALLOP_RETURN_IF_ERROR(txn.Commit());
   return inserted;
 }
 
 absl::Status SqliteStore::ActivateModel(int64_t version) {
   absl::MutexLock lock(&writer_mu_);
   Connection& c = *writer_;
-  ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kWrite));
-  RETURN_IF_ERROR(RequireModel(c, version));
-  RETURN_IF_ERROR(SetActiveModel(c, version));
+  GALLOP_ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kWrite));
+  GALLOP_RETURN_IF_ERROR(RequireModel(c, version));
+  GALLOP_RETURN_IF_ERROR(SetActiveModel(c, version));
   return txn.Commit();
 }
 
@@ -1227,35 +1243,35 @@ absl::StatusOr<int64_t> SqliteStore::PutLabelSequences(int64_t version,
                                                        absl::Span<const AnimationLabels> labels) {
   absl::MutexLock lock(&writer_mu_);
   Connection& c = *writer_;
-  ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kWrite));
-  RETURN_IF_ERROR(RequireModel(c, version));
-  ASSIGN_OR_RETURN(int64_t written, WriteLabelSequences(c, version, labels));
-  RETURN_IF_ERROR(txn.Commit());
+  GALLOP_ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kWrite));
+  GALLOP_RETURN_IF_ERROR(RequireModel(c, version));
+  GALLOP_ASSIGN_OR_RETURN(int64_t written, WriteLabelSequences(c, version, labels));
+  GALLOP_RETURN_IF_ERROR(txn.Commit());
   return written;
 }
 
 absl::StatusOr<std::vector<IndexedAnimation>> SqliteStore::LoadLabelSequences(int64_t version) {
   return WithReader([&](Connection& c) -> absl::StatusOr<std::vector<IndexedAnimation>> {
-    ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kRead));
-    RETURN_IF_ERROR(RequireModel(c, version));
+    GALLOP_ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kRead));
+    GALLOP_RETURN_IF_ERROR(RequireModel(c, version));
     std::vector<IndexedAnimation> out;
     std::vector<int64_t> expected_key_frames;
     {
-      ASSIGN_OR_RETURN(Statement s,
-                       c.Prepare("SELECT a.id, a.name, a.num_frames, a.num_key_frames, l.labels, "
+      GALLOP_ASSIGN_OR_RETURN(
+          Statement s, c.Prepare("SELECT a.id, a.name, a.num_frames, a.num_key_frames, l.labels, "
                                  "l.self_score FROM label_sequences l JOIN animations a ON "
                                  "a.id = l.animation_id WHERE l.model_version = ?1 "
                                  "ORDER BY l.animation_id"));
       s.Bind(1, version);
       for (;;) {
-        ASSIGN_OR_RETURN(bool row, s.Step());
+        GALLOP_ASSIGN_OR_RETURN(bool row, s.Step());
         if (!row) break;
         IndexedAnimation r;
         r.animation_id = s.ColumnInt64(0);
         r.name = s.ColumnText(1);
         r.num_frames = static_cast<int>(s.ColumnInt64(2));
         expected_key_frames.push_back(s.ColumnInt64(3));
-        ASSIGN_OR_RETURN(
+        GALLOP_ASSIGN_OR_RETURN(
             r.labels,
             DecodeIntList(s.ColumnBlob(4), absl::StrCat("labels of animation ", r.animation_id,
                                                         " under model ", version)));
@@ -1267,11 +1283,11 @@ absl::StatusOr<std::vector<IndexedAnimation>> SqliteStore::LoadLabelSequences(in
     // Ordering by l.animation_id (not the joined table's column) lets SQLite walk the primary
     // keys in order instead of sorting every row in a temporary B-tree.
     auto merge = [&](absl::string_view sql, auto&& add) -> absl::Status {
-      ASSIGN_OR_RETURN(Statement s, c.Prepare(sql));
+      GALLOP_ASSIGN_OR_RETURN(Statement s, c.Prepare(sql));
       s.Bind(1, version);
       size_t cursor = 0;
       for (;;) {
-        ASSIGN_OR_RETURN(bool row, s.Step());
+        GALLOP_ASSIGN_OR_RETURN(bool row, s.Step());
         if (!row) break;
         const int64_t id = s.ColumnInt64(0);
         while (cursor < out.size() && out[cursor].animation_id < id) ++cursor;
@@ -1279,11 +1295,11 @@ absl::StatusOr<std::vector<IndexedAnimation>> SqliteStore::LoadLabelSequences(in
       }
       return absl::OkStatus();
     };
-    RETURN_IF_ERROR(merge(
+    GALLOP_RETURN_IF_ERROR(merge(
         "SELECT t.animation_id, t.tag FROM label_sequences l JOIN animation_tags t ON "
         "t.animation_id = l.animation_id WHERE l.model_version = ?1 ORDER BY l.animation_id, t.tag",
         [](IndexedAnimation& r, const Statement& s) { r.tags.push_back(s.ColumnText(1)); }));
-    RETURN_IF_ERROR(
+    GALLOP_RETURN_IF_ERROR(
         merge("SELECT k.animation_id, k.first_frame FROM label_sequences l JOIN key_frames k ON "
               "k.animation_id = l.animation_id WHERE l.model_version = ?1 "
               "ORDER BY l.animation_id, k.key_frame_index",
@@ -1291,7 +1307,7 @@ absl::StatusOr<std::vector<IndexedAnimation>> SqliteStore::LoadLabelSequences(in
                 r.key_frame_starts.push_back(static_cast<int32_t>(s.ColumnInt64(1)));
               }));
     absl::Status histograms_ok;
-    RETURN_IF_ERROR(
+    GALLOP_RETURN_IF_ERROR(
         merge("SELECT h.animation_id, h.bins, h.histograms FROM label_sequences l JOIN "
               "strain_histograms h ON h.animation_id = l.animation_id WHERE l.model_version = ?1 "
               "ORDER BY l.animation_id",
@@ -1305,7 +1321,7 @@ absl::StatusOr<std::vector<IndexedAnimation>> SqliteStore::LoadLabelSequences(in
                 r.histograms = *std::move(h);
                 r.histogram_bins = static_cast<int>(s.ColumnInt64(1));
               }));
-    RETURN_IF_ERROR(histograms_ok);
+    GALLOP_RETURN_IF_ERROR(histograms_ok);
     for (size_t i = 0; i < out.size(); ++i) {
       const IndexedAnimation& r = out[i];
       if (static_cast<int64_t>(r.key_frame_starts.size()) != expected_key_frames[i] ||
@@ -1316,41 +1332,42 @@ absl::StatusOr<std::vector<IndexedAnimation>> SqliteStore::LoadLabelSequences(in
                                                 expected_key_frames[i], " recorded"));
       }
     }
-    RETURN_IF_ERROR(txn.Commit());
+    GALLOP_RETURN_IF_ERROR(txn.Commit());
     return out;
   });
 }
 
 absl::StatusOr<std::vector<int64_t>> SqliteStore::ListUnlabelled(int64_t version) {
   return WithReader([&](Connection& c) -> absl::StatusOr<std::vector<int64_t>> {
-    ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kRead));
-    RETURN_IF_ERROR(RequireModel(c, version));
+    GALLOP_ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kRead));
+    GALLOP_RETURN_IF_ERROR(RequireModel(c, version));
     std::vector<int64_t> ids;
     {
-      ASSIGN_OR_RETURN(Statement s,
-                       c.Prepare("SELECT a.id FROM animations a WHERE NOT EXISTS (SELECT 1 FROM "
+      GALLOP_ASSIGN_OR_RETURN(
+          Statement s, c.Prepare("SELECT a.id FROM animations a WHERE NOT EXISTS (SELECT 1 FROM "
                                  "label_sequences l WHERE l.model_version = ?1 AND "
                                  "l.animation_id = a.id) ORDER BY a.id"));
       s.Bind(1, version);
       for (;;) {
-        ASSIGN_OR_RETURN(bool row, s.Step());
+        GALLOP_ASSIGN_OR_RETURN(bool row, s.Step());
         if (!row) break;
         ids.push_back(s.ColumnInt64(0));
       }
     }
-    RETURN_IF_ERROR(txn.Commit());
+    GALLOP_RETURN_IF_ERROR(txn.Commit());
     return ids;
   });
 }
 
 absl::StatusOr<std::map<std::string, int64_t>> SqliteStore::CountRows() {
   return WithReader([](Connection& c) -> absl::StatusOr<std::map<std::string, int64_t>> {
-    ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kRead));
+    GALLOP_ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kRead));
     std::map<std::string, int64_t> counts;
     for (const char* table : kTables) {
-      ASSIGN_OR_RETURN(counts[table], c.QueryInt64(absl::StrCat("SELECT COUNT(*) FROM ", table)));
+      GALLOP_ASSIGN_OR_RETURN(counts[table],
+                              c.QueryInt64(absl::StrCat("SELECT COUNT(*) FROM ", table)));
     }
-    RETURN_IF_ERROR(txn.Commit());
+    GALLOP_RETURN_IF_ERROR(txn.Commit());
     return counts;
   });
 }

@@ -301,7 +301,7 @@ absl::Status RunExport(const ExportFlags& flags, std::ostream& out, std::ostream
   if (!stub.ok()) return stub.status();
   const std::filesystem::path dir(flags.dir);
   // Stale frames beside the new ones would read back as one longer animation.
-  if (absl::Status s = io_internal::PrepareEmptyFrameFolder(dir, ".drc"); !s.ok()) {
+  if (absl::Status s = PrepareEmptyFrameFolder(dir, ".drc"); !s.ok()) {
     return Annotate(s, absl::StrCat("export ", flags.id));
   }
 
@@ -323,7 +323,7 @@ absl::Status RunExport(const ExportFlags& flags, std::ostream& out, std::ostream
       continue;
     }
     const std::filesystem::path file = dir / absl::StrFormat("frame_%04d.drc", frames);
-    write_error = io_internal::WriteStringToFile(file, message.frame());
+    write_error = WriteStringToFile(file, message.frame());
     if (!write_error.ok()) {
       // Ends the stream; Finish() then reports CANCELLED, which is not the story to tell.
       context.TryCancel();

@@ -36,19 +36,19 @@ bool IsDracoFolder(const fs::path& path) {
   for (fs::directory_iterator it(path, ec), end; !ec && it != end; it.increment(ec)) {
     if (!it->is_regular_file(ec)) continue;
     // A folder with .obj files too is ambiguous; ReadDeformingMesh() explains that.
-    if (io_internal::HasExtension(it->path(), ".obj")) return false;
-    has_drc = has_drc || io_internal::HasExtension(it->path(), ".drc");
+    if (HasExtension(it->path(), ".obj")) return false;
+    has_drc = has_drc || HasExtension(it->path(), ".drc");
   }
   return has_drc;
 }
 
 absl::StatusOr<UploadSource> LoadDracoFolder(const std::string& path) {
-  absl::StatusOr<std::vector<fs::path>> files = io_internal::ListFramesByNumber(path, ".drc");
+  absl::StatusOr<std::vector<fs::path>> files = ListFramesByNumber(path, ".drc");
   if (!files.ok()) return files.status();
   UploadSource source;
   source.frames.reserve(files->size());
   for (const fs::path& file : *files) {
-    absl::StatusOr<std::string> bytes = io_internal::ReadFileToString(file);
+    absl::StatusOr<std::string> bytes = ReadFileToString(file);
     if (!bytes.ok()) return bytes.status();
     source.bytes += static_cast<int64_t>(bytes->size());
     source.frames.push_back(*std::move(bytes));

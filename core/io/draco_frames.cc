@@ -286,8 +286,9 @@ absl::StatusOr<DeformingMesh> DecodeFrames(absl::Span<const std::string> frames,
   if (frames.empty()) {
     return absl::InvalidArgumentError(absl::StrCat(names.source(), ": no frames"));
   }
-  ASSIGN_OR_RETURN(const std::unique_ptr<draco::Mesh> frame0, DecodeOne(frames[0], 0, names));
-  ASSIGN_OR_RETURN(const Layout layout, LayoutOf(*frame0, names));
+  GALLOP_ASSIGN_OR_RETURN(const std::unique_ptr<draco::Mesh> frame0,
+                          DecodeOne(frames[0], 0, names));
+  GALLOP_ASSIGN_OR_RETURN(const Layout layout, LayoutOf(*frame0, names));
   const int num_frames = static_cast<int>(frames.size());
   const size_t frame_floats = static_cast<size_t>(layout.num_vertices) * 3;
   std::vector<float> positions(frame_floats * frames.size());
@@ -300,9 +301,9 @@ absl::StatusOr<DeformingMesh> DecodeFrames(absl::Span<const std::string> frames,
                                               positions.data() + p * frame_floats)
                                : decoded.status();
   }
-  for (const absl::Status& status : statuses) RETURN_IF_ERROR(status);
+  for (const absl::Status& status : statuses) GALLOP_RETURN_IF_ERROR(status);
 
-  ASSIGN_OR_RETURN(TriangleMatrix triangles, TrianglesOf(layout, names));
+  GALLOP_ASSIGN_OR_RETURN(TriangleMatrix triangles, TrianglesOf(layout, names));
   return DeformingMesh::Create(std::move(triangles), layout.num_vertices, std::move(positions),
                                names.source());
 }
@@ -311,7 +312,7 @@ absl::StatusOr<DeformingMesh> DecodeFrames(absl::Span<const std::string> frames,
 
 absl::StatusOr<std::vector<std::string>> EncodeDracoFrames(const DeformingMesh& mesh,
                                                            const DracoEncodeOptions& options) {
-  RETURN_IF_ERROR(ValidateOptions(options));
+  GALLOP_RETURN_IF_ERROR(ValidateOptions(options));
   const std::string where = mesh.source().empty() ? std::string("mesh") : mesh.source();
   // Draco's decoder refuses a mesh with more points than corners (measured with 1.5.5), so such
   // a mesh (many unused vertices) is rejected here rather than written undecodable.
@@ -362,7 +363,7 @@ absl::StatusOr<std::vector<std::string>> EncodeDracoFrames(const DeformingMesh& 
       }
     }
   }
-  for (const absl::Status& status : statuses) RETURN_IF_ERROR(status);
+  for (const absl::Status& status : statuses) GALLOP_RETURN_IF_ERROR(status);
   return frames;
 }
 
@@ -421,12 +422,12 @@ absl::Status DracoFrameDecoder::Add(std::string_view bytes) {
   failed_ = true;  // until this frame is in
   const FrameNames names(source_, {});
   const int p = frames_;
-  RETURN_IF_ERROR(CheckDeclaredCounts(bytes, p));
-  ASSIGN_OR_RETURN(std::unique_ptr<draco::Mesh> mesh, DecodeOne(bytes, p, names));
+  GALLOP_RETURN_IF_ERROR(CheckDeclaredCounts(bytes, p));
+  GALLOP_ASSIGN_OR_RETURN(std::unique_ptr<draco::Mesh> mesh, DecodeOne(bytes, p, names));
   if (p == 0) {
     auto state = std::make_unique<State>();
     state->frame0 = std::move(mesh);
-    ASSIGN_OR_RETURN(state->layout, LayoutOf(*state->frame0, names));
+    GALLOP_ASSIGN_OR_RETURN(state->layout, LayoutOf(*state->frame0, names));
     state->layout.frame0 = state->frame0.get();  // LayoutOf saw the same mesh
     if (state->layout.num_vertices > max_vertices_) {
       return absl::ResourceExhaustedError(absl::StrCat(
@@ -457,7 +458,7 @@ absl::StatusOr<DeformingMesh> DracoFrameDecoder::Finish() {
   }
   const std::unique_ptr<State> state = std::move(state_);
   frames_ = 0;
-  ASSIGN_OR_RETURN(TriangleMatrix triangles, TrianglesOf(state->layout, names));
+  GALLOP_ASSIGN_OR_RETURN(TriangleMatrix triangles, TrianglesOf(state->layout, names));
   return DeformingMesh::Create(std::move(triangles), state->layout.num_vertices,
                                std::move(state->positions), names.source());
 }
@@ -470,30 +471,30 @@ absl::StatusOr<DeformingMesh> DecodeDracoFrames(absl::Span<const std::string> fr
 absl::StatusOr<DeformingMesh> ReadDracoFrames(absl::Span<const std::filesystem::path> files) {
   std::vector<std::string> frames(files.size());
   for (size_t p = 0; p < files.size(); ++p) {
-    ASSIGN_OR_RETURN(frames[p], io_internal::ReadFileToString(files[p]));
+    GALLOP_ASSIGN_OR_RETURN(frames[p], ReadFileToString(files[p]));
   }
   std::string source = files.empty() ? std::string() : files.front().parent_path().string();
   return DecodeFrames(frames, FrameNames(std::move(source), files));
 }
 
 absl::StatusOr<DeformingMesh> ReadDracoFolder(const std::filesystem::path& dir) {
-  ASSIGN_OR_RETURN(const std::vector<std::filesystem::path> files,
-                   io_internal::ListFramesByNumber(dir, ".drc"));
+  GALLOP_ASSIGN_OR_RETURN(const std::vector<std::filesystem::path> files,
+                          ListFramesByNumber(dir, ".drc"));
   std::vector<std::string> frames(files.size());
   for (size_t p = 0; p < files.size(); ++p) {
-    ASSIGN_OR_RETURN(frames[p], io_internal::ReadFileToString(files[p]));
+    GALLOP_ASSIGN_OR_RETURN(frames[p], ReadFileToString(files[p]));
   }
   return DecodeFrames(frames, FrameNames(dir.string(), files));
 }
 
 absl::Status WriteDracoFolder(const DeformingMesh& mesh, const std::filesystem::path& dir,
                               const DracoEncodeOptions& options) {
-  ASSIGN_OR_RETURN(const std::vector<std::string> frames, EncodeDracoFrames(mesh, options));
-  RETURN_IF_ERROR(io_internal::PrepareEmptyFrameFolder(dir, ".drc"));
+  GALLOP_ASSIGN_OR_RETURN(const std::vector<std::string> frames, EncodeDracoFrames(mesh, options));
+  GALLOP_RETURN_IF_ERROR(PrepareEmptyFrameFolder(dir, ".drc"));
   for (size_t p = 0; p < frames.size(); ++p) {
     char name[32];
     std::snprintf(name, sizeof(name), "frame_%04zu.drc", p);
-    RETURN_IF_ERROR(io_internal::WriteStringToFile(dir / name, frames[p]));
+    GALLOP_RETURN_IF_ERROR(WriteStringToFile(dir / name, frames[p]));
   }
   return absl::OkStatus();
 }

@@ -11,7 +11,7 @@
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 
-namespace gallop::io_internal {
+namespace gallop {
 namespace {
 
 struct FileCloser {
@@ -137,4 +137,4 @@ absl::Status PrepareEmptyFrameFolder(const std::filesystem::path& dir,
   return absl::OkStatus();
 }
 
-}  // namespace gallop::io_internal
+}  // namespace gallop

@@ -1,5 +1,6 @@
-// File helpers shared by the core/io readers and writers: whole-file reads and writes with
-// statuses that name the path, and listing a folder's frame files in frame-number order.
+// File helpers of the core/io readers and writers, public for every layer that reads or writes
+// animation files: whole-file reads and writes with statuses that name the path, and listing a
+// folder's frame files in frame-number order.
 #ifndef GALLOP_CORE_IO_FILE_UTIL_H_
 #define GALLOP_CORE_IO_FILE_UTIL_H_
 
@@ -13,7 +14,7 @@
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
 
-namespace gallop::io_internal {
+namespace gallop {
 
 // The whole content of `file`. NOT_FOUND when it does not exist, INVALID_ARGUMENT when it is a
 // directory, the errno-derived code for other failures; messages name the file.
@@ -41,6 +42,6 @@ absl::StatusOr<std::vector<std::filesystem::path>> ListFramesByNumber(
 // FAILED_PRECONDITION naming one such file).
 absl::Status PrepareEmptyFrameFolder(const std::filesystem::path& dir, absl::string_view extension);
 
-}  // namespace gallop::io_internal
+}  // namespace gallop
 
 #endif  // GALLOP_CORE_IO_FILE_UTIL_H_

@@ -140,7 +140,7 @@ absl::StatusOr<ObjMesh> ParseObj(absl::string_view text, absl::string_view sourc
 }
 
 absl::StatusOr<ObjMesh> ReadObjFile(const std::filesystem::path& file) {
-  ASSIGN_OR_RETURN(const std::string text, io_internal::ReadFileToString(file));
+  GALLOP_ASSIGN_OR_RETURN(const std::string text, ReadFileToString(file));
   return ParseObj(text, file.string());
 }
 
@@ -167,8 +167,8 @@ std::string FormatObj(absl::Span<const float> positions, const TriangleMatrix& t
 }
 
 absl::StatusOr<DeformingMesh> ReadObjFolder(const std::filesystem::path& dir) {
-  ASSIGN_OR_RETURN(const std::vector<std::filesystem::path> files,
-                   io_internal::ListFramesByNumber(dir, ".obj"));
+  GALLOP_ASSIGN_OR_RETURN(const std::vector<std::filesystem::path> files,
+                          ListFramesByNumber(dir, ".obj"));
   const int num_files = static_cast<int>(files.size());
   std::vector<std::optional<absl::StatusOr<ObjMesh>>> frames(files.size());
 #pragma omp parallel for schedule(dynamic, 1)
@@ -213,13 +213,13 @@ absl::StatusOr<DeformingMesh> ReadObjFolder(const std::filesystem::path& dir) {
 }
 
 absl::Status WriteObjFolder(const DeformingMesh& mesh, const std::filesystem::path& dir) {
-  RETURN_IF_ERROR(io_internal::PrepareEmptyFrameFolder(dir, ".obj"));
+  GALLOP_RETURN_IF_ERROR(PrepareEmptyFrameFolder(dir, ".obj"));
   const size_t frame_floats = static_cast<size_t>(mesh.num_vertices()) * 3;
   for (int p = 0; p < mesh.num_frames(); ++p) {
     char name[32];
     std::snprintf(name, sizeof(name), "frame_%04d.obj", p);
     const absl::Span<const float> frame(mesh.positions().data() + p * frame_floats, frame_floats);
-    RETURN_IF_ERROR(io_internal::WriteStringToFile(dir / name, FormatObj(frame, mesh.triangles())));
+    GALLOP_RETURN_IF_ERROR(WriteStringToFile(dir / name, FormatObj(frame, mesh.triangles())));
   }
   return absl::OkStatus();
 }

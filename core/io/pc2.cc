@@ -39,8 +39,7 @@ struct PairPaths {
 };
 
 absl::StatusOr<PairPaths> PairOf(const std::filesystem::path& obj_or_pc2) {
-  if (!io_internal::HasExtension(obj_or_pc2, ".obj") &&
-      !io_internal::HasExtension(obj_or_pc2, ".pc2")) {
+  if (!HasExtension(obj_or_pc2, ".obj") && !HasExtension(obj_or_pc2, ".pc2")) {
     return absl::InvalidArgumentError(
         absl::StrCat(obj_or_pc2.string(), ": expected an .obj or .pc2 file"));
   }
@@ -53,9 +52,9 @@ absl::StatusOr<PairPaths> PairOf(const std::filesystem::path& obj_or_pc2) {
 }  // namespace
 
 absl::StatusOr<DeformingMesh> ReadObjPc2(const std::filesystem::path& obj_or_pc2) {
-  ASSIGN_OR_RETURN(const PairPaths paths, PairOf(obj_or_pc2));
-  ASSIGN_OR_RETURN(ObjMesh obj, ReadObjFile(paths.obj));
-  ASSIGN_OR_RETURN(const std::string data, io_internal::ReadFileToString(paths.pc2));
+  GALLOP_ASSIGN_OR_RETURN(const PairPaths paths, PairOf(obj_or_pc2));
+  GALLOP_ASSIGN_OR_RETURN(ObjMesh obj, ReadObjFile(paths.obj));
+  GALLOP_ASSIGN_OR_RETURN(const std::string data, ReadFileToString(paths.pc2));
   return ParsePc2(data, paths.pc2.string(), std::move(obj), paths.obj.string());
 }
 
@@ -107,9 +106,9 @@ absl::StatusOr<DeformingMesh> ParsePc2(absl::string_view pc2, std::string pc2_na
 }
 
 absl::Status WriteObjPc2(const DeformingMesh& mesh, const std::filesystem::path& obj_or_pc2) {
-  ASSIGN_OR_RETURN(const PairPaths paths, PairOf(obj_or_pc2));
+  GALLOP_ASSIGN_OR_RETURN(const PairPaths paths, PairOf(obj_or_pc2));
   const size_t frame_floats = static_cast<size_t>(mesh.num_vertices()) * 3;
-  RETURN_IF_ERROR(io_internal::WriteStringToFile(
+  GALLOP_RETURN_IF_ERROR(WriteStringToFile(
       paths.obj,
       FormatObj(absl::MakeConstSpan(mesh.positions().data(), frame_floats), mesh.triangles())));
   Pc2Header header;
@@ -123,7 +122,7 @@ absl::Status WriteObjPc2(const DeformingMesh& mesh, const std::filesystem::path&
   std::memcpy(data.data(), &header, kHeaderBytes);
   std::memcpy(data.data() + kHeaderBytes, mesh.positions().data(),
               mesh.positions().size() * sizeof(float));
-  return io_internal::WriteStringToFile(paths.pc2, data);
+  return WriteStringToFile(paths.pc2, data);
 }
 
 }  // namespace gallop

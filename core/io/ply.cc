@@ -55,7 +55,7 @@ absl::Status WritePlyWithFaceColors(const std::filesystem::path& file,
     for (int k = 0; k < 3; ++k) Append(&out, triangles(t, k));
     out.append(reinterpret_cast<const char*>(face_rgb[t].data()), 3);
   }
-  return io_internal::WriteStringToFile(file, out);
+  return WriteStringToFile(file, out);
 }
 
 }  // namespace gallop

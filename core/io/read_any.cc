@@ -25,8 +25,8 @@ absl::StatusOr<DeformingMesh> ReadDeformingMesh(const std::filesystem::path& pat
     for (std::filesystem::directory_iterator it(path, ec), end; !ec && it != end;
          it.increment(ec)) {
       if (!it->is_regular_file(ec)) continue;
-      has_obj = has_obj || io_internal::HasExtension(it->path(), ".obj");
-      has_drc = has_drc || io_internal::HasExtension(it->path(), ".drc");
+      has_obj = has_obj || HasExtension(it->path(), ".obj");
+      has_drc = has_drc || HasExtension(it->path(), ".drc");
     }
     if (ec) return absl::ErrnoToStatus(ec.value(), absl::StrCat(path.string(), ": cannot list"));
     if (has_obj && has_drc) {
@@ -38,10 +38,10 @@ absl::StatusOr<DeformingMesh> ReadDeformingMesh(const std::filesystem::path& pat
     return absl::InvalidArgumentError(
         absl::StrCat(path.string(), ": folder holds neither .obj nor .drc frames"));
   }
-  if (io_internal::HasExtension(path, ".obj") || io_internal::HasExtension(path, ".pc2")) {
+  if (HasExtension(path, ".obj") || HasExtension(path, ".pc2")) {
     return ReadObjPc2(path);
   }
-  if (io_internal::HasExtension(path, ".drc")) {
+  if (HasExtension(path, ".drc")) {
     return ReadDracoFrames(absl::MakeConstSpan(&path, 1));
   }
   return absl::InvalidArgumentError(
@@ -53,7 +53,7 @@ absl::StatusOr<DeformingMesh> ReadDeformingMesh(const std::filesystem::path& pat
 absl::StatusOr<DeformingMesh> ReadDeformingMesh(absl::Span<const std::filesystem::path> drc_files) {
   if (drc_files.empty()) return absl::InvalidArgumentError("no .drc files given");
   for (const auto& file : drc_files) {
-    if (!io_internal::HasExtension(file, ".drc")) {
+    if (!HasExtension(file, ".drc")) {
       return absl::InvalidArgumentError(absl::StrCat(file.string(), ": not a .drc file"));
     }
   }

@@ -600,7 +600,7 @@ absl::Status RigBuilder::Build(QuadrupedRig& rig) {
   const Eigen::Vector3d tail_down = Eigen::Vector3d(-0.3, 0, -1).normalized();
   Centerline tail_probe;
   tail_probe.AppendLine(tail_root, tail_root + 4 * (g.rz + g.cap_depth) * tail_out, 1);
-  ASSIGN_OR_RETURN(const double tail_inside, ExitArcLength(tail_probe, "tail"));
+  GALLOP_ASSIGN_OR_RETURN(const double tail_inside, ExitArcLength(tail_probe, "tail"));
   const Eigen::Vector3d tail_lead = tail_root + (tail_inside + 0.15 * b.tail_length) * tail_out;
   const Eigen::Vector3d tail_control = tail_lead + 0.3 * b.tail_length * tail_out;
   Centerline tail_line;
@@ -627,10 +627,10 @@ absl::Status RigBuilder::Build(QuadrupedRig& rig) {
   std::vector<char> removed_quad(static_cast<size_t>(g.rings) * S, 0);
   double x_margin = g.half_length;
   for (size_t a = 0; a < att.size(); ++a) {
-    ASSIGN_OR_RETURN(att[a].s_exit, ExitArcLength(*att[a].line, att[a].name));
-    ASSIGN_OR_RETURN(att[a].patch, FootprintPatch(att[a].line->Point(att[a].s_exit),
-                                                  att[a].line->Tangent(att[a].s_exit),
-                                                  att[a].radius, att[a].name));
+    GALLOP_ASSIGN_OR_RETURN(att[a].s_exit, ExitArcLength(*att[a].line, att[a].name));
+    GALLOP_ASSIGN_OR_RETURN(att[a].patch, FootprintPatch(att[a].line->Point(att[a].s_exit),
+                                                         att[a].line->Tangent(att[a].s_exit),
+                                                         att[a].radius, att[a].name));
     const Patch& p = att[a].patch;
     for (int k = p.k0; k <= p.k1; ++k) {
       for (int j = p.j0; j <= p.j1; ++j) {
@@ -706,7 +706,7 @@ absl::Status RigBuilder::Build(QuadrupedRig& rig) {
     tube.blends = {{J(kUpperJoint[leg]), s0 + h_hip, h_hip}, {J(kLowerJoint[leg]), knee, h_knee}};
     const BodyPart part = kLegPart[leg];
     tube.part = [part](double) { return part; };
-    RETURN_IF_ERROR(AddTube(tube, std::move(loop)));
+    GALLOP_RETURN_IF_ERROR(AddTube(tube, std::move(loop)));
   }
   {
     const Attachment& a = att[4];
@@ -738,7 +738,7 @@ absl::Status RigBuilder::Build(QuadrupedRig& rig) {
     if (!(h_neck > 0.2 * neck_step)) return Error("the neck is too short for its width");
     tube.blends = {{J(Joint::kNeck), s0 + h_neck, h_neck}, {J(Joint::kHead), head_s, h_head}};
     tube.part = [head_s](double s) { return s < head_s ? BodyPart::kNeck : BodyPart::kHead; };
-    RETURN_IF_ERROR(AddTube(tube, std::move(loop)));
+    GALLOP_RETURN_IF_ERROR(AddTube(tube, std::move(loop)));
   }
   {
     const Attachment& a = att[5];
@@ -759,7 +759,7 @@ absl::Status RigBuilder::Build(QuadrupedRig& rig) {
     const double h_tail = std::max(b.tail_radius, (s_end - s0) / (b.tail_rings - 1));
     tube.blends = {{J(Joint::kTail), s0 + h_tail, h_tail}};
     tube.part = [](double) { return BodyPart::kTail; };
-    RETURN_IF_ERROR(AddTube(tube, std::move(loop)));
+    GALLOP_RETURN_IF_ERROR(AddTube(tube, std::move(loop)));
   }
 
   // Drop unreferenced vertices (patch interiors), keeping the order of the rest.
@@ -1113,10 +1113,10 @@ std::optional<BodyShape> FindStandardBody(std::string_view name) {
 }
 
 absl::StatusOr<QuadrupedRig> BuildQuadrupedRig(const BodyShape& body) {
-  RETURN_IF_ERROR(ValidateBody(body));
+  GALLOP_RETURN_IF_ERROR(ValidateBody(body));
   QuadrupedRig rig;
   RigBuilder builder(body, MakeTorsoGrid(body));
-  RETURN_IF_ERROR(builder.Build(rig));
+  GALLOP_RETURN_IF_ERROR(builder.Build(rig));
   return rig;
 }
 
@@ -1155,7 +1155,7 @@ double FramePhase(Motion motion, const QuadrupedOptions& options, int frame) {
 
 absl::StatusOr<DeformingMesh> AnimateQuadruped(const QuadrupedRig& rig, Motion motion,
                                                const QuadrupedOptions& options) {
-  RETURN_IF_ERROR(ValidateOptions(options));
+  GALLOP_RETURN_IF_ERROR(ValidateOptions(options));
   const int num_vertices = static_cast<int>(rig.bind_positions.size());
   const size_t frame_floats = static_cast<size_t>(num_vertices) * 3;
   std::vector<float> positions(frame_floats * options.frames);
@@ -1177,8 +1177,8 @@ absl::StatusOr<DeformingMesh> AnimateQuadruped(const QuadrupedRig& rig, Motion m
 
 absl::StatusOr<DeformingMesh> GenerateQuadruped(const BodyShape& body, Motion motion,
                                                 const QuadrupedOptions& options) {
-  RETURN_IF_ERROR(ValidateOptions(options));
-  ASSIGN_OR_RETURN(QuadrupedRig rig, BuildQuadrupedRig(body));
+  GALLOP_RETURN_IF_ERROR(ValidateOptions(options));
+  GALLOP_ASSIGN_OR_RETURN(QuadrupedRig rig, BuildQuadrupedRig(body));
   return AnimateQuadruped(rig, motion, options);
 }
 

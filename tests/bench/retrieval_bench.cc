@@ -578,7 +578,13 @@ SignificanceMetrics EvaluateSignificance(const std::vector<CorpusEntry>& corpus,
   for (size_t q = 0; q < queries.size(); ++q) {
     std::vector<double> row(scores.cols());
     for (Eigen::Index c = 0; c < scores.cols(); ++c) row[c] = scores(q, c);
-    const absl::StatusOr<SearchSignificance> sig = SearchEValues(row);
+    // Scores in [0, 1] (rho, the fused score) are fitted on the scale the server uses; the
+    // baseline's minus-distances as they are.
+    std::vector<double> fitted = row;
+    if (std::all_of(row.begin(), row.end(), [](double s) { return s >= 0 && s <= 1; })) {
+      for (double& s : fitted) s = ChanceScale(s);
+    }
+    const absl::StatusOr<SearchSignificance> sig = SearchEValues(fitted);
     if (!sig.ok()) {
       ++m.failed_fits;
       continue;

@@ -84,5 +84,18 @@ TEST(SignificanceTest, RefusesCorporaTooSmallOrTooUniformToTellChanceFromAHit) {
   EXPECT_EQ(FitGumbel(bad).status().code(), absl::StatusCode::kInvalidArgument);
 }
 
+TEST(SignificanceTest, ChanceScaleRisesWithTheScoreAndStaysFiniteAtOne) {
+  EXPECT_EQ(ChanceScale(0), 0);
+  double previous = ChanceScale(0);
+  for (double s : {0.1, 0.5, 0.9, 0.99, 0.999999, 1.0}) {
+    const double t = ChanceScale(s);
+    EXPECT_GT(t, previous) << s;
+    EXPECT_TRUE(std::isfinite(t)) << s;
+    previous = t;
+  }
+  EXPECT_EQ(ChanceScale(1.5), ChanceScale(1));
+  EXPECT_NEAR(ChanceScale(1 - std::exp(-2.0)), 2, 1e-12);
+}
+
 }  // namespace
 }  // namespace gallop

@@ -50,11 +50,11 @@ std::string Concat(const std::vector<std::string>& frames) {
 }
 
 std::vector<std::string> ReadFrames(const fs::path& dir) {
-  auto files = io_internal::ListFramesByNumber(dir, ".drc");
+  auto files = ListFramesByNumber(dir, ".drc");
   GALLOP_FUZZ_CHECK(files.ok());
   std::vector<std::string> frames;
   for (const fs::path& file : *files) {
-    auto bytes = io_internal::ReadFileToString(file);
+    auto bytes = ReadFileToString(file);
     GALLOP_FUZZ_CHECK(bytes.ok());
     frames.push_back(*std::move(bytes));
   }
@@ -151,7 +151,7 @@ std::string SmallModelBlob() {
 std::string WithoutCrc(const std::string& blob) { return blob.substr(0, blob.size() - 4); }
 
 std::vector<Seed> ModelSeeds(const fs::path& testdata) {
-  auto v1 = io_internal::ReadFileToString(testdata / "motion_model_v1.bin");
+  auto v1 = ReadFileToString(testdata / "motion_model_v1.bin");
   GALLOP_FUZZ_CHECK(v1.ok());
   return {{"v1_fixture.body", WithoutCrc(*v1)},
           {"small.body", WithoutCrc(SmallModelBlob())},
@@ -177,7 +177,7 @@ std::vector<Seed> BlobSeeds() {
 void WriteSeeds(const fs::path& dir, const std::vector<Seed>& seeds) {
   fs::create_directories(dir);
   for (const Seed& seed : seeds) {
-    GALLOP_FUZZ_CHECK(io_internal::WriteStringToFile(dir / seed.name, seed.bytes).ok());
+    GALLOP_FUZZ_CHECK(WriteStringToFile(dir / seed.name, seed.bytes).ok());
   }
   std::printf("%s: %zu seeds\n", dir.string().c_str(), seeds.size());
 }

@@ -97,8 +97,7 @@ void ExpectSameAnalysis(const AnalysisRecord& got, const AnalysisRecord& want) {
   EXPECT_EQ(got.temporal.boundaries, want.temporal.boundaries);
   EXPECT_EQ(got.temporal.segment_ds, want.temporal.segment_ds);
   EXPECT_EQ(got.temporal.threshold, want.temporal.threshold);
-  EXPECT_EQ(got.temporal.options.theta1, want.temporal.options.theta1);
-  EXPECT_EQ(got.temporal.options.theta2, want.temporal.options.theta2);
+  EXPECT_TRUE(got.temporal.options == want.temporal.options);
   const auto& gs = got.spatiotemporal;
   const auto& ws = want.spatiotemporal;
   ASSERT_EQ(gs.segments.size(), ws.segments.size());

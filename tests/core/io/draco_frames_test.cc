@@ -274,7 +274,7 @@ TEST(DracoFramesTest, FolderRoundTripAndFileErrorsNameTheFile) {
   ASSERT_THAT(two, IsOk());
   EXPECT_EQ(two->num_frames(), 2);
 
-  ASSERT_TRUE(io_internal::WriteStringToFile(dir.path() / "anim" / "frame_0003.drc", "junk").ok());
+  ASSERT_TRUE(WriteStringToFile(dir.path() / "anim" / "frame_0003.drc", "junk").ok());
   auto bad = ReadDracoFolder(dir.path() / "anim");
   ASSERT_FALSE(bad.ok());
   EXPECT_THAT(bad, StatusIs(absl::StatusCode::kInvalidArgument));

@@ -5,7 +5,7 @@
 
 #include "tests/test_support.h"
 
-namespace gallop::io_internal {
+namespace gallop {
 namespace {
 
 using ::gallop::testing::IsOk;
@@ -45,4 +45,4 @@ TEST(FileUtilTest, ReadingAMissingFileIsNotFoundNamingIt) {
 }
 
 }  // namespace
-}  // namespace gallop::io_internal
+}  // namespace gallop

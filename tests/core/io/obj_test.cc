@@ -19,7 +19,7 @@ using ::gallop::testing::StatusIs;
 using ::testing::HasSubstr;
 
 void WriteText(const std::filesystem::path& file, const std::string& text) {
-  ASSERT_TRUE(io_internal::WriteStringToFile(file, text).ok()) << file;
+  ASSERT_TRUE(WriteStringToFile(file, text).ok()) << file;
 }
 
 TEST(ObjTest, ParsesEveryFaceCornerFormAndNegativeIndices) {

@@ -39,7 +39,7 @@ TEST(Pc2Test, WritesTheDocumentedHeader) {
   const DeformingMesh mesh = testing::WavyGrid(3, 3, 2);
   testing::TempDir dir;
   ASSERT_TRUE(WriteObjPc2(mesh, dir.path() / "h.obj").ok());
-  auto data = io_internal::ReadFileToString(dir.path() / "h.pc2");
+  auto data = ReadFileToString(dir.path() / "h.pc2");
   ASSERT_TRUE(data.ok());
   ASSERT_EQ(data->size(), 32u + 2 * 9 * 12);
   EXPECT_EQ(std::memcmp(data->data(), "POINTCACHE2\0", 12), 0);
@@ -79,10 +79,10 @@ TEST(Pc2Test, RejectsEachBadHeaderFieldNamingIt) {
   for (const BadPc2& c : cases) {
     testing::TempDir dir;
     ASSERT_TRUE(WriteObjPc2(mesh, dir.path() / "m.obj").ok());
-    auto data = io_internal::ReadFileToString(dir.path() / "m.pc2");
+    auto data = ReadFileToString(dir.path() / "m.pc2");
     ASSERT_TRUE(data.ok());
     c.corrupt(&*data);
-    ASSERT_TRUE(io_internal::WriteStringToFile(dir.path() / "m.pc2", *data).ok());
+    ASSERT_TRUE(WriteStringToFile(dir.path() / "m.pc2", *data).ok());
     auto read = ReadObjPc2(dir.path() / "m.obj");
     ASSERT_FALSE(read.ok()) << c.name;
     EXPECT_THAT(read, StatusIs(absl::StatusCode::kInvalidArgument)) << c.name;
@@ -95,12 +95,12 @@ TEST(Pc2Test, OneSampleIsRejectedAsTooFewFrames) {
   const DeformingMesh mesh = testing::WavyGrid(3, 3, 2);
   testing::TempDir dir;
   ASSERT_TRUE(WriteObjPc2(mesh, dir.path() / "m.obj").ok());
-  auto data = io_internal::ReadFileToString(dir.path() / "m.pc2");
+  auto data = ReadFileToString(dir.path() / "m.pc2");
   ASSERT_TRUE(data.ok());
   const int32_t one = 1;
   std::memcpy(data->data() + 28, &one, 4);
   data->resize(32 + 9 * 12);
-  ASSERT_TRUE(io_internal::WriteStringToFile(dir.path() / "m.pc2", *data).ok());
+  ASSERT_TRUE(WriteStringToFile(dir.path() / "m.pc2", *data).ok());
   auto read = ReadObjPc2(dir.path() / "m.pc2");
   ASSERT_FALSE(read.ok());
   EXPECT_THAT(std::string(read.status().message()), HasSubstr("1 frame(s)"));
@@ -124,7 +124,7 @@ TEST(Pc2Test, ParsesFromMemoryAsFromFilesNamingBothInputs) {
   testing::TempDir dir;
   ASSERT_TRUE(WriteObjPc2(mesh, dir.path() / "m.obj").ok());
   auto obj = ReadObjFile(dir.path() / "m.obj");
-  auto data = io_internal::ReadFileToString(dir.path() / "m.pc2");
+  auto data = ReadFileToString(dir.path() / "m.pc2");
   ASSERT_TRUE(obj.ok() && data.ok());
   auto parsed = ParsePc2(*data, "memory.pc2", *obj, "memory.obj");
   ASSERT_THAT(parsed, IsOk());

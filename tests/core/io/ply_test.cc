@@ -27,7 +27,7 @@ TEST(PlyTest, WritesBinaryLittleEndianWithOneColourPerFace) {
   const auto file = dir.path() / "seg.ply";
   ASSERT_TRUE(WritePlyWithFaceColors(file, vertices, triangles, colours).ok());
 
-  auto data = io_internal::ReadFileToString(file);
+  auto data = ReadFileToString(file);
   ASSERT_TRUE(data.ok());
   const std::string end = "end_header\n";
   const size_t body = data->find(end);

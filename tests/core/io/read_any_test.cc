@@ -57,7 +57,7 @@ TEST(ReadAnyTest, MissingPathsAreNotFound) {
 TEST(ReadAnyTest, UnrecognisedFormsAreInvalidArguments) {
   const DeformingMesh mesh = testing::WavyGrid(3, 3, 2);
   testing::TempDir dir;
-  ASSERT_TRUE(io_internal::WriteStringToFile(dir.path() / "notes.txt", "hello").ok());
+  ASSERT_TRUE(WriteStringToFile(dir.path() / "notes.txt", "hello").ok());
   std::filesystem::create_directories(dir.path() / "empty");
   ASSERT_TRUE(WriteObjFolder(mesh, dir.path() / "mixed").ok());
   ASSERT_TRUE(WriteDracoFolder(mesh, dir.path() / "mixed").ok());
