@@ -76,6 +76,31 @@ function(gallop_protobuf_generate target)
   set_source_files_properties(${generated} PROPERTIES COMPILE_OPTIONS "-Wno-unused-parameter")
 endfunction()
 
+# Adds to TARGET the messages and service stubs of PROTOS, .proto files named by their path below
+# ROOT, a folder outside the tree (an installed package's protos), which is protoc's import root:
+# each file keeps its upstream name in descriptors, and code includes "<path>.grpc.pb.h" from
+# the calling folder's binary dir. (protobuf_generate names outputs after the path relative to
+# the source folder, which for such files is not where protoc writes them.)
+function(gallop_external_grpc_protos target)
+  cmake_parse_arguments(ARG "" "ROOT" "PROTOS" ${ARGN})
+  set(out ${CMAKE_CURRENT_BINARY_DIR})
+  foreach(proto IN LISTS ARG_PROTOS)
+    string(REGEX REPLACE "\\.proto$" "" stem ${proto})
+    set(generated ${out}/${stem}.pb.cc ${out}/${stem}.pb.h ${out}/${stem}.grpc.pb.cc
+                  ${out}/${stem}.grpc.pb.h)
+    add_custom_command(OUTPUT ${generated}
+      COMMAND protobuf::protoc --cpp_out=${out} --grpc_out=${out}
+              --plugin=protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin> -I${ARG_ROOT}
+              ${ARG_ROOT}/${proto}
+      DEPENDS ${ARG_ROOT}/${proto} protobuf::protoc gRPC::grpc_cpp_plugin
+      COMMENT "Generating C++ of ${proto}" VERBATIM)
+    target_sources(${target} PRIVATE ${generated})
+    set_source_files_properties(${out}/${stem}.pb.cc ${out}/${stem}.grpc.pb.cc
+                                PROPERTIES COMPILE_OPTIONS "-Wno-unused-parameter")
+  endforeach()
+  target_include_directories(${target} PUBLIC ${out})
+endfunction()
+
 add_subdirectory(core)
 add_subdirectory(proto)
 if(GALLOP_BUILD_SERVER)

@@ -11,3 +11,14 @@ target_include_directories(gallop_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(gallop_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
 
 gallop_protobuf_generate(gallop_proto GRPC)
+
+# The standard health service (grpc.health.v1) from Debian's grpc-proto, not a copy: the stubs of
+# `gallop health` and the tests, and in gallopd the descriptors that let server reflection
+# describe the health service gRPC serves. The import root is grpc-proto's folder, so the file
+# keeps its name grpc/health/v1/health.proto and code includes "grpc/health/v1/health.grpc.pb.h".
+find_path(GALLOP_GRPC_PROTO_DIR grpc/health/v1/health.proto PATHS /usr/share/grpc-proto
+          DOC "Folder of grpc-proto's .proto files (Debian package grpc-proto)" REQUIRED)
+add_library(gallop_health_proto)
+gallop_external_grpc_protos(gallop_health_proto ROOT ${GALLOP_GRPC_PROTO_DIR}
+                            PROTOS grpc/health/v1/health.proto)
+target_link_libraries(gallop_health_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)

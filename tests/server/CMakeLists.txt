@@ -19,20 +19,16 @@ gallop_add_test(motion_service_test SOURCES motion_service_test.cc
   LIBS gallop_server gallop_synthetic gallop_io)
 
 if(GALLOP_BUILD_INTEGRATION_TESTS OR GALLOP_BUILD_BENCHMARKS)
-  # Client stubs of the standard health and reflection services (the installed gRPC has the
-  # server side only), plus the process harness shared with tests/bench/service_bench.cc. The
-  # import root is this folder: generated headers are "probe/*.pb.h" under the binary dir.
-  add_library(gallop_gallopd_harness
-    gallopd_harness.cc
-    probe/health_probe.proto
-    probe/reflection_probe.proto
-  )
-  gallop_protobuf_generate(gallop_gallopd_harness GRPC)
+  # The process harness shared with tests/bench/service_bench.cc, with client stubs of the
+  # reflection service from grpc-proto (the installed gRPC library holds the server side only).
+  add_library(gallop_gallopd_harness gallopd_harness.cc)
+  gallop_external_grpc_protos(gallop_gallopd_harness ROOT ${GALLOP_GRPC_PROTO_DIR}
+                              PROTOS grpc/reflection/v1alpha/reflection.proto)
   target_include_directories(gallop_gallopd_harness PUBLIC ${PROJECT_SOURCE_DIR}
     ${CMAKE_CURRENT_BINARY_DIR})
   target_link_libraries(gallop_gallopd_harness
     PUBLIC gallop_proto gallop_synthetic gallop_test_support gRPC::grpc++
-    PRIVATE gallop_io gallop_remote SQLite::SQLite3 absl::strings)
+    PRIVATE gallop_health_proto gallop_io gallop_remote SQLite::SQLite3 absl::strings)
 endif()
 
 if(GALLOP_BUILD_INTEGRATION_TESTS)

@@ -20,8 +20,8 @@
 #include "client/remote/connection.h"
 #include "core/io/draco_frames.h"
 #include "core/synthetic/quadruped.h"
-#include "probe/health_probe.grpc.pb.h"
-#include "probe/reflection_probe.grpc.pb.h"
+#include "grpc/health/v1/health.grpc.pb.h"
+#include "grpc/reflection/v1alpha/reflection.grpc.pb.h"
 
 extern char** environ;
 
@@ -238,6 +238,23 @@ std::vector<std::string> GallopdProcess::ReflectedServices() const {
   }
   if (!stream->Finish().ok()) names.clear();
   return names;
+}
+
+bool GallopdProcess::ReflectionDescribes(const std::string& symbol) const {
+  auto stub = grpc::reflection::v1alpha::ServerReflection::NewStub(NewChannel());
+  grpc::ClientContext context;
+  context.set_deadline(SecondsFromNow(5));
+  auto stream = stub->ServerReflectionInfo(&context);
+  grpc::reflection::v1alpha::ServerReflectionRequest request;
+  request.set_file_containing_symbol(symbol);
+  if (!stream->Write(request)) return false;
+  stream->WritesDone();
+  bool described = false;
+  grpc::reflection::v1alpha::ServerReflectionResponse response;
+  while (stream->Read(&response)) {
+    described = described || response.file_descriptor_response().file_descriptor_proto_size() > 0;
+  }
+  return stream->Finish().ok() && described;
 }
 
 int64_t GallopdProcess::PeakRssKb() const {

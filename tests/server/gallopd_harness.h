@@ -80,6 +80,9 @@ class GallopdProcess {
   int Health(const ClientIdentity& identity) const;
   // Service names the reflection service lists; empty on error.
   std::vector<std::string> ReflectedServices() const;
+  // Whether the reflection service can describe `symbol` (a service or message name) with the
+  // file that defines it.
+  bool ReflectionDescribes(const std::string& symbol) const;
   // VmHWM of the process in kB (peak resident memory), -1 when /proc does not tell.
   int64_t PeakRssKb() const;
   // CPU time (user + system) the server has used so far, in ms (from /proc/PID/stat).

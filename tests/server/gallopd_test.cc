@@ -184,6 +184,10 @@ TEST_F(GallopdTest, HealthIsServingAndReflectionListsTheMotionService) {
   const std::vector<std::string> services = server_->ReflectedServices();
   EXPECT_NE(std::find(services.begin(), services.end(), "gallop.v1.Motion"), services.end());
   EXPECT_NE(std::find(services.begin(), services.end(), "grpc.health.v1.Health"), services.end());
+  // Reflection describes both, so a tool such as grpcurl can call them without .proto files.
+  EXPECT_TRUE(server_->ReflectionDescribes("gallop.v1.Motion"));
+  EXPECT_TRUE(server_->ReflectionDescribes("grpc.health.v1.Health"));
+  EXPECT_FALSE(server_->ReflectionDescribes("no.such.Service"));
 }
 
 TEST_F(GallopdTest, ServesOverTlsWithTheGivenCertificate) {
