@@ -25,3 +25,30 @@ gallop_add_test(linear_assignment_test SOURCES linear_assignment_test.cc LIBS ga
 add_subdirectory(io)
 gallop_add_test(method_test SOURCES method_test.cc LIBS gallop_method gallop_synthetic)
 gallop_add_test(extreme_coordinates_test SOURCES extreme_coordinates_test.cc LIBS gallop_pipeline gallop_method)
+
+# nauty is the oracle of graph_canonical_nauty_test and linked into nothing else; without it
+# (Debian: libnauty2-dev, in deploy/install-deps.sh) that one test is not built.
+find_package(PkgConfig QUIET)
+if(PkgConfig_FOUND)
+  pkg_check_modules(NAUTY QUIET IMPORTED_TARGET nauty)
+endif()
+if(NOT TARGET PkgConfig::NAUTY)
+  find_path(NAUTY_INCLUDE_DIR nauty.h PATH_SUFFIXES nauty)
+  find_library(NAUTY_LIBRARY nauty)
+  if(NAUTY_INCLUDE_DIR AND NAUTY_LIBRARY)
+    add_library(gallop_nauty INTERFACE)
+    target_include_directories(gallop_nauty INTERFACE ${NAUTY_INCLUDE_DIR})
+    target_link_libraries(gallop_nauty INTERFACE ${NAUTY_LIBRARY})
+  endif()
+else()
+  add_library(gallop_nauty INTERFACE)
+  target_link_libraries(gallop_nauty INTERFACE PkgConfig::NAUTY)
+endif()
+if(TARGET gallop_nauty)
+  gallop_add_test(graph_canonical_nauty_test
+    SOURCES graph_canonical_nauty_test.cc nauty_oracle.cc
+    LIBS gallop_method gallop_synthetic gallop_io gallop_nauty absl::strings absl::flat_hash_map
+         absl::flat_hash_set)
+else()
+  message(STATUS "nauty not found (Debian: libnauty2-dev): graph_canonical_nauty_test not built")
+endif()
