@@ -5,6 +5,7 @@ add_library(gallop_client
   analysis_flags.cc
   analysis_report.cc
   analyze_command.cc
+  bitmap_font.cc
   command_status.cc
   compare_command.cc
   heatmap_png.cc

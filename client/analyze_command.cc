@@ -111,6 +111,13 @@ absl::Status RunAnalyze(const AnalyzeFlags& flags, std::ostream& out, std::ostre
       heatmap.row_markers.push_back(analysis.temporal.boundaries[k]);
       heatmap.column_markers.push_back(analysis.temporal.boundaries[k]);
     }
+    heatmap.annotations.enabled = true;
+    heatmap.annotations.title =
+        absl::StrCat("Ds of ", std::filesystem::path(flags.inputs.front()).stem().string(),
+                     ": dark = alike, white lines = segment boundaries");
+    heatmap.annotations.row_axis = "frame";
+    heatmap.annotations.column_axis = "frame";
+    heatmap.annotations.value_name = "Ds";
     GALLOP_RETURN_IF_ERROR(WriteHeatmapPng(flags.png_out, ds, heatmap));
     if (log_stages) log << "gallop:   wrote " << flags.png_out << std::endl;
   }

@@ -130,10 +130,16 @@ absl::Status WriteAlignmentPng(const std::string& file, const AnalyzedAnimation&
   options.colormap = Colormap::kBlueRed;
   options.min_value = 0;
   options.max_value = std::max(1e-9, frames.maxCoeff());
-  HeatmapPath sw{SmithWatermanFrameCells(c.sw_pairs, a.ranges, b.ranges), {0, 0, 0}};
-  HeatmapPath dtw{AlignDtw(frames).pairs, {0, 170, 0}};
-  HeatmapPath mdtw{AlignMdtw(frames).pairs, {255, 0, 255}};
+  HeatmapPath sw{
+      SmithWatermanFrameCells(c.sw_pairs, a.ranges, b.ranges), {0, 0, 0}, "Smith-Waterman"};
+  HeatmapPath dtw{AlignDtw(frames).pairs, {0, 170, 0}, "DTW"};
+  HeatmapPath mdtw{AlignMdtw(frames).pairs, {255, 0, 255}, "mDTW"};
   options.paths = {std::move(dtw), std::move(mdtw), std::move(sw)};
+  options.annotations.enabled = true;
+  options.annotations.title = "Key-frame graph distance per frame pair: blue = alike";
+  options.annotations.row_axis = "A frame";
+  options.annotations.column_axis = "B frame";
+  options.annotations.value_name = "distance";
   return WriteHeatmapPng(file, frames, options);
 }
 

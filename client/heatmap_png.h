@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <optional>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -54,6 +55,25 @@ Rgb MapColor(Colormap map, double t);
 struct HeatmapPath {
   std::vector<std::pair<int, int>> cells;
   Rgb color = {255, 0, 0};
+  // Its entry in the legend of an annotated heatmap; empty = none.
+  std::string name;
+};
+
+// Text and furniture around the plot, for a picture a person can read without the command that
+// made it: a title above; tick marks with the row and column numbers along the left and bottom
+// edges; axis titles; a colour bar at the right labelled with the values its ends stand for;
+// and, when paths have names, a legend of their colours below.
+struct HeatmapAnnotations {
+  bool enabled = false;
+  std::string title;        // e.g. "Ds of horse-gallop"; empty = none
+  std::string row_axis;     // e.g. "frame"; drawn down the left edge
+  std::string column_axis;  // drawn under the column numbers
+  std::string value_name;   // above the colour bar, e.g. "Ds"
+  // A tick every this many rows / columns, labelled with the index; 0 (default) picks 1, 2 or
+  // 5 times a power of ten that gives at most about 10 ticks.
+  int tick_every = 0;
+  // Pixels per font pixel of the labels, >= 1. Default 2 (14-pixel-high text).
+  int text_scale = 2;
 };
 
 struct HeatmapOptions {
@@ -71,13 +91,32 @@ struct HeatmapOptions {
   std::vector<int> column_markers;
   Rgb marker_color = {255, 255, 255};
   std::vector<HeatmapPath> paths;
+  HeatmapAnnotations annotations;
 };
 
 // The cell size RenderHeatmap uses for a rows x cols matrix under `options`.
 int HeatmapCellPixels(int rows, int cols, const HeatmapOptions& options);
 
-// Renders `values` (rows x cols, both >= 1) to an image of (cols * cell) x (rows * cell) pixels.
-// Cells are drawn first, then the marker lines, then the paths.
+// Where RenderHeatmap puts things for `values` under `options`: the plot (cols * cell x rows *
+// cell pixels) with its top-left corner at (plot_x, plot_y) in an image of width x height pixels;
+// without annotations the plot is the whole image.
+struct HeatmapLayout {
+  int cell = 1;
+  int plot_x = 0;
+  int plot_y = 0;
+  int plot_width = 0;
+  int plot_height = 0;
+  int width = 0;
+  int height = 0;
+  // The colour bar's rectangle (annotated only; its top is the maximum's colour).
+  int bar_x = 0;
+  int bar_width = 0;
+};
+HeatmapLayout LayoutHeatmap(const Eigen::Ref<const Eigen::MatrixXd>& values,
+                            const HeatmapOptions& options);
+
+// Renders `values` (rows x cols, both >= 1) to an image laid out as LayoutHeatmap says. Cells are
+// drawn first, then the marker lines, then the paths, then the annotations around the plot.
 RgbImage RenderHeatmap(const Eigen::Ref<const Eigen::MatrixXd>& values,
                        const HeatmapOptions& options = {});
 

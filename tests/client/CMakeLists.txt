@@ -1,5 +1,6 @@
 # Tests of the gallop command line (client/).
 gallop_add_test(heatmap_png_test SOURCES heatmap_png_test.cc LIBS gallop_client)
+gallop_add_test(bitmap_font_test SOURCES bitmap_font_test.cc LIBS gallop_client)
 gallop_add_test(segmentation_ply_test SOURCES segmentation_ply_test.cc LIBS gallop_client)
 gallop_add_test(analysis_report_test SOURCES analysis_report_test.cc LIBS gallop_client)
 gallop_add_test(command_status_test SOURCES command_status_test.cc LIBS gallop_client)

@@ -274,12 +274,14 @@ TEST(SimilarityCliTest, CompareJsonHasRhoDeltasMatchedFramesTimingsAndWritesTheP
   }
   EXPECT_TRUE(j["timings_ms"].contains("total"));
   EXPECT_TRUE(j["timings_ms"].contains("png"));
-  // Rows are A's 60 frames, columns B's 16.
+  // Rows are A's 60 frames, columns B's 16, framed by axes, a colour bar and a legend.
   absl::StatusOr<RgbImage> image = ReadPng(png);
   ASSERT_TRUE(image.ok()) << image.status();
   const int cell = HeatmapCellPixels(60, 16, HeatmapOptions());
-  EXPECT_EQ(image->width, 16 * cell);
-  EXPECT_EQ(image->height, 60 * cell);
+  EXPECT_GT(image->width, 16 * cell);
+  EXPECT_GT(image->height, 60 * cell);
+  EXPECT_LT(image->width, 16 * cell + 800);
+  EXPECT_LT(image->height, 60 * cell + 200);
 }
 
 TEST(SimilarityCliTest, CompareTextNamesRhoAndTheMatchedFrames) {
