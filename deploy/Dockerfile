@@ -13,13 +13,16 @@
 
 FROM debian:bookworm AS build
 WORKDIR /src
+# The dependencies first, in a layer of their own: a change to the sources rebuilds from here on
+# and reuses the installed packages.
+COPY deploy/install-deps.sh deploy/install-deps.sh
+RUN bash deploy/install-deps.sh
 COPY . .
-# The build dir lives outside /src, so a host's build/ (were it not excluded by
-# Dockerfile.dockerignore) could never be picked up as a stale CMake cache. Benchmarks are not
-# part of the product; the tests are built, as in CI, but not run here (no server may listen
-# inside `docker build` on every builder).
-RUN bash deploy/install-deps.sh \
- && bash deploy/build.sh /build/release -DGALLOP_BUILD_BENCHMARKS=OFF \
+# The build dir lives outside /src, so a host's build/ (were it not excluded by .dockerignore)
+# could never be picked up as a stale CMake cache. Benchmarks are not part of the product; the
+# tests are built, as in CI, but not run here (no server may listen inside `docker build` on
+# every builder).
+RUN bash deploy/build.sh /build/release -DGALLOP_BUILD_BENCHMARKS=OFF \
  && bash deploy/runtime-packages.sh --check deploy/runtime-packages.txt \
       /build/release/server/gallopd /build/release/client/gallop
 
@@ -54,8 +57,9 @@ EXPOSE 50051
 ENV GALLOP_LISTEN=0.0.0.0:50051 \
     GALLOP_DB=/var/lib/gallop/gallop.db \
     GALLOP_INSECURE=true
+# On the port of GALLOP_LISTEN, whatever it is set to.
 HEALTHCHECK --interval=30s --timeout=10s --start-period=30s --retries=3 \
-  CMD ["gallop", "health", "--server", "127.0.0.1:50051", "--quiet"]
+  CMD gallop health --server "127.0.0.1:${GALLOP_LISTEN##*:}" --quiet
 # SIGTERM makes gallopd drain in-flight requests for --shutdown-grace (10 s) and close the
 # database; `docker stop -t 30` leaves it the time.
 STOPSIGNAL SIGTERM

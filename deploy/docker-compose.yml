@@ -1,8 +1,8 @@
 # gallopd as a service: `docker compose -f deploy/docker-compose.yml up -d --build`, then
 # `gallop list --server 127.0.0.1:50051` from the host (or `docker compose exec gallopd gallop
 # list`). The database lives in the named volume gallop-data and survives `down`; `down -v`
-# removes it.
-name: gallop
+# removes it. The project name comes from this folder (deploy); `-p NAME` sets another. No
+# top-level `name:`, which Debian 12's docker-compose (1.29) does not know.
 
 services:
   gallopd:
@@ -30,7 +30,7 @@ services:
       - gallop-data:/var/lib/gallop
     # Through the standard gRPC health service (grpc.health.v1), as load balancers ask it.
     healthcheck:
-      test: ["CMD", "gallop", "health", "--server", "127.0.0.1:50051", "--quiet"]
+      test: ["CMD-SHELL", "gallop health --server \"127.0.0.1:$${GALLOP_LISTEN##*:}\" --quiet"]
       interval: 30s
       timeout: 10s
       start_period: 30s

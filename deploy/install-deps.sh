@@ -9,7 +9,7 @@ packages=(
   libabsl-dev libeigen3-dev libdraco-dev libsqlite3-dev libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev nlohmann-json3-dev libpng-dev zlib1g-dev libnauty2-dev
-  clang-format python3-networkx openssl help2man
+  clang-format python3-networkx openssl help2man docker-compose
   clang libclang-rt-14-dev libomp-dev
 )
 

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs the dependencies, builds Gallop and runs every test:
 #   1. Release build, all tests (unit + integration);
-#   2. the Debian package of that build, installed and used (deploy/package-test.sh);
+#   2. the Debian package of that build, installed and used (deploy/package-test.sh), and the
+#      compose file checked by Debian's docker-compose (deploy/check-compose.sh);
 #   3. ASan + UBSan build, the unit tests;
 #   4. clang libFuzzer build, every fuzz target for 8 s from its seed corpus (fails on a finding).
 set -euo pipefail
@@ -11,6 +12,7 @@ bash deploy/install-deps.sh
 bash deploy/build.sh build/release
 (cd build/release && ctest --output-on-failure -j "$(nproc)" --timeout 900)
 bash deploy/package-test.sh build/release
+bash deploy/check-compose.sh
 
 # -O1 -g1 (line tables) instead of RelWithDebInfo's -O2 -g -DNDEBUG: sanitizer reports keep
 # their file and line, the tree compiles in about half the time, and without NDEBUG the asserts
