@@ -8,7 +8,8 @@ add_library(gallop_types
 )
 target_include_directories(gallop_types PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
                                                 $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/gallop>)
-target_link_libraries(gallop_types PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings absl::span)
+target_link_libraries(gallop_types PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings absl::cord
+                                          absl::span)
 
 # File and bitstream formats <-> DeformingMesh. The only library that includes Draco.
 add_library(gallop_io

@@ -22,3 +22,10 @@ add_library(gallop_health_proto)
 gallop_external_grpc_protos(gallop_health_proto ROOT ${GALLOP_GRPC_PROTO_DIR}
                             PROTOS grpc/health/v1/health.proto)
 target_link_libraries(gallop_health_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
+
+# google.rpc.Status and its error details (ErrorInfo, BadRequest), vendored unmodified under
+# third_party/googleapis: the rich error model gallopd's failed calls carry.
+add_library(gallop_rpc_status_proto)
+gallop_external_grpc_protos(gallop_rpc_status_proto ROOT ${PROJECT_SOURCE_DIR}/third_party/googleapis
+                            PROTOS google/rpc/status.proto google/rpc/error_details.proto)
+target_link_libraries(gallop_rpc_status_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)

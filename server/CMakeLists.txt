@@ -6,6 +6,7 @@ add_library(gallop_server
   auth_flags.cc
   auth_service.cc
   compute_slots.cc
+  cpu_budget.cc
   grpc_status.cc
   idle_watchdog.cc
   ingest_stream.cc
@@ -19,7 +20,7 @@ add_library(gallop_server
 )
 target_include_directories(gallop_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gallop_server
-  PUBLIC gallop_proto gallop_io gallop_storage gallop_method gallop_similarity gallop_pipeline gRPC::grpc++
+  PUBLIC gallop_proto gallop_rpc_status_proto gallop_io gallop_storage gallop_method gallop_similarity gallop_pipeline gRPC::grpc++
          absl::status absl::statusor absl::synchronization absl::time absl::flat_hash_map
   PRIVATE CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX
           absl::strings absl::str_format OpenSSL::Crypto)

@@ -5,6 +5,7 @@
 #include "absl/strings/ascii.h"
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
+#include "core/status_util.h"
 
 namespace gallop::server {
 namespace {
@@ -13,8 +14,9 @@ constexpr char kAuthorizationKey[] = "authorization";
 constexpr absl::string_view kBearerScheme = "bearer ";
 
 absl::Status Unauthenticated(absl::string_view why) {
-  return absl::UnauthenticatedError(
-      absl::StrCat(why, "; send the metadata 'authorization: Bearer <token>'"));
+  return WithReason(absl::UnauthenticatedError(
+                        absl::StrCat(why, "; send the metadata 'authorization: Bearer <token>'")),
+                    "INVALID_CREDENTIALS");
 }
 
 // The first value of `property` in the call's TLS auth context, or "".
@@ -82,7 +84,8 @@ absl::StatusOr<Caller> Authenticator::CallerFromCertificate(
   std::string name = AuthProperty(context, GRPC_X509_CN_PROPERTY_NAME);
   if (name.empty()) name = AuthProperty(context, GRPC_X509_SUBJECT_PROPERTY_NAME);
   if (name.empty()) {
-    return absl::UnauthenticatedError("no verified client certificate names the caller");
+    return WithReason(absl::UnauthenticatedError("no verified client certificate names the caller"),
+                      "INVALID_CREDENTIALS");
   }
   return Caller{std::move(name), options_.client_certificate_role};
 }
@@ -98,11 +101,16 @@ absl::StatusOr<Caller> Authenticator::Authorize(const grpc::ServerContext& conte
   absl::StatusOr<Caller> caller = Authenticate(context);
   if (!caller.ok()) return caller.status();
   absl::StatusOr<Role> required = RequiredRole(rpc);
-  if (!required.ok()) return absl::PermissionDeniedError(required.status().message());
+  if (!required.ok()) {
+    return WithReason(absl::PermissionDeniedError(required.status().message()), "ROLE_TOO_LOW");
+  }
   if (caller->role < *required) {
-    return absl::PermissionDeniedError(absl::StrCat("caller '", caller->name, "' has role ",
-                                                    RoleName(caller->role), ", which may not call ",
-                                                    rpc, " (needs ", RoleName(*required), ")"));
+    return WithReasonMetadata(
+        WithReason(absl::PermissionDeniedError(absl::StrCat(
+                       "caller '", caller->name, "' has role ", RoleName(caller->role),
+                       ", which may not call ", rpc, " (needs ", RoleName(*required), ")")),
+                   "ROLE_TOO_LOW"),
+        "needed_role", RoleName(*required));
   }
   return caller;
 }

@@ -7,6 +7,7 @@
 #include "absl/time/time.h"
 #include "core/io/draco_frames.h"
 #include "core/status_macros.h"
+#include "core/status_util.h"
 
 namespace gallop::server {
 
@@ -51,20 +52,24 @@ absl::Status UploadAssembler::AddFrame(std::string frame) {
                      " is a frame, but the first message must carry the header"));
   }
   if (p >= limits_.max_frames) {
-    return absl::ResourceExhaustedError(absl::StrCat("frame ", p, ": the upload has more than ",
-                                                     limits_.max_frames,
-                                                     " frames, the server's limit (--max-frames)"));
+    return WithLimit(absl::ResourceExhaustedError(absl::StrCat(
+                         "frame ", p, ": the upload has more than ", limits_.max_frames,
+                         " frames, the server's limit (--max-frames)")),
+                     "--max-frames", limits_.max_frames);
   }
   const int64_t size = static_cast<int64_t>(frame.size());
   if (size > limits_.max_frame_bytes) {
-    return absl::ResourceExhaustedError(
-        absl::StrCat("frame ", p, " is ", size, " bytes, over the per-frame limit of ",
-                     limits_.max_frame_bytes, " bytes (--max-message-bytes)"));
+    return WithLimit(absl::ResourceExhaustedError(absl::StrCat(
+                         "frame ", p, " is ", size, " bytes, over the per-frame limit of ",
+                         limits_.max_frame_bytes, " bytes (--max-message-bytes)")),
+                     "--max-message-bytes", limits_.max_frame_bytes);
   }
   if (upload_.bytes + size > limits_.max_upload_bytes) {
-    return absl::ResourceExhaustedError(absl::StrCat(
-        "frame ", p, ": the upload reaches ", upload_.bytes + size, " bytes, over the limit of ",
-        limits_.max_upload_bytes, " bytes per upload (--max-upload-bytes)"));
+    return WithLimit(absl::ResourceExhaustedError(
+                         absl::StrCat("frame ", p, ": the upload reaches ", upload_.bytes + size,
+                                      " bytes, over the limit of ", limits_.max_upload_bytes,
+                                      " bytes per upload (--max-upload-bytes)")),
+                     "--max-upload-bytes", limits_.max_upload_bytes);
   }
   // The frame's bytes and (once frame 0 told the vertex count) its decoded positions; frame 0's
   // own positions are known only after its decode, which Draco bounds by the frame's size.
@@ -78,9 +83,11 @@ absl::Status UploadAssembler::AddFrame(std::string frame) {
     GALLOP_RETURN_IF_ERROR(TakeFromBudget(p, decoder_.bytes_per_frame()));
   }
   if (static_cast<int64_t>(p + 1) * upload_.num_triangles > limits_.max_voxels) {
-    return absl::ResourceExhaustedError(absl::StrCat(
-        "frame ", p, ": ", p + 1, " frames x ", upload_.num_triangles,
-        " triangles exceed the limit of ", limits_.max_voxels, " voxels (--max-voxels)"));
+    return WithLimit(
+        absl::ResourceExhaustedError(absl::StrCat(
+            "frame ", p, ": ", p + 1, " frames x ", upload_.num_triangles,
+            " triangles exceed the limit of ", limits_.max_voxels, " voxels (--max-voxels)")),
+        "--max-voxels", limits_.max_voxels);
   }
   hasher_.AddFrame(frame);
   upload_.bytes += size;
@@ -91,10 +98,11 @@ absl::Status UploadAssembler::AddFrame(std::string frame) {
 absl::Status UploadAssembler::TakeFromBudget(int frame, int64_t bytes) {
   if (budget_ == nullptr) return absl::OkStatus();
   if (!budget_->TryTake(bytes)) {
-    return absl::ResourceExhaustedError(
-        absl::StrCat("frame ", frame, ": uploads in flight hold ", budget_->used(), " bytes; ",
-                     bytes, " more would pass the server's limit of ", budget_->capacity(),
-                     " bytes (--max-buffered-bytes); retry later"));
+    return WithLimit(absl::ResourceExhaustedError(absl::StrCat(
+                         "frame ", frame, ": uploads in flight hold ", budget_->used(), " bytes; ",
+                         bytes, " more would pass the server's limit of ", budget_->capacity(),
+                         " bytes (--max-buffered-bytes); retry later")),
+                     "--max-buffered-bytes", budget_->capacity());
   }
   taken_ += bytes;
   return absl::OkStatus();

@@ -10,6 +10,7 @@
 #include "absl/strings/str_format.h"
 #include "core/alignment.h"
 #include "core/status_macros.h"
+#include "core/status_util.h"
 #include "nlohmann/json.hpp"
 #include "spdlog/spdlog.h"
 
@@ -23,10 +24,14 @@ constexpr size_t kStragglerBatch = 1000;
 double SecondsSince(absl::Time start) { return absl::ToDoubleSeconds(absl::Now() - start); }
 
 absl::Status NeedAnimations(int min, int64_t have) {
-  return absl::FailedPreconditionError(absl::StrCat("need at least ", min,
-                                                    " stored animations to train the cluster "
-                                                    "model, have ",
-                                                    have));
+  return WithReasonMetadata(
+      WithReasonMetadata(
+          WithReason(absl::FailedPreconditionError(absl::StrCat(
+                         "need at least ", min,
+                         " stored animations to train the cluster model, have ", have)),
+                     "MODEL_NOT_TRAINED"),
+          "needed_animations", absl::StrCat(min)),
+      "stored_animations", absl::StrCat(have));
 }
 
 MotionModelOptions ModelOptionsFor(const MotionModelOptions& base, const TrainParams& params) {
@@ -234,11 +239,15 @@ absl::Status ModelManager::NoModelErrorLocked() const {
     return NeedAnimations(options_.min_train_animations, corpus);
   }
   if (failed_at_corpus_.has_value()) {
-    return absl::FailedPreconditionError(absl::StrCat(
-        "no cluster model: the automatic training on ", *failed_at_corpus_, " animations failed (",
-        last_auto_error_.message(), "); ingest more animations or call TrainModel"));
+    return WithReason(absl::FailedPreconditionError(absl::StrCat(
+                          "no cluster model: the automatic training on ", *failed_at_corpus_,
+                          " animations failed (", last_auto_error_.message(),
+                          "); ingest more animations or call TrainModel")),
+                      "MODEL_NOT_TRAINED");
   }
-  return absl::FailedPreconditionError("no cluster model has been trained yet; call TrainModel");
+  return WithReason(
+      absl::FailedPreconditionError("no cluster model has been trained yet; call TrainModel"),
+      "MODEL_NOT_TRAINED");
 }
 
 void ModelManager::MaybeRequestTraining() {

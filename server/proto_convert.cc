@@ -7,6 +7,7 @@
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "core/status_macros.h"
+#include "core/status_util.h"
 #include "core/strain_histograms.h"
 #include "nlohmann/json.hpp"
 #include "server/text_rules.h"
@@ -20,8 +21,12 @@ constexpr size_t kMaxTags = 32;
 // Tags a Query or ListAnimations may require (the store's own limit on a listing).
 constexpr size_t kMaxRequiredTags = 64;
 
+// INVALID_ARGUMENT "<field> <problem>" with the reason INVALID_FIELD and `field` as the
+// BadRequest field violation.
 absl::Status Invalid(absl::string_view field, absl::string_view problem) {
-  return absl::InvalidArgumentError(absl::StrCat(field, " ", problem));
+  return WithField(WithReason(absl::InvalidArgumentError(absl::StrCat(field, " ", problem)),
+                              "INVALID_FIELD"),
+                   field);
 }
 
 absl::Status CheckUnit(const char* field, double value) {

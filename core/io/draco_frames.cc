@@ -17,6 +17,7 @@
 #include "core/io/draco_header.h"
 #include "core/io/file_util.h"
 #include "core/status_macros.h"
+#include "core/status_util.h"
 #include "draco/attributes/point_attribute.h"
 #include "draco/compression/config/compression_shared.h"
 #include "draco/compression/decode.h"
@@ -387,14 +388,16 @@ absl::Status DracoFrameDecoder::CheckDeclaredCounts(std::string_view bytes, int 
   if (!counts.has_value()) return absl::OkStatus();  // the decoder says what is wrong
   const std::string prefix = FrameNames(source_, {}).Prefix(p);
   if (counts->points > static_cast<uint64_t>(std::max(0, max_vertices_))) {
-    return absl::ResourceExhaustedError(absl::StrCat(prefix, " declares ", counts->points,
-                                                     " points, over the limit of ", max_vertices_,
-                                                     " vertices (", max_vertices_flag_, ")"));
+    return WithLimit(absl::ResourceExhaustedError(absl::StrCat(
+                         prefix, " declares ", counts->points, " points, over the limit of ",
+                         max_vertices_, " vertices (", max_vertices_flag_, ")")),
+                     max_vertices_flag_, max_vertices_);
   }
   if (counts->faces > static_cast<uint64_t>(std::max<int64_t>(0, max_triangles_))) {
-    return absl::ResourceExhaustedError(
-        absl::StrCat(prefix, " declares ", counts->faces, " triangles, over the limit of ",
-                     max_triangles_, " (", max_triangles_flag_, ")"));
+    return WithLimit(absl::ResourceExhaustedError(absl::StrCat(
+                         prefix, " declares ", counts->faces, " triangles, over the limit of ",
+                         max_triangles_, " (", max_triangles_flag_, ")")),
+                     max_triangles_flag_, max_triangles_);
   }
   return absl::OkStatus();
 }
@@ -430,9 +433,11 @@ absl::Status DracoFrameDecoder::Add(std::string_view bytes) {
     GALLOP_ASSIGN_OR_RETURN(state->layout, LayoutOf(*state->frame0, names));
     state->layout.frame0 = state->frame0.get();  // LayoutOf saw the same mesh
     if (state->layout.num_vertices > max_vertices_) {
-      return absl::ResourceExhaustedError(absl::StrCat(
-          names.Prefix(0), " has ", state->layout.num_vertices, " vertices, over the limit of ",
-          max_vertices_, " (", max_vertices_flag_, ")"));
+      return WithLimit(
+          absl::ResourceExhaustedError(absl::StrCat(
+              names.Prefix(0), " has ", state->layout.num_vertices, " vertices, over the limit of ",
+              max_vertices_, " (", max_vertices_flag_, ")")),
+          max_vertices_flag_, max_vertices_);
     }
     state_ = std::move(state);
   }

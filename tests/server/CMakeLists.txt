@@ -6,6 +6,7 @@ gallop_add_test(text_rules_test SOURCES text_rules_test.cc LIBS gallop_server)
 gallop_add_test(idle_watchdog_test SOURCES idle_watchdog_test.cc LIBS gallop_server)
 gallop_add_test(label_index_test SOURCES label_index_test.cc LIBS gallop_server)
 gallop_add_test(ingest_stream_test SOURCES ingest_stream_test.cc LIBS gallop_server gallop_io)
+gallop_add_test(cpu_budget_test SOURCES cpu_budget_test.cc LIBS gallop_server)
 gallop_add_test(proto_convert_test SOURCES proto_convert_test.cc LIBS gallop_server
   nlohmann_json::nlohmann_json)
 gallop_add_test(server_options_test SOURCES server_options_test.cc
@@ -27,7 +28,7 @@ if(GALLOP_BUILD_INTEGRATION_TESTS OR GALLOP_BUILD_BENCHMARKS)
   target_include_directories(gallop_gallopd_harness PUBLIC ${PROJECT_SOURCE_DIR}
     ${CMAKE_CURRENT_BINARY_DIR})
   target_link_libraries(gallop_gallopd_harness
-    PUBLIC gallop_proto gallop_synthetic gallop_test_support gRPC::grpc++
+    PUBLIC gallop_proto gallop_rpc_status_proto gallop_synthetic gallop_test_support gRPC::grpc++
     PRIVATE gallop_health_proto gallop_io gallop_remote SQLite::SQLite3 absl::strings)
 endif()
 

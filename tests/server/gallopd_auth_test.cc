@@ -157,6 +157,8 @@ TEST_F(GallopdAuthTest, CallsWithoutAValidTokenAreUnauthenticatedAndHealthStaysO
   const grpc::Status wrong = ListAnimations(*server_->NewStub(Token("not-a-token-of-this-server")));
   EXPECT_EQ(wrong.error_code(), grpc::UNAUTHENTICATED) << wrong.error_message();
   EXPECT_NE(wrong.error_message().find("unknown bearer token"), std::string::npos);
+  EXPECT_EQ(ErrorInfoOf(none).reason(), "INVALID_CREDENTIALS");
+  EXPECT_EQ(ErrorInfoOf(wrong).reason(), "INVALID_CREDENTIALS");
   // A streaming rpc is refused before its frames are read: nothing is stored.
   EXPECT_EQ(Ingest(*server_->NewStub(), 0).error_code(), grpc::UNAUTHENTICATED);
   EXPECT_EQ(CountRowsReadOnly(dir_.path() / "gallop.db")["animations"], 0);
@@ -180,6 +182,8 @@ TEST_F(GallopdAuthTest, EachRoleMayCallItsRpcsAndIsDeniedTheOthersByName) {
   EXPECT_EQ(reader_ingest.error_code(), grpc::PERMISSION_DENIED);
   EXPECT_EQ(reader_ingest.error_message(),
             "caller 'alice' has role reader, which may not call Ingest (needs writer)");
+  EXPECT_EQ(ErrorInfoOf(reader_ingest).reason(), "ROLE_TOO_LOW");
+  EXPECT_EQ(ErrorInfoOf(reader_ingest).metadata().at("needed_role"), "writer");
   EXPECT_EQ(CountRowsReadOnly(dir_.path() / "gallop.db")["animations"], 0);
 
   std::vector<int64_t> ids(3);

@@ -20,6 +20,7 @@
 #include "client/remote/connection.h"
 #include "core/io/draco_frames.h"
 #include "core/synthetic/quadruped.h"
+#include "google/rpc/status.pb.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "grpc/reflection/v1alpha/reflection.grpc.pb.h"
 
@@ -238,6 +239,30 @@ std::vector<std::string> GallopdProcess::ReflectedServices() const {
   }
   if (!stream->Finish().ok()) names.clear();
   return names;
+}
+
+google::rpc::ErrorInfo ErrorInfoOf(const grpc::Status& status) {
+  google::rpc::ErrorInfo info;
+  google::rpc::Status details;
+  if (!details.ParseFromString(status.error_details())) return info;
+  for (const google::protobuf::Any& detail : details.details()) {
+    if (detail.UnpackTo(&info)) return info;
+  }
+  return info;
+}
+
+std::vector<std::string> BadRequestFieldsOf(const grpc::Status& status) {
+  std::vector<std::string> fields;
+  google::rpc::Status details;
+  google::rpc::BadRequest bad_request;
+  if (!details.ParseFromString(status.error_details())) return fields;
+  for (const google::protobuf::Any& detail : details.details()) {
+    if (!detail.UnpackTo(&bad_request)) continue;
+    for (const auto& violation : bad_request.field_violations()) {
+      fields.push_back(violation.field());
+    }
+  }
+  return fields;
 }
 
 bool GallopdProcess::ReflectionDescribes(const std::string& symbol) const {

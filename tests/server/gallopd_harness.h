@@ -20,6 +20,7 @@
 #include "absl/status/statusor.h"
 #include "core/synthetic/library.h"
 #include "gallop/v1/gallop.grpc.pb.h"
+#include "google/rpc/error_details.pb.h"
 #include "tests/test_support.h"
 
 namespace gallop::testing {
@@ -50,6 +51,13 @@ struct GallopdOptions {
   // What NewChannel(), NewStub() and the start-up health check present.
   ClientIdentity identity;
 };
+
+// The google.rpc.ErrorInfo among `status`' error details (gallopd's grpc-status-details-bin
+// trailer); an empty one (reason "") when there is none.
+google::rpc::ErrorInfo ErrorInfoOf(const grpc::Status& status);
+// The fields of the google.rpc.BadRequest among `status`' error details, in order; empty when
+// there is none.
+std::vector<std::string> BadRequestFieldsOf(const grpc::Status& status);
 
 class GallopdProcess {
  public:

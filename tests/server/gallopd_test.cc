@@ -522,6 +522,12 @@ TEST_F(GallopdTest, EveryBadInputGetsItsStatusAndChangesNothing) {
   };
   const std::map<std::string, int64_t> before = Rows();
   ASSERT_FALSE(before.empty());
+  // A request field at fault is named for programs too: ErrorInfo and BadRequest details.
+  v1::IngestResponse refused;
+  const grpc::Status zero_rate =
+      IngestMessages(*stub_, Stream({good[0], good[1]}, HeaderMessage(0)), &refused);
+  EXPECT_EQ(ErrorInfoOf(zero_rate).reason(), "INVALID_FIELD");
+  EXPECT_THAT(BadRequestFieldsOf(zero_rate), ::testing::ElementsAre("header.frame_rate"));
   for (const BadIngest& c : cases) {
     v1::IngestResponse response;
     const grpc::Status status = IngestMessages(*stub_, c.messages, &response);
@@ -604,6 +610,12 @@ TEST_F(GallopdTest, QueryBeforeAModelCanExistSaysWhatIsNeeded) {
   EXPECT_EQ(query.error_code(), grpc::FAILED_PRECONDITION);
   EXPECT_EQ(query.error_message(),
             "need at least 2 stored animations to train the cluster model, have 1");
+  // The same in a form a program can switch on (google.rpc.ErrorInfo).
+  const google::rpc::ErrorInfo info = ErrorInfoOf(query);
+  EXPECT_EQ(info.reason(), "MODEL_NOT_TRAINED");
+  EXPECT_EQ(info.domain(), "gallop.v1");
+  EXPECT_EQ(info.metadata().at("needed_animations"), "2");
+  EXPECT_EQ(info.metadata().at("stored_animations"), "1");
   const grpc::Status upload = QueryUpload(*stub_, SmallLibrary()[1].frames, 3, &response);
   EXPECT_EQ(upload.error_code(), grpc::FAILED_PRECONDITION);
 
@@ -672,6 +684,9 @@ TEST_F(GallopdTest, OversizedUploadsAreResourceExhaustedAndChangeNothing) {
     EXPECT_EQ(status.error_code(), grpc::RESOURCE_EXHAUSTED) << c.flag;
     EXPECT_NE(status.error_message().find(c.flag), std::string::npos) << status.error_message();
     EXPECT_NE(status.error_message().find(c.frame), std::string::npos) << status.error_message();
+    const google::rpc::ErrorInfo info = ErrorInfoOf(status);
+    EXPECT_EQ(info.reason(), "LIMIT_EXCEEDED") << c.flag;
+    EXPECT_EQ(info.metadata().at("flag"), c.flag);
     EXPECT_EQ(Rows(), before) << c.flag;
     // Still serving: an upload within the limit goes through the same server.
     EXPECT_EQ(server_->Health(), 1);

@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include "core/status_util.h"
+#include "google/rpc/error_details.pb.h"
+#include "google/rpc/status.pb.h"
+
 namespace gallop::server {
 namespace {
 
@@ -19,6 +23,33 @@ TEST(GrpcStatusTest, EveryCanonicalCodeKeepsItsNumberAndMessage) {
 TEST(GrpcStatusTest, NonCanonicalCodeBecomesUnknown) {
   const absl::Status status(static_cast<absl::StatusCode>(42), "odd");
   EXPECT_EQ(ToGrpcStatus(status).error_code(), grpc::StatusCode::UNKNOWN);
+}
+
+TEST(GrpcStatusTest, PlainErrorsCarryNoDetails) {
+  EXPECT_TRUE(ToGrpcStatus(absl::NotFoundError("animation 3")).error_details().empty());
+}
+
+TEST(GrpcStatusTest, ReasonAndFieldsBecomeErrorInfoAndBadRequest) {
+  absl::Status status = absl::InvalidArgumentError("top_k = 0 is outside [1, 10000]");
+  status =
+      WithField(WithReasonMetadata(WithReason(status, "INVALID_FIELD"), "field", "top_k"), "top_k");
+  const grpc::Status converted = ToGrpcStatus(status);
+  EXPECT_EQ(converted.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  google::rpc::Status details;
+  ASSERT_TRUE(details.ParseFromString(converted.error_details()));
+  EXPECT_EQ(details.code(), static_cast<int>(grpc::StatusCode::INVALID_ARGUMENT));
+  EXPECT_EQ(details.message(), "top_k = 0 is outside [1, 10000]");
+  ASSERT_EQ(details.details_size(), 2);
+  google::rpc::ErrorInfo info;
+  ASSERT_TRUE(details.details(0).UnpackTo(&info));
+  EXPECT_EQ(info.reason(), "INVALID_FIELD");
+  EXPECT_EQ(info.domain(), kErrorDomain);
+  EXPECT_EQ(info.metadata().at("field"), "top_k");
+  google::rpc::BadRequest bad_request;
+  ASSERT_TRUE(details.details(1).UnpackTo(&bad_request));
+  ASSERT_EQ(bad_request.field_violations_size(), 1);
+  EXPECT_EQ(bad_request.field_violations(0).field(), "top_k");
+  EXPECT_EQ(bad_request.field_violations(0).description(), "top_k = 0 is outside [1, 10000]");
 }
 
 }  // namespace
