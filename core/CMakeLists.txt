@@ -41,6 +41,9 @@ set_source_files_properties(strain.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=o
 add_library(gallop_synthetic
   synthetic/tube.cc
   synthetic/quadruped.cc
+  synthetic/quadruped_bodies.cc
+  synthetic/quadruped_gait.cc
+  synthetic/quadruped_rig.cc
   synthetic/library.cc
   synthetic/skinning.cc
   synthetic/variants.cc
