@@ -173,9 +173,24 @@ class RigBuilder {
  public:
   RigBuilder(const BodyShape& body, TorsoGrid grid) : body_(body), grid_(std::move(grid)) {}
 
+  // Builds the whole rig into `rig`, once per builder. INVALID_ARGUMENT (naming the body) for
+  // proportions whose limbs cannot be attached to the torso grid.
   absl::Status Build(QuadrupedRig& rig);
 
  private:
+  // A limb where it leaves the torso: its centreline, its radius there, the arc length at which
+  // the centreline crosses the torso surface and the grid patch the limb's tube replaces.
+  struct Attachment {
+    std::string name;
+    const Centerline* line;
+    double radius;
+    double s_exit = 0;
+    Patch patch;
+  };
+  // Indices into attachments_: the four legs (in leg order), then these.
+  static constexpr int kNeckAttachment = 4;
+  static constexpr int kTailAttachment = 5;
+
   int AddVertex(const Eigen::Vector3d& p, const SkinInfluences& skin, BodyPart part) {
     positions_.push_back(p);
     skin_.push_back(skin);
@@ -208,6 +223,45 @@ class RigBuilder {
   std::vector<int> PatchLoop(const Patch& patch) const;
   absl::Status AddTube(const TubeSpec& tube, std::vector<int> loop);
 
+  // The steps of Build, in order.
+
+  // Adds every torso grid vertex and the two poles, skins still unset; vertices of the patches
+  // cut out later stay until ExtractRig drops them.
+  void AddTorsoVertices();
+  // Sets the root, spine, hip, knee, shoulder and elbow joints and the legs' centrelines.
+  void PlaceSpineAndLegs(std::array<Eigen::Vector3d, kNumJoints>& joints);
+  // Sets the neck and head joints and the neck-and-head centreline.
+  void PlaceNeck(std::array<Eigen::Vector3d, kNumJoints>& joints);
+  // Sets the tail joint and the tail centreline; fails when the tail's root lies outside the
+  // torso.
+  absl::Status PlaceTail(std::array<Eigen::Vector3d, kNumJoints>& joints);
+  // Finds where each limb leaves the torso and the grid patch it replaces (attachments_,
+  // removed_quad_). Fails when patches share a vertex, since the surface would pinch there.
+  // Returns how far from x = 0 the torso is clear of patches (0 when one spans x = 0).
+  absl::StatusOr<double> CutAttachmentPatches();
+  // Chooses the spine blend width from that clearance and skins the torso vertices.
+  void SkinTorso(double x_margin);
+  // Adds the torso's quads, except the removed ones, and the fans around both poles.
+  void AddTorsoSurface();
+  // A tube's spec for attachment `a` with its name, centreline, exit and parent skin set.
+  TubeSpec TubeLeaving(const Attachment& a) const;
+  // The arc length of a tube's first ring: just past the farthest vertex of `loop` along the
+  // axis.
+  double FirstRingArcLength(const Attachment& a, const std::vector<int>& loop) const;
+  // Sweeps each limb's tube from the boundary of its patch, legs first, then the neck, then the
+  // tail; fails when a limb's proportions leave no room for its blends.
+  absl::Status AddLimbTubes();
+  // The tubes of AddLimbTubes, each starting at first ring arc length s0. Leg `leg`: hip
+  // (shoulder) and knee (elbow) blends, a flat sole.
+  absl::StatusOr<TubeSpec> LegTube(int leg, double s0) const;
+  // The neck and the head: neck and head blends, a round muzzle.
+  absl::StatusOr<TubeSpec> NeckTube(double s0) const;
+  // The tail: one blend, a round tip.
+  absl::StatusOr<TubeSpec> TailTube(double s0) const;
+  // Moves the vertices some triangle uses (in their order), their skins and parts and the
+  // renumbered triangles into `rig`.
+  void ExtractRig(QuadrupedRig& rig) const;
+
   const BodyShape& body_;
   TorsoGrid grid_;
   double spine_half_width_ = 1;
@@ -215,6 +269,17 @@ class RigBuilder {
   std::vector<SkinInfluences> skin_;
   std::vector<BodyPart> part_;
   std::vector<std::array<int, 3>> triangles_;
+
+  // Limb centrelines, in the body frame.
+  std::array<Centerline, 4> leg_lines_;
+  Centerline neck_line_;
+  Centerline tail_line_;
+  // Arc length of the head joint along neck_line_, and the neck's radius there.
+  double head_s_ = 0;
+  double neck_top_radius_ = 0;
+  std::vector<Attachment> attachments_;
+  // Per torso quad (indexed like its first grid vertex): 1 when a patch covers it.
+  std::vector<char> removed_quad_;
 };
 
 SkinInfluences RigBuilder::TubeSkin(const TubeSpec& tube, double s) const {
@@ -437,55 +502,71 @@ absl::Status RigBuilder::AddTube(const TubeSpec& tube, std::vector<int> loop) {
 }
 
 absl::Status RigBuilder::Build(QuadrupedRig& rig) {
-  const BodyShape& b = body_;
-  const TorsoGrid& g = grid_;
-  const int S = g.segments;
+  AddTorsoVertices();
+  PlaceSpineAndLegs(rig.joint_positions);
+  PlaceNeck(rig.joint_positions);
+  GALLOP_RETURN_IF_ERROR(PlaceTail(rig.joint_positions));
+  GALLOP_ASSIGN_OR_RETURN(const double x_margin, CutAttachmentPatches());
+  SkinTorso(x_margin);
+  AddTorsoSurface();
+  GALLOP_RETURN_IF_ERROR(AddLimbTubes());
+  ExtractRig(rig);
+  return absl::OkStatus();
+}
 
-  // Torso vertices; their skins are set once the spine blend width is known. Patch interiors
-  // are dropped at the end with every other unused vertex.
+void RigBuilder::AddTorsoVertices() {
+  const TorsoGrid& g = grid_;
   for (int k = 0; k < g.rings; ++k) {
-    for (int j = 0; j < S; ++j) AddVertex(g.RingPoint(k, j), {}, BodyPart::kTorso);
+    for (int j = 0; j < g.segments; ++j) AddVertex(g.RingPoint(k, j), {}, BodyPart::kTorso);
   }
   AddVertex({-g.half_length - g.cap_depth, 0, g.z_axis}, {}, BodyPart::kTorso);
   AddVertex({g.half_length + g.cap_depth, 0, g.z_axis}, {}, BodyPart::kTorso);
+}
 
-  // Skeleton, at body-relative positions.
-  std::array<Eigen::Vector3d, kNumJoints>& jp = rig.joint_positions;
+void RigBuilder::PlaceSpineAndLegs(std::array<Eigen::Vector3d, kNumJoints>& jp) {
+  const BodyShape& b = body_;
+  const TorsoGrid& g = grid_;
   const Eigen::Vector3d center(0, 0, g.z_axis);
   jp[J(Joint::kRoot)] = jp[J(Joint::kSpineRear)] = jp[J(Joint::kSpineFront)] = center;
   const double leg_y = 0.55 * g.ry;
   const double hind_x = -g.half_length + 0.1 * b.torso_radius;
   const double front_x = g.half_length - 0.1 * b.torso_radius;
-  std::array<Centerline, 4> leg_lines;
   for (int leg = 0; leg < 4; ++leg) {
     const double x = leg < 2 ? hind_x : front_x;
     const double y = leg % 2 == 0 ? leg_y : -leg_y;
     jp[J(kUpperJoint[leg])] = {x, y, b.leg_length};
     jp[J(kLowerJoint[leg])] = {x, y, b.leg_length * (1 - b.knee_fraction)};
-    leg_lines[leg].AppendLine(jp[J(kUpperJoint[leg])], {x, y, 0}, 1);
+    leg_lines_[leg].AppendLine(jp[J(kUpperJoint[leg])], {x, y, 0}, 1);
   }
+}
 
+void RigBuilder::PlaceNeck(std::array<Eigen::Vector3d, kNumJoints>& jp) {
+  const BodyShape& b = body_;
+  const TorsoGrid& g = grid_;
   const Eigen::Vector3d neck_dir(std::cos(Rad(b.neck_elevation_deg)), 0,
                                  std::sin(Rad(b.neck_elevation_deg)));
   const Eigen::Vector3d head_dir(std::cos(Rad(b.head_pitch_deg)), 0,
                                  std::sin(Rad(b.head_pitch_deg)));
   const Eigen::Vector3d neck_root(g.half_length - 0.25 * b.torso_radius, 0, g.z_axis + 0.5 * g.rz);
   const Eigen::Vector3d corner = neck_root + b.neck_length * neck_dir;
-  const double neck_top_radius = 0.6 * b.neck_radius;
+  neck_top_radius_ = 0.6 * b.neck_radius;
   // The neck-to-head corner is rounded over `bend` on each side so that rings do not fold.
-  const double bend = std::min({1.5 * neck_top_radius, 0.4 * b.neck_length, 0.4 * b.head_length});
+  const double bend = std::min({1.5 * neck_top_radius_, 0.4 * b.neck_length, 0.4 * b.head_length});
   const Eigen::Vector3d bend_in = corner - bend * neck_dir, bend_out = corner + bend * head_dir;
-  Centerline neck_line;
-  neck_line.AppendLine(neck_root, bend_in, 64);
-  neck_line.AppendBezier(bend_in, corner, bend_out, 0.0, 0.5, 32);
-  const double head_s = neck_line.length();
-  neck_line.AppendBezier(bend_in, corner, bend_out, 0.5, 1.0, 32);
-  neck_line.AppendLine(bend_out, corner + b.head_length * head_dir, 64);
+  neck_line_.AppendLine(neck_root, bend_in, 64);
+  neck_line_.AppendBezier(bend_in, corner, bend_out, 0.0, 0.5, 32);
+  head_s_ = neck_line_.length();
+  neck_line_.AppendBezier(bend_in, corner, bend_out, 0.5, 1.0, 32);
+  neck_line_.AppendLine(bend_out, corner + b.head_length * head_dir, 64);
   jp[J(Joint::kNeck)] = neck_root;
-  jp[J(Joint::kHead)] = neck_line.Point(head_s);
+  jp[J(Joint::kHead)] = neck_line_.Point(head_s_);
+}
 
-  // The tail leaves the rump straight, then droops: the straight lead keeps its attachment
-  // patch facing the tail axis.
+// The tail leaves the rump straight, then droops: the straight lead keeps its attachment patch
+// facing the tail axis.
+absl::Status RigBuilder::PlaceTail(std::array<Eigen::Vector3d, kNumJoints>& jp) {
+  const BodyShape& b = body_;
+  const TorsoGrid& g = grid_;
   const double tail_elevation = Rad(45);
   const Eigen::Vector3d tail_root(-g.half_length - 0.6 * g.cap_depth * std::cos(tail_elevation), 0,
                                   g.z_axis + 0.6 * g.rz * std::sin(tail_elevation));
@@ -496,28 +577,24 @@ absl::Status RigBuilder::Build(QuadrupedRig& rig) {
   GALLOP_ASSIGN_OR_RETURN(const double tail_inside, ExitArcLength(tail_probe, "tail"));
   const Eigen::Vector3d tail_lead = tail_root + (tail_inside + 0.15 * b.tail_length) * tail_out;
   const Eigen::Vector3d tail_control = tail_lead + 0.3 * b.tail_length * tail_out;
-  Centerline tail_line;
-  tail_line.AppendLine(tail_root, tail_lead, 16);
-  tail_line.AppendBezier(tail_lead, tail_control, tail_control + 0.55 * b.tail_length * tail_down,
-                         0.0, 1.0, 128);
+  tail_line_.AppendLine(tail_root, tail_lead, 16);
+  tail_line_.AppendBezier(tail_lead, tail_control, tail_control + 0.55 * b.tail_length * tail_down,
+                          0.0, 1.0, 128);
   jp[J(Joint::kTail)] = tail_root;
+  return absl::OkStatus();
+}
 
-  // Attachment patches. They may not share a vertex, or the surface would pinch there.
-  struct Attachment {
-    std::string name;
-    const Centerline* line;
-    double radius;
-    double s_exit = 0;
-    Patch patch;
-  };
-  std::vector<Attachment> att;
+absl::StatusOr<double> RigBuilder::CutAttachmentPatches() {
+  const BodyShape& b = body_;
+  const TorsoGrid& g = grid_;
+  std::vector<Attachment>& att = attachments_;
   for (int leg = 0; leg < 4; ++leg) {
-    att.push_back({kLegName[leg], &leg_lines[leg], (leg < 2 ? 1.8 : 1.6) * b.leg_radius, 0, {}});
+    att.push_back({kLegName[leg], &leg_lines_[leg], (leg < 2 ? 1.8 : 1.6) * b.leg_radius, 0, {}});
   }
-  att.push_back({"neck", &neck_line, b.neck_radius, 0, {}});
-  att.push_back({"tail", &tail_line, 1.3 * b.tail_radius, 0, {}});
+  att.push_back({"neck", &neck_line_, b.neck_radius, 0, {}});
+  att.push_back({"tail", &tail_line_, 1.3 * b.tail_radius, 0, {}});
   std::vector<int> owner(positions_.size(), -1);
-  std::vector<char> removed_quad(static_cast<size_t>(g.rings) * S, 0);
+  removed_quad_.assign(static_cast<size_t>(g.rings) * g.segments, 0);
   double x_margin = g.half_length;
   for (size_t a = 0; a < att.size(); ++a) {
     GALLOP_ASSIGN_OR_RETURN(att[a].s_exit, ExitArcLength(*att[a].line, att[a].name));
@@ -533,129 +610,146 @@ absl::Status RigBuilder::Build(QuadrupedRig& rig) {
                                     att[a].name, " touch"));
         }
         o = static_cast<int>(a);
-        if (k < p.k1 && j < p.j1) removed_quad[g.Vertex(k, j)] = 1;
+        if (k < p.k1 && j < p.j1) removed_quad_[g.Vertex(k, j)] = 1;
       }
     }
     x_margin = g.x[p.k0] * g.x[p.k1] <= 0
                    ? 0.0
                    : std::min({x_margin, std::abs(g.x[p.k0]), std::abs(g.x[p.k1])});
   }
+  return x_margin;
+}
 
-  // The spine bends over the middle of the torso, clear of every attachment when it can be.
-  const double ring_step = 2 * g.half_length / b.torso_rings;
+// The spine bends over the middle of the torso, clear of every attachment when it can be.
+void RigBuilder::SkinTorso(double x_margin) {
+  const TorsoGrid& g = grid_;
+  const double ring_step = 2 * g.half_length / body_.torso_rings;
   spine_half_width_ =
       std::max(0.1 * g.half_length, std::min(0.3 * g.half_length, x_margin - ring_step));
-  for (int v = 0; v < g.rings * S; ++v) skin_[v] = TorsoSkin(positions_[v].x());
+  for (int v = 0; v < g.rings * g.segments; ++v) skin_[v] = TorsoSkin(positions_[v].x());
   skin_[g.RearPole()] = TorsoSkin(positions_[g.RearPole()].x());
   skin_[g.FrontPole()] = TorsoSkin(positions_[g.FrontPole()].x());
+}
 
+void RigBuilder::AddTorsoSurface() {
+  const TorsoGrid& g = grid_;
   for (int k = 0; k + 1 < g.rings; ++k) {
-    for (int j = 0; j < S; ++j) {
-      if (removed_quad[g.Vertex(k, j)]) continue;
+    for (int j = 0; j < g.segments; ++j) {
+      if (removed_quad_[g.Vertex(k, j)]) continue;
       AddQuad(g.Vertex(k, j), g.Vertex(k, j + 1), g.Vertex(k + 1, j + 1), g.Vertex(k + 1, j));
     }
   }
-  for (int j = 0; j < S; ++j) {
+  for (int j = 0; j < g.segments; ++j) {
     triangles_.push_back({g.RearPole(), g.Vertex(0, j + 1), g.Vertex(0, j)});
     triangles_.push_back({g.Vertex(g.rings - 1, j), g.Vertex(g.rings - 1, j + 1), g.FrontPole()});
   }
+}
 
-  // Tubes. The first ring sits just past the farthest stitched vertex along the axis.
-  auto first_ring = [&](const Attachment& a, const std::vector<int>& loop) {
-    const Eigen::Vector3d c = a.line->Point(a.s_exit);
-    const Eigen::Vector3d t = a.line->Tangent(a.s_exit);
-    double reach = 0;
-    for (int v : loop) reach = std::max(reach, (positions_[v] - c).dot(t));
-    return a.s_exit + reach + 0.3 * a.radius;
-  };
-  for (int leg = 0; leg < 4; ++leg) {
-    const Attachment& a = att[leg];
-    std::vector<int> loop = PatchLoop(a.patch);
-    TubeSpec tube;
-    tube.name = a.name;
-    tube.line = a.line;
-    tube.s_exit = a.s_exit;
-    const double s0 = first_ring(a, loop);
-    const double knee = b.knee_fraction * b.leg_length;
-    const double lr = b.leg_radius, len = b.leg_length;
-    if (s0 >= knee) return Error(absl::StrCat("the ", a.name, " starts below its knee"));
-    tube.ring_s = Linspace(s0, len, b.leg_rings);
-    const double step = (len - s0) / (b.leg_rings - 1);
-    const std::vector<std::pair<double, double>> keys = {{s0, a.radius},
-                                                         {knee, 1.15 * lr},
-                                                         {knee + 0.3 * (len - knee), 0.8 * lr},
-                                                         {0.9 * len, 0.85 * lr},
-                                                         {len, 1.05 * lr}};
-    tube.radius = [keys](double s) { return PiecewiseLinear(keys, s); };
-    tube.parent = TorsoSkin(a.line->Point(a.s_exit).x());
-    const double h_knee = std::max(1.2 * lr, step);
-    // The hip blend ends before the last ring clear of the knee blend, so the thigh keeps a
-    // ring that only the hip moves; short thighs get a narrower hip blend.
-    const double thigh = LastRingBefore(tube.ring_s, knee - h_knee - 1e-6 * len);
-    const double h_hip = std::min(std::max(0.5 * a.radius, step), 0.49 * (thigh - s0));
-    if (!(h_hip > 0.2 * step)) {
-      return Error(absl::StrCat("the knee of the ", a.name, " is too close to the torso"));
-    }
-    tube.blends = {{J(kUpperJoint[leg]), s0 + h_hip, h_hip}, {J(kLowerJoint[leg]), knee, h_knee}};
-    const BodyPart part = kLegPart[leg];
-    tube.part = [part](double) { return part; };
-    GALLOP_RETURN_IF_ERROR(AddTube(tube, std::move(loop)));
-  }
-  {
-    const Attachment& a = att[4];
-    std::vector<int> loop = PatchLoop(a.patch);
-    TubeSpec tube;
-    tube.name = a.name;
-    tube.line = a.line;
-    tube.s_exit = a.s_exit;
-    const double s0 = first_ring(a, loop);
-    const double s_end = neck_line.length();
-    if (s0 >= head_s) return Error("the neck is shorter than the torso is deep");
-    tube.ring_s = Linspace(s0, head_s, b.neck_rings + 1);
-    tube.ring_s.pop_back();
-    for (double s : Linspace(head_s, s_end, b.head_rings)) tube.ring_s.push_back(s);
-    const std::vector<std::pair<double, double>> keys = {
-        {s0, b.neck_radius},
-        {head_s, neck_top_radius},
-        {head_s + 0.3 * (s_end - head_s), b.head_radius},
-        {s_end, 0.6 * b.head_radius}};
-    tube.radius = [keys](double s) { return PiecewiseLinear(keys, s); };
-    tube.round_cap = true;
-    tube.parent = TorsoSkin(a.line->Point(a.s_exit).x());
-    const double neck_step = (head_s - s0) / b.neck_rings;
-    const double h_head =
-        std::max({0.8 * neck_top_radius, neck_step, (s_end - head_s) / (b.head_rings - 1)});
-    // As for the thigh: one ring of the neck moves with the neck joint alone.
-    const double rigid = LastRingBefore(tube.ring_s, head_s - h_head - 1e-6 * b.neck_length);
-    const double h_neck = std::min(std::max(0.4 * b.neck_radius, neck_step), 0.49 * (rigid - s0));
-    if (!(h_neck > 0.2 * neck_step)) return Error("the neck is too short for its width");
-    tube.blends = {{J(Joint::kNeck), s0 + h_neck, h_neck}, {J(Joint::kHead), head_s, h_head}};
-    tube.part = [head_s](double s) { return s < head_s ? BodyPart::kNeck : BodyPart::kHead; };
-    GALLOP_RETURN_IF_ERROR(AddTube(tube, std::move(loop)));
-  }
-  {
-    const Attachment& a = att[5];
-    std::vector<int> loop = PatchLoop(a.patch);
-    TubeSpec tube;
-    tube.name = a.name;
-    tube.line = a.line;
-    tube.s_exit = a.s_exit;
-    const double s0 = first_ring(a, loop);
-    const double s_end = tail_line.length();
-    if (s0 >= s_end) return Error("the tail ends inside the torso");
-    tube.ring_s = Linspace(s0, s_end, b.tail_rings);
-    const std::vector<std::pair<double, double>> keys = {{s0, a.radius},
-                                                         {s_end, 0.6 * b.tail_radius}};
-    tube.radius = [keys](double s) { return PiecewiseLinear(keys, s); };
-    tube.round_cap = true;
-    tube.parent = TorsoSkin(a.line->Point(a.s_exit).x());
-    const double h_tail = std::max(b.tail_radius, (s_end - s0) / (b.tail_rings - 1));
-    tube.blends = {{J(Joint::kTail), s0 + h_tail, h_tail}};
-    tube.part = [](double) { return BodyPart::kTail; };
-    GALLOP_RETURN_IF_ERROR(AddTube(tube, std::move(loop)));
-  }
+TubeSpec RigBuilder::TubeLeaving(const Attachment& a) const {
+  TubeSpec tube;
+  tube.name = a.name;
+  tube.line = a.line;
+  tube.s_exit = a.s_exit;
+  tube.parent = TorsoSkin(a.line->Point(a.s_exit).x());
+  return tube;
+}
 
-  // Drop unreferenced vertices (patch interiors), keeping the order of the rest.
+double RigBuilder::FirstRingArcLength(const Attachment& a, const std::vector<int>& loop) const {
+  const Eigen::Vector3d c = a.line->Point(a.s_exit);
+  const Eigen::Vector3d t = a.line->Tangent(a.s_exit);
+  double reach = 0;
+  for (int v : loop) reach = std::max(reach, (positions_[v] - c).dot(t));
+  return a.s_exit + reach + 0.3 * a.radius;
+}
+
+absl::Status RigBuilder::AddLimbTubes() {
+  for (int i = 0; i < static_cast<int>(attachments_.size()); ++i) {
+    std::vector<int> loop = PatchLoop(attachments_[i].patch);
+    const double s0 = FirstRingArcLength(attachments_[i], loop);
+    GALLOP_ASSIGN_OR_RETURN(const TubeSpec tube, i == kNeckAttachment   ? NeckTube(s0)
+                                                 : i == kTailAttachment ? TailTube(s0)
+                                                                        : LegTube(i, s0));
+    GALLOP_RETURN_IF_ERROR(AddTube(tube, std::move(loop)));
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<TubeSpec> RigBuilder::LegTube(int leg, double s0) const {
+  const BodyShape& b = body_;
+  const Attachment& a = attachments_[leg];
+  TubeSpec tube = TubeLeaving(a);
+  const double knee = b.knee_fraction * b.leg_length;
+  const double lr = b.leg_radius, len = b.leg_length;
+  if (s0 >= knee) return Error(absl::StrCat("the ", a.name, " starts below its knee"));
+  tube.ring_s = Linspace(s0, len, b.leg_rings);
+  const double step = (len - s0) / (b.leg_rings - 1);
+  const std::vector<std::pair<double, double>> keys = {{s0, a.radius},
+                                                       {knee, 1.15 * lr},
+                                                       {knee + 0.3 * (len - knee), 0.8 * lr},
+                                                       {0.9 * len, 0.85 * lr},
+                                                       {len, 1.05 * lr}};
+  tube.radius = [keys](double s) { return PiecewiseLinear(keys, s); };
+  const double h_knee = std::max(1.2 * lr, step);
+  // The hip blend ends before the last ring clear of the knee blend, so the thigh keeps a ring
+  // that only the hip moves; short thighs get a narrower hip blend.
+  const double thigh = LastRingBefore(tube.ring_s, knee - h_knee - 1e-6 * len);
+  const double h_hip = std::min(std::max(0.5 * a.radius, step), 0.49 * (thigh - s0));
+  if (!(h_hip > 0.2 * step)) {
+    return Error(absl::StrCat("the knee of the ", a.name, " is too close to the torso"));
+  }
+  tube.blends = {{J(kUpperJoint[leg]), s0 + h_hip, h_hip}, {J(kLowerJoint[leg]), knee, h_knee}};
+  const BodyPart part = kLegPart[leg];
+  tube.part = [part](double) { return part; };
+  return tube;
+}
+
+absl::StatusOr<TubeSpec> RigBuilder::NeckTube(double s0) const {
+  const BodyShape& b = body_;
+  const Attachment& a = attachments_[kNeckAttachment];
+  TubeSpec tube = TubeLeaving(a);
+  const double head_s = head_s_;
+  const double s_end = neck_line_.length();
+  if (s0 >= head_s) return Error("the neck is shorter than the torso is deep");
+  tube.ring_s = Linspace(s0, head_s, b.neck_rings + 1);
+  tube.ring_s.pop_back();
+  for (double s : Linspace(head_s, s_end, b.head_rings)) tube.ring_s.push_back(s);
+  const std::vector<std::pair<double, double>> keys = {
+      {s0, b.neck_radius},
+      {head_s, neck_top_radius_},
+      {head_s + 0.3 * (s_end - head_s), b.head_radius},
+      {s_end, 0.6 * b.head_radius}};
+  tube.radius = [keys](double s) { return PiecewiseLinear(keys, s); };
+  tube.round_cap = true;
+  const double neck_step = (head_s - s0) / b.neck_rings;
+  const double h_head =
+      std::max({0.8 * neck_top_radius_, neck_step, (s_end - head_s) / (b.head_rings - 1)});
+  // As for the thigh: one ring of the neck moves with the neck joint alone.
+  const double rigid = LastRingBefore(tube.ring_s, head_s - h_head - 1e-6 * b.neck_length);
+  const double h_neck = std::min(std::max(0.4 * b.neck_radius, neck_step), 0.49 * (rigid - s0));
+  if (!(h_neck > 0.2 * neck_step)) return Error("the neck is too short for its width");
+  tube.blends = {{J(Joint::kNeck), s0 + h_neck, h_neck}, {J(Joint::kHead), head_s, h_head}};
+  tube.part = [head_s](double s) { return s < head_s ? BodyPart::kNeck : BodyPart::kHead; };
+  return tube;
+}
+
+absl::StatusOr<TubeSpec> RigBuilder::TailTube(double s0) const {
+  const BodyShape& b = body_;
+  const Attachment& a = attachments_[kTailAttachment];
+  TubeSpec tube = TubeLeaving(a);
+  const double s_end = tail_line_.length();
+  if (s0 >= s_end) return Error("the tail ends inside the torso");
+  tube.ring_s = Linspace(s0, s_end, b.tail_rings);
+  const std::vector<std::pair<double, double>> keys = {{s0, a.radius},
+                                                       {s_end, 0.6 * b.tail_radius}};
+  tube.radius = [keys](double s) { return PiecewiseLinear(keys, s); };
+  tube.round_cap = true;
+  const double h_tail = std::max(b.tail_radius, (s_end - s0) / (b.tail_rings - 1));
+  tube.blends = {{J(Joint::kTail), s0 + h_tail, h_tail}};
+  tube.part = [](double) { return BodyPart::kTail; };
+  return tube;
+}
+
+void RigBuilder::ExtractRig(QuadrupedRig& rig) const {
   std::vector<int> remap(positions_.size(), -1);
   for (const auto& t : triangles_) {
     for (int v : t) remap[v] = 0;
@@ -677,9 +771,8 @@ absl::Status RigBuilder::Build(QuadrupedRig& rig) {
   for (size_t t = 0; t < triangles_.size(); ++t) {
     for (int c = 0; c < 3; ++c) rig.triangles(t, c) = remap[triangles_[t][c]];
   }
-  rig.body = b.name;
-  rig.leg_length = b.leg_length;
-  return absl::OkStatus();
+  rig.body = body_.name;
+  rig.leg_length = body_.leg_length;
 }
 
 absl::Status ValidateBody(const BodyShape& b) {
