@@ -94,6 +94,159 @@ ModelInfo InfoFrom(const storage::ModelRecord& record, const MotionModel& model)
   return info;
 }
 
+// Sends one message to `progress` when there is a sink.
+void ReportProgress(const ProgressSink& progress, TrainStage stage, double fraction,
+                    std::string message) {
+  if (progress) progress(TrainProgress{stage, fraction, std::move(message)});
+}
+
+// CANCELLED once `cancelled` (may be empty) says so, else OK.
+absl::Status CheckNotCancelled(const CancelCheck& cancelled) {
+  if (cancelled && cancelled()) {
+    return absl::CancelledError("training cancelled; the active model is kept");
+  }
+  return absl::OkStatus();
+}
+
+// Every stored animation's id, ascending, read page by page.
+absl::StatusOr<std::vector<int64_t>> ListAnimationIds(storage::Store& store) {
+  std::vector<int64_t> ids;
+  storage::ListRequest list;
+  list.page_size = kListPageSize;
+  while (true) {
+    GALLOP_ASSIGN_OR_RETURN(storage::AnimationPage page, store.ListAnimations(list));
+    for (const storage::AnimationRecord& a : page.animations) ids.push_back(a.id);
+    if (page.next_after_id == 0) break;
+    list.after_id = page.next_after_id;
+  }
+  return ids;
+}
+
+// The key-frame graphs a model is trained on, all animations' concatenated, and where each
+// animation's run of them lies.
+struct TrainingCorpus {
+  struct Sequence {
+    int64_t id;
+    size_t begin;
+    size_t count;
+  };
+  std::vector<Sequence> sequences;
+  std::vector<Graph> graphs;
+};
+
+// Reads the evolving graph of each of `ids`, skipping animations deleted since they were
+// listed. Reports progress up to 0.1 about twenty times and checks for cancellation as often.
+absl::StatusOr<TrainingCorpus> LoadTrainingCorpus(storage::Store& store,
+                                                  const std::vector<int64_t>& ids,
+                                                  const ProgressSink& progress,
+                                                  const CancelCheck& cancelled) {
+  TrainingCorpus corpus;
+  const size_t step = std::max<size_t>(1, ids.size() / 20);
+  for (size_t i = 0; i < ids.size(); ++i) {
+    absl::StatusOr<EvolvingGraph> graph = store.GetEvolvingGraph(ids[i], storage::Detail::kSummary);
+    if (absl::IsNotFound(graph.status())) continue;
+    GALLOP_RETURN_IF_ERROR(graph.status());
+    corpus.sequences.push_back({ids[i], corpus.graphs.size(), graph->key_frames.size()});
+    for (KeyFrame& k : graph->key_frames) corpus.graphs.push_back(std::move(k.graph));
+    if ((i + 1) % step == 0 || i + 1 == ids.size()) {
+      GALLOP_RETURN_IF_ERROR(CheckNotCancelled(cancelled));
+      ReportProgress(progress, TrainStage::kLoading, 0.1 * static_cast<double>(i + 1) / ids.size(),
+                     absl::StrCat("read ", i + 1, "/", ids.size(), " evolving graphs"));
+    }
+  }
+  return corpus;
+}
+
+// The graphs up to isomorphism, as the model counts them: each graph's canonical form and the
+// first graph of each form.
+struct GraphForms {
+  std::vector<std::string> forms;
+  absl::flat_hash_map<std::string, size_t> first_of_form;
+};
+
+GraphForms DistinctGraphs(const std::vector<Graph>& graphs, bool node_kind_cost) {
+  GraphForms out;
+  out.forms.resize(graphs.size());
+#pragma omp parallel for schedule(dynamic, 64)
+  for (size_t g = 0; g < graphs.size(); ++g) {
+    out.forms[g] = CanonicalForm(graphs[g], node_kind_cost);
+  }
+  for (size_t g = 0; g < graphs.size(); ++g) out.first_of_form.emplace(out.forms[g], g);
+  return out;
+}
+
+// Trains the cluster model on the corpus' graphs, reporting the prototype, embedding, PCA and
+// clustering stages (0.15 to 0.8) and checking for cancellation before and after the edit
+// distances.
+absl::StatusOr<MotionModel> TrainClusterModel(const TrainingCorpus& corpus, size_t distinct,
+                                              const TrainParams& params,
+                                              const MotionModelOptions& model_options,
+                                              GedCache* cache, const ProgressSink& progress,
+                                              const CancelCheck& cancelled) {
+  ReportProgress(progress, TrainStage::kPrototypes, 0.15,
+                 absl::StrCat("choosing up to ", params.max_prototypes, " prototypes among ",
+                              distinct, " distinct graphs (", corpus.graphs.size(),
+                              " key frames of ", corpus.sequences.size(), " animations)"));
+  GALLOP_RETURN_IF_ERROR(CheckNotCancelled(cancelled));
+  ReportProgress(progress, TrainStage::kEmbedding, 0.2,
+                 absl::StrCat("embedding ", distinct, " distinct graphs against ",
+                              std::min<size_t>(distinct, params.max_prototypes),
+                              " prototypes (graph edit distances)"));
+  GALLOP_ASSIGN_OR_RETURN(MotionModel trained,
+                          MotionModel::Train(corpus.graphs, model_options, cache));
+  GALLOP_RETURN_IF_ERROR(CheckNotCancelled(cancelled));
+  const TrainingStats& stats = trained.stats();
+  ReportProgress(progress, TrainStage::kPca, 0.75,
+                 absl::StrFormat("PCA kept %d components (%.1f%% of the variance); %d prototypes",
+                                 stats.pca_components, 100 * stats.explained_variance,
+                                 static_cast<int>(trained.prototypes().size())));
+  ReportProgress(progress, TrainStage::kClustering, 0.8,
+                 absl::StrFormat("k-means: %d clusters (%d asked), inertia %.4g (restart %d)",
+                                 stats.num_clusters, stats.num_clusters_requested, stats.inertia,
+                                 stats.best_restart));
+  return trained;
+}
+
+// Each training animation's label sequence and self-score. The training labels are the labels
+// (Label() of a training graph equals its training label), so only the self-scores are computed.
+std::vector<storage::AnimationLabels> LabelTrainingSequences(
+    const std::vector<TrainingCorpus::Sequence>& sequences, const MotionModel& trained) {
+  std::vector<storage::AnimationLabels> labels(sequences.size());
+  const std::vector<int>& training_labels = trained.training_labels();
+#pragma omp parallel for schedule(dynamic, 16)
+  for (size_t s = 0; s < sequences.size(); ++s) {
+    const auto begin = training_labels.begin() + static_cast<std::ptrdiff_t>(sequences[s].begin);
+    const std::vector<int> seq(begin, begin + static_cast<std::ptrdiff_t>(sequences[s].count));
+    labels[s].animation_id = sequences[s].id;
+    labels[s].labels.assign(seq.begin(), seq.end());
+    labels[s].self_score = SmithWatermanScore(seq, seq, trained.scoring());
+  }
+  return labels;
+}
+
+// The ModelInfo of a model just trained on `trained_on` animations, without its version and
+// training time; each cluster's distinct graph count comes from the training labels and `forms`.
+ModelInfo DescribeTrainedModel(const MotionModel& trained, const TrainParams& params,
+                               int64_t trained_on, const GraphForms& forms) {
+  const TrainingStats& stats = trained.stats();
+  ModelInfo info;
+  info.trained_on_animations = trained_on;
+  info.trained_on_graphs = static_cast<int64_t>(forms.first_of_form.size());
+  info.num_clusters = trained.num_clusters();
+  info.num_prototypes = static_cast<int>(trained.prototypes().size());
+  info.pca_components = stats.pca_components;
+  info.explained_variance = stats.explained_variance;
+  info.gap_cost = trained.scoring().gap;
+  info.params = params;
+  const std::vector<int>& training_labels = trained.training_labels();
+  std::vector<absl::flat_hash_set<size_t>> members(info.num_clusters);
+  for (size_t g = 0; g < forms.forms.size(); ++g) {
+    members[training_labels[g]].insert(forms.first_of_form.at(forms.forms[g]));
+  }
+  for (const auto& m : members) info.cluster_graphs.push_back(static_cast<int64_t>(m.size()));
+  return info;
+}
+
 }  // namespace
 
 absl::Status ValidateTrainParams(const TrainParams& params) {
@@ -444,172 +597,96 @@ void ModelManager::Stop() {
 absl::StatusOr<ModelInfo> ModelManager::RunTraining(const TrainParams& params,
                                                     const ProgressSink& progress,
                                                     const CancelCheck& cancelled) {
-  const auto report = [&](TrainStage stage, double fraction, std::string message) {
-    if (progress) progress(TrainProgress{stage, fraction, std::move(message)});
-  };
-  const auto check_cancelled = [&]() -> absl::Status {
-    if (cancelled && cancelled()) {
-      return absl::CancelledError("training cancelled; the active model is kept");
-    }
-    return absl::OkStatus();
-  };
-
   // Loading: one consistent list of ids, then each evolving graph. Animations deleted in
   // between are skipped; ones ingested later are caught up before the switch.
-  report(TrainStage::kLoading, 0, "listing the stored animations");
-  std::vector<int64_t> ids;
-  storage::ListRequest list;
-  list.page_size = kListPageSize;
-  while (true) {
-    GALLOP_ASSIGN_OR_RETURN(storage::AnimationPage page, store_->ListAnimations(list));
-    for (const storage::AnimationRecord& a : page.animations) ids.push_back(a.id);
-    if (page.next_after_id == 0) break;
-    list.after_id = page.next_after_id;
-  }
+  ReportProgress(progress, TrainStage::kLoading, 0, "listing the stored animations");
+  GALLOP_ASSIGN_OR_RETURN(const std::vector<int64_t> ids, ListAnimationIds(*store_));
   if (static_cast<int64_t>(ids.size()) < options_.min_train_animations) {
     return NeedAnimations(options_.min_train_animations, static_cast<int64_t>(ids.size()));
   }
-  struct Sequence {
-    int64_t id;
-    size_t begin;
-    size_t count;
-  };
-  std::vector<Sequence> sequences;
-  std::vector<Graph> graphs;
-  const size_t step = std::max<size_t>(1, ids.size() / 20);
-  for (size_t i = 0; i < ids.size(); ++i) {
-    absl::StatusOr<EvolvingGraph> graph =
-        store_->GetEvolvingGraph(ids[i], storage::Detail::kSummary);
-    if (absl::IsNotFound(graph.status())) continue;
-    GALLOP_RETURN_IF_ERROR(graph.status());
-    sequences.push_back({ids[i], graphs.size(), graph->key_frames.size()});
-    for (KeyFrame& k : graph->key_frames) graphs.push_back(std::move(k.graph));
-    if ((i + 1) % step == 0 || i + 1 == ids.size()) {
-      GALLOP_RETURN_IF_ERROR(check_cancelled());
-      report(TrainStage::kLoading, 0.1 * static_cast<double>(i + 1) / ids.size(),
-             absl::StrCat("read ", i + 1, "/", ids.size(), " evolving graphs"));
-    }
-  }
-  const int64_t trained_on = static_cast<int64_t>(sequences.size());
+  GALLOP_ASSIGN_OR_RETURN(const TrainingCorpus corpus,
+                          LoadTrainingCorpus(*store_, ids, progress, cancelled));
+  const int64_t trained_on = static_cast<int64_t>(corpus.sequences.size());
   if (trained_on < options_.min_train_animations) {
     return NeedAnimations(options_.min_train_animations, trained_on);
   }
 
-  // Distinct graphs up to isomorphism, as the model counts them; also gives each cluster's
-  // distinct graph count once the labels are known.
   const MotionModelOptions model_options = ModelOptionsFor(options_.model_base, params);
-  std::vector<std::string> forms(graphs.size());
-#pragma omp parallel for schedule(dynamic, 64)
-  for (size_t g = 0; g < graphs.size(); ++g) {
-    forms[g] = CanonicalForm(graphs[g], model_options.ged.node_kind_cost);
-  }
-  absl::flat_hash_map<std::string, size_t> first_of_form;
-  for (size_t g = 0; g < graphs.size(); ++g) first_of_form.emplace(forms[g], g);
-  const size_t distinct = first_of_form.size();
-  report(TrainStage::kPrototypes, 0.15,
-         absl::StrCat("choosing up to ", params.max_prototypes, " prototypes among ", distinct,
-                      " distinct graphs (", graphs.size(), " key frames of ", trained_on,
-                      " animations)"));
-  GALLOP_RETURN_IF_ERROR(check_cancelled());
-  report(TrainStage::kEmbedding, 0.2,
-         absl::StrCat("embedding ", distinct, " distinct graphs against ",
-                      std::min<size_t>(distinct, params.max_prototypes),
-                      " prototypes (graph edit distances)"));
+  const GraphForms forms = DistinctGraphs(corpus.graphs, model_options.ged.node_kind_cost);
   auto cache = std::make_shared<GedCache>(model_options.ged);
   GALLOP_ASSIGN_OR_RETURN(MotionModel trained,
-                          MotionModel::Train(graphs, model_options, cache.get()));
-  GALLOP_RETURN_IF_ERROR(check_cancelled());
-  const TrainingStats& stats = trained.stats();
-  report(TrainStage::kPca, 0.75,
-         absl::StrFormat("PCA kept %d components (%.1f%% of the variance); %d prototypes",
-                         stats.pca_components, 100 * stats.explained_variance,
-                         static_cast<int>(trained.prototypes().size())));
-  report(TrainStage::kClustering, 0.8,
-         absl::StrFormat("k-means: %d clusters (%d asked), inertia %.4g (restart %d)",
-                         stats.num_clusters, stats.num_clusters_requested, stats.inertia,
-                         stats.best_restart));
+                          TrainClusterModel(corpus, forms.first_of_form.size(), params,
+                                            model_options, cache.get(), progress, cancelled));
 
-  // Labelling: the training labels are the labels (Label() of a training graph equals its
-  // training label), so only the self-scores remain to compute.
-  std::vector<storage::AnimationLabels> labels(sequences.size());
-  const std::vector<int>& training_labels = trained.training_labels();
-#pragma omp parallel for schedule(dynamic, 16)
-  for (size_t s = 0; s < sequences.size(); ++s) {
-    const auto begin = training_labels.begin() + static_cast<std::ptrdiff_t>(sequences[s].begin);
-    const std::vector<int> seq(begin, begin + static_cast<std::ptrdiff_t>(sequences[s].count));
-    labels[s].animation_id = sequences[s].id;
-    labels[s].labels.assign(seq.begin(), seq.end());
-    labels[s].self_score = SmithWatermanScore(seq, seq, trained.scoring());
-  }
-  ModelInfo info;
-  info.trained_on_animations = trained_on;
-  info.trained_on_graphs = static_cast<int64_t>(distinct);
-  info.num_clusters = trained.num_clusters();
-  info.num_prototypes = static_cast<int>(trained.prototypes().size());
-  info.pca_components = stats.pca_components;
-  info.explained_variance = stats.explained_variance;
-  info.gap_cost = trained.scoring().gap;
-  info.params = params;
-  {
-    std::vector<absl::flat_hash_set<size_t>> members(info.num_clusters);
-    for (size_t g = 0; g < graphs.size(); ++g) {
-      members[training_labels[g]].insert(first_of_form[forms[g]]);
-    }
-    for (const auto& m : members) info.cluster_graphs.push_back(static_cast<int64_t>(m.size()));
-  }
-  report(
-      TrainStage::kLabelling, 0.85,
-      absl::StrCat("labelled ", sequences.size(), " animations (", graphs.size(), " key frames)"));
-  GALLOP_RETURN_IF_ERROR(check_cancelled());
+  std::vector<storage::AnimationLabels> labels = LabelTrainingSequences(corpus.sequences, trained);
+  ModelInfo info = DescribeTrainedModel(trained, params, trained_on, forms);
+  ReportProgress(progress, TrainStage::kLabelling, 0.85,
+                 absl::StrCat("labelled ", corpus.sequences.size(), " animations (",
+                              corpus.graphs.size(), " key frames)"));
+  GALLOP_RETURN_IF_ERROR(CheckNotCancelled(cancelled));
 
   // Storing: model and labels in one transaction, inactive; catch up on animations ingested
   // meanwhile; then, under the exclusive lock, the last stragglers, the index, and the switch.
-  report(TrainStage::kStoring, 0.9,
-         absl::StrCat("writing the model and ", labels.size(), " label sequences"));
+  ReportProgress(progress, TrainStage::kStoring, 0.9,
+                 absl::StrCat("writing the model and ", labels.size(), " label sequences"));
+  GALLOP_ASSIGN_OR_RETURN(const storage::InsertedModel inserted,
+                          InsertInactiveModel(trained, labels, info));
+  info.version = inserted.version;
+  labels.clear();
+  auto model = std::make_shared<const MotionModel>(std::move(trained));
+  GALLOP_RETURN_IF_ERROR(CheckNotCancelled(cancelled));
+  GALLOP_RETURN_IF_ERROR(SwitchToModel(model, cache, cancelled, &info));
+  ReportProgress(progress, TrainStage::kDone, 1,
+                 absl::StrCat("model version ", info.version, " is active (", info.num_clusters,
+                              " clusters, ", trained_on, " animations)"));
+  return info;
+}
+
+absl::StatusOr<storage::InsertedModel> ModelManager::InsertInactiveModel(
+    const MotionModel& trained, const std::vector<storage::AnimationLabels>& labels,
+    const ModelInfo& info) {
   storage::NewModel record;
   record.blob = trained.Serialize();
-  record.trained_on_animations = trained_on;
+  record.trained_on_animations = info.trained_on_animations;
   record.metadata_json = MetadataJson(info, options_.method_name);
   record.keep_versions = options_.keep_models;
   GALLOP_ASSIGN_OR_RETURN(const storage::InsertedModel inserted,
                           store_->InsertModel(record, labels, /*activate=*/false));
-  info.version = inserted.version;
   if (inserted.pruned_versions > 0) {
     spdlog::info("model: deleted {} old versions and their labels (keeping the newest {})",
                  inserted.pruned_versions, options_.keep_models);
   }
-  labels.clear();
-  auto model = std::make_shared<const MotionModel>(std::move(trained));
-  GALLOP_RETURN_IF_ERROR(check_cancelled());
-  GALLOP_RETURN_IF_ERROR(LabelStragglers(inserted.version, *model, cache.get()));
-  {
-    absl::WriterMutexLock switch_lock(&switch_mu_);
-    GALLOP_RETURN_IF_ERROR(LabelStragglers(inserted.version, *model, cache.get()));
-    GALLOP_RETURN_IF_ERROR(check_cancelled());
-    GALLOP_ASSIGN_OR_RETURN(std::vector<storage::IndexedAnimation> indexed,
-                            store_->LoadLabelSequences(inserted.version));
-    GALLOP_ASSIGN_OR_RETURN(std::shared_ptr<const LabelIndex> index,
-                            LabelIndex::Build(inserted.version, std::move(indexed)));
-    GALLOP_ASSIGN_OR_RETURN(const storage::ModelRecord stored, store_->GetModel(inserted.version));
-    info.trained_at = stored.created_at;
-    // The one step that makes the new version current, in the database and then in memory;
-    // nothing after it can fail.
-    GALLOP_RETURN_IF_ERROR(store_->ActivateModel(inserted.version));
-    auto next = std::make_shared<ServingState>();
-    next->version = inserted.version;
-    next->model = model;
-    next->cache = cache;
-    next->index = std::move(index);
-    next->info = info;
-    absl::MutexLock lock(&mu_);
-    PublishLocked(std::move(next));
-    failed_at_corpus_.reset();
-    last_auto_error_ = absl::OkStatus();
-  }
-  report(TrainStage::kDone, 1,
-         absl::StrCat("model version ", info.version, " is active (", info.num_clusters,
-                      " clusters, ", trained_on, " animations)"));
-  return info;
+  return inserted;
+}
+
+absl::Status ModelManager::SwitchToModel(std::shared_ptr<const MotionModel> model,
+                                         std::shared_ptr<GedCache> cache,
+                                         const CancelCheck& cancelled, ModelInfo* info) {
+  const int64_t version = info->version;
+  GALLOP_RETURN_IF_ERROR(LabelStragglers(version, *model, cache.get()));
+  absl::WriterMutexLock switch_lock(&switch_mu_);
+  GALLOP_RETURN_IF_ERROR(LabelStragglers(version, *model, cache.get()));
+  GALLOP_RETURN_IF_ERROR(CheckNotCancelled(cancelled));
+  GALLOP_ASSIGN_OR_RETURN(std::vector<storage::IndexedAnimation> indexed,
+                          store_->LoadLabelSequences(version));
+  GALLOP_ASSIGN_OR_RETURN(std::shared_ptr<const LabelIndex> index,
+                          LabelIndex::Build(version, std::move(indexed)));
+  GALLOP_ASSIGN_OR_RETURN(const storage::ModelRecord stored, store_->GetModel(version));
+  info->trained_at = stored.created_at;
+  // The one step that makes the new version current, in the database and then in memory;
+  // nothing after it can fail.
+  GALLOP_RETURN_IF_ERROR(store_->ActivateModel(version));
+  auto next = std::make_shared<ServingState>();
+  next->version = version;
+  next->model = std::move(model);
+  next->cache = std::move(cache);
+  next->index = std::move(index);
+  next->info = *info;
+  absl::MutexLock lock(&mu_);
+  PublishLocked(std::move(next));
+  failed_at_corpus_.reset();
+  last_auto_error_ = absl::OkStatus();
+  return absl::OkStatus();
 }
 
 }  // namespace gallop::server

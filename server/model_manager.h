@@ -230,6 +230,18 @@ class ModelManager {
   // The training itself; the caller has set training_.
   absl::StatusOr<ModelInfo> RunTraining(const TrainParams& params, const ProgressSink& progress,
                                         const CancelCheck& cancelled);
+  // RunTraining's storing step: writes `trained` and the training `labels` as a new inactive
+  // version (pruning old ones to keep_models) and returns what the store reports.
+  absl::StatusOr<storage::InsertedModel> InsertInactiveModel(
+      const MotionModel& trained, const std::vector<storage::AnimationLabels>& labels,
+      const ModelInfo& info);
+  // RunTraining's switch to the stored version info->version: labels the animations ingested
+  // since, then, holding switch_mu_ exclusively, the last of them, builds the label index,
+  // activates the version and publishes the new serving state; sets info->trained_at. CANCELLED
+  // only before the activation.
+  absl::Status SwitchToModel(std::shared_ptr<const MotionModel> model,
+                             std::shared_ptr<GedCache> cache, const CancelCheck& cancelled,
+                             ModelInfo* info);
   // `trained`: the training succeeded (a new model is active).
   void EndTraining(bool trained);
 
