@@ -12,6 +12,7 @@ add_library(gallop_server
   label_index.cc
   model_manager.cc
   motion_service.cc
+  query_ranking.cc
   proto_convert.cc
   server_options.cc
   stored_analysis.cc

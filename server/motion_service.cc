@@ -20,6 +20,7 @@
 #include "server/grpc_status.h"
 #include "server/label_index.h"
 #include "server/proto_convert.h"
+#include "server/query_ranking.h"
 #include "server/stored_analysis.h"
 #include "spdlog/spdlog.h"
 
@@ -55,69 +56,50 @@ absl::StatusOr<v1::Aligner> CheckAligner(v1::Aligner aligner) {
   }
 }
 
-// DTW or mDTW (thesis section 5.6.2) of two evolving graphs: the key-frame edit distances
-// spread to a frame-by-frame matrix (each frame stands for its key frame), aligned, and the
-// frame path read back as the key-frame pairs it passes through.
-struct DtwAlignment {
-  // Accumulated distance along the path divided by the path length (in frames).
-  double distance = 0;
-  std::vector<std::pair<int, int>> key_frame_pairs;
+// What a query header asks for besides its target.
+struct QueryParameters {
+  SearchOptions search;
+  v1::Aligner aligner = v1::ALIGNER_SMITH_WATERMAN;
 };
 
-absl::StatusOr<DtwAlignment> AlignByDtw(const EvolvingGraph& a, const EvolvingGraph& b, bool mdtw,
-                                        GedCache* cache, int64_t max_cells) {
-  const std::vector<FrameRange> ra = KeyFrameRanges(a);
-  const std::vector<FrameRange> rb = KeyFrameRanges(b);
-  const int frames_a = ra.empty() ? 0 : ra.back().last + 1;
-  const int frames_b = rb.empty() ? 0 : rb.back().last + 1;
-  if (static_cast<int64_t>(frames_a) * frames_b > max_cells) {
-    return absl::ResourceExhaustedError(absl::StrCat(
-        "DTW over ", frames_a, " x ", frames_b, " frames exceeds the server's limit of ", max_cells,
-        " matrix cells; use Smith-Waterman for animations this long"));
+// The search options and aligner of `header` (INVALID_ARGUMENT for a field out of its range);
+// `search_threads` threads scan the label index.
+absl::StatusOr<QueryParameters> ParseQueryParameters(const v1::QueryHeader& header,
+                                                     int search_threads) {
+  QueryParameters query;
+  SearchOptions& search = query.search;
+  search.top_k = header.top_k() == 0 ? kDefaultTopK : header.top_k();
+  if (search.top_k < 1 || search.top_k > kMaxTopK) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("top_k is ", header.top_k(), ", expected 1..1000 (0 means 10)"));
   }
-  std::vector<Graph> ga, gb;
-  for (const KeyFrame& k : a.key_frames) ga.push_back(k.graph);
-  for (const KeyFrame& k : b.key_frames) gb.push_back(k.graph);
-  const Eigen::MatrixXd key_distance = cache->Matrix(ga, gb);
-  const Eigen::MatrixXd frame_distance = FrameDistanceMatrix(key_distance, ra, rb);
-  const WarpingPath path = mdtw ? AlignMdtw(frame_distance) : AlignDtw(frame_distance);
-  DtwAlignment out;
-  if (path.pairs.empty()) return out;
-  out.distance = path.cost / static_cast<double>(path.pairs.size());
-  std::vector<int> key_of_a(frames_a), key_of_b(frames_b);
-  for (size_t k = 0; k < ra.size(); ++k) {
-    for (int f = ra[k].first; f <= ra[k].last; ++f) key_of_a[f] = static_cast<int>(k);
-  }
-  for (size_t k = 0; k < rb.size(); ++k) {
-    for (int f = rb[k].first; f <= rb[k].last; ++f) key_of_b[f] = static_cast<int>(k);
-  }
-  for (const auto& [f, g] : path.pairs) {
-    const std::pair<int, int> key{key_of_a[f], key_of_b[g]};
-    if (out.key_frame_pairs.empty() || out.key_frame_pairs.back() != key) {
-      out.key_frame_pairs.push_back(key);
+  if (header.has_min_rho()) {
+    if (!(header.min_rho() >= 0 && header.min_rho() <= 1)) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("min_rho is ", header.min_rho(), ", expected a number in [0, 1]"));
     }
+    search.min_rho = header.min_rho();
   }
-  return out;
+  GALLOP_ASSIGN_OR_RETURN(search.required_tags,
+                          RequiredTagsFromProto("header.required_tags", header.required_tags()));
+  search.threads = search_threads;
+  GALLOP_ASSIGN_OR_RETURN(query.aligner, CheckAligner(header.aligner()));
+  if (query.aligner != v1::ALIGNER_SMITH_WATERMAN) {
+    search.min_rho.reset();  // documented as ignored by DTW/MDTW
+  }
+  if (header.target_case() == v1::QueryHeader::kAnimationId && header.exclude_target()) {
+    search.exclude_id = header.animation_id();
+  }
+  return query;
 }
 
-// The Smith-Waterman part of a result: alignment with traceback of the two label sequences.
-void FillSmithWaterman(absl::Span<const int> query, absl::Span<const int> target,
-                       const ScoringScheme& scoring, absl::Span<const FrameRange> query_frames,
-                       absl::Span<const FrameRange> target_frames, v1::QueryResult* out) {
-  const Similarity s = ComputeSimilarity(query, target, scoring);
-  out->set_rho(s.rho);
-  out->set_delta_ab(s.delta_ab);
-  out->set_delta_aa(s.delta_aa);
-  out->set_delta_bb(s.delta_bb);
-  MatchesToProto(s.alignment.pairs, query_frames, target_frames, out->mutable_matches());
-  if (!s.alignment.pairs.empty()) {
-    FrameRangeToProto(
-        {query_frames[s.alignment.a_begin].first, query_frames[s.alignment.a_end - 1].last},
-        out->mutable_query_span());
-    FrameRangeToProto(
-        {target_frames[s.alignment.b_begin].first, target_frames[s.alignment.b_end - 1].last},
-        out->mutable_target_span());
-  }
+// FAILED_PRECONDITION at once when no model can exist, so that a query is refused before its
+// client sends a whole upload; OK otherwise (a model may still be training).
+absl::Status FailIfNoModelCanExist(ModelManager& models, const CancelCheck& cancelled) {
+  absl::StatusOr<std::shared_ptr<const ServingState>> now =
+      models.AwaitModel(absl::Now(), cancelled);
+  if (absl::IsFailedPrecondition(now.status())) return now.status();
+  return absl::OkStatus();
 }
 
 // Whether the call `context` serves can no longer deliver a result: the client cancelled or
@@ -252,6 +234,34 @@ class MotionServiceImpl::RequestLog {
   std::string caller_;
   std::string id_;
   std::string detail_;
+};
+
+// One Query call's stream while its target is read: the reader, the upload place, the idle
+// watch and the assembler of an uploaded target.
+struct MotionServiceImpl::QueryCall {
+  QueryCall(grpc::ServerContext* context, grpc::ServerReader<v1::QueryRequest>* reader,
+            MotionServiceImpl& service)
+      : context(context),
+        reader(reader),
+        cancelled([context] { return context->IsCancelled(); }),
+        place(&service.uploads_in_flight_),
+        watch(service.idle_watchdog_.Start([context] { context->TryCancel(); })),
+        upload_stream(service.options_.limits, &service.upload_budget_) {}
+
+  grpc::ServerContext* const context;
+  grpc::ServerReader<v1::QueryRequest>* const reader;
+  const CancelCheck cancelled;
+  // A query by stored id takes no upload place, but its stream is watched all the same.
+  UploadPlace place;
+  std::unique_ptr<IdleWatchdog::Watch> watch;
+  UploadAssembler upload_stream;
+};
+
+// A query's target with the serving state it was resolved under and the stage timings so far.
+struct MotionServiceImpl::ResolvedTarget {
+  std::shared_ptr<const ServingState> state;
+  QueryTarget target;
+  std::vector<storage::StageTiming> timings;
 };
 
 MotionServiceImpl::MotionServiceImpl(storage::Store* store, ModelManager* models,
@@ -404,217 +414,140 @@ grpc::Status MotionServiceImpl::Query(grpc::ServerContext* context,
 absl::Status MotionServiceImpl::DoQuery(grpc::ServerContext* context,
                                         grpc::ServerReader<v1::QueryRequest>* reader,
                                         v1::QueryResponse* response, RequestLog& log) {
-  const auto cancelled = [context] { return context->IsCancelled(); };
-  // A query by stored id takes no upload place, but its stream is watched all the same.
-  UploadPlace place(&uploads_in_flight_);
-  std::unique_ptr<IdleWatchdog::Watch> watch =
-      idle_watchdog_.Start([context] { context->TryCancel(); });
-  UploadAssembler upload_stream(options_.limits, &upload_budget_);
+  QueryCall call(context, reader, *this);
+  GALLOP_ASSIGN_OR_RETURN(const v1::QueryHeader header, ReadQueryHeader(call));
+  GALLOP_ASSIGN_OR_RETURN(const QueryParameters query,
+                          ParseQueryParameters(header, options_.search_threads));
+  GALLOP_RETURN_IF_ERROR(FailIfNoModelCanExist(*models_, call.cancelled));
+  const bool sw = query.aligner == v1::ALIGNER_SMITH_WATERMAN;
+  GALLOP_ASSIGN_OR_RETURN(ResolvedTarget resolved, ResolveTarget(header, sw, call, log, response));
+  const ServingState& state = *resolved.state;
+  response->set_aligner(query.aligner);
+  const absl::Time rank_start = absl::Now();
+  if (sw) {
+    RankBySmithWaterman(resolved.target, *state.index, state.model->scoring(), state.version,
+                        query.search, options_.method.histogram_weight, response);
+    resolved.timings.push_back({"search", SecondsSince(rank_start)});
+  } else {
+    const DtwRankingOptions dtw{.mdtw = query.aligner == v1::ALIGNER_MDTW,
+                                .cache = DtwCache(state),
+                                .max_cells = options_.max_dtw_cells};
+    GALLOP_RETURN_IF_ERROR(RankByDtw(resolved.target, *state.index, query.search, dtw, *store_,
+                                     call.cancelled, response));
+    resolved.timings.push_back({"dtw", SecondsSince(rank_start)});
+  }
+  TimingsToProto(resolved.timings, response->mutable_timings());
+  return absl::OkStatus();
+}
+
+absl::StatusOr<v1::QueryHeader> MotionServiceImpl::ReadQueryHeader(QueryCall& call) {
   v1::QueryRequest first;
-  if (!reader->Read(&first)) {
+  if (!call.reader->Read(&first)) {
     GALLOP_RETURN_IF_ERROR(
-        UploadEnded(context, *watch, upload_stream, options_.upload_idle_timeout));
-    return std::move(upload_stream).Finish().status();
+        UploadEnded(call.context, *call.watch, call.upload_stream, options_.upload_idle_timeout));
+    return std::move(call.upload_stream).Finish().status();
   }
-  watch->Touch();
+  call.watch->Touch();
   if (first.payload_case() == v1::QueryRequest::kFrame) {
-    return upload_stream.AddFrame(std::move(*first.mutable_frame()));
+    return call.upload_stream.AddFrame(std::move(*first.mutable_frame()));
   }
-  if (first.payload_case() != v1::QueryRequest::kHeader) return upload_stream.EmptyMessage();
-  const v1::QueryHeader& header = first.header();
+  if (first.payload_case() != v1::QueryRequest::kHeader) return call.upload_stream.EmptyMessage();
+  return std::move(*first.mutable_header());
+}
 
-  SearchOptions search;
-  search.top_k = header.top_k() == 0 ? kDefaultTopK : header.top_k();
-  if (search.top_k < 1 || search.top_k > kMaxTopK) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("top_k is ", header.top_k(), ", expected 1..1000 (0 means 10)"));
-  }
-  if (header.has_min_rho()) {
-    if (!(header.min_rho() >= 0 && header.min_rho() <= 1)) {
-      return absl::InvalidArgumentError(
-          absl::StrCat("min_rho is ", header.min_rho(), ", expected a number in [0, 1]"));
-    }
-    search.min_rho = header.min_rho();
-  }
-  GALLOP_ASSIGN_OR_RETURN(search.required_tags,
-                          RequiredTagsFromProto("header.required_tags", header.required_tags()));
-  search.threads = options_.search_threads;
-  GALLOP_ASSIGN_OR_RETURN(const v1::Aligner aligner, CheckAligner(header.aligner()));
-  const bool sw = aligner == v1::ALIGNER_SMITH_WATERMAN;
-  if (!sw) search.min_rho.reset();  // documented as ignored by DTW/MDTW
-
-  // Refuse at once when no model can exist, before the client sends a whole upload.
-  {
-    absl::StatusOr<std::shared_ptr<const ServingState>> now =
-        models_->AwaitModel(absl::Now(), cancelled);
-    if (absl::IsFailedPrecondition(now.status())) return now.status();
-  }
-
-  // The target: labels (Smith-Waterman) or graphs (DTW) and the frames of its key frames.
-  std::vector<int> query_labels;
-  double query_self_score = 0;
-  std::vector<FrameRange> query_frames;
-  EvolvingGraph query_graph;
-  Eigen::MatrixXd query_histograms;
-  std::shared_ptr<const ServingState> state;
-  std::vector<storage::StageTiming> timings;
+absl::StatusOr<MotionServiceImpl::ResolvedTarget> MotionServiceImpl::ResolveTarget(
+    const v1::QueryHeader& header, bool sw, QueryCall& call, RequestLog& log,
+    v1::QueryResponse* response) {
   switch (header.target_case()) {
-    case v1::QueryHeader::kAnimationId: {
-      const int64_t id = header.animation_id();
-      GALLOP_RETURN_IF_ERROR(CheckId("header.animation_id", id));
-      v1::QueryRequest extra;
-      if (reader->Read(&extra)) {
-        return absl::InvalidArgumentError(
-            "header missing or out of order: message 1 follows a query by stored id; frames "
-            "follow only when the target is an upload");
-      }
-      GALLOP_RETURN_IF_ERROR(
-          UploadEnded(context, *watch, upload_stream, options_.upload_idle_timeout));
-      watch.reset();
-      if (header.exclude_target()) search.exclude_id = id;
-      log.set_detail(absl::StrCat("target=", id));
-      GALLOP_ASSIGN_OR_RETURN(state, models_->AwaitModel(DeadlineOf(context), cancelled));
-      std::optional<size_t> row = state->index->Find(id);
-      if (!row.has_value()) {
-        // Unknown, or committed after the snapshot was taken: look again once.
-        GALLOP_RETURN_IF_ERROR(store_->GetAnimation(id).status());
-        state = models_->state();
-        row = state->index->Find(id);
-        if (!row.has_value()) {
-          return absl::UnavailableError(
-              absl::StrCat("animation ", id, " is not labelled yet; retry shortly"));
-        }
-      }
-      query_labels = state->index->LabelsAsInts(*row);
-      query_self_score = state->index->self_score(*row);
-      query_frames = state->index->key_frames(*row);
-      query_histograms = state->index->histograms(*row);
-      if (!sw) {
-        GALLOP_ASSIGN_OR_RETURN(query_graph,
-                                store_->GetEvolvingGraph(id, storage::Detail::kSummary));
-      }
-      break;
-    }
-    case v1::QueryHeader::kUpload: {
-      GALLOP_ASSIGN_OR_RETURN(
-          const UploadHeader upload_header,
-          UploadHeaderFromProto(header.upload(), /*require_name=*/false, options_.method.analysis));
-      GALLOP_RETURN_IF_ERROR(place.Take(options_.max_concurrent_uploads));
-      GALLOP_RETURN_IF_ERROR(upload_stream.AddHeader("query upload"));
-      GALLOP_ASSIGN_OR_RETURN(
-          const Upload upload,
-          ReadFrames(context, reader, upload_stream, *watch, options_.upload_idle_timeout));
-      watch.reset();  // the client waits for the analysis now
-      log.set_detail(absl::StrCat("target=upload frames=", upload.frames.size()));
-      absl::StatusOr<AnalysedFrames> analysed;
-      {
-        // The slot covers the analysis only, not the wait for a first model below.
-        ComputeSlots::Lease lease;
-        GALLOP_RETURN_IF_ERROR(slots_.Acquire(DeadlineOf(context), cancelled, &lease));
-        analysed = AnalyseDecoded(*upload.mesh, upload_header.options, upload.decode_seconds);
-      }
-      GALLOP_RETURN_IF_ERROR(analysed.status());
-      timings = std::move(analysed->timings);
-      SummaryToProto(analysed->analysis, response->mutable_target_summary());
-      GALLOP_ASSIGN_OR_RETURN(state, models_->AwaitModel(DeadlineOf(context), cancelled));
-      query_graph = std::move(analysed->analysis.graph);
-      query_frames = KeyFrameRanges(query_graph);
-      query_histograms = std::move(analysed->analysis.histograms);
-      if (sw) {
-        const absl::Time start = absl::Now();
-        const SequenceLabels labels =
-            LabelKeyFrames(*state->model, models_->LabellingCache(*state), query_graph.key_frames);
-        query_labels.assign(labels.labels.begin(), labels.labels.end());
-        query_self_score = labels.self_score;
-        timings.push_back({"labelling", SecondsSince(start)});
-      }
-      break;
-    }
+    case v1::QueryHeader::kAnimationId:
+      return ResolveStoredTarget(header.animation_id(), sw, call, log);
+    case v1::QueryHeader::kUpload:
+      return ResolveUploadedTarget(header.upload(), sw, call, log, response);
     default:
       return absl::InvalidArgumentError(
           "header.target is not set: give a stored animation_id or an upload");
   }
+}
 
-  const LabelIndex& index = *state->index;
-  response->set_aligner(aligner);
-  const absl::Time rank_start = absl::Now();
-  if (sw) {
-    const ScoringScheme& scoring = state->model->scoring();
-    search.histogram_weight = options_.method.histogram_weight;
-    search.query_histograms = &query_histograms;
-    const SearchResult found = index.Search(query_labels, query_self_score, scoring, search);
-    response->set_model_version(state->version);
-    response->set_candidates(found.candidates);
-    for (const SearchHit& hit : found.hits) {
-      v1::QueryResult* r = response->add_results();
-      r->set_animation_id(hit.animation_id);
-      r->set_name(index.name(hit.row));
-      for (const std::string& tag : index.tags(hit.row)) r->add_tags(tag);
-      FillSmithWaterman(query_labels, index.LabelsAsInts(hit.row), scoring, query_frames,
-                        index.key_frames(hit.row), r);
-      // The scan's values rank the results; the traceback reproduces them bit for bit.
-      r->set_rho(hit.rho);
-      r->set_delta_ab(hit.delta_ab);
-      r->set_score(hit.score);
-      if (hit.histogram_affinity) r->set_histogram_affinity(*hit.histogram_affinity);
-      if (hit.e_value) r->set_e_value(*hit.e_value);
-    }
-    timings.push_back({"search", SecondsSince(rank_start)});
-  } else {
-    std::vector<std::string> required = search.required_tags;
-    std::sort(required.begin(), required.end());
-    required.erase(std::unique(required.begin(), required.end()), required.end());
-    struct Ranked {
-      double distance;
-      int64_t id;
-      size_t row;
-      std::vector<std::pair<int, int>> pairs;
-    };
-    std::vector<Ranked> ranked;
-    GedCache* cache = DtwCache(*state);
-    int64_t candidates = 0;
-    for (size_t row = 0; row < index.size(); ++row) {
-      const int64_t id = index.id(row);
-      if (id == search.exclude_id) continue;
-      const std::vector<std::string>& tags = index.tags(row);
-      if (!std::includes(tags.begin(), tags.end(), required.begin(), required.end())) continue;
-      if (cancelled()) return absl::CancelledError("query cancelled");
-      absl::StatusOr<EvolvingGraph> graph = store_->GetEvolvingGraph(id, storage::Detail::kSummary);
-      if (absl::IsNotFound(graph.status())) continue;  // deleted meanwhile
-      GALLOP_RETURN_IF_ERROR(graph.status());
-      ++candidates;
-      GALLOP_ASSIGN_OR_RETURN(DtwAlignment a,
-                              AlignByDtw(query_graph, *graph, aligner == v1::ALIGNER_MDTW, cache,
-                                         options_.max_dtw_cells));
-      ranked.push_back({a.distance, id, row, std::move(a.key_frame_pairs)});
-    }
-    std::sort(ranked.begin(), ranked.end(), [](const Ranked& a, const Ranked& b) {
-      return a.distance != b.distance ? a.distance < b.distance : a.id < b.id;
-    });
-    if (ranked.size() > static_cast<size_t>(search.top_k)) ranked.resize(search.top_k);
-    response->set_model_version(0);
-    response->set_candidates(candidates);
-    for (const Ranked& hit : ranked) {
-      v1::QueryResult* r = response->add_results();
-      r->set_animation_id(hit.id);
-      r->set_name(index.name(hit.row));
-      for (const std::string& tag : index.tags(hit.row)) r->add_tags(tag);
-      r->set_distance(hit.distance);
-      MatchesToProto(hit.pairs, query_frames, index.key_frames(hit.row), r->mutable_matches());
-      if (!hit.pairs.empty()) {
-        FrameRangeToProto({query_frames[hit.pairs.front().first].first,
-                           query_frames[hit.pairs.back().first].last},
-                          r->mutable_query_span());
-        const std::vector<FrameRange>& target_frames = index.key_frames(hit.row);
-        FrameRangeToProto({target_frames[hit.pairs.front().second].first,
-                           target_frames[hit.pairs.back().second].last},
-                          r->mutable_target_span());
-      }
-    }
-    timings.push_back({"dtw", SecondsSince(rank_start)});
+absl::StatusOr<MotionServiceImpl::ResolvedTarget> MotionServiceImpl::ResolveStoredTarget(
+    int64_t id, bool sw, QueryCall& call, RequestLog& log) {
+  GALLOP_RETURN_IF_ERROR(CheckId("header.animation_id", id));
+  v1::QueryRequest extra;
+  if (call.reader->Read(&extra)) {
+    return absl::InvalidArgumentError(
+        "header missing or out of order: message 1 follows a query by stored id; frames "
+        "follow only when the target is an upload");
   }
-  TimingsToProto(timings, response->mutable_timings());
-  return absl::OkStatus();
+  GALLOP_RETURN_IF_ERROR(
+      UploadEnded(call.context, *call.watch, call.upload_stream, options_.upload_idle_timeout));
+  call.watch.reset();
+  log.set_detail(absl::StrCat("target=", id));
+  ResolvedTarget resolved;
+  GALLOP_ASSIGN_OR_RETURN(resolved.state,
+                          models_->AwaitModel(DeadlineOf(call.context), call.cancelled));
+  std::optional<size_t> row = resolved.state->index->Find(id);
+  if (!row.has_value()) {
+    // Unknown, or committed after the snapshot was taken: look again once.
+    GALLOP_RETURN_IF_ERROR(store_->GetAnimation(id).status());
+    resolved.state = models_->state();
+    row = resolved.state->index->Find(id);
+    if (!row.has_value()) {
+      return absl::UnavailableError(
+          absl::StrCat("animation ", id, " is not labelled yet; retry shortly"));
+    }
+  }
+  const LabelIndex& index = *resolved.state->index;
+  QueryTarget& target = resolved.target;
+  target.labels = index.LabelsAsInts(*row);
+  target.self_score = index.self_score(*row);
+  target.frames = index.key_frames(*row);
+  target.histograms = index.histograms(*row);
+  if (!sw) {
+    GALLOP_ASSIGN_OR_RETURN(target.graph, store_->GetEvolvingGraph(id, storage::Detail::kSummary));
+  }
+  return resolved;
+}
+
+absl::StatusOr<MotionServiceImpl::ResolvedTarget> MotionServiceImpl::ResolveUploadedTarget(
+    const v1::AnimationHeader& header, bool sw, QueryCall& call, RequestLog& log,
+    v1::QueryResponse* response) {
+  GALLOP_ASSIGN_OR_RETURN(
+      const UploadHeader upload_header,
+      UploadHeaderFromProto(header, /*require_name=*/false, options_.method.analysis));
+  GALLOP_RETURN_IF_ERROR(call.place.Take(options_.max_concurrent_uploads));
+  GALLOP_RETURN_IF_ERROR(call.upload_stream.AddHeader("query upload"));
+  GALLOP_ASSIGN_OR_RETURN(const Upload upload,
+                          ReadFrames(call.context, call.reader, call.upload_stream, *call.watch,
+                                     options_.upload_idle_timeout));
+  call.watch.reset();  // the client waits for the analysis now
+  log.set_detail(absl::StrCat("target=upload frames=", upload.frames.size()));
+  absl::StatusOr<AnalysedFrames> analysed;
+  {
+    // The slot covers the analysis only, not the wait for a first model below.
+    ComputeSlots::Lease lease;
+    GALLOP_RETURN_IF_ERROR(slots_.Acquire(DeadlineOf(call.context), call.cancelled, &lease));
+    analysed = AnalyseDecoded(*upload.mesh, upload_header.options, upload.decode_seconds);
+  }
+  GALLOP_RETURN_IF_ERROR(analysed.status());
+  ResolvedTarget resolved;
+  resolved.timings = std::move(analysed->timings);
+  SummaryToProto(analysed->analysis, response->mutable_target_summary());
+  GALLOP_ASSIGN_OR_RETURN(resolved.state,
+                          models_->AwaitModel(DeadlineOf(call.context), call.cancelled));
+  QueryTarget& target = resolved.target;
+  target.graph = std::move(analysed->analysis.graph);
+  target.frames = KeyFrameRanges(target.graph);
+  target.histograms = std::move(analysed->analysis.histograms);
+  if (sw) {
+    const absl::Time start = absl::Now();
+    const ServingState& state = *resolved.state;
+    const SequenceLabels labels =
+        LabelKeyFrames(*state.model, models_->LabellingCache(state), target.graph.key_frames);
+    target.labels.assign(labels.labels.begin(), labels.labels.end());
+    target.self_score = labels.self_score;
+    resolved.timings.push_back({"labelling", SecondsSince(start)});
+  }
+  return resolved;
 }
 
 // ---------------------------------------------------------------------------------------------

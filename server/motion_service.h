@@ -2,7 +2,8 @@
 // and the results back into messages (server/proto_convert.h), in the shape of gRPC's
 // route_guide example. Each handler logs one line (request id, rpc, status code, milliseconds,
 // the error message for failures) and ends with ToGrpcStatus(). Model state, the label index
-// and training live in ModelManager; the handlers only read its snapshots.
+// and training live in ModelManager; the handlers only read its snapshots. Query ranks in
+// server/query_ranking.h.
 #ifndef GALLOP_SERVER_MOTION_SERVICE_H_
 #define GALLOP_SERVER_MOTION_SERVICE_H_
 
@@ -84,6 +85,29 @@ class MotionServiceImpl final : public v1::Motion::Service {
                         v1::IngestResponse* response, RequestLog& log);
   absl::Status DoQuery(grpc::ServerContext* context, grpc::ServerReader<v1::QueryRequest>* reader,
                        v1::QueryResponse* response, RequestLog& log);
+  // The steps of DoQuery: parse the header (ParseQueryParameters), resolve the target, rank
+  // (server/query_ranking.h).
+  struct QueryCall;
+  struct ResolvedTarget;
+  // The first message's header; the first message must be one (INVALID_ARGUMENT otherwise), or
+  // the stream's end explains why there is none.
+  absl::StatusOr<v1::QueryHeader> ReadQueryHeader(QueryCall& call);
+  // The target of `header` by stored id or by upload; INVALID_ARGUMENT when it has none. `sw`:
+  // the query aligns by Smith-Waterman, which needs the target's labels (DTW/mDTW need its graph).
+  absl::StatusOr<ResolvedTarget> ResolveTarget(const v1::QueryHeader& header, bool sw,
+                                               QueryCall& call, RequestLog& log,
+                                               v1::QueryResponse* response);
+  // A stored animation as the target: its labels, frames and histograms from the label index
+  // (its graph from the store for DTW/mDTW when !sw). Ends the stream, which must hold nothing
+  // more, and waits for a model.
+  absl::StatusOr<ResolvedTarget> ResolveStoredTarget(int64_t id, bool sw, QueryCall& call,
+                                                     RequestLog& log);
+  // An upload as the target: takes an upload place, reads the frames, analyses them in a
+  // compute slot (its summary into `response`), waits for a model and, when sw, labels its key
+  // frames.
+  absl::StatusOr<ResolvedTarget> ResolveUploadedTarget(const v1::AnimationHeader& header, bool sw,
+                                                       QueryCall& call, RequestLog& log,
+                                                       v1::QueryResponse* response);
   absl::Status DoCompare(grpc::ServerContext* context, const v1::CompareRequest& request,
                          v1::CompareResponse* response);
   absl::Status DoExport(grpc::ServerContext* context, const v1::ExportAnimationRequest& request,
