@@ -34,6 +34,7 @@
 #include "absl/time/clock.h"
 #include "absl/time/time.h"
 #include "core/io/file_util.h"
+#include "core/status_macros.h"
 #include "server/auth_flags.h"
 #include "server/auth_service.h"
 #include "server/model_manager.h"
@@ -117,16 +118,234 @@ void ReloadTokens(gallop::server::Authenticator& authenticator, const ServerOpti
   }
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  // Termination signals are blocked in every thread (threads inherit the mask, so this comes
-  // first) and taken synchronously by sigwait below, outside any signal handler.
+// The signals gallopd takes synchronously with sigwait: SIGTERM and SIGINT stop it, SIGHUP
+// reloads the tokens.
+sigset_t ControlSignals() {
   sigset_t signals;
   sigemptyset(&signals);
   sigaddset(&signals, SIGTERM);
   sigaddset(&signals, SIGINT);
   sigaddset(&signals, SIGHUP);
+  return signals;
+}
+
+// Logs go to stderr, timestamped, at `level` and above.
+void SetUpLogging(const std::string& level) {
+  auto logger = spdlog::stderr_color_mt("gallopd");
+  spdlog::set_default_logger(logger);
+  spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %^%l%$ %v");
+  spdlog::set_level(spdlog::level::from_str(level));
+}
+
+// False, after logging why, for options out of their ranges and for a listen address exposed
+// without protection; gallopd then exits kExitUsageError.
+bool UsageIsValid(const ServerOptions& options) {
+  if (absl::Status s = gallop::server::ValidateServerOptions(options); !s.ok()) {
+    Fail(s);
+    return false;
+  }
+  if (absl::Status s = gallop::server::CheckListenExposure(options); !s.ok()) {
+    spdlog::critical("{}", std::string(s.message()));
+    return false;
+  }
+  return true;
+}
+
+// Opens --db (creating or migrating it) and logs its schema version.
+absl::StatusOr<std::unique_ptr<gallop::storage::SqliteStore>> OpenStore(const ServerOptions& o) {
+  GALLOP_ASSIGN_OR_RETURN(std::unique_ptr<gallop::storage::SqliteStore> store,
+                          gallop::storage::SqliteStore::Open(o.db));
+  spdlog::info("database {} open (schema version {})", o.db, store->schema_version());
+  return store;
+}
+
+// Re-analyses the stored animations analysed under another method than `method`, since two kinds
+// of graphs in one cluster model would not compare; logs progress, the animations that could not
+// be re-analysed and, when any was, that the model will be retrained.
+absl::StatusOr<gallop::server::ReanalysisReport> ReanalyseUnderMethod(
+    gallop::storage::Store* store, const gallop::MethodOptions& method) {
+  GALLOP_ASSIGN_OR_RETURN(
+      gallop::server::ReanalysisReport reanalysis,
+      gallop::server::ReanalyseStale(store, method, [&method](int64_t done, int64_t total) {
+        if (done % 100 == 0 || done == total) {
+          spdlog::info("checked {}/{} stored analyses against method {}", done, total, method.name);
+        }
+      }));
+  for (const absl::Status& failure : reanalysis.failed) {
+    spdlog::error("{}; it keeps its analysis of the earlier method", failure.ToString());
+  }
+  if (!reanalysis.reanalysed.empty()) {
+    spdlog::warn(
+        "{} of {} stored animations were analysed under another method: re-analysed; "
+        "the active model is retrained in the background",
+        reanalysis.reanalysed.size(), reanalysis.checked);
+  }
+  return reanalysis;
+}
+
+// Loads the active model and its label index (retraining in the background when
+// `retrain_at_start`) and logs what it serves.
+absl::StatusOr<std::unique_ptr<gallop::server::ModelManager>> StartModels(
+    gallop::storage::Store* store, const ServerOptions& o, const gallop::MethodOptions& method,
+    bool retrain_at_start) {
+  gallop::server::ModelManagerOptions model_options;
+  model_options.retrain_at_start = retrain_at_start;
+  model_options.min_train_animations = o.min_train_animations;
+  model_options.retrain_factor = o.retrain_factor;
+  model_options.keep_models = o.keep_models;
+  model_options.model_base = method.model;
+  model_options.method_name = method.name;
+  model_options.default_params.num_clusters = method.model.num_clusters;
+  model_options.default_params.pca_variance = method.model.pca_variance;
+  model_options.default_params.max_prototypes = method.model.max_prototypes;
+  model_options.default_params.seed = method.model.seed;
+  GALLOP_ASSIGN_OR_RETURN(std::unique_ptr<gallop::server::ModelManager> models,
+                          gallop::server::ModelManager::Create(store, model_options));
+  const auto state = models->state();
+  spdlog::info("{} stored animations; model version {} ({} indexed label sequences)",
+               models->corpus_size(), state->version, state->index->size());
+  return models;
+}
+
+gallop::server::ServiceOptions ServiceOptionsFor(const ServerOptions& o,
+                                                 const gallop::MethodOptions& method) {
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  gallop::server::ServiceOptions service_options;
+  service_options.limits = o.limits;
+  service_options.method = method;
+  service_options.compute_slots = o.threads > 0 ? o.threads : cores;
+  service_options.search_threads = std::min(2, cores);
+  service_options.max_concurrent_uploads = o.max_concurrent_uploads;
+  service_options.max_buffered_bytes = o.max_buffered_bytes;
+  service_options.upload_idle_timeout = absl::Seconds(o.upload_idle_timeout_seconds);
+  return service_options;
+}
+
+// Starts a server for `service` (plus health and reflection) on --listen; `port` gets the port
+// bound. UNAVAILABLE when it cannot listen.
+absl::StatusOr<std::unique_ptr<grpc::Server>> BuildServer(
+    const ServerOptions& o, const std::shared_ptr<grpc::ServerCredentials>& credentials,
+    grpc::Service* service, int* port) {
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  grpc::ServerBuilder builder;
+  builder.AddListeningPort(o.listen, credentials, port);
+  builder.RegisterService(service);
+  // The per-frame limit is enforced with a precise message by the service; gRPC's own limit
+  // only has to let such a frame and its envelope through.
+  builder.SetMaxReceiveMessageSize(
+      static_cast<int>(std::min<int64_t>(o.limits.max_frame_bytes + (64 << 10), INT_MAX)));
+  ApplyConnectionLimits(o, &builder);
+  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  if (server == nullptr || *port == 0) {
+    return absl::UnavailableError(absl::StrCat("cannot listen on ", o.listen));
+  }
+  return server;
+}
+
+// Turns health SERVING and prints "gallopd listening on HOST:PORT" on stdout, the line clients
+// and scripts wait for; then logs how the server runs.
+void AnnounceListening(const ServerOptions& o, grpc::Server& server, int port,
+                       const gallop::server::ServiceOptions& service_options,
+                       const gallop::MethodOptions& method) {
+  server.GetHealthCheckService()->SetServingStatus(true);
+  const std::string address = BoundAddress(o.listen, port);
+  std::printf("gallopd listening on %s\n", address.c_str());
+  std::fflush(stdout);
+  spdlog::info("listening on {} ({}; {} analysis slots; method {})", address,
+               o.tls_cert.empty() ? "plaintext" : "TLS", service_options.compute_slots,
+               method.name);
+  spdlog::debug("method options: {}", gallop::DescribeMethod(method));
+  spdlog::info("{}", gallop::server::DescribeAuthentication(o));
+}
+
+// Reloads the tokens on each SIGHUP until SIGTERM or SIGINT, which it returns.
+int ServeUntilSignal(const ServerOptions& o, gallop::server::Authenticator& authenticator) {
+  const sigset_t signals = ControlSignals();
+  int signal_number = 0;
+  while (sigwait(&signals, &signal_number) == 0 && signal_number == SIGHUP) {
+    ReloadTokens(authenticator, o);
+  }
+  return signal_number;
+}
+
+// Ends the process with exit code 2 once the grace plus kWatchdogSlackSeconds has passed, should
+// the shutdown not have finished by then.
+void StartShutdownWatchdog(double grace_seconds) {
+  std::thread([grace = grace_seconds] {
+    std::this_thread::sleep_for(
+        std::chrono::milliseconds(static_cast<int64_t>((grace + kWatchdogSlackSeconds) * 1000)));
+    spdlog::error("shutdown did not finish within the grace plus {} s; exiting without waiting",
+                  kWatchdogSlackSeconds);
+    spdlog::shutdown();
+    std::_Exit(2);
+  }).detach();
+}
+
+// After `signal_number`: health NOT_SERVING, no new calls, in-flight ones get the grace; then
+// background training stops and the database is closed (its WAL checkpointed).
+void ShutDown(int signal_number, const ServerOptions& o, grpc::Server& server,
+              std::unique_ptr<gallop::server::ModelManager>& models,
+              std::unique_ptr<gallop::storage::SqliteStore>& store) {
+  spdlog::info("{} received: shutting down (grace {} s)",
+               signal_number == SIGTERM ? "SIGTERM" : "SIGINT", o.shutdown_grace_seconds);
+  StartShutdownWatchdog(o.shutdown_grace_seconds);
+  server.GetHealthCheckService()->SetServingStatus(false);
+  server.Shutdown(std::chrono::system_clock::now() +
+                  std::chrono::milliseconds(static_cast<int64_t>(o.shutdown_grace_seconds * 1000)));
+  server.Wait();
+  spdlog::debug("no more calls in flight");
+  models->Stop();
+  models.reset();
+  if (absl::Status closed = store->Close(); !closed.ok()) spdlog::warn("{}", closed.ToString());
+  store.reset();
+  spdlog::info("stopped");
+}
+
+// Everything after the flags: opens the store, re-analyses stale analyses, starts the models,
+// builds the server, serves until SIGTERM or SIGINT and shuts down. The process's exit code:
+// 0 after a clean shutdown, 1 (after logging why) when it cannot start.
+int RunServer(const ServerOptions& options) {
+  absl::StatusOr<std::unique_ptr<gallop::server::Authenticator>> authenticator =
+      gallop::server::Authenticator::Create(gallop::server::AuthOptionsFromFlags(options));
+  if (!authenticator.ok()) return Fail(authenticator.status());
+  absl::StatusOr<gallop::MethodOptions> method = gallop::server::ResolveMethod(options);
+  if (!method.ok()) return Fail(method.status());
+  absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> credentials = Credentials(options);
+  if (!credentials.ok()) return Fail(credentials.status());
+
+  absl::StatusOr<std::unique_ptr<gallop::storage::SqliteStore>> store = OpenStore(options);
+  if (!store.ok()) return Fail(store.status());
+  absl::StatusOr<gallop::server::ReanalysisReport> reanalysis =
+      ReanalyseUnderMethod(store->get(), *method);
+  if (!reanalysis.ok()) return Fail(reanalysis.status());
+  absl::StatusOr<std::unique_ptr<gallop::server::ModelManager>> models =
+      StartModels(store->get(), options, *method, !reanalysis->reanalysed.empty());
+  if (!models.ok()) return Fail(models.status());
+
+  const gallop::server::ServiceOptions service_options = ServiceOptionsFor(options, *method);
+  gallop::server::MotionServiceImpl service(store->get(), models->get(), service_options);
+  gallop::server::AuthorizingService authorized(&service, authenticator->get());
+  int port = 0;
+  absl::StatusOr<std::unique_ptr<grpc::Server>> server = BuildServer(
+      options, *credentials,
+      gallop::server::AuthenticatesCallers(options) ? static_cast<grpc::Service*>(&authorized)
+                                                    : &service,
+      &port);
+  if (!server.ok()) return Fail(server.status());
+  AnnounceListening(options, **server, port, service_options, *method);
+
+  const int signal_number = ServeUntilSignal(options, **authenticator);
+  ShutDown(signal_number, options, **server, *models, *store);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Termination signals are blocked in every thread (threads inherit the mask, so this comes
+  // first) and taken synchronously by sigwait in ServeUntilSignal, outside any signal handler.
+  const sigset_t signals = ControlSignals();
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
   // Past the file size limit (ulimit -f) a write then fails with EFBIG, which the store reports
   // as a full disk, instead of SIGXFSZ killing the process.
@@ -143,136 +362,9 @@ int main(int argc, char** argv) {
     const int code = app.exit(e);
     return code == 0 ? 0 : kExitUsageError;
   }
-
-  auto logger = spdlog::stderr_color_mt("gallopd");
-  spdlog::set_default_logger(logger);
-  spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %^%l%$ %v");
-  spdlog::set_level(spdlog::level::from_str(options.log_level));
+  SetUpLogging(options.log_level);
 
   if (!options.hash_token.empty()) return PrintHashTokenLine(options);
-  if (absl::Status s = gallop::server::ValidateServerOptions(options); !s.ok()) {
-    Fail(s);
-    return kExitUsageError;
-  }
-  if (absl::Status s = gallop::server::CheckListenExposure(options); !s.ok()) {
-    spdlog::critical("{}", std::string(s.message()));
-    return kExitUsageError;
-  }
-  absl::StatusOr<std::unique_ptr<gallop::server::Authenticator>> authenticator =
-      gallop::server::Authenticator::Create(gallop::server::AuthOptionsFromFlags(options));
-  if (!authenticator.ok()) return Fail(authenticator.status());
-  absl::StatusOr<gallop::MethodOptions> method = gallop::server::ResolveMethod(options);
-  if (!method.ok()) return Fail(method.status());
-  absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> credentials = Credentials(options);
-  if (!credentials.ok()) return Fail(credentials.status());
-
-  absl::StatusOr<std::unique_ptr<gallop::storage::SqliteStore>> store =
-      gallop::storage::SqliteStore::Open(options.db);
-  if (!store.ok()) return Fail(store.status());
-  spdlog::info("database {} open (schema version {})", options.db, (*store)->schema_version());
-
-  // Analyses stored under another method would mix two kinds of graphs in one cluster model.
-  absl::StatusOr<gallop::server::ReanalysisReport> reanalysis =
-      gallop::server::ReanalyseStale(store->get(), *method, [&method](int64_t done, int64_t total) {
-        if (done % 100 == 0 || done == total) {
-          spdlog::info("checked {}/{} stored analyses against method {}", done, total,
-                       method->name);
-        }
-      });
-  if (!reanalysis.ok()) return Fail(reanalysis.status());
-  for (const absl::Status& failure : reanalysis->failed) {
-    spdlog::error("{}; it keeps its analysis of the earlier method", failure.ToString());
-  }
-  if (!reanalysis->reanalysed.empty()) {
-    spdlog::warn(
-        "{} of {} stored animations were analysed under another method: re-analysed; "
-        "the active model is retrained in the background",
-        reanalysis->reanalysed.size(), reanalysis->checked);
-  }
-
-  gallop::server::ModelManagerOptions model_options;
-  model_options.retrain_at_start = !reanalysis->reanalysed.empty();
-  model_options.min_train_animations = options.min_train_animations;
-  model_options.retrain_factor = options.retrain_factor;
-  model_options.keep_models = options.keep_models;
-  model_options.model_base = method->model;
-  model_options.method_name = method->name;
-  model_options.default_params.num_clusters = method->model.num_clusters;
-  model_options.default_params.pca_variance = method->model.pca_variance;
-  model_options.default_params.max_prototypes = method->model.max_prototypes;
-  model_options.default_params.seed = method->model.seed;
-  absl::StatusOr<std::unique_ptr<gallop::server::ModelManager>> models =
-      gallop::server::ModelManager::Create(store->get(), model_options);
-  if (!models.ok()) return Fail(models.status());
-  {
-    const auto state = (*models)->state();
-    spdlog::info("{} stored animations; model version {} ({} indexed label sequences)",
-                 (*models)->corpus_size(), state->version, state->index->size());
-  }
-
-  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  gallop::server::ServiceOptions service_options;
-  service_options.limits = options.limits;
-  service_options.method = *method;
-  service_options.compute_slots = options.threads > 0 ? options.threads : cores;
-  service_options.search_threads = std::min(2, cores);
-  service_options.max_concurrent_uploads = options.max_concurrent_uploads;
-  service_options.max_buffered_bytes = options.max_buffered_bytes;
-  service_options.upload_idle_timeout = absl::Seconds(options.upload_idle_timeout_seconds);
-  gallop::server::MotionServiceImpl service(store->get(), models->get(), service_options);
-  gallop::server::AuthorizingService authorized(&service, authenticator->get());
-
-  grpc::EnableDefaultHealthCheckService(true);
-  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
-  grpc::ServerBuilder builder;
-  int port = 0;
-  builder.AddListeningPort(options.listen, *credentials, &port);
-  builder.RegisterService(gallop::server::AuthenticatesCallers(options)
-                              ? static_cast<grpc::Service*>(&authorized)
-                              : &service);
-  // The per-frame limit is enforced with a precise message by the service; gRPC's own limit
-  // only has to let such a frame and its envelope through.
-  builder.SetMaxReceiveMessageSize(
-      static_cast<int>(std::min<int64_t>(options.limits.max_frame_bytes + (64 << 10), INT_MAX)));
-  ApplyConnectionLimits(options, &builder);
-  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
-  if (server == nullptr || port == 0) {
-    return Fail(absl::UnavailableError(absl::StrCat("cannot listen on ", options.listen)));
-  }
-  server->GetHealthCheckService()->SetServingStatus(true);
-  const std::string address = BoundAddress(options.listen, port);
-  std::printf("gallopd listening on %s\n", address.c_str());
-  std::fflush(stdout);
-  spdlog::info("listening on {} ({}; {} analysis slots; method {})", address,
-               options.tls_cert.empty() ? "plaintext" : "TLS", service_options.compute_slots,
-               method->name);
-  spdlog::debug("method options: {}", gallop::DescribeMethod(*method));
-  spdlog::info("{}", gallop::server::DescribeAuthentication(options));
-
-  int signal_number = 0;
-  while (sigwait(&signals, &signal_number) == 0 && signal_number == SIGHUP) {
-    ReloadTokens(**authenticator, options);
-  }
-  spdlog::info("{} received: shutting down (grace {} s)",
-               signal_number == SIGTERM ? "SIGTERM" : "SIGINT", options.shutdown_grace_seconds);
-  std::thread([grace = options.shutdown_grace_seconds] {
-    std::this_thread::sleep_for(
-        std::chrono::milliseconds(static_cast<int64_t>((grace + kWatchdogSlackSeconds) * 1000)));
-    spdlog::error("shutdown did not finish within the grace plus {} s; exiting without waiting",
-                  kWatchdogSlackSeconds);
-    spdlog::shutdown();
-    std::_Exit(2);
-  }).detach();
-  server->GetHealthCheckService()->SetServingStatus(false);
-  server->Shutdown(
-      std::chrono::system_clock::now() +
-      std::chrono::milliseconds(static_cast<int64_t>(options.shutdown_grace_seconds * 1000)));
-  server->Wait();
-  spdlog::debug("no more calls in flight");
-  (*models)->Stop();
-  models->reset();
-  if (absl::Status closed = (*store)->Close(); !closed.ok()) spdlog::warn("{}", closed.ToString());
-  store->reset();
-  spdlog::info("stopped");
-  return 0;
+  if (!UsageIsValid(options)) return kExitUsageError;
+  return RunServer(options);
 }
