@@ -207,6 +207,7 @@ absl::StatusOr<std::unique_ptr<gallop::server::ModelManager>> StartModels(
   return models;
 }
 
+// The service's limits and method from the flags; --threads 0 gives one analysis slot per core.
 gallop::server::ServiceOptions ServiceOptionsFor(const ServerOptions& o,
                                                  const gallop::MethodOptions& method) {
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));

@@ -164,6 +164,7 @@ struct GraphForms {
   absl::flat_hash_map<std::string, size_t> first_of_form;
 };
 
+// The forms of `graphs` (node kinds part of a form iff `node_kind_cost`), in parallel.
 GraphForms DistinctGraphs(const std::vector<Graph>& graphs, bool node_kind_cost) {
   GraphForms out;
   out.forms.resize(graphs.size());
