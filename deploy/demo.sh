@@ -60,6 +60,11 @@ for _ in $(seq 600); do
   sleep 0.1
 done
 [[ -n $address ]] || { echo "gallopd printed no address within 60 s" >&2; exit 1; }
+# The port is open at once; health turns SERVING when the database and the model are loaded.
+for _ in $(seq 600); do
+  "$gallop" health --server "$address" --quiet && break
+  sleep 0.1
+done
 "$gallop" health --server "$address"
 echo "gallopd (pid $server_pid) listening on $address"
 

@@ -54,6 +54,11 @@ done
   cat "$work/gallopd.err"
   fail "the installed gallopd did not start"
 }
+# The port is open at once; health turns SERVING when the database and the model are loaded.
+for _ in $(seq 300); do
+  gallop health --server "$address" -q && break
+  sleep 0.1
+done
 gallop health --server "$address" -q || fail "gallop health"
 gallop ingest --server "$address" "$work/anim/horse-gallop-syn.obj" >/dev/null || fail "ingest"
 gallop list --server "$address" | grep -q horse-gallop-syn || fail "list does not show the ingest"

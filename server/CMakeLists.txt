@@ -15,6 +15,7 @@ add_library(gallop_server
   motion_service.cc
   query_ranking.cc
   proto_convert.cc
+  readiness_gate.cc
   server_options.cc
   stored_analysis.cc
   text_rules.cc

@@ -1,14 +1,16 @@
 // gallopd: the Gallop motion search server. Opens the database, loads the active model and its
 // label index, serves gallop.v1.Motion plus the standard health service and server reflection,
-// and prints "gallopd listening on HOST:PORT" on stdout once it accepts calls (logs go to
-// stderr). SIGTERM or SIGINT: health turns NOT_SERVING, no new calls are accepted, in-flight
-// ones get --shutdown-grace seconds, background training stops, the database is closed (its
-// WAL checkpointed), and the process exits 0. One edit-distance pass of a training cannot be
-// interrupted and may hold the exit up; a watchdog ends the process with exit code 2 once the
-// grace plus 30 s has passed (SQLite's WAL keeps every committed write either way). SIGHUP
-// re-reads --token-file (a file that does not parse leaves the loaded tokens in force). A
-// non-loopback --listen without TLS and caller credentials, and without --insecure, exits 2, as
-// does any flag that does not parse or lies out of its range. --version prints the version.
+// and prints "gallopd listening on HOST:PORT" on stdout as soon as the port is open (logs go to
+// stderr); until stored analyses are checked against the method and the model is loaded, health
+// (the server's and gallop.v1.Motion's) is NOT_SERVING and rpcs answer UNAVAILABLE. SIGTERM or
+// SIGINT: health turns NOT_SERVING, no new calls are accepted, in-flight ones get --shutdown-grace
+// seconds, background training stops, the database is closed (its WAL checkpointed), and the
+// process exits 0. One edit-distance pass of a training cannot be interrupted and may hold the exit
+// up; a watchdog ends the process with exit code 2 once the grace plus 30 s has passed (SQLite's
+// WAL keeps every committed write either way). SIGHUP re-reads --token-file (a file that does not
+// parse leaves the loaded tokens in force). A non-loopback --listen without TLS and caller
+// credentials, and without --insecure, exits 2, as does any flag that does not parse or lies out of
+// its range. --version prints the version.
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
@@ -24,6 +26,7 @@
 #include <cstdlib>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -37,8 +40,10 @@
 #include "core/status_macros.h"
 #include "server/auth_flags.h"
 #include "server/auth_service.h"
+#include "server/cpu_budget.h"
 #include "server/model_manager.h"
 #include "server/motion_service.h"
+#include "server/readiness_gate.h"
 #include "server/server_options.h"
 #include "server/stored_analysis.h"
 #include "spdlog/sinks/stdout_color_sinks.h"
@@ -207,10 +212,11 @@ absl::StatusOr<std::unique_ptr<gallop::server::ModelManager>> StartModels(
   return models;
 }
 
-// The service's limits and method from the flags; --threads 0 gives one analysis slot per core.
+// The service's limits and method from the flags; --threads 0 gives one analysis slot per core
+// the process may use (its affinity mask and its cgroup's CPU quota: a container's --cpus).
 gallop::server::ServiceOptions ServiceOptionsFor(const ServerOptions& o,
                                                  const gallop::MethodOptions& method) {
-  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int cores = gallop::server::AvailableCores();
   gallop::server::ServiceOptions service_options;
   service_options.limits = o.limits;
   service_options.method = method;
@@ -244,18 +250,27 @@ absl::StatusOr<std::unique_ptr<grpc::Server>> BuildServer(
   return server;
 }
 
-// Turns health SERVING and prints "gallopd listening on HOST:PORT" on stdout, the line clients
-// and scripts wait for; then logs how the server runs.
-void AnnounceListening(const ServerOptions& o, grpc::Server& server, int port,
-                       const gallop::server::ServiceOptions& service_options,
-                       const gallop::MethodOptions& method) {
-  server.GetHealthCheckService()->SetServingStatus(true);
+// Prints "gallopd listening on HOST:PORT" on stdout, the line clients and scripts wait for: the
+// port is open; health tells when the service serves.
+void AnnounceListening(const ServerOptions& o, int port) {
   const std::string address = BoundAddress(o.listen, port);
   std::printf("gallopd listening on %s\n", address.c_str());
   std::fflush(stdout);
-  spdlog::info("listening on {} ({}; {} analysis slots; method {})", address,
-               o.tls_cert.empty() ? "plaintext" : "TLS", service_options.compute_slots,
-               method.name);
+  spdlog::info("listening on {} ({}); starting", address, o.tls_cert.empty() ? "plaintext" : "TLS");
+}
+
+// Health of the server as a whole ("") and of gallop.v1.Motion.
+void SetMotionServing(grpc::Server& server, bool serving) {
+  grpc::HealthCheckServiceInterface* health = server.GetHealthCheckService();
+  health->SetServingStatus(serving);
+  health->SetServingStatus(gallop::v1::Motion::service_full_name(), serving);
+}
+
+// Logs how the server runs, once it serves.
+void LogServing(const ServerOptions& o, const gallop::server::ServiceOptions& service_options,
+                const gallop::MethodOptions& method) {
+  spdlog::info("serving ({} analysis slots, {} search threads; method {})",
+               service_options.compute_slots, service_options.search_threads, method.name);
   spdlog::debug("method options: {}", gallop::DescribeMethod(method));
   spdlog::info("{}", gallop::server::DescribeAuthentication(o));
 }
@@ -315,29 +330,45 @@ int RunServer(const ServerOptions& options) {
   absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> credentials = Credentials(options);
   if (!credentials.ok()) return Fail(credentials.status());
 
-  absl::StatusOr<std::unique_ptr<gallop::storage::SqliteStore>> store = OpenStore(options);
-  if (!store.ok()) return Fail(store.status());
+  // The port opens first, with every rpc answering UNAVAILABLE and health NOT_SERVING until the
+  // stored analyses are checked and the model is loaded.
+  gallop::server::ReadinessGate gate;
+  std::optional<gallop::server::MotionServiceImpl> service;
+  std::optional<gallop::server::AuthorizingService> authorized;
+  std::unique_ptr<gallop::storage::SqliteStore> store;
+  std::unique_ptr<gallop::server::ModelManager> models;
+  int port = 0;
+  absl::StatusOr<std::unique_ptr<grpc::Server>> server =
+      BuildServer(options, *credentials, &gate, &port);
+  if (!server.ok()) return Fail(server.status());
+  SetMotionServing(**server, false);
+  AnnounceListening(options, port);
+
+  gate.SetStage("opening the database");
+  absl::StatusOr<std::unique_ptr<gallop::storage::SqliteStore>> opened = OpenStore(options);
+  if (!opened.ok()) return Fail(opened.status());
+  store = std::move(*opened);
+  gate.SetStage("checking stored analyses against the method");
   absl::StatusOr<gallop::server::ReanalysisReport> reanalysis =
-      ReanalyseUnderMethod(store->get(), *method);
+      ReanalyseUnderMethod(store.get(), *method);
   if (!reanalysis.ok()) return Fail(reanalysis.status());
-  absl::StatusOr<std::unique_ptr<gallop::server::ModelManager>> models =
-      StartModels(store->get(), options, *method, !reanalysis->reanalysed.empty());
-  if (!models.ok()) return Fail(models.status());
+  gate.SetStage("loading the model");
+  absl::StatusOr<std::unique_ptr<gallop::server::ModelManager>> started =
+      StartModels(store.get(), options, *method, !reanalysis->reanalysed.empty());
+  if (!started.ok()) return Fail(started.status());
+  models = std::move(*started);
 
   const gallop::server::ServiceOptions service_options = ServiceOptionsFor(options, *method);
-  gallop::server::MotionServiceImpl service(store->get(), models->get(), service_options);
-  gallop::server::AuthorizingService authorized(&service, authenticator->get());
-  int port = 0;
-  absl::StatusOr<std::unique_ptr<grpc::Server>> server = BuildServer(
-      options, *credentials,
-      gallop::server::AuthenticatesCallers(options) ? static_cast<grpc::Service*>(&authorized)
-                                                    : &service,
-      &port);
-  if (!server.ok()) return Fail(server.status());
-  AnnounceListening(options, **server, port, service_options, *method);
+  service.emplace(store.get(), models.get(), service_options);
+  authorized.emplace(&*service, authenticator->get());
+  gate.Open(gallop::server::AuthenticatesCallers(options)
+                ? static_cast<gallop::v1::Motion::Service*>(&*authorized)
+                : &*service);
+  SetMotionServing(**server, true);
+  LogServing(options, service_options, *method);
 
   const int signal_number = ServeUntilSignal(options, **authenticator);
-  ShutDown(signal_number, options, **server, *models, *store);
+  ShutDown(signal_number, options, **server, models, store);
   return 0;
 }
 

@@ -141,7 +141,9 @@ std::unique_ptr<GallopdProcess> GallopdProcess::Start(const std::filesystem::pat
   p->tls_root_pem_ = options.tls_root_pem;
   p->identity_ = options.identity;
   p->channel_ = p->NewChannel();
-  if (!p->WaitUntilServing(options.start_timeout_seconds, error)) return nullptr;
+  if (options.wait_until_serving && !p->WaitUntilServing(options.start_timeout_seconds, error)) {
+    return nullptr;
+  }
   return p;
 }
 
@@ -218,6 +220,17 @@ int GallopdProcess::Health(const ClientIdentity& identity) const {
   grpc::ClientContext context;
   context.set_deadline(SecondsFromNow(2));
   grpc::health::v1::HealthCheckRequest request;
+  grpc::health::v1::HealthCheckResponse response;
+  if (!stub->Check(&context, request, &response).ok()) return -1;
+  return static_cast<int>(response.status());
+}
+
+int GallopdProcess::ServiceHealth(const std::string& service) const {
+  auto stub = grpc::health::v1::Health::NewStub(NewChannel());
+  grpc::ClientContext context;
+  context.set_deadline(SecondsFromNow(2));
+  grpc::health::v1::HealthCheckRequest request;
+  request.set_service(service);
   grpc::health::v1::HealthCheckResponse response;
   if (!stub->Check(&context, request, &response).ok()) return -1;
   return static_cast<int>(response.status());

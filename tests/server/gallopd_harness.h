@@ -50,6 +50,8 @@ struct GallopdOptions {
   int64_t file_size_limit_bytes = 0;
   // What NewChannel(), NewStub() and the start-up health check present.
   ClientIdentity identity;
+  // Start() returns once health is SERVING; false: as soon as the address line is printed.
+  bool wait_until_serving = true;
 };
 
 // The google.rpc.ErrorInfo among `status`' error details (gallopd's grpc-status-details-bin
@@ -86,6 +88,10 @@ class GallopdProcess {
   // The health service's answer for the whole server: 1 SERVING, 2 NOT_SERVING, -1 on error.
   int Health() const;
   int Health(const ClientIdentity& identity) const;
+  // The health service's answer for `service` (e.g. "gallop.v1.Motion"), as Health().
+  int ServiceHealth(const std::string& service) const;
+  // Waits up to `timeout_seconds` for health SERVING; false (with the log in *error) if not.
+  bool WaitUntilServing(int timeout_seconds, std::string* error);
   // Service names the reflection service lists; empty on error.
   std::vector<std::string> ReflectedServices() const;
   // Whether the reflection service can describe `symbol` (a service or message name) with the
@@ -111,7 +117,6 @@ class GallopdProcess {
 
  private:
   GallopdProcess() = default;
-  bool WaitUntilServing(int timeout_seconds, std::string* error);
 
   pid_t pid_ = -1;
   int stdout_fd_ = -1;

@@ -370,6 +370,38 @@ int64_t AwaitModelVersion(v1::Motion::Stub& stub, int64_t version,
   return seen;
 }
 
+TEST_F(GallopdTest, ThePortOpensAtOnceAndServesOnceStoredAnalysesAreRedone) {
+  StartServer({LibrarySizeFlag(), "--method=thesis"});
+  IngestLibrary();
+  stub_.reset();
+  ASSERT_EQ(server_->Stop(), 0) << server_->Log();
+  server_.reset();
+  // Under the default method every stored analysis is redone before the service serves.
+  GallopdOptions options;
+  options.db = db_path().string();
+  options.args = {LibrarySizeFlag()};
+  options.wait_until_serving = false;
+  std::string error;
+  server_ = GallopdProcess::Start(GALLOPD_PATH, options, &error);
+  ASSERT_NE(server_, nullptr) << error;
+  stub_ = server_->NewStub();
+  // The address line comes first: health answers at once, and NOT_SERVING until then.
+  EXPECT_EQ(server_->ServiceHealth("gallop.v1.Motion"), 2) << server_->Log();
+  grpc::ClientContext context;
+  v1::ListAnimationsResponse listed;
+  const grpc::Status early = stub_->ListAnimations(&context, v1::ListAnimationsRequest(), &listed);
+  EXPECT_EQ(early.error_code(), grpc::UNAVAILABLE) << early.error_message();
+  EXPECT_EQ(ErrorInfoOf(early).reason(), "STARTING");
+  EXPECT_THAT(early.error_message(), ::testing::HasSubstr("gallopd is starting"));
+
+  ASSERT_TRUE(server_->WaitUntilServing(120, &error)) << error;
+  EXPECT_EQ(server_->ServiceHealth("gallop.v1.Motion"), 1);
+  EXPECT_EQ(server_->ServiceHealth(""), 1);
+  grpc::ClientContext later;
+  EXPECT_TRUE(stub_->ListAnimations(&later, v1::ListAnimationsRequest(), &listed).ok());
+  EXPECT_EQ(listed.animations_size(), static_cast<int>(SmallLibrary().size()));
+}
+
 TEST_F(GallopdTest, MethodChangeReanalysesStoredAnimationsAndRetrainsTheModel) {
   StartServer({LibrarySizeFlag()});
   const std::vector<int64_t> ids = IngestLibrary();
