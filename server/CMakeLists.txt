@@ -11,6 +11,7 @@ add_library(gallop_server
   idle_watchdog.cc
   ingest_stream.cc
   label_index.cc
+  logging.cc
   model_manager.cc
   motion_service.cc
   query_ranking.cc

@@ -41,6 +41,7 @@
 #include "server/auth_flags.h"
 #include "server/auth_service.h"
 #include "server/cpu_budget.h"
+#include "server/logging.h"
 #include "server/model_manager.h"
 #include "server/motion_service.h"
 #include "server/readiness_gate.h"
@@ -132,14 +133,6 @@ sigset_t ControlSignals() {
   sigaddset(&signals, SIGINT);
   sigaddset(&signals, SIGHUP);
   return signals;
-}
-
-// Logs go to stderr, timestamped, at `level` and above.
-void SetUpLogging(const std::string& level) {
-  auto logger = spdlog::stderr_color_mt("gallopd");
-  spdlog::set_default_logger(logger);
-  spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %^%l%$ %v");
-  spdlog::set_level(spdlog::level::from_str(level));
 }
 
 // False, after logging why, for options out of their ranges and for a listen address exposed
@@ -243,6 +236,9 @@ absl::StatusOr<std::unique_ptr<grpc::Server>> BuildServer(
   builder.SetMaxReceiveMessageSize(
       static_cast<int>(std::min<int64_t>(o.limits.max_frame_bytes + (64 << 10), INT_MAX)));
   ApplyConnectionLimits(o, &builder);
+  // gRPC sets SO_REUSEPORT by default, which lets a second gallopd bind a port one already
+  // serves and silently take half its connections; a port in use must be an error.
+  builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (server == nullptr || *port == 0) {
     return absl::UnavailableError(absl::StrCat("cannot listen on ", o.listen));
@@ -394,7 +390,7 @@ int main(int argc, char** argv) {
     const int code = app.exit(e);
     return code == 0 ? 0 : kExitUsageError;
   }
-  SetUpLogging(options.log_level);
+  gallop::server::SetUpLogging(options.log_level, options.log_format);
 
   if (!options.hash_token.empty()) return PrintHashTokenLine(options);
   if (!UsageIsValid(options)) return kExitUsageError;

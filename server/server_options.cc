@@ -85,6 +85,11 @@ void AddServerFlags(CLI::App* app, ServerOptions* o) {
       ->envname("GALLOP_LOG_LEVEL")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
       ->capture_default_str();
+  app->add_option("--log-format", o->log_format,
+                  "text, or json: one object per line (time, level, logger, message)")
+      ->envname("GALLOP_LOG_FORMAT")
+      ->check(CLI::IsMember({"text", "json"}))
+      ->capture_default_str();
   app->add_option("--method", o->method,
                   "analysis and model preset: default (= fused), fused, graphs or thesis")
       ->envname("GALLOP_METHOD")

@@ -65,6 +65,8 @@ struct ServerOptions {
   double shutdown_grace_seconds = 10;
   // trace, debug, info, warn, error, critical or off. --log-level.
   std::string log_level = "info";
+  // text or json (one JSON object per line, for log collectors). --log-format.
+  std::string log_format = "text";
   // The analysis and model preset (core/method.h: "default" = "fused", "graphs" or "thesis"), and
   // KEY=VALUE overrides of single options in it (keys as MethodOptionKeys()). --method,
   // --method-option (repeatable).

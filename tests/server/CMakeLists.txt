@@ -7,6 +7,7 @@ gallop_add_test(idle_watchdog_test SOURCES idle_watchdog_test.cc LIBS gallop_ser
 gallop_add_test(label_index_test SOURCES label_index_test.cc LIBS gallop_server)
 gallop_add_test(ingest_stream_test SOURCES ingest_stream_test.cc LIBS gallop_server gallop_io)
 gallop_add_test(cpu_budget_test SOURCES cpu_budget_test.cc LIBS gallop_server)
+gallop_add_test(logging_test SOURCES logging_test.cc LIBS gallop_server nlohmann_json::nlohmann_json)
 gallop_add_test(proto_convert_test SOURCES proto_convert_test.cc LIBS gallop_server
   nlohmann_json::nlohmann_json)
 gallop_add_test(server_options_test SOURCES server_options_test.cc
@@ -34,7 +35,8 @@ endif()
 
 if(GALLOP_BUILD_INTEGRATION_TESTS)
   gallop_add_test(gallopd_test SOURCES gallopd_test.cc
-    LIBS gallop_gallopd_harness gallop_io absl::strings absl::str_format LABEL integration)
+    LIBS gallop_gallopd_harness gallop_io nlohmann_json::nlohmann_json absl::strings absl::str_format
+    LABEL integration)
   target_compile_definitions(gallopd_test PRIVATE GALLOPD_PATH="$<TARGET_FILE:gallopd>"
     GALLOP_TESTS_SERVER_DIR="${CMAKE_CURRENT_SOURCE_DIR}" GALLOP_PROJECT_VERSION="${PROJECT_VERSION}")
   add_dependencies(gallopd_test gallopd)

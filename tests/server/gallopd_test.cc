@@ -15,11 +15,13 @@
 #include <iostream>
 #include <limits>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <thread>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "absl/strings/str_split.h"
 #include "absl/time/clock.h"
 #include "absl/time/time.h"
 #include "core/io/draco_frames.h"
@@ -176,6 +178,42 @@ TEST_F(GallopdTest, AConfigFileSetsFlagsAndTheCommandLineWins) {
   EXPECT_TRUE(IngestFrames(*stub_, "eight", {},
                            std::vector<std::string>(frames.begin(), frames.begin() + 8), &response)
                   .ok());
+}
+
+// Every line of `log` that is not empty, parsed as JSON; fails the test on one that is not.
+std::vector<nlohmann::json> JsonLines(const std::string& log) {
+  std::vector<nlohmann::json> lines;
+  for (absl::string_view line : absl::StrSplit(log, '\n', absl::SkipEmpty())) {
+    nlohmann::json j = nlohmann::json::parse(line, nullptr, /*allow_exceptions=*/false);
+    EXPECT_FALSE(j.is_discarded()) << "not JSON: " << line;
+    if (!j.is_discarded()) lines.push_back(std::move(j));
+  }
+  return lines;
+}
+
+TEST_F(GallopdTest, JsonLogsAreOneObjectPerLineAndCarryGrpcsOwnLines) {
+  StartServer({"--log-format=json"});
+  // A second server on the same port: gRPC itself logs why it cannot bind.
+  const CommandResult second = RunCommand(
+      GALLOPD_PATH, {"--listen", server_->address(), "--db", ":memory:", "--log-format", "json"},
+      dir_.path(), "timeout 60");
+  EXPECT_EQ(second.exit_code, 1) << second.err;
+  bool grpc_line = false, gallopd_line = false;
+  for (const nlohmann::json& line : JsonLines(second.err)) {
+    for (const char* key : {"time", "level", "logger", "message"}) {
+      EXPECT_TRUE(line.contains(key)) << line.dump();
+    }
+    const std::string message = line.value("message", "");
+    grpc_line |= line.value("logger", "") == "grpc" &&
+                 message.find("Address already in use") != std::string::npos;
+    gallopd_line |= line.value("logger", "") == "gallopd" &&
+                    message.find("cannot listen on " + server_->address()) != std::string::npos;
+  }
+  EXPECT_TRUE(grpc_line) << second.err;
+  EXPECT_TRUE(gallopd_line) << second.err;
+  const std::vector<nlohmann::json> first = JsonLines(server_->Log());
+  ASSERT_FALSE(first.empty());
+  EXPECT_EQ(first.front().value("level", ""), "info");
 }
 
 TEST_F(GallopdTest, HealthIsServingAndReflectionListsTheMotionService) {

@@ -1,0 +1,22 @@
+#include "server/logging.h"
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+#include <string>
+
+namespace gallop::server {
+namespace {
+
+TEST(LoggingTest, JsonEscapeMakesAnyMessageAValidJsonString) {
+  const std::string message = "frame 3: \"bad\" path C:\\x\n\tnext\x01 end";
+  const std::string escaped = JsonEscape(message);
+  EXPECT_EQ(escaped, "frame 3: \\\"bad\\\" path C:\\\\x\\n\\tnext\\u0001 end");
+  // A JSON parser reads back the message itself.
+  EXPECT_EQ(nlohmann::json::parse("\"" + escaped + "\"").get<std::string>(), message);
+  EXPECT_EQ(JsonEscape(""), "");
+  EXPECT_EQ(JsonEscape("plain words"), "plain words");
+}
+
+}  // namespace
+}  // namespace gallop::server
