@@ -8,6 +8,7 @@ add_library(gallop_client
   bitmap_font.cc
   command_status.cc
   compare_command.cc
+  completion_command.cc
   heatmap_png.cc
   method_flags.cc
   rank_command.cc

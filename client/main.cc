@@ -7,6 +7,7 @@
 #include "client/analyze_command.h"
 #include "client/command_status.h"
 #include "client/compare_command.h"
+#include "client/completion_command.h"
 #include "client/rank_command.h"
 #include "client/remote/remote_commands.h"
 #include "client/remote/remote_compare.h"
@@ -34,6 +35,8 @@ int main(int argc, char** argv) {
   CLI::App* rank = gallop::client::AddRankCommand(app, rank_flags);
   gallop::client::RemoteCommands remote;
   gallop::client::AddRemoteCommands(app, remote);
+  gallop::client::CompletionFlags completion_flags;
+  CLI::App* completion = gallop::client::AddCompletionCommand(app, completion_flags);
 
   // CLI11 reports parse errors by exception; they stop here and become exit code 2.
   try {
@@ -44,6 +47,10 @@ int main(int argc, char** argv) {
   }
 
   absl::Status status;
+  if (completion->parsed()) {
+    gallop::client::WriteBashCompletion(app, std::cout);
+    return 0;
+  }
   if (analyze->parsed()) {
     status = gallop::client::RunAnalyze(analyze_flags, std::cout, std::cerr,
                                         gallop::client::ShouldLogStages(analyze_flags));

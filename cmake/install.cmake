@@ -1,4 +1,5 @@
-# Install rules, the CMake package, the pkg-config file, man pages and the Debian package.
+# Install rules, the CMake package, the pkg-config file, man pages, bash completion and the
+# Debian package.
 #
 # Installs the binaries (gallop; gallopd with GALLOP_BUILD_SERVER), the core libraries (static)
 # with their headers under include/gallop/ (code includes "core/method.h" as in this tree), the
@@ -67,6 +68,19 @@ if(HELP2MAN)
 else()
   message(STATUS "help2man not found: no man pages")
 endif()
+
+# Bash completion (`gallop completion bash`), under both names: bash-completion loads a
+# command's file when that command is first completed; the script completes gallop and gallopd.
+set(gallop_completion ${PROJECT_BINARY_DIR}/completions/gallop)
+add_custom_command(OUTPUT ${gallop_completion}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${PROJECT_BINARY_DIR}/completions
+  COMMAND sh -c "\"$1\" completion bash > \"$2\"" sh $<TARGET_FILE:gallop> ${gallop_completion}
+  DEPENDS gallop VERBATIM)
+add_custom_target(gallop_completion ALL DEPENDS ${gallop_completion})
+foreach(program IN LISTS gallop_programs)
+  install(FILES ${gallop_completion} DESTINATION ${CMAKE_INSTALL_DATADIR}/bash-completion/completions
+          RENAME ${program})
+endforeach()
 
 set(CPACK_PACKAGE_NAME gallop)
 set(CPACK_PACKAGE_VENDOR "Gallop")

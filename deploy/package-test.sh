@@ -37,6 +37,7 @@ for program in gallop gallopd; do
   [[ $(command -v $program) == /usr/bin/$program ]] || fail "$program is not /usr/bin/$program"
   [[ $($program --version) == "$program $version" ]] || fail "$program --version"
   [[ -s /usr/share/man/man1/$program.1 ]] || fail "no man page for $program"
+  [[ -s /usr/share/bash-completion/completions/$program ]] || fail "no completion for $program"
 done
 
 gallop synth --out "$work/anim" --bodies horse,giraffe --motions gallop --no-tubes --frames 32 \

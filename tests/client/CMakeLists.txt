@@ -9,8 +9,8 @@ if(GALLOP_BUILD_INTEGRATION_TESTS)
   # Starts the real binary: integration.
   gallop_add_test(gallop_cli_test SOURCES gallop_cli_test.cc LIBS gallop_client LABEL integration)
   target_compile_definitions(gallop_cli_test PRIVATE GALLOP_CLI_BINARY="$<TARGET_FILE:gallop>"
-    GALLOP_PROJECT_VERSION="${PROJECT_VERSION}")
-  add_dependencies(gallop_cli_test gallop)
+    GALLOPD_PATH="$<TARGET_FILE:gallopd>" GALLOP_PROJECT_VERSION="${PROJECT_VERSION}")
+  add_dependencies(gallop_cli_test gallop gallopd)
 
   # Starts the real gallopd and drives it with the real gallop binary: integration.
   gallop_add_test(remote_cli_test SOURCES remote_cli_test.cc

@@ -210,6 +210,31 @@ TEST_F(GallopCliTest, PlyOutWritesOneColouredPlyPerKeyFrame) {
   }
 }
 
+TEST_F(GallopCliTest, CompletionScriptCompletesSubcommandsTheirFlagsAndGallopdsFlags) {
+  const RunResult script = RunGallop(dir_.path(), {"completion", "bash"});
+  ASSERT_EQ(script.exit_code, 0) << script.err;
+  const fs::path file = dir_.path() / "completion.bash";
+  std::ofstream(file) << script.out;
+  // What bash's programmable completion does on TAB: set COMP_WORDS and call the function.
+  const fs::path probe = dir_.path() / "probe.sh";
+  std::ofstream(probe) << "source '" << file.string() << "'\n"
+                       << "show() { COMP_WORDS=(\"$@\"); COMP_CWORD=$(($# - 1)); \"$f\";"
+                          " echo \"${COMPREPLY[*]}\"; }\n"
+                       << "f=_gallop show gallop an\n"
+                       << "f=_gallop show gallop analyze --png\n"
+                       << "f=_gallop show gallop query --exclude\n"
+                       << "f=_gallop show gallop --vers\n"
+                       << "f=_gallopd show '" << GALLOPD_PATH << "' --max-fr\n"
+                       << "complete -p gallop gallopd\n";
+  const RunResult r = testing::RunCommand("bash", {probe.string()}, dir_.path(), "");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.out,
+            "analyze\n--png-out\n--exclude-self\n--version\n--max-frames\n"
+            "complete -o filenames -F _gallop gallop\n"
+            "complete -o filenames -F _gallopd gallopd\n");
+  EXPECT_EQ(RunGallop(dir_.path(), {"completion", "zsh"}).exit_code, 2);
+}
+
 TEST_F(GallopCliTest, PngOutWritesTheDissimilarityPicture) {
   const fs::path pc2 = dir_.path() / "tube.pc2";
   const fs::path png = dir_.path() / "ds.png";

@@ -22,6 +22,8 @@ for program in gallop gallopd; do
   out=$("$prefix/bin/$program" --version)
   [[ $out == "$program $version" ]] || fail "$program --version printed '$out'"
   [[ -s $prefix/share/man/man1/$program.1 ]] || fail "no man page for $program"
+  grep -q "complete -o filenames -F _$program $program" \
+    "$prefix/share/bash-completion/completions/$program" || fail "no bash completion for $program"
 done
 [[ -f $prefix/include/gallop/core/method.h ]] || fail "headers not under include/gallop/core"
 [[ -f $prefix/include/gallop/core/io/read_any.h ]] || fail "core/io headers not installed"
