@@ -24,9 +24,9 @@ constexpr size_t kMaxRequiredTags = 64;
 // INVALID_ARGUMENT "<field> <problem>" with the reason INVALID_FIELD and `field` as the
 // BadRequest field violation.
 absl::Status Invalid(absl::string_view field, absl::string_view problem) {
-  return WithField(WithReason(absl::InvalidArgumentError(absl::StrCat(field, " ", problem)),
-                              "INVALID_FIELD"),
-                   field);
+  return WithField(
+      WithReason(absl::InvalidArgumentError(absl::StrCat(field, " ", problem)), "INVALID_FIELD"),
+      field);
 }
 
 absl::Status CheckUnit(const char* field, double value) {
