@@ -123,13 +123,16 @@ constexpr uint64_t kMinElementBound = 1 << 16;
 
 absl::StatusOr<std::unique_ptr<draco::Mesh>> DecodeOne(std::string_view bytes, int p,
                                                        const FrameNames& names) {
-  if (const std::optional<DracoDeclaredCounts> counts = ReadDracoDeclaredCounts(bytes)) {
-    const uint64_t bound = kMaxElementsPerByte * bytes.size() + kMinElementBound;
-    if (counts->faces > bound || counts->points > bound) {
-      return absl::InvalidArgumentError(
-          absl::StrCat(names.Prefix(p), ": declares ", counts->faces, " faces and ", counts->points,
-                       " points in ", bytes.size(), " bytes, more than the data can hold"));
-    }
+  const absl::StatusOr<DracoDeclaredCounts> counts = ReadDracoDeclaredCounts(bytes);
+  if (!counts.ok()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(names.Prefix(p), ": not a Draco mesh (", counts.status().message(), ")"));
+  }
+  const uint64_t bound = kMaxElementsPerByte * bytes.size() + kMinElementBound;
+  if (counts->faces > bound || counts->points > bound) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(names.Prefix(p), ": declares ", counts->faces, " faces and ", counts->points,
+                     " points in ", bytes.size(), " bytes, more than the data can hold"));
   }
   draco::DecoderBuffer buffer;
   buffer.Init(bytes.data(), bytes.size());
@@ -384,8 +387,8 @@ DracoFrameDecoder::DracoFrameDecoder(std::string source, int max_vertices,
       max_triangles_flag_(std::move(max_triangles_flag)) {}
 
 absl::Status DracoFrameDecoder::CheckDeclaredCounts(std::string_view bytes, int p) const {
-  const std::optional<DracoDeclaredCounts> counts = ReadDracoDeclaredCounts(bytes);
-  if (!counts.has_value()) return absl::OkStatus();  // the decoder says what is wrong
+  const absl::StatusOr<DracoDeclaredCounts> counts = ReadDracoDeclaredCounts(bytes);
+  if (!counts.ok()) return absl::OkStatus();  // DecodeOne refuses the frame, naming why
   const std::string prefix = FrameNames(source_, {}).Prefix(p);
   if (counts->points > static_cast<uint64_t>(std::max(0, max_vertices_))) {
     return WithLimit(absl::ResourceExhaustedError(absl::StrCat(

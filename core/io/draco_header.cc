@@ -2,6 +2,8 @@
 
 #include <cstring>
 
+#include "absl/strings/str_cat.h"
+
 namespace gallop {
 namespace {
 
@@ -81,29 +83,40 @@ bool SkipMetadata(Reader& r) {
 
 }  // namespace
 
-std::optional<DracoDeclaredCounts> ReadDracoDeclaredCounts(std::string_view bytes) {
-  if (bytes.size() < 5 || std::memcmp(bytes.data(), "DRACO", 5) != 0) return std::nullopt;
+absl::StatusOr<DracoDeclaredCounts> ReadDracoDeclaredCounts(std::string_view bytes) {
+  if (bytes.size() < 5 || std::memcmp(bytes.data(), "DRACO", 5) != 0) {
+    return absl::InvalidArgumentError("not a Draco bitstream (no DRACO magic)");
+  }
+  const absl::Status truncated = absl::InvalidArgumentError("truncated Draco header");
   Reader r(bytes.substr(5));
   uint8_t major = 0, minor = 0, type = 0, method = 0;
   uint16_t flags = 0;
   if (!r.U8(&major) || !r.U8(&minor) || !r.U8(&type) || !r.U8(&method) || !r.U16(&flags)) {
-    return std::nullopt;
+    return truncated;
   }
-  if (major != 2 || minor != 2 || type != kTriangularMesh) return std::nullopt;
-  if ((flags & kMetadataFlag) != 0 && !SkipMetadata(r)) return std::nullopt;
+  if (major != 2 || minor != 2) {
+    return absl::InvalidArgumentError(absl::StrCat("Draco bitstream version ", int{major}, ".",
+                                                   int{minor}, ", only version 2.2 is read"));
+  }
+  if (type != kTriangularMesh) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("Draco geometry type ", int{type}, ", not a triangular mesh (type 1)"));
+  }
+  if ((flags & kMetadataFlag) != 0 && !SkipMetadata(r)) {
+    return absl::InvalidArgumentError("truncated or too deeply nested Draco metadata");
+  }
   DracoDeclaredCounts counts;
   if (method == kSequential) {
-    if (!r.Var(&counts.faces) || !r.Var(&counts.points)) return std::nullopt;
+    if (!r.Var(&counts.faces) || !r.Var(&counts.points)) return truncated;
     return counts;
   }
   if (method == kEdgebreaker) {
     uint8_t traversal = 0;
-    if (!r.U8(&traversal) || !r.Var(&counts.points) || !r.Var(&counts.faces)) {
-      return std::nullopt;
-    }
+    if (!r.U8(&traversal) || !r.Var(&counts.points) || !r.Var(&counts.faces)) return truncated;
     return counts;
   }
-  return std::nullopt;
+  return absl::InvalidArgumentError(absl::StrCat("Draco connectivity method ", int{method},
+                                                 ", neither sequential (0) nor edgebreaker (1)"));
 }
 
 }  // namespace gallop

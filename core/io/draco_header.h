@@ -2,13 +2,16 @@
 // it. Draco's decoder sizes its tables by these counts before it reads the data they describe
 // (a 116-byte stream can ask for gigabytes), so an untrusted frame is checked against them
 // first. Follows Draco's bitstream specification, version 2.2 (what libdraco 1.5 writes):
-// header, optional metadata, then the sequential or edgebreaker connectivity header.
+// header, optional metadata, then the sequential or edgebreaker connectivity header. Older
+// bitstream versions lay their headers out differently and are refused rather than handed to
+// the decoder unchecked.
 #ifndef GALLOP_CORE_IO_DRACO_HEADER_H_
 #define GALLOP_CORE_IO_DRACO_HEADER_H_
 
 #include <cstdint>
-#include <optional>
 #include <string_view>
+
+#include "absl/status/statusor.h"
 
 namespace gallop {
 
@@ -18,9 +21,11 @@ struct DracoDeclaredCounts {
   uint64_t points = 0;
 };
 
-// The counts of a version 2.2 triangular-mesh bitstream; nullopt for anything else (another
-// version, a point cloud, a truncated or malformed header), which the decoder then judges.
-std::optional<DracoDeclaredCounts> ReadDracoDeclaredCounts(std::string_view bytes);
+// The counts of a version 2.2 triangular-mesh bitstream. InvalidArgument, with a message saying
+// what the header is instead, for anything else: not a Draco stream, another bitstream version,
+// a point cloud, an unknown connectivity method, a truncated header or metadata nested deeper
+// than 32 levels. The message names no frame: the caller prefixes it.
+absl::StatusOr<DracoDeclaredCounts> ReadDracoDeclaredCounts(std::string_view bytes);
 
 }  // namespace gallop
 

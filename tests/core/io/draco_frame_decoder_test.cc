@@ -78,13 +78,45 @@ TEST(DracoFrameDecoderTest, DeclaredCountsAreReadFromBothCodecsHeaders) {
   const DeformingMesh mesh = WavyGrid(6, 5, 2);
   for (const DracoMethod method : {DracoMethod::kSequential, DracoMethod::kEdgebreaker}) {
     const std::string frame = EncodeDracoFrames(mesh, {.method = method})->front();
-    const std::optional<DracoDeclaredCounts> counts = ReadDracoDeclaredCounts(frame);
-    ASSERT_TRUE(counts.has_value());
+    const absl::StatusOr<DracoDeclaredCounts> counts = ReadDracoDeclaredCounts(frame);
+    ASSERT_THAT(counts, IsOk());
     EXPECT_EQ(counts->faces, static_cast<uint64_t>(mesh.num_triangles()));
     EXPECT_EQ(counts->points, static_cast<uint64_t>(mesh.num_vertices()));
   }
-  EXPECT_FALSE(ReadDracoDeclaredCounts("DRACO").has_value());
-  EXPECT_FALSE(ReadDracoDeclaredCounts("not draco at all").has_value());
+}
+
+TEST(DracoFrameDecoderTest, AHeaderWhoseCountsCannotBeReadSaysWhatItIs) {
+  const struct {
+    std::string bytes;
+    const char* message;
+  } cases[] = {
+      {"not draco at all", "no DRACO magic"},
+      {"DRACO", "truncated Draco header"},
+      {std::string("DRACO\x01\x01\x01\x01\x01\x01", 11), "version 1.1, only version 2.2"},
+      {std::string("DRACO\x02\x02\x00\x00\x00\x00\x05\x05", 13), "type 0, not a triangular"},
+      {std::string("DRACO\x02\x02\x01\x07\x00\x00\x05\x05", 13), "connectivity method 7"},
+      {std::string("DRACO\x02\x02\x01\x00\x00\x80\x03", 12), "Draco metadata"},
+  };
+  for (const auto& c : cases) {
+    EXPECT_THAT(ReadDracoDeclaredCounts(c.bytes),
+                StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(c.message)))
+        << c.message;
+  }
+}
+
+// The older bitstream versions libdraco still decodes lay out their counts in ways the header
+// reader does not follow, so such a frame would reach the decoder unchecked (the fuzzer found a
+// 299-byte version 1.1 frame, now in its seed corpus, for which Draco reserves 4.5 GB). Every
+// older version is refused before decoding.
+TEST(DracoFrameDecoderTest, AnOlderBitstreamVersionIsRefusedUndecoded) {
+  std::string frame("DRACO\x01\x01\x01\x01\x01\x01", 11);
+  frame += std::string(64, '\x01');
+  const absl::Status s = DecodeDracoFrames({frame, frame}, "u").status();
+  EXPECT_THAT(s, StatusIs(absl::StatusCode::kInvalidArgument,
+                          HasSubstr("u: frame 0: not a Draco mesh (Draco bitstream version 1.1")));
+  DracoFrameDecoder decoder("v");
+  EXPECT_THAT(decoder.Add(frame), StatusIs(absl::StatusCode::kInvalidArgument,
+                                           HasSubstr("v: frame 0: not a Draco mesh")));
 }
 
 // An edgebreaker header without data that declares 260 million faces: Draco would size its
