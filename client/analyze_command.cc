@@ -48,7 +48,8 @@ CLI::App* AddAnalyzeCommand(CLI::App& app, AnalyzeFlags& flags) {
       "analyze",
       "Segment one deforming mesh temporally and spatio-temporally and print its evolving graph");
   cmd->add_option("paths", flags.inputs,
-                  "A folder of .obj or .drc frames, an .obj/.pc2 file, or a list of .drc files")
+                  "A folder of .obj, .ply or .drc frames, an .obj with its .pc2 or .mdd, or a list "
+                  "of .drc files")
       ->required()
       ->type_name("PATH");
   cmd->add_flag("--json", flags.json, "Print one JSON document instead of the text summary");

@@ -16,9 +16,12 @@ add_library(gallop_io
   io/file_util.cc
   io/obj.cc
   io/pc2.cc
+  io/mdd.cc
+  io/frame_stack.cc
   io/draco_frames.cc
   io/draco_header.cc
   io/ply.cc
+  io/ply_reader.cc
   io/read_any.cc
 )
 target_link_libraries(gallop_io PUBLIC gallop_types PRIVATE draco::draco OpenMP::OpenMP_CXX)

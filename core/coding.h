@@ -1,6 +1,7 @@
 // Fixed-width little-endian encoding of integers and IEEE-754 binary64 doubles, the byte layout
-// of every stored blob. Values are written byte by byte, never by copying memory, so a blob
-// reads the same on every host whatever its byte order.
+// of every stored blob, and the big-endian forms that some input formats (MDD, binary PLY) use.
+// Values are written byte by byte, never by copying memory, so bytes read the same on every host
+// whatever its byte order.
 #ifndef GALLOP_CORE_CODING_H_
 #define GALLOP_CORE_CODING_H_
 
@@ -38,6 +39,16 @@ inline uint32_t DecodeFixed32(const char* src) {
 }
 inline uint64_t DecodeFixed64(const char* src) { return DecodeLittleEndian(src, 8); }
 inline double DecodeDouble(const char* src) { return std::bit_cast<double>(DecodeFixed64(src)); }
+
+// Big-endian counterparts: `bytes` (1..8) bytes, most significant first.
+inline void PutBigEndian(std::string* dst, uint64_t value, int bytes) {
+  for (int i = bytes - 1; i >= 0; --i) dst->push_back(static_cast<char>((value >> (8 * i)) & 0xFF));
+}
+inline uint64_t DecodeBigEndian(const char* src, int bytes) {
+  uint64_t value = 0;
+  for (int i = 0; i < bytes; ++i) value = (value << 8) | static_cast<uint8_t>(src[i]);
+  return value;
+}
 
 // Consumes a fixed-width value from the front of `input`. False, with `input` unchanged, when
 // fewer bytes than the width remain.

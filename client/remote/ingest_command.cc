@@ -66,7 +66,8 @@ CLI::App* AddIngestCommand(CLI::App& app, IngestFlags& flags) {
   CLI::App* cmd = app.add_subcommand(
       "ingest", "Upload animations to gallopd, which analyses and stores them (prints their ids)");
   cmd->add_option("paths", flags.paths,
-                  "Animations: folders of .obj or .drc frames, or .obj/.pc2 files (one each)")
+                  "Animations: folders of .obj, .ply or .drc frames, or .obj files with their "
+                  ".pc2 or .mdd (one each)")
       ->required()
       ->type_name("PATH");
   cmd->add_option("--name", flags.name, "Display name (one PATH only; default: the file's stem)")

@@ -31,8 +31,8 @@ CLI::App* AddQueryCommand(CLI::App& app, QueryFlags& flags) {
   CLI::App* cmd = app.add_subcommand(
       "query", "Rank the stored animations by how much they move like PATH or stored animation ID");
   cmd->add_option("path", flags.path,
-                  "Animation to search with (uploaded, not stored): a folder of .obj or .drc "
-                  "frames, or an .obj/.pc2 file")
+                  "Animation to search with (uploaded, not stored): a folder of .obj, .ply or "
+                  ".drc frames, or an .obj with its .pc2 or .mdd")
       ->type_name("PATH");
   cmd->add_option("--id", flags.id, "Search with this stored animation instead of PATH")
       ->check(CLI::PositiveNumber)

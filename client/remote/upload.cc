@@ -35,8 +35,8 @@ bool IsDracoFolder(const fs::path& path) {
   bool has_drc = false;
   for (fs::directory_iterator it(path, ec), end; !ec && it != end; it.increment(ec)) {
     if (!it->is_regular_file(ec)) continue;
-    // A folder with .obj files too is ambiguous; ReadDeformingMesh() explains that.
-    if (HasExtension(it->path(), ".obj")) return false;
+    // A folder with other frame files too is ambiguous; ReadDeformingMesh() explains that.
+    if (HasExtension(it->path(), ".obj") || HasExtension(it->path(), ".ply")) return false;
     has_drc = has_drc || HasExtension(it->path(), ".drc");
   }
   return has_drc;

@@ -137,4 +137,16 @@ absl::Status PrepareEmptyFrameFolder(const std::filesystem::path& dir,
   return absl::OkStatus();
 }
 
+absl::StatusOr<ObjCachePaths> ObjAndCachePaths(const std::filesystem::path& obj_or_cache,
+                                               absl::string_view cache_extension) {
+  if (!HasExtension(obj_or_cache, ".obj") && !HasExtension(obj_or_cache, cache_extension)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(obj_or_cache.string(), ": expected an .obj or ", cache_extension, " file"));
+  }
+  ObjCachePaths paths{obj_or_cache, obj_or_cache};
+  paths.obj.replace_extension(".obj");
+  paths.cache.replace_extension(std::string(cache_extension));
+  return paths;
+}
+
 }  // namespace gallop

@@ -37,6 +37,15 @@ bool HasExtension(const std::filesystem::path& file, absl::string_view extension
 absl::StatusOr<std::vector<std::filesystem::path>> ListFramesByNumber(
     const std::filesystem::path& dir, absl::string_view extension);
 
+// The two files of an OBJ + point-cache pair (NAME.obj and NAME<cache_extension>, e.g. ".pc2")
+// named by either one; INVALID_ARGUMENT for a path with another extension.
+struct ObjCachePaths {
+  std::filesystem::path obj;
+  std::filesystem::path cache;
+};
+absl::StatusOr<ObjCachePaths> ObjAndCachePaths(const std::filesystem::path& obj_or_cache,
+                                               absl::string_view cache_extension);
+
 // OK when `dir` exists as a directory or can be created, and holds no file with `extension`
 // (a later read of the folder would mix stale frames into the new animation:
 // FAILED_PRECONDITION naming one such file).

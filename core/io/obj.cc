@@ -64,8 +64,8 @@ bool ParseCornerVertex(absl::string_view token, int64_t* index) {
 
 }  // namespace
 
-absl::StatusOr<ObjMesh> ParseObj(absl::string_view text, absl::string_view source) {
-  ObjMesh mesh;
+absl::StatusOr<MeshFrame> ParseObj(absl::string_view text, absl::string_view source) {
+  MeshFrame mesh;
   std::vector<int32_t> corners;  // triangle corners, 3 per triangle, validated at the end
   std::vector<int32_t> polygon;
   int64_t line_number = 0;
@@ -139,7 +139,7 @@ absl::StatusOr<ObjMesh> ParseObj(absl::string_view text, absl::string_view sourc
   return mesh;
 }
 
-absl::StatusOr<ObjMesh> ReadObjFile(const std::filesystem::path& file) {
+absl::StatusOr<MeshFrame> ReadObjFile(const std::filesystem::path& file) {
   GALLOP_ASSIGN_OR_RETURN(const std::string text, ReadFileToString(file));
   return ParseObj(text, file.string());
 }
@@ -169,47 +169,7 @@ std::string FormatObj(absl::Span<const float> positions, const TriangleMatrix& t
 absl::StatusOr<DeformingMesh> ReadObjFolder(const std::filesystem::path& dir) {
   GALLOP_ASSIGN_OR_RETURN(const std::vector<std::filesystem::path> files,
                           ListFramesByNumber(dir, ".obj"));
-  const int num_files = static_cast<int>(files.size());
-  std::vector<std::optional<absl::StatusOr<ObjMesh>>> frames(files.size());
-#pragma omp parallel for schedule(dynamic, 1)
-  for (int i = 0; i < num_files; ++i) frames[i] = ReadObjFile(files[i]);
-
-  for (int i = 0; i < num_files; ++i) {
-    if (!frames[i]->ok()) return frames[i]->status();
-  }
-  const ObjMesh& first = **frames[0];
-  const std::string first_name = files[0].filename().string();
-  const size_t frame_floats = first.positions.size();
-  std::vector<float> positions;
-  positions.reserve(frame_floats * files.size());
-  for (int i = 0; i < num_files; ++i) {
-    const ObjMesh& frame = **frames[i];
-    if (frame.num_vertices() != first.num_vertices()) {
-      return absl::InvalidArgumentError(absl::StrCat(files[i].string(), ": has ",
-                                                     frame.num_vertices(), " vertices, expected ",
-                                                     first.num_vertices(), " as in ", first_name));
-    }
-    if (frame.triangles.rows() != first.triangles.rows()) {
-      return absl::InvalidArgumentError(
-          absl::StrCat(files[i].string(), ": has ", frame.triangles.rows(), " faces, expected ",
-                       first.triangles.rows(), " as in ", first_name));
-    }
-    for (Eigen::Index t = 0; t < first.triangles.rows(); ++t) {
-      if (frame.triangles.row(t) != first.triangles.row(t)) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            files[i].string(), ":", frame.triangle_lines[t], ": face ", t, " is (",
-            frame.triangles(t, 0), ", ", frame.triangles(t, 1), ", ", frame.triangles(t, 2),
-            "), expected (", first.triangles(t, 0), ", ", first.triangles(t, 1), ", ",
-            first.triangles(t, 2), ") as in ", first_name, " (0-based vertex indices)"));
-      }
-    }
-    positions.insert(positions.end(), frame.positions.begin(), frame.positions.end());
-    if (i > 0) frames[i].reset();  // keep peak memory near one copy of the animation
-  }
-  TriangleMatrix triangles = first.triangles;
-  const int num_vertices = first.num_vertices();
-  return DeformingMesh::Create(std::move(triangles), num_vertices, std::move(positions),
-                               dir.string());
+  return ReadAndStackFrames(files, ReadObjFile, dir.string());
 }
 
 absl::Status WriteObjFolder(const DeformingMesh& mesh, const std::filesystem::path& dir) {

@@ -12,21 +12,10 @@
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
 #include "absl/types/span.h"
+#include "core/io/frame_stack.h"
 #include "core/types.h"
 
 namespace gallop {
-
-// The geometry of one OBJ file: its `v` positions and its `f` faces as triangles.
-struct ObjMesh {
-  // num_vertices() * 3 floats, x y z of vertex i at [3 i, 3 i + 3), in file order.
-  std::vector<float> positions;
-  // 0-based vertex indices, one row per triangle, polygons fan-triangulated in file order.
-  TriangleMatrix triangles;
-  // 1-based line of the `f` statement each triangle came from (size triangles.rows()).
-  std::vector<int32_t> triangle_lines;
-
-  int num_vertices() const { return static_cast<int>(positions.size() / 3); }
-};
 
 // Parses OBJ text. Reads `v x y z [...]` (extra components such as w or colour are ignored) and
 // `f` statements whose corners are `v`, `v/vt`, `v//vn` or `v/vt/vn`, with 1-based or negative
@@ -35,10 +24,10 @@ struct ObjMesh {
 // is skipped. Errors (INVALID_ARGUMENT, "<source>:<line>: ..."): a malformed number, a `v` with
 // fewer than 3 coordinates, a face with fewer than 3 corners, index 0, an index outside the
 // file's vertices, a face that repeats a vertex.
-absl::StatusOr<ObjMesh> ParseObj(absl::string_view text, absl::string_view source);
+absl::StatusOr<MeshFrame> ParseObj(absl::string_view text, absl::string_view source);
 
 // ParseObj() on the content of `file` (NOT_FOUND when it is missing).
-absl::StatusOr<ObjMesh> ReadObjFile(const std::filesystem::path& file);
+absl::StatusOr<MeshFrame> ReadObjFile(const std::filesystem::path& file);
 
 // OBJ text for `positions` (V x 3 floats, row-major) and `triangles`: one `v` per vertex printed
 // with the shortest decimal that parses back to the same float (so a round trip is bit-exact),

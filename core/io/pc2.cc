@@ -33,32 +33,16 @@ struct Pc2Header {
 };
 static_assert(sizeof(Pc2Header) == kHeaderBytes);
 
-struct PairPaths {
-  std::filesystem::path obj;
-  std::filesystem::path pc2;
-};
-
-absl::StatusOr<PairPaths> PairOf(const std::filesystem::path& obj_or_pc2) {
-  if (!HasExtension(obj_or_pc2, ".obj") && !HasExtension(obj_or_pc2, ".pc2")) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(obj_or_pc2.string(), ": expected an .obj or .pc2 file"));
-  }
-  PairPaths paths{obj_or_pc2, obj_or_pc2};
-  paths.obj.replace_extension(".obj");
-  paths.pc2.replace_extension(".pc2");
-  return paths;
-}
-
 }  // namespace
 
 absl::StatusOr<DeformingMesh> ReadObjPc2(const std::filesystem::path& obj_or_pc2) {
-  GALLOP_ASSIGN_OR_RETURN(const PairPaths paths, PairOf(obj_or_pc2));
-  GALLOP_ASSIGN_OR_RETURN(ObjMesh obj, ReadObjFile(paths.obj));
-  GALLOP_ASSIGN_OR_RETURN(const std::string data, ReadFileToString(paths.pc2));
-  return ParsePc2(data, paths.pc2.string(), std::move(obj), paths.obj.string());
+  GALLOP_ASSIGN_OR_RETURN(const ObjCachePaths paths, ObjAndCachePaths(obj_or_pc2, ".pc2"));
+  GALLOP_ASSIGN_OR_RETURN(MeshFrame obj, ReadObjFile(paths.obj));
+  GALLOP_ASSIGN_OR_RETURN(const std::string data, ReadFileToString(paths.cache));
+  return ParsePc2(data, paths.cache.string(), std::move(obj), paths.obj.string());
 }
 
-absl::StatusOr<DeformingMesh> ParsePc2(absl::string_view pc2, std::string pc2_name, ObjMesh obj,
+absl::StatusOr<DeformingMesh> ParsePc2(absl::string_view pc2, std::string pc2_name, MeshFrame obj,
                                        absl::string_view obj_name) {
   const std::string& where = pc2_name;
   if (pc2.size() < kHeaderBytes) {
@@ -106,7 +90,7 @@ absl::StatusOr<DeformingMesh> ParsePc2(absl::string_view pc2, std::string pc2_na
 }
 
 absl::Status WriteObjPc2(const DeformingMesh& mesh, const std::filesystem::path& obj_or_pc2) {
-  GALLOP_ASSIGN_OR_RETURN(const PairPaths paths, PairOf(obj_or_pc2));
+  GALLOP_ASSIGN_OR_RETURN(const ObjCachePaths paths, ObjAndCachePaths(obj_or_pc2, ".pc2"));
   const size_t frame_floats = static_cast<size_t>(mesh.num_vertices()) * 3;
   GALLOP_RETURN_IF_ERROR(WriteStringToFile(
       paths.obj,
@@ -122,7 +106,7 @@ absl::Status WriteObjPc2(const DeformingMesh& mesh, const std::filesystem::path&
   std::memcpy(data.data(), &header, kHeaderBytes);
   std::memcpy(data.data() + kHeaderBytes, mesh.positions().data(),
               mesh.positions().size() * sizeof(float));
-  return WriteStringToFile(paths.pc2, data);
+  return WriteStringToFile(paths.cache, data);
 }
 
 }  // namespace gallop

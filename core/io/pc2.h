@@ -26,7 +26,7 @@ absl::StatusOr<DeformingMesh> ReadObjPc2(const std::filesystem::path& obj_or_pc2
 // What ReadObjPc2() does once both files are read: `pc2` holds the PC2 file's bytes and
 // `pc2_name` names it (the mesh's source and the prefix of every message); `obj` is the parsed
 // OBJ, named `obj_name` in the `points` message. Errors: INVALID_ARGUMENT as ReadObjPc2().
-absl::StatusOr<DeformingMesh> ParsePc2(absl::string_view pc2, std::string pc2_name, ObjMesh obj,
+absl::StatusOr<DeformingMesh> ParsePc2(absl::string_view pc2, std::string pc2_name, MeshFrame obj,
                                        absl::string_view obj_name);
 
 // Writes NAME.obj (frame 0 and the triangles, shortest round-trip decimals) and NAME.pc2 (all

@@ -1,5 +1,5 @@
-// One entry point for every input form a user may hand over: a folder of per-frame .obj, a
-// folder of per-frame .drc, an OBJ + PC2 pair, or an explicit list of .drc files.
+// One entry point for every input form a user may hand over: a folder of per-frame .obj, .ply
+// or .drc files, an OBJ + PC2 or OBJ + MDD pair, or an explicit list of .drc files.
 #ifndef GALLOP_CORE_IO_READ_ANY_H_
 #define GALLOP_CORE_IO_READ_ANY_H_
 
@@ -12,12 +12,14 @@
 namespace gallop {
 
 // Reads the animation at `path`:
-// - a folder holding .drc files and no .obj file -> ReadDracoFolder();
-// - a folder holding .obj files and no .drc file -> ReadObjFolder();
+// - a folder holding .drc files (and no .obj or .ply) -> ReadDracoFolder();
+// - a folder holding .obj files (and no .drc or .ply) -> ReadObjFolder();
+// - a folder holding .ply files (and no .obj or .drc) -> ReadPlyFolder();
+// - a file ending in .mdd, or an .obj with NAME.mdd and no NAME.pc2 beside it -> ReadObjMdd();
 // - a file ending in .obj or .pc2 (any case) -> ReadObjPc2();
 // - a file ending in .drc -> ReadDracoFrames({path}) (fails: one frame is not an animation).
 // Errors: NOT_FOUND when `path` does not exist; INVALID_ARGUMENT for any other file, a folder with
-// neither or both of .obj and .drc files, and the chosen reader's own errors.
+// none or more than one kind of frame file, and the chosen reader's own errors.
 absl::StatusOr<DeformingMesh> ReadDeformingMesh(const std::filesystem::path& path);
 
 // ReadDracoFrames(drc_files): the frames in the given order. NOT_FOUND for a missing file;

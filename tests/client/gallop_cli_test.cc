@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -12,8 +14,10 @@
 #include <vector>
 
 #include "core/io/draco_frames.h"
+#include "core/io/mdd.h"
 #include "core/io/obj.h"
 #include "core/io/pc2.h"
+#include "core/io/ply.h"
 #include "core/method.h"
 #include "core/synthetic/tube.h"
 #include "tests/test_support.h"
@@ -91,6 +95,26 @@ TEST_F(GallopCliTest, EveryInputFormGivesTheSameKeyFrames) {
   const nlohmann::json obj = nlohmann::json::parse(from_obj.out);
   // Same triangle order as the OBJ + PC2 pair: the graphs match exactly.
   EXPECT_EQ(obj["key_frames"], reference["key_frames"]);
+
+  // The MDD point cache and the PLY frames keep the triangle order too.
+  const fs::path mdd = dir_.path() / "cache" / "tube.mdd";
+  fs::create_directories(mdd.parent_path());
+  ASSERT_TRUE(WriteObjMdd(tube(), mdd).ok());
+  const fs::path plydir = dir_.path() / "plydir";
+  fs::create_directories(plydir);
+  const std::vector<std::array<uint8_t, 3>> grey(tube().num_triangles(), {{9, 9, 9}});
+  for (int p = 0; p < tube().num_frames(); ++p) {
+    const PositionMatrix frame = tube().frame(p);
+    ASSERT_TRUE(WritePlyWithFaceColors(plydir / ("frame_" + std::to_string(p) + ".ply"), frame,
+                                       tube().triangles(), grey)
+                    .ok());
+  }
+  for (const fs::path& input : {mdd, plydir}) {
+    const RunResult r =
+        RunGallop(dir_.path(), {"analyze", "--method", "thesis", "--json", input.string()});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_EQ(nlohmann::json::parse(r.out)["key_frames"], reference["key_frames"]) << input;
+  }
 
   const RunResult from_drc =
       RunGallop(dir_.path(), {"analyze", "--method", "thesis", "--json", drcdir.string()});

@@ -2,6 +2,7 @@
 // OUT_DIR/<target>/<seed> from small meshes, models and blobs built here and from the Draco and
 // model fixtures in SOURCE_DIR/tests/testdata. Run once when an input layout changes; the output
 // is checked in under tests/fuzz/corpus/.
+#include <bit>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
@@ -11,6 +12,8 @@
 #include <vector>
 
 #include "absl/status/status.h"
+#include "absl/strings/str_cat.h"
+#include "core/coding.h"
 #include "core/io/draco_frames.h"
 #include "core/io/file_util.h"
 #include "core/io/obj.h"
@@ -104,6 +107,41 @@ std::vector<Seed> Pc2Seeds() {
           {"truncated.pc2", Pc2(4, 3, 30)}};
 }
 
+// PLY of the small grid's first frame in each encoding the reader takes.
+std::vector<Seed> PlySeeds() {
+  const DeformingMesh grid = SmallGrid(2);
+  const std::string vertex_header = absl::StrCat(
+      "element vertex 9\nproperty float x\nproperty float y\nproperty float z\nelement face ",
+      grid.num_triangles(), "\nproperty list uchar int vertex_indices\nend_header\n");
+  std::string ascii = "ply\nformat ascii 1.0\ncomment grid\n" + vertex_header;
+  std::string little = "ply\nformat binary_little_endian 1.0\n" + vertex_header;
+  std::string big = "ply\nformat binary_big_endian 1.0\n" + vertex_header;
+  for (int i = 0; i < 27; ++i) {
+    const float c = grid.positions()[i];
+    absl::StrAppend(&ascii, c, i % 3 == 2 ? "\n" : " ");
+    PutLittleEndian(&little, std::bit_cast<uint32_t>(c), 4);
+    PutBigEndian(&big, std::bit_cast<uint32_t>(c), 4);
+  }
+  for (int t = 0; t < grid.num_triangles(); ++t) {
+    absl::StrAppend(&ascii, "3 ", grid.triangles()(t, 0), " ", grid.triangles()(t, 1), " ",
+                    grid.triangles()(t, 2), "\n");
+    little.push_back(3);
+    big.push_back(3);
+    for (int k = 0; k < 3; ++k) {
+      PutLittleEndian(&little, static_cast<uint32_t>(grid.triangles()(t, k)), 4);
+      PutBigEndian(&big, static_cast<uint32_t>(grid.triangles()(t, k)), 4);
+    }
+  }
+  return {{"grid_ascii.ply", ascii},
+          {"grid_little_endian.ply", little},
+          {"grid_big_endian.ply", big},
+          {"quad_extra_element.ply",
+           "ply\nformat ascii 1.0\nelement vertex 4\nproperty double x\nproperty double y\n"
+           "property double z\nproperty uchar i\nelement face 1\nproperty list uchar ushort "
+           "vertex_index\nelement edge 1\nproperty int a\nproperty int b\nend_header\n"
+           "0 0 0 1\n1 0 0 1\n1 1 0 1\n0 1 0 1\n4 0 1 2 3\n0 1\n"}};
+}
+
 std::vector<Seed> DracoSeeds(const fs::path& testdata) {
   const DeformingMesh grid = SmallGrid(3);
   return {
@@ -195,6 +233,7 @@ int main(int argc, char** argv) {
   const fs::path out = argv[2];
   WriteSeeds(out / "obj_fuzzer", ObjSeeds());
   WriteSeeds(out / "pc2_fuzzer", Pc2Seeds());
+  WriteSeeds(out / "ply_fuzzer", PlySeeds());
   WriteSeeds(out / "draco_frames_fuzzer", DracoSeeds(testdata));
   WriteSeeds(out / "upload_assembler_fuzzer", UploadSeeds(testdata));
   WriteSeeds(out / "motion_model_fuzzer", ModelSeeds(testdata));

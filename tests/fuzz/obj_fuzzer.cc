@@ -14,7 +14,7 @@ bool SameFloat(float a, float b) {
   return (std::isnan(a) && std::isnan(b)) || std::memcmp(&a, &b, sizeof(float)) == 0;
 }
 
-void CheckMesh(const ObjMesh& mesh) {
+void CheckMesh(const MeshFrame& mesh) {
   GALLOP_FUZZ_CHECK(mesh.positions.size() % 3 == 0);
   GALLOP_FUZZ_CHECK(mesh.triangle_lines.size() == static_cast<size_t>(mesh.triangles.rows()));
   for (Eigen::Index t = 0; t < mesh.triangles.rows(); ++t) {
@@ -27,9 +27,9 @@ void CheckMesh(const ObjMesh& mesh) {
   }
 }
 
-void CheckRoundTrip(const ObjMesh& mesh) {
+void CheckRoundTrip(const MeshFrame& mesh) {
   const std::string text = FormatObj(mesh.positions, mesh.triangles);
-  absl::StatusOr<ObjMesh> again = ParseObj(text, "formatted.obj");
+  absl::StatusOr<MeshFrame> again = ParseObj(text, "formatted.obj");
   GALLOP_FUZZ_CHECK(again.ok());
   GALLOP_FUZZ_CHECK(again->triangles == mesh.triangles);
   GALLOP_FUZZ_CHECK(again->positions.size() == mesh.positions.size());
@@ -43,7 +43,7 @@ void CheckRoundTrip(const ObjMesh& mesh) {
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace gallop::fuzz;
-  absl::StatusOr<gallop::ObjMesh> mesh = gallop::ParseObj(AsText(data, size), "fuzz.obj");
+  absl::StatusOr<gallop::MeshFrame> mesh = gallop::ParseObj(AsText(data, size), "fuzz.obj");
   if (!mesh.ok()) {
     GALLOP_FUZZ_CHECK(mesh.status().code() == absl::StatusCode::kInvalidArgument);
     return 0;

@@ -9,10 +9,10 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace gallop::fuzz;
-  static const gallop::ObjMesh* const obj = [] {
-    absl::StatusOr<gallop::ObjMesh> parsed = gallop::ParseObj(kPc2FuzzObj, "fixed.obj");
+  static const gallop::MeshFrame* const obj = [] {
+    absl::StatusOr<gallop::MeshFrame> parsed = gallop::ParseObj(kPc2FuzzObj, "fixed.obj");
     GALLOP_FUZZ_CHECK(parsed.ok());
-    return new gallop::ObjMesh(*std::move(parsed));
+    return new gallop::MeshFrame(*std::move(parsed));
   }();
   absl::StatusOr<gallop::DeformingMesh> mesh =
       gallop::ParsePc2(AsText(data, size), "fuzz.pc2", *obj, "fixed.obj");

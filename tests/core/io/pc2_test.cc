@@ -132,7 +132,7 @@ TEST(Pc2Test, ParsesFromMemoryAsFromFilesNamingBothInputs) {
   EXPECT_EQ(parsed->triangles(), mesh.triangles());
   EXPECT_EQ(parsed->source(), "memory.pc2");
 
-  ObjMesh fewer = *obj;
+  MeshFrame fewer = *obj;
   fewer.positions.resize(fewer.positions.size() - 3);
   auto mismatch = ParsePc2(*data, "memory.pc2", fewer, "memory.obj");
   EXPECT_THAT(mismatch, StatusIs(absl::StatusCode::kInvalidArgument));
@@ -145,7 +145,7 @@ TEST(Pc2Test, ParsesFromMemoryAsFromFilesNamingBothInputs) {
 TEST(Pc2Test, ObjWithoutVerticesIsRejected) {
   // magic, version 1, points 0, start_frame 0, sample_rate 1, samples 2; no payload.
   std::string data("POINTCACHE2\0\x01\0\0\0\0\0\0\0\0\0\0\0\0\0\x80\x3f\x02\0\0\0", 32);
-  auto read = ParsePc2(data, "empty.pc2", ObjMesh{}, "empty.obj");
+  auto read = ParsePc2(data, "empty.pc2", MeshFrame{}, "empty.obj");
   ASSERT_THAT(read, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(std::string(read.status().message()), HasSubstr("empty.pc2: has no triangles"));
 }

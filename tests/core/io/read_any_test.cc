@@ -65,8 +65,8 @@ TEST(ReadAnyTest, UnrecognisedFormsAreInvalidArguments) {
 
   const std::pair<std::filesystem::path, const char*> cases[] = {
       {dir.path() / "notes.txt", "not a deforming mesh"},
-      {dir.path() / "empty", "neither .obj nor .drc"},
-      {dir.path() / "mixed", "both .obj and .drc"},
+      {dir.path() / "empty", "folder holds no .obj, .ply or .drc frames"},
+      {dir.path() / "mixed", "more than one kind of frame file"},
       {dir.path() / "drcs" / "frame_0000.drc", "1 frame(s)"},
   };
   for (const auto& [path, message] : cases) {
