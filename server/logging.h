@@ -16,7 +16,8 @@ namespace gallop::server {
 void SetUpLogging(const std::string& level, const std::string& format);
 
 // `text` as the body of a JSON string (no quotes): " and \ escaped, control characters as \n,
-// \t or \u00XX; other bytes as they are.
+// \t, \b, \f, \r or \u00XX, each byte sequence that is not UTF-8 replaced by U+FFFD (a path or
+// client-sent name may hold any bytes; the line must stay valid JSON).
 std::string JsonEscape(std::string_view text);
 
 }  // namespace gallop::server

@@ -16,6 +16,13 @@ TEST(LoggingTest, JsonEscapeMakesAnyMessageAValidJsonString) {
   EXPECT_EQ(nlohmann::json::parse("\"" + escaped + "\"").get<std::string>(), message);
   EXPECT_EQ(JsonEscape(""), "");
   EXPECT_EQ(JsonEscape("plain words"), "plain words");
+  EXPECT_EQ(JsonEscape("caf\xC3\xA9"), "caf\xC3\xA9");  // UTF-8 stays as it is
+}
+
+TEST(LoggingTest, JsonEscapeReplacesBytesThatAreNotUtf8) {
+  const std::string escaped = JsonEscape("name \xFF\xFE.obj");
+  EXPECT_EQ(escaped, "name \xEF\xBF\xBD\xEF\xBF\xBD.obj");
+  EXPECT_NO_THROW(nlohmann::json::parse("\"" + escaped + "\""));
 }
 
 }  // namespace
