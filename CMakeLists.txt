@@ -116,5 +116,6 @@ endif()
 if(GALLOP_BUILD_FUZZERS)
   add_subdirectory(tests/fuzz)
 endif()
+add_subdirectory(clients/python)
 
 include(cmake/install.cmake)
