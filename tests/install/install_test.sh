@@ -56,6 +56,20 @@ c++ -std=c++20 -O2 "$src/examples/compare.cc" -o "$work/compare-pc" \
   $(PKG_CONFIG_PATH=$pc_dir pkg-config --cflags --libs gallop) || fail "pkg-config build failed"
 "$work/compare-pc" "$a" "$b" >"$work/pc.out"
 
+# The Python client, stubs included, where Debian's python3 finds it under the prefix; used from
+# outside the source tree, it dials nothing (a bad address fails at the first call only).
+if [[ -x /usr/bin/python3 ]] && command -v grpc_python_plugin >/dev/null; then
+  stub=$(find "$prefix" -path '*/gallop/v1/gallop_pb2.py' | head -n 1)
+  [[ -n $stub ]] || fail "Python client stubs not installed"
+  site=${stub%/gallop/v1/gallop_pb2.py}
+  [[ -f $site/gallop/client.py && -f $site/gallop/_rpc/error_details_pb2.py ]] ||
+    fail "Python client not installed beside its stubs in $site"
+  (cd "$work" && PYTHONPATH=$site /usr/bin/python3 -c \
+    'import gallop, gallop.v1.gallop_pb2 as pb; gallop.Client("127.0.0.1:1"); print(pb.Animation.DESCRIPTOR.full_name)') \
+    >"$work/python.out" || fail "the installed Python client does not import"
+  grep -qx gallop.v1.Animation "$work/python.out" || fail "Python stubs printed $(cat "$work/python.out")"
+fi
+
 cat "$work/cmake.out"
 grep -Eq '^rho (0|1|0\.[0-9]+), score [0-9.]+$' "$work/cmake.out" || fail "no rho line"
 grep -Eq '^frames [0-9]+-[0-9]+ ~ [0-9]+-[0-9]+$' "$work/cmake.out" || fail "no matched frames"
