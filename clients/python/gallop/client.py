@@ -185,12 +185,7 @@ class Client:
         frames = self._frames_of(upload)
         header = self._header(name, tags, frame_rate, options)
 
-        def requests():
-            yield pb.IngestRequest(header=header)
-            for frame in frames:
-                yield pb.IngestRequest(frame=frame)
-
-        return self._call(self._stub.Ingest, requests())
+        return self._call(self._stub.Ingest, _stream(pb.IngestRequest, header, frames))
 
     def query(
         self,
@@ -222,12 +217,7 @@ class Client:
             frames = self._frames_of(target)
             header.upload.CopyFrom(self._header("", (), frame_rate, options))
 
-        def requests():
-            yield pb.QueryRequest(header=header)
-            for frame in frames:
-                yield pb.QueryRequest(frame=frame)
-
-        return self._call(self._stub.Query, requests())
+        return self._call(self._stub.Query, _stream(pb.QueryRequest, header, frames))
 
     def list(
         self, page_size: int = 0, page_token: str = "", required_tags: Iterable[str] = ()
@@ -318,6 +308,13 @@ class Client:
     def model(self) -> "pb.Model":
         """The active model (rpc GetModel); NOT_FOUND before the first training."""
         return self._call(self._stub.GetModel, pb.GetModelRequest())
+
+
+def _stream(request_type, header, frames: List[bytes]):
+    """The upload framing of Ingest and Query: the header, then one message per frame."""
+    yield request_type(header=header)
+    for frame in frames:
+        yield request_type(frame=frame)
 
 
 def _default_name(upload: Upload) -> str:
