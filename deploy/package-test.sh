@@ -63,6 +63,11 @@ done
 gallop health --server "$address" -q || fail "gallop health"
 gallop ingest --server "$address" "$work/anim/horse-gallop-syn.obj" >/dev/null || fail "ingest"
 gallop list --server "$address" | grep -q horse-gallop-syn || fail "list does not show the ingest"
+# The Python client the package installs, for Debian's python3, from outside the source tree.
+(cd "$work" && /usr/bin/python3 -c 'import sys
+from gallop import Client
+sys.exit("horse-gallop-syn" not in [a.name for a in Client(sys.argv[1]).animations()])' \
+  "$address") || fail "the installed Python client does not list the ingest"
 kill "$server_pid"
 wait "$server_pid" || fail "gallopd did not exit 0 on SIGTERM"
 server_pid=
