@@ -118,7 +118,7 @@ def test_numpy_frames_upload_and_equal_the_file_they_came_from(admin, synth):
     assert admin.ingest(synth / "greyhound-walk-syn.obj").animation_id == from_numpy.animation_id
 
 
-def test_numpy_frames_made_from_scratch_keep_their_vertex_order(admin):
+def test_numpy_frames_made_from_scratch_are_stored_with_every_vertex(admin):
     # A strip of 2 x 20 vertices bending over 12 frames, vertices listed in a shuffled order and
     # two of them sharing a position: the server must see exactly these vertices and triangles.
     rng = np.random.default_rng(7)
@@ -170,3 +170,42 @@ def test_frames_are_sequential_lossless_draco(synth):
         assert frame[5:7] == bytes([2, 2])  # bitstream version 2.2
         assert frame[7] == 1  # triangular mesh
         assert frame[8] == 0  # sequential connectivity: keeps vertex and face order
+
+
+def test_frames_decode_to_the_same_vertices_in_the_same_order(tmp_path):
+    # What the server's libdraco sees, through Debian's draco_decoder: every vertex, coincident
+    # ones included, in the order of the positions given, and the triangles as given.
+    rng = np.random.default_rng(3)
+    num_vertices = 60
+    positions = rng.normal(size=(2, num_vertices, 3)).astype(np.float32)
+    positions[:, 9] = positions[:, 4]  # two vertices at one position
+    triangles = np.array([rng.permutation(num_vertices)[:3] for _ in range(40)])
+    triangles[:20] = np.arange(60).reshape(20, 3)  # every vertex used
+    for p, frame in enumerate(encode_frames(MeshFrames(triangles, positions))):
+        drc, ply = tmp_path / f"{p}.drc", tmp_path / f"{p}.ply"
+        drc.write_bytes(frame)
+        subprocess.run(["draco_decoder", "-i", str(drc), "-o", str(ply)], check=True,
+                       capture_output=True)
+        data = ply.read_bytes()
+        body = data.index(b"end_header\n") + len(b"end_header\n")
+        header = data[:body].decode()
+        assert f"element vertex {num_vertices}\n" in header
+        vertex = np.dtype([("xyz", "<f4", (3,)), ("rgb", "u1", (3,))])
+        decoded = np.frombuffer(data, dtype=vertex, count=num_vertices, offset=body)
+        assert np.array_equal(decoded["xyz"], positions[p])
+        face = np.dtype([("n", "u1"), ("corners", "<i4", (3,))])
+        faces = np.frombuffer(data, dtype=face, offset=body + num_vertices * vertex.itemsize)
+        assert np.array_equal(faces["corners"], triangles)
+
+
+def test_a_malformed_obj_is_refused_naming_the_file_and_line(tmp_path):
+    folder = tmp_path / "frames"
+    folder.mkdir()
+    (folder / "frame_1.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    (folder / "frame_2.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n")
+    with pytest.raises(GallopError) as error:
+        read_animation(folder)
+    assert error.value.code == grpc.StatusCode.INVALID_ARGUMENT
+    assert error.value.message == (
+        f"{folder / 'frame_2.obj'}:4: vertex index 4 outside the 3 vertices read"
+    )
