@@ -20,11 +20,6 @@ bool ReadFields(const std::filesystem::path& file, std::string* first, std::stri
   return !first->empty();
 }
 
-std::optional<int> CoresOf(double quota, double period) {
-  if (!(quota > 0) || !(period > 0)) return std::nullopt;
-  return std::max(1, static_cast<int>(std::ceil(quota / period - 1e-9)));
-}
-
 std::optional<double> ParseNumber(const std::string& text) {
   try {
     size_t used = 0;
@@ -36,22 +31,22 @@ std::optional<double> ParseNumber(const std::string& text) {
   }
 }
 
+// Whole cores of a quota and a period given as text ("max" or another non-number: no limit).
+std::optional<int> CoresOf(const std::string& quota_text, const std::string& period_text) {
+  const std::optional<double> quota = ParseNumber(quota_text), period = ParseNumber(period_text);
+  if (!quota || !period || !(*quota > 0) || !(*period > 0)) return std::nullopt;
+  return std::max(1, static_cast<int>(std::ceil(*quota / *period - 1e-9)));
+}
+
 }  // namespace
 
 std::optional<int> CgroupCpuLimit(const std::filesystem::path& cgroup_dir) {
   std::string quota, period;
-  if (ReadFields(cgroup_dir / "cpu.max", &quota, &period)) {
-    if (quota == "max") return std::nullopt;
-    const std::optional<double> q = ParseNumber(quota), p = ParseNumber(period);
-    if (!q || !p) return std::nullopt;
-    return CoresOf(*q, *p);
-  }
-  std::string v1_quota, v1_period;
-  if (ReadFields(cgroup_dir / "cpu.cfs_quota_us", &v1_quota, nullptr) &&
-      ReadFields(cgroup_dir / "cpu.cfs_period_us", &v1_period, nullptr)) {
-    const std::optional<double> q = ParseNumber(v1_quota), p = ParseNumber(v1_period);
-    if (!q || !p) return std::nullopt;
-    return CoresOf(*q, *p);
+  // cgroup v2: "QUOTA PERIOD" in one file; v1: one number in each of two files.
+  if (ReadFields(cgroup_dir / "cpu.max", &quota, &period)) return CoresOf(quota, period);
+  if (ReadFields(cgroup_dir / "cpu.cfs_quota_us", &quota, nullptr) &&
+      ReadFields(cgroup_dir / "cpu.cfs_period_us", &period, nullptr)) {
+    return CoresOf(quota, period);
   }
   return std::nullopt;
 }
