@@ -11,7 +11,7 @@ packages=(
   libcli11-dev nlohmann-json3-dev libpng-dev zlib1g-dev libnauty2-dev
   clang-format python3-networkx openssl help2man docker-compose
   clang libclang-rt-14-dev libomp-dev
-  python3 python3-grpcio python3-protobuf python3-numpy python3-pytest draco
+  python3 python3-grpcio python3-protobuf python3-numpy python3-pytest draco blender
 )
 
 missing=()

@@ -33,6 +33,17 @@ if(GALLOP_BUILD_INTEGRATION_TESTS)
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/install_test.sh ${PROJECT_SOURCE_DIR}
             ${PROJECT_BINARY_DIR} ${PROJECT_VERSION})
   set_tests_properties(install_test PROPERTIES LABELS integration)
+
+  # The Blender export script in a real headless Blender (deploy/install-deps.sh installs it).
+  find_program(GALLOP_BLENDER blender)
+  if(GALLOP_BLENDER)
+    add_test(NAME blender_export_test
+      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/blender/export_animation_test.sh ${GALLOP_BLENDER}
+              $<TARGET_FILE:gallop> ${PROJECT_SOURCE_DIR})
+    set_tests_properties(blender_export_test PROPERTIES LABELS integration)
+  else()
+    message(STATUS "blender not found: blender_export_test is not built")
+  endif()
 endif()
 
 if(GALLOP_BUILD_BENCHMARKS)
