@@ -121,7 +121,7 @@ absl::StatusOr<Analysis> AnalyzeWithStageLog(const DeformingMesh& mesh, const st
 
 absl::StatusOr<AnalyzedAnimation> ReadAndAnalyze(const std::string& path,
                                                  const AnalysisOptions& options, std::ostream& log,
-                                                 bool log_stages) {
+                                                 bool log_stages, bool keep_key_frames) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) {
     return absl::NotFoundError(absl::StrCat("input not found: ", path));
@@ -140,6 +140,7 @@ absl::StatusOr<AnalyzedAnimation> ReadAndAnalyze(const std::string& path,
   out.graphs = KeyFrameGraphs(analysis.graph);
   out.ranges = KeyFrameRanges(analysis.graph);
   out.histograms = analysis.histograms;
+  if (keep_key_frames) out.key_frames = analysis.graph.key_frames;
   return out;
 }
 

@@ -67,16 +67,20 @@ struct AnalyzedAnimation {
   std::vector<FrameRange> ranges;  // frame span of each key frame
   // Analysis::histograms: empty unless the method computes them.
   Eigen::MatrixXd histograms;
+  // The evolving graph's key frames (with node_of_triangle, for colouring); only when
+  // ReadAndAnalyze() was asked to keep them, else empty.
+  std::vector<KeyFrame> key_frames;
   double read_ms = 0;
   double analysis_ms = 0;
 };
 
 // Reads `path` (ReadDeformingMesh), checks `options` against its frame count and analyses it.
 // With `log_stages`, logs the read and each stage to `log`. Errors name the file: NOT_FOUND,
-// the reader's status, or a usage error for options the mesh cannot accept.
+// the reader's status, or a usage error for options the mesh cannot accept. With
+// `keep_key_frames` the result holds the evolving graph's key frames too.
 absl::StatusOr<AnalyzedAnimation> ReadAndAnalyze(const std::string& path,
                                                  const AnalysisOptions& options, std::ostream& log,
-                                                 bool log_stages);
+                                                 bool log_stages, bool keep_key_frames = false);
 
 }  // namespace gallop::client
 

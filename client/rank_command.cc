@@ -1,6 +1,7 @@
 #include "client/rank_command.h"
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <chrono>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -8,8 +9,10 @@
 
 #include "absl/strings/str_cat.h"
 #include "client/command_status.h"
+#include "client/match_viewer.h"
 #include "client/train_command.h"
 #include "core/io/file_util.h"
+#include "core/io/read_any.h"
 #include "core/status_macros.h"
 #include "core/status_util.h"
 #include "core/strain_histograms.h"
@@ -39,6 +42,10 @@ CLI::App* AddRankCommand(CLI::App& app, RankFlags& flags) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   cmd->add_flag("--json", flags.json, "Print one JSON document instead of the table");
+  cmd->add_option("--html-out", flags.html_out,
+                  "Also write a page showing the query and its best matches as meshes playing "
+                  "in sync (DIR/index.html; opens from the folder, no server)")
+      ->type_name("DIR");
   AddMethodFlags(cmd, flags.method);
   return cmd;
 }
@@ -73,6 +80,37 @@ RankReport RankCorpus(const AnalyzedAnimation& query, const std::vector<Analyzed
   return report;
 }
 
+absl::Status WriteRankViewer(const std::filesystem::path& dir, const RankReport& report,
+                             const AnalyzedAnimation& query,
+                             const std::vector<AnalyzedAnimation>& corpus) {
+  // The meshes are read again rather than kept from the analysis: only the shown few are needed.
+  GALLOP_ASSIGN_OR_RETURN(const DeformingMesh query_mesh, ReadDeformingMesh(query.path));
+  const size_t shown = std::min(report.results.size(), static_cast<size_t>(kMaxMatchPanels));
+  std::vector<DeformingMesh> meshes;
+  meshes.reserve(shown);
+  MatchViewerPage page;
+  page.title = absl::StrCat("gallop rank: ", query.path);
+  page.query = {query.path, &query_mesh, ViewerKeyFrames(query.key_frames)};
+  for (size_t i = 0; i < shown; ++i) {
+    const RankResult& r = report.results[i];
+    const auto entry = std::find_if(corpus.begin(), corpus.end(),
+                                    [&](const AnalyzedAnimation& a) { return a.path == r.path; });
+    GALLOP_ASSIGN_OR_RETURN(DeformingMesh mesh, ReadDeformingMesh(r.path));
+    meshes.push_back(std::move(mesh));
+    ViewerMatch m;
+    m.rank = static_cast<int>(i) + 1;
+    m.score = r.score;
+    m.rho = r.rho;
+    m.histogram_affinity = r.histogram_affinity;
+    m.matched_frames = r.matched_frames;
+    m.animation = {
+        r.path, &meshes.back(),
+        entry == corpus.end() ? std::vector<ViewerKeyFrame>{} : ViewerKeyFrames(entry->key_frames)};
+    page.matches.push_back(std::move(m));
+  }
+  return WriteMatchViewer(dir, page);
+}
+
 absl::Status RunRank(const RankFlags& flags, std::ostream& out, std::ostream& log) {
   const auto start = Clock::now();
   GALLOP_ASSIGN_OR_RETURN(const MethodOptions method, ResolveMethod(flags.method));
@@ -90,13 +128,16 @@ absl::Status RunRank(const RankFlags& flags, std::ostream& out, std::ostream& lo
     model = *std::move(read);
     model_ms = MillisecondsSince(model_start);
   }
-  GALLOP_ASSIGN_OR_RETURN(const AnalyzedAnimation query,
-                          ReadAndAnalyze(flags.query, method.analysis, log, log_stages));
+  // The viewer colours meshes by their key frames: keep them only when it is asked for.
+  const bool keep_key_frames = !flags.html_out.empty();
+  GALLOP_ASSIGN_OR_RETURN(
+      const AnalyzedAnimation query,
+      ReadAndAnalyze(flags.query, method.analysis, log, log_stages, keep_key_frames));
   std::vector<AnalyzedAnimation> corpus;
   double read_ms = query.read_ms, analysis_ms = query.analysis_ms;
   for (const std::string& path : paths) {
-    GALLOP_ASSIGN_OR_RETURN(AnalyzedAnimation a,
-                            ReadAndAnalyze(path, method.analysis, log, log_stages));
+    GALLOP_ASSIGN_OR_RETURN(AnalyzedAnimation a, ReadAndAnalyze(path, method.analysis, log,
+                                                                log_stages, keep_key_frames));
     read_ms += a.read_ms;
     analysis_ms += a.analysis_ms;
     corpus.push_back(std::move(a));
@@ -122,6 +163,9 @@ absl::Status RunRank(const RankFlags& flags, std::ostream& out, std::ostream& lo
   report.timings_ms = std::move(timings);
   if (flags.top > 0 && static_cast<int>(report.results.size()) > flags.top) {
     report.results.resize(static_cast<size_t>(flags.top));
+  }
+  if (!flags.html_out.empty()) {
+    GALLOP_RETURN_IF_ERROR(WriteRankViewer(flags.html_out, report, query, corpus));
   }
   if (flags.json) {
     out << RankToJson(report).dump(2) << "\n";

@@ -7,6 +7,7 @@
 #define GALLOP_CLIENT_RANK_COMMAND_H_
 
 #include <CLI/App.hpp>
+#include <filesystem>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -26,6 +27,8 @@ struct RankFlags {
   // Print only the best `top` results (0 = all).
   int top = 0;
   bool json = false;
+  // Folder to write the match viewer into (match_viewer.h); empty = none.
+  std::string html_out;
   MethodFlags method;
 };
 
@@ -39,6 +42,14 @@ CLI::App* AddRankCommand(CLI::App& app, RankFlags& flags);
 // No I/O; the report's query, results and clusters are filled, not method or timings.
 RankReport RankCorpus(const AnalyzedAnimation& query, const std::vector<AnalyzedAnimation>& corpus,
                       const MotionModel& model, const MethodOptions& method);
+
+// Writes the match viewer of `report` (results best first, as RankCorpus returns them) into
+// `dir`: the query and its best kMaxMatchPanels matches, each mesh read again from its path and
+// coloured by the key frames of its entry in `query`/`corpus` (read with keep_key_frames).
+// Errors: the reader's, and WriteMatchViewer's.
+absl::Status WriteRankViewer(const std::filesystem::path& dir, const RankReport& report,
+                             const AnalyzedAnimation& query,
+                             const std::vector<AnalyzedAnimation>& corpus);
 
 // Runs the command: the ranking goes to `out`, the stage log (when enabled) to `log`. Errors as
 // RunCompare.

@@ -11,7 +11,11 @@ packages=(
   libcli11-dev nlohmann-json3-dev libpng-dev zlib1g-dev libnauty2-dev
   clang-format python3-networkx openssl help2man docker-compose
   clang libclang-rt-14-dev libomp-dev
+  chromium
 )
+# Node.js and npm install the match viewer's npm packages (client/viewer/package-lock.json) and
+# run its page test; a Node.js that brings its own npm is left alone.
+command -v npm >/dev/null || packages+=(nodejs npm)
 
 missing=()
 for p in "${packages[@]}"; do

@@ -42,6 +42,14 @@ done
 
 gallop synth --out "$work/anim" --bodies horse,giraffe --motions gallop --no-tubes --frames 32 \
   >/dev/null
+# The match viewer's files are inside the binary: the installed gallop writes the whole page.
+gallop rank "$work/anim/horse-gallop-syn.obj" "$work/anim" -q --html-out "$work/view" >/dev/null ||
+  fail "gallop rank --html-out"
+for file in index.html match_viewer.js three.js matches.js; do
+  [[ -s $work/view/$file ]] || fail "gallop rank --html-out wrote no $file"
+done
+grep -q 'window.THREE' "$work/view/three.js" || grep -q 'var THREE' "$work/view/three.js" ||
+  fail "three.js of the viewer defines no THREE"
 gallopd --listen 127.0.0.1:0 --db "$work/gallop.db" >"$work/gallopd.out" 2>"$work/gallopd.err" &
 server_pid=$!
 address=

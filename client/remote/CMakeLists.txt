@@ -9,6 +9,7 @@ add_library(gallop_remote
   progress.cc
   proto_json.cc
   query_command.cc
+  query_viewer.cc
   remote_commands.cc
   remote_compare.cc
   remote_train.cc

@@ -11,6 +11,7 @@
 #include "absl/strings/str_format.h"
 #include "client/command_status.h"
 #include "client/remote/proto_json.h"
+#include "client/remote/query_viewer.h"
 #include "client/remote/table.h"
 #include "gallop/v1/gallop.grpc.pb.h"
 
@@ -58,6 +59,10 @@ CLI::App* AddQueryCommand(CLI::App& app, QueryFlags& flags) {
       ->default_str("sw");
   cmd->add_flag("--exclude-self", flags.exclude_self, "With --id: leave ID out of the results");
   cmd->add_flag("--json", flags.json, "Print {\"results\": [...]} as JSON, best first");
+  cmd->add_option("--html-out", flags.html_out,
+                  "Also write a page showing the query and its best matches as meshes playing "
+                  "in sync (DIR/index.html; fetches their frames; opens from the folder)")
+      ->type_name("DIR");
   AddUploadFlags(cmd, flags.upload);
   AddRemoteFlags(cmd, flags.remote);
   return cmd;
@@ -149,6 +154,13 @@ absl::Status RunQuery(const QueryFlags& flags, std::ostream& out, std::ostream& 
     }
   }
 
+  if (!flags.html_out.empty()) {
+    if (absl::Status s = WriteQueryViewer(flags.html_out, *stub, flags.remote, response, flags.id,
+                                          source ? &*source : nullptr);
+        !s.ok()) {
+      return s;
+    }
+  }
   if (flags.json) {
     nlohmann::ordered_json results = nlohmann::ordered_json::array();
     for (const v1::QueryResult& r : response.results()) results.push_back(QueryResultToJson(r));

@@ -36,6 +36,8 @@ struct QueryFlags {
   // {"results": [...]} (proto_json.h QueryResultToJson per result, best first) plus the
   // query's model_version, candidates and aligner.
   bool json = false;
+  // Folder to write the match viewer into (query_viewer.h); empty = none.
+  std::string html_out;
 };
 
 // Registers the subcommand on `app`, bound to `flags` (which must outlive parsing).

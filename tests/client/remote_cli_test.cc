@@ -251,6 +251,65 @@ TEST_F(RemoteCliTest, QueryRanksTheSourceFirstWithRhoOneAndCompareAgrees) {
   EXPECT_THAT(unknown.err, HasSubstr("NOT_FOUND"));
 }
 
+// window.GALLOP_MATCHES of the viewer's matches.js in `dir`.
+json ReadViewerData(const fs::path& dir) {
+  std::ifstream in(dir / "matches.js");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string prefix = "window.GALLOP_MATCHES = ";
+  EXPECT_EQ(text.rfind(prefix, 0), 0u) << text.substr(0, 100);
+  return json::parse(text.substr(prefix.size(), text.rfind(';') - prefix.size()));
+}
+
+TEST_F(RemoteCliTest, QueryHtmlOutShowsTheStoredFramesAndSegmentsOfEveryResult) {
+  StartServer();
+  const std::map<std::string, int64_t> ids = IngestLibrary();
+  const int64_t source = ids.at("greyhound-gallop-syn");
+  WaitForModel(source);
+
+  const fs::path view = dir_.path() / "view";
+  const RunResult r = Remote(
+      {"query", "--id", std::to_string(source), "-k", "3", "--json", "--html-out", view.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json results = ParseJson(r)["results"];
+  for (const char* file : {"index.html", "match_viewer.js", "three.js", "matches.js"}) {
+    EXPECT_TRUE(fs::is_regular_file(view / file)) << file;
+  }
+  const json page = ReadViewerData(view);
+  ASSERT_EQ(page["matches"].size(), 3u);
+  const json& query = page["query"];
+  EXPECT_EQ(query["frames"], kFrames);
+  ASSERT_FALSE(query["key_frames"].empty());
+  for (size_t i = 0; i < 3; ++i) {
+    const json& m = page["matches"][i];
+    EXPECT_EQ(m["rank"], i + 1);
+    EXPECT_EQ(m["rho"], results[i]["rho"]);
+    EXPECT_EQ(m["score"], results[i]["score"]);
+    EXPECT_EQ(m["e_value"].is_null(), !results[i].contains("e_value"));
+    EXPECT_EQ(m["animation"]["frames"], kFrames);
+    EXPECT_THAT(m["animation"]["name"].get<std::string>(),
+                HasSubstr("(id " + std::to_string(results[i]["id"].get<int64_t>()) + ")"));
+    ASSERT_FALSE(m["animation"]["key_frames"].empty());
+  }
+  // The best match is the query itself: every key frame pairs with itself, one block over all
+  // frames, with the same frames and segment colours.
+  const json& self = page["matches"][0];
+  ASSERT_EQ(self["matched_frames"].size(), 1u);
+  EXPECT_EQ(self["matched_frames"][0]["query"], (json{{"first", 0}, {"last", kFrames - 1}}));
+  EXPECT_EQ(self["matched_frames"][0]["match"], (json{{"first", 0}, {"last", kFrames - 1}}));
+  EXPECT_EQ(self["animation"]["positions"], query["positions"]);
+  EXPECT_EQ(self["animation"]["key_frames"], query["key_frames"]);
+
+  // An uploaded query is not stored: its frames are shown, without segments.
+  const fs::path upload_view = dir_.path() / "upload-view";
+  const RunResult uploaded = Remote(
+      {"query", SynthPath("greyhound", "gallop"), "-k", "2", "--html-out", upload_view.string()});
+  ASSERT_EQ(uploaded.exit_code, 0) << uploaded.err;
+  const json upload_page = ReadViewerData(upload_view);
+  EXPECT_EQ(upload_page["query"]["frames"], kFrames);
+  EXPECT_TRUE(upload_page["query"]["key_frames"].empty());
+  EXPECT_EQ(upload_page["matches"].size(), 2u);
+}
+
 // The service answers as the offline commands do: a model trained offline on the same files with
 // the same settings is the server's model, so `gallop compare` and `gallop rank` with it give the
 // server's rho (and, for a method that weighs in histograms, score and histogram affinity),

@@ -23,6 +23,7 @@
 #include "core/method.h"
 #include "core/motion_model.h"
 #include "core/strain_histograms.h"
+#include "tests/client/synth_files.h"
 #include "tests/test_support.h"
 
 namespace gallop::client {
@@ -30,31 +31,6 @@ namespace {
 
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
-
-// The two tubes and pony-{walk,head-nod} (16 frames), written once as NAME.obj + NAME.pc2.
-class Files {
- public:
-  // A function-local object, so the folder is removed at exit.
-  static const Files& Get() {
-    static const Files files;
-    return files;
-  }
-  std::string Path(const std::string& name) const { return (dir_.path() / name).string() + ".obj"; }
-  std::string dir() const { return dir_.path().string(); }
-
- private:
-  Files() {
-    SynthFlags flags;
-    flags.out = dir_.path().string();
-    flags.frames = 16;
-    flags.bodies = {"pony"};
-    flags.motions = {"walk", "head-nod"};
-    std::ostringstream ignored;
-    const absl::Status s = RunSynth(flags, ignored);
-    EXPECT_TRUE(s.ok()) << s;
-  }
-  testing::TempDir dir_;
-};
 
 const AnalyzedAnimation& Analyzed(const std::string& name) {
   static auto* cache = new std::map<std::string, AnalyzedAnimation>();
