@@ -137,19 +137,25 @@
       this.fitCamera();
     }
 
-    // Centre and radius of every shipped frame together, so the mesh stays in view while it moves.
+    // The camera follows each shipped frame's bounding-box centre (an animal that walks away
+    // stays in view) at the distance that holds the largest of those boxes.
     fitCamera() {
       const p = this.positions;
-      const lo = [Infinity, Infinity, Infinity];
-      const hi = [-Infinity, -Infinity, -Infinity];
-      for (let i = 0; i < p.length; i += 3) {
-        for (let k = 0; k < 3; ++k) {
-          lo[k] = Math.min(lo[k], p[i + k]);
-          hi[k] = Math.max(hi[k], p[i + k]);
+      const floatsPerFrame = this.animation.vertices * 3;
+      this.centers = [];
+      let radius = 1e-6;
+      for (let base = 0; base < p.length; base += floatsPerFrame) {
+        const lo = [Infinity, Infinity, Infinity];
+        const hi = [-Infinity, -Infinity, -Infinity];
+        for (let i = base; i < base + floatsPerFrame; i += 3) {
+          for (let k = 0; k < 3; ++k) {
+            lo[k] = Math.min(lo[k], p[i + k]);
+            hi[k] = Math.max(hi[k], p[i + k]);
+          }
         }
+        this.centers.push(lo.map((l, k) => (l + hi[k]) / 2));
+        radius = Math.max(radius, Math.hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]) / 2);
       }
-      this.center = lo.map((l, k) => (l + hi[k]) / 2);
-      const radius = Math.max(1e-6, Math.hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]) / 2);
       this.camera = new THREE.PerspectiveCamera(35, 1, radius / 100, radius * 100);
       this.distance = radius / Math.sin((35 / 2) * (Math.PI / 180)) * 1.05;
     }
@@ -197,7 +203,7 @@
         this.camera.aspect = width / Math.max(1, height);
         this.camera.updateProjectionMatrix();
       }
-      const [cx, cy, cz] = this.center;
+      const [cx, cy, cz] = this.centers[Math.max(0, this.shownFrame)];
       const d = this.distance;
       const across = d * Math.cos(view.pitch) * Math.sin(view.yaw);
       const toward = d * Math.cos(view.pitch) * Math.cos(view.yaw);
