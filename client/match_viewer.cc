@@ -144,6 +144,7 @@ absl::StatusOr<nlohmann::ordered_json> MatchViewerData(const MatchViewerPage& pa
                        {"rho", m.rho},
                        {"e_value", OptionalJson(m.e_value)},
                        {"histogram_affinity", OptionalJson(m.histogram_affinity)},
+                       {"distance", OptionalJson(m.distance)},
                        {"matched_frames", std::move(blocks)},
                        {"animation", std::move(animation)}});
   }

@@ -53,6 +53,8 @@ struct ViewerMatch {
   double rho = 0;
   std::optional<double> e_value;
   std::optional<double> histogram_affinity;
+  // DTW/MDTW only: the warping path's mean key-frame distance (then score and rho are not).
+  std::optional<double> distance;
   MatchedFrames matched_frames;  // query frames (first) against this match's (second)
   ViewerAnimation animation;
 };
@@ -75,8 +77,8 @@ int MaxShownFrames(int num_vertices);
 std::vector<int> SpreadFrames(FrameRange span, int count);
 
 // The page's data, the object matches.js assigns to window.GALLOP_MATCHES: title, query and
-// matches[{rank, score, rho, e_value, histogram_affinity, matched_frames[{query: {first, last},
-// match: {first, last}}], animation}], where an animation is {name, frames, vertices,
+// matches[{rank, score, rho, e_value, histogram_affinity, distance, matched_frames[{query: {first,
+// last}, match: {first, last}}], animation}], where an animation is {name, frames, vertices,
 // triangles, triangle_indices, shown_frames[], positions, key_frames[{first, last, colors}]}
 // (base64: uint32 triangle corners, float32 xyz per vertex per shown frame, RGB bytes per
 // triangle; all little-endian). Only the first kMaxMatchPanels matches go in.

@@ -121,6 +121,9 @@ absl::Status WriteQueryViewer(const std::filesystem::path& dir, v1::Motion::Stub
     m.rho = r.rho();
     if (r.has_e_value()) m.e_value = r.e_value();
     if (r.has_histogram_affinity()) m.histogram_affinity = r.histogram_affinity();
+    if (response.aligner() == v1::ALIGNER_DTW || response.aligner() == v1::ALIGNER_MDTW) {
+      m.distance = r.distance();
+    }
     // Pairs stepping by (1, 1) in key frames merge into one block, as MatchedFrameRanges does
     // offline.
     for (int p = 0; p < r.matches_size(); ++p) {

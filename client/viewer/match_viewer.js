@@ -241,8 +241,10 @@
     const query = new Panel(data.query, 'Query: ',
       [data.query.frames + ' frames, ' + data.query.triangles + ' triangles'], 'query');
     const matches = data.matches.map((m) => {
-      const stats = ['rank ' + m.rank + ' \u00b7 score ' + formatNumber(m.score, 3) +
-        ' \u00b7 rho ' + formatNumber(m.rho, 3) +
+      const measure = m.distance !== null && m.distance !== undefined
+        ? ' \u00b7 distance ' + formatNumber(m.distance, 4)
+        : ' \u00b7 score ' + formatNumber(m.score, 3) + ' \u00b7 rho ' + formatNumber(m.rho, 3);
+      const stats = ['rank ' + m.rank + measure +
         (m.e_value !== null && m.e_value !== undefined ? ' \u00b7 E-value ' + formatNumber(m.e_value, 2) : '')];
       stats.push(m.matched_frames.length === 0 ? 'no frames matched'
         : 'matched: ' + m.matched_frames

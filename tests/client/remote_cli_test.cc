@@ -308,6 +308,19 @@ TEST_F(RemoteCliTest, QueryHtmlOutShowsTheStoredFramesAndSegmentsOfEveryResult) 
   EXPECT_EQ(upload_page["query"]["frames"], kFrames);
   EXPECT_TRUE(upload_page["query"]["key_frames"].empty());
   EXPECT_EQ(upload_page["matches"].size(), 2u);
+
+  // Under DTW the page shows each result's distance (rho and score are Smith-Waterman's).
+  const fs::path dtw_view = dir_.path() / "dtw-view";
+  const RunResult dtw = Remote({"query", "--id", std::to_string(source), "-k", "2", "--aligner",
+                                "dtw", "--json", "--html-out", dtw_view.string()});
+  ASSERT_EQ(dtw.exit_code, 0) << dtw.err;
+  const json dtw_results = ParseJson(dtw)["results"];
+  const json dtw_page = ReadViewerData(dtw_view);
+  ASSERT_EQ(dtw_page["matches"].size(), 2u);
+  for (size_t i = 0; i < 2; ++i) {
+    EXPECT_EQ(dtw_page["matches"][i]["distance"], dtw_results[i]["distance"]);
+  }
+  EXPECT_TRUE(page["matches"][0]["distance"].is_null());
 }
 
 // The service answers as the offline commands do: a model trained offline on the same files with
