@@ -12,7 +12,11 @@ packages=(
   clang-format python3-networkx openssl help2man docker-compose
   clang libclang-rt-14-dev libomp-dev
   python3 python3-grpcio python3-protobuf python3-numpy python3-pytest draco blender
+  chromium
 )
+# Node.js and npm install the match viewer's npm packages (client/viewer/package-lock.json) and
+# run its page test; a Node.js that brings its own npm is left alone.
+command -v npm >/dev/null || packages+=(nodejs npm)
 
 missing=()
 for p in "${packages[@]}"; do
