@@ -16,7 +16,7 @@ WORKDIR /src
 # The dependencies first, in a layer of their own: a change to the sources rebuilds from here on
 # and reuses the installed packages.
 COPY deploy/install-deps.sh deploy/install-deps.sh
-RUN bash deploy/install-deps.sh
+RUN bash deploy/install-deps.sh --build-only
 COPY . .
 # The build dir lives outside /src, so a host's build/ (were it not excluded by .dockerignore)
 # could never be picked up as a stale CMake cache. Benchmarks are not part of the product; the

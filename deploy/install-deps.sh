@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Installs every build, test and benchmark dependency from Debian 12 packages.
 # Idempotent: packages already present are left alone; safe to run on every CI run.
+# --build-only: what building needs, without the programs only tests run (Blender, Chromium,
+# the fuzzing toolchain, docker-compose, pytest); the Docker image's build stage uses it.
 set -euo pipefail
 
 packages=(
@@ -9,11 +11,13 @@ packages=(
   libabsl-dev libeigen3-dev libdraco-dev libsqlite3-dev libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev nlohmann-json3-dev libpng-dev zlib1g-dev libnauty2-dev
-  clang-format python3-networkx openssl help2man docker-compose
-  clang libclang-rt-14-dev libomp-dev
-  python3 python3-grpcio python3-protobuf python3-numpy python3-pytest draco blender
-  chromium
+  clang-format openssl help2man libomp-dev
+  python3 python3-grpcio python3-protobuf python3-numpy draco
 )
+test_packages=(
+  python3-networkx docker-compose clang libclang-rt-14-dev python3-pytest blender chromium
+)
+[[ ${1:-} == --build-only ]] || packages+=("${test_packages[@]}")
 # Node.js and npm install the match viewer's npm packages (client/viewer/package-lock.json) and
 # run its page test; a Node.js that brings its own npm is left alone.
 command -v npm >/dev/null || packages+=(nodejs npm)
