@@ -60,11 +60,20 @@ add_library(gallop_similarity
   graph_canonical.cc
   linear_assignment.cc
   alignment.cc
+  alignment_bound.cc
   significance.cc
   motion_model.cc
   kmeans.cc
   pca.cc
 )
+# The bound scan's kernels: each instruction set in its own file with its own flag, chosen at run
+# time (core/alignment_bound.h), so the rest of the build stays at the baseline ISA. Elsewhere the
+# scan has no kernel and every bound is +infinity.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  target_sources(gallop_similarity PRIVATE alignment_bound_avx2.cc alignment_bound_sse41.cc)
+  set_source_files_properties(alignment_bound_avx2.cc PROPERTIES COMPILE_OPTIONS -mavx2)
+  set_source_files_properties(alignment_bound_sse41.cc PROPERTIES COMPILE_OPTIONS -msse4.1)
+endif()
 target_link_libraries(gallop_similarity PUBLIC gallop_types absl::synchronization absl::flat_hash_map PRIVATE OpenMP::OpenMP_CXX)
 # The edit distance searches count bits in their inner loops; without -mpopcnt std::popcount is a
 # libgcc call. Every x86-64 CPU since 2008 (Nehalem, Barcelona) has the instruction.

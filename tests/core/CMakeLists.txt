@@ -14,6 +14,7 @@ gallop_add_test(quadruped_test SOURCES synthetic/quadruped_test.cc LIBS gallop_s
 gallop_add_test(library_test SOURCES synthetic/library_test.cc LIBS gallop_synthetic)
 gallop_add_test(variants_test SOURCES synthetic/variants_test.cc LIBS gallop_synthetic gallop_analysis)
 gallop_add_test(alignment_test SOURCES alignment_test.cc LIBS gallop_similarity)
+gallop_add_test(alignment_bound_test SOURCES alignment_bound_test.cc LIBS gallop_similarity)
 gallop_add_test(significance_test SOURCES significance_test.cc LIBS gallop_similarity)
 gallop_add_test(kmeans_test SOURCES kmeans_test.cc LIBS gallop_similarity)
 gallop_add_test(pca_test SOURCES pca_test.cc LIBS gallop_similarity)
