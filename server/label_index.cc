@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
+#include "core/alignment_bound.h"
 #include "core/method.h"
 #include "core/status_macros.h"
 #include "core/strain_histograms.h"
@@ -48,6 +49,20 @@ class TopK {
   size_t k_;
   std::vector<SearchHit> heap_;
 };
+
+// A candidate of the cascade with an upper bound of its ranking score.
+struct PendingCandidate {
+  double bound;
+  int64_t id;
+  size_t row;
+};
+
+// Heap order of the cascade: the top is the largest bound, ties by the smallest id. A strict total
+// order (ids are unique), so the exact stage meets candidates in one order whatever the thread.
+bool PendsAfter(const PendingCandidate& a, const PendingCandidate& b) {
+  if (a.bound != b.bound) return a.bound < b.bound;
+  return a.id > b.id;
+}
 
 std::vector<std::string> SortedUnique(std::vector<std::string> tags) {
   std::sort(tags.begin(), tags.end());
@@ -196,6 +211,7 @@ SearchResult LabelIndex::Search(absl::Span<const int> query, double query_self_s
   for (size_t r = 0; r < n; ++r) longest = std::max<size_t>(longest, offsets_[r + 1] - offsets_[r]);
 
   const bool fused = options.histogram_weight > 0 && options.query_histograms != nullptr;
+  const double w = options.histogram_weight;
   std::vector<TopK> partial(threads, TopK(static_cast<size_t>(options.top_k)));
   std::vector<int64_t> counts(threads, 0);
 #pragma omp parallel num_threads(threads) if (threads > 1)
@@ -208,13 +224,10 @@ SearchResult LabelIndex::Search(absl::Span<const int> query, double query_self_s
     // index at one byte per label without an allocation per candidate.
     std::vector<int> candidate(longest);
     TopK& top = partial[t];
-    std::vector<SearchHit> by_rho;
-    if (fused) by_rho.reserve(end - begin);
-    int64_t count = 0;
-    for (size_t r = begin; r < end; ++r) {
-      if (ids_[r] == options.exclude_id) continue;
-      if (!required.empty() && !HasTags(r, required)) continue;
-      ++count;
+    std::optional<HistogramMatcher> matcher;
+    if (fused) matcher.emplace(*options.query_histograms);
+    // The exact Smith-Waterman score and rho of row r, as the brute force and the cascade share it.
+    const auto exact = [&](size_t r) {
       const uint32_t first = offsets_[r];
       const uint32_t len = offsets_[r + 1] - first;
       for (uint32_t i = 0; i < len; ++i) candidate[i] = labels_[first + i];
@@ -228,39 +241,100 @@ SearchResult LabelIndex::Search(absl::Span<const int> query, double query_self_s
       if (query_self_score > 0 && hit.delta_bb > 0) {
         hit.rho = hit.delta_ab / std::sqrt(query_self_score * hit.delta_bb);
       }
-      if (options.min_rho.has_value() && hit.rho < *options.min_rho) continue;
       hit.score = hit.rho;
-      if (fused) {
-        by_rho.push_back(hit);  // scored below, best rho first
-      } else {
-        top.Offer(hit);
-      }
-    }
-    counts[t] = count;
-    if (fused) {
-      // The histogram affinity is a subsequence DTW, hundreds of times the cost of the
-      // Smith-Waterman score; since it is at most 1, a candidate whose score could not reach the
-      // k-th best even with affinity 1 is never aligned. In descending rho, once one cannot, no
-      // later one can. Skipping them changes nothing: each is below this thread's k-th best, so
-      // below the global one too.
-      std::sort(by_rho.begin(), by_rho.end(), [](const SearchHit& a, const SearchHit& b) {
-        return a.rho != b.rho ? a.rho > b.rho : a.animation_id < b.animation_id;
-      });
-      const double w = options.histogram_weight;
-      HistogramMatcher matcher(*options.query_histograms);
-      for (SearchHit& hit : by_rho) {
-        if (!top.MightTake(MotionScore(w, hit.rho, 1.0))) break;
-        // The affinity this candidate needs to reach the k-th best score, less a margin far
-        // above rounding, so that a candidate given up on scores strictly below it.
-        const double at_least = top.full() ? (top.worst_score() - (1 - w) * hit.rho) / w - 1e-9 : 0;
-        const std::optional<double> affinity =
-            matcher.Affinity(entries_[hit.row]->histograms, at_least);
-        if (!affinity.has_value()) continue;
+      return hit;
+    };
+    // Fused ranking: the histogram affinity is a subsequence DTW, hundreds of times the cost of the
+    // Smith-Waterman score; since it is at most 1, a candidate whose score could not reach the k-th
+    // best even with affinity 1 is never aligned (false), and one that could is aligned with an
+    // early stop. Skipping them changes nothing: each is below this thread's k-th best, so below
+    // the global one too.
+    const auto offer_fused = [&](SearchHit& hit) {
+      if (!top.MightTake(MotionScore(w, hit.rho, 1.0))) return false;
+      // The affinity this candidate needs to reach the k-th best score, less a margin far above
+      // rounding, so that a candidate given up on scores strictly below it.
+      const double at_least = top.full() ? (top.worst_score() - (1 - w) * hit.rho) / w - 1e-9 : 0;
+      const std::optional<double> affinity =
+          matcher->Affinity(entries_[hit.row]->histograms, at_least);
+      if (affinity.has_value()) {
         hit.histogram_affinity = *affinity;
         hit.score = MotionScore(w, hit.rho, *affinity);
         top.Offer(hit);
       }
+      return true;
+    };
+    int64_t count = 0;
+    if (options.cascade) {
+      // Stage 1, for every candidate: the integer SIMD upper bound of delta_ab, turned into one of
+      // the ranking score (rho is monotone in delta_ab, the score in rho and the affinity <= 1).
+      std::vector<size_t> rows;
+      std::vector<absl::Span<const uint8_t>> sequences;
+      rows.reserve(end - begin);
+      sequences.reserve(end - begin);
+      for (size_t r = begin; r < end; ++r) {
+        if (ids_[r] == options.exclude_id) continue;
+        if (!required.empty() && !HasTags(r, required)) continue;
+        rows.push_back(r);
+        sequences.push_back(labels(r));
+      }
+      count = static_cast<int64_t>(rows.size());
+      std::vector<double> bounds(rows.size());
+      SmithWatermanBounder bounder(query, scoring);
+      bounder.Bounds(sequences, absl::MakeSpan(bounds));
+      std::vector<PendingCandidate> pending;
+      pending.reserve(rows.size());
+      for (size_t c = 0; c < rows.size(); ++c) {
+        const size_t r = rows[c];
+        double rho_bound = 0;
+        if (query_self_score > 0 && self_scores_[r] > 0) {
+          rho_bound = bounds[c] / std::sqrt(query_self_score * self_scores_[r]);
+        }
+        if (options.min_rho.has_value() && rho_bound < *options.min_rho) continue;
+        const double bound =
+            fused && std::isfinite(rho_bound) ? MotionScore(w, rho_bound, 1.0) : rho_bound;
+        pending.push_back({bound, ids_[r], r});
+      }
+      // Stage 2, exact: candidates in descending bound (ties by ascending id) until the bound of
+      // the next cannot reach the k-th best exact score; the rest are never aligned.
+      std::make_heap(pending.begin(), pending.end(), PendsAfter);
+      while (!pending.empty()) {
+        std::pop_heap(pending.begin(), pending.end(), PendsAfter);
+        const PendingCandidate next = pending.back();
+        pending.pop_back();
+        if (!top.MightTake(next.bound)) break;
+        SearchHit hit = exact(next.row);
+        if (options.min_rho.has_value() && hit.rho < *options.min_rho) continue;
+        if (fused) {
+          offer_fused(hit);
+        } else {
+          top.Offer(hit);
+        }
+      }
+    } else {
+      // The brute force: the exact score of every candidate.
+      std::vector<SearchHit> by_rho;
+      if (fused) by_rho.reserve(end - begin);
+      for (size_t r = begin; r < end; ++r) {
+        if (ids_[r] == options.exclude_id) continue;
+        if (!required.empty() && !HasTags(r, required)) continue;
+        ++count;
+        SearchHit hit = exact(r);
+        if (options.min_rho.has_value() && hit.rho < *options.min_rho) continue;
+        if (fused) {
+          by_rho.push_back(hit);  // scored below, best rho first
+        } else {
+          top.Offer(hit);
+        }
+      }
+      // In descending rho, once one candidate cannot reach the k-th best, no later one can.
+      std::sort(by_rho.begin(), by_rho.end(), [](const SearchHit& a, const SearchHit& b) {
+        return a.rho != b.rho ? a.rho > b.rho : a.animation_id < b.animation_id;
+      });
+      for (SearchHit& hit : by_rho) {
+        if (!offer_fused(hit)) break;
+      }
     }
+    counts[t] = count;
   }
 
   SearchResult result;

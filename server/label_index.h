@@ -1,12 +1,13 @@
 // The in-memory query index of one model version: every stored animation's key-frame label
 // sequence in one contiguous byte array (labels < 256; K <= 64) with offsets, self-scores and
 // ids in parallel arrays, plus the metadata a result needs (name, tags, key-frame frame ranges).
-// A query is a Smith-Waterman score scan over all candidates (docs/method.md#smith-waterman): O(sum
-// |q| |c|) scalar work with no allocation per candidate, split over two threads for large corpora,
-// top-k by rho kept in a bounded heap; only the k winners are aligned again with a traceback by the
-// caller. The index is immutable: an ingest or delete builds a new one (copy-on-write, O(n)
-// memcpy and pointer copies; the per-animation metadata is shared between versions), so readers
-// hold a std::shared_ptr<const LabelIndex> snapshot and never lock.
+// A query is a Smith-Waterman score scan over all candidates (docs/method.md#smith-waterman): an
+// integer SIMD upper bound of every candidate's score, then the exact double score of the few whose
+// bound can still reach the top k (the exact cascade), with no allocation per candidate, split over
+// two threads for large corpora, top-k by rho kept in a bounded heap; only the k winners are
+// aligned again with a traceback by the caller. The index is immutable: an ingest or delete builds
+// a new one (copy-on-write, O(n) memcpy and pointer copies; the per-animation metadata is shared
+// between versions), so readers hold a std::shared_ptr<const LabelIndex> snapshot and never lock.
 #ifndef GALLOP_SERVER_LABEL_INDEX_H_
 #define GALLOP_SERVER_LABEL_INDEX_H_
 
@@ -46,6 +47,11 @@ struct SearchOptions {
   // below it the scan runs on the calling thread (a thread team costs more than it saves).
   int threads = 2;
   size_t parallel_threshold = 2048;
+  // Rank through the exact cascade (docs/method.md#the-exact-cascade): an integer SIMD upper bound
+  // of every candidate's score, then the exact score only of those whose bound can still reach
+  // the k best. false scores every candidate exactly (the brute force the cascade is tested
+  // against). The results are the same bit for bit either way.
+  bool cascade = true;
   // Give each hit an E-value (SearchHit::e_value). Costs the full score of up to
   // kSignificanceSample candidates more (the scan abandons most histogram alignments early).
   bool significance = true;

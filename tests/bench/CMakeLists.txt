@@ -1,9 +1,26 @@
 find_package(benchmark REQUIRED)
 
-# Smith-Waterman scan of one query against 100 000 stored label sequences.
+# Smith-Waterman scan of one query against 100 000 stored label sequences: the scalar score, the
+# SIMD bound scan and, when Debian's libparasail-dev is installed, parasail's kernels beside them
+# (the benchmark only; nothing else links parasail).
 add_executable(alignment_bench alignment_bench.cc)
 target_link_libraries(alignment_bench PRIVATE gallop_similarity gallop_analysis benchmark::benchmark
   OpenMP::OpenMP_CXX)
+find_package(PkgConfig QUIET)
+if(PkgConfig_FOUND)
+  pkg_check_modules(PARASAIL QUIET IMPORTED_TARGET parasail-1)
+endif()
+if(PARASAIL_FOUND)
+  target_link_libraries(alignment_bench PRIVATE PkgConfig::PARASAIL)
+  target_compile_definitions(alignment_bench PRIVATE GALLOP_HAVE_PARASAIL)
+else()
+  message(STATUS "parasail not found: alignment_bench runs without its comparison kernels")
+endif()
+
+# LabelIndex::Search on 10 000 and 100 000 random stored sequences: the exact cascade against the
+# brute force.
+add_executable(label_index_bench label_index_bench.cc)
+target_link_libraries(label_index_bench PRIVATE gallop_server benchmark::benchmark)
 
 # Draco decode/encode of the 48-frame horse-gallop animation (shared data; skips when absent).
 add_executable(draco_decode_bench draco_decode_bench.cc)

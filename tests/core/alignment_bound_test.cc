@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/alignment.h"
+#include "tests/scoring_support.h"
 
 namespace gallop {
 namespace {
@@ -21,23 +22,6 @@ std::vector<SimdIsa> VectorIsas() {
   return isas;
 }
 
-// Cluster affinities as the model makes them: mean(D) - D for random centres, gap mean(D) / 6.
-ScoringScheme AffinityScoring(int k, std::mt19937& rng) {
-  std::uniform_real_distribution<double> u(-1, 1);
-  Eigen::MatrixXd centres(k, 3);
-  for (int i = 0; i < k; ++i) {
-    for (int d = 0; d < 3; ++d) centres(i, d) = u(rng);
-  }
-  Eigen::MatrixXd distance(k, k);
-  for (int i = 0; i < k; ++i) {
-    for (int j = 0; j < k; ++j) distance(i, j) = (centres.row(i) - centres.row(j)).norm();
-  }
-  ScoringScheme s;
-  s.substitution = Eigen::MatrixXd::Constant(k, k, distance.mean()) - distance;
-  s.gap = distance.mean() / 6;
-  return s;
-}
-
 // Integer scores in [-9, 9] with a larger diagonal, integer gap in [0, 4].
 ScoringScheme IntegerScoring(int k, std::mt19937& rng) {
   std::uniform_int_distribution<int> score(-9, 9);
@@ -48,13 +32,6 @@ ScoringScheme IntegerScoring(int k, std::mt19937& rng) {
   }
   s.gap = std::uniform_int_distribution<int>(0, 4)(rng);
   return s;
-}
-
-std::vector<int> RandomLabels(int length, int k, std::mt19937& rng) {
-  std::uniform_int_distribution<int> label(0, k - 1);
-  std::vector<int> labels(length);
-  for (int& l : labels) l = label(rng);
-  return labels;
 }
 
 // Stored sequences of lengths 0..max_length in random order, as bytes and as ints.
@@ -101,7 +78,7 @@ TEST(AlignmentBoundTest, BoundsAreAtLeastTheScoreAndWithinTheQuantisationOfIt) {
   std::mt19937 rng(2);
   for (SimdIsa isa : VectorIsas()) {
     for (int k : {4, 8, 20, 64}) {
-      const ScoringScheme scoring = AffinityScoring(k, rng);
+      const ScoringScheme scoring = ClusterScoring(k, rng);
       const Corpus corpus = RandomCorpus(300, 60, k, rng);
       for (int query_length : {1, 7, 20, 45}) {
         const std::vector<int> query = RandomLabels(query_length, k, rng);
@@ -122,10 +99,32 @@ TEST(AlignmentBoundTest, BoundsAreAtLeastTheScoreAndWithinTheQuantisationOfIt) {
   }
 }
 
+TEST(AlignmentBoundTest, IntegerScoresAreTheSmithWatermanScoresOfTheQuantisedScoring) {
+  std::mt19937 rng(7);
+  for (SimdIsa isa : VectorIsas()) {
+    for (int k : {8, 30}) {
+      const ScoringScheme scoring = ClusterScoring(k, rng);
+      const Corpus corpus = RandomCorpus(200, 60, k, rng);
+      const std::vector<int> query = RandomLabels(20, k, rng);
+      SmithWatermanBounder bounder(query, scoring, isa);
+      // The quantisation the header states, in doubles (exact for these integers).
+      ScoringScheme quantised;
+      quantised.substitution = (bounder.scale() * scoring.substitution).array().ceil();
+      quantised.gap = std::floor(bounder.scale() * scoring.gap);
+      std::vector<int32_t> scores(corpus.spans.size());
+      bounder.IntegerScores(corpus.spans, absl::MakeSpan(scores));
+      for (size_t s = 0; s < scores.size(); ++s) {
+        ASSERT_EQ(scores[s], SmithWatermanScore(query, corpus.ints[s], quantised))
+            << SimdIsaName(isa) << " K " << k << " sequence " << s;
+      }
+    }
+  }
+}
+
 TEST(AlignmentBoundTest, BothIsasGiveTheSameIntegerScores) {
   if (VectorIsas().size() < 2) GTEST_SKIP() << "this CPU has no AVX2";
   std::mt19937 rng(3);
-  const ScoringScheme scoring = AffinityScoring(12, rng);
+  const ScoringScheme scoring = ClusterScoring(12, rng);
   const Corpus corpus = RandomCorpus(500, 80, 12, rng);
   const std::vector<int> query = RandomLabels(30, 12, rng);
   SmithWatermanBounder sse(query, scoring, SimdIsa::kSse41);
@@ -169,7 +168,7 @@ TEST(AlignmentBoundTest, TheAutomaticScaleNeverSaturatesTheQueryAgainstItself) {
   std::mt19937 rng(5);
   for (SimdIsa isa : VectorIsas()) {
     for (int query_length : {1, 20, 300, 2000}) {
-      const ScoringScheme scoring = AffinityScoring(8, rng);
+      const ScoringScheme scoring = ClusterScoring(8, rng);
       const std::vector<int> query = RandomLabels(query_length, 8, rng);
       const std::vector<uint8_t> bytes(query.begin(), query.end());
       const std::vector<absl::Span<const uint8_t>> spans = {bytes};
@@ -184,7 +183,7 @@ TEST(AlignmentBoundTest, TheAutomaticScaleNeverSaturatesTheQueryAgainstItself) {
 
 TEST(AlignmentBoundTest, TheScalarPathAndMoreThan64LabelsBoundEverythingByInfinity) {
   std::mt19937 rng(6);
-  const ScoringScheme wide = AffinityScoring(65, rng);
+  const ScoringScheme wide = ClusterScoring(65, rng);
   const Corpus corpus = RandomCorpus(10, 10, 65, rng);
   const std::vector<int> query = RandomLabels(8, 65, rng);
   SmithWatermanBounder too_many(query, wide);

@@ -11,6 +11,8 @@
 #include <utility>
 #include <vector>
 
+#include "tests/scoring_support.h"
+
 namespace gallop {
 namespace {
 
@@ -25,30 +27,6 @@ ScoringScheme MatchMismatch(int k, double match, double mismatch, double gap) {
   s.substitution.diagonal().setConstant(match);
   s.gap = gap;
   return s;
-}
-
-// The thesis' scoring: affinity mean(D) - D_kl between K random cluster centres, gap mean(D)/6.
-ScoringScheme ClusterScoring(int k, std::mt19937& rng) {
-  std::uniform_real_distribution<double> coord(-1.0, 1.0);
-  Eigen::MatrixXd centres(k, 3);
-  for (int r = 0; r < k; ++r) {
-    for (int c = 0; c < 3; ++c) centres(r, c) = coord(rng);
-  }
-  Eigen::MatrixXd d(k, k);
-  for (int r = 0; r < k; ++r) {
-    for (int c = 0; c < k; ++c) d(r, c) = (centres.row(r) - centres.row(c)).norm();
-  }
-  ScoringScheme s;
-  s.substitution = Eigen::MatrixXd::Constant(k, k, d.mean()) - d;
-  s.gap = d.mean() / 6;
-  return s;
-}
-
-std::vector<int> RandomLabels(int length, int k, std::mt19937& rng) {
-  std::uniform_int_distribution<int> label(0, k - 1);
-  std::vector<int> v(length);
-  for (int& l : v) l = label(rng);
-  return v;
 }
 
 // Thesis eq. 5-2 evaluated on a given set of pairs.

@@ -9,6 +9,7 @@
 #include "core/alignment.h"
 #include "core/method.h"
 #include "core/strain_histograms.h"
+#include "tests/scoring_support.h"
 
 namespace gallop::server {
 namespace {
@@ -20,20 +21,7 @@ using ::testing::HasSubstr;
 // = mean(D) / 6.
 ScoringScheme RandomScoring(int k, uint32_t seed) {
   std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> u(-1, 1);
-  Eigen::MatrixXd centres(k, 3);
-  for (int i = 0; i < k; ++i) {
-    for (int d = 0; d < 3; ++d) centres(i, d) = u(rng);
-  }
-  Eigen::MatrixXd distance(k, k);
-  for (int i = 0; i < k; ++i) {
-    for (int j = 0; j < k; ++j) distance(i, j) = (centres.row(i) - centres.row(j)).norm();
-  }
-  const double mean = distance.mean();
-  ScoringScheme scoring;
-  scoring.substitution = Eigen::MatrixXd::Constant(k, k, mean) - distance;
-  scoring.gap = mean / 6;
-  return scoring;
+  return ClusterScoring(k, rng);
 }
 
 storage::IndexedAnimation Entry(int64_t id, std::vector<int32_t> labels,
@@ -341,6 +329,94 @@ TEST(LabelIndexTest, KeyFrameStartsBecomeInclusiveRanges) {
   EXPECT_EQ(r[1].last, 3);
   EXPECT_EQ(r[2].first, 4);
   EXPECT_EQ(r[2].last, 9);
+}
+
+// Every field of two results, compared bit for bit.
+void ExpectSameResult(const SearchResult& cascade, const SearchResult& brute,
+                      const std::string& what) {
+  EXPECT_EQ(cascade.candidates, brute.candidates) << what;
+  ASSERT_EQ(cascade.hits.size(), brute.hits.size()) << what;
+  for (size_t i = 0; i < brute.hits.size(); ++i) {
+    const SearchHit& a = cascade.hits[i];
+    const SearchHit& b = brute.hits[i];
+    EXPECT_EQ(a.animation_id, b.animation_id) << what << " #" << i;
+    EXPECT_EQ(a.row, b.row) << what << " #" << i;
+    EXPECT_EQ(a.rho, b.rho) << what << " #" << i;
+    EXPECT_EQ(a.delta_ab, b.delta_ab) << what << " #" << i;
+    EXPECT_EQ(a.delta_bb, b.delta_bb) << what << " #" << i;
+    EXPECT_EQ(a.score, b.score) << what << " #" << i;
+    EXPECT_EQ(a.histogram_affinity, b.histogram_affinity) << what << " #" << i;
+    EXPECT_EQ(a.e_value, b.e_value) << what << " #" << i;
+  }
+  ASSERT_EQ(cascade.chance.has_value(), brute.chance.has_value()) << what;
+  if (brute.chance.has_value()) {
+    EXPECT_EQ(cascade.chance->location, brute.chance->location) << what;
+    EXPECT_EQ(cascade.chance->scale, brute.chance->scale) << what;
+    EXPECT_EQ(cascade.chance->samples, brute.chance->samples) << what;
+  }
+}
+
+TEST(LabelIndexTest, TheCascadeReturnsTheBruteForceResultsBitForBit) {
+  std::mt19937 rng(21);
+  const std::vector<std::string> tag_pool = {"a", "b", "c"};
+  for (int trial = 0; trial < 80; ++trial) {
+    const int k = std::vector<int>{1, 2, 5, 8, 16, 17, 40, 64}[trial % 8];
+    const ScoringScheme scoring = RandomScoring(k, 100 + trial);
+    const bool fused = trial % 3 == 2;
+    const int n = std::uniform_int_distribution<int>(1, 400)(rng);
+    std::uniform_int_distribution<int> label(0, k - 1);
+    std::uniform_int_distribution<int> length(1, 40);
+    std::vector<storage::IndexedAnimation> corpus;
+    for (int i = 0; i < n; ++i) {
+      std::vector<int32_t> labels(length(rng));
+      for (int32_t& l : labels) l = label(rng);
+      // Repeated sequences: ties in every score, broken by id.
+      if (i > 0 && rng() % 5 == 0) labels = corpus[rng() % corpus.size()].labels;
+      std::vector<std::string> tags;
+      for (const std::string& t : tag_pool) {
+        if (rng() % 2) tags.push_back(t);
+      }
+      corpus.push_back(
+          Entry(5000 - 3 * i + static_cast<int64_t>(rng() % 3), labels, scoring, tags));
+      if (fused) AddHistograms(&corpus.back(), rng);
+    }
+    std::sort(corpus.begin(), corpus.end(),
+              [](const auto& a, const auto& b) { return a.animation_id < b.animation_id; });
+    corpus.erase(
+        std::unique(corpus.begin(), corpus.end(),
+                    [](const auto& a, const auto& b) { return a.animation_id == b.animation_id; }),
+        corpus.end());
+    std::shuffle(corpus.begin(), corpus.end(), rng);
+    auto index = LabelIndex::Build(1, corpus);
+    ASSERT_TRUE(index.ok()) << index.status();
+    // Queries of length 0 and 1, random ones and copies of stored sequences.
+    std::vector<int> query;
+    if (trial % 4 == 0) {
+      query = (*index)->LabelsAsInts(rng() % (*index)->size());
+    } else {
+      query.resize(std::vector<int>{0, 1, 2, 9, 25}[rng() % 5]);
+      for (int& l : query) l = label(rng);
+    }
+    const Eigen::MatrixXd query_histograms = fused ? HistogramMatrix(corpus[0]) : Eigen::MatrixXd();
+    SearchOptions options;
+    options.top_k = std::uniform_int_distribution<int>(1, static_cast<int>(corpus.size()) + 2)(rng);
+    if (rng() % 2) options.min_rho = std::uniform_real_distribution<double>(0, 0.8)(rng);
+    if (rng() % 3 == 0) options.required_tags = {tag_pool[rng() % 3]};
+    if (rng() % 2) options.exclude_id = corpus[rng() % corpus.size()].animation_id;
+    if (fused) {
+      options.histogram_weight = rng() % 2 ? 0.5 : 1.0;
+      options.query_histograms = &query_histograms;
+    }
+    options.threads = 1 + trial % 2;
+    options.parallel_threshold = 1;
+    SearchOptions brute = options;
+    brute.cascade = false;
+    const double self = SmithWatermanScore(query, query, scoring);
+    const std::string what = "trial " + std::to_string(trial);
+    ExpectSameResult((*index)->Search(query, self, scoring, options),
+                     (*index)->Search(query, self, scoring, brute), what);
+    if (::testing::Test::HasFailure()) return;
+  }
 }
 
 }  // namespace
