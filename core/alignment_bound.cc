@@ -74,7 +74,7 @@ const char* SimdIsaName(SimdIsa isa) {
 SmithWatermanBounder::SmithWatermanBounder(absl::Span<const int> query,
                                            const ScoringScheme& scoring, SimdIsa isa, double scale)
     : isa_(isa), query_length_(static_cast<int>(query.size())) {
-  assert(SimdIsaSupported(isa));
+  if (!SimdIsaSupported(isa_)) isa_ = SimdIsa::kScalar;  // never an illegal instruction
   const int k = static_cast<int>(scoring.substitution.rows());
   assert(scoring.substitution.cols() == k);
   if (k > kMaxLabels || query_length_ > std::numeric_limits<int>::max() / (64 * 4)) {

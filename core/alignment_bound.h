@@ -36,10 +36,10 @@ class SmithWatermanBounder {
   // An integer score that saturated 16 bits (IntegerScores).
   static constexpr int32_t kSaturated = -1;
 
-  // `query` labels must be in [0, K), K = scoring.substitution.rows(); `isa` must be supported
-  // (SimdIsaSupported) and falls back to kScalar when K > 64. `scale` > 0 fixes the quantisation
-  // scale; 0 (the default) picks the largest for which no alignment of the query can overflow:
-  // (32000 / |query| - 1) / max S over the query's rows, at least 1 / max S.
+  // `query` labels must be in [0, K), K = scoring.substitution.rows(). `isa` falls back to
+  // kScalar when this CPU does not run it (SimdIsaSupported) or K > 64. `scale` > 0 fixes the
+  // quantisation scale; 0 (the default) picks the largest for which no alignment of the query can
+  // overflow: (32000 / |query| - 1) / max S over the query's rows, at least 1 / max S.
   SmithWatermanBounder(absl::Span<const int> query, const ScoringScheme& scoring,
                        SimdIsa isa = BestSimdIsa(), double scale = 0);
 
