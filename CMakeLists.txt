@@ -40,6 +40,9 @@ find_package(draco REQUIRED)
 find_package(OpenMP REQUIRED)
 find_package(PNG REQUIRED)
 find_package(nlohmann_json REQUIRED)
+# tinygltf (Debian libtinygltf-dev) is header-only as used here: core/io/tinygltf_impl.cc compiles
+# it, so only the header is looked for (Debian's libtinygltf.so is not linked).
+find_path(TINYGLTF_INCLUDE_DIR tiny_gltf.h REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 # FindProtobuf module (protobuf_generate, protobuf::libprotobuf); gRPC's CMake config.

@@ -11,7 +11,8 @@ target_include_directories(gallop_types PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURC
 target_link_libraries(gallop_types PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings absl::cord
                                           absl::span)
 
-# File and bitstream formats <-> DeformingMesh. The only library that includes Draco.
+# File and bitstream formats <-> DeformingMesh. The only library that includes Draco and tinygltf
+# (compiled here, in io/tinygltf_impl.cc, from Debian's header-only libtinygltf-dev).
 add_library(gallop_io
   io/file_util.cc
   io/obj.cc
@@ -20,9 +21,16 @@ add_library(gallop_io
   io/draco_header.cc
   io/ply.cc
   io/read_any.cc
+  io/gltf.cc
+  io/gltf_accessor.cc
+  io/gltf_animation.cc
+  io/gltf_draco.cc
+  io/gltf_scene.cc
+  io/tinygltf_impl.cc
 )
-target_link_libraries(gallop_io PUBLIC gallop_types PRIVATE draco::draco OpenMP::OpenMP_CXX)
-target_include_directories(gallop_io PRIVATE ${DRACO_INCLUDE_DIRS})
+target_link_libraries(gallop_io PUBLIC gallop_types PRIVATE draco::draco OpenMP::OpenMP_CXX
+                                                           nlohmann_json::nlohmann_json)
+target_include_directories(gallop_io PRIVATE ${DRACO_INCLUDE_DIRS} ${TINYGLTF_INCLUDE_DIR})
 
 # The analysis (docs/method.md): strain, temporal and spatio-temporal segmentation, evolving graph.
 add_library(gallop_analysis

@@ -8,7 +8,7 @@ packages=(
   libgrpc++-dev libprotobuf-dev protobuf-compiler protobuf-compiler-grpc grpc-proto
   libabsl-dev libeigen3-dev libdraco-dev libsqlite3-dev libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  libcli11-dev nlohmann-json3-dev libpng-dev zlib1g-dev libnauty2-dev
+  libcli11-dev nlohmann-json3-dev libtinygltf-dev libpng-dev zlib1g-dev libnauty2-dev
   clang-format python3-networkx openssl help2man docker-compose
   clang libclang-rt-14-dev libomp-dev
 )

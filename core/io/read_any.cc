@@ -8,12 +8,14 @@
 #include "absl/strings/str_cat.h"
 #include "core/io/draco_frames.h"
 #include "core/io/file_util.h"
+#include "core/io/gltf.h"
 #include "core/io/obj.h"
 #include "core/io/pc2.h"
 
 namespace gallop {
 
-absl::StatusOr<DeformingMesh> ReadDeformingMesh(const std::filesystem::path& path) {
+absl::StatusOr<DeformingMesh> ReadDeformingMesh(const std::filesystem::path& path,
+                                                const DeformingMeshReadOptions& options) {
   std::error_code ec;
   const auto status = std::filesystem::status(path, ec);
   if (!std::filesystem::exists(status)) {
@@ -44,10 +46,13 @@ absl::StatusOr<DeformingMesh> ReadDeformingMesh(const std::filesystem::path& pat
   if (HasExtension(path, ".drc")) {
     return ReadDracoFrames(absl::MakeConstSpan(&path, 1));
   }
+  if (HasExtension(path, ".gltf") || HasExtension(path, ".glb")) {
+    return ReadGltf(path, options);
+  }
   return absl::InvalidArgumentError(
       absl::StrCat(path.string(),
                    ": not a deforming mesh (expected a folder of .obj or .drc "
-                   "frames, or an .obj/.pc2 pair)"));
+                   "frames, an .obj/.pc2 pair, or a .gltf/.glb file)"));
 }
 
 absl::StatusOr<DeformingMesh> ReadDeformingMesh(absl::Span<const std::filesystem::path> drc_files) {

@@ -1,5 +1,5 @@
 // One entry point for every input form a user may hand over: a folder of per-frame .obj, a
-// folder of per-frame .drc, an OBJ + PC2 pair, or an explicit list of .drc files.
+// folder of per-frame .drc, an OBJ + PC2 pair, an explicit list of .drc files, or a glTF file.
 #ifndef GALLOP_CORE_IO_READ_ANY_H_
 #define GALLOP_CORE_IO_READ_ANY_H_
 
@@ -7,6 +7,7 @@
 
 #include "absl/status/statusor.h"
 #include "absl/types/span.h"
+#include "core/io/read_options.h"
 #include "core/types.h"
 
 namespace gallop {
@@ -15,10 +16,12 @@ namespace gallop {
 // - a folder holding .drc files and no .obj file -> ReadDracoFolder();
 // - a folder holding .obj files and no .drc file -> ReadObjFolder();
 // - a file ending in .obj or .pc2 (any case) -> ReadObjPc2();
-// - a file ending in .drc -> ReadDracoFrames({path}) (fails: one frame is not an animation).
+// - a file ending in .drc -> ReadDracoFrames({path}) (fails: one frame is not an animation);
+// - a file ending in .gltf or .glb -> ReadGltf(path, options) (the only reader `options` affect).
 // Errors: NOT_FOUND when `path` does not exist; INVALID_ARGUMENT for any other file, a folder with
 // neither or both of .obj and .drc files, and the chosen reader's own errors.
-absl::StatusOr<DeformingMesh> ReadDeformingMesh(const std::filesystem::path& path);
+absl::StatusOr<DeformingMesh> ReadDeformingMesh(const std::filesystem::path& path,
+                                                const DeformingMeshReadOptions& options = {});
 
 // ReadDracoFrames(drc_files): the frames in the given order. NOT_FOUND for a missing file;
 // INVALID_ARGUMENT for an empty list or a file whose extension is not .drc.

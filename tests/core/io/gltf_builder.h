@@ -1,0 +1,131 @@
+// Builds small glTF models in memory (tinygltf's structures, written with tinygltf's writer) for
+// the glTF reader's tests and the fuzz corpus: one buffer that accessors append to.
+#ifndef GALLOP_TESTS_CORE_IO_GLTF_BUILDER_H_
+#define GALLOP_TESTS_CORE_IO_GLTF_BUILDER_H_
+
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/io/tinygltf.h"
+
+namespace gallop::testing {
+
+class GltfBuilder {
+ public:
+  GltfBuilder() {
+    model_.asset.version = "2.0";
+    model_.buffers.emplace_back();
+  }
+
+  tinygltf::Model& model() { return model_; }
+
+  // A new buffer view + accessor holding `values`, `components` floats per element; returns the
+  // accessor index.
+  int AddFloats(const std::vector<float>& values, int type) {
+    const int components = tinygltf::GetNumComponentsInType(static_cast<uint32_t>(type));
+    return AddAccessor(values.data(), values.size() * sizeof(float), values.size() / components,
+                       type, TINYGLTF_COMPONENT_TYPE_FLOAT);
+  }
+  int AddUint32(const std::vector<uint32_t>& values) {
+    return AddAccessor(values.data(), values.size() * 4, values.size(), TINYGLTF_TYPE_SCALAR,
+                       TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT);
+  }
+  // JOINTS_n: four unsigned shorts per vertex.
+  int AddJoints(const std::vector<uint16_t>& values) {
+    return AddAccessor(values.data(), values.size() * 2, values.size() / 4, TINYGLTF_TYPE_VEC4,
+                       TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT);
+  }
+  // A buffer view of raw bytes (a Draco bitstream); returns the view index.
+  int AddView(const void* data, size_t bytes) {
+    std::vector<unsigned char>& buffer = model_.buffers[0].data;
+    while (buffer.size() % 4 != 0) buffer.push_back(0);
+    tinygltf::BufferView view;
+    view.buffer = 0;
+    view.byteOffset = buffer.size();
+    view.byteLength = bytes;
+    const auto* p = static_cast<const unsigned char*>(data);
+    buffer.insert(buffer.end(), p, p + bytes);
+    model_.bufferViews.push_back(view);
+    return static_cast<int>(model_.bufferViews.size() - 1);
+  }
+
+  // Adds a mesh of one triangle primitive over `positions` (3 per vertex) and `indices`, and a
+  // node drawing it; returns the node index. The node is a root of scene 0.
+  int AddMeshNode(const std::vector<float>& positions, const std::vector<uint32_t>& indices) {
+    tinygltf::Primitive primitive;
+    primitive.mode = TINYGLTF_MODE_TRIANGLES;
+    primitive.attributes["POSITION"] = AddFloats(positions, TINYGLTF_TYPE_VEC3);
+    primitive.indices = AddUint32(indices);
+    tinygltf::Mesh mesh;
+    mesh.primitives.push_back(primitive);
+    model_.meshes.push_back(mesh);
+    tinygltf::Node node;
+    node.mesh = static_cast<int>(model_.meshes.size() - 1);
+    return AddRootNode(node);
+  }
+
+  int AddRootNode(const tinygltf::Node& node) {
+    model_.nodes.push_back(node);
+    const int index = static_cast<int>(model_.nodes.size() - 1);
+    if (model_.scenes.empty()) {
+      model_.scenes.emplace_back();
+      model_.defaultScene = 0;
+    }
+    model_.scenes[0].nodes.push_back(index);
+    return index;
+  }
+
+  // Adds a channel animating `path` of `node` in animation `animation` (created as needed,
+  // named `name`) with keyframe `times` and `values`.
+  void AddChannel(int animation, const std::string& name, int node, const std::string& path,
+                  const std::vector<float>& times, const std::vector<float>& values,
+                  const std::string& interpolation = "LINEAR") {
+    if (static_cast<int>(model_.animations.size()) <= animation) {
+      model_.animations.resize(animation + 1);
+    }
+    tinygltf::Animation& a = model_.animations[animation];
+    a.name = name;
+    tinygltf::AnimationSampler sampler;
+    sampler.input = AddFloats(times, TINYGLTF_TYPE_SCALAR);
+    const int type = path == "rotation"  ? TINYGLTF_TYPE_VEC4
+                     : path == "weights" ? TINYGLTF_TYPE_SCALAR
+                                         : TINYGLTF_TYPE_VEC3;
+    sampler.output = AddFloats(values, type);
+    sampler.interpolation = interpolation;
+    a.samplers.push_back(sampler);
+    tinygltf::AnimationChannel channel;
+    channel.sampler = static_cast<int>(a.samplers.size() - 1);
+    channel.target_node = node;
+    channel.target_path = path;
+    a.channels.push_back(channel);
+  }
+
+  // Writes the model; `binary` for .glb, else .gltf with the buffer in a .bin beside it
+  // (`embed` puts it in a data: URI instead).
+  bool Write(const std::filesystem::path& file, bool binary, bool embed = false) {
+    if (!binary && !embed) model_.buffers[0].uri = file.stem().string() + ".bin";
+    tinygltf::TinyGLTF writer;
+    return writer.WriteGltfSceneToFile(&model_, file.string(), false, binary || embed, true,
+                                       binary);
+  }
+
+ private:
+  int AddAccessor(const void* data, size_t bytes, size_t count, int type, int component_type) {
+    tinygltf::Accessor accessor;
+    accessor.bufferView = AddView(data, bytes);
+    accessor.count = count;
+    accessor.type = type;
+    accessor.componentType = component_type;
+    model_.accessors.push_back(accessor);
+    return static_cast<int>(model_.accessors.size() - 1);
+  }
+
+  tinygltf::Model model_;
+};
+
+}  // namespace gallop::testing
+
+#endif  // GALLOP_TESTS_CORE_IO_GLTF_BUILDER_H_

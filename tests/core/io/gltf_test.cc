@@ -1,0 +1,497 @@
+#include "core/io/gltf.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "core/analysis_pipeline.h"
+#include "core/io/draco_frames.h"
+#include "core/io/file_util.h"
+#include "core/io/pc2.h"
+#include "core/io/read_any.h"
+#include "core/synthetic/tube.h"
+#include "tests/core/io/gltf_builder.h"
+#include "tests/test_support.h"
+
+namespace gallop {
+namespace {
+
+using ::gallop::testing::GltfBuilder;
+using ::gallop::testing::IsOk;
+using ::gallop::testing::StatusIs;
+using ::testing::AllOf;
+using ::testing::HasSubstr;
+
+constexpr double kPi = 3.14159265358979323846;
+
+// The tube of the thesis' figure 5-20 with coordinates rounded to multiples of 2^-12, so that
+// base + (frame - base) is exact in float and a morph-target file reproduces it bit for bit.
+DeformingMesh RoundedTube() {
+  synthetic::TubeOptions options = synthetic::Figure520TubeOptions();
+  options.num_frames = 24;
+  options.rings = 13;
+  options.segments = 12;
+  for (synthetic::TubeJoint& joint : options.joints) {
+    for (synthetic::BendKey& key : joint.schedule) key.frame = key.frame * 24 / 60;
+  }
+  absl::StatusOr<DeformingMesh> tube = synthetic::MakeTube(options);
+  EXPECT_TRUE(tube.ok()) << tube.status();
+  std::vector<float> positions = tube->positions();
+  for (float& x : positions) x = std::round(x * 4096.0f) / 4096.0f;
+  absl::StatusOr<DeformingMesh> rounded =
+      DeformingMesh::Create(tube->triangles(), tube->num_vertices(), positions, "tube");
+  EXPECT_TRUE(rounded.ok()) << rounded.status();
+  return *std::move(rounded);
+}
+
+std::vector<uint32_t> Indices(const TriangleMatrix& triangles) {
+  std::vector<uint32_t> out;
+  for (int t = 0; t < triangles.rows(); ++t) {
+    for (int k = 0; k < 3; ++k) out.push_back(static_cast<uint32_t>(triangles(t, k)));
+  }
+  return out;
+}
+
+std::vector<float> FramePositions(const DeformingMesh& mesh, int p) {
+  const float* xyz = mesh.frame(p).data();
+  return std::vector<float>(xyz, xyz + 3 * mesh.num_vertices());
+}
+
+// One morph target per frame after the first (its displacement from frame 0), and a STEP weights
+// channel that turns target p - 1 fully on at frame p's time (p / 24 s).
+GltfBuilder MorphFile(const DeformingMesh& mesh) {
+  GltfBuilder b;
+  const int node = b.AddMeshNode(FramePositions(mesh, 0), Indices(mesh.triangles()));
+  tinygltf::Primitive& primitive = b.model().meshes[0].primitives[0];
+  const int targets = mesh.num_frames() - 1;
+  for (int p = 1; p < mesh.num_frames(); ++p) {
+    std::vector<float> delta = FramePositions(mesh, p);
+    const std::vector<float> base = FramePositions(mesh, 0);
+    for (size_t k = 0; k < delta.size(); ++k) delta[k] -= base[k];
+    b.model().meshes[0].primitives[0].targets.push_back(
+        {{"POSITION", b.AddFloats(delta, TINYGLTF_TYPE_VEC3)}});
+  }
+  (void)primitive;
+  std::vector<float> times;
+  std::vector<float> weights;
+  for (int p = 0; p < mesh.num_frames(); ++p) {
+    times.push_back(static_cast<float>(p) / 24.0f);
+    for (int k = 0; k < targets; ++k) weights.push_back(k == p - 1 ? 1.0f : 0.0f);
+  }
+  b.AddChannel(0, "bend", node, "weights", times, weights, "STEP");
+  return b;
+}
+
+// What the analysis pipeline outputs for a mesh, compared field by field.
+void ExpectSameAnalysis(const DeformingMesh& a, const DeformingMesh& b) {
+  const Analysis x = AnalyzeMesh(a);
+  const Analysis y = AnalyzeMesh(b);
+  EXPECT_EQ(x.temporal.boundaries, y.temporal.boundaries);
+  ASSERT_EQ(x.spatiotemporal.segments.size(), y.spatiotemporal.segments.size());
+  for (size_t k = 0; k < x.spatiotemporal.segments.size(); ++k) {
+    EXPECT_EQ(x.spatiotemporal.segments[k].triangles, y.spatiotemporal.segments[k].triangles);
+    EXPECT_EQ(x.spatiotemporal.segments[k].first_frame, y.spatiotemporal.segments[k].first_frame);
+    EXPECT_EQ(x.spatiotemporal.segments[k].last_frame, y.spatiotemporal.segments[k].last_frame);
+  }
+  ASSERT_EQ(x.graph.key_frames.size(), y.graph.key_frames.size());
+  for (size_t k = 0; k < x.graph.key_frames.size(); ++k) {
+    EXPECT_EQ(x.graph.key_frames[k].first_frame, y.graph.key_frames[k].first_frame);
+    EXPECT_EQ(x.graph.key_frames[k].graph, y.graph.key_frames[k].graph);
+  }
+}
+
+TEST(GltfTest, MorphTargetAnimationReadsAsTheObjPc2OfTheSameFrames) {
+  const DeformingMesh tube = RoundedTube();
+  testing::TempDir dir;
+  ASSERT_THAT(WriteObjPc2(tube, dir.path() / "tube.obj"), IsOk());
+  GltfBuilder b = MorphFile(tube);
+  ASSERT_TRUE(b.Write(dir.path() / "tube.glb", true));
+  ASSERT_TRUE(b.Write(dir.path() / "tube.gltf", false));
+
+  const absl::StatusOr<DeformingMesh> pc2 = ReadDeformingMesh(dir.path() / "tube.obj");
+  ASSERT_THAT(pc2, IsOk());
+  for (const char* name : {"tube.glb", "tube.gltf"}) {
+    const absl::StatusOr<DeformingMesh> gltf = ReadDeformingMesh(dir.path() / name);
+    ASSERT_THAT(gltf, IsOk()) << name;
+    EXPECT_EQ(gltf->num_frames(), tube.num_frames()) << name;
+    EXPECT_EQ(gltf->triangles(), pc2->triangles()) << name;
+    EXPECT_EQ(gltf->positions(), pc2->positions()) << name;
+  }
+  ExpectSameAnalysis(*ReadDeformingMesh(dir.path() / "tube.glb"), *pc2);
+}
+
+// A tube along +y of `rings` rings: joint 0 at the origin drives the lower half, joint 1 (child
+// of joint 0, at height h) the upper half, with a two-ring blend between.
+struct SkinnedTube {
+  std::vector<float> positions;
+  std::vector<uint32_t> indices;
+  std::vector<uint16_t> joints;
+  std::vector<float> weights;
+  double joint_height = 0;
+};
+
+SkinnedTube MakeSkinnedTube() {
+  constexpr int kRings = 16;
+  constexpr int kSegments = 10;
+  SkinnedTube t;
+  t.joint_height = 4.0;
+  for (int r = 0; r < kRings; ++r) {
+    const double y = 8.0 * r / (kRings - 1);
+    const double w1 = std::clamp((y - 3.5) / 1.0, 0.0, 1.0);
+    for (int s = 0; s < kSegments; ++s) {
+      const double a = 2 * kPi * s / kSegments;
+      t.positions.insert(t.positions.end(), {static_cast<float>(std::cos(a)), static_cast<float>(y),
+                                             static_cast<float>(std::sin(a))});
+      t.joints.insert(t.joints.end(), {0, 1, 0, 0});
+      t.weights.insert(t.weights.end(), {static_cast<float>(1 - w1), static_cast<float>(w1), 0, 0});
+    }
+  }
+  for (int r = 0; r + 1 < kRings; ++r) {
+    for (int s = 0; s < kSegments; ++s) {
+      const uint32_t a = r * kSegments + s;
+      const uint32_t b = r * kSegments + (s + 1) % kSegments;
+      t.indices.insert(t.indices.end(), {a, b + kSegments, b, a, a + kSegments, b + kSegments});
+    }
+  }
+  return t;
+}
+
+Eigen::Vector4f Quaternion(double angle) {  // about z, as glTF's x, y, z, w
+  return Eigen::Vector4f(0, 0, static_cast<float>(std::sin(angle / 2)),
+                         static_cast<float>(std::cos(angle / 2)));
+}
+
+// Rotation keyframes every 1/12 s and root translation keyframes every 1/8 s over one second:
+// the frames are the 21 distinct times of both.
+constexpr int kRotationKeys = 13;
+constexpr int kTranslationKeys = 9;
+double KeyAngle(int k) { return 1.2 * std::sin(kPi * k / (kRotationKeys - 1)); }
+double KeyShift(int k) { return 0.5 * k / (kTranslationKeys - 1); }
+
+GltfBuilder SkinFile(const SkinnedTube& tube) {
+  GltfBuilder b;
+  tinygltf::Node root;
+  root.children = {1};
+  b.AddRootNode(root);
+  tinygltf::Node upper;
+  upper.translation = {0, tube.joint_height, 0};
+  b.model().nodes.push_back(upper);
+  const int mesh_node = b.AddMeshNode(tube.positions, tube.indices);
+  tinygltf::Primitive& primitive = b.model().meshes[0].primitives[0];
+  primitive.attributes["JOINTS_0"] = b.AddJoints(tube.joints);
+  primitive.attributes["WEIGHTS_0"] = b.AddFloats(tube.weights, TINYGLTF_TYPE_VEC4);
+  tinygltf::Skin skin;
+  skin.joints = {0, 1};
+  std::vector<float> inverse_bind(32, 0.0f);
+  for (int k = 0; k < 4; ++k) inverse_bind[5 * k] = inverse_bind[16 + 5 * k] = 1;
+  inverse_bind[16 + 13] = static_cast<float>(-tube.joint_height);  // column-major translation y
+  skin.inverseBindMatrices = b.AddFloats(inverse_bind, TINYGLTF_TYPE_MAT4);
+  b.model().skins.push_back(skin);
+  b.model().nodes[mesh_node].skin = 0;
+  // A transform on the skinned mesh's own node, which skinning ignores.
+  b.model().nodes[mesh_node].translation = {100, 0, 0};
+
+  std::vector<float> times;
+  std::vector<float> rotations;
+  for (int k = 0; k < kRotationKeys; ++k) {
+    times.push_back(static_cast<float>(k) / (kRotationKeys - 1));
+    const Eigen::Vector4f q = Quaternion(KeyAngle(k));
+    rotations.insert(rotations.end(), q.data(), q.data() + 4);
+  }
+  b.AddChannel(0, "wave", 1, "rotation", times, rotations);
+  times.clear();
+  std::vector<float> shifts;
+  for (int k = 0; k < kTranslationKeys; ++k) {
+    times.push_back(static_cast<float>(k) / (kTranslationKeys - 1));
+    shifts.insert(shifts.end(), {static_cast<float>(KeyShift(k)), 0, 0});
+  }
+  b.AddChannel(0, "wave", 0, "translation", times, shifts);
+  return b;
+}
+
+// The skinned tube at time t, computed here from the keyframes: the rotation angle is linear
+// between keys (slerp about one axis), the shift too.
+std::vector<float> ExpectedSkinnedFrame(const SkinnedTube& tube, double t) {
+  const auto interpolate = [t](int keys, double (*value)(int)) {
+    const double x = t * (keys - 1);
+    const int k = std::min(static_cast<int>(std::floor(x)), keys - 2);
+    return value(k) + (x - k) * (value(k + 1) - value(k));
+  };
+  const double angle = interpolate(kRotationKeys, KeyAngle);
+  const double shift = interpolate(kTranslationKeys, KeyShift);
+  const Eigen::Affine3d root(Eigen::Translation3d(shift, 0, 0));
+  const Eigen::Affine3d upper = root * Eigen::Translation3d(0, tube.joint_height, 0) *
+                                Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()) *
+                                Eigen::Translation3d(0, -tube.joint_height, 0);
+  std::vector<float> out;
+  for (size_t v = 0; v < tube.positions.size() / 3; ++v) {
+    const Eigen::Vector3d x(tube.positions[3 * v], tube.positions[3 * v + 1],
+                            tube.positions[3 * v + 2]);
+    const Eigen::Vector3d y =
+        tube.weights[4 * v] * (root * x) + tube.weights[4 * v + 1] * (upper * x);
+    out.insert(out.end(),
+               {static_cast<float>(y.x()), static_cast<float>(y.y()), static_cast<float>(y.z())});
+  }
+  return out;
+}
+
+DeformingMesh ExpectedSkinnedTube(const SkinnedTube& tube, const std::vector<double>& times) {
+  std::vector<float> positions;
+  for (double t : times) {
+    const std::vector<float> frame = ExpectedSkinnedFrame(tube, t);
+    positions.insert(positions.end(), frame.begin(), frame.end());
+  }
+  TriangleMatrix triangles(tube.indices.size() / 3, 3);
+  for (size_t k = 0; k < tube.indices.size(); ++k) triangles(k / 3, k % 3) = tube.indices[k];
+  absl::StatusOr<DeformingMesh> mesh = DeformingMesh::Create(
+      std::move(triangles), static_cast<int>(tube.positions.size() / 3), positions, "expected");
+  EXPECT_TRUE(mesh.ok()) << mesh.status();
+  return *std::move(mesh);
+}
+
+void ExpectNear(const DeformingMesh& a, const DeformingMesh& b) {
+  ASSERT_EQ(a.positions().size(), b.positions().size());
+  for (size_t k = 0; k < a.positions().size(); ++k) {
+    ASSERT_NEAR(a.positions()[k], b.positions()[k], 2e-5) << "coordinate " << k;
+  }
+}
+
+TEST(GltfTest, SkinnedAnimationSamplesTheUnionOfKeyframeTimesAsItsObjPc2) {
+  const SkinnedTube tube = MakeSkinnedTube();
+  std::vector<double> times;
+  for (int k = 0; k < kRotationKeys; ++k)
+    times.push_back(static_cast<float>(k) / (kRotationKeys - 1));
+  for (int k = 0; k < kTranslationKeys; ++k) {
+    times.push_back(static_cast<float>(k) / (kTranslationKeys - 1));
+  }
+  std::sort(times.begin(), times.end());
+  times.erase(std::unique(times.begin(), times.end()), times.end());
+  ASSERT_EQ(times.size(), 17u);  // 0, 1/12, 1/8, 1/6, 1/4, ... 1: 13 + 9 - 5 shared
+
+  testing::TempDir dir;
+  ASSERT_THAT(WriteObjPc2(ExpectedSkinnedTube(tube, times), dir.path() / "wave.obj"), IsOk());
+  ASSERT_TRUE(SkinFile(tube).Write(dir.path() / "wave.glb", true));
+  const absl::StatusOr<DeformingMesh> pc2 = ReadDeformingMesh(dir.path() / "wave.pc2");
+  const absl::StatusOr<DeformingMesh> gltf = ReadDeformingMesh(dir.path() / "wave.glb");
+  ASSERT_THAT(pc2, IsOk());
+  ASSERT_THAT(gltf, IsOk());
+  EXPECT_EQ(gltf->source(), (dir.path() / "wave.glb").string());
+  EXPECT_EQ(gltf->triangles(), pc2->triangles());
+  ExpectNear(*gltf, *pc2);
+  ExpectSameAnalysis(*gltf, *pc2);
+}
+
+TEST(GltfTest, SampleRateSamplesFromTheFirstToTheLastKeyframe) {
+  const SkinnedTube tube = MakeSkinnedTube();
+  testing::TempDir dir;
+  ASSERT_TRUE(SkinFile(tube).Write(dir.path() / "wave.gltf", false, /*embed=*/true));
+  DeformingMeshReadOptions options;
+  options.sample_rate = 10;
+  const absl::StatusOr<DeformingMesh> gltf = ReadDeformingMesh(dir.path() / "wave.gltf", options);
+  ASSERT_THAT(gltf, IsOk());
+  std::vector<double> times;
+  for (int k = 0; k <= 10; ++k) times.push_back(k / 10.0);
+  ExpectNear(*gltf, ExpectedSkinnedTube(tube, times));
+}
+
+TEST(GltfTest, CubicSplineFollowsTheHermiteCurveOfItsTangents) {
+  GltfBuilder b;
+  const int node = b.AddMeshNode({0, 0, 0, 1, 0, 0, 0, 1, 0}, {0, 1, 2});
+  // Keys at 0 s (x = 0, out-tangent 3 per s) and 1 s (x = 1, in-tangent 0): at s = 0.5 the
+  // Hermite curve is 0.5 * 1 + 0.125 * 3 * 1 = 0.875. A LINEAR scale channel adds a key at 0.5 s.
+  b.AddChannel(0, "", node, "translation", {0, 1},
+               {0, 0, 0, 0, 0, 0, 3, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0}, "CUBICSPLINE");
+  b.AddChannel(0, "", node, "scale", {0, 0.5f}, {1, 1, 1, 1, 1, 1});
+  testing::TempDir dir;
+  ASSERT_TRUE(b.Write(dir.path() / "spline.glb", true));
+  const absl::StatusOr<DeformingMesh> mesh = ReadGltf(dir.path() / "spline.glb");
+  ASSERT_THAT(mesh, IsOk());
+  ASSERT_EQ(mesh->num_frames(), 3);
+  EXPECT_NEAR(mesh->frame(1)(0, 0), 0.875f, 1e-6);
+  EXPECT_NEAR(mesh->frame(2)(0, 0), 1.0f, 1e-6);
+}
+
+TEST(GltfTest, DracoCompressedPrimitiveReadsAsItsUncompressedTwin) {
+  const SkinnedTube tube = MakeSkinnedTube();
+  GltfBuilder plain = SkinFile(tube);
+  // Draco's sequential codec keeps point order, so vertex v stays vertex v.
+  TriangleMatrix triangles(tube.indices.size() / 3, 3);
+  for (size_t k = 0; k < tube.indices.size(); ++k) triangles(k / 3, k % 3) = tube.indices[k];
+  std::vector<float> two_frames = tube.positions;
+  two_frames.insert(two_frames.end(), tube.positions.begin(), tube.positions.end());
+  const absl::StatusOr<DeformingMesh> still = DeformingMesh::Create(
+      triangles, static_cast<int>(tube.positions.size() / 3), two_frames, "still");
+  ASSERT_THAT(still, IsOk());
+  DracoEncodeOptions sequential;
+  sequential.method = DracoMethod::kSequential;
+  const absl::StatusOr<std::vector<std::string>> drc = EncodeDracoFrames(*still, sequential);
+  ASSERT_THAT(drc, IsOk());
+
+  // The Draco file has no skin (this encoder writes positions only); both files move the mesh
+  // node rigidly instead.
+  GltfBuilder b;
+  GltfBuilder u;
+  for (GltfBuilder* f : {&b, &u}) {
+    const int node = f->AddMeshNode(tube.positions, tube.indices);
+    f->AddChannel(0, "spin", node, "rotation", {0, 1}, {0, 0, 0, 1, 0, 0.6f, 0, 0.8f});
+  }
+  tinygltf::Primitive& primitive = b.model().meshes[0].primitives[0];
+  tinygltf::Value::Object attributes{{"POSITION", tinygltf::Value(0)}};
+  tinygltf::Value::Object extension{
+      {"bufferView", tinygltf::Value(b.AddView((*drc)[0].data(), (*drc)[0].size()))},
+      {"attributes", tinygltf::Value(attributes)}};
+  primitive.extensions["KHR_draco_mesh_compression"] = tinygltf::Value(extension);
+  b.model().extensionsUsed.push_back("KHR_draco_mesh_compression");
+  testing::TempDir dir;
+  ASSERT_TRUE(b.Write(dir.path() / "draco.glb", true));
+  ASSERT_TRUE(u.Write(dir.path() / "plain.glb", true));
+  const absl::StatusOr<DeformingMesh> draco = ReadGltf(dir.path() / "draco.glb");
+  const absl::StatusOr<DeformingMesh> uncompressed = ReadGltf(dir.path() / "plain.glb");
+  ASSERT_THAT(draco, IsOk());
+  ASSERT_THAT(uncompressed, IsOk());
+  EXPECT_EQ(draco->positions(), uncompressed->positions());
+  EXPECT_EQ(draco->num_triangles(), uncompressed->num_triangles());
+  (void)plain;
+}
+
+// The skin file with one change, written as .glb; returns the read status.
+template <typename Edit>
+absl::Status ReadEdited(const std::filesystem::path& file, Edit edit,
+                        const DeformingMeshReadOptions& options = {}) {
+  GltfBuilder b = SkinFile(MakeSkinnedTube());
+  edit(b.model());
+  if (!b.Write(file, true)) return absl::InternalError("write failed");
+  return ReadGltf(file, options).status();
+}
+
+TEST(GltfTest, BadFilesAreRefusedNamingTheFileAndTheField) {
+  testing::TempDir dir;
+  const std::filesystem::path file = dir.path() / "bad.glb";
+  const std::string name = file.string();
+  using absl::StatusCode::kInvalidArgument;
+
+  EXPECT_THAT(
+      ReadEdited(file, [](tinygltf::Model& m) { m.accessors[0].count += 1; }),
+      StatusIs(kInvalidArgument,
+               AllOf(HasSubstr(name), HasSubstr("meshes[0].primitives[0].attributes.POSITION"),
+                     HasSubstr("exceeds bufferViews[0]"))));
+  EXPECT_THAT(ReadEdited(file,
+                         [](tinygltf::Model& m) {
+                           const int weights = m.meshes[0].primitives[0].attributes.at("WEIGHTS_0");
+                           m.accessors[weights].count -= 1;
+                         }),
+              StatusIs(kInvalidArgument,
+                       AllOf(HasSubstr(name),
+                             HasSubstr("attributes.WEIGHTS_0: 159 elements, POSITION has 160"))));
+  EXPECT_THAT(ReadEdited(file, [](tinygltf::Model& m) { m.meshes[0].primitives[0].mode = 1; }),
+              StatusIs(kInvalidArgument, HasSubstr("meshes[0].primitives[0].mode 1")));
+  EXPECT_THAT(ReadEdited(file, [](tinygltf::Model& m) { m.meshes[0].primitives[0].indices = 99; }),
+              StatusIs(kInvalidArgument, AllOf(HasSubstr(name), HasSubstr("indices accessor"))));
+  EXPECT_THAT(ReadEdited(file, [](tinygltf::Model& m) { m.skins[0].joints = {0}; }),
+              StatusIs(kInvalidArgument,
+                       HasSubstr("attributes.JOINTS_0: vertex 70 names joint 1, skins[0] has 1")));
+  EXPECT_THAT(ReadEdited(file,
+                         [](tinygltf::Model& m) {
+                           m.nodes[0].children = {1, 7};
+                         }),
+              StatusIs(kInvalidArgument, HasSubstr("nodes[0].children[1]: node 7 out of range")));
+  EXPECT_THAT(ReadEdited(file,
+                         [](tinygltf::Model& m) {
+                           m.accessors[m.animations[0].samplers[1].output].count -= 1;
+                         }),
+              StatusIs(kInvalidArgument, HasSubstr("animations[0].samplers[1].output: 24 values, "
+                                                   "expected 27 (9 keyframes x 3)")));
+  DeformingMeshReadOptions walk;
+  walk.animation = "walk";
+  EXPECT_THAT(
+      ReadEdited(
+          file, [](tinygltf::Model&) {}, walk),
+      StatusIs(kInvalidArgument, AllOf(HasSubstr(name), HasSubstr("no animation named 'walk'"),
+                                       HasSubstr("0 'wave'"))));
+}
+
+TEST(GltfTest, IndexOutOfRangeIsRefusedWithThePosition) {
+  GltfBuilder b;
+  b.AddMeshNode({0, 0, 0, 1, 0, 0, 0, 1, 0}, {0, 1, 3});
+  b.AddChannel(0, "", 0, "translation", {0, 1}, {0, 0, 0, 1, 0, 0});
+  testing::TempDir dir;
+  ASSERT_TRUE(b.Write(dir.path() / "i.glb", true));
+  EXPECT_THAT(
+      ReadGltf(dir.path() / "i.glb"),
+      StatusIs(
+          absl::StatusCode::kInvalidArgument,
+          HasSubstr("meshes[0].primitives[0].indices[2]: vertex 3 out of range (3 vertices)")));
+}
+
+TEST(GltfTest, TruncatedGlbIsRefusedUndecoded) {
+  testing::TempDir dir;
+  ASSERT_TRUE(SkinFile(MakeSkinnedTube()).Write(dir.path() / "full.glb", true));
+  absl::StatusOr<std::string> bytes = ReadFileToString(dir.path() / "full.glb");
+  ASSERT_THAT(bytes, IsOk());
+  for (size_t keep : {size_t{0}, size_t{11}, size_t{40}, bytes->size() / 2, bytes->size() - 1}) {
+    const std::filesystem::path cut = dir.path() / "cut.glb";
+    ASSERT_THAT(WriteStringToFile(cut, bytes->substr(0, keep)), IsOk());
+    EXPECT_THAT(ReadGltf(cut),
+                StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(cut.string())))
+        << keep << " bytes";
+  }
+}
+
+TEST(GltfTest, AnimationIsChosenByNameOrIndexAndRequiredWhenSeveral) {
+  GltfBuilder b;
+  const int node = b.AddMeshNode({0, 0, 0, 1, 0, 0, 0, 1, 0}, {0, 1, 2});
+  b.AddChannel(0, "walk", node, "translation", {0, 1}, {0, 0, 0, 1, 0, 0});
+  b.AddChannel(1, "run", node, "translation", {0, 0.5f, 1}, {0, 0, 0, 2, 0, 0, 4, 0, 0});
+  testing::TempDir dir;
+  ASSERT_TRUE(b.Write(dir.path() / "two.gltf", false));
+  const std::filesystem::path file = dir.path() / "two.gltf";
+  EXPECT_THAT(ReadGltf(file), StatusIs(absl::StatusCode::kInvalidArgument,
+                                       HasSubstr("holds 2 animations (0 'walk', 1 'run')")));
+  DeformingMeshReadOptions options;
+  options.animation = "run";
+  ASSERT_THAT(ReadGltf(file, options), IsOk());
+  EXPECT_EQ(ReadGltf(file, options)->num_frames(), 3);
+  options.animation = "0";
+  ASSERT_THAT(ReadGltf(file, options), IsOk());
+  EXPECT_EQ(ReadGltf(file, options)->num_frames(), 2);
+  options.animation = "2";
+  EXPECT_THAT(ReadGltf(file, options),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("no animation named '2'")));
+}
+
+TEST(GltfTest, PrimitivesOfSeveralNodesMergeInSceneOrder) {
+  GltfBuilder b;
+  const int first = b.AddMeshNode({0, 0, 0, 1, 0, 0, 0, 1, 0}, {0, 1, 2});
+  const int second = b.AddMeshNode({0, 0, 0, 1, 0, 0, 0, 0, 1}, {0, 1, 2});
+  b.model().nodes[second].translation = {5, 0, 0};
+  b.AddChannel(0, "", first, "translation", {0, 1}, {0, 0, 0, 0, 2, 0});
+  testing::TempDir dir;
+  ASSERT_TRUE(b.Write(dir.path() / "two.glb", true));
+  const absl::StatusOr<DeformingMesh> mesh = ReadGltf(dir.path() / "two.glb");
+  ASSERT_THAT(mesh, IsOk());
+  EXPECT_EQ(mesh->num_vertices(), 6);
+  EXPECT_EQ(mesh->num_triangles(), 2);
+  EXPECT_EQ(mesh->triangles()(1, 0), 3);
+  EXPECT_FLOAT_EQ(mesh->frame(1)(0, 1), 2.0f);  // first node moved up
+  EXPECT_FLOAT_EQ(mesh->frame(1)(3, 0), 5.0f);  // second node at its own translation
+}
+
+TEST(GltfTest, MemoryParseRefusesExternalBuffers) {
+  GltfBuilder b;
+  const int node = b.AddMeshNode({0, 0, 0, 1, 0, 0, 0, 1, 0}, {0, 1, 2});
+  b.AddChannel(0, "", node, "translation", {0, 1}, {0, 0, 0, 1, 0, 0});
+  testing::TempDir dir;
+  ASSERT_TRUE(b.Write(dir.path() / "ext.gltf", false));
+  absl::StatusOr<std::string> json = ReadFileToString(dir.path() / "ext.gltf");
+  ASSERT_THAT(json, IsOk());
+  EXPECT_THAT(ReadGltf(dir.path() / "ext.gltf"), IsOk());
+  EXPECT_THAT(ParseGltf(*json, "memory"),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("memory: not a glTF")));
+}
+
+}  // namespace
+}  // namespace gallop
