@@ -10,6 +10,7 @@ add_library(gallop_client
   compare_command.cc
   completion_command.cc
   heatmap_png.cc
+  input_flags.cc
   method_flags.cc
   rank_command.cc
   segmentation_ply.cc

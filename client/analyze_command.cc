@@ -26,7 +26,8 @@ std::string DescribeInputs(const std::vector<std::string>& inputs) {
   return absl::StrCat(inputs.size(), " files (", inputs.front(), " ... ", inputs.back(), ")");
 }
 
-absl::StatusOr<DeformingMesh> ReadInputs(const std::vector<std::string>& inputs) {
+absl::StatusOr<DeformingMesh> ReadInputs(const std::vector<std::string>& inputs,
+                                         const DeformingMeshReadOptions& read) {
   if (inputs.empty()) return UsageError("analyze: no input path given");
   std::vector<std::filesystem::path> paths;
   paths.reserve(inputs.size());
@@ -37,7 +38,7 @@ absl::StatusOr<DeformingMesh> ReadInputs(const std::vector<std::string>& inputs)
     }
     paths.emplace_back(input);
   }
-  if (paths.size() == 1) return ReadDeformingMesh(paths[0]);
+  if (paths.size() == 1) return ReadDeformingMesh(paths[0], read);
   return ReadDeformingMesh(absl::MakeConstSpan(paths));
 }
 
@@ -48,7 +49,8 @@ CLI::App* AddAnalyzeCommand(CLI::App& app, AnalyzeFlags& flags) {
       "analyze",
       "Segment one deforming mesh temporally and spatio-temporally and print its evolving graph");
   cmd->add_option("paths", flags.inputs,
-                  "A folder of .obj or .drc frames, an .obj/.pc2 file, or a list of .drc files")
+                  "A folder of .obj or .drc frames, an .obj/.pc2 file, a list of .drc files, or a "
+                  ".gltf/.glb file")
       ->required()
       ->type_name("PATH");
   cmd->add_flag("--json", flags.json, "Print one JSON document instead of the text summary");
@@ -76,7 +78,7 @@ absl::Status RunAnalyze(const AnalyzeFlags& flags, std::ostream& out, std::ostre
   const std::string source = DescribeInputs(flags.inputs);
   if (log_stages) log << "gallop: reading " << source << " ..." << std::endl;
   const auto read_start = std::chrono::steady_clock::now();
-  GALLOP_ASSIGN_OR_RETURN(const DeformingMesh mesh, ReadInputs(flags.inputs));
+  GALLOP_ASSIGN_OR_RETURN(const DeformingMesh mesh, ReadInputs(flags.inputs, flags.method.read));
   const double read_ms = MillisecondsSince(read_start);
   GALLOP_ASSIGN_OR_RETURN(const MethodOptions method, ResolveMethod(flags.method));
   GALLOP_ASSIGN_OR_RETURN(

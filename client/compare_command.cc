@@ -213,10 +213,12 @@ absl::Status RunCompare(const CompareFlags& flags, std::ostream& out, std::ostre
     GALLOP_ASSIGN_OR_RETURN(model, ReadModel(flags.model));
     model_ms = MillisecondsSince(model_start);
   }
-  GALLOP_ASSIGN_OR_RETURN(const AnalyzedAnimation a,
-                          ReadAndAnalyze(flags.a, method.analysis, log, log_stages));
-  GALLOP_ASSIGN_OR_RETURN(const AnalyzedAnimation b,
-                          ReadAndAnalyze(flags.b, method.analysis, log, log_stages));
+  GALLOP_ASSIGN_OR_RETURN(
+      const AnalyzedAnimation a,
+      ReadAndAnalyze(flags.a, flags.method.read, method.analysis, log, log_stages));
+  GALLOP_ASSIGN_OR_RETURN(
+      const AnalyzedAnimation b,
+      ReadAndAnalyze(flags.b, flags.method.read, method.analysis, log, log_stages));
   GALLOP_ASSIGN_OR_RETURN(Comparison c, Compare(a, b, method, model ? &*model : nullptr,
                                                 flags.aligner, !flags.png_out.empty()));
   CompareReport& report = c.report;

@@ -12,6 +12,7 @@
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "client/command_status.h"
+#include "client/input_flags.h"
 #include "core/io/file_util.h"
 #include "core/io/read_any.h"
 #include "core/status_macros.h"
@@ -32,6 +33,7 @@ void AddMethodFlags(CLI::App* cmd, MethodFlags& flags) {
                                absl::StrJoin(MethodOptionKeys(), ", ")))
       ->type_name("KEY=VALUE");
   flags.analysis_flags = AddAnalysisFlags(cmd, flags.analysis);
+  AddInputFlags(cmd, flags.read);
   cmd->add_flag("-v,--verbose", flags.verbose, "Log each stage on stderr even when not a terminal");
   cmd->add_flag("-q,--quiet", flags.quiet, "Never log stages on stderr");
 }
@@ -120,6 +122,7 @@ absl::StatusOr<Analysis> AnalyzeWithStageLog(const DeformingMesh& mesh, const st
 }
 
 absl::StatusOr<AnalyzedAnimation> ReadAndAnalyze(const std::string& path,
+                                                 const DeformingMeshReadOptions& read,
                                                  const AnalysisOptions& options, std::ostream& log,
                                                  bool log_stages) {
   std::error_code ec;
@@ -128,7 +131,7 @@ absl::StatusOr<AnalyzedAnimation> ReadAndAnalyze(const std::string& path,
   }
   if (log_stages) log << "gallop: reading " << path << " ..." << std::endl;
   const auto read_start = std::chrono::steady_clock::now();
-  GALLOP_ASSIGN_OR_RETURN(const DeformingMesh mesh, ReadDeformingMesh(path));
+  GALLOP_ASSIGN_OR_RETURN(const DeformingMesh mesh, ReadDeformingMesh(path, read));
   AnalyzedAnimation out;
   out.path = path;
   out.read_ms = MillisecondsSince(read_start);

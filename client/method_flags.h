@@ -15,6 +15,7 @@
 #include "core/alignment.h"
 #include "core/analysis_pipeline.h"
 #include "core/graph.h"
+#include "core/io/read_options.h"
 #include "core/method.h"
 
 namespace gallop::client {
@@ -28,12 +29,15 @@ struct MethodFlags {
   // Bound to the analysis flags; only the flags actually given override the preset.
   AnalysisOptions analysis = DefaultMethod().analysis;
   AnalysisFlagSet analysis_flags;
+  // --animation and --sample-rate (input_flags.h): how glTF inputs become frames.
+  DeformingMeshReadOptions read;
   // Stage log on stderr: shown when stderr is a terminal, forced by verbose, hidden by quiet.
   bool verbose = false;
   bool quiet = false;
 };
 
-// Registers --method, --method-option, the analysis flags, -v and -q on `cmd`, bound to
+// Registers --method, --method-option, the analysis flags, the input flags, -v and -q on `cmd`,
+// bound to
 // `flags` (which must outlive parsing).
 void AddMethodFlags(CLI::App* cmd, MethodFlags& flags);
 
@@ -71,10 +75,12 @@ struct AnalyzedAnimation {
   double analysis_ms = 0;
 };
 
-// Reads `path` (ReadDeformingMesh), checks `options` against its frame count and analyses it.
+// Reads `path` (ReadDeformingMesh with `read`), checks `options` against its frame count and
+// analyses it.
 // With `log_stages`, logs the read and each stage to `log`. Errors name the file: NOT_FOUND,
 // the reader's status, or a usage error for options the mesh cannot accept.
 absl::StatusOr<AnalyzedAnimation> ReadAndAnalyze(const std::string& path,
+                                                 const DeformingMeshReadOptions& read,
                                                  const AnalysisOptions& options, std::ostream& log,
                                                  bool log_stages);
 

@@ -90,13 +90,14 @@ absl::Status RunRank(const RankFlags& flags, std::ostream& out, std::ostream& lo
     model = *std::move(read);
     model_ms = MillisecondsSince(model_start);
   }
-  GALLOP_ASSIGN_OR_RETURN(const AnalyzedAnimation query,
-                          ReadAndAnalyze(flags.query, method.analysis, log, log_stages));
+  GALLOP_ASSIGN_OR_RETURN(
+      const AnalyzedAnimation query,
+      ReadAndAnalyze(flags.query, flags.method.read, method.analysis, log, log_stages));
   std::vector<AnalyzedAnimation> corpus;
   double read_ms = query.read_ms, analysis_ms = query.analysis_ms;
   for (const std::string& path : paths) {
-    GALLOP_ASSIGN_OR_RETURN(AnalyzedAnimation a,
-                            ReadAndAnalyze(path, method.analysis, log, log_stages));
+    GALLOP_ASSIGN_OR_RETURN(AnalyzedAnimation a, ReadAndAnalyze(path, flags.method.read,
+                                                                method.analysis, log, log_stages));
     read_ms += a.read_ms;
     analysis_ms += a.analysis_ms;
     corpus.push_back(std::move(a));

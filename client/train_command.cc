@@ -55,8 +55,8 @@ absl::Status RunTrain(const TrainFlags& flags, std::ostream& out, std::ostream& 
   std::vector<AnalyzedAnimation> corpus;
   double read_ms = 0, analysis_ms = 0;
   for (const std::string& path : paths) {
-    GALLOP_ASSIGN_OR_RETURN(AnalyzedAnimation a,
-                            ReadAndAnalyze(path, method.analysis, log, log_stages));
+    GALLOP_ASSIGN_OR_RETURN(AnalyzedAnimation a, ReadAndAnalyze(path, flags.method.read,
+                                                                method.analysis, log, log_stages));
     read_ms += a.read_ms;
     analysis_ms += a.analysis_ms;
     report.inputs.push_back(a.path);

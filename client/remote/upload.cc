@@ -5,6 +5,7 @@
 #include <system_error>
 
 #include "absl/strings/match.h"
+#include "client/input_flags.h"
 #include "core/io/draco_frames.h"
 #include "core/io/file_util.h"
 #include "core/io/read_any.h"
@@ -63,7 +64,7 @@ absl::StatusOr<UploadSource> LoadDracoFolder(const std::string& path) {
 }
 
 absl::StatusOr<UploadSource> LoadAndEncode(const std::string& path, const UploadFlags& flags) {
-  absl::StatusOr<DeformingMesh> mesh = ReadDeformingMesh(fs::path(path));
+  absl::StatusOr<DeformingMesh> mesh = ReadDeformingMesh(fs::path(path), flags.read);
   if (!mesh.ok()) return mesh.status();
   DracoEncodeOptions options;
   options.position_quantization_bits = flags.draco_bits;
@@ -113,6 +114,7 @@ void AddUploadFlags(CLI::App* cmd, UploadFlags& flags) {
                   "Position quantization of the frames the client encodes (0: lossless)")
       ->check(CLI::Range(0, 30))
       ->capture_default_str();
+  AddInputFlags(cmd, flags.read);
   cmd->add_flag("-q,--quiet", flags.quiet, "No progress display on stderr");
 }
 

@@ -15,6 +15,7 @@
 #include "absl/status/statusor.h"
 #include "absl/strings/str_cat.h"
 #include "client/remote/progress.h"
+#include "core/io/read_options.h"
 #include "gallop/v1/gallop.pb.h"
 
 namespace CLI {
@@ -34,12 +35,15 @@ struct UploadFlags {
   std::optional<int> rest_frame;
   // DracoEncodeOptions::position_quantization_bits for inputs the client encodes (0: lossless).
   int draco_bits = 0;
+  // --animation and --sample-rate (input_flags.h): how a glTF input becomes frames.
+  DeformingMeshReadOptions read;
   // Progress on stderr: redrawn in place on a terminal unless quiet.
   bool quiet = false;
 };
 
 // Registers --frame-rate, the analysis options (--theta1, --theta2, --tau-s,
-// --min-segment-voxels, --rest-frame), --draco-bits and -q/--quiet on `cmd`, bound to `flags`.
+// --min-segment-voxels, --rest-frame), --draco-bits, the input flags (--animation,
+// --sample-rate) and -q/--quiet on `cmd`, bound to `flags`.
 void AddUploadFlags(CLI::App* cmd, UploadFlags& flags);
 
 // AnimationHeader with flags' frame rate and options (name and tags left empty).
@@ -62,8 +66,9 @@ struct UploadSource {
 
 // Reads the animation at `path`: a folder of .drc frames is sent as it is (after a local decode
 // that checks it, so a bad file fails here, named); anything else ReadDeformingMesh() accepts
-// (a folder of .obj frames, an .obj/.pc2 pair) is encoded with EncodeDracoFrames() (edgebreaker;
-// sequential when edgebreaker cannot keep every vertex). Every error message names `path`.
+// (a folder of .obj frames, an .obj/.pc2 pair, a .gltf/.glb file read with flags.read) is encoded
+// with EncodeDracoFrames() (edgebreaker; sequential when edgebreaker cannot keep every vertex).
+// Every error message names `path`.
 absl::StatusOr<UploadSource> LoadUploadSource(const std::string& path, const UploadFlags& flags);
 
 // Writes one `Request` per frame of `frames` (set_frame) to `writer`, updating `progress` with

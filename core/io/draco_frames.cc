@@ -115,24 +115,10 @@ class FrameNames {
 // mesh writer produces for positions or ids) are refused before any value is read.
 bool IsNumber(draco::DataType type) { return type >= draco::DT_INT8 && type <= draco::DT_FLOAT64; }
 
-// Faces or points a frame may declare per byte of it before it is refused undecoded: Draco
-// encodes a face of a real mesh in a few bits and a point in a few bytes, so 256 per byte only
-// ever refuses a header whose counts its data cannot back.
-constexpr uint64_t kMaxElementsPerByte = 256;
-constexpr uint64_t kMinElementBound = 1 << 16;
-
 absl::StatusOr<std::unique_ptr<draco::Mesh>> DecodeOne(std::string_view bytes, int p,
                                                        const FrameNames& names) {
-  const absl::StatusOr<DracoDeclaredCounts> counts = ReadDracoDeclaredCounts(bytes);
-  if (!counts.ok()) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(names.Prefix(p), ": not a Draco mesh (", counts.status().message(), ")"));
-  }
-  const uint64_t bound = kMaxElementsPerByte * bytes.size() + kMinElementBound;
-  if (counts->faces > bound || counts->points > bound) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(names.Prefix(p), ": declares ", counts->faces, " faces and ", counts->points,
-                     " points in ", bytes.size(), " bytes, more than the data can hold"));
+  if (const absl::Status declared = CheckDracoDeclaredCounts(bytes); !declared.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat(names.Prefix(p), ": ", declared.message()));
   }
   draco::DecoderBuffer buffer;
   buffer.Init(bytes.data(), bytes.size());

@@ -119,4 +119,21 @@ absl::StatusOr<DracoDeclaredCounts> ReadDracoDeclaredCounts(std::string_view byt
                                                  ", neither sequential (0) nor edgebreaker (1)"));
 }
 
+absl::Status CheckDracoDeclaredCounts(std::string_view bytes) {
+  constexpr uint64_t kMaxElementsPerByte = 256;
+  constexpr uint64_t kMinElementBound = 1 << 16;
+  const absl::StatusOr<DracoDeclaredCounts> counts = ReadDracoDeclaredCounts(bytes);
+  if (!counts.ok()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("not a Draco mesh (", counts.status().message(), ")"));
+  }
+  const uint64_t bound = kMaxElementsPerByte * bytes.size() + kMinElementBound;
+  if (counts->faces > bound || counts->points > bound) {
+    return absl::InvalidArgumentError(absl::StrCat("declares ", counts->faces, " faces and ",
+                                                   counts->points, " points in ", bytes.size(),
+                                                   " bytes, more than the data can hold"));
+  }
+  return absl::OkStatus();
+}
+
 }  // namespace gallop

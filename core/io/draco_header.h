@@ -27,6 +27,13 @@ struct DracoDeclaredCounts {
 // than 32 levels. The message names no frame: the caller prefixes it.
 absl::StatusOr<DracoDeclaredCounts> ReadDracoDeclaredCounts(std::string_view bytes);
 
+// OK when `bytes` is a mesh bitstream ReadDracoDeclaredCounts() reads and its counts are ones
+// its data can back: at most 256 faces and points per byte plus 65536 (Draco encodes a face of a
+// real mesh in a few bits and a point in a few bytes, so this only refuses a header whose counts
+// the data cannot hold). InvalidArgument otherwise: "not a Draco mesh (...)" or "declares F faces
+// and P points in B bytes, more than the data can hold"; the caller prefixes the frame or field.
+absl::Status CheckDracoDeclaredCounts(std::string_view bytes);
+
 }  // namespace gallop
 
 #endif  // GALLOP_CORE_IO_DRACO_HEADER_H_

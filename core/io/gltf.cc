@@ -127,9 +127,10 @@ absl::StatusOr<int> ChooseAnimation(const tinygltf::Model& model, const std::str
 absl::StatusOr<DeformingMesh> FromModel(const tinygltf::Model& model, std::string source,
                                         const DeformingMeshReadOptions& options) {
   GALLOP_ASSIGN_OR_RETURN(const int animation, ChooseAnimation(model, options.animation, source));
-  GALLOP_ASSIGN_OR_RETURN(GltfScene scene, GatherGltfScene(model, source));
-  GALLOP_ASSIGN_OR_RETURN(GltfFrames frames, EvaluateGltfAnimation(model, scene, animation,
-                                                                   options.sample_rate, source));
+  GALLOP_ASSIGN_OR_RETURN(GltfScene scene, GatherGltfScene(model, source, options.max_coordinates));
+  GALLOP_ASSIGN_OR_RETURN(GltfFrames frames,
+                          EvaluateGltfAnimation(model, scene, animation, options.sample_rate,
+                                                options.max_coordinates, source));
   return DeformingMesh::Create(std::move(scene.triangles), scene.num_vertices,
                                std::move(frames.positions), std::move(source));
 }

@@ -15,7 +15,6 @@ namespace gallop {
 namespace {
 
 constexpr int64_t kMaxFrames = int64_t{1} << 20;
-constexpr int64_t kMaxFloats = int64_t{1} << 29;
 
 enum class Path { kTranslation, kRotation, kScale, kWeights };
 enum class Interpolation { kStep, kLinear, kCubicSpline };
@@ -34,13 +33,14 @@ absl::Status Invalid(absl::string_view source, absl::string_view what) {
 }
 
 absl::StatusOr<std::vector<Channel>> ReadChannels(const tinygltf::Model& model,
-                                                  const GltfScene& scene, int a,
+                                                  const GltfScene& scene, int a, int64_t max_values,
                                                   absl::string_view source) {
   const tinygltf::Animation& animation = model.animations[a];
   if (animation.channels.empty()) {
     return Invalid(source, absl::StrCat("animations[", a, "] has no channels"));
   }
   std::vector<Channel> channels;
+  int64_t total_values = 0;
   for (size_t c = 0; c < animation.channels.size(); ++c) {
     const tinygltf::AnimationChannel& in = animation.channels[c];
     const std::string field = absl::StrCat("animations[", a, "].channels[", c, "]");
@@ -114,6 +114,12 @@ absl::StatusOr<std::vector<Channel>> ReadChannels(const tinygltf::Model& model,
           source, absl::StrCat(sampler_field, ".output: ", out.values.size(), " values, expected ",
                                want, " (", out.times.size(), " keyframes x ", out.width,
                                per_key == 3 ? " x 3" : "", ")"));
+    }
+    // A sampler shared by many channels is read once per channel.
+    total_values += static_cast<int64_t>(out.times.size() + out.values.size());
+    if (total_values > max_values) {
+      return absl::ResourceExhaustedError(absl::StrCat(
+          source, ": ", field, ": the clip's keyframes exceed ", max_values, " values"));
     }
     channels.push_back(std::move(out));
   }
@@ -268,20 +274,21 @@ Eigen::Matrix4d LocalMatrix(const tinygltf::Node& node, const Pose& pose) {
 
 absl::StatusOr<GltfFrames> EvaluateGltfAnimation(const tinygltf::Model& model,
                                                  const GltfScene& scene, int animation,
-                                                 double sample_rate, absl::string_view source) {
+                                                 double sample_rate, int64_t max_coordinates,
+                                                 absl::string_view source) {
   if (animation < 0 || static_cast<size_t>(animation) >= model.animations.size()) {
     return Invalid(source, absl::StrCat("animation ", animation, " out of range (file has ",
                                         model.animations.size(), ")"));
   }
   GALLOP_ASSIGN_OR_RETURN(const std::vector<Channel> channels,
-                          ReadChannels(model, scene, animation, source));
+                          ReadChannels(model, scene, animation, max_coordinates, source));
   GltfFrames frames;
   GALLOP_ASSIGN_OR_RETURN(frames.times, SampleTimes(channels, sample_rate, animation, source));
   const int64_t per_frame = static_cast<int64_t>(scene.num_vertices) * 3;
-  if (per_frame > 0 && static_cast<int64_t>(frames.times.size()) > kMaxFloats / per_frame) {
+  if (per_frame > 0 && static_cast<int64_t>(frames.times.size()) > max_coordinates / per_frame) {
     return absl::ResourceExhaustedError(
         absl::StrCat(source, ": ", frames.times.size(), " frames of ", scene.num_vertices,
-                     " vertices exceed ", kMaxFloats, " coordinates"));
+                     " vertices exceed ", max_coordinates, " coordinates"));
   }
   frames.positions.resize(frames.times.size() * per_frame);
 
@@ -329,6 +336,7 @@ absl::StatusOr<GltfFrames> EvaluateGltfAnimation(const tinygltf::Model& model,
       for (int v = 0; v < p.num_vertices; ++v) {
         Eigen::Vector4d x(p.positions[3 * v], p.positions[3 * v + 1], p.positions[3 * v + 2], 1);
         for (size_t k = 0; k < p.targets.size(); ++k) {
+          if (p.targets[k].empty()) continue;
           for (int c = 0; c < 3; ++c) x[c] += weights[k] * p.targets[k][3 * v + c];
         }
         Eigen::Vector4d y;

@@ -34,10 +34,11 @@ struct GltfFrames {
 // node without morph targets, keyframe times that decrease, an output count that is not keyframes
 // x values (x 3 for CUBICSPLINE), a clip without channels or with fewer than 2 sample times, and a
 // sample_rate that is negative or not finite; RESOURCE_EXHAUSTED when the frames would need more
-// than 2^29 floats or 2^20 frames.
+// than `max_coordinates` floats or 2^20 frames, or the keyframes read (once per channel) more.
 absl::StatusOr<GltfFrames> EvaluateGltfAnimation(const tinygltf::Model& model,
                                                  const GltfScene& scene, int animation,
-                                                 double sample_rate, absl::string_view source);
+                                                 double sample_rate, int64_t max_coordinates,
+                                                 absl::string_view source);
 
 }  // namespace gallop
 

@@ -14,10 +14,8 @@
 namespace gallop {
 namespace {
 
-// As in draco_frames.cc: counts per byte a real stream can back, and a floor for tiny meshes.
-constexpr uint64_t kMaxElementsPerByte = 256;
-constexpr uint64_t kMinElementBound = 1 << 16;
-
+// Integer and floating-point types only: Draco converts a DT_BOOL value by reading a C++ bool,
+// undefined for bytes other than 0 and 1 (as draco_frames.cc refuses them too).
 bool IsNumber(draco::DataType type) { return type >= draco::DT_INT8 && type <= draco::DT_FLOAT64; }
 
 }  // namespace
@@ -30,14 +28,10 @@ absl::StatusOr<DracoPrimitive> DecodeDracoPrimitive(absl::string_view bytes,
     return absl::InvalidArgumentError(
         absl::StrCat(where, ".extensions.KHR_draco_mesh_compression: ", what));
   };
-  const absl::StatusOr<DracoDeclaredCounts> counts =
-      ReadDracoDeclaredCounts(std::string_view(bytes.data(), bytes.size()));
-  if (!counts.ok())
-    return error(absl::StrCat("not a Draco mesh (", counts.status().message(), ")"));
-  const uint64_t bound = kMaxElementsPerByte * bytes.size() + kMinElementBound;
-  if (counts->faces > bound || counts->points > bound) {
-    return error(absl::StrCat("declares ", counts->faces, " faces and ", counts->points,
-                              " points in ", bytes.size(), " bytes, more than the data can hold"));
+  if (const absl::Status declared =
+          CheckDracoDeclaredCounts(std::string_view(bytes.data(), bytes.size()));
+      !declared.ok()) {
+    return error(declared.message());
   }
   draco::DecoderBuffer buffer;
   buffer.Init(bytes.data(), bytes.size());

@@ -225,7 +225,7 @@ absl::Status ReadPrimitive(const tinygltf::Model& model, const tinygltf::Primiti
       const auto delta = primitive.targets[t].find("POSITION");
       if (delta == primitive.targets[t].end()) {
         // A target that moves only normals or colours displaces no position.
-        out->targets.emplace_back(out->positions.size(), 0.0f);
+        out->targets.emplace_back();
         continue;
       }
       GALLOP_ASSIGN_OR_RETURN(std::vector<float> d,
@@ -258,7 +258,8 @@ absl::Status ReadPrimitive(const tinygltf::Model& model, const tinygltf::Primiti
 
 }  // namespace
 
-absl::StatusOr<GltfScene> GatherGltfScene(const tinygltf::Model& model, absl::string_view source) {
+absl::StatusOr<GltfScene> GatherGltfScene(const tinygltf::Model& model, absl::string_view source,
+                                          int64_t max_values) {
   GltfScene scene;
   GALLOP_RETURN_IF_ERROR(CheckHierarchy(model, source, &scene));
   const size_t n = model.nodes.size();
@@ -322,6 +323,7 @@ absl::StatusOr<GltfScene> GatherGltfScene(const tinygltf::Model& model, absl::st
   std::vector<int> stack(roots.rbegin(), roots.rend());
   int64_t total_vertices = 0;
   int64_t total_triangles = 0;
+  int64_t total_values = 0;
   while (!stack.empty()) {
     const int i = stack.back();
     stack.pop_back();
@@ -373,6 +375,13 @@ absl::StatusOr<GltfScene> GatherGltfScene(const tinygltf::Model& model, absl::st
             if (out.joints[s][k] >= joints) out.joints[s][k] = 0;
           }
         }
+      }
+      total_values += static_cast<int64_t>(out.positions.size());
+      for (const auto& t : out.targets) total_values += static_cast<int64_t>(t.size());
+      for (const auto& j : out.joints) total_values += 2 * static_cast<int64_t>(j.size());
+      if (total_values > max_values) {
+        return absl::ResourceExhaustedError(absl::StrCat(
+            source, ": ", where, ": the scene's vertex data exceed ", max_values, " values"));
       }
       total_vertices += out.num_vertices;
       total_triangles += static_cast<int64_t>(out.indices.size() / 3);

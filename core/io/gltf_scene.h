@@ -35,7 +35,8 @@ struct GltfPrimitive {
   // checked) and their weights.
   std::vector<std::vector<uint32_t>> joints;
   std::vector<std::vector<float>> weights;
-  // Per morph target: num_vertices * 3 POSITION displacements.
+  // Per morph target: num_vertices * 3 POSITION displacements, or empty for a target that
+  // displaces no position.
   std::vector<std::vector<float>> targets;
 };
 
@@ -69,7 +70,11 @@ struct GltfScene {
 // wrong length, attributes whose count differs from POSITION's, indices out of range or not a
 // multiple of 3, joints beyond their skin, and every accessor fault of gltf_accessor.h.
 // KHR_draco_mesh_compression primitives are decoded (without morph targets).
-absl::StatusOr<GltfScene> GatherGltfScene(const tinygltf::Model& model, absl::string_view source);
+// RESOURCE_EXHAUSTED when the values read (positions, morph displacements, joints and weights of
+// every primitive as instanced) exceed `max_values`: a mesh instanced by many nodes, or an
+// accessor shared by many targets, is read again each time.
+absl::StatusOr<GltfScene> GatherGltfScene(const tinygltf::Model& model, absl::string_view source,
+                                          int64_t max_values);
 
 }  // namespace gallop
 

@@ -3,6 +3,7 @@
 #ifndef GALLOP_CORE_IO_READ_OPTIONS_H_
 #define GALLOP_CORE_IO_READ_OPTIONS_H_
 
+#include <cstdint>
 #include <string>
 
 namespace gallop {
@@ -15,6 +16,9 @@ struct DeformingMeshReadOptions {
   // > 0 and finite, or 0 (default) to take one frame at each distinct keyframe time of the clip's
   // samplers (the sorted union of their input times).
   double sample_rate = 0;
+  // Most frames x vertices x 3 coordinates the evaluated clip may hold (4 bytes each) before it
+  // is refused with RESOURCE_EXHAUSTED; > 0. Default 2^29 (2 GiB of positions).
+  int64_t max_coordinates = int64_t{1} << 29;
 };
 
 }  // namespace gallop

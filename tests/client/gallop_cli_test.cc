@@ -16,12 +16,14 @@
 #include "core/io/pc2.h"
 #include "core/method.h"
 #include "core/synthetic/tube.h"
+#include "tests/core/io/gltf_builder.h"
 #include "tests/test_support.h"
 
 namespace gallop {
 namespace {
 
 namespace fs = std::filesystem;
+using ::testing::AllOf;
 using ::testing::HasSubstr;
 
 using RunResult = testing::CommandResult;
@@ -107,6 +109,49 @@ TEST_F(GallopCliTest, EveryInputFormGivesTheSameKeyFrames) {
   ASSERT_EQ(from_list.exit_code, 0) << from_list.err;
   EXPECT_EQ(CanonicalKeyFrames(nlohmann::json::parse(from_list.out)),
             CanonicalKeyFrames(reference));
+}
+
+TEST_F(GallopCliTest, GltfInputGivesTheKeyFramesOfItsObjPc2AndNeedsAnAnimationWhenSeveral) {
+  const DeformingMesh tube = testing::RoundedTo4096ths(GallopCliTest::tube());
+  const fs::path pc2 = dir_.path() / "tube.pc2";
+  ASSERT_TRUE(WriteObjPc2(tube, pc2).ok());
+  testing::GltfBuilder one = testing::MorphTargetFile(tube, 30, "bend");
+  ASSERT_TRUE(one.Write(dir_.path() / "tube.glb", true));
+  // The same clip, second of two in a .gltf with its buffer in tube2.bin.
+  testing::GltfBuilder two = testing::MorphTargetFile(tube, 30, "bend");
+  two.AddChannel(1, "idle", 0, "translation", {0, 1}, {0, 0, 0, 0, 0, 0});
+  std::swap(two.model().animations[0], two.model().animations[1]);
+  ASSERT_TRUE(two.Write(dir_.path() / "tube2.gltf", false));
+
+  const RunResult reference =
+      RunGallop(dir_.path(), {"analyze", "--method", "thesis", "--json", pc2.string()});
+  ASSERT_EQ(reference.exit_code, 0) << reference.err;
+  const RunResult glb = RunGallop(dir_.path(), {"analyze", "--method", "thesis", "--json",
+                                                (dir_.path() / "tube.glb").string()});
+  ASSERT_EQ(glb.exit_code, 0) << glb.err;
+  EXPECT_EQ(nlohmann::json::parse(glb.out)["key_frames"],
+            nlohmann::json::parse(reference.out)["key_frames"]);
+  EXPECT_EQ(nlohmann::json::parse(glb.out)["frames"], 60);
+
+  const std::string gltf = (dir_.path() / "tube2.gltf").string();
+  const RunResult unchosen = RunGallop(dir_.path(), {"analyze", "--json", gltf});
+  EXPECT_EQ(unchosen.exit_code, 1);
+  EXPECT_THAT(unchosen.err, HasSubstr("holds 2 animations (0 'idle', 1 'bend')"));
+  for (const char* choice : {"bend", "1"}) {
+    const RunResult chosen = RunGallop(
+        dir_.path(), {"analyze", "--method", "thesis", "--json", "--animation", choice, gltf});
+    ASSERT_EQ(chosen.exit_code, 0) << chosen.err;
+    EXPECT_EQ(nlohmann::json::parse(chosen.out)["key_frames"],
+              nlohmann::json::parse(reference.out)["key_frames"])
+        << choice;
+  }
+  const RunResult sampled = RunGallop(
+      dir_.path(), {"analyze", "--json", "--animation", "bend", "--sample-rate", "10", gltf});
+  ASSERT_EQ(sampled.exit_code, 0) << sampled.err;
+  EXPECT_EQ(nlohmann::json::parse(sampled.out)["frames"], 20);  // 0 .. 59/30 s every 0.1 s
+  const RunResult missing = RunGallop(dir_.path(), {"analyze", "--animation", "walk", gltf});
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_THAT(missing.err, AllOf(HasSubstr(gltf), HasSubstr("no animation named 'walk'")));
 }
 
 TEST_F(GallopCliTest, TextSummaryListsTheEvolvingGraph) {

@@ -15,7 +15,9 @@
 #include <vector>
 
 #include "absl/strings/str_split.h"
+#include "core/io/pc2.h"
 #include "core/method.h"
+#include "tests/core/io/gltf_builder.h"
 #include "tests/server/gallopd_harness.h"
 #include "tests/test_support.h"
 
@@ -407,6 +409,30 @@ TEST_F(RemoteCliTest, DeletedAnimationIsNotFoundAfterwards) {
   const RunResult list = Remote({"list", "--json"});
   ASSERT_EQ(list.exit_code, 0) << list.err;
   EXPECT_EQ(ParseJson(list)["total_count"], 1);
+}
+
+TEST_F(RemoteCliTest, GltfClipIngestsAsTheSameAnimationAsItsObjPc2) {
+  StartServer();
+  absl::StatusOr<DeformingMesh> walk = ReadObjPc2(SynthPath("pony", "walk"));
+  ASSERT_TRUE(walk.ok()) << walk.status();
+  const DeformingMesh rounded = testing::RoundedTo4096ths(*walk);
+  const fs::path pc2 = dir_.path() / "walk.obj";
+  ASSERT_TRUE(WriteObjPc2(rounded, pc2).ok());
+  testing::GltfBuilder gltf = testing::MorphTargetFile(rounded, 30, "walk");
+  gltf.AddChannel(1, "idle", 0, "translation", {0, 1}, {0, 0, 0, 0, 0, 0});
+  const fs::path file = dir_.path() / "pony.glb";
+  ASSERT_TRUE(gltf.Write(file, true));
+
+  const RunResult first = Remote({"ingest", "--json", pc2.string()});
+  ASSERT_EQ(first.exit_code, 0) << first.err;
+  const RunResult unchosen = Remote({"ingest", "--json", file.string()});
+  EXPECT_EQ(unchosen.exit_code, 1);
+  EXPECT_THAT(unchosen.err, HasSubstr("holds 2 animations"));
+  const RunResult again = Remote({"ingest", "--json", "--animation", "walk", file.string()});
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  const json stored = ParseJson(again)["animations"][0];
+  EXPECT_EQ(stored["id"], ParseJson(first)["animations"][0]["id"]);
+  EXPECT_TRUE(stored["already_existed"].get<bool>());
 }
 
 TEST_F(RemoteCliTest, BadInputFilesFailNamingThemAndTheServerKeepsServing) {

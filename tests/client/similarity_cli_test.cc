@@ -62,7 +62,7 @@ const AnalyzedAnimation& Analyzed(const std::string& name) {
   if (it == cache->end()) {
     std::ostringstream log;
     absl::StatusOr<AnalyzedAnimation> a =
-        ReadAndAnalyze(Files::Get().Path(name), GraphsMethod().analysis, log, false);
+        ReadAndAnalyze(Files::Get().Path(name), {}, GraphsMethod().analysis, log, false);
     EXPECT_TRUE(a.ok()) << a.status();
     it = cache->emplace(name, *std::move(a)).first;
   }
@@ -178,7 +178,7 @@ TEST(SimilarityCliTest, TheFusedMethodRanksByTheMixOfRhoAndHistogramAffinity) {
   const auto analyzed = [&](const std::string& name) {
     std::ostringstream log;
     absl::StatusOr<AnalyzedAnimation> a =
-        ReadAndAnalyze(Files::Get().Path(name), fused.analysis, log, false);
+        ReadAndAnalyze(Files::Get().Path(name), {}, fused.analysis, log, false);
     EXPECT_TRUE(a.ok()) << a.status();
     return *std::move(a);
   };

@@ -3,13 +3,16 @@
 #ifndef GALLOP_TESTS_CORE_IO_GLTF_BUILDER_H_
 #define GALLOP_TESTS_CORE_IO_GLTF_BUILDER_H_
 
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include "core/io/tinygltf.h"
+#include "core/types.h"
 
 namespace gallop::testing {
 
@@ -112,6 +115,14 @@ class GltfBuilder {
                                        binary);
   }
 
+  // The file's bytes, .glb or .gltf with the buffer in a data: URI.
+  std::string Bytes(bool binary) {
+    std::ostringstream out;
+    tinygltf::TinyGLTF writer;
+    writer.WriteGltfSceneToStream(&model_, out, false, binary);
+    return out.str();
+  }
+
  private:
   int AddAccessor(const void* data, size_t bytes, size_t count, int type, int component_type) {
     tinygltf::Accessor accessor;
@@ -125,6 +136,45 @@ class GltfBuilder {
 
   tinygltf::Model model_;
 };
+
+// `mesh` as a morph-target animation: frame 0 is the bind pose, frame p > 0 a morph target
+// (its displacement from frame 0) that a STEP weights channel named `name` turns fully on at
+// p / fps seconds. Evaluated, it gives frame 0 + (frame p - frame 0), which is frame p exactly
+// when the coordinates are multiples of a power of two that float subtraction keeps exact.
+inline GltfBuilder MorphTargetFile(const DeformingMesh& mesh, float fps, const std::string& name) {
+  GltfBuilder b;
+  const float* base = mesh.frame(0).data();
+  const size_t n = 3 * static_cast<size_t>(mesh.num_vertices());
+  std::vector<uint32_t> indices;
+  for (int t = 0; t < mesh.num_triangles(); ++t) {
+    for (int k = 0; k < 3; ++k) indices.push_back(static_cast<uint32_t>(mesh.triangles()(t, k)));
+  }
+  const int node = b.AddMeshNode(std::vector<float>(base, base + n), indices);
+  for (int p = 1; p < mesh.num_frames(); ++p) {
+    const float* frame = mesh.frame(p).data();
+    std::vector<float> delta(n);
+    for (size_t k = 0; k < n; ++k) delta[k] = frame[k] - base[k];
+    b.model().meshes[0].primitives[0].targets.push_back(
+        {{"POSITION", b.AddFloats(delta, TINYGLTF_TYPE_VEC3)}});
+  }
+  std::vector<float> times;
+  std::vector<float> weights;
+  for (int p = 0; p < mesh.num_frames(); ++p) {
+    times.push_back(static_cast<float>(p) / fps);
+    for (int k = 1; k < mesh.num_frames(); ++k) weights.push_back(k == p ? 1.0f : 0.0f);
+  }
+  b.AddChannel(0, name, node, "weights", times, weights, "STEP");
+  return b;
+}
+
+// `mesh` with every coordinate rounded to a multiple of 2^-12, for MorphTargetFile().
+inline DeformingMesh RoundedTo4096ths(const DeformingMesh& mesh) {
+  std::vector<float> positions = mesh.positions();
+  for (float& x : positions) x = std::round(x * 4096.0f) / 4096.0f;
+  absl::StatusOr<DeformingMesh> out = DeformingMesh::Create(mesh.triangles(), mesh.num_vertices(),
+                                                            std::move(positions), mesh.source());
+  return *std::move(out);
+}
 
 }  // namespace gallop::testing
 

@@ -28,8 +28,8 @@ using ::testing::HasSubstr;
 
 constexpr double kPi = 3.14159265358979323846;
 
-// The tube of the thesis' figure 5-20 with coordinates rounded to multiples of 2^-12, so that
-// base + (frame - base) is exact in float and a morph-target file reproduces it bit for bit.
+// The tube of the thesis' figure 5-20, smaller, with coordinates rounded so that a morph-target
+// file reproduces it bit for bit.
 DeformingMesh RoundedTube() {
   synthetic::TubeOptions options = synthetic::Figure520TubeOptions();
   options.num_frames = 24;
@@ -40,50 +40,7 @@ DeformingMesh RoundedTube() {
   }
   absl::StatusOr<DeformingMesh> tube = synthetic::MakeTube(options);
   EXPECT_TRUE(tube.ok()) << tube.status();
-  std::vector<float> positions = tube->positions();
-  for (float& x : positions) x = std::round(x * 4096.0f) / 4096.0f;
-  absl::StatusOr<DeformingMesh> rounded =
-      DeformingMesh::Create(tube->triangles(), tube->num_vertices(), positions, "tube");
-  EXPECT_TRUE(rounded.ok()) << rounded.status();
-  return *std::move(rounded);
-}
-
-std::vector<uint32_t> Indices(const TriangleMatrix& triangles) {
-  std::vector<uint32_t> out;
-  for (int t = 0; t < triangles.rows(); ++t) {
-    for (int k = 0; k < 3; ++k) out.push_back(static_cast<uint32_t>(triangles(t, k)));
-  }
-  return out;
-}
-
-std::vector<float> FramePositions(const DeformingMesh& mesh, int p) {
-  const float* xyz = mesh.frame(p).data();
-  return std::vector<float>(xyz, xyz + 3 * mesh.num_vertices());
-}
-
-// One morph target per frame after the first (its displacement from frame 0), and a STEP weights
-// channel that turns target p - 1 fully on at frame p's time (p / 24 s).
-GltfBuilder MorphFile(const DeformingMesh& mesh) {
-  GltfBuilder b;
-  const int node = b.AddMeshNode(FramePositions(mesh, 0), Indices(mesh.triangles()));
-  tinygltf::Primitive& primitive = b.model().meshes[0].primitives[0];
-  const int targets = mesh.num_frames() - 1;
-  for (int p = 1; p < mesh.num_frames(); ++p) {
-    std::vector<float> delta = FramePositions(mesh, p);
-    const std::vector<float> base = FramePositions(mesh, 0);
-    for (size_t k = 0; k < delta.size(); ++k) delta[k] -= base[k];
-    b.model().meshes[0].primitives[0].targets.push_back(
-        {{"POSITION", b.AddFloats(delta, TINYGLTF_TYPE_VEC3)}});
-  }
-  (void)primitive;
-  std::vector<float> times;
-  std::vector<float> weights;
-  for (int p = 0; p < mesh.num_frames(); ++p) {
-    times.push_back(static_cast<float>(p) / 24.0f);
-    for (int k = 0; k < targets; ++k) weights.push_back(k == p - 1 ? 1.0f : 0.0f);
-  }
-  b.AddChannel(0, "bend", node, "weights", times, weights, "STEP");
-  return b;
+  return testing::RoundedTo4096ths(*tube);
 }
 
 // What the analysis pipeline outputs for a mesh, compared field by field.
@@ -108,7 +65,7 @@ TEST(GltfTest, MorphTargetAnimationReadsAsTheObjPc2OfTheSameFrames) {
   const DeformingMesh tube = RoundedTube();
   testing::TempDir dir;
   ASSERT_THAT(WriteObjPc2(tube, dir.path() / "tube.obj"), IsOk());
-  GltfBuilder b = MorphFile(tube);
+  GltfBuilder b = testing::MorphTargetFile(tube, 24, "bend");
   ASSERT_TRUE(b.Write(dir.path() / "tube.glb", true));
   ASSERT_TRUE(b.Write(dir.path() / "tube.gltf", false));
 
