@@ -11,8 +11,8 @@ cd "$(dirname "$0")/.."
 
 seconds=${1:-60}
 shift || true
-all_targets=(obj_fuzzer pc2_fuzzer draco_frames_fuzzer upload_assembler_fuzzer motion_model_fuzzer
-  blob_codec_fuzzer)
+all_targets=(obj_fuzzer pc2_fuzzer draco_frames_fuzzer gltf_fuzzer upload_assembler_fuzzer
+  motion_model_fuzzer blob_codec_fuzzer)
 targets=("$@")
 ((${#targets[@]})) || targets=("${all_targets[@]}")
 build_dir=${FUZZ_BUILD_DIR:-build/fuzz}

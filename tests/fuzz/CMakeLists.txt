@@ -20,12 +20,13 @@ endfunction()
 gallop_add_fuzzer(obj_fuzzer LIBS gallop_io)
 gallop_add_fuzzer(pc2_fuzzer LIBS gallop_io)
 gallop_add_fuzzer(draco_frames_fuzzer LIBS gallop_io)
+gallop_add_fuzzer(gltf_fuzzer LIBS gallop_io)
 gallop_add_fuzzer(upload_assembler_fuzzer LIBS gallop_fuzz_upload)
 gallop_add_fuzzer(motion_model_fuzzer LIBS gallop_similarity)
 gallop_add_fuzzer(blob_codec_fuzzer LIBS gallop_storage)
 
 # Every fuzz target, for `cmake --build --target gallop_fuzzers`.
-add_custom_target(gallop_fuzzers DEPENDS obj_fuzzer pc2_fuzzer draco_frames_fuzzer
+add_custom_target(gallop_fuzzers DEPENDS obj_fuzzer pc2_fuzzer draco_frames_fuzzer gltf_fuzzer
                                          upload_assembler_fuzzer motion_model_fuzzer
                                          blob_codec_fuzzer)
 

@@ -16,6 +16,7 @@
 #include "core/io/obj.h"
 #include "core/motion_model.h"
 #include "storage/blob_codec.h"
+#include "tests/core/io/gltf_builder.h"
 #include "tests/fuzz/fuzz_input.h"
 
 namespace gallop::fuzz {
@@ -174,6 +175,52 @@ std::vector<Seed> BlobSeeds() {
   };
 }
 
+// gltf_fuzzer seeds: the first byte is the fuzzer's option byte (0: keyframe times, the only
+// animation), then the file.
+std::vector<Seed> GltfSeeds() {
+  using gallop::testing::GltfBuilder;
+  std::vector<Seed> seeds;
+  const auto add = [&seeds](const std::string& name, GltfBuilder& b, bool binary, char mode) {
+    seeds.push_back({name, std::string(1, mode) + b.Bytes(binary)});
+  };
+  const std::vector<float> triangle = {0, 0, 0, 1, 0, 0, 0, 1, 0, 1, 1, 0};
+  {
+    GltfBuilder b;
+    const int node = b.AddMeshNode(triangle, {0, 1, 2, 1, 3, 2});
+    b.model().meshes[0].primitives[0].targets.push_back(
+        {{"POSITION", b.AddFloats({0, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0}, TINYGLTF_TYPE_VEC3)}});
+    b.AddChannel(0, "walk", node, "weights", {0, 0.5f, 1}, {0, 1, 0}, "STEP");
+    add("morph.glb", b, true, 0);
+    add("morph_sampled_by_name.gltf", b, false, 3);
+  }
+  {
+    GltfBuilder b;
+    tinygltf::Node root;
+    root.children = {1};
+    b.AddRootNode(root);
+    tinygltf::Node upper;
+    upper.translation = {0, 1, 0};
+    b.model().nodes.push_back(upper);
+    const int mesh = b.AddMeshNode(triangle, {0, 1, 2, 1, 3, 2});
+    tinygltf::Primitive& primitive = b.model().meshes[0].primitives[0];
+    primitive.attributes["JOINTS_0"] =
+        b.AddJoints({0, 1, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0});
+    primitive.attributes["WEIGHTS_0"] =
+        b.AddFloats({0.5f, 0.5f, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0}, TINYGLTF_TYPE_VEC4);
+    tinygltf::Skin skin;
+    skin.joints = {0, 1};
+    b.model().skins.push_back(skin);
+    b.model().nodes[mesh].skin = 0;
+    b.AddChannel(0, "walk", 1, "rotation", {0, 1}, {0, 0, 0, 1, 0, 0, 0.6f, 0.8f});
+    b.AddChannel(0, "walk", 0, "translation", {0, 0.25f, 1}, {0, 0, 0, 1, 0, 0, 2, 0, 0});
+    b.AddChannel(1, "run", 0, "scale", {0, 1},
+                 {0, 0, 0, 1, 1, 1, 0, 0, 0, 0, 0, 0, 2, 2, 2, 0, 0, 0}, "CUBICSPLINE");
+    add("skin_walk.glb", b, true, 2);
+    add("skin_run_sampled.glb", b, true, 7);
+  }
+  return seeds;
+}
+
 void WriteSeeds(const fs::path& dir, const std::vector<Seed>& seeds) {
   fs::create_directories(dir);
   for (const Seed& seed : seeds) {
@@ -196,6 +243,7 @@ int main(int argc, char** argv) {
   WriteSeeds(out / "obj_fuzzer", ObjSeeds());
   WriteSeeds(out / "pc2_fuzzer", Pc2Seeds());
   WriteSeeds(out / "draco_frames_fuzzer", DracoSeeds(testdata));
+  WriteSeeds(out / "gltf_fuzzer", GltfSeeds());
   WriteSeeds(out / "upload_assembler_fuzzer", UploadSeeds(testdata));
   WriteSeeds(out / "motion_model_fuzzer", ModelSeeds(testdata));
   WriteSeeds(out / "blob_codec_fuzzer", BlobSeeds());

@@ -167,10 +167,11 @@ inline GltfBuilder MorphTargetFile(const DeformingMesh& mesh, float fps, const s
   return b;
 }
 
-// `mesh` with every coordinate rounded to a multiple of 2^-12, for MorphTargetFile().
+// `mesh` with every coordinate rounded to a multiple of 2^-12, for MorphTargetFile(), and -0 made
+// +0 (the morph sum gives +0, and Draco frames, hence content hashes, tell the two apart).
 inline DeformingMesh RoundedTo4096ths(const DeformingMesh& mesh) {
   std::vector<float> positions = mesh.positions();
-  for (float& x : positions) x = std::round(x * 4096.0f) / 4096.0f;
+  for (float& x : positions) x = std::round(x * 4096.0f) / 4096.0f + 0.0f;
   absl::StatusOr<DeformingMesh> out = DeformingMesh::Create(mesh.triangles(), mesh.num_vertices(),
                                                             std::move(positions), mesh.source());
   return *std::move(out);
