@@ -28,9 +28,11 @@ add_library(gallop_io
   io/gltf_scene.cc
   io/tinygltf_impl.cc
 )
-target_link_libraries(gallop_io PUBLIC gallop_types PRIVATE draco::draco OpenMP::OpenMP_CXX
-                                                           nlohmann_json::nlohmann_json)
-target_include_directories(gallop_io PRIVATE ${DRACO_INCLUDE_DIRS} ${TINYGLTF_INCLUDE_DIR})
+target_link_libraries(gallop_io PUBLIC gallop_types PRIVATE draco::draco OpenMP::OpenMP_CXX)
+# tinygltf and nlohmann/json are header-only: their include folders, not their targets, so the
+# installed gallop::io asks nothing of them (a static library exports its private targets).
+target_include_directories(gallop_io PRIVATE ${DRACO_INCLUDE_DIRS} ${TINYGLTF_INCLUDE_DIR}
+  $<TARGET_PROPERTY:nlohmann_json::nlohmann_json,INTERFACE_INCLUDE_DIRECTORIES>)
 
 # The analysis (docs/method.md): strain, temporal and spatio-temporal segmentation, evolving graph.
 add_library(gallop_analysis
