@@ -13,6 +13,7 @@ add_library(gallop_client
   compare_command.cc
   completion_command.cc
   heatmap_png.cc
+  input_flags.cc
   match_viewer.cc
   method_flags.cc
   rank_command.cc

@@ -130,14 +130,15 @@ absl::Status RunRank(const RankFlags& flags, std::ostream& out, std::ostream& lo
   }
   // The viewer colours meshes by their key frames: keep them only when it is asked for.
   const bool keep_key_frames = !flags.html_out.empty();
-  GALLOP_ASSIGN_OR_RETURN(
-      const AnalyzedAnimation query,
-      ReadAndAnalyze(flags.query, method.analysis, log, log_stages, keep_key_frames));
+  GALLOP_ASSIGN_OR_RETURN(const AnalyzedAnimation query,
+                          ReadAndAnalyze(flags.query, flags.method.read, method.analysis, log,
+                                         log_stages, keep_key_frames));
   std::vector<AnalyzedAnimation> corpus;
   double read_ms = query.read_ms, analysis_ms = query.analysis_ms;
   for (const std::string& path : paths) {
-    GALLOP_ASSIGN_OR_RETURN(AnalyzedAnimation a, ReadAndAnalyze(path, method.analysis, log,
-                                                                log_stages, keep_key_frames));
+    GALLOP_ASSIGN_OR_RETURN(
+        AnalyzedAnimation a,
+        ReadAndAnalyze(path, flags.method.read, method.analysis, log, log_stages, keep_key_frames));
     read_ms += a.read_ms;
     analysis_ms += a.analysis_ms;
     corpus.push_back(std::move(a));

@@ -8,6 +8,7 @@
 #include "absl/strings/str_cat.h"
 #include "core/io/draco_frames.h"
 #include "core/io/file_util.h"
+#include "core/io/gltf.h"
 #include "core/io/mdd.h"
 #include "core/io/obj.h"
 #include "core/io/pc2.h"
@@ -46,7 +47,8 @@ absl::StatusOr<DeformingMesh> ReadFrameFolder(const std::filesystem::path& path)
 
 }  // namespace
 
-absl::StatusOr<DeformingMesh> ReadDeformingMesh(const std::filesystem::path& path) {
+absl::StatusOr<DeformingMesh> ReadDeformingMesh(const std::filesystem::path& path,
+                                                const DeformingMeshReadOptions& options) {
   std::error_code ec;
   const auto status = std::filesystem::status(path, ec);
   if (!std::filesystem::exists(status)) {
@@ -62,10 +64,13 @@ absl::StatusOr<DeformingMesh> ReadDeformingMesh(const std::filesystem::path& pat
   if (HasExtension(path, ".drc")) {
     return ReadDracoFrames(absl::MakeConstSpan(&path, 1));
   }
+  if (HasExtension(path, ".gltf") || HasExtension(path, ".glb")) {
+    return ReadGltf(path, options);
+  }
   return absl::InvalidArgumentError(
       absl::StrCat(path.string(),
-                   ": not a deforming mesh (expected a folder of .obj, .ply or .drc frames, or "
-                   "an .obj with its .pc2 or .mdd point cache)"));
+                   ": not a deforming mesh (expected a folder of .obj, .ply or .drc frames, "
+                   "an .obj with its .pc2 or .mdd point cache, or a .gltf/.glb file)"));
 }
 
 absl::StatusOr<DeformingMesh> ReadDeformingMesh(absl::Span<const std::filesystem::path> drc_files) {

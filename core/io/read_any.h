@@ -1,5 +1,5 @@
 // One entry point for every input form a user may hand over: a folder of per-frame .obj, .ply
-// or .drc files, an OBJ + PC2 or OBJ + MDD pair, or an explicit list of .drc files.
+// or .drc files, an OBJ + PC2 or OBJ + MDD pair, an explicit list of .drc files, or a glTF file.
 #ifndef GALLOP_CORE_IO_READ_ANY_H_
 #define GALLOP_CORE_IO_READ_ANY_H_
 
@@ -7,6 +7,7 @@
 
 #include "absl/status/statusor.h"
 #include "absl/types/span.h"
+#include "core/io/read_options.h"
 #include "core/types.h"
 
 namespace gallop {
@@ -17,10 +18,12 @@ namespace gallop {
 // - a folder holding .ply files (and no .obj or .drc) -> ReadPlyFolder();
 // - a file ending in .mdd, or an .obj with NAME.mdd and no NAME.pc2 beside it -> ReadObjMdd();
 // - a file ending in .obj or .pc2 (any case) -> ReadObjPc2();
-// - a file ending in .drc -> ReadDracoFrames({path}) (fails: one frame is not an animation).
+// - a file ending in .drc -> ReadDracoFrames({path}) (fails: one frame is not an animation);
+// - a file ending in .gltf or .glb -> ReadGltf(path, options) (the only reader `options` affect).
 // Errors: NOT_FOUND when `path` does not exist; INVALID_ARGUMENT for any other file, a folder with
 // none or more than one kind of frame file, and the chosen reader's own errors.
-absl::StatusOr<DeformingMesh> ReadDeformingMesh(const std::filesystem::path& path);
+absl::StatusOr<DeformingMesh> ReadDeformingMesh(const std::filesystem::path& path,
+                                                const DeformingMeshReadOptions& options = {});
 
 // ReadDracoFrames(drc_files): the frames in the given order. NOT_FOUND for a missing file;
 // INVALID_ARGUMENT for an empty list or a file whose extension is not .drc.
