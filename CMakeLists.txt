@@ -49,6 +49,9 @@ if(GALLOP_BUILD_SERVER)
   find_package(spdlog REQUIRED)
   find_package(SQLite3 REQUIRED)
   find_package(OpenSSL REQUIRED)
+  # Debian's prometheus-cpp-dev: the metrics registry and text format (core) and the HTTP
+  # endpoint of --metrics-listen (pull, over civetweb).
+  find_package(prometheus-cpp CONFIG REQUIRED)
 endif()
 if(GALLOP_BUILD_TESTS)
   find_package(GTest REQUIRED)

@@ -19,6 +19,10 @@ services:
     # health check below needs --tls-ca too.
     ports:
       - "127.0.0.1:50051:50051"
+      # Prometheus metrics (with the two GALLOP_METRICS_ variables below): scrape
+      # 127.0.0.1:9464/metrics from the host. Inside the container gallopd must bind 0.0.0.0 for
+      # the published port to reach it, hence --metrics-allow-remote.
+      # - "127.0.0.1:9464:9464"
     environment:
       GALLOP_LOG_LEVEL: info
       # GALLOP_TLS_CERT: /run/secrets/gallop-cert.pem
@@ -26,6 +30,8 @@ services:
       # GALLOP_TOKEN_FILE: /run/secrets/gallop-tokens
       # GALLOP_THREADS: "4"
       # GALLOP_RETRAIN_FACTOR: "2"
+      # GALLOP_METRICS_LISTEN: 0.0.0.0:9464
+      # GALLOP_METRICS_ALLOW_REMOTE: "true"
     volumes:
       - gallop-data:/var/lib/gallop
     # Through the standard gRPC health service (grpc.health.v1), as load balancers ask it.

@@ -11,7 +11,7 @@ packages=(
   libabsl-dev libeigen3-dev libdraco-dev libsqlite3-dev libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev nlohmann-json3-dev libpng-dev zlib1g-dev libnauty2-dev
-  clang-format openssl help2man libomp-dev
+  clang-format openssl help2man libomp-dev prometheus-cpp-dev
   python3 python3-grpcio python3-protobuf python3-numpy draco
 )
 test_packages=(

@@ -50,7 +50,8 @@ for file in index.html match_viewer.js three.js matches.js; do
 done
 grep -q 'window.THREE' "$work/view/three.js" || grep -q 'var THREE' "$work/view/three.js" ||
   fail "three.js of the viewer defines no THREE"
-gallopd --listen 127.0.0.1:0 --db "$work/gallop.db" >"$work/gallopd.out" 2>"$work/gallopd.err" &
+gallopd --listen 127.0.0.1:0 --db "$work/gallop.db" --metrics-listen 127.0.0.1:0 \
+  >"$work/gallopd.out" 2>"$work/gallopd.err" &
 server_pid=$!
 address=
 for _ in $(seq 300); do
@@ -71,6 +72,14 @@ done
 gallop health --server "$address" -q || fail "gallop health"
 gallop ingest --server "$address" "$work/anim/horse-gallop-syn.obj" >/dev/null || fail "ingest"
 gallop list --server "$address" | grep -q horse-gallop-syn || fail "list does not show the ingest"
+# The Prometheus endpoint (prometheus-cpp's shared libraries from the package's dependencies)
+# counted that ingest.
+metrics_port=$(sed -n 's/.*metrics listening on [^ ]*:\([0-9]*\).*/\1/p' "$work/gallopd.err")
+[[ -n $metrics_port ]] || fail "the installed gallopd logged no metrics address"
+exec 3<>"/dev/tcp/127.0.0.1/$metrics_port"
+printf 'GET /metrics HTTP/1.0\r\nHost: 127.0.0.1\r\n\r\n' >&3
+grep -q '^gallop_rpc_requests_total{code="OK",rpc="Ingest"} 1' <&3 || fail "GET /metrics"
+exec 3<&-
 # The Python client the package installs, for Debian's python3, from outside the source tree.
 (cd "$work" && /usr/bin/python3 -c 'import sys
 from gallop import Client

@@ -13,6 +13,8 @@ add_library(gallop_server
   ingest_stream.cc
   label_index.cc
   logging.cc
+  metrics.cc
+  metrics_endpoint.cc
   model_manager.cc
   motion_service.cc
   query_ranking.cc
@@ -26,8 +28,9 @@ target_include_directories(gallop_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gallop_server
   PUBLIC gallop_proto gallop_rpc_status_proto gallop_io gallop_storage gallop_method gallop_similarity gallop_pipeline gRPC::grpc++
          absl::status absl::statusor absl::synchronization absl::time absl::flat_hash_map
+         prometheus-cpp::core
   PRIVATE CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX
-          absl::strings absl::str_format OpenSSL::Crypto)
+          prometheus-cpp::pull absl::strings absl::str_format OpenSSL::Crypto)
 
 add_executable(gallopd main.cc)
 target_compile_definitions(gallopd PRIVATE GALLOP_VERSION="${PROJECT_VERSION}")

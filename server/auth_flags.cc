@@ -103,4 +103,15 @@ absl::Status CheckListenExposure(const ServerOptions& o) {
                    "on loopback only)"));
 }
 
+absl::Status CheckMetricsExposure(const ServerOptions& o) {
+  if (o.metrics_listen.empty() || o.metrics_allow_remote ||
+      IsLoopbackListenAddress(o.metrics_listen)) {
+    return absl::OkStatus();
+  }
+  return absl::FailedPreconditionError(
+      absl::StrCat("--metrics-listen ", o.metrics_listen,
+                   " is reachable from other machines, where anyone could read the server's "
+                   "metrics over plain HTTP: add --metrics-allow-remote to accept that"));
+}
+
 }  // namespace gallop::server

@@ -47,6 +47,11 @@ std::string DescribeAuthentication(const ServerOptions& options);
 // --tls-client-ca, or --insecure.
 absl::Status CheckListenExposure(const ServerOptions& options);
 
+// FAILED_PRECONDITION when --metrics-listen is reachable from other machines (not loopback, as
+// for --listen) without --metrics-allow-remote: the endpoint is plain HTTP that anyone who
+// reaches it can read, whatever protects --listen. OK when there is no --metrics-listen.
+absl::Status CheckMetricsExposure(const ServerOptions& options);
+
 }  // namespace gallop::server
 
 #endif  // GALLOP_SERVER_AUTH_FLAGS_H_

@@ -42,6 +42,8 @@
 #include "server/auth_service.h"
 #include "server/cpu_budget.h"
 #include "server/logging.h"
+#include "server/metrics.h"
+#include "server/metrics_endpoint.h"
 #include "server/model_manager.h"
 #include "server/motion_service.h"
 #include "server/readiness_gate.h"
@@ -142,9 +144,12 @@ bool UsageIsValid(const ServerOptions& options) {
     Fail(s);
     return false;
   }
-  if (absl::Status s = gallop::server::CheckListenExposure(options); !s.ok()) {
-    spdlog::critical("{}", std::string(s.message()));
-    return false;
+  for (const absl::Status& s : {gallop::server::CheckListenExposure(options),
+                                gallop::server::CheckMetricsExposure(options)}) {
+    if (!s.ok()) {
+      spdlog::critical("{}", std::string(s.message()));
+      return false;
+    }
   }
   return true;
 }
@@ -255,6 +260,18 @@ void AnnounceListening(const ServerOptions& o, int port) {
   spdlog::info("listening on {} ({}); starting", address, o.tls_cert.empty() ? "plaintext" : "TLS");
 }
 
+// The --metrics-listen endpoint (none when the flag is empty), listening once this returns; logs
+// "metrics listening on HOST:PORT".
+absl::StatusOr<std::unique_ptr<gallop::server::MetricsEndpoint>> StartMetrics(
+    const ServerOptions& o, const std::shared_ptr<gallop::server::ServerMetrics>& metrics) {
+  if (o.metrics_listen.empty()) return nullptr;
+  GALLOP_ASSIGN_OR_RETURN(std::unique_ptr<gallop::server::MetricsEndpoint> endpoint,
+                          gallop::server::MetricsEndpoint::Start(o.metrics_listen, metrics));
+  spdlog::info("metrics listening on {} (GET /metrics)",
+               BoundAddress(o.metrics_listen, endpoint->port()));
+  return endpoint;
+}
+
 // Health of the server as a whole ("") and of gallop.v1.Motion.
 void SetMotionServing(grpc::Server& server, bool serving) {
   grpc::HealthCheckServiceInterface* health = server.GetHealthCheckService();
@@ -326,6 +343,14 @@ int RunServer(const ServerOptions& options) {
   absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> credentials = Credentials(options);
   if (!credentials.ok()) return Fail(credentials.status());
 
+  // The metrics outlive everything below; their scrape-time gauges read the service and the
+  // models only between SetServingGauges and the shutdown.
+  const auto metrics = std::make_shared<gallop::server::ServerMetrics>(
+      GALLOP_VERSION, absl::ToDoubleSeconds(absl::Now() - absl::UnixEpoch()));
+  absl::StatusOr<std::unique_ptr<gallop::server::MetricsEndpoint>> metrics_endpoint =
+      StartMetrics(options, metrics);
+  if (!metrics_endpoint.ok()) return Fail(metrics_endpoint.status());
+
   // The port opens first, with every rpc answering UNAVAILABLE and health NOT_SERVING until the
   // stored analyses are checked and the model is loaded.
   gallop::server::ReadinessGate gate;
@@ -354,8 +379,17 @@ int RunServer(const ServerOptions& options) {
   if (!started.ok()) return Fail(started.status());
   models = std::move(*started);
 
-  const gallop::server::ServiceOptions service_options = ServiceOptionsFor(options, *method);
+  gallop::server::ServiceOptions service_options = ServiceOptionsFor(options, *method);
+  service_options.metrics = metrics.get();
   service.emplace(store.get(), models.get(), service_options);
+  metrics->SetServingGauges([&service, &models] {
+    return gallop::server::ServingGauges{
+        .compute_slots_in_use = service->compute_slots_in_use(),
+        .compute_slots = service->compute_slots(),
+        .animations_stored = models->corpus_size(),
+        .model_version = models->state()->version,
+    };
+  });
   authorized.emplace(&*service, authenticator->get());
   gate.Open(gallop::server::AuthenticatesCallers(options)
                 ? static_cast<gallop::v1::Motion::Service*>(&*authorized)
@@ -364,6 +398,8 @@ int RunServer(const ServerOptions& options) {
   LogServing(options, service_options, *method);
 
   const int signal_number = ServeUntilSignal(options, **authenticator);
+  // The gauges read the service and the models, which ShutDown ends.
+  metrics->SetServingGauges(nullptr);
   ShutDown(signal_number, options, **server, models, store);
   return 0;
 }

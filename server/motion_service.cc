@@ -185,11 +185,16 @@ class UploadPlace {
   bool held_ = false;
 };
 
-// One log line per request, written when the handler finishes.
+// One log line per request, written when the handler finishes, and the request counted in the
+// service's metrics.
 class MotionServiceImpl::RequestLog {
  public:
-  RequestLog(const char* rpc, grpc::ServerContext* context, std::atomic<uint64_t>* counter)
-      : rpc_(rpc), context_(context), start_(absl::Now()), caller_(CurrentCallerName()) {
+  RequestLog(const char* rpc, grpc::ServerContext* context, MotionServiceImpl& service)
+      : rpc_(rpc),
+        context_(context),
+        metrics_(service.options_.metrics),
+        start_(absl::Now()),
+        caller_(CurrentCallerName()) {
     // A client-chosen id (metadata x-request-id, printable, <= 64 bytes) lets logs on both
     // sides be matched; otherwise a per-process counter.
     const auto& metadata = context->client_metadata();
@@ -199,7 +204,7 @@ class MotionServiceImpl::RequestLog {
                     [](char c) { return std::isgraph(static_cast<unsigned char>(c)) != 0; })) {
       id_.assign(it->second.data(), it->second.size());
     } else {
-      id_ = absl::StrCat("r", counter->fetch_add(1));
+      id_ = absl::StrCat("r", service.next_request_.fetch_add(1));
     }
   }
 
@@ -207,7 +212,11 @@ class MotionServiceImpl::RequestLog {
   void set_detail(std::string detail) { detail_ = std::move(detail); }
 
   grpc::Status Finish(const absl::Status& status) {
-    const double ms = absl::ToDoubleMilliseconds(absl::Now() - start_);
+    const absl::Duration elapsed = absl::Now() - start_;
+    const double ms = absl::ToDoubleMilliseconds(elapsed);
+    if (metrics_ != nullptr) {
+      metrics_->ObserveRpc(rpc_, status.code(), absl::ToDoubleSeconds(elapsed));
+    }
     context_->AddTrailingMetadata("x-request-id", id_);
     const std::string code = absl::StatusCodeToString(status.code());
     const std::string detail =
@@ -229,6 +238,7 @@ class MotionServiceImpl::RequestLog {
  private:
   const char* rpc_;
   grpc::ServerContext* context_;
+  ServerMetrics* metrics_;
   absl::Time start_;
   // The authenticated caller (server/auth_service.h), "-" without authentication.
   std::string caller_;
@@ -286,6 +296,15 @@ absl::Time MotionServiceImpl::DeadlineOf(const grpc::ServerContext* context) con
   return std::min(deadline, absl::Now() + options_.max_model_wait);
 }
 
+absl::Status MotionServiceImpl::AcquireSlot(absl::Time deadline,
+                                            const std::function<bool()>& cancelled,
+                                            ComputeSlots::Lease* lease) {
+  const absl::Time start = absl::Now();
+  absl::Status acquired = slots_.Acquire(deadline, cancelled, lease);
+  if (options_.metrics != nullptr) options_.metrics->ObserveSlotWait(SecondsSince(start));
+  return acquired;
+}
+
 GedCache* MotionServiceImpl::DtwCache(const ServingState& state) {
   if (state.cache != nullptr) return state.cache.get();
   return &default_cache_;
@@ -297,7 +316,7 @@ GedCache* MotionServiceImpl::DtwCache(const ServingState& state) {
 grpc::Status MotionServiceImpl::Ingest(grpc::ServerContext* context,
                                        grpc::ServerReader<v1::IngestRequest>* reader,
                                        v1::IngestResponse* response) {
-  RequestLog log("Ingest", context, &next_request_);
+  RequestLog log("Ingest", context, *this);
   return log.Finish(DoIngest(context, reader, response, log));
 }
 
@@ -355,7 +374,7 @@ absl::Status MotionServiceImpl::DoIngest(grpc::ServerContext* context,
   }
 
   ComputeSlots::Lease lease;
-  GALLOP_RETURN_IF_ERROR(slots_.Acquire(
+  GALLOP_RETURN_IF_ERROR(AcquireSlot(
       DeadlineOf(context), [context] { return context->IsCancelled(); }, &lease));
   GALLOP_ASSIGN_OR_RETURN(AnalysedFrames analysed,
                           AnalyseDecoded(*upload.mesh, header.options, upload.decode_seconds));
@@ -388,6 +407,11 @@ absl::Status MotionServiceImpl::DoIngest(grpc::ServerContext* context,
   std::vector<storage::StageTiming> timings = std::move(analysed.timings);
   if (commit.model_version != 0) timings.push_back({"labelling", commit.labelling_seconds});
   timings.push_back({"store", commit.store_seconds});
+  if (options_.metrics != nullptr) {
+    for (const storage::StageTiming& timing : timings) {
+      options_.metrics->ObserveIngestStage(timing.stage, timing.seconds);
+    }
+  }
   response->set_animation_id(commit.inserted.id);
   response->set_already_existed(false);
   response->set_content_hash(upload.content_hash);
@@ -407,7 +431,7 @@ absl::Status MotionServiceImpl::DoIngest(grpc::ServerContext* context,
 grpc::Status MotionServiceImpl::Query(grpc::ServerContext* context,
                                       grpc::ServerReader<v1::QueryRequest>* reader,
                                       v1::QueryResponse* response) {
-  RequestLog log("Query", context, &next_request_);
+  RequestLog log("Query", context, *this);
   return log.Finish(DoQuery(context, reader, response, log));
 }
 
@@ -525,7 +549,7 @@ absl::StatusOr<MotionServiceImpl::ResolvedTarget> MotionServiceImpl::ResolveUplo
   {
     // The slot covers the analysis only, not the wait for a first model below.
     ComputeSlots::Lease lease;
-    GALLOP_RETURN_IF_ERROR(slots_.Acquire(DeadlineOf(call.context), call.cancelled, &lease));
+    GALLOP_RETURN_IF_ERROR(AcquireSlot(DeadlineOf(call.context), call.cancelled, &lease));
     analysed = AnalyseDecoded(*upload.mesh, upload_header.options, upload.decode_seconds);
   }
   GALLOP_RETURN_IF_ERROR(analysed.status());
@@ -556,7 +580,7 @@ absl::StatusOr<MotionServiceImpl::ResolvedTarget> MotionServiceImpl::ResolveUplo
 grpc::Status MotionServiceImpl::Compare(grpc::ServerContext* context,
                                         const v1::CompareRequest* request,
                                         v1::CompareResponse* response) {
-  RequestLog log("Compare", context, &next_request_);
+  RequestLog log("Compare", context, *this);
   log.set_detail(absl::StrCat("first=", request->first_id(), " second=", request->second_id()));
   return log.Finish(DoCompare(context, *request, response));
 }
@@ -621,7 +645,7 @@ absl::Status MotionServiceImpl::DoCompare(grpc::ServerContext* context,
 grpc::Status MotionServiceImpl::GetAnimation(grpc::ServerContext* context,
                                              const v1::GetAnimationRequest* request,
                                              v1::Animation* response) {
-  RequestLog log("GetAnimation", context, &next_request_);
+  RequestLog log("GetAnimation", context, *this);
   log.set_detail(absl::StrCat("id=", request->id()));
   const auto run = [&]() -> absl::Status {
     GALLOP_RETURN_IF_ERROR(CheckId("id", request->id()));
@@ -638,7 +662,7 @@ grpc::Status MotionServiceImpl::GetAnimation(grpc::ServerContext* context,
 grpc::Status MotionServiceImpl::ListAnimations(grpc::ServerContext* context,
                                                const v1::ListAnimationsRequest* request,
                                                v1::ListAnimationsResponse* response) {
-  RequestLog log("ListAnimations", context, &next_request_);
+  RequestLog log("ListAnimations", context, *this);
   const auto run = [&]() -> absl::Status {
     if (request->page_size() < 0) {
       return absl::InvalidArgumentError(
@@ -668,7 +692,7 @@ grpc::Status MotionServiceImpl::ListAnimations(grpc::ServerContext* context,
 grpc::Status MotionServiceImpl::DeleteAnimation(grpc::ServerContext* context,
                                                 const v1::DeleteAnimationRequest* request,
                                                 v1::DeleteAnimationResponse*) {
-  RequestLog log("DeleteAnimation", context, &next_request_);
+  RequestLog log("DeleteAnimation", context, *this);
   log.set_detail(absl::StrCat("id=", request->id()));
   const auto run = [&]() -> absl::Status {
     GALLOP_RETURN_IF_ERROR(CheckId("id", request->id()));
@@ -680,7 +704,7 @@ grpc::Status MotionServiceImpl::DeleteAnimation(grpc::ServerContext* context,
 grpc::Status MotionServiceImpl::GetAnalysis(grpc::ServerContext* context,
                                             const v1::GetAnalysisRequest* request,
                                             v1::Analysis* response) {
-  RequestLog log("GetAnalysis", context, &next_request_);
+  RequestLog log("GetAnalysis", context, *this);
   log.set_detail(absl::StrCat("id=", request->id()));
   const auto run = [&]() -> absl::Status {
     const int64_t id = request->id();
@@ -705,7 +729,7 @@ grpc::Status MotionServiceImpl::GetAnalysis(grpc::ServerContext* context,
 grpc::Status MotionServiceImpl::ExportAnimation(
     grpc::ServerContext* context, const v1::ExportAnimationRequest* request,
     grpc::ServerWriter<v1::ExportAnimationResponse>* writer) {
-  RequestLog log("ExportAnimation", context, &next_request_);
+  RequestLog log("ExportAnimation", context, *this);
   log.set_detail(absl::StrCat("id=", request->id()));
   return log.Finish(DoExport(context, *request, writer));
 }
@@ -736,7 +760,7 @@ absl::Status MotionServiceImpl::DoExport(grpc::ServerContext* context,
 grpc::Status MotionServiceImpl::TrainModel(grpc::ServerContext* context,
                                            const v1::TrainModelRequest* request,
                                            grpc::ServerWriter<v1::TrainModelProgress>* writer) {
-  RequestLog log("TrainModel", context, &next_request_);
+  RequestLog log("TrainModel", context, *this);
   return log.Finish(DoTrain(context, *request, writer, log));
 }
 
@@ -771,7 +795,7 @@ absl::Status MotionServiceImpl::DoTrain(grpc::ServerContext* context,
 
 grpc::Status MotionServiceImpl::GetModel(grpc::ServerContext* context, const v1::GetModelRequest*,
                                          v1::Model* response) {
-  RequestLog log("GetModel", context, &next_request_);
+  RequestLog log("GetModel", context, *this);
   const std::shared_ptr<const ServingState> state = models_->state();
   if (state->model == nullptr) {
     return log.Finish(absl::NotFoundError(absl::StrCat(

@@ -19,6 +19,7 @@
 #include "server/compute_slots.h"
 #include "server/idle_watchdog.h"
 #include "server/ingest_stream.h"
+#include "server/metrics.h"
 #include "server/model_manager.h"
 #include "server/upload_budget.h"
 #include "storage/store.h"
@@ -47,6 +48,9 @@ struct ServiceOptions {
   // An upload whose client sends no message for this long is cancelled and stores nothing
   // (--upload-idle-timeout), > 0.
   absl::Duration upload_idle_timeout = absl::Seconds(30);
+  // Where rpcs, compute-slot waits and ingest stage times are counted (--metrics-listen); null
+  // counts nothing. Must outlive the service.
+  ServerMetrics* metrics = nullptr;
 };
 
 class MotionServiceImpl final : public v1::Motion::Service {
@@ -77,6 +81,10 @@ class MotionServiceImpl final : public v1::Motion::Service {
                           grpc::ServerWriter<v1::TrainModelProgress>* writer) override;
   grpc::Status GetModel(grpc::ServerContext* context, const v1::GetModelRequest* request,
                         v1::Model* response) override;
+
+  // Compute slots held by requests now, and in all (for the metrics' gauges).
+  int compute_slots_in_use() const { return slots_.in_use(); }
+  int compute_slots() const { return slots_.slots(); }
 
  private:
   class RequestLog;
@@ -119,6 +127,9 @@ class MotionServiceImpl final : public v1::Motion::Service {
   // The cache DTW/mDTW use: the model's when one exists, else the service's own.
   GedCache* DtwCache(const ServingState& state);
   absl::Time DeadlineOf(const grpc::ServerContext* context) const;
+  // slots_.Acquire(), its wait counted in the metrics.
+  absl::Status AcquireSlot(absl::Time deadline, const std::function<bool()>& cancelled,
+                           ComputeSlots::Lease* lease);
   // Takes one of the max_concurrent_uploads places into `place` (RESOURCE_EXHAUSTED when none
   // is free) and starts the idle watch of the upload `context` serves.
   absl::Status AdmitUpload(grpc::ServerContext* context, class UploadPlace* place,

@@ -96,6 +96,14 @@ void AddServerFlags(CLI::App* app, ServerOptions* o) {
       ->capture_default_str();
   app->add_option("--method-option", o->method_options,
                   "KEY=VALUE override of one option of the preset (repeatable)");
+  app->add_option("--metrics-listen", o->metrics_listen,
+                  "host:port of a Prometheus endpoint, GET /metrics over plain HTTP (off unless "
+                  "given; loopback only without --metrics-allow-remote)")
+      ->envname("GALLOP_METRICS_LISTEN")
+      ->type_name("HOST:PORT");
+  app->add_flag("--metrics-allow-remote", o->metrics_allow_remote,
+                "allow a --metrics-listen address other machines can reach")
+      ->envname("GALLOP_METRICS_ALLOW_REMOTE");
   AddAuthFlags(app, o);
 }
 

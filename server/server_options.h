@@ -72,6 +72,12 @@ struct ServerOptions {
   // --method-option (repeatable).
   std::string method = "default";
   std::vector<std::string> method_options;
+  // host:port of the Prometheus endpoint (GET /metrics, plain HTTP, no authentication); empty
+  // (the default) serves none; port 0 picks a free one (logged). --metrics-listen.
+  std::string metrics_listen;
+  // Allow a --metrics-listen address reachable from other machines (not loopback).
+  // --metrics-allow-remote.
+  bool metrics_allow_remote = false;
 
   // Authentication (server/auth.h, server/auth_authenticator.h). --token-file: the callers'
   // token hashes, names and roles, reloaded on SIGHUP. --tls-client-ca: PEM roots that client

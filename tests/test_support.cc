@@ -1,5 +1,9 @@
 #include "tests/test_support.h"
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <sys/time.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -120,6 +124,49 @@ Graph MakeGraph(int n, std::vector<std::pair<int32_t, int32_t>> edges, std::stri
   edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
   g.edges = std::move(edges);
   return g;
+}
+
+absl::StatusOr<HttpResponse> HttpGetLoopback(int port, const std::string& path) {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  if (fd < 0) return absl::InternalError("HttpGetLoopback: socket() failed");
+  struct Closer {
+    int fd;
+    ~Closer() { close(fd); }
+  } closer{fd};
+  timeval timeout{10, 0};
+  setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
+  setsockopt(fd, SOL_SOCKET, SO_SNDTIMEO, &timeout, sizeof timeout);
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_port = htons(static_cast<uint16_t>(port));
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  if (connect(fd, reinterpret_cast<const sockaddr*>(&address), sizeof address) != 0) {
+    return absl::UnavailableError("HttpGetLoopback: cannot connect to 127.0.0.1:" +
+                                  std::to_string(port));
+  }
+  const std::string request =
+      "GET " + path + " HTTP/1.0\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n";
+  for (size_t sent = 0; sent < request.size();) {
+    const ssize_t n = send(fd, request.data() + sent, request.size() - sent, MSG_NOSIGNAL);
+    if (n <= 0) return absl::UnavailableError("HttpGetLoopback: send failed");
+    sent += static_cast<size_t>(n);
+  }
+  std::string answer;
+  char buffer[4096];
+  for (ssize_t n; (n = recv(fd, buffer, sizeof buffer, 0)) != 0;) {
+    if (n < 0) return absl::DeadlineExceededError("HttpGetLoopback: no answer within 10 s");
+    answer.append(buffer, static_cast<size_t>(n));
+  }
+  // "HTTP/1.1 200 OK\r\n...\r\n\r\nbody"
+  const size_t header_end = answer.find("\r\n\r\n");
+  if (answer.rfind("HTTP/", 0) != 0 || header_end == std::string::npos ||
+      answer.find(' ') == std::string::npos) {
+    return absl::DataLossError("HttpGetLoopback: the answer is not HTTP: " + answer.substr(0, 80));
+  }
+  HttpResponse response;
+  response.status = std::atoi(answer.c_str() + answer.find(' ') + 1);
+  response.body = answer.substr(header_end + 4);
+  return response;
 }
 
 }  // namespace gallop::testing

@@ -57,6 +57,16 @@ struct CommandResult {
 CommandResult RunCommand(const std::string& binary, const std::vector<std::string>& args,
                          const std::filesystem::path& scratch, const std::string& prefix = "");
 
+struct HttpResponse {
+  int status = 0;  // the status line's code, e.g. 200 or 404
+  std::string body;
+};
+
+// GET `path` from http://127.0.0.1:`port` over a plain socket (HTTP/1.0, Connection: close; no
+// redirect, no chunked encoding), waiting up to 10 s for each read. An error naming the step
+// when the connection fails or the answer is not HTTP.
+absl::StatusOr<HttpResponse> HttpGetLoopback(int port, const std::string& path);
+
 // The triangles of a side x side vertex grid (vertex j * side + i at column i, row j), two per
 // cell: 2 (side - 1)^2 triangles, counter-clockwise seen from +z.
 TriangleMatrix GridTriangles(int side);

@@ -7,6 +7,7 @@ gallop_add_test(idle_watchdog_test SOURCES idle_watchdog_test.cc LIBS gallop_ser
 gallop_add_test(label_index_test SOURCES label_index_test.cc LIBS gallop_server)
 gallop_add_test(ingest_stream_test SOURCES ingest_stream_test.cc LIBS gallop_server gallop_io)
 gallop_add_test(cpu_budget_test SOURCES cpu_budget_test.cc LIBS gallop_server)
+gallop_add_test(metrics_test SOURCES metrics_test.cc LIBS gallop_server)
 gallop_add_test(logging_test SOURCES logging_test.cc LIBS gallop_server nlohmann_json::nlohmann_json)
 gallop_add_test(proto_convert_test SOURCES proto_convert_test.cc LIBS gallop_server
   nlohmann_json::nlohmann_json)
@@ -53,6 +54,12 @@ if(GALLOP_BUILD_INTEGRATION_TESTS)
     LABEL integration)
   target_compile_definitions(gallopd_hardening_test PRIVATE GALLOPD_PATH="$<TARGET_FILE:gallopd>")
   add_dependencies(gallopd_hardening_test gallopd)
+
+  gallop_add_test(gallopd_metrics_test SOURCES gallopd_metrics_test.cc
+    LIBS gallop_gallopd_harness LABEL integration)
+  target_compile_definitions(gallopd_metrics_test PRIVATE GALLOPD_PATH="$<TARGET_FILE:gallopd>"
+    GALLOP_PROJECT_VERSION="${PROJECT_VERSION}")
+  add_dependencies(gallopd_metrics_test gallopd)
 
   gallop_add_test(gallopd_storage_test SOURCES gallopd_storage_test.cc
     LIBS gallop_gallopd_harness absl::strings absl::str_format LABEL integration)
