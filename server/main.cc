@@ -9,8 +9,10 @@
 // up; a watchdog ends the process with exit code 2 once the grace plus 30 s has passed (SQLite's
 // WAL keeps every committed write either way). SIGHUP re-reads --token-file (a file that does not
 // parse leaves the loaded tokens in force). A non-loopback --listen without TLS and caller
-// credentials, and without --insecure, exits 2, as does any flag that does not parse or lies out of
-// its range. --version prints the version.
+// credentials, and without --insecure, exits 2, as does a non-loopback --metrics-listen without
+// --metrics-allow-remote and any flag that does not parse or lies out of its range.
+// --metrics-listen serves Prometheus metrics (server/metrics.h) from before the port opens.
+// --version prints the version.
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
