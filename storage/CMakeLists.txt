@@ -8,6 +8,7 @@ add_library(gallop_storage
   sqlite_connection.cc
   sqlite_status.cc
   sqlite_store.cc
+  store_records.cc
 )
 target_include_directories(gallop_storage PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gallop_storage

@@ -129,6 +129,14 @@ class Transaction {
   Connection* connection_;
 };
 
+// The transactions SqlStore (sql_store.h) begins, found by argument-dependent lookup.
+inline absl::StatusOr<Transaction> BeginRead(Connection& c) {
+  return Transaction::Begin(c, Transaction::Mode::kRead);
+}
+inline absl::StatusOr<Transaction> BeginWrite(Connection& c) {
+  return Transaction::Begin(c, Transaction::Mode::kWrite);
+}
+
 }  // namespace gallop::storage::internal
 
 #endif  // GALLOP_STORAGE_SQLITE_CONNECTION_H_

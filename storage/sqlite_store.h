@@ -22,6 +22,7 @@
 #include "absl/base/thread_annotations.h"
 #include "absl/synchronization/mutex.h"
 #include "storage/migrations.h"
+#include "storage/sql_store.h"
 #include "storage/store.h"
 
 namespace gallop::storage {
@@ -48,7 +49,7 @@ struct SqliteStoreOptions {
   std::vector<Migration> migrations;
 };
 
-class SqliteStore final : public Store {
+class SqliteStore final : public SqlStore<internal::Connection> {
  public:
   // Opens or creates the database at `path` (parent directories are created), or a fresh private
   // in-memory database for ":memory:", and brings its schema up to date. A file it creates gets
@@ -70,60 +71,25 @@ class SqliteStore final : public Store {
   // UNAVAILABLE when a reader of another connection held the log) names the database and says that
   // the WAL keeps every committed transaction, which the next Open applies: nothing is lost.
   // Idempotent (later calls return OK). No other method may be called after it.
-  absl::Status Close();
+  absl::Status Close() override;
 
   // PRAGMA user_version of the open database.
   int schema_version() const { return schema_version_; }
 
-  // Test hook: the next InsertAnimation or ReplaceAnalysis fails with INTERNAL just before it
-  // writes to `table`
-  // ("animations", "animation_tags", "frames", "analyses", "temporal_segments",
-  // "spatiotemporal_segments", "key_frames", "label_sequences"), after the earlier tables were
-  // written in the same transaction. Empty disarms. One-shot.
-  void FailNextInsertBeforeTableForTesting(std::string table);
-
-  absl::StatusOr<InsertedAnimation> InsertAnimation(const NewAnimation& animation) override;
-  absl::StatusOr<std::optional<int64_t>> FindByContentHash(
-      const std::string& content_hash) override;
-  absl::StatusOr<AnimationRecord> GetAnimation(int64_t id) override;
-  absl::StatusOr<AnimationPage> ListAnimations(const ListRequest& request) override;
-  absl::Status DeleteAnimation(int64_t id) override;
-  absl::StatusOr<int64_t> CountAnimations() override;
-  absl::Status ReplaceAnalysis(int64_t id, const AnalysisRecord& analysis,
-                               const EvolvingGraph& evolving_graph) override;
-  absl::StatusOr<std::vector<StoredAnalysisOptions>> ListAnalysisOptions() override;
-  absl::StatusOr<std::vector<std::string>> GetFrames(int64_t id) override;
-  absl::StatusOr<std::string> GetFrame(int64_t id, int frame_index) override;
-  absl::StatusOr<AnalysisRecord> GetAnalysis(int64_t id) override;
-  absl::StatusOr<EvolvingGraph> GetEvolvingGraph(int64_t id, Detail detail) override;
-  absl::StatusOr<InsertedModel> InsertModel(const NewModel& model,
-                                            absl::Span<const AnimationLabels> labels,
-                                            bool activate) override;
-  absl::Status ActivateModel(int64_t version) override;
-  absl::StatusOr<ModelRecord> GetActiveModel() override;
-  absl::StatusOr<ModelRecord> GetModel(int64_t version) override;
-  absl::StatusOr<int64_t> PutLabelSequences(int64_t version,
-                                            absl::Span<const AnimationLabels> labels) override;
-  absl::StatusOr<std::vector<IndexedAnimation>> LoadLabelSequences(int64_t version) override;
-  absl::StatusOr<std::vector<int64_t>> ListUnlabelled(int64_t version) override;
-  absl::StatusOr<std::map<std::string, int64_t>> CountRows() override;
-
  private:
   SqliteStore() = default;
 
-  // Runs `fn(connection)` on an idle reader connection (waiting for one if all are busy), or
-  // on the writer under writer_mu_ when there are no readers.
-  template <typename Fn>
-  auto WithReader(Fn&& fn);
+  // The writer under writer_mu_.
+  Lease Writer() override;
+  // An idle reader connection (waiting for one if all are busy), or the writer when there are
+  // no readers.
+  Lease Reader() override;
 
   std::string path_;
   int schema_version_ = 0;
 
   absl::Mutex writer_mu_;
   std::unique_ptr<internal::Connection> writer_ ABSL_GUARDED_BY(writer_mu_);
-  std::string fail_before_table_ ABSL_GUARDED_BY(writer_mu_);
-  // The fault FailNextInsertBeforeTableForTesting asked for before writing `table`, once.
-  absl::Status InjectedFault(absl::string_view table) ABSL_EXCLUSIVE_LOCKS_REQUIRED(writer_mu_);
 
   // Owned reader connections; fixed after Open. Empty for in-memory databases.
   std::vector<std::unique_ptr<internal::Connection>> readers_;

@@ -302,6 +302,11 @@ class Store {
 
   // Rows per table, by table name, for tests and diagnostics (e.g. "nothing changed").
   virtual absl::StatusOr<std::map<std::string, int64_t>> CountRows() = 0;
+
+  // Finishes pending work (e.g. a checkpoint) and closes every connection; the status says
+  // whether that went cleanly, and nothing committed is lost either way. Idempotent. No other
+  // method may be called after it.
+  virtual absl::Status Close() = 0;
 };
 
 }  // namespace gallop::storage
