@@ -25,6 +25,12 @@ inline constexpr int32_t kGallopApplicationId = 0x47414C50;
 // The schema of this build, version 1 first.
 const std::vector<Migration>& SchemaMigrations();
 
+// The same steps in PostgreSQL's dialect (PostgresStore), rewritten from SchemaMigrations():
+// identity columns for AUTOINCREMENT, bigint for INTEGER, double precision for REAL, bytea for
+// BLOB, a cast check for json_valid. PostgreSQL keeps the version and application id in the
+// table gallop_schema.
+const std::vector<Migration>& PostgresSchemaMigrations();
+
 }  // namespace gallop::storage
 
 #endif  // GALLOP_STORAGE_MIGRATIONS_H_

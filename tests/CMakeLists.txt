@@ -20,6 +20,14 @@ target_include_directories(gallop_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gallop_test_support PUBLIC gallop_types absl::status absl::statusor GTest::gmock)
 target_compile_definitions(gallop_test_support PRIVATE GALLOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+# A real PostgreSQL server for the tests of one process (tests of the PostgreSQL backend).
+if(GALLOP_BUILD_SERVER)
+  add_library(gallop_postgres_server postgres_server.cc)
+  target_include_directories(gallop_postgres_server PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(gallop_postgres_server PUBLIC absl::status absl::statusor absl::strings
+                        PRIVATE PostgreSQL::PostgreSQL)
+endif()
+
 gallop_add_test(test_support_test SOURCES test_support_test.cc)
 
 add_subdirectory(core)

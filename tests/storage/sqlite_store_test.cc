@@ -10,9 +10,13 @@
 #include <thread>
 #include <vector>
 
+#include "absl/strings/ascii.h"
+#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "gtest/gtest.h"
 #include "storage/content_hash.h"
+#include "storage/postgres_store.h"
+#include "tests/postgres_server.h"
 #include "tests/test_support.h"
 
 namespace gallop::storage {
@@ -169,17 +173,41 @@ int64_t RawQueryInt(const std::filesystem::path& path, const std::string& sql) {
 }
 
 // Every behaviour of the store runs on both backings the service and the tests use.
-enum class Backing { kMemory, kFile };
+// kPostgres runs it on a fresh database of a real PostgreSQL server (tests/postgres_server.h).
+enum class Backing { kMemory, kFile, kPostgres };
 
 class SqliteStoreTest : public ::testing::TestWithParam<Backing> {
  protected:
   void SetUp() override {
+    if (GetParam() == Backing::kPostgres) {
+      absl::StatusOr<gallop::testing::PostgresServer*> server =
+          gallop::testing::PostgresServer::Shared();
+      if (absl::IsFailedPrecondition(server.status())) {
+        GTEST_SKIP() << server.status().message();
+      }
+      ASSERT_THAT(server, IsOk());
+      absl::StatusOr<std::string> uri = (*server)->CreateDatabase();
+      ASSERT_THAT(uri, IsOk());
+      auto store = PostgresStore::Open(*uri);
+      ASSERT_THAT(store, IsOk());
+      fail_next_ = [s = store->get()](std::string table) {
+        s->FailNextInsertBeforeTableForTesting(std::move(table));
+      };
+      store_ = *std::move(store);
+      return;
+    }
     path_ =
         GetParam() == Backing::kMemory ? ":memory:" : (dir_.path() / "db" / "gallop.db").string();
     auto store = SqliteStore::Open(path_);
     ASSERT_THAT(store, IsOk());
+    fail_next_ = [s = store->get()](std::string table) {
+      s->FailNextInsertBeforeTableForTesting(std::move(table));
+    };
     store_ = *std::move(store);
   }
+
+  // SqlStore::FailNextInsertBeforeTableForTesting of whichever backend runs.
+  void FailNextInsertBeforeTable(std::string table) { fail_next_(std::move(table)); }
 
   int64_t Insert(const NewAnimation& a) {
     auto inserted = store_->InsertAnimation(a);
@@ -211,12 +239,22 @@ class SqliteStoreTest : public ::testing::TestWithParam<Backing> {
 
   gallop::testing::TempDir dir_;
   std::string path_;
-  std::unique_ptr<SqliteStore> store_;
+  std::unique_ptr<Store> store_;
+  std::function<void(std::string)> fail_next_;
 };
 
 INSTANTIATE_TEST_SUITE_P(Backings, SqliteStoreTest,
-                         ::testing::Values(Backing::kMemory, Backing::kFile), [](const auto& info) {
-                           return info.param == Backing::kMemory ? "Memory" : "File";
+                         ::testing::Values(Backing::kMemory, Backing::kFile, Backing::kPostgres),
+                         [](const auto& info) {
+                           switch (info.param) {
+                             case Backing::kMemory:
+                               return "Memory";
+                             case Backing::kFile:
+                               return "File";
+                             case Backing::kPostgres:
+                               break;
+                           }
+                           return "Postgres";
                          });
 
 TEST_P(SqliteStoreTest, InsertedAnimationReadsBackIntact) {
@@ -425,7 +463,7 @@ TEST_P(SqliteStoreTest, FailureBeforeAnyTableOfTheIngestLeavesNothingBehind) {
   for (const char* table :
        {"animations", "animation_tags", "frames", "analyses", "temporal_segments",
         "spatiotemporal_segments", "key_frames", "label_sequences"}) {
-    store_->FailNextInsertBeforeTableForTesting(table);
+    FailNextInsertBeforeTable(table);
     auto inserted = store_->InsertAnimation(a);
     EXPECT_THAT(inserted, StatusIs(absl::StatusCode::kInternal)) << table;
     EXPECT_NE(inserted.status().message().find(table), absl::string_view::npos)
@@ -452,7 +490,8 @@ TEST_P(SqliteStoreTest, ConstraintViolationInTheLastInsertRollsBackTheWholeInges
   EXPECT_THAT(inserted, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_NE(inserted.status().message().find("model version 42"), absl::string_view::npos)
       << inserted.status();
-  EXPECT_NE(inserted.status().message().find("FOREIGN KEY"), absl::string_view::npos)
+  // SQLite says "FOREIGN KEY constraint failed", PostgreSQL "violates foreign key constraint".
+  EXPECT_TRUE(absl::StrContains(absl::AsciiStrToLower(inserted.status().message()), "foreign key"))
       << inserted.status();
   EXPECT_EQ(Rows(), rows);
 }
@@ -675,7 +714,7 @@ TEST_P(SqliteStoreTest, FailedReplaceAnalysisLeavesTheOldAnalysisAndLabels) {
   const NewAnimation re = MakeAnimation(3);
   for (const char* table :
        {"analyses", "temporal_segments", "spatiotemporal_segments", "key_frames"}) {
-    store_->FailNextInsertBeforeTableForTesting(table);
+    FailNextInsertBeforeTable(table);
     const absl::Status status = store_->ReplaceAnalysis(a, re.analysis, re.evolving_graph);
     EXPECT_THAT(status, StatusIs(absl::StatusCode::kInternal)) << table;
     EXPECT_EQ(Rows(), rows) << "after a fault before " << table;
@@ -882,6 +921,28 @@ TEST_P(SqliteStoreTest, AnimationsIngestedAfterTrainingAreListedUnlabelledUntilP
   EXPECT_EQ(Rows()["label_sequences"], 3);
   EXPECT_EQ(store_->PutLabelSequences(v, {Labels(late, {1}, 1)}).status().code(),
             absl::StatusCode::kInvalidArgument);
+}
+
+TEST_P(SqliteStoreTest, ConcurrentInsertsOfTheSameFramesStoreOneAnimation) {
+  constexpr int kThreads = 4;
+  std::vector<absl::StatusOr<InsertedAnimation>> results(kThreads);
+  std::vector<std::thread> threads;
+  for (int i = 0; i < kThreads; ++i) {
+    threads.emplace_back([&, i] {
+      NewAnimation a = MakeAnimation(7);
+      a.name = absl::StrCat("upload ", i);
+      results[i] = store_->InsertAnimation(a);
+    });
+  }
+  for (auto& t : threads) t.join();
+  int created = 0;
+  for (const auto& r : results) {
+    ASSERT_THAT(r, IsOk());
+    EXPECT_EQ(r->id, results[0]->id);
+    created += r->already_existed ? 0 : 1;
+  }
+  EXPECT_EQ(created, 1);
+  EXPECT_EQ(*store_->CountAnimations(), 1);
 }
 
 TEST_P(SqliteStoreTest, ConcurrentReadersSeeConsistentStateWhileOneThreadWrites) {

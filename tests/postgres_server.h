@@ -1,0 +1,43 @@
+// A real PostgreSQL server for the tests of one process: initdb in a fresh temporary directory,
+// started with pg_ctl on a free loopback port (unix socket in the same directory), stopped by
+// pg_ctl at exit. As root it runs as the unprivileged user `postgres` (runuser), which owns the
+// directory. Binaries: $GALLOP_PG_BIN, else /usr/lib/postgresql/{17,16,15}/bin.
+#ifndef GALLOP_TESTS_POSTGRES_SERVER_H_
+#define GALLOP_TESTS_POSTGRES_SERVER_H_
+
+#include <string>
+
+#include "absl/status/statusor.h"
+
+namespace gallop::testing {
+
+class PostgresServer {
+ public:
+  // The process's server, started on the first call. FAILED_PRECONDITION saying why when the
+  // binaries (or, as root, the user postgres) are missing; tests GTEST_SKIP with its message.
+  // INTERNAL naming the logs when the server would not start (a failure, not a skip).
+  static absl::StatusOr<PostgresServer*> Shared();
+
+  // A new empty database; its postgresql:// URI.
+  absl::StatusOr<std::string> CreateDatabase();
+
+  int port() const { return port_; }
+  // The server's data directory (for tests that restart it).
+  const std::string& data_dir() const { return data_dir_; }
+
+ private:
+  PostgresServer() = default;
+  absl::Status Start();
+  void Stop();
+
+  std::string bin_;
+  std::string dir_;
+  std::string data_dir_;
+  std::string run_as_;  // "runuser -u postgres --" as root, else empty
+  int port_ = 0;
+  int databases_ = 0;
+};
+
+}  // namespace gallop::testing
+
+#endif  // GALLOP_TESTS_POSTGRES_SERVER_H_
