@@ -2,13 +2,13 @@
 # Installs every build, test and benchmark dependency from Debian 12 packages.
 # Idempotent: packages already present are left alone; safe to run on every CI run.
 # --build-only: what building needs, without the programs only tests run (Blender, Chromium,
-# the fuzzing toolchain, docker-compose, pytest); the Docker image's build stage uses it.
+# the fuzzing toolchain, docker-compose, pytest, the PostgreSQL server); the Docker image's build stage uses it.
 set -euo pipefail
 
 packages=(
   build-essential cmake ninja-build pkg-config git ca-certificates
   libgrpc++-dev libprotobuf-dev protobuf-compiler protobuf-compiler-grpc grpc-proto
-  libabsl-dev libeigen3-dev libdraco-dev libsqlite3-dev libspdlog-dev libfmt-dev
+  libabsl-dev libeigen3-dev libdraco-dev libsqlite3-dev libpq-dev libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev nlohmann-json3-dev libpng-dev zlib1g-dev libnauty2-dev
   clang-format openssl help2man libomp-dev
@@ -16,6 +16,7 @@ packages=(
 )
 test_packages=(
   python3-networkx docker-compose clang libclang-rt-14-dev python3-pytest blender chromium
+  postgresql
 )
 [[ ${1:-} == --build-only ]] || packages+=("${test_packages[@]}")
 # Node.js and npm install the match viewer's npm packages (client/viewer/package-lock.json) and

@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Installs the dependencies, builds Gallop and runs every test:
-#   1. Release build, all tests (unit + integration);
+#   1. Release build, all tests (unit + integration; the PostgreSQL variants of the store tests
+#      and gallopd_postgres_test start their own PostgreSQL server from the postgresql package,
+#      as the user postgres when run as root);
 #   2. the Debian package of that build, installed and used (deploy/package-test.sh), and the
 #      compose file checked by Debian's docker-compose (deploy/check-compose.sh);
 #   3. ASan + UBSan build, the unit tests;

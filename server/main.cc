@@ -49,7 +49,7 @@
 #include "server/stored_analysis.h"
 #include "spdlog/sinks/stdout_color_sinks.h"
 #include "spdlog/spdlog.h"
-#include "storage/sqlite_store.h"
+#include "storage/open_store.h"
 
 namespace {
 
@@ -149,12 +149,13 @@ bool UsageIsValid(const ServerOptions& options) {
   return true;
 }
 
-// Opens --db (creating or migrating it) and logs its schema version.
-absl::StatusOr<std::unique_ptr<gallop::storage::SqliteStore>> OpenStore(const ServerOptions& o) {
-  GALLOP_ASSIGN_OR_RETURN(std::unique_ptr<gallop::storage::SqliteStore> store,
-                          gallop::storage::SqliteStore::Open(o.db));
-  spdlog::info("database {} open (schema version {})", o.db, store->schema_version());
-  return store;
+// Opens --db (an SQLite path or a postgresql:// URI; creating or migrating it) and logs its
+// schema version.
+absl::StatusOr<std::unique_ptr<gallop::storage::Store>> OpenStore(const ServerOptions& o) {
+  GALLOP_ASSIGN_OR_RETURN(gallop::storage::OpenedStore opened, gallop::storage::OpenStore(o.db));
+  spdlog::info("{} database {} open (schema version {})", opened.backend, opened.display_name,
+               opened.schema_version);
+  return std::move(opened.store);
 }
 
 // Re-analyses the stored animations analysed under another method than `method`, since two kinds
@@ -298,7 +299,7 @@ void StartShutdownWatchdog(double grace_seconds) {
 // background training stops and the database is closed (its WAL checkpointed).
 void ShutDown(int signal_number, const ServerOptions& o, grpc::Server& server,
               std::unique_ptr<gallop::server::ModelManager>& models,
-              std::unique_ptr<gallop::storage::SqliteStore>& store) {
+              std::unique_ptr<gallop::storage::Store>& store) {
   spdlog::info("{} received: shutting down (grace {} s)",
                signal_number == SIGTERM ? "SIGTERM" : "SIGINT", o.shutdown_grace_seconds);
   StartShutdownWatchdog(o.shutdown_grace_seconds);
@@ -331,7 +332,7 @@ int RunServer(const ServerOptions& options) {
   gallop::server::ReadinessGate gate;
   std::optional<gallop::server::MotionServiceImpl> service;
   std::optional<gallop::server::AuthorizingService> authorized;
-  std::unique_ptr<gallop::storage::SqliteStore> store;
+  std::unique_ptr<gallop::storage::Store> store;
   std::unique_ptr<gallop::server::ModelManager> models;
   int port = 0;
   absl::StatusOr<std::unique_ptr<grpc::Server>> server =
@@ -341,7 +342,7 @@ int RunServer(const ServerOptions& options) {
   AnnounceListening(options, port);
 
   gate.SetStage("opening the database");
-  absl::StatusOr<std::unique_ptr<gallop::storage::SqliteStore>> opened = OpenStore(options);
+  absl::StatusOr<std::unique_ptr<gallop::storage::Store>> opened = OpenStore(options);
   if (!opened.ok()) return Fail(opened.status());
   store = std::move(*opened);
   gate.SetStage("checking stored analyses against the method");

@@ -18,7 +18,9 @@ void AddServerFlags(CLI::App* app, ServerOptions* o) {
   app->add_option("--listen", o->listen, "host:port to listen on (port 0: any free port)")
       ->envname("GALLOP_LISTEN")
       ->capture_default_str();
-  app->add_option("--db", o->db, "SQLite database file, or :memory:")
+  app->add_option("--db", o->db,
+                  "SQLite database file, :memory:, or a PostgreSQL URI "
+                  "(postgresql://user@host:port/db)")
       ->envname("GALLOP_DB")
       ->capture_default_str();
   app->add_option("--threads", o->threads, "uploads decoded and analysed at once (0: one per core)")

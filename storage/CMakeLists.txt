@@ -6,6 +6,7 @@ add_library(gallop_storage
   content_hash.cc
   database_file.cc
   migrations.cc
+  open_store.cc
   pg_connection.cc
   pg_status.cc
   postgres_store.cc

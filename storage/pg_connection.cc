@@ -30,8 +30,11 @@ std::string ToDollarParameters(absl::string_view sql) {
   return out;
 }
 
-// `uri` with the password of a postgresql://user:password@host URI replaced by "***".
-std::string Redacted(const std::string& uri) {
+void IgnoreNotice(void*, const char*) {}
+
+}  // namespace
+
+std::string RedactedUri(const std::string& uri) {
   const size_t scheme = uri.find("://");
   const size_t at = uri.find('@');
   if (scheme == std::string::npos || at == std::string::npos || at < scheme) return uri;
@@ -39,10 +42,6 @@ std::string Redacted(const std::string& uri) {
   if (colon == std::string::npos || colon > at) return uri;
   return absl::StrCat(uri.substr(0, colon + 1), "***", uri.substr(at));
 }
-
-void IgnoreNotice(void*, const char*) {}
-
-}  // namespace
 
 void ResultDeleter::operator()(pg_result* result) const { PQclear(result); }
 
@@ -182,7 +181,7 @@ absl::StatusOr<std::unique_ptr<Connection>> Connection::Open(const std::string& 
   if (conn == nullptr) return absl::ResourceExhaustedError("out of memory for a connection");
   if (PQstatus(conn) != CONNECTION_OK) {
     const std::string message =
-        absl::StrCat("cannot connect to '", Redacted(uri), "': ", PQerrorMessage(conn));
+        absl::StrCat("cannot connect to '", RedactedUri(uri), "': ", PQerrorMessage(conn));
     PQfinish(conn);
     const absl::string_view m(message);
     if (absl::StrContains(m, "does not exist")) return absl::FailedPreconditionError(m);

@@ -133,6 +133,10 @@ class Transaction {
   Connection* connection_;
 };
 
+// `uri` with the password of a postgresql://user:password@host URI replaced by "***", for
+// messages and logs.
+std::string RedactedUri(const std::string& uri);
+
 // The key of the advisory lock every write transaction and every migration holds ("GALP").
 inline constexpr int64_t kWriteLockKey = 0x47414C50;
 

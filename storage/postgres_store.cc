@@ -84,10 +84,7 @@ absl::StatusOr<std::unique_ptr<PostgresStore>> PostgresStore::Open(
     GALLOP_ASSIGN_OR_RETURN(std::unique_ptr<Connection> c, Connection::Open(uri));
     store->connections_.push_back(std::move(c));
   }
-  // The URI without its password (the connection error names it the same way).
-  const size_t at = uri.find('@');
-  const std::string where =
-      absl::StrCat("database '", at == std::string::npos ? uri : uri.substr(at + 1), "'");
+  const std::string where = absl::StrCat("database '", internal::pg::RedactedUri(uri), "'");
   GALLOP_ASSIGN_OR_RETURN(store->schema_version_, Migrate(*store->connections_.front(), where));
   absl::MutexLock lock(&store->pool_mu_);
   for (const auto& c : store->connections_) store->idle_.push_back(c.get());

@@ -60,6 +60,11 @@ if(GALLOP_BUILD_INTEGRATION_TESTS)
     GALLOP_CLI_BINARY="$<TARGET_FILE:gallop>")
   add_dependencies(gallopd_storage_test gallopd gallop)
 
+  gallop_add_test(gallopd_postgres_test SOURCES gallopd_postgres_test.cc
+    LIBS gallop_gallopd_harness gallop_postgres_server LABEL integration)
+  target_compile_definitions(gallopd_postgres_test PRIVATE GALLOPD_PATH="$<TARGET_FILE:gallopd>")
+  add_dependencies(gallopd_postgres_test gallopd)
+
   gallop_add_test(gallopd_auth_test SOURCES gallopd_auth_test.cc
     LIBS gallop_gallopd_harness LABEL integration)
   target_compile_definitions(gallopd_auth_test PRIVATE GALLOPD_PATH="$<TARGET_FILE:gallopd>")

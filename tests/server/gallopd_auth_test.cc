@@ -52,20 +52,9 @@ grpc::Status DeleteAnimation(v1::Motion::Stub& stub, int64_t id) {
 
 // TrainModel to its end, again while an automatic training holds it (ABORTED).
 grpc::Status TrainModel(v1::Motion::Stub& stub) {
-  grpc::Status status;
-  for (int attempt = 0; attempt < 100; ++attempt) {
-    grpc::ClientContext context;
-    v1::TrainModelRequest request;
-    request.set_num_clusters(2);
-    auto reader = stub.TrainModel(&context, request);
-    v1::TrainModelProgress progress;
-    while (reader->Read(&progress)) {
-    }
-    status = reader->Finish();
-    if (status.error_code() != grpc::ABORTED) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  }
-  return status;
+  v1::TrainModelRequest request;
+  request.set_num_clusters(2);
+  return TrainModelToEnd(stub, request);
 }
 
 grpc::Status Ingest(v1::Motion::Stub& stub, int index, int64_t* id = nullptr) {

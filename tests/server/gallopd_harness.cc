@@ -526,4 +526,19 @@ absl::StatusOr<std::vector<std::string>> QueryColumnReadOnly(const std::filesyst
   return column;
 }
 
+grpc::Status TrainModelToEnd(v1::Motion::Stub& stub, const v1::TrainModelRequest& request) {
+  grpc::Status status;
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    grpc::ClientContext context;
+    auto reader = stub.TrainModel(&context, request);
+    v1::TrainModelProgress progress;
+    while (reader->Read(&progress)) {
+    }
+    status = reader->Finish();
+    if (status.error_code() != grpc::ABORTED) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
+  return status;
+}
+
 }  // namespace gallop::testing

@@ -180,6 +180,10 @@ grpc::Status IngestFrames(v1::Motion::Stub& stub, const std::string& name,
 // Streams `messages` as they are to Ingest (for framing errors).
 grpc::Status IngestMessages(v1::Motion::Stub& stub, const std::vector<v1::IngestRequest>& messages,
                             v1::IngestResponse* response);
+// TrainModel (with `request`) read to its end, retried every 200 ms while another training
+// holds it (ABORTED), at most 100 times.
+grpc::Status TrainModelToEnd(v1::Motion::Stub& stub,
+                             const v1::TrainModelRequest& request = v1::TrainModelRequest());
 // Query by a stored id (no deadline unless `deadline_seconds` > 0).
 grpc::Status QueryById(v1::Motion::Stub& stub, int64_t id, int top_k, v1::QueryResponse* response,
                        v1::Aligner aligner = v1::ALIGNER_SMITH_WATERMAN);

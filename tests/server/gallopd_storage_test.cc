@@ -34,22 +34,6 @@ class GallopdStorageTest : public ::testing::Test {
     stub_ = server_->NewStub();
   }
 
-  // TrainModel to the end, retried while an automatic training holds it (ABORTED).
-  grpc::Status Train() {
-    grpc::Status status;
-    for (int attempt = 0; attempt < 100; ++attempt) {
-      grpc::ClientContext context;
-      auto reader = stub_->TrainModel(&context, v1::TrainModelRequest());
-      v1::TrainModelProgress progress;
-      while (reader->Read(&progress)) {
-      }
-      status = reader->Finish();
-      if (status.error_code() != grpc::ABORTED) break;
-      std::this_thread::sleep_for(std::chrono::milliseconds(200));
-    }
-    return status;
-  }
-
   // Ingests SmallLibrary()[first, first + count) in order; returns how many were acknowledged.
   int Ingest(size_t first, size_t count) {
     int stored = 0;
@@ -166,7 +150,7 @@ TEST_F(GallopdStorageTest, KeepModelsKeepsTheNewestVersionsWithTheirLabels) {
   StartServer(options);
   constexpr int kAnimations = 4;
   ASSERT_EQ(Ingest(0, kAnimations), kAnimations);
-  for (int i = 0; i < 3; ++i) ASSERT_TRUE(Train().ok());
+  for (int i = 0; i < 3; ++i) ASSERT_TRUE(TrainModelToEnd(*stub_).ok());
   grpc::ClientContext context;
   v1::Model active;
   ASSERT_TRUE(stub_->GetModel(&context, v1::GetModelRequest(), &active).ok());
