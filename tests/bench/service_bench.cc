@@ -28,7 +28,7 @@
 #include "core/io/pc2.h"
 #include "core/method.h"
 #include "core/motion_model.h"
-#include "storage/sqlite_store.h"
+#include "storage/open_store.h"
 #include "tests/server/gallopd_harness.h"
 #include "tests/test_support.h"
 
@@ -163,16 +163,16 @@ void IngestBench(int repeats, const std::string& method) {
 // straight into the store, as the index will see them; key frames are one-node graphs, one per
 // frame. With `histogram_bins` > 0 each also gets random per-frame histograms of that many bins.
 bool SynthesiseCorpus(const std::string& db, int count, int histogram_bins) {
-  auto store = storage::SqliteStore::Open(db);
-  if (!store.ok()) return false;
-  absl::StatusOr<storage::ModelRecord> record = (*store)->GetActiveModel();
+  absl::StatusOr<storage::OpenedStore> opened = storage::OpenStore(db);
+  if (!opened.ok()) return false;
+  storage::Store* store = opened->store.get();
+  absl::StatusOr<storage::ModelRecord> record = store->GetActiveModel();
   if (!record.ok()) return false;
   absl::StatusOr<MotionModel> model = MotionModel::Deserialize(record->blob);
   if (!model.ok()) return false;
   // The server's own options of a real upload, so that its start-up method check takes the
   // synthesised rows for current ones rather than re-analysing (their frames are not Draco).
-  absl::StatusOr<std::vector<storage::StoredAnalysisOptions>> real =
-      (*store)->ListAnalysisOptions();
+  absl::StatusOr<std::vector<storage::StoredAnalysisOptions>> real = store->ListAnalysisOptions();
   if (!real.ok() || real->empty()) return false;
   std::mt19937 rng(42);
   std::uniform_int_distribution<int> length(4, 64);
@@ -216,16 +216,18 @@ bool SynthesiseCorpus(const std::string& db, int count, int histogram_bins) {
     a.model_version = record->version;
     a.labels = storage::AnimationLabels{0, std::vector<int32_t>(seq.begin(), seq.end()),
                                         SmithWatermanScore(seq, seq, model->scoring())};
-    if (!(*store)->InsertAnimation(a).ok()) return false;
+    if (!store->InsertAnimation(a).ok()) return false;
   }
   std::printf("synthesised %d label sequences (mean length %.1f) in %.1f s\n", count,
               static_cast<double>(labels_total) / count, Ms(Clock::now() - t0) / 1000);
   return true;
 }
 
-void QueryBench(int corpus, int queries, const std::string& method) {
+// `db_argument`: an empty database for --db (a postgresql:// URI); empty: a fresh SQLite file.
+void QueryBench(int corpus, int queries, const std::string& method,
+                const std::string& db_argument) {
   testing::TempDir dir;
-  const std::string db = (dir.path() / "bench.db").string();
+  const std::string db = db_argument.empty() ? (dir.path() / "bench.db").string() : db_argument;
   std::vector<std::string> method_args;
   int histogram_bins = 0;
   if (!method.empty()) method_args.push_back("--method=" + method);
@@ -301,7 +303,7 @@ void QueryBench(int corpus, int queries, const std::string& method) {
 
 int main(int argc, char** argv) {
   int corpus = 10000, queries = 2000, repeats = 5;
-  std::string method;
+  std::string method, db;
   bool ingest_only = false;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--ingest-only") == 0) {
@@ -313,9 +315,10 @@ int main(int argc, char** argv) {
     if (std::strcmp(argv[i], "--queries") == 0) queries = std::atoi(argv[i + 1]);
     if (std::strcmp(argv[i], "--repeats") == 0) repeats = std::atoi(argv[i + 1]);
     if (std::strcmp(argv[i], "--method") == 0) method = argv[i + 1];
+    if (std::strcmp(argv[i], "--db") == 0) db = argv[i + 1];
     ++i;
   }
   gallop::IngestBench(repeats, method);
-  if (!ingest_only) gallop::QueryBench(corpus, queries, method);
+  if (!ingest_only) gallop::QueryBench(corpus, queries, method, db);
   return 0;
 }
