@@ -10,7 +10,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(GALLOP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
-option(GALLOP_BUILD_SERVER "Build gallopd and its storage (needs SQLite, OpenSSL, spdlog)" ON)
+option(GALLOP_BUILD_SERVER "Build gallopd and its storage (needs SQLite, libpq, OpenSSL, spdlog)" ON)
 option(GALLOP_BUILD_TESTS "Build the tests under tests/ (needs GoogleTest)" ON)
 option(GALLOP_BUILD_BENCHMARKS "Build the Google Benchmark programs under tests/bench" ON)
 option(GALLOP_BUILD_INTEGRATION_TESTS "Build the tests labelled integration (they start gallopd and gallop)" ON)
@@ -51,6 +51,7 @@ find_package(gRPC CONFIG REQUIRED)
 if(GALLOP_BUILD_SERVER)
   find_package(spdlog REQUIRED)
   find_package(SQLite3 REQUIRED)
+  find_package(PostgreSQL REQUIRED)
   find_package(OpenSSL REQUIRED)
   # Debian's prometheus-cpp-dev: the metrics registry and text format (core) and the HTTP
   # endpoint of --metrics-listen (pull, over civetweb).
