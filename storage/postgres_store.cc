@@ -19,7 +19,6 @@ using internal::pg::Connection;
 // version the database is at.
 absl::StatusOr<int> Migrate(Connection& c, const std::string& where) {
   const std::vector<Migration>& steps = PostgresSchemaMigrations();
-  const int latest = steps.empty() ? 0 : steps.back().version;
   GALLOP_ASSIGN_OR_RETURN(auto txn, internal::pg::BeginWrite(c));
   GALLOP_ASSIGN_OR_RETURN(
       int64_t has_version_table,
@@ -49,22 +48,11 @@ absl::StatusOr<int> Migrate(Connection& c, const std::string& where) {
     }
     GALLOP_ASSIGN_OR_RETURN(version, c.QueryInt64("SELECT version FROM gallop_schema"));
   }
-  if (version > latest) {
-    return absl::FailedPreconditionError(
-        absl::StrCat(where, " has schema version ", version, ", newer than the ", latest,
-                     " this build knows; open it with a newer gallopd (nothing was changed)"));
-  }
-  for (const Migration& step : steps) {
-    if (step.version <= version) continue;
-    GALLOP_RETURN_IF_ERROR(
-        Annotate(c.Exec(step.sql),
-                 absl::StrCat("schema migration ", step.version, " (", step.description, ")")));
-  }
-  if (latest > version) {
-    GALLOP_RETURN_IF_ERROR(c.Exec(absl::StrCat("UPDATE gallop_schema SET version = ", latest)));
-  }
+  GALLOP_ASSIGN_OR_RETURN(
+      const int migrated,
+      ApplyMigrations(c, steps, version, where, "UPDATE gallop_schema SET version = "));
   GALLOP_RETURN_IF_ERROR(txn.Commit());
-  return latest;
+  return migrated;
 }
 
 }  // namespace

@@ -19,6 +19,7 @@
 #include "core/status_util.h"
 #include "storage/blob_codec.h"
 #include "storage/content_hash.h"
+#include "storage/migrations.h"
 #include "storage/sql_store.h"
 #include "storage/store_records.h"
 
@@ -272,6 +273,34 @@ absl::Status WriteAnalysisRows(auto& c, int64_t id, int num_frames, const Analys
     GALLOP_RETURN_IF_ERROR(s.Run());
   }
   return absl::OkStatus();
+}
+
+// Runs, inside the caller's write transaction on `c`, every step of `steps` newer than the
+// stored `version`, then `set_version_sql` followed by the latest version number. Returns the
+// latest version. INTERNAL when `steps` are not numbered 1, 2, ...; FAILED_PRECONDITION (nothing
+// run) when `version` is newer than every step, `database` naming the database in the message.
+absl::StatusOr<int> ApplyMigrations(auto& c, const std::vector<Migration>& steps, int64_t version,
+                                    absl::string_view database, absl::string_view set_version_sql) {
+  for (size_t i = 0; i < steps.size(); ++i) {
+    if (steps[i].version != static_cast<int>(i) + 1) {
+      return absl::InternalError(absl::StrCat("migration list entry ", i, " has version ",
+                                              steps[i].version, ", expected ", i + 1));
+    }
+  }
+  const int latest = steps.empty() ? 0 : steps.back().version;
+  if (version > latest) {
+    return absl::FailedPreconditionError(
+        absl::StrCat(database, " has schema version ", version, ", newer than the ", latest,
+                     " this build knows; open it with a newer gallopd (nothing was changed)"));
+  }
+  for (const Migration& step : steps) {
+    if (step.version <= version) continue;
+    GALLOP_RETURN_IF_ERROR(
+        Annotate(c.Exec(step.sql),
+                 absl::StrCat("schema migration ", step.version, " (", step.description, ")")));
+  }
+  if (latest > version) GALLOP_RETURN_IF_ERROR(c.Exec(absl::StrCat(set_version_sql, latest)));
+  return latest;
 }
 
 }  // namespace internal::sql

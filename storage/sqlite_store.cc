@@ -58,13 +58,6 @@ absl::Status ConfigureConnection(Connection& c, bool in_memory, bool writer,
 
 absl::StatusOr<int> Migrate(Connection& c, const std::vector<Migration>& steps,
                             const std::string& path) {
-  for (size_t i = 0; i < steps.size(); ++i) {
-    if (steps[i].version != static_cast<int>(i) + 1) {
-      return absl::InternalError(absl::StrCat("migration list entry ", i, " has version ",
-                                              steps[i].version, ", expected ", i + 1));
-    }
-  }
-  const int latest = steps.empty() ? 0 : steps.back().version;
   // One write transaction around the check and every step: a second process opening the same
   // file waits on the lock and then sees the migrated version.
   GALLOP_ASSIGN_OR_RETURN(Transaction txn, Transaction::Begin(c, Transaction::Mode::kWrite));
@@ -78,23 +71,13 @@ absl::StatusOr<int> Migrate(Connection& c, const std::vector<Migration>& steps,
         absl::StrCat("'", path, "' is an SQLite database of another application (application_id ",
                      application_id, ", user_version ", version, "); refusing to modify it"));
   }
-  if (version > latest) {
-    return absl::FailedPreconditionError(absl::StrCat(
-        "database '", path, "' has schema version ", version, ", newer than the ", latest,
-        " this build knows; open it with a newer gallopd (nothing was changed)"));
-  }
-  for (const Migration& step : steps) {
-    if (step.version <= version) continue;
-    GALLOP_RETURN_IF_ERROR(
-        Annotate(c.Exec(step.sql),
-                 absl::StrCat("schema migration ", step.version, " (", step.description, ")")));
-  }
-  if (latest > version) {
-    GALLOP_RETURN_IF_ERROR(c.Exec(absl::StrCat("PRAGMA user_version = ", latest)));
-  }
+  GALLOP_ASSIGN_OR_RETURN(const int migrated,
+                          ApplyMigrations(c, steps, version, absl::StrCat("database '", path, "'"),
+                                          "PRAGMA user_version = "));
   GALLOP_RETURN_IF_ERROR(txn.Commit());
-  return latest;
+  return migrated;
 }
+
 }  // namespace
 
 // ---- SqliteStore ---------------------------------------------------------------------------
