@@ -21,9 +21,15 @@ struct OpenedStore {
   std::string display_name;
 };
 
+struct OpenStoreOptions {
+  // As SqliteStoreOptions::durable_commits and PostgresStoreOptions::durable_commits: false only
+  // for bulk loads of benchmark corpora. Default true.
+  bool durable_commits = true;
+};
+
 // Opens (creating and migrating) the database `db` names; the errors of SqliteStore::Open or
 // PostgresStore::Open.
-absl::StatusOr<OpenedStore> OpenStore(const std::string& db);
+absl::StatusOr<OpenedStore> OpenStore(const std::string& db, const OpenStoreOptions& options = {});
 
 }  // namespace gallop::storage
 

@@ -70,6 +70,7 @@ absl::StatusOr<std::unique_ptr<PostgresStore>> PostgresStore::Open(
   std::unique_ptr<PostgresStore> store(new PostgresStore());
   for (int i = 0; i < options.connections; ++i) {
     GALLOP_ASSIGN_OR_RETURN(std::unique_ptr<Connection> c, Connection::Open(uri));
+    if (!options.durable_commits) GALLOP_RETURN_IF_ERROR(c->Exec("SET synchronous_commit = off"));
     store->connections_.push_back(std::move(c));
   }
   const std::string where = absl::StrCat("database '", internal::pg::RedactedUri(uri), "'");

@@ -35,6 +35,10 @@ bool IsPostgresUri(absl::string_view db);
 struct PostgresStoreOptions {
   // Connections in the pool, >= 1. Default 4 (the server's worker count is small).
   int connections = 4;
+  // false: the pool's sessions run with synchronous_commit = off, so a commit returns before
+  // the server has flushed it to its log: a server crash may lose the last commits (never
+  // corrupts the database). For loading benchmark corpora. Default true.
+  bool durable_commits = true;
 };
 
 class PostgresStore final : public SqlStore<internal::pg::Connection> {

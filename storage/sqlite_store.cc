@@ -33,7 +33,7 @@ absl::Status CheckpointLog(Connection& c) {
 // ---- open and migrate ----------------------------------------------------------------------
 
 absl::Status ConfigureConnection(Connection& c, bool in_memory, bool writer,
-                                 int64_t max_page_count) {
+                                 const SqliteStoreOptions& options) {
   if (!in_memory && writer) {
     // Persistent in the file: set once by the writer, readers open in WAL mode afterwards.
     GALLOP_ASSIGN_OR_RETURN(std::string mode, c.QueryText("PRAGMA journal_mode = WAL"));
@@ -42,16 +42,18 @@ absl::Status ConfigureConnection(Connection& c, bool in_memory, bool writer,
           absl::StrCat("cannot use a write-ahead log (journal mode is '", mode, "')"));
     }
   }
-  GALLOP_RETURN_IF_ERROR(c.Exec("PRAGMA foreign_keys = ON; PRAGMA synchronous = FULL;"));
+  GALLOP_RETURN_IF_ERROR(c.Exec(options.durable_commits
+                                    ? "PRAGMA foreign_keys = ON; PRAGMA synchronous = FULL;"
+                                    : "PRAGMA foreign_keys = ON; PRAGMA synchronous = OFF;"));
   GALLOP_ASSIGN_OR_RETURN(int64_t foreign_keys, c.QueryInt64("PRAGMA foreign_keys"));
   if (foreign_keys != 1) {
     return absl::FailedPreconditionError("this SQLite build does not enforce foreign keys");
   }
   // Readers can never write by mistake; a write there fails instead of taking the lock.
   if (!writer) GALLOP_RETURN_IF_ERROR(c.Exec("PRAGMA query_only = ON"));
-  if (max_page_count > 0) {
+  if (options.max_page_count > 0) {
     GALLOP_RETURN_IF_ERROR(
-        c.QueryInt64(absl::StrCat("PRAGMA max_page_count = ", max_page_count)).status());
+        c.QueryInt64(absl::StrCat("PRAGMA max_page_count = ", options.max_page_count)).status());
   }
   return absl::OkStatus();
 }
@@ -117,8 +119,8 @@ absl::StatusOr<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string
   GALLOP_ASSIGN_OR_RETURN(std::unique_ptr<Connection> writer,
                           Connection::Open(path, /*create=*/true, options.busy_timeout_ms));
   const std::string where = absl::StrCat("database '", path, "'");
-  GALLOP_RETURN_IF_ERROR(Annotate(
-      ConfigureConnection(*writer, in_memory, /*writer=*/true, options.max_page_count), where));
+  GALLOP_RETURN_IF_ERROR(
+      Annotate(ConfigureConnection(*writer, in_memory, /*writer=*/true, options), where));
   GALLOP_ASSIGN_OR_RETURN(
       store->schema_version_,
       Migrate(*writer, options.migrations.empty() ? SchemaMigrations() : options.migrations, path));
@@ -126,9 +128,8 @@ absl::StatusOr<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string
     for (int i = 0; i < options.read_connections; ++i) {
       GALLOP_ASSIGN_OR_RETURN(std::unique_ptr<Connection> reader,
                               Connection::Open(path, /*create=*/false, options.busy_timeout_ms));
-      GALLOP_RETURN_IF_ERROR(Annotate(
-          ConfigureConnection(*reader, in_memory, /*writer=*/false, options.max_page_count),
-          where));
+      GALLOP_RETURN_IF_ERROR(
+          Annotate(ConfigureConnection(*reader, in_memory, /*writer=*/false, options), where));
       store->readers_.push_back(std::move(reader));
     }
   }

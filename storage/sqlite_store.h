@@ -44,6 +44,11 @@ struct SqliteStoreOptions {
   // would grow the database past it fails with RESOURCE_EXHAUSTED, as on a full disk. Tests
   // use it to fill a database. Default 0.
   int64_t max_page_count = 0;
+  // false: a commit returns before its write reaches the disk (PRAGMA synchronous = OFF), many
+  // times faster for a bulk load of small rows. A crash of the process loses nothing, but a
+  // power loss or operating-system crash may lose the last commits or corrupt the file: for
+  // loading benchmark corpora, never for a server's database. Default true.
+  bool durable_commits = true;
   // The schema steps; empty means SchemaMigrations(). Tests pass their own list to exercise
   // upgrades and failed upgrades.
   std::vector<Migration> migrations;

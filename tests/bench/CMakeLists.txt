@@ -46,8 +46,20 @@ target_compile_definitions(retrieval_bench PRIVATE GALLOP_SOURCE_DIR="${PROJECT_
 
 # gallopd end to end over loopback: horse-gallop ingest against the decode floor, query latency
 # with 10 000 stored animations (1 and 8 clients), peak server memory. A program, not a test.
+# Benchmark corpora: real uploads analysed by a real gallopd, then synthetic rows with their
+# statistics written straight into the store (synthetic_corpus.h).
+add_library(gallop_bench_corpus STATIC synthetic_corpus.cc corpus_seed.cc)
+target_link_libraries(gallop_bench_corpus PUBLIC gallop_gallopd_harness gallop_storage gallop_similarity
+  gallop_method gallop_io absl::strings)
+
+# Writes a database of N animations for service_bench --prepared-db. A program, not a test.
+add_executable(bulk_corpus bulk_corpus.cc)
+target_link_libraries(bulk_corpus PRIVATE gallop_bench_corpus gallop_test_support)
+target_compile_definitions(bulk_corpus PRIVATE GALLOPD_PATH="$<TARGET_FILE:gallopd>")
+add_dependencies(bulk_corpus gallopd)
+
 add_executable(service_bench service_bench.cc)
-target_link_libraries(service_bench PRIVATE gallop_gallopd_harness gallop_storage gallop_method gallop_similarity
+target_link_libraries(service_bench PRIVATE gallop_bench_corpus gallop_gallopd_harness gallop_storage gallop_method gallop_similarity
   gallop_io absl::strings)
 target_compile_definitions(service_bench PRIVATE GALLOPD_PATH="$<TARGET_FILE:gallopd>")
 add_dependencies(service_bench gallopd)
@@ -59,3 +71,11 @@ add_executable(soak_bench soak_bench.cc)
 target_link_libraries(soak_bench PRIVATE gallop_gallopd_harness absl::strings)
 target_compile_definitions(soak_bench PRIVATE GALLOPD_PATH="$<TARGET_FILE:gallopd>")
 add_dependencies(soak_bench gallopd)
+
+# The benchmark corpus writer against a real gallopd (no shared data needed).
+if(GALLOP_BUILD_INTEGRATION_TESTS)
+  gallop_add_test(synthetic_corpus_test SOURCES synthetic_corpus_test.cc
+    LIBS gallop_bench_corpus LABEL integration)
+  target_compile_definitions(synthetic_corpus_test PRIVATE GALLOPD_PATH="$<TARGET_FILE:gallopd>")
+  add_dependencies(synthetic_corpus_test gallopd)
+endif()

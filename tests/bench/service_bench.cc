@@ -2,14 +2,14 @@
 // 1. Ingest of horse-gallop (48 frames, 16843 triangles; Sumner & Popovic 2004), lossless
 //    Draco, client wall time from the first message to the response, against the in-process
 //    DecodeDracoFrames() time of the same frames (the floor measured in "Core analysis").
-// 2. Query latency (stored id, top 10) with 10 000 stored animations, one client and eight
-//    concurrent clients. The corpus is the synthetic library, analysed and labelled by a real
-//    server, plus label sequences synthesised straight into the store under its model.
+// 2. Query latency (stored id, top 10) over the whole corpus, one client and eight concurrent
+//    clients, and the server's start-up time on it. The corpus is the synthetic library and the
+//    shared data's real clips, analysed and labelled by a real server, plus --corpus synthetic
+//    rows with their statistics (synthetic_corpus.h); or a database bulk_corpus wrote.
 // 3. Peak server memory (VmHWM of the gallopd process).
-// Usage: service_bench [--corpus N] [--queries N] [--repeats N] [--method NAME] [--ingest-only].
-// --method is the servers' method preset (default: gallopd's); under one that weighs in
-// histograms (fused) the synthesised rows get random per-frame histograms, so every query runs a
-// subsequence DTW per candidate. Needs the shared data for part 1.
+// Usage: service_bench [--corpus N] [--queries N] [--repeats N] [--method NAME] [--ingest-only]
+//                      [--db postgresql://...] [--prepared-db DB].
+// --method is the servers' method preset (default: gallopd's). Needs the shared data for part 1.
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -29,6 +29,8 @@
 #include "core/method.h"
 #include "core/motion_model.h"
 #include "storage/open_store.h"
+#include "tests/bench/corpus_seed.h"
+#include "tests/bench/synthetic_corpus.h"
 #include "tests/server/gallopd_harness.h"
 #include "tests/test_support.h"
 
@@ -159,109 +161,61 @@ void IngestBench(int repeats, const std::string& method) {
   server->Stop();
 }
 
-// Writes `count` animations with random label sequences (lengths 4..64) under the active model
-// straight into the store, as the index will see them; key frames are one-node graphs, one per
-// frame. With `histogram_bins` > 0 each also gets random per-frame histograms of that many bins.
-bool SynthesiseCorpus(const std::string& db, int count, int histogram_bins) {
-  absl::StatusOr<storage::OpenedStore> opened = storage::OpenStore(db);
-  if (!opened.ok()) return false;
-  storage::Store* store = opened->store.get();
-  absl::StatusOr<storage::ModelRecord> record = store->GetActiveModel();
-  if (!record.ok()) return false;
-  absl::StatusOr<MotionModel> model = MotionModel::Deserialize(record->blob);
-  if (!model.ok()) return false;
-  // The server's own options of a real upload, so that its start-up method check takes the
-  // synthesised rows for current ones rather than re-analysing (their frames are not Draco).
-  absl::StatusOr<std::vector<storage::StoredAnalysisOptions>> real = store->ListAnalysisOptions();
-  if (!real.ok() || real->empty()) return false;
-  std::mt19937 rng(42);
-  std::uniform_int_distribution<int> length(4, 64);
-  std::uniform_int_distribution<int> label(0, model->num_clusters() - 1);
-  const auto t0 = Clock::now();
-  int64_t labels_total = 0;
-  for (int i = 0; i < count; ++i) {
-    const int n = length(rng);
-    storage::NewAnimation a;
-    a.name = absl::StrCat("synthetic-", i);
-    a.tags = {i % 2 ? "odd" : "even"};
-    a.frame_rate = real->front().frame_rate;
-    a.num_vertices = 3;
-    a.num_triangles = 1;
-    a.frames.assign(static_cast<size_t>(n), "");
-    for (int p = 0; p < n; ++p) a.frames[p] = absl::StrCat("bench ", i, " frame ", p);
-    a.analysis.temporal.boundaries = {0};
-    a.analysis.temporal.segment_ds = {0};
-    a.analysis.options_json = real->front().options_json;
-    for (int k = 0; k < n; ++k) {
-      KeyFrame key;
-      key.first_frame = k;
-      key.last_frame = k;
-      key.graph.kinds = {NodeKind::kRigid};
-      key.graph.sizes = {1};
-      a.evolving_graph.key_frames.push_back(std::move(key));
-    }
-    if (histogram_bins > 0) {
-      std::uniform_real_distribution<double> share(0, 1);
-      a.analysis.histogram_bins = histogram_bins;
-      for (int p = 1; p < n; ++p) {
-        std::vector<double> row(static_cast<size_t>(histogram_bins));
-        double sum = 0;
-        for (double& v : row) sum += (v = share(rng));
-        for (double v : row) a.analysis.histograms.push_back(v / sum);
-      }
-    }
-    std::vector<int> seq(n);
-    for (int& l : seq) l = label(rng);
-    labels_total += n;
-    a.model_version = record->version;
-    a.labels = storage::AnimationLabels{0, std::vector<int32_t>(seq.begin(), seq.end()),
-                                        SmithWatermanScore(seq, seq, model->scoring())};
-    if (!store->InsertAnimation(a).ok()) return false;
+// The query benchmark's database: `prepared` as it is (a bulk_corpus database), or a fresh one
+// (`db_argument`, an empty postgresql:// database, or a new SQLite file in `dir`) seeded by a
+// real server with the synthetic library and the shared data's real clips, plus `corpus`
+// synthetic rows modelled on them. Empty on failure.
+std::string PrepareDatabase(const std::string& prepared, const std::string& db_argument, int corpus,
+                            const std::vector<std::string>& method_args,
+                            const testing::TempDir& dir) {
+  if (!prepared.empty()) return prepared;
+  const std::string db = db_argument.empty() ? (dir.path() / "bench.db").string() : db_argument;
+  if (absl::Status s =
+          bench::SeedWithRealAnalyses(GALLOPD_PATH, db, method_args, testing::SharedDataDir());
+      !s.ok()) {
+    std::fprintf(stderr, "seed: %s\n", s.ToString().c_str());
+    return "";
   }
-  std::printf("synthesised %d label sequences (mean length %.1f) in %.1f s\n", count,
-              static_cast<double>(labels_total) / count, Ms(Clock::now() - t0) / 1000);
-  return true;
+  storage::OpenStoreOptions options;
+  options.durable_commits = false;
+  absl::StatusOr<storage::OpenedStore> opened = storage::OpenStore(db, options);
+  if (!opened.ok()) return "";
+  absl::StatusOr<bench::CorpusStatistics> stats = bench::FitCorpusStatistics(*opened->store);
+  absl::StatusOr<int64_t> stored = opened->store->CountAnimations();
+  if (!stats.ok() || !stored.ok()) return "";
+  const auto t0 = Clock::now();
+  if (absl::Status s = bench::WriteCorpus(*opened->store, *stats, /*seed=*/1, *stored, corpus);
+      !s.ok() || !opened->store->Close().ok()) {
+    std::fprintf(stderr, "could not synthesise the corpus: %s\n", s.ToString().c_str());
+    return "";
+  }
+  std::printf("synthesised %d animations in %.1f s\n", corpus, Ms(Clock::now() - t0) / 1000);
+  return db;
 }
 
-// `db_argument`: an empty database for --db (a postgresql:// URI); empty: a fresh SQLite file.
-void QueryBench(int corpus, int queries, const std::string& method,
-                const std::string& db_argument) {
+// `prepared`: an existing benchmark database; otherwise see PrepareDatabase.
+void QueryBench(int corpus, int queries, const std::string& method, const std::string& db_argument,
+                const std::string& prepared) {
   testing::TempDir dir;
-  const std::string db = db_argument.empty() ? (dir.path() / "bench.db").string() : db_argument;
   std::vector<std::string> method_args;
-  int histogram_bins = 0;
   if (!method.empty()) method_args.push_back("--method=" + method);
-  // Without --method the server runs its default, which may store histograms too.
-  absl::StatusOr<MethodOptions> m = MethodByName(method.empty() ? "default" : method);
-  if (m.ok() && m->analysis.compute_histograms) histogram_bins = m->analysis.histograms.bins;
-  {  // A real model from the synthetic library, trained by the server itself.
-    std::vector<std::string> args = method_args;
-    args.push_back(absl::StrCat("--min-train-animations=", testing::SmallLibrary().size()));
-    auto server = Start(db, args);
-    if (server == nullptr) return;
-    auto stub = server->NewStub();
-    int64_t last = 0;
-    for (const testing::SyntheticUpload& u : testing::SmallLibrary()) {
-      v1::IngestResponse r;
-      if (!testing::IngestFrames(*stub, u.name, {}, u.frames, &r).ok()) return;
-      last = r.animation_id();
-    }
-    v1::QueryResponse r;
-    if (!testing::QueryById(*stub, last, 1, &r).ok()) return;  // waits for the model
-    stub.reset();
-    server->Stop();
-  }
-  if (!SynthesiseCorpus(db, corpus, histogram_bins)) {
-    std::fprintf(stderr, "could not synthesise the corpus\n");
-    return;
+  const std::string db = PrepareDatabase(prepared, db_argument, corpus, method_args, dir);
+  if (db.empty()) return;
+  int64_t stored = 0;
+  {
+    absl::StatusOr<storage::OpenedStore> opened = storage::OpenStore(db);
+    if (!opened.ok()) return;
+    absl::StatusOr<int64_t> count = opened->store->CountAnimations();
+    if (!count.ok()) return;
+    stored = *count;
   }
   const auto start = Clock::now();
   method_args.push_back("--retrain-factor=0");
   auto server = Start(db, method_args);
   if (server == nullptr) return;
-  std::printf("server start with %d stored animations: %.0f ms (to SERVING)\n",
-              corpus + static_cast<int>(testing::SmallLibrary().size()), Ms(Clock::now() - start));
-  const int64_t max_id = corpus + static_cast<int64_t>(testing::SmallLibrary().size());
+  std::printf("server start with %lld stored animations: %.0f ms (to SERVING)\n",
+              static_cast<long long>(stored), Ms(Clock::now() - start));
+  const int64_t max_id = stored;
   const auto run = [&](int clients) {
     std::vector<std::vector<double>> latencies(clients);
     std::vector<std::thread> threads;
@@ -303,7 +257,7 @@ void QueryBench(int corpus, int queries, const std::string& method,
 
 int main(int argc, char** argv) {
   int corpus = 10000, queries = 2000, repeats = 5;
-  std::string method, db;
+  std::string method, db, prepared;
   bool ingest_only = false;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--ingest-only") == 0) {
@@ -316,9 +270,10 @@ int main(int argc, char** argv) {
     if (std::strcmp(argv[i], "--repeats") == 0) repeats = std::atoi(argv[i + 1]);
     if (std::strcmp(argv[i], "--method") == 0) method = argv[i + 1];
     if (std::strcmp(argv[i], "--db") == 0) db = argv[i + 1];
+    if (std::strcmp(argv[i], "--prepared-db") == 0) prepared = argv[i + 1];
     ++i;
   }
   gallop::IngestBench(repeats, method);
-  if (!ingest_only) gallop::QueryBench(corpus, queries, method, db);
+  if (!ingest_only) gallop::QueryBench(corpus, queries, method, db, prepared);
   return 0;
 }

@@ -120,6 +120,20 @@ TEST_F(SqliteStoreDiskTest, DatabaseLogAndFoldersAreCreatedPrivateUnderAPermissi
   EXPECT_EQ(ModeOf(DbPath().parent_path().parent_path()), 0700u);
 }
 
+TEST_F(SqliteStoreDiskTest, CommitsThatDoNotWaitForTheDiskAreKeptAcrossAReopen) {
+  SqliteStoreOptions bulk;
+  bulk.durable_commits = false;
+  {
+    auto store = OpenStore(bulk);
+    ASSERT_NE(store, nullptr);
+    for (int i = 0; i < 3; ++i) ASSERT_EQ(InsertBulky(*store, i, 1, 100).second, absl::OkStatus());
+    ASSERT_THAT(store->Close(), IsOk());
+  }
+  auto store = OpenStore();
+  ASSERT_NE(store, nullptr);
+  EXPECT_EQ(*store->CountAnimations(), 3);
+}
+
 TEST_F(SqliteStoreDiskTest, AnExistingDatabaseFileKeepsItsMode) {
   std::filesystem::create_directories(DbPath().parent_path());
   std::ofstream(DbPath()).close();  // an empty file is an empty database to SQLite
