@@ -37,6 +37,8 @@ endif()
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(absl REQUIRED)
 find_package(draco REQUIRED)
+# Debian libassimp-dev: the FBX reader (core/io/fbx.cc).
+find_package(assimp REQUIRED)
 find_package(OpenMP REQUIRED)
 find_package(PNG REQUIRED)
 find_package(nlohmann_json REQUIRED)

@@ -50,7 +50,7 @@ CLI::App* AddAnalyzeCommand(CLI::App& app, AnalyzeFlags& flags) {
       "Segment one deforming mesh temporally and spatio-temporally and print its evolving graph");
   cmd->add_option("paths", flags.inputs,
                   "A folder of .obj, .ply or .drc frames, an .obj with its .pc2 or .mdd, a list "
-                  "of .drc files, or a .gltf/.glb file")
+                  "of .drc files, or a .gltf/.glb or .fbx file")
       ->required()
       ->type_name("PATH");
   cmd->add_flag("--json", flags.json, "Print one JSON document instead of the text summary");

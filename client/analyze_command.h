@@ -17,7 +17,7 @@ namespace gallop::client {
 
 struct AnalyzeFlags {
   // One folder of .obj or .drc frames, one .obj (with its .pc2 beside it) or .pc2 file, or a list
-  // of .drc files (one per frame, in order), or one .gltf/.glb file.
+  // of .drc files (one per frame, in order), or one .gltf/.glb or .fbx file.
   std::vector<std::string> inputs;
   // Print one JSON document (analysis_report.h) instead of the text summary.
   bool json = false;

@@ -1,5 +1,5 @@
-// The flags that say how an input holding animation clips (glTF) becomes frames, shared by every
-// command that reads animations: analyze, compare, rank, train, ingest and query.
+// The flags that say how an input holding animation clips (glTF, FBX) becomes frames, shared by
+// every command that reads animations: analyze, compare, rank, train, ingest and query.
 #ifndef GALLOP_CLIENT_INPUT_FLAGS_H_
 #define GALLOP_CLIENT_INPUT_FLAGS_H_
 
@@ -10,7 +10,8 @@
 namespace gallop::client {
 
 // Registers --animation NAME|INDEX and --sample-rate FPS on `cmd`, bound to `options` (which must
-// outlive parsing). Both only affect .gltf/.glb inputs (docs/formats.md#gltf).
+// outlive parsing). Both only affect .gltf/.glb and .fbx inputs
+// (docs/formats.md#gltf, docs/formats.md#fbx).
 void AddInputFlags(CLI::App* cmd, DeformingMeshReadOptions& options);
 
 }  // namespace gallop::client

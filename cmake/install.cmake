@@ -92,7 +92,7 @@ set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_DEBIAN_PACKAGE_SECTION science)
 # Runtime libraries of the binaries from dpkg-shlibdeps; the development files need these too.
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
-set(CPACK_DEBIAN_PACKAGE_DEPENDS "libeigen3-dev, libabsl-dev, libdraco-dev")
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "libeigen3-dev, libabsl-dev, libdraco-dev, libassimp-dev")
 # What the Python client (clients/python) imports and runs; the programs work without them.
 set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "python3-grpcio, python3-protobuf, python3-numpy, draco")
 include(CPack)

@@ -11,7 +11,7 @@ target_include_directories(gallop_types PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURC
 target_link_libraries(gallop_types PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings absl::cord
                                           absl::span)
 
-# File and bitstream formats <-> DeformingMesh. The only library that includes Draco and tinygltf
+# File and bitstream formats <-> DeformingMesh. The only library that includes Draco, assimp and tinygltf
 # (compiled here, in io/tinygltf_impl.cc, from Debian's header-only libtinygltf-dev).
 add_library(gallop_io
   io/file_util.cc
@@ -24,6 +24,8 @@ add_library(gallop_io
   io/ply.cc
   io/ply_reader.cc
   io/read_any.cc
+  io/assimp_scene.cc
+  io/fbx.cc
   io/gltf.cc
   io/gltf_accessor.cc
   io/gltf_animation.cc
@@ -31,7 +33,8 @@ add_library(gallop_io
   io/gltf_scene.cc
   io/tinygltf_impl.cc
 )
-target_link_libraries(gallop_io PUBLIC gallop_types PRIVATE draco::draco OpenMP::OpenMP_CXX)
+target_link_libraries(gallop_io PUBLIC gallop_types PRIVATE draco::draco assimp::assimp
+                                                            OpenMP::OpenMP_CXX)
 # tinygltf and nlohmann/json are header-only: their include folders, not their targets, so the
 # installed gallop::io asks nothing of them (a static library exports its private targets).
 target_include_directories(gallop_io PRIVATE ${DRACO_INCLUDE_DIRS} ${TINYGLTF_INCLUDE_DIR}

@@ -11,7 +11,7 @@ cd "$(dirname "$0")/.."
 
 seconds=${1:-60}
 shift || true
-all_targets=(obj_fuzzer pc2_fuzzer ply_fuzzer draco_frames_fuzzer gltf_fuzzer
+all_targets=(obj_fuzzer pc2_fuzzer ply_fuzzer draco_frames_fuzzer gltf_fuzzer fbx_fuzzer
   upload_assembler_fuzzer motion_model_fuzzer blob_codec_fuzzer)
 targets=("$@")
 ((${#targets[@]})) || targets=("${all_targets[@]}")

@@ -9,7 +9,7 @@ set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config git ca-certificates
   libgrpc++-dev libprotobuf-dev protobuf-compiler protobuf-compiler-grpc grpc-proto
-  libabsl-dev libeigen3-dev libdraco-dev libsqlite3-dev libpq-dev libspdlog-dev libfmt-dev
+  libabsl-dev libeigen3-dev libdraco-dev libassimp-dev libsqlite3-dev libpq-dev libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev nlohmann-json3-dev libtinygltf-dev libpng-dev zlib1g-dev libnauty2-dev
   clang-format openssl help2man libomp-dev prometheus-cpp-dev

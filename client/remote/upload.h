@@ -66,9 +66,9 @@ struct UploadSource {
 
 // Reads the animation at `path`: a folder of .drc frames is sent as it is (after a local decode
 // that checks it, so a bad file fails here, named); anything else ReadDeformingMesh() accepts
-// (a folder of .obj frames, an .obj/.pc2 pair, a .gltf/.glb file read with flags.read) is encoded
-// with EncodeDracoFrames() (edgebreaker; sequential when edgebreaker cannot keep every vertex).
-// Every error message names `path`.
+// (a folder of .obj frames, an .obj/.pc2 pair, a .gltf/.glb or .fbx file read with flags.read) is
+// encoded with EncodeDracoFrames() (edgebreaker; sequential when edgebreaker cannot keep every
+// vertex). Every error message names `path`.
 absl::StatusOr<UploadSource> LoadUploadSource(const std::string& path, const UploadFlags& flags);
 
 // Writes one `Request` per frame of `frames` (set_frame) to `writer`, updating `progress` with

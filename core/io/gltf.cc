@@ -124,8 +124,11 @@ absl::StatusOr<int> ChooseAnimation(const tinygltf::Model& model, const std::str
                                                  ListAnimations(model), ")"));
 }
 
-absl::StatusOr<DeformingMesh> FromModel(const tinygltf::Model& model, std::string source,
-                                        const DeformingMeshReadOptions& options) {
+}  // namespace
+
+absl::StatusOr<DeformingMesh> DeformingMeshFromGltfModel(const tinygltf::Model& model,
+                                                         std::string source,
+                                                         const DeformingMeshReadOptions& options) {
   GALLOP_ASSIGN_OR_RETURN(const int animation, ChooseAnimation(model, options.animation, source));
   GALLOP_ASSIGN_OR_RETURN(GltfScene scene, GatherGltfScene(model, source, options.max_coordinates));
   GALLOP_ASSIGN_OR_RETURN(GltfFrames frames,
@@ -135,21 +138,19 @@ absl::StatusOr<DeformingMesh> FromModel(const tinygltf::Model& model, std::strin
                                std::move(frames.positions), std::move(source));
 }
 
-}  // namespace
-
 absl::StatusOr<DeformingMesh> ReadGltf(const std::filesystem::path& file,
                                        const DeformingMeshReadOptions& options) {
   GALLOP_ASSIGN_OR_RETURN(const std::string bytes, ReadFileToString(file));
   FileAccess access;
   access.base_dir = file.parent_path().empty() ? std::filesystem::path(".") : file.parent_path();
   GALLOP_ASSIGN_OR_RETURN(const tinygltf::Model model, ParseModel(bytes, file.string(), access));
-  return FromModel(model, file.string(), options);
+  return DeformingMeshFromGltfModel(model, file.string(), options);
 }
 
 absl::StatusOr<DeformingMesh> ParseGltf(absl::string_view bytes, std::string source,
                                         const DeformingMeshReadOptions& options) {
   GALLOP_ASSIGN_OR_RETURN(const tinygltf::Model model, ParseModel(bytes, source, FileAccess{}));
-  return FromModel(model, std::move(source), options);
+  return DeformingMeshFromGltfModel(model, std::move(source), options);
 }
 
 }  // namespace gallop

@@ -12,6 +12,10 @@
 #include "core/io/read_options.h"
 #include "core/types.h"
 
+namespace tinygltf {
+class Model;
+}
+
 namespace gallop {
 
 // Reads `file` (.glb when it starts with the binary magic "glTF", else JSON; external buffer
@@ -30,6 +34,13 @@ absl::StatusOr<DeformingMesh> ReadGltf(const std::filesystem::path& file,
 // (the .glb BIN chunk or data: URIs): a URI naming a file is refused, nothing is read from disk.
 absl::StatusOr<DeformingMesh> ParseGltf(absl::string_view bytes, std::string source,
                                         const DeformingMeshReadOptions& options = {});
+
+// The stages of ReadGltf() after parsing, on a model already in memory (the FBX reader builds one
+// from assimp's scene): the animation chosen as options.animation says, the merged scene, its
+// frames. The result's source is `source`.
+absl::StatusOr<DeformingMesh> DeformingMeshFromGltfModel(const tinygltf::Model& model,
+                                                         std::string source,
+                                                         const DeformingMeshReadOptions& options);
 
 }  // namespace gallop
 

@@ -7,6 +7,7 @@
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
 #include "core/io/draco_frames.h"
+#include "core/io/fbx.h"
 #include "core/io/file_util.h"
 #include "core/io/gltf.h"
 #include "core/io/mdd.h"
@@ -67,10 +68,11 @@ absl::StatusOr<DeformingMesh> ReadDeformingMesh(const std::filesystem::path& pat
   if (HasExtension(path, ".gltf") || HasExtension(path, ".glb")) {
     return ReadGltf(path, options);
   }
+  if (HasExtension(path, ".fbx")) return ReadFbx(path, options);
   return absl::InvalidArgumentError(
       absl::StrCat(path.string(),
                    ": not a deforming mesh (expected a folder of .obj, .ply or .drc frames, "
-                   "an .obj with its .pc2 or .mdd point cache, or a .gltf/.glb file)"));
+                   "an .obj with its .pc2 or .mdd point cache, a .gltf/.glb or an .fbx file)"));
 }
 
 absl::StatusOr<DeformingMesh> ReadDeformingMesh(absl::Span<const std::filesystem::path> drc_files) {

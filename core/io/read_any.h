@@ -1,5 +1,6 @@
 // One entry point for every input form a user may hand over: a folder of per-frame .obj, .ply
-// or .drc files, an OBJ + PC2 or OBJ + MDD pair, an explicit list of .drc files, or a glTF file.
+// or .drc files, an OBJ + PC2 or OBJ + MDD pair, an explicit list of .drc files, a glTF or an FBX
+// file.
 #ifndef GALLOP_CORE_IO_READ_ANY_H_
 #define GALLOP_CORE_IO_READ_ANY_H_
 
@@ -19,7 +20,8 @@ namespace gallop {
 // - a file ending in .mdd, or an .obj with NAME.mdd and no NAME.pc2 beside it -> ReadObjMdd();
 // - a file ending in .obj or .pc2 (any case) -> ReadObjPc2();
 // - a file ending in .drc -> ReadDracoFrames({path}) (fails: one frame is not an animation);
-// - a file ending in .gltf or .glb -> ReadGltf(path, options) (the only reader `options` affect).
+// - a file ending in .gltf or .glb -> ReadGltf(path, options);
+// - a file ending in .fbx -> ReadFbx(path, options) (the two readers `options` affect).
 // Errors: NOT_FOUND when `path` does not exist; INVALID_ARGUMENT for any other file, a folder with
 // none or more than one kind of frame file, and the chosen reader's own errors.
 absl::StatusOr<DeformingMesh> ReadDeformingMesh(const std::filesystem::path& path,

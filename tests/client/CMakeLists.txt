@@ -8,7 +8,7 @@ gallop_add_test(match_viewer_test SOURCES match_viewer_test.cc LIBS gallop_clien
 
 if(GALLOP_BUILD_INTEGRATION_TESTS)
   # Starts the real binary: integration.
-  gallop_add_test(gallop_cli_test SOURCES gallop_cli_test.cc LIBS gallop_client LABEL integration)
+  gallop_add_test(gallop_cli_test SOURCES gallop_cli_test.cc LIBS gallop_client assimp::assimp LABEL integration)
   target_compile_definitions(gallop_cli_test PRIVATE GALLOP_CLI_BINARY="$<TARGET_FILE:gallop>"
     GALLOPD_PATH="$<TARGET_FILE:gallopd>" GALLOP_PROJECT_VERSION="${PROJECT_VERSION}")
   add_dependencies(gallop_cli_test gallop gallopd)

@@ -14,13 +14,16 @@
 #include <vector>
 
 #include "core/io/draco_frames.h"
+#include "core/io/file_util.h"
 #include "core/io/mdd.h"
 #include "core/io/obj.h"
 #include "core/io/pc2.h"
 #include "core/io/ply.h"
 #include "core/method.h"
 #include "core/synthetic/tube.h"
+#include "tests/core/io/fbx_writer.h"
 #include "tests/core/io/gltf_builder.h"
+#include "tests/core/io/skinned_tube.h"
 #include "tests/test_support.h"
 
 namespace gallop {
@@ -176,6 +179,33 @@ TEST_F(GallopCliTest, GltfInputGivesTheKeyFramesOfItsObjPc2AndNeedsAnAnimationWh
   const RunResult missing = RunGallop(dir_.path(), {"analyze", "--animation", "walk", gltf});
   EXPECT_EQ(missing.exit_code, 1);
   EXPECT_THAT(missing.err, AllOf(HasSubstr(gltf), HasSubstr("no animation named 'walk'")));
+}
+
+TEST_F(GallopCliTest, FbxInputGivesTheKeyFramesOfTheGltfItWasExportedFrom) {
+  testing::GltfBuilder model = testing::SkinFile(testing::MakeSkinnedTube());
+  // glTF ignores a skinned node's transform; assimp's FBX exporter would bake it in.
+  model.model().nodes[2].translation.clear();
+  ASSERT_TRUE(model.Write(dir_.path() / "wave.glb", true));
+  const absl::StatusOr<std::string> fbx = testing::FbxBytes(model);
+  ASSERT_TRUE(fbx.ok()) << fbx.status();
+  const fs::path file = dir_.path() / "wave.fbx";
+  ASSERT_TRUE(WriteStringToFile(file, *fbx).ok());
+
+  const RunResult glb = RunGallop(dir_.path(), {"analyze", "--method", "thesis", "--json",
+                                                (dir_.path() / "wave.glb").string()});
+  ASSERT_EQ(glb.exit_code, 0) << glb.err;
+  const RunResult chosen = RunGallop(dir_.path(), {"analyze", "--method", "thesis", "--json",
+                                                   "--animation", "wave", file.string()});
+  ASSERT_EQ(chosen.exit_code, 0) << chosen.err;
+  // The FBX numbers vertices in order of first use: compare in a form that ignores numbering.
+  EXPECT_EQ(CanonicalKeyFrames(nlohmann::json::parse(chosen.out)),
+            CanonicalKeyFrames(nlohmann::json::parse(glb.out)));
+  EXPECT_EQ(nlohmann::json::parse(chosen.out)["frames"], 17);
+
+  const RunResult missing =
+      RunGallop(dir_.path(), {"analyze", "--animation", "walk", file.string()});
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_THAT(missing.err, AllOf(HasSubstr(file.string()), HasSubstr("no animation named 'walk'")));
 }
 
 TEST_F(GallopCliTest, TextSummaryListsTheEvolvingGraph) {

@@ -22,15 +22,17 @@ gallop_add_fuzzer(pc2_fuzzer LIBS gallop_io)
 gallop_add_fuzzer(ply_fuzzer LIBS gallop_io)
 gallop_add_fuzzer(draco_frames_fuzzer LIBS gallop_io)
 gallop_add_fuzzer(gltf_fuzzer LIBS gallop_io)
+gallop_add_fuzzer(fbx_fuzzer LIBS gallop_io)
 gallop_add_fuzzer(upload_assembler_fuzzer LIBS gallop_fuzz_upload)
 gallop_add_fuzzer(motion_model_fuzzer LIBS gallop_similarity)
 gallop_add_fuzzer(blob_codec_fuzzer LIBS gallop_storage)
 
 # Every fuzz target, for `cmake --build --target gallop_fuzzers`.
 add_custom_target(gallop_fuzzers DEPENDS obj_fuzzer pc2_fuzzer ply_fuzzer draco_frames_fuzzer
-                                         gltf_fuzzer upload_assembler_fuzzer motion_model_fuzzer
+                                         gltf_fuzzer fbx_fuzzer upload_assembler_fuzzer
+                                         motion_model_fuzzer
                                          blob_codec_fuzzer)
 
 add_executable(make_corpus make_corpus.cc)
 target_include_directories(make_corpus PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(make_corpus PRIVATE gallop_io gallop_storage gallop_similarity)
+target_link_libraries(make_corpus PRIVATE gallop_io gallop_storage gallop_similarity assimp::assimp)

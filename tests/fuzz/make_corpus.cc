@@ -19,6 +19,7 @@
 #include "core/io/obj.h"
 #include "core/motion_model.h"
 #include "storage/blob_codec.h"
+#include "tests/core/io/fbx_writer.h"
 #include "tests/core/io/gltf_builder.h"
 #include "tests/fuzz/fuzz_input.h"
 
@@ -213,6 +214,35 @@ std::vector<Seed> BlobSeeds() {
   };
 }
 
+// Two triangles skinned to a root joint and its child, with a clip "walk" rotating the child
+// and moving the root.
+GltfBuilder SkinSeedModel() {
+  using gallop::testing::GltfBuilder;
+  const std::vector<float> triangle = {0, 0, 0, 1, 0, 0, 0, 1, 0, 1, 1, 0};
+  GltfBuilder b;
+  tinygltf::Node root;
+  root.name = "root";
+  root.children = {1};
+  b.AddRootNode(root);
+  tinygltf::Node upper;
+  upper.name = "upper";
+  upper.translation = {0, 1, 0};
+  b.model().nodes.push_back(upper);
+  const int mesh = b.AddMeshNode(triangle, {0, 1, 2, 1, 3, 2});
+  b.model().nodes[mesh].name = "skin";
+  tinygltf::Primitive& primitive = b.model().meshes[0].primitives[0];
+  primitive.attributes["JOINTS_0"] = b.AddJoints({0, 1, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0});
+  primitive.attributes["WEIGHTS_0"] =
+      b.AddFloats({0.5f, 0.5f, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0}, TINYGLTF_TYPE_VEC4);
+  tinygltf::Skin skin;
+  skin.joints = {0, 1};
+  b.model().skins.push_back(skin);
+  b.model().nodes[mesh].skin = 0;
+  b.AddChannel(0, "walk", 1, "rotation", {0, 1}, {0, 0, 0, 1, 0, 0, 0.6f, 0.8f});
+  b.AddChannel(0, "walk", 0, "translation", {0, 0.25f, 1}, {0, 0, 0, 1, 0, 0, 2, 0, 0});
+  return b;
+}
+
 // gltf_fuzzer seeds: the first byte is the fuzzer's option byte (0: keyframe times, the only
 // animation), then the file.
 std::vector<Seed> GltfSeeds() {
@@ -232,30 +262,27 @@ std::vector<Seed> GltfSeeds() {
     add("morph_sampled_by_name.gltf", b, false, 3);
   }
   {
-    GltfBuilder b;
-    tinygltf::Node root;
-    root.children = {1};
-    b.AddRootNode(root);
-    tinygltf::Node upper;
-    upper.translation = {0, 1, 0};
-    b.model().nodes.push_back(upper);
-    const int mesh = b.AddMeshNode(triangle, {0, 1, 2, 1, 3, 2});
-    tinygltf::Primitive& primitive = b.model().meshes[0].primitives[0];
-    primitive.attributes["JOINTS_0"] =
-        b.AddJoints({0, 1, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0});
-    primitive.attributes["WEIGHTS_0"] =
-        b.AddFloats({0.5f, 0.5f, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0}, TINYGLTF_TYPE_VEC4);
-    tinygltf::Skin skin;
-    skin.joints = {0, 1};
-    b.model().skins.push_back(skin);
-    b.model().nodes[mesh].skin = 0;
-    b.AddChannel(0, "walk", 1, "rotation", {0, 1}, {0, 0, 0, 1, 0, 0, 0.6f, 0.8f});
-    b.AddChannel(0, "walk", 0, "translation", {0, 0.25f, 1}, {0, 0, 0, 1, 0, 0, 2, 0, 0});
+    GltfBuilder b = SkinSeedModel();
     b.AddChannel(1, "run", 0, "scale", {0, 1},
                  {0, 0, 0, 1, 1, 1, 0, 0, 0, 0, 0, 0, 2, 2, 2, 0, 0, 0}, "CUBICSPLINE");
     add("skin_walk.glb", b, true, 2);
     add("skin_run_sampled.glb", b, true, 7);
   }
+  return seeds;
+}
+
+// fbx_fuzzer seeds: the option byte, then the ASCII FBX assimp exports of the skin seed (with a
+// second clip "run" for the choice by index).
+std::vector<Seed> FbxSeeds() {
+  std::vector<Seed> seeds;
+  GltfBuilder b = SkinSeedModel();
+  absl::StatusOr<std::string> walk = gallop::testing::FbxBytes(b);
+  GALLOP_FUZZ_CHECK(walk.ok());
+  seeds.push_back({"skin_walk.fbx", std::string(1, 2) + *walk});
+  b.AddChannel(1, "run", 0, "translation", {0, 1}, {0, 0, 0, 0, 2, 0});
+  absl::StatusOr<std::string> two = gallop::testing::FbxBytes(b);
+  GALLOP_FUZZ_CHECK(two.ok());
+  seeds.push_back({"skin_run_sampled_by_index.fbx", std::string(1, 7) + *two});
   return seeds;
 }
 
@@ -283,6 +310,7 @@ int main(int argc, char** argv) {
   WriteSeeds(out / "ply_fuzzer", PlySeeds());
   WriteSeeds(out / "draco_frames_fuzzer", DracoSeeds(testdata));
   WriteSeeds(out / "gltf_fuzzer", GltfSeeds());
+  WriteSeeds(out / "fbx_fuzzer", FbxSeeds());
   WriteSeeds(out / "upload_assembler_fuzzer", UploadSeeds(testdata));
   WriteSeeds(out / "motion_model_fuzzer", ModelSeeds(testdata));
   WriteSeeds(out / "blob_codec_fuzzer", BlobSeeds());

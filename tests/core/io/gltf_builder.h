@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "core/io/gltf_buffer.h"
 #include "core/io/tinygltf.h"
 #include "core/types.h"
 
@@ -25,34 +26,19 @@ class GltfBuilder {
 
   tinygltf::Model& model() { return model_; }
 
-  // A new buffer view + accessor holding `values`, `components` floats per element; returns the
-  // accessor index.
+  // A new buffer view + accessor holding `values` (GltfBufferWriter); returns the accessor index.
   int AddFloats(const std::vector<float>& values, int type) {
-    const int components = tinygltf::GetNumComponentsInType(static_cast<uint32_t>(type));
-    return AddAccessor(values.data(), values.size() * sizeof(float), values.size() / components,
-                       type, TINYGLTF_COMPONENT_TYPE_FLOAT);
+    return GltfBufferWriter(model_).AddFloats(values, type);
   }
   int AddUint32(const std::vector<uint32_t>& values) {
-    return AddAccessor(values.data(), values.size() * 4, values.size(), TINYGLTF_TYPE_SCALAR,
-                       TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT);
+    return GltfBufferWriter(model_).AddUint32(values);
   }
-  // JOINTS_n: four unsigned shorts per vertex.
   int AddJoints(const std::vector<uint16_t>& values) {
-    return AddAccessor(values.data(), values.size() * 2, values.size() / 4, TINYGLTF_TYPE_VEC4,
-                       TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT);
+    return GltfBufferWriter(model_).AddJoints(values);
   }
   // A buffer view of raw bytes (a Draco bitstream); returns the view index.
   int AddView(const void* data, size_t bytes) {
-    std::vector<unsigned char>& buffer = model_.buffers[0].data;
-    while (buffer.size() % 4 != 0) buffer.push_back(0);
-    tinygltf::BufferView view;
-    view.buffer = 0;
-    view.byteOffset = buffer.size();
-    view.byteLength = bytes;
-    const auto* p = static_cast<const unsigned char*>(data);
-    buffer.insert(buffer.end(), p, p + bytes);
-    model_.bufferViews.push_back(view);
-    return static_cast<int>(model_.bufferViews.size() - 1);
+    return GltfBufferWriter(model_).AddView(data, bytes);
   }
 
   // Adds a mesh of one triangle primitive over `positions` (3 per vertex) and `indices`, and a
@@ -124,16 +110,6 @@ class GltfBuilder {
   }
 
  private:
-  int AddAccessor(const void* data, size_t bytes, size_t count, int type, int component_type) {
-    tinygltf::Accessor accessor;
-    accessor.bufferView = AddView(data, bytes);
-    accessor.count = count;
-    accessor.type = type;
-    accessor.componentType = component_type;
-    model_.accessors.push_back(accessor);
-    return static_cast<int>(model_.accessors.size() - 1);
-  }
-
   tinygltf::Model model_;
 };
 
