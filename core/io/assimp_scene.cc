@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <map>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -48,10 +49,14 @@ struct NodeTable {
 
 NodeTable FlattenNodes(const aiNode* root) {
   NodeTable table;
+  // A node reached twice (listed as a child twice, or in a cycle) is listed once; the glTF
+  // stage then refuses the duplicate child.
+  std::set<const aiNode*> seen;
   std::vector<const aiNode*> stack = {root};
   while (!stack.empty()) {
     const aiNode* node = stack.back();
     stack.pop_back();
+    if (!seen.insert(node).second) continue;
     table.by_name.emplace(node->mName.C_Str(), static_cast<int>(table.nodes.size()));
     table.nodes.push_back(node);
     for (unsigned c = node->mNumChildren; c-- > 0;) {

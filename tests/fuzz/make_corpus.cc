@@ -216,7 +216,7 @@ std::vector<Seed> BlobSeeds() {
 
 // Two triangles skinned to a root joint and its child, with a clip "walk" rotating the child
 // and moving the root.
-GltfBuilder SkinSeedModel() {
+gallop::testing::GltfBuilder SkinSeedModel() {
   using gallop::testing::GltfBuilder;
   const std::vector<float> triangle = {0, 0, 0, 1, 0, 0, 0, 1, 0, 1, 1, 0};
   GltfBuilder b;
@@ -275,7 +275,11 @@ std::vector<Seed> GltfSeeds() {
 // second clip "run" for the choice by index).
 std::vector<Seed> FbxSeeds() {
   std::vector<Seed> seeds;
-  GltfBuilder b = SkinSeedModel();
+  gallop::testing::GltfBuilder b = SkinSeedModel();
+  // assimp 5.2.5's glTF importer dereferences null on a skin without inverseBindMatrices.
+  std::vector<float> identities(32, 0.0f);
+  for (int k = 0; k < 4; ++k) identities[5 * k] = identities[16 + 5 * k] = 1;
+  b.model().skins[0].inverseBindMatrices = b.AddFloats(identities, TINYGLTF_TYPE_MAT4);
   absl::StatusOr<std::string> walk = gallop::testing::FbxBytes(b);
   GALLOP_FUZZ_CHECK(walk.ok());
   seeds.push_back({"skin_walk.fbx", std::string(1, 2) + *walk});
