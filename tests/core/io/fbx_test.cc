@@ -63,8 +63,9 @@ DeformingMesh NumberedByFirstUse(const DeformingMesh& mesh) {
 }
 
 // FBX stores rotations as Euler angles in degrees, which assimp turns back into quaternions in
-// single precision: a few float roundings on coordinates of magnitude <= 9, so ~1e-5.
-constexpr float kTolerance = 1e-4f;
+// single precision: a few float roundings on coordinates of magnitude <= 9 (the glTF reader's
+// test allows the same 2e-5 for its own float evaluation).
+constexpr float kTolerance = 2e-5f;
 
 float MaxDifference(const DeformingMesh& a, const DeformingMesh& b) {
   EXPECT_EQ(a.positions().size(), b.positions().size());
