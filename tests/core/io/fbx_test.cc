@@ -218,6 +218,19 @@ TEST(FbxTest, TruncatedOrForeignBytesAreRefusedNamingTheFile) {
   EXPECT_THAT(ReadFbx(dir.path() / "missing.fbx"), StatusIs(absl::StatusCode::kNotFound));
 }
 
+TEST(FbxTest, FbxOlderThan2011IsRefusedWithAssimpsReason) {
+  GltfBuilder model = FbxSkinFile(MakeSkinnedTube());
+  absl::StatusOr<std::string> bytes = FbxBytes(model);
+  ASSERT_THAT(bytes, IsOk());
+  const size_t at = bytes->find("FBXVersion: 7500");
+  ASSERT_NE(at, std::string::npos);
+  bytes->replace(at, 16, "FBXVersion: 6100");
+  EXPECT_THAT(ParseFbx(*bytes, "old.fbx"),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       HasSubstr("old.fbx: not an FBX file assimp can import: FBX-DOM unsupported, "
+                                 "old format version")));
+}
+
 // The assimp scene of the skinned tube, for edits that no exporter would write.
 class AssimpSceneTest : public ::testing::Test {
  protected:
