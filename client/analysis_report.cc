@@ -3,41 +3,15 @@
 #include <algorithm>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <variant>
 #include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "core/method_options.h"
+#include "core/option_table.h"
 
 namespace gallop::client {
-
-const char* NormalizationName(StrainNormalization normalization) {
-  switch (normalization) {
-    case StrainNormalization::kGaussian:
-      return "gaussian";
-    case StrainNormalization::kThesisPrinted:
-      return "thesis";
-    case StrainNormalization::kNone:
-      return "none";
-  }
-  return "unknown";
-}
-
-namespace {
-
-// The method key rest_pose's names (core/method.cc).
-const char* RestPoseName(RestPose pose) {
-  switch (pose) {
-    case RestPose::kFrame:
-      return "frame";
-    case RestPose::kMeanMetric:
-      return "mean";
-    case RestPose::kClosestToMean:
-      return "closest";
-  }
-  return "unknown";
-}
-
-}  // namespace
 
 int TinySegmentFootprint(int num_triangles) { return std::max(4, num_triangles / 1000); }
 
@@ -154,24 +128,16 @@ nlohmann::ordered_json AnalysisToJson(const Analysis& a, const ReportContext& co
                      {"spatiotemporal", t.spatiotemporal_ms},
                      {"graph", t.graph_ms},
                      {"total", context.read_ms + t.total_ms()}};
-  j["options"] = {{"rest_frame", a.options.strain.rest_frame},
-                  {"rest_pose", RestPoseName(a.options.strain.rest_pose)},
-                  {"rest_frame_used", a.rest_frame},
-                  {"degenerate_ratio", a.options.strain.degenerate_area_ratio},
-                  {"normalization", NormalizationName(a.options.strain.normalization)},
-                  {"theta1", a.options.temporal.theta1},
-                  {"theta2", a.options.temporal.theta2},
-                  {"tau_s", a.options.spatiotemporal.tau_s},
-                  {"min_segment_voxels", a.options.spatiotemporal.min_segment_voxels},
-                  {"fill_holes_fraction", a.options.spatiotemporal.fill_holes_fraction},
-                  {"min_segment_fraction", a.options.spatiotemporal.min_segment_fraction},
-                  {"min_segment_seconds", a.options.min_segment_seconds},
-                  {"previous_lag_seconds", a.options.previous_lag_seconds},
-                  {"frame_rate", a.options.frame_rate},
-                  {"surface_smoothing", a.options.strain.surface_smoothing_iterations},
-                  {"noise_sigma_factor", a.options.strain.noise_sigma_factor},
-                  {"segment_reference",
-                   a.options.segment_reference == ReferencePose::kRest ? "rest" : "previous"}};
+  // Every option of the analysis and of its histograms, by key, then the rest frame used.
+  nlohmann::ordered_json options = nlohmann::ordered_json::object();
+  MethodOptions method;
+  method.analysis = a.options;
+  for (const OptionSpec& spec : OptionTable()) {
+    if (spec.group != OptionGroup::kAnalysis && spec.group != OptionGroup::kHistograms) continue;
+    std::visit([&](const auto& value) { options[spec.key] = value; }, spec.get(method));
+  }
+  options["rest_frame_used"] = a.rest_frame;
+  j["options"] = std::move(options);
   return j;
 }
 

@@ -30,10 +30,9 @@ int CountTinySegments(const SpatioTemporalSegmentation& segmentation);
 // filled_triangles, merge_rounds, tiny_segments},
 // key_frames[{first_frame, last_frame, active_segments[], nodes[{kind: "deformed"|"rigid",
 // size}], edges[[u, v]]}], timings_ms{read, strain, temporal, adjacency, spatiotemporal, graph,
-// total}, options{rest_frame, rest_pose: "frame"|"mean"|"closest", rest_frame_used (-1 for the
-// mean metric), degenerate_ratio, normalization: "gaussian"|"thesis"|"none", theta1, theta2,
-// tau_s, min_segment_voxels, fill_holes_fraction, min_segment_fraction, min_segment_seconds,
-// previous_lag_seconds, frame_rate, surface_smoothing, noise_sigma_factor, segment_reference}.
+// total}, options{every option of the analysis and of its histograms by its key in
+// OptionTable() (core/option_table.h), in its order, as a number, bool or name, then
+// rest_frame_used (-1 for the mean metric)}.
 // Keys keep the order listed here when dumped.
 nlohmann::ordered_json AnalysisToJson(const Analysis& analysis, const ReportContext& context);
 
@@ -61,9 +60,6 @@ std::string FormatAnalysisText(const Analysis& analysis, const ReportContext& co
 // FormatBriefHeader() is the matching header line. Both end with a newline.
 std::string FormatBriefHeader();
 std::string FormatAnalysisBrief(const Analysis& analysis, const ReportContext& context);
-
-// "gaussian", "thesis" or "none".
-const char* NormalizationName(StrainNormalization normalization);
 
 }  // namespace gallop::client
 

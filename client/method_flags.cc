@@ -47,7 +47,7 @@ absl::StatusOr<MethodOptions> ResolveMethod(const MethodFlags& flags) {
     }
   }
   if (flags.analysis_flags.AnyGiven()) {
-    flags.analysis_flags.ApplyGiven(flags.analysis, &method->analysis);
+    flags.analysis_flags.ApplyGiven(&method->analysis);
     method->name = "custom";
   }
   // rest_frame is checked per animation, against its frame count.

@@ -26,7 +26,7 @@ struct MethodFlags {
   std::string method = "default";
   // KEY=VALUE overrides (SetMethodOption keys), applied after the preset, in order.
   std::vector<std::string> method_options;
-  // Bound to the analysis flags; only the flags actually given override the preset.
+  // The defaults the analysis flags show; only the flags actually given override the preset.
   AnalysisOptions analysis = DefaultMethod().analysis;
   AnalysisFlagSet analysis_flags;
   // --animation and --sample-rate (input_flags.h): how glTF inputs become frames.

@@ -4,13 +4,13 @@
 # Installs the binaries (gallop; gallopd with GALLOP_BUILD_SERVER), the core libraries (static)
 # with their headers under include/gallop/ (code includes "core/method.h" as in this tree), the
 # package GallopConfig.cmake (find_package(Gallop): targets gallop::types, gallop::io,
-# gallop::analysis, gallop::similarity, gallop::pipeline, gallop::method, gallop::synthetic and
-# gallop::gallop, which links them all) and gallop.pc. `cpack -G DEB` in the build folder makes a
+# gallop::options, gallop::analysis, gallop::similarity, gallop::pipeline, gallop::method,
+# gallop::synthetic and gallop::gallop, which links them all) and gallop.pc. `cpack -G DEB` in the build folder makes a
 # .deb of the same files.
 include(CMakePackageConfigHelpers)
 
 set(GALLOP_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/Gallop)
-set(gallop_core_libraries types io analysis similarity pipeline method synthetic)
+set(gallop_core_libraries types io options analysis similarity pipeline method synthetic)
 
 add_library(gallop_all INTERFACE)
 foreach(name IN LISTS gallop_core_libraries)

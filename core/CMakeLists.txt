@@ -46,7 +46,7 @@ add_library(gallop_analysis
   evolving_graph.cc
 )
 # The per-frame evolving graph compares consecutive graphs by canonical form (graph_canonical.h).
-target_link_libraries(gallop_analysis PUBLIC gallop_types PRIVATE gallop_similarity OpenMP::OpenMP_CXX)
+target_link_libraries(gallop_analysis PUBLIC gallop_types PRIVATE gallop_similarity gallop_options OpenMP::OpenMP_CXX)
 # strain.cc's Taubin filter has AVX2/AVX-512 clones next to the baseline one; without FMA
 # contraction all of them round alike, so an analysis does not depend on the server's CPU.
 set_source_files_properties(strain.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
@@ -84,17 +84,22 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   set_source_files_properties(alignment_bound_avx2.cc PROPERTIES COMPILE_OPTIONS -mavx2)
   set_source_files_properties(alignment_bound_sse41.cc PROPERTIES COMPILE_OPTIONS -msse4.1)
 endif()
-target_link_libraries(gallop_similarity PUBLIC gallop_types absl::synchronization absl::flat_hash_map PRIVATE OpenMP::OpenMP_CXX)
+target_link_libraries(gallop_similarity PUBLIC gallop_types absl::synchronization absl::flat_hash_map PRIVATE gallop_options OpenMP::OpenMP_CXX)
 # The edit distance searches count bits in their inner loops; without -mpopcnt std::popcount is a
 # libgcc call. Every x86-64 CPU since 2008 (Nehalem, Barcelona) has the instruction.
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   set_source_files_properties(graph_edit_distance.cc PROPERTIES COMPILE_OPTIONS "-mpopcnt")
 endif()
 
+# The option table (core/option_table.h): every option of a method with its key, range and help.
+# Reads the option structs' definitions only, so the stages' checks can loop over it.
+add_library(gallop_options option_table.cc)
+target_link_libraries(gallop_options PUBLIC gallop_types absl::strings)
+
 # The analysis stages chained in one call, shared by the command line and the server.
 add_library(gallop_pipeline analysis_pipeline.cc)
-target_link_libraries(gallop_pipeline PUBLIC gallop_analysis)
+target_link_libraries(gallop_pipeline PUBLIC gallop_analysis PRIVATE gallop_options)
 
 # Named method presets (docs/method.md#presets: thesis, graphs, fused) over pipeline + model.
 add_library(gallop_method method.cc)
-target_link_libraries(gallop_method PUBLIC gallop_pipeline gallop_similarity absl::strings)
+target_link_libraries(gallop_method PUBLIC gallop_pipeline gallop_similarity gallop_options absl::strings)

@@ -7,118 +7,21 @@
 
 #include "absl/strings/str_cat.h"
 #include "core/mesh_topology.h"
+#include "core/method_options.h"
+#include "core/option_table.h"
 #include "core/timing.h"
 
 namespace gallop {
-namespace {
-
-absl::Status CheckUnitInterval(const char* name, double value) {
-  if (!(value >= 0.0 && value <= 1.0)) {
-    return absl::OutOfRangeError(absl::StrCat(name, " = ", value, " is outside [0, 1]"));
-  }
-  return absl::OkStatus();
-}
-
-}  // namespace
-
 absl::Status ValidateAnalysisOptions(const AnalysisOptions& options, int num_frames) {
-  if (options.strain.rest_frame < 0 || options.strain.rest_frame >= num_frames) {
+  if (options.strain.rest_frame >= num_frames) {
     return absl::OutOfRangeError(absl::StrCat("rest_frame = ", options.strain.rest_frame,
                                               " is outside [0, ", num_frames - 1, "] for ",
                                               num_frames, " frames"));
   }
-  if (!(std::isfinite(options.strain.degenerate_area_ratio) &&
-        options.strain.degenerate_area_ratio >= 0.0)) {
-    return absl::OutOfRangeError(
-        absl::StrCat("degenerate_area_ratio = ", options.strain.degenerate_area_ratio,
-                     " must be finite and >= 0"));
-  }
-  if (absl::Status s = CheckUnitInterval("theta1", options.temporal.theta1); !s.ok()) return s;
-  if (absl::Status s = CheckUnitInterval("theta2", options.temporal.theta2); !s.ok()) return s;
-  if (absl::Status s = CheckUnitInterval("tau_s", options.spatiotemporal.tau_s); !s.ok()) {
-    return s;
-  }
-  if (options.spatiotemporal.min_segment_voxels < 0) {
-    return absl::OutOfRangeError(absl::StrCat(
-        "min_segment_voxels = ", options.spatiotemporal.min_segment_voxels, " must be >= 0"));
-  }
-  const double fill = options.spatiotemporal.fill_holes_fraction;
-  if (!(fill >= 0.0 && fill < 1.0)) {
-    return absl::OutOfRangeError(
-        absl::StrCat("fill_holes_fraction = ", fill, " is outside [0, 1)"));
-  }
-  if (absl::Status s =
-          CheckUnitInterval("min_segment_fraction", options.spatiotemporal.min_segment_fraction);
-      !s.ok()) {
-    return s;
-  }
-  if (absl::Status s =
-          CheckUnitInterval("min_key_frame_fraction", options.graph.min_key_frame_fraction);
-      !s.ok()) {
-    return s;
-  }
-  const double hole = options.graph.hole_fraction;
-  if (!(hole >= 0.0 && hole < 1.0)) {
-    return absl::OutOfRangeError(absl::StrCat("hole_fraction = ", hole, " is outside [0, 1)"));
-  }
-  if (absl::Status s = CheckUnitInterval("min_footprint_fraction",
-                                         options.spatiotemporal.min_footprint_fraction);
-      !s.ok()) {
-    return s;
-  }
-  const double ratio = options.spatiotemporal.hysteresis_ratio;
-  if (!(ratio > 0.0 && ratio <= 1.0)) {
-    return absl::OutOfRangeError(absl::StrCat("hysteresis_ratio = ", ratio, " is outside (0, 1]"));
-  }
-  if (!(std::isfinite(options.strain.previous_lag) && options.strain.previous_lag > 0)) {
-    return absl::OutOfRangeError(
-        absl::StrCat("previous_lag = ", options.strain.previous_lag, " must be finite and > 0"));
-  }
-  if (!(std::isfinite(options.previous_lag_seconds) && options.previous_lag_seconds >= 0)) {
-    return absl::OutOfRangeError(absl::StrCat(
-        "previous_lag_seconds = ", options.previous_lag_seconds, " must be finite and >= 0"));
-  }
-  if (!(std::isfinite(options.min_segment_seconds) && options.min_segment_seconds >= 0)) {
-    return absl::OutOfRangeError(absl::StrCat("min_segment_seconds = ", options.min_segment_seconds,
-                                              " must be finite and >= 0"));
-  }
-  if (!(std::isfinite(options.frame_rate) && options.frame_rate > 0)) {
-    return absl::OutOfRangeError(
-        absl::StrCat("frame_rate = ", options.frame_rate, " must be finite and > 0"));
-  }
-  if (options.strain.surface_smoothing_iterations < 0) {
-    return absl::OutOfRangeError(
-        absl::StrCat("surface_smoothing_iterations = ", options.strain.surface_smoothing_iterations,
-                     " must be >= 0"));
-  }
-  const double edge = options.strain.surface_smoothing_edge;
-  if (!(std::isfinite(edge) && edge >= 0.0)) {
-    return absl::OutOfRangeError(
-        absl::StrCat("surface_smoothing_edge = ", edge, " must be finite and >= 0"));
-  }
-  const double floor = options.strain.noise_floor;
-  if (!(std::isfinite(floor) && floor >= 0.0)) {
-    return absl::OutOfRangeError(absl::StrCat("noise_floor = ", floor, " must be finite and >= 0"));
-  }
-  const double noise_sigma = options.strain.noise_sigma_factor;
-  if (!(std::isfinite(noise_sigma) && noise_sigma >= 0.0)) {
-    return absl::OutOfRangeError(
-        absl::StrCat("noise_sigma_factor = ", noise_sigma, " must be finite and >= 0"));
-  }
-  const double fixed_sigma = options.strain.fixed_sigma;
-  if (!(std::isfinite(fixed_sigma) && fixed_sigma >= 0.0)) {
-    return absl::OutOfRangeError(
-        absl::StrCat("fixed_sigma = ", fixed_sigma, " must be finite and >= 0"));
-  }
-  const double noise_target = options.strain.auto_smoothing_noise;
-  if (!(std::isfinite(noise_target) && noise_target >= 0.0)) {
-    return absl::OutOfRangeError(
-        absl::StrCat("auto_smoothing_noise = ", noise_target, " must be finite and >= 0"));
-  }
-  const double temporal = options.strain.temporal_smoothing_frames;
-  if (!(std::isfinite(temporal) && temporal >= 0.0)) {
-    return absl::OutOfRangeError(
-        absl::StrCat("temporal_smoothing_frames = ", temporal, " must be finite and >= 0"));
+  MethodOptions method;
+  method.analysis = options;
+  if (const std::string error = OptionGroupError(method, OptionGroup::kAnalysis); !error.empty()) {
+    return absl::OutOfRangeError(error);
   }
   if (options.compute_histograms) {
     if (absl::Status s = ValidateStrainHistogramOptions(options.histograms); !s.ok()) {

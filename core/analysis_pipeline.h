@@ -106,15 +106,10 @@ struct Analysis {
   AnalysisOptions options;
 };
 
-// Checks what the stages assert: rest_frame in [0, num_frames), theta1, theta2 in [0, 1],
-// tau_s in [0, 1], min_segment_voxels >= 0, fill_holes_fraction in [0, 1),
-// min_segment_fraction in [0, 1], hysteresis_ratio in (0, 1], min_key_frame_fraction in
-// [0, 1], hole_fraction in [0, 1), min_footprint_fraction in [0, 1], degenerate_area_ratio >= 0 and
-// finite, surface_smoothing_iterations >= 0, temporal_smoothing_frames >= 0 and finite, noise_floor
-// and noise_sigma_factor >= 0 and finite, auto_smoothing_noise >= 0 and finite, previous_lag > 0
-// and finite, previous_lag_seconds and min_segment_seconds >= 0 and finite, frame_rate > 0 and
-// finite; with compute_histograms, what ValidateStrainHistogramOptions checks. OUT_OF_RANGE
-// naming the field and its value otherwise.
+// Checks what the stages assert: rest_frame < num_frames, and every option of the analysis (and,
+// with compute_histograms, of the histograms: ValidateStrainHistogramOptions too) within its range
+// in the option table (core/option_table.h). OUT_OF_RANGE naming the option, its value and its
+// range otherwise.
 absl::Status ValidateAnalysisOptions(const AnalysisOptions& options, int num_frames);
 
 // Called after each stage with its name ("strain (rest pose)", "temporal", "strain (previous

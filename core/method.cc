@@ -1,241 +1,18 @@
 // Method presets and their textual form. See method.h.
 #include "core/method.h"
 
-#include <cmath>
-#include <functional>
-#include <optional>
-#include <type_traits>
 #include <utility>
 
 #include "absl/strings/ascii.h"
-#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "core/option_table.h"
 
 namespace gallop {
 namespace {
 
 // absl here predates std::string_view interoperability.
 absl::string_view Sv(std::string_view s) { return absl::string_view(s.data(), s.size()); }
-
-// One settable field: its printed value and its parser.
-struct Field {
-  std::string key;
-  std::function<std::string(const MethodOptions&)> get;
-  // Returns what was expected when `value` does not parse.
-  std::function<std::string(std::string_view value, MethodOptions*)> set;
-  // When the printed value equals this, DescribeMethod leaves the field out: keys added after
-  // servers stored their description must not change the stored text of the methods that do
-  // not use them (a changed text makes a server redo every stored analysis).
-  std::optional<std::string> described_unless;
-};
-
-// A field reached through `ref`, a generic lambda returning a reference to it (const or not).
-template <typename Ref>
-Field ValueField(std::string key, Ref ref) {
-  Field f;
-  f.key = std::move(key);
-  f.get = [ref](const MethodOptions& m) -> std::string {
-    using T = std::remove_cvref_t<decltype(ref(m))>;
-    if constexpr (std::is_same_v<T, bool>) {
-      return ref(m) ? "true" : "false";
-    } else {
-      return absl::StrCat(ref(m));
-    }
-  };
-  f.set = [ref](std::string_view value, MethodOptions* m) -> std::string {
-    using T = std::remove_cvref_t<decltype(ref(*m))>;
-    if constexpr (std::is_same_v<T, bool>) {
-      bool b = false;
-      if (!absl::SimpleAtob(Sv(value), &b)) return "true or false";
-      ref(*m) = b;
-    } else if constexpr (std::is_floating_point_v<T>) {
-      double d = 0;
-      if (!absl::SimpleAtod(Sv(value), &d) || !std::isfinite(d)) return "a finite number";
-      ref(*m) = static_cast<T>(d);
-    } else {
-      int64_t i = 0;
-      if (!absl::SimpleAtoi(Sv(value), &i)) return "an integer";
-      ref(*m) = static_cast<T>(i);
-    }
-    return "";
-  };
-  return f;
-}
-
-// `f`, left out of DescribeMethod while its printed value is `value`.
-Field Undescribed(Field f, std::string value) {
-  f.described_unless = std::move(value);
-  return f;
-}
-
-// An enum field with its names.
-template <typename Ref, typename E>
-Field EnumField(std::string key, Ref ref, std::vector<std::pair<std::string, E>> names) {
-  Field f;
-  f.key = std::move(key);
-  f.get = [ref, names](const MethodOptions& m) -> std::string {
-    for (const auto& [name, e] : names) {
-      if (ref(m) == e) return name;
-    }
-    return "?";
-  };
-  f.set = [ref, names](std::string_view value, MethodOptions* m) -> std::string {
-    const std::string lower = absl::AsciiStrToLower(Sv(value));
-    std::vector<std::string> known;
-    for (const auto& [name, e] : names) {
-      if (lower == name) {
-        ref(*m) = e;
-        return "";
-      }
-      known.push_back(name);
-    }
-    return absl::StrJoin(known, ", ");
-  };
-  return f;
-}
-
-const std::vector<Field>& Fields() {
-  static const std::vector<Field>* fields = new std::vector<Field>{
-      // Analysis (AnalysisOptions).
-      ValueField(
-          "rest_frame", [](auto& m) -> auto& { return m.analysis.strain.rest_frame; }),
-      EnumField(
-          "rest_pose", [](auto& m) -> auto& { return m.analysis.strain.rest_pose; },
-          std::vector<std::pair<std::string, RestPose>>{{"frame", RestPose::kFrame},
-                                                        {"mean", RestPose::kMeanMetric},
-                                                        {"closest", RestPose::kClosestToMean}}),
-      ValueField(
-          "degenerate_ratio",
-          [](auto& m) -> auto& { return m.analysis.strain.degenerate_area_ratio; }),
-      EnumField(
-          "normalization", [](auto& m) -> auto& { return m.analysis.strain.normalization; },
-          std::vector<std::pair<std::string, StrainNormalization>>{
-              {"gaussian", StrainNormalization::kGaussian},
-              {"thesis", StrainNormalization::kThesisPrinted},
-              {"none", StrainNormalization::kNone}}),
-      EnumField(
-          "segment_reference", [](auto& m) -> auto& { return m.analysis.segment_reference; },
-          std::vector<std::pair<std::string, ReferencePose>>{{"previous", ReferencePose::kPrevious},
-                                                             {"rest", ReferencePose::kRest}}),
-      ValueField(
-          "previous_lag", [](auto& m) -> auto& { return m.analysis.strain.previous_lag; }),
-      ValueField(
-          "previous_lag_seconds", [](auto& m) -> auto& { return m.analysis.previous_lag_seconds; }),
-      ValueField(
-          "surface_smoothing",
-          [](auto& m) -> auto& { return m.analysis.strain.surface_smoothing_iterations; }),
-      Undescribed(ValueField(
-                      "smoothing_edge",
-                      [](auto& m) -> auto& { return m.analysis.strain.surface_smoothing_edge; }),
-                  "0"),
-      ValueField(
-          "temporal_smoothing",
-          [](auto& m) -> auto& { return m.analysis.strain.temporal_smoothing_frames; }),
-      ValueField(
-          "auto_smoothing_noise",
-          [](auto& m) -> auto& { return m.analysis.strain.auto_smoothing_noise; }),
-      ValueField(
-          "noise_floor", [](auto& m) -> auto& { return m.analysis.strain.noise_floor; }),
-      ValueField(
-          "noise_sigma_factor",
-          [](auto& m) -> auto& { return m.analysis.strain.noise_sigma_factor; }),
-      ValueField(
-          "theta1", [](auto& m) -> auto& { return m.analysis.temporal.theta1; }),
-      ValueField(
-          "theta2", [](auto& m) -> auto& { return m.analysis.temporal.theta2; }),
-      ValueField(
-          "tau_s", [](auto& m) -> auto& { return m.analysis.spatiotemporal.tau_s; }),
-      ValueField(
-          "min_segment_voxels",
-          [](auto& m) -> auto& { return m.analysis.spatiotemporal.min_segment_voxels; }),
-      ValueField(
-          "fill_holes_fraction",
-          [](auto& m) -> auto& { return m.analysis.spatiotemporal.fill_holes_fraction; }),
-      ValueField(
-          "min_segment_fraction",
-          [](auto& m) -> auto& { return m.analysis.spatiotemporal.min_segment_fraction; }),
-      ValueField(
-          "min_segment_seconds", [](auto& m) -> auto& { return m.analysis.min_segment_seconds; }),
-      ValueField(
-          "min_footprint_fraction",
-          [](auto& m) -> auto& { return m.analysis.spatiotemporal.min_footprint_fraction; }),
-      ValueField(
-          "hysteresis_ratio",
-          [](auto& m) -> auto& { return m.analysis.spatiotemporal.hysteresis_ratio; }),
-      ValueField(
-          "split_at_temporal_boundaries",
-          [](auto& m) -> auto& { return m.analysis.spatiotemporal.split_at_temporal_boundaries; }),
-      ValueField(
-          "min_key_frame_fraction",
-          [](auto& m) -> auto& { return m.analysis.graph.min_key_frame_fraction; }),
-      ValueField(
-          "local_footprints", [](auto& m) -> auto& { return m.analysis.graph.local_footprints; }),
-      ValueField(
-          "hole_fraction", [](auto& m) -> auto& { return m.analysis.graph.hole_fraction; }),
-      ValueField(
-          "merge_isomorphic_key_frames",
-          [](auto& m) -> auto& { return m.analysis.graph.merge_isomorphic_key_frames; }),
-      ValueField(
-          "histograms", [](auto& m) -> auto& { return m.analysis.compute_histograms; }),
-      ValueField(
-          "histogram_bins", [](auto& m) -> auto& { return m.analysis.histograms.bins; }),
-      ValueField(
-          "histogram_smoothing",
-          [](auto& m) -> auto& { return m.analysis.histograms.surface_smoothing_iterations; }),
-      Undescribed(ValueField(
-                      "histogram_smoothing_edge", [](auto& m) -> auto& {
-                        return m.analysis.histograms.surface_smoothing_edge;
-                      }),
-                  "0"),
-      ValueField(
-          "histogram_noise_sigma_factor",
-          [](auto& m) -> auto& { return m.analysis.histograms.noise_sigma_factor; }),
-      ValueField(
-          "histogram_lag_seconds",
-          [](auto& m) -> auto& { return m.analysis.histograms.lag_seconds; }),
-      Undescribed(
-          ValueField(
-              "histogram_sigma", [](auto& m) -> auto& { return m.analysis.histograms.sigma; }),
-          "0"),
-      // Cluster model (MotionModelOptions).
-      ValueField(
-          "num_clusters", [](auto& m) -> auto& { return m.model.num_clusters; }),
-      ValueField(
-          "pca_variance", [](auto& m) -> auto& { return m.model.pca_variance; }),
-      ValueField(
-          "pca_components", [](auto& m) -> auto& { return m.model.pca_components; }),
-      ValueField(
-          "max_prototypes", [](auto& m) -> auto& { return m.model.max_prototypes; }),
-      ValueField(
-          "kmeans_restarts", [](auto& m) -> auto& { return m.model.kmeans_restarts; }),
-      ValueField(
-          "kmeans_max_iterations", [](auto& m) -> auto& { return m.model.kmeans_max_iterations; }),
-      ValueField(
-          "seed", [](auto& m) -> auto& { return m.model.seed; }),
-      ValueField(
-          "gap_beta", [](auto& m) -> auto& { return m.model.gap_beta; }),
-      ValueField(
-          "distinct_prototypes", [](auto& m) -> auto& { return m.model.distinct_prototypes; }),
-      // Graph edit distance (GedOptions).
-      EnumField(
-          "ged_mode", [](auto& m) -> auto& { return m.model.ged.mode; },
-          std::vector<std::pair<std::string, GedMode>>{{"auto", GedMode::kAuto},
-                                                       {"exact", GedMode::kExact},
-                                                       {"beam", GedMode::kBeam},
-                                                       {"bipartite", GedMode::kBipartite}}),
-      ValueField(
-          "exact_max_nodes", [](auto& m) -> auto& { return m.model.ged.exact_max_nodes; }),
-      ValueField(
-          "beam_width", [](auto& m) -> auto& { return m.model.ged.beam_width; }),
-      ValueField(
-          "node_kind_cost", [](auto& m) -> auto& { return m.model.ged.node_kind_cost; }),
-      // Scoring.
-      ValueField(
-          "histogram_weight", [](auto& m) -> auto& { return m.histogram_weight; }),
-  };
-  return *fields;
-}
 
 }  // namespace
 
@@ -318,10 +95,10 @@ MethodOptions DefaultMethod() { return FusedMethod(); }
 std::vector<std::string> MethodNames() { return {"default", "fused", "graphs", "thesis"}; }
 
 absl::Status ValidateMethodScore(const MethodOptions& method) {
-  const double w = method.histogram_weight;
-  if (!(w >= 0 && w <= 1)) {
-    return absl::InvalidArgumentError(absl::StrCat("histogram_weight = ", w, " is outside [0, 1]"));
+  if (const std::string error = OptionGroupError(method, OptionGroup::kScore); !error.empty()) {
+    return absl::InvalidArgumentError(error);
   }
+  const double w = method.histogram_weight;
   if (w > 0 && !method.analysis.compute_histograms) {
     return absl::InvalidArgumentError(absl::StrCat(
         "histogram_weight = ", w, " needs histograms=true (the method computes no histograms)"));
@@ -341,24 +118,26 @@ double MotionScore(double histogram_weight, double rho, double histogram_affinit
 
 std::vector<std::string> MethodOptionKeys() {
   std::vector<std::string> keys;
-  for (const Field& f : Fields()) keys.push_back(f.key);
+  for (const OptionSpec& spec : OptionTable()) {
+    if (spec.method_key) keys.push_back(spec.key);
+  }
   return keys;
 }
 
 absl::Status SetMethodOption(std::string_view key, std::string_view value, MethodOptions* method) {
-  for (const Field& f : Fields()) {
-    if (f.key != key) continue;
-    const std::string expected = f.set(value, method);
-    if (!expected.empty()) {
-      return absl::InvalidArgumentError(
-          absl::StrCat("method option ", Sv(key), " = '", Sv(value), "': expected ", expected));
-    }
-    method->name = "custom";
-    return absl::OkStatus();
+  const OptionSpec* spec = FindOption(key);
+  if (spec == nullptr || !spec->method_key) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("unknown method option '", Sv(key),
+                     "'; known options: ", absl::StrJoin(MethodOptionKeys(), ", ")));
   }
-  return absl::InvalidArgumentError(
-      absl::StrCat("unknown method option '", Sv(key),
-                   "'; known options: ", absl::StrJoin(MethodOptionKeys(), ", ")));
+  const std::string expected = SetOptionFromText(*spec, value, method);
+  if (!expected.empty()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("method option ", Sv(key), " = '", Sv(value), "': expected ", expected));
+  }
+  method->name = "custom";
+  return absl::OkStatus();
 }
 
 absl::Status SetMethodOption(std::string_view key_equals_value, MethodOptions* method) {
@@ -372,17 +151,20 @@ absl::Status SetMethodOption(std::string_view key_equals_value, MethodOptions* m
 
 std::string DescribeMethod(const MethodOptions& method) {
   std::vector<std::string> parts;
-  for (const Field& f : Fields()) {
-    std::string value = f.get(method);
-    if (f.described_unless == value) continue;
-    parts.push_back(absl::StrCat(f.key, "=", value));
+  for (const OptionSpec& spec : OptionTable()) {
+    if (!spec.method_key) continue;
+    std::string value = FormatOptionValue(spec.get(method));
+    if (spec.described_unless == value) continue;
+    parts.push_back(absl::StrCat(spec.key, "=", value));
   }
   return absl::StrJoin(parts, " ");
 }
 
 std::vector<std::pair<std::string, std::string>> MethodOptionValues(const MethodOptions& method) {
   std::vector<std::pair<std::string, std::string>> values;
-  for (const Field& f : Fields()) values.emplace_back(f.key, f.get(method));
+  for (const OptionSpec& spec : OptionTable()) {
+    if (spec.method_key) values.emplace_back(spec.key, FormatOptionValue(spec.get(method)));
+  }
   return values;
 }
 

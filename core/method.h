@@ -19,23 +19,10 @@
 #include "core/analysis_pipeline.h"
 #include "core/evolving_graph.h"
 #include "core/graph.h"
+#include "core/method_options.h"
 #include "core/motion_model.h"
 
 namespace gallop {
-
-struct MethodOptions {
-  // "thesis", "graphs", "fused", or "custom" once a caller changed a field.
-  std::string name = "thesis";
-  // Strain, temporal and spatio-temporal segmentation (the evolving graph has no options).
-  AnalysisOptions analysis;
-  // Graph edit distance, prototypes, PCA, K-means and the Smith-Waterman scoring.
-  MotionModelOptions model;
-  // Extension, 0 = off (rho alone): the weight in [0, 1] of the strain-histogram affinity in
-  // the score results are ranked by (MotionScore). > 0 needs analysis.compute_histograms.
-  double histogram_weight = 0;
-
-  bool operator==(const MethodOptions&) const = default;
-};
 
 // The thesis' method exactly: every option at its thesis default (docs/method.md#parameters).
 MethodOptions ThesisMethod();

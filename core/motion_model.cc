@@ -22,6 +22,8 @@
 #include "absl/strings/string_view.h"
 #include "core/coding.h"
 #include "core/crc32.h"
+#include "core/method_options.h"
+#include "core/option_table.h"
 #include "core/status_macros.h"
 
 namespace gallop {
@@ -29,31 +31,11 @@ namespace {
 
 constexpr std::string_view kMagic = "GLPMODEL";
 
-// Returns "" when `options` are within their documented ranges, else what is wrong.
+// Returns "" when `options` are within their ranges in the option table, else what is wrong.
 std::string OptionsError(const MotionModelOptions& options) {
-  if (options.num_clusters < 1) {
-    return absl::StrCat("num_clusters = ", options.num_clusters, ", expected >= 1");
-  }
-  if (!(options.pca_variance > 0 && options.pca_variance <= 1)) {
-    return absl::StrCat("pca_variance = ", options.pca_variance, ", expected in (0, 1]");
-  }
-  if (options.pca_components < 0) {
-    return absl::StrCat("pca_components = ", options.pca_components, ", expected >= 0");
-  }
-  if (options.max_prototypes < 1) {
-    return absl::StrCat("max_prototypes = ", options.max_prototypes, ", expected >= 1");
-  }
-  if (options.kmeans_restarts < 1) {
-    return absl::StrCat("kmeans_restarts = ", options.kmeans_restarts, ", expected >= 1");
-  }
-  if (options.kmeans_max_iterations < 1) {
-    return absl::StrCat("kmeans_max_iterations = ", options.kmeans_max_iterations,
-                        ", expected >= 1");
-  }
-  if (!std::isfinite(options.gap_beta) || options.gap_beta < 0) {
-    return absl::StrCat("gap_beta = ", options.gap_beta, ", expected finite >= 0");
-  }
-  return "";
+  MethodOptions method;
+  method.model = options;
+  return OptionGroupError(method, OptionGroup::kModel);
 }
 
 // Returns "" when `g` satisfies the Graph invariants, else the first violation.

@@ -5,35 +5,18 @@
 #include <limits>
 
 #include "absl/strings/str_cat.h"
+#include "core/method_options.h"
+#include "core/option_table.h"
 #include "core/strain.h"
 
 namespace gallop {
 
 absl::Status ValidateStrainHistogramOptions(const StrainHistogramOptions& options) {
-  if (options.bins < 1 || options.bins > 256) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("histogram bins = ", options.bins, ", expected in [1, 256]"));
-  }
-  if (options.surface_smoothing_iterations < 0) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "histogram surface_smoothing_iterations = ", options.surface_smoothing_iterations,
-        ", expected >= 0"));
-  }
-  if (!(options.noise_sigma_factor >= 0) || !std::isfinite(options.noise_sigma_factor)) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "histogram noise_sigma_factor = ", options.noise_sigma_factor, ", expected >= 0"));
-  }
-  if (!(options.surface_smoothing_edge >= 0) || !std::isfinite(options.surface_smoothing_edge)) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "histogram surface_smoothing_edge = ", options.surface_smoothing_edge, ", expected >= 0"));
-  }
-  if (!(options.lag_seconds >= 0) || !std::isfinite(options.lag_seconds)) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("histogram lag_seconds = ", options.lag_seconds, ", expected >= 0"));
-  }
-  if (!(options.sigma >= 0) || !std::isfinite(options.sigma)) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("histogram sigma = ", options.sigma, ", expected >= 0"));
+  MethodOptions method;
+  method.analysis.histograms = options;
+  if (const std::string error = OptionGroupError(method, OptionGroup::kHistograms);
+      !error.empty()) {
+    return absl::InvalidArgumentError(error);
   }
   return absl::OkStatus();
 }

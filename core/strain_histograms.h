@@ -104,9 +104,9 @@ class HistogramMatcher {
   std::vector<int> length_[2];
 };
 
-// The ranges ComputeStrainHistograms checks, without a mesh: bins in [1, 256],
-// surface_smoothing_iterations >= 0, noise_sigma_factor, surface_smoothing_edge, lag_seconds and
-// sigma finite and >= 0.
+// The ranges ComputeStrainHistograms checks, without a mesh (the histogram entries of the option
+// table, core/option_table.h): bins in [1, 256], surface_smoothing_iterations >= 0,
+// noise_sigma_factor, surface_smoothing_edge, lag_seconds and sigma finite and >= 0.
 // INVALID_ARGUMENT naming the option otherwise.
 absl::Status ValidateStrainHistogramOptions(const StrainHistogramOptions& options);
 

@@ -3,9 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <variant>
+#include <vector>
 
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "core/option_table.h"
 #include "core/status_macros.h"
 #include "core/status_util.h"
 #include "core/strain_histograms.h"
@@ -29,45 +32,95 @@ absl::Status Invalid(absl::string_view field, absl::string_view problem) {
       field);
 }
 
-absl::Status CheckUnit(const char* field, double value) {
-  if (!(value >= 0 && value <= 1)) {
-    return Invalid(field, absl::StrCat("is ", value, ", expected a number in [0, 1]"));
+// The option table's entries gallop.v1.AnalysisOptions has a field of the same name for, with
+// that field: the proto's options, converted by looping over them.
+struct ProtoOption {
+  const OptionSpec* spec;
+  const google::protobuf::FieldDescriptor* field;
+};
+
+const std::vector<ProtoOption>& ProtoOptions() {
+  static const std::vector<ProtoOption>* options = [] {
+    auto* out = new std::vector<ProtoOption>;
+    const google::protobuf::Descriptor* descriptor = v1::AnalysisOptions::descriptor();
+    for (const OptionSpec& spec : OptionTable()) {
+      if (const auto* field = descriptor->FindFieldByName(spec.key)) out->push_back({&spec, field});
+    }
+    return out;
+  }();
+  return *options;
+}
+
+// The value of a set proto field: the number types gallop.proto uses for options.
+OptionValue ProtoValue(const v1::AnalysisOptions& options,
+                       const google::protobuf::FieldDescriptor* field) {
+  const google::protobuf::Reflection* r = options.GetReflection();
+  switch (field->cpp_type()) {
+    case google::protobuf::FieldDescriptor::CPPTYPE_DOUBLE:
+      return r->GetDouble(options, field);
+    case google::protobuf::FieldDescriptor::CPPTYPE_INT64:
+      return r->GetInt64(options, field);
+    case google::protobuf::FieldDescriptor::CPPTYPE_INT32:
+      return int64_t{r->GetInt32(options, field)};
+    case google::protobuf::FieldDescriptor::CPPTYPE_BOOL:
+      return r->GetBool(options, field);
+    default:
+      return std::string(r->GetString(options, field));
   }
-  return absl::OkStatus();
+}
+
+// Sets `field` from `value`, converted to the field's type.
+void SetProtoValue(const OptionValue& value, const google::protobuf::FieldDescriptor* field,
+                   v1::AnalysisOptions* out) {
+  const google::protobuf::Reflection* r = out->GetReflection();
+  const auto number = [&value]() -> double {
+    if (const int64_t* i = std::get_if<int64_t>(&value)) return static_cast<double>(*i);
+    if (const double* d = std::get_if<double>(&value)) return *d;
+    return 0;
+  };
+  const auto integer = [&value]() -> int64_t {
+    if (const int64_t* i = std::get_if<int64_t>(&value)) return *i;
+    return 0;
+  };
+  switch (field->cpp_type()) {
+    case google::protobuf::FieldDescriptor::CPPTYPE_DOUBLE:
+      r->SetDouble(out, field, number());
+      break;
+    case google::protobuf::FieldDescriptor::CPPTYPE_INT64:
+      r->SetInt64(out, field, integer());
+      break;
+    case google::protobuf::FieldDescriptor::CPPTYPE_INT32:
+      r->SetInt32(out, field, static_cast<int32_t>(integer()));
+      break;
+    case google::protobuf::FieldDescriptor::CPPTYPE_BOOL:
+      if (const bool* b = std::get_if<bool>(&value)) r->SetBool(out, field, *b);
+      break;
+    default:
+      if (const std::string* t = std::get_if<std::string>(&value)) r->SetString(out, field, *t);
+      break;
+  }
 }
 
 }  // namespace
 
 absl::StatusOr<AnalysisOptions> AnalysisOptionsFromProto(const v1::AnalysisOptions& options,
                                                          const AnalysisOptions& base) {
-  AnalysisOptions out = base;
-  if (options.has_theta1()) {
-    if (absl::Status s = CheckUnit("options.theta1", options.theta1()); !s.ok()) return s;
-    out.temporal.theta1 = options.theta1();
-  }
-  if (options.has_theta2()) {
-    if (absl::Status s = CheckUnit("options.theta2", options.theta2()); !s.ok()) return s;
-    out.temporal.theta2 = options.theta2();
-  }
-  if (options.has_tau_s()) {
-    if (absl::Status s = CheckUnit("options.tau_s", options.tau_s()); !s.ok()) return s;
-    out.spatiotemporal.tau_s = options.tau_s();
-  }
-  if (options.has_min_segment_voxels()) {
-    if (options.min_segment_voxels() < 0) {
-      return Invalid("options.min_segment_voxels",
-                     absl::StrCat("is ", options.min_segment_voxels(), ", expected >= 0"));
+  MethodOptions method;
+  method.analysis = base;
+  const google::protobuf::Reflection* reflection = options.GetReflection();
+  for (const auto& [spec, field] : ProtoOptions()) {
+    if (!reflection->HasField(options, field)) continue;
+    const OptionValue value = ProtoValue(options, field);
+    const std::string name = absl::StrCat("options.", spec->key);
+    if (!OptionInRange(*spec, value)) {
+      return Invalid(name, absl::StrCat("is ", FormatOptionValue(value), ", expected ",
+                                        OptionExpectation(*spec)));
     }
-    out.spatiotemporal.min_segment_voxels = options.min_segment_voxels();
-  }
-  if (options.has_rest_frame()) {
-    if (options.rest_frame() < 0) {
-      return Invalid("options.rest_frame",
-                     absl::StrCat("is ", options.rest_frame(), ", expected >= 0"));
+    if (const std::string expected = spec->set(value, &method); !expected.empty()) {
+      return Invalid(name, absl::StrCat("is ", FormatOptionValue(value), ", expected ", expected));
     }
-    out.strain.rest_frame = options.rest_frame();
   }
-  return out;
+  return method.analysis;
 }
 
 absl::Status ValidateAnalysisOptionsForFrames(const AnalysisOptions& options, int frames) {
@@ -115,23 +168,19 @@ absl::StatusOr<UploadHeader> UploadHeaderFromProto(const v1::AnimationHeader& he
 }
 
 void AnalysisOptionsToProto(const AnalysisOptions& options, v1::AnalysisOptions* out) {
-  out->set_theta1(options.temporal.theta1);
-  out->set_theta2(options.temporal.theta2);
-  out->set_tau_s(options.spatiotemporal.tau_s);
-  out->set_min_segment_voxels(options.spatiotemporal.min_segment_voxels);
-  out->set_rest_frame(options.strain.rest_frame);
+  MethodOptions method;
+  method.analysis = options;
+  for (const auto& [spec, field] : ProtoOptions()) SetProtoValue(spec->get(method), field, out);
 }
 
 std::string AnalysisOptionsToJson(const AnalysisOptions& options, const MethodOptions& method) {
   nlohmann::ordered_json j;
-  j["theta1"] = options.temporal.theta1;
-  j["theta2"] = options.temporal.theta2;
-  j["tau_s"] = options.spatiotemporal.tau_s;
-  j["min_segment_voxels"] = options.spatiotemporal.min_segment_voxels;
-  j["rest_frame"] = options.strain.rest_frame;
-  j["method"] = method.name;
   MethodOptions effective = method;
   effective.analysis = options;
+  for (const auto& [spec, field] : ProtoOptions()) {
+    std::visit([&](const auto& value) { j[spec->key] = value; }, spec->get(effective));
+  }
+  j["method"] = method.name;
   j["described"] = DescribeMethod(effective);
   // The rows' meaning changed once under the same options (kStrainHistogramsVersion): stored
   // histograms of another version are redone like any other method change.
@@ -146,16 +195,15 @@ absl::Status AnalysisOptionsJsonToProto(std::string_view json, int64_t id,
   if (j.is_discarded() || !j.is_object()) {
     return absl::DataLossError(absl::StrCat("animation ", id, ": stored options are malformed"));
   }
-  const auto number = [&](const char* key, auto set) {
-    const auto it = j.find(key);
-    if (it != j.end() && it->is_number()) set(*it);
-  };
-  number("theta1", [&](const nlohmann::json& v) { out->set_theta1(v.get<double>()); });
-  number("theta2", [&](const nlohmann::json& v) { out->set_theta2(v.get<double>()); });
-  number("tau_s", [&](const nlohmann::json& v) { out->set_tau_s(v.get<double>()); });
-  number("min_segment_voxels",
-         [&](const nlohmann::json& v) { out->set_min_segment_voxels(v.get<int64_t>()); });
-  number("rest_frame", [&](const nlohmann::json& v) { out->set_rest_frame(v.get<int32_t>()); });
+  for (const auto& [spec, field] : ProtoOptions()) {
+    const auto it = j.find(spec->key);
+    if (it == j.end() || !it->is_number()) continue;
+    if (it->is_number_integer()) {
+      SetProtoValue(it->get<int64_t>(), field, out);
+    } else {
+      SetProtoValue(it->get<double>(), field, out);
+    }
+  }
   return absl::OkStatus();
 }
 

@@ -44,7 +44,9 @@ absl::StatusOr<UploadHeader> UploadHeaderFromProto(const v1::AnimationHeader& he
                                                    const AnalysisOptions& base = {});
 
 // `base` with every set field of `options` applied; INVALID_ARGUMENT naming the field for a
-// value outside its documented range.
+// value outside its range. The proto's options are the entries of the option table
+// (core/option_table.h) whose key is the name of a gallop.v1.AnalysisOptions field; this and the
+// three conversions below loop over them.
 absl::StatusOr<AnalysisOptions> AnalysisOptionsFromProto(const v1::AnalysisOptions& options,
                                                          const AnalysisOptions& base = {});
 // ValidateAnalysisOptions(options, frames) with its OUT_OF_RANGE reported as INVALID_ARGUMENT
@@ -52,8 +54,8 @@ absl::StatusOr<AnalysisOptions> AnalysisOptionsFromProto(const v1::AnalysisOptio
 absl::Status ValidateAnalysisOptionsForFrames(const AnalysisOptions& options, int frames);
 // Every effective option the proto has a field for.
 void AnalysisOptionsToProto(const AnalysisOptions& options, v1::AnalysisOptions* out);
-// The effective options as the JSON object stored with the analysis: theta1, theta2, tau_s,
-// min_segment_voxels, rest_frame (the proto's fields), method (the server's preset name) and
+// The effective options as the JSON object stored with the analysis: the proto's options by key
+// (theta1, theta2, tau_s, min_segment_voxels, rest_frame), method (the server's preset name) and
 // described (DescribeMethod of that preset with `options` as its analysis part: every option,
 // so a stored analysis says exactly what produced it).
 std::string AnalysisOptionsToJson(const AnalysisOptions& options, const MethodOptions& method);

@@ -25,6 +25,7 @@ gallop_add_test(graph_canonical_test SOURCES graph_canonical_test.cc LIBS gallop
 gallop_add_test(linear_assignment_test SOURCES linear_assignment_test.cc LIBS gallop_similarity)
 add_subdirectory(io)
 gallop_add_test(method_test SOURCES method_test.cc LIBS gallop_method gallop_synthetic)
+gallop_add_test(option_table_test SOURCES option_table_test.cc LIBS gallop_method)
 gallop_add_test(extreme_coordinates_test SOURCES extreme_coordinates_test.cc LIBS gallop_pipeline gallop_method)
 
 # nauty is the oracle of graph_canonical_nauty_test and linked into nothing else; without it

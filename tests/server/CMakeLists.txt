@@ -11,6 +11,8 @@ gallop_add_test(metrics_test SOURCES metrics_test.cc LIBS gallop_server)
 gallop_add_test(logging_test SOURCES logging_test.cc LIBS gallop_server nlohmann_json::nlohmann_json)
 gallop_add_test(proto_convert_test SOURCES proto_convert_test.cc LIBS gallop_server
   nlohmann_json::nlohmann_json)
+gallop_add_test(option_round_trip_test SOURCES option_round_trip_test.cc
+  LIBS gallop_server gallop_client CLI11::CLI11 nlohmann_json::nlohmann_json)
 gallop_add_test(server_options_test SOURCES server_options_test.cc
   LIBS gallop_server CLI11::CLI11)
 gallop_add_test(auth_test SOURCES auth_test.cc LIBS gallop_server CLI11::CLI11)

@@ -6,6 +6,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "tests/cli_parse.h"
+
 namespace gallop::server {
 namespace {
 
@@ -15,13 +17,7 @@ absl::Status Parse(std::vector<std::string> args, ServerOptions* options) {
   CLI::App app;
   AddServerFlags(&app, options);
   args.insert(args.begin(), "gallopd");
-  std::vector<const char*> argv;
-  for (const std::string& a : args) argv.push_back(a.c_str());
-  try {
-    app.parse(static_cast<int>(argv.size()), argv.data());
-  } catch (const CLI::ParseError& e) {
-    return absl::InvalidArgumentError(e.what());
-  }
+  if (absl::Status s = testing::ParseCommandLine(app, args); !s.ok()) return s;
   return ValidateServerOptions(*options);
 }
 
