@@ -38,7 +38,7 @@ CLI::Validator RangeValidator(const OptionSpec& spec) {
         }
         return "";
       },
-      OptionExpectation(spec));
+      OptionRangeText(spec));
 }
 
 }  // namespace

@@ -374,21 +374,6 @@ std::vector<OptionSpec> BuildTable() {
 
 #undef GALLOP_MEMBER
 
-std::string EndText(double v) { return absl::StrCat(v); }
-
-// The range part of an expectation: " in [0, 1]", " >= 0", "" when unbounded.
-std::string RangeText(const OptionRange& r) {
-  const bool has_min = std::isfinite(r.min);
-  const bool has_max = std::isfinite(r.max);
-  if (has_min && has_max) {
-    return absl::StrCat(" in ", r.min_open ? "(" : "[", EndText(r.min), ", ", EndText(r.max),
-                        r.max_open ? ")" : "]");
-  }
-  if (has_min) return absl::StrCat(r.min_open ? " > " : " >= ", EndText(r.min));
-  if (has_max) return absl::StrCat(r.max_open ? " < " : " <= ", EndText(r.max));
-  return "";
-}
-
 // The last component of a member path.
 std::string_view Leaf(std::string_view field) {
   const size_t dot = field.rfind('.');
@@ -440,14 +425,29 @@ std::string SetOptionFromText(const OptionSpec& spec, std::string_view text,
   return "a value";
 }
 
+std::string OptionRangeText(const OptionSpec& spec) {
+  if (spec.type != OptionType::kInt && spec.type != OptionType::kDouble) return "";
+  const OptionRange& r = spec.range;
+  const bool has_min = std::isfinite(r.min);
+  const bool has_max = std::isfinite(r.max);
+  if (has_min && has_max) {
+    return absl::StrCat("in ", r.min_open ? "(" : "[", r.min, ", ", r.max, r.max_open ? ")" : "]");
+  }
+  if (has_min) return absl::StrCat(r.min_open ? "> " : ">= ", r.min);
+  if (has_max) return absl::StrCat(r.max_open ? "< " : "<= ", r.max);
+  return "";
+}
+
 std::string OptionExpectation(const OptionSpec& spec) {
+  const std::string range = OptionRangeText(spec);
+  const std::string sep = range.empty() ? "" : " ";
   switch (spec.type) {
     case OptionType::kBool:
       return "true or false";
     case OptionType::kInt:
-      return absl::StrCat("an integer", RangeText(spec.range));
+      return absl::StrCat("an integer", sep, range);
     case OptionType::kDouble:
-      return absl::StrCat("a finite number", RangeText(spec.range));
+      return absl::StrCat("a finite number", sep, range);
     case OptionType::kEnum:
       return absl::StrCat("one of ", absl::StrJoin(spec.names, ", "));
   }

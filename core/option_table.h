@@ -85,6 +85,10 @@ std::string FormatOptionValue(const OptionValue& value);
 // ("" when set): "true or false", "a finite number", "an integer", the names.
 std::string SetOptionFromText(const OptionSpec& spec, std::string_view text, MethodOptions* method);
 
+// The range of a number as text: "in [0, 1]", "in (0, 1]", ">= 0", "> 0"; "" when unbounded
+// or not a number.
+std::string OptionRangeText(const OptionSpec& spec);
+
 // What the range admits, e.g. "a finite number in [0, 1]", "an integer >= 1"; the names for a
 // kEnum, "true or false" for a kBool.
 std::string OptionExpectation(const OptionSpec& spec);
