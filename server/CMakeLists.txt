@@ -17,6 +17,7 @@ add_library(gallop_server
   metrics_endpoint.cc
   model_manager.cc
   motion_service.cc
+  page_token.cc
   query_ranking.cc
   proto_convert.cc
   readiness_gate.cc

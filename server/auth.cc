@@ -28,11 +28,12 @@ struct RpcRole {
 
 // Every rpc of gallop.v1.Motion (tests/server/auth_test.cc checks the list against the proto).
 constexpr RpcRole kRpcRoles[] = {
-    {"Query", Role::kReader},          {"Compare", Role::kReader},
-    {"GetAnimation", Role::kReader},   {"ListAnimations", Role::kReader},
-    {"GetAnalysis", Role::kReader},    {"ExportAnimation", Role::kReader},
-    {"GetModel", Role::kReader},       {"Ingest", Role::kWriter},
-    {"DeleteAnimation", Role::kAdmin}, {"TrainModel", Role::kAdmin},
+    {"Query", Role::kReader},           {"Compare", Role::kReader},
+    {"GetAnimation", Role::kReader},    {"ListAnimations", Role::kReader},
+    {"GetAnalysis", Role::kReader},     {"ExportAnimation", Role::kReader},
+    {"GetModel", Role::kReader},        {"Ingest", Role::kWriter},
+    {"UpdateAnimation", Role::kWriter}, {"DeleteAnimation", Role::kAdmin},
+    {"TrainModel", Role::kAdmin},
 };
 
 bool IsTokenCharacter(char c) { return c > ' ' && c < 0x7f; }

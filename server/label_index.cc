@@ -185,6 +185,19 @@ std::shared_ptr<const LabelIndex> LabelIndex::WithoutAnimation(int64_t id) const
   return copy;
 }
 
+std::shared_ptr<const LabelIndex> LabelIndex::WithMetadata(int64_t id, std::string name,
+                                                           std::vector<std::string> tags) const {
+  auto copy = std::shared_ptr<LabelIndex>(new LabelIndex(*this));
+  if (const std::optional<size_t> row = Find(id); row.has_value()) {
+    // Entries are shared with other index versions: the row gets a changed copy of its own.
+    auto entry = std::make_shared<Entry>(*entries_[*row]);
+    entry->name = std::move(name);
+    entry->tags = std::move(tags);
+    copy->entries_[*row] = std::move(entry);
+  }
+  return copy;
+}
+
 std::optional<size_t> LabelIndex::Find(int64_t id) const {
   const auto it = row_of_id_.find(id);
   if (it == row_of_id_.end()) return std::nullopt;

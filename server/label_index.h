@@ -108,6 +108,10 @@ class LabelIndex {
       const storage::IndexedAnimation& animation) const;
   // A new index without `id`; a copy of this one when `id` is absent.
   std::shared_ptr<const LabelIndex> WithoutAnimation(int64_t id) const;
+  // A new index in which row `id` carries `name` and `tags` (sorted, unique), everything else
+  // unchanged (same row order); a copy of this one when `id` is absent.
+  std::shared_ptr<const LabelIndex> WithMetadata(int64_t id, std::string name,
+                                                 std::vector<std::string> tags) const;
 
   int64_t model_version() const { return model_version_; }
   size_t size() const { return ids_.size(); }

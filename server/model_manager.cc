@@ -506,6 +506,23 @@ absl::Status ModelManager::DeleteAnimation(int64_t id) {
   return absl::OkStatus();
 }
 
+absl::StatusOr<storage::AnimationRecord> ModelManager::UpdateAnimation(
+    int64_t id, const storage::AnimationUpdate& update) {
+  // Shared like a commit: a model switch rebuilds the index from the store, so it either sees
+  // the update in the store or runs after the index below was updated.
+  absl::ReaderMutexLock switch_lock(&switch_mu_);
+  GALLOP_ASSIGN_OR_RETURN(storage::AnimationRecord record, store_->UpdateAnimation(id, update));
+  absl::MutexLock index_lock(&index_mu_);
+  const std::shared_ptr<const ServingState> latest = state();
+  if (latest->index->Find(id).has_value()) {
+    auto next = std::make_shared<ServingState>(*latest);
+    next->index = latest->index->WithMetadata(id, record.name, record.tags);
+    absl::MutexLock lock(&mu_);
+    PublishLocked(std::move(next));
+  }
+  return record;
+}
+
 absl::Status ModelManager::LabelStragglers(int64_t version, const MotionModel& model,
                                            GedCache* cache) {
   GALLOP_ASSIGN_OR_RETURN(const std::vector<int64_t> ids, store_->ListUnlabelled(version));

@@ -195,6 +195,11 @@ class ModelManager {
   // Deletes from the store, then from the index. NOT_FOUND for an unknown id.
   absl::Status DeleteAnimation(int64_t id);
 
+  // Applies `update` in the store, then to the index (so queries filter and report by the new
+  // name and tags as soon as it returns), and returns the stored record. Errors: the store's.
+  absl::StatusOr<storage::AnimationRecord> UpdateAnimation(int64_t id,
+                                                           const storage::AnimationUpdate& update);
+
   // Trains a new version on the stored corpus and switches to it (see the file comment), on the
   // calling thread. Errors: ABORTED while another training runs, FAILED_PRECONDITION when the
   // corpus holds fewer than min_train_animations, INVALID_ARGUMENT for params, CANCELLED, and

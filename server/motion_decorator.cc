@@ -47,6 +47,14 @@ grpc::Status MotionDecorator::DeleteAnimation(grpc::ServerContext* context,
   });
 }
 
+grpc::Status MotionDecorator::UpdateAnimation(grpc::ServerContext* context,
+                                              const v1::UpdateAnimationRequest* request,
+                                              v1::Animation* response) {
+  return Around(context, "UpdateAnimation", [&](v1::Motion::Service* s) {
+    return s->UpdateAnimation(context, request, response);
+  });
+}
+
 grpc::Status MotionDecorator::GetAnalysis(grpc::ServerContext* context,
                                           const v1::GetAnalysisRequest* request,
                                           v1::Analysis* response) {

@@ -29,6 +29,9 @@ class MotionDecorator : public v1::Motion::Service {
   grpc::Status DeleteAnimation(grpc::ServerContext* context,
                                const v1::DeleteAnimationRequest* request,
                                v1::DeleteAnimationResponse* response) final;
+  grpc::Status UpdateAnimation(grpc::ServerContext* context,
+                               const v1::UpdateAnimationRequest* request,
+                               v1::Animation* response) final;
   grpc::Status GetAnalysis(grpc::ServerContext* context, const v1::GetAnalysisRequest* request,
                            v1::Analysis* response) final;
   grpc::Status ExportAnimation(grpc::ServerContext* context,

@@ -10,6 +10,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
 #include "core/alignment.h"
 #include "core/analysis_pipeline.h"
 #include "core/io/draco_frames.h"
@@ -19,6 +20,7 @@
 #include "server/auth_service.h"
 #include "server/grpc_status.h"
 #include "server/label_index.h"
+#include "server/page_token.h"
 #include "server/proto_convert.h"
 #include "server/query_ranking.h"
 #include "server/stored_analysis.h"
@@ -53,6 +55,18 @@ absl::StatusOr<v1::Aligner> CheckAligner(v1::Aligner aligner) {
     default:
       return absl::InvalidArgumentError(
           absl::StrCat("aligner ", static_cast<int>(aligner), " is unknown"));
+  }
+}
+
+absl::StatusOr<v1::AnimationView> CheckView(v1::AnimationView view) {
+  switch (view) {
+    case v1::ANIMATION_VIEW_UNSPECIFIED:
+    case v1::ANIMATION_VIEW_BASIC:
+      return v1::ANIMATION_VIEW_BASIC;
+    case v1::ANIMATION_VIEW_FULL:
+      return view;
+    default:
+      return InvalidField("view", absl::StrCat("is ", static_cast<int>(view), ", expected 0..2"));
   }
 }
 
@@ -665,25 +679,54 @@ grpc::Status MotionServiceImpl::ListAnimations(grpc::ServerContext* context,
   RequestLog log("ListAnimations", context, *this);
   const auto run = [&]() -> absl::Status {
     if (request->page_size() < 0) {
-      return absl::InvalidArgumentError(
-          absl::StrCat("page_size is ", request->page_size(), ", expected 0..1000"));
+      return InvalidField("page_size",
+                          absl::StrCat("is ", request->page_size(), ", expected 0..1000"));
     }
+    GALLOP_ASSIGN_OR_RETURN(const v1::AnimationView view, CheckView(request->view()));
     storage::ListRequest list;
     list.page_size =
         request->page_size() == 0 ? kDefaultPageSize : std::min(request->page_size(), kMaxPageSize);
-    GALLOP_ASSIGN_OR_RETURN(list.after_id, AfterIdFromPageToken(request->page_token()));
     GALLOP_ASSIGN_OR_RETURN(list.required_tags,
                             RequiredTagsFromProto("required_tags", request->required_tags()));
+    GALLOP_ASSIGN_OR_RETURN(list.after_id,
+                            AfterIdFromPageToken(request->page_token(), list.required_tags));
     GALLOP_ASSIGN_OR_RETURN(const storage::AnimationPage page, store_->ListAnimations(list));
     GALLOP_ASSIGN_OR_RETURN(const int64_t total, store_->CountAnimations());
-    // Listings carry the counts of the animation rows only: reading every analysis for the
-    // voxel counts would cost a decode per row. GetAnimation gives the full summary.
     for (const storage::AnimationRecord& record : page.animations) {
-      AnimationToProto(record, nullptr, response->add_animations());
+      // BASIC carries the counts of the animation rows only: the rest of the summary needs a
+      // decode of each analysis, which FULL pays for.
+      std::optional<storage::AnalysisRecord> analysis;
+      if (view == v1::ANIMATION_VIEW_FULL) {
+        absl::StatusOr<storage::AnalysisRecord> read = store_->GetAnalysis(record.id);
+        if (absl::IsNotFound(read.status())) continue;  // deleted since the page was read
+        GALLOP_RETURN_IF_ERROR(read.status());
+        analysis = *std::move(read);
+      }
+      AnimationToProto(record, analysis ? &*analysis : nullptr, response->add_animations());
     }
-    if (page.next_after_id != 0) response->set_next_page_token(PageTokenFor(page.next_after_id));
+    if (page.next_after_id != 0) {
+      response->set_next_page_token(PageTokenFor(page.next_after_id, list.required_tags));
+    }
     response->set_total_count(total);
-    log.set_detail(absl::StrCat("returned=", page.animations.size()));
+    log.set_detail(absl::StrCat("returned=", response->animations_size(),
+                                " view=", v1::AnimationView_Name(view)));
+    return absl::OkStatus();
+  };
+  return log.Finish(run());
+}
+
+grpc::Status MotionServiceImpl::UpdateAnimation(grpc::ServerContext* context,
+                                                const v1::UpdateAnimationRequest* request,
+                                                v1::Animation* response) {
+  RequestLog log("UpdateAnimation", context, *this);
+  log.set_detail(absl::StrCat("id=", request->animation().id(),
+                              " mask=", absl::StrJoin(request->update_mask().paths(), ",")));
+  const auto run = [&]() -> absl::Status {
+    GALLOP_ASSIGN_OR_RETURN(const UpdateAnimationCall call, UpdateFromProto(*request));
+    GALLOP_ASSIGN_OR_RETURN(const storage::AnimationRecord record,
+                            models_->UpdateAnimation(call.id, call.update));
+    GALLOP_ASSIGN_OR_RETURN(const storage::AnalysisRecord analysis, store_->GetAnalysis(call.id));
+    AnimationToProto(record, &analysis, response);
     return absl::OkStatus();
   };
   return log.Finish(run());

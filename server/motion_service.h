@@ -72,6 +72,9 @@ class MotionServiceImpl final : public v1::Motion::Service {
   grpc::Status DeleteAnimation(grpc::ServerContext* context,
                                const v1::DeleteAnimationRequest* request,
                                v1::DeleteAnimationResponse* response) override;
+  grpc::Status UpdateAnimation(grpc::ServerContext* context,
+                               const v1::UpdateAnimationRequest* request,
+                               v1::Animation* response) override;
   grpc::Status GetAnalysis(grpc::ServerContext* context, const v1::GetAnalysisRequest* request,
                            v1::Analysis* response) override;
   grpc::Status ExportAnimation(grpc::ServerContext* context,

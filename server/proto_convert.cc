@@ -21,22 +21,51 @@ constexpr size_t kMaxTags = 32;
 // Tags a Query or ListAnimations may require (the store's own limit on a listing).
 constexpr size_t kMaxRequiredTags = 64;
 
-// INVALID_ARGUMENT "<field> <problem>" with the reason INVALID_FIELD and `field` as the
-// BadRequest field violation.
-absl::Status Invalid(absl::string_view field, absl::string_view problem) {
-  return WithField(
-      WithReason(absl::InvalidArgumentError(absl::StrCat(field, " ", problem)), "INVALID_FIELD"),
-      field);
-}
-
 absl::Status CheckUnit(const char* field, double value) {
   if (!(value >= 0 && value <= 1)) {
-    return Invalid(field, absl::StrCat("is ", value, ", expected a number in [0, 1]"));
+    return InvalidField(field, absl::StrCat("is ", value, ", expected a number in [0, 1]"));
   }
   return absl::OkStatus();
 }
 
+// At most `max_count` distinct display texts of 1..kMaxTagBytes bytes, sorted and without
+// duplicates. INVALID_ARGUMENT naming `field` (and the index at fault).
+absl::StatusOr<std::vector<std::string>> DistinctTags(
+    absl::string_view field, const google::protobuf::RepeatedPtrField<std::string>& tags,
+    size_t max_count) {
+  std::vector<std::string> out;
+  for (int i = 0; i < tags.size(); ++i) {
+    GALLOP_RETURN_IF_ERROR(
+        CheckDisplayText(absl::StrCat(field, "[", i, "]"), tags[i], kMaxTagBytes));
+    out.push_back(tags[i]);
+  }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  if (out.size() > max_count) {
+    return InvalidField(
+        field, absl::StrCat("holds ", out.size(), " distinct tags, expected at most ", max_count));
+  }
+  return out;
+}
+
+// The tags of an animation (kMaxTags at most).
+absl::StatusOr<std::vector<std::string>> TagsFromProto(
+    absl::string_view field, const google::protobuf::RepeatedPtrField<std::string>& tags) {
+  return DistinctTags(field, tags, kMaxTags);
+}
+
+// `status` naming `field` as at fault (reason INVALID_FIELD) unless it names a field already;
+// OK stays OK.
+absl::Status AtField(absl::Status status, absl::string_view field) {
+  if (status.ok() || !StatusFields(status).empty()) return status;
+  return WithField(WithReason(std::move(status), "INVALID_FIELD"), field);
+}
+
 }  // namespace
+
+absl::Status InvalidField(absl::string_view field, absl::string_view problem) {
+  return AtField(absl::InvalidArgumentError(absl::StrCat(field, " ", problem)), field);
+}
 
 absl::StatusOr<AnalysisOptions> AnalysisOptionsFromProto(const v1::AnalysisOptions& options,
                                                          const AnalysisOptions& base) {
@@ -55,15 +84,15 @@ absl::StatusOr<AnalysisOptions> AnalysisOptionsFromProto(const v1::AnalysisOptio
   }
   if (options.has_min_segment_voxels()) {
     if (options.min_segment_voxels() < 0) {
-      return Invalid("options.min_segment_voxels",
-                     absl::StrCat("is ", options.min_segment_voxels(), ", expected >= 0"));
+      return InvalidField("options.min_segment_voxels",
+                          absl::StrCat("is ", options.min_segment_voxels(), ", expected >= 0"));
     }
     out.spatiotemporal.min_segment_voxels = options.min_segment_voxels();
   }
   if (options.has_rest_frame()) {
     if (options.rest_frame() < 0) {
-      return Invalid("options.rest_frame",
-                     absl::StrCat("is ", options.rest_frame(), ", expected >= 0"));
+      return InvalidField("options.rest_frame",
+                          absl::StrCat("is ", options.rest_frame(), ", expected >= 0"));
     }
     out.strain.rest_frame = options.rest_frame();
   }
@@ -72,9 +101,9 @@ absl::StatusOr<AnalysisOptions> AnalysisOptionsFromProto(const v1::AnalysisOptio
 
 absl::Status ValidateAnalysisOptionsForFrames(const AnalysisOptions& options, int frames) {
   if (options.strain.rest_frame >= frames) {
-    return Invalid("options.rest_frame",
-                   absl::StrCat("is ", options.strain.rest_frame,
-                                ", expected a frame index in [0, ", frames, ")"));
+    return InvalidField("options.rest_frame",
+                        absl::StrCat("is ", options.strain.rest_frame,
+                                     ", expected a frame index in [0, ", frames, ")"));
   }
   absl::Status status = ValidateAnalysisOptions(options, frames);
   if (absl::IsOutOfRange(status)) return absl::InvalidArgumentError(status.message());
@@ -88,21 +117,10 @@ absl::StatusOr<UploadHeader> UploadHeaderFromProto(const v1::AnimationHeader& he
     GALLOP_RETURN_IF_ERROR(CheckDisplayText("header.name", header.name(), kMaxNameBytes));
     out.name = header.name();
   }
-  for (int i = 0; i < header.tags_size(); ++i) {
-    const std::string& tag = header.tags(i);
-    GALLOP_RETURN_IF_ERROR(
-        CheckDisplayText(absl::StrCat("header.tags[", i, "]"), tag, kMaxTagBytes));
-    out.tags.push_back(tag);
-  }
-  std::sort(out.tags.begin(), out.tags.end());
-  out.tags.erase(std::unique(out.tags.begin(), out.tags.end()), out.tags.end());
-  if (out.tags.size() > kMaxTags) {
-    return Invalid("header.tags",
-                   absl::StrCat("holds ", out.tags.size(), " distinct tags, expected at most 32"));
-  }
+  GALLOP_ASSIGN_OR_RETURN(out.tags, TagsFromProto("header.tags", header.tags()));
   if (!(std::isfinite(header.frame_rate()) && header.frame_rate() > 0)) {
-    return Invalid("header.frame_rate",
-                   absl::StrCat("is ", header.frame_rate(), ", expected a finite number > 0"));
+    return InvalidField("header.frame_rate",
+                        absl::StrCat("is ", header.frame_rate(), ", expected a finite number > 0"));
   }
   out.frame_rate = header.frame_rate();
   absl::StatusOr<AnalysisOptions> options = AnalysisOptionsFromProto(header.options(), base);
@@ -352,58 +370,41 @@ void ModelToProto(const ModelInfo& info, int64_t corpus_animations, v1::Model* o
   out->set_corpus_animations(corpus_animations);
 }
 
-std::string PageTokenFor(int64_t after_id) {
-  std::string digits;
-  uint64_t v = static_cast<uint64_t>(after_id);
-  do {
-    const int d = static_cast<int>(v % 36);
-    digits.push_back(static_cast<char>(d < 10 ? '0' + d : 'a' + d - 10));
-    v /= 36;
-  } while (v != 0);
-  std::reverse(digits.begin(), digits.end());
-  return absl::StrCat("a", digits);
+absl::StatusOr<UpdateAnimationCall> UpdateFromProto(const v1::UpdateAnimationRequest& request) {
+  UpdateAnimationCall call;
+  call.id = request.animation().id();
+  if (call.id <= 0) {
+    return InvalidField("animation.id",
+                        absl::StrCat("is ", call.id, ", expected a positive animation id"));
+  }
+  const auto& paths = request.update_mask().paths();
+  if (paths.empty()) {
+    return InvalidField("update_mask", "is empty; name the fields to change (\"name\", \"tags\")");
+  }
+  for (int i = 0; i < paths.size(); ++i) {
+    if (paths[i] == "name") {
+      GALLOP_RETURN_IF_ERROR(
+          AtField(CheckDisplayText("animation.name", request.animation().name(), kMaxNameBytes),
+                  "animation.name"));
+      call.update.name = request.animation().name();
+    } else if (paths[i] == "tags") {
+      absl::StatusOr<std::vector<std::string>> tags =
+          TagsFromProto("animation.tags", request.animation().tags());
+      GALLOP_RETURN_IF_ERROR(AtField(tags.status(), "animation.tags"));
+      call.update.tags = *std::move(tags);
+    } else {
+      return InvalidField(absl::StrCat("update_mask.paths[", i, "]"),
+                          absl::StrCat("is '", paths[i].substr(0, 64),
+                                       "', expected \"name\" or \"tags\" (the fields "
+                                       "UpdateAnimation can change)"));
+    }
+  }
+  return call;
 }
 
 absl::StatusOr<std::vector<std::string>> RequiredTagsFromProto(
     absl::string_view field, const google::protobuf::RepeatedPtrField<std::string>& tags) {
-  std::vector<std::string> out;
-  for (int i = 0; i < tags.size(); ++i) {
-    GALLOP_RETURN_IF_ERROR(
-        CheckDisplayText(absl::StrCat(field, "[", i, "]"), tags[i], kMaxTagBytes));
-    out.push_back(tags[i]);
-  }
-  std::sort(out.begin(), out.end());
-  out.erase(std::unique(out.begin(), out.end()), out.end());
-  if (out.size() > kMaxRequiredTags) {
-    return Invalid(field, absl::StrCat("holds ", out.size(), " distinct tags, expected at most ",
-                                       kMaxRequiredTags));
-  }
-  return out;
-}
-
-absl::StatusOr<int64_t> AfterIdFromPageToken(std::string_view token) {
-  if (token.empty()) return 0;
-  const auto bad = [&] {
-    return absl::InvalidArgumentError(absl::StrCat("page_token '", std::string(token.substr(0, 64)),
-                                                   "' was not issued by this server"));
-  };
-  if (token.size() < 2 || token.size() > 14 || token[0] != 'a') return bad();
-  uint64_t v = 0;
-  for (char c : token.substr(1)) {
-    int d;
-    if (c >= '0' && c <= '9') {
-      d = c - '0';
-    } else if (c >= 'a' && c <= 'z') {
-      d = c - 'a' + 10;
-    } else {
-      return bad();
-    }
-    if (v > (UINT64_MAX - static_cast<uint64_t>(d)) / 36) return bad();
-    v = v * 36 + static_cast<uint64_t>(d);
-  }
-  if (v == 0 || v > static_cast<uint64_t>(INT64_MAX)) return bad();
-  if (PageTokenFor(static_cast<int64_t>(v)) != token) return bad();  // no leading zeros
-  return static_cast<int64_t>(v);
+  return DistinctTags(field, tags, kMaxRequiredTags);
 }
 
 }  // namespace gallop::server

@@ -24,6 +24,10 @@
 
 namespace gallop::server {
 
+// INVALID_ARGUMENT "<field> <problem>" with the reason INVALID_FIELD and `field` as the
+// BadRequest field violation: how every check of a request field reports.
+absl::Status InvalidField(absl::string_view field, absl::string_view problem);
+
 // An upload header after validation.
 struct UploadHeader {
   std::string name;
@@ -99,16 +103,22 @@ v1::TrainModelProgress::Stage StageToProto(TrainStage stage);
 // `corpus_animations` is the stored animation count now.
 void ModelToProto(const ModelInfo& info, int64_t corpus_animations, v1::Model* out);
 
-// ListAnimations page tokens: opaque to clients, "a" + the last id of the page in base 36.
-std::string PageTokenFor(int64_t after_id);
-// INVALID_ARGUMENT for a token PageTokenFor did not produce; "" is the first page (0).
+// An UpdateAnimationRequest after validation.
+struct UpdateAnimationCall {
+  int64_t id = 0;
+  storage::AnimationUpdate update;
+};
+// Validates `request` as gallop.proto documents UpdateAnimationRequest: animation.id > 0, a
+// non-empty update_mask of the paths "name" and "tags", the named fields within the limits of
+// an upload header (tags sorted, duplicates removed). INVALID_ARGUMENT naming the field at
+// fault ("update_mask.paths[1]", "animation.name", ...).
+absl::StatusOr<UpdateAnimationCall> UpdateFromProto(const v1::UpdateAnimationRequest& request);
+
 // The required_tags of a Query or ListAnimations request, sorted and without duplicates: each
 // 1..64 bytes of displayable text (server/text_rules.h), at most 64 distinct. INVALID_ARGUMENT
 // naming `field` and the index at fault.
 absl::StatusOr<std::vector<std::string>> RequiredTagsFromProto(
     absl::string_view field, const google::protobuf::RepeatedPtrField<std::string>& tags);
-
-absl::StatusOr<int64_t> AfterIdFromPageToken(std::string_view token);
 
 }  // namespace gallop::server
 

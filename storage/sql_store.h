@@ -33,6 +33,8 @@ class SqlStore : public Store {
   absl::StatusOr<AnimationRecord> GetAnimation(int64_t id) override;
   absl::StatusOr<AnimationPage> ListAnimations(const ListRequest& request) override;
   absl::Status DeleteAnimation(int64_t id) override;
+  absl::StatusOr<AnimationRecord> UpdateAnimation(int64_t id,
+                                                  const AnimationUpdate& update) override;
   absl::StatusOr<int64_t> CountAnimations() override;
   absl::Status ReplaceAnalysis(int64_t id, const AnalysisRecord& analysis,
                                const EvolvingGraph& evolving_graph) override;

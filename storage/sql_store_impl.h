@@ -82,6 +82,18 @@ absl::StatusOr<AnimationRecord> ReadAnimation(auto& c, int64_t id) {
   return record;
 }
 
+// Inserts the tag rows of animation `id` (`tags` sorted, unique). Inside a write transaction.
+absl::Status WriteTags(auto& c, int64_t id, absl::Span<const std::string> tags) {
+  GALLOP_ASSIGN_OR_RETURN(auto s, c.Prepare("INSERT INTO animation_tags (animation_id, tag) "
+                                            "VALUES (?1, ?2)"));
+  for (const std::string& tag : tags) {
+    s.Reset();
+    s.Bind(1, id).BindText(2, tag);
+    GALLOP_RETURN_IF_ERROR(s.Run());
+  }
+  return absl::OkStatus();
+}
+
 absl::Status RequireAnimation(auto& c, int64_t id) {
   GALLOP_ASSIGN_OR_RETURN(auto s, c.Prepare("SELECT 1 FROM animations WHERE id = ?1"));
   s.Bind(1, id);
@@ -374,15 +386,7 @@ absl::StatusOr<InsertedAnimation> SqlStore<Connection>::InsertAnimation(const Ne
     }
 
     GALLOP_RETURN_IF_ERROR(fault("animation_tags"));
-    {
-      GALLOP_ASSIGN_OR_RETURN(auto s, c.Prepare("INSERT INTO animation_tags (animation_id, tag) "
-                                                "VALUES (?1, ?2)"));
-      for (const std::string& tag : tags) {
-        s.Reset();
-        s.Bind(1, id).BindText(2, tag);
-        GALLOP_RETURN_IF_ERROR(s.Run());
-      }
-    }
+    GALLOP_RETURN_IF_ERROR(WriteTags(c, id, tags));
 
     GALLOP_RETURN_IF_ERROR(fault("frames"));
     {
@@ -530,6 +534,36 @@ absl::Status SqlStore<Connection>::DeleteAnimation(int64_t id) {
   }
   if (c.changes() == 0) return AnimationNotFound(id);
   return txn.Commit();
+}
+
+template <typename Connection>
+absl::StatusOr<AnimationRecord> SqlStore<Connection>::UpdateAnimation(
+    int64_t id, const AnimationUpdate& update) {
+  GALLOP_RETURN_IF_ERROR(
+      Annotate(ValidateAnimationUpdate(update), absl::StrCat("update animation ", id)));
+  std::optional<std::vector<std::string>> tags;
+  if (update.tags.has_value()) tags = SortedUnique(*update.tags);
+  Lease lease = Writer();
+  Connection& c = *lease;
+  GALLOP_ASSIGN_OR_RETURN(auto txn, BeginWrite(c));
+  GALLOP_RETURN_IF_ERROR(RequireAnimation(c, id));
+  if (update.name.has_value()) {
+    GALLOP_ASSIGN_OR_RETURN(auto s, c.Prepare("UPDATE animations SET name = ?2 WHERE id = ?1"));
+    s.Bind(1, id).BindText(2, *update.name);
+    GALLOP_RETURN_IF_ERROR(s.Run());
+  }
+  if (tags.has_value()) {
+    {
+      GALLOP_ASSIGN_OR_RETURN(auto s,
+                              c.Prepare("DELETE FROM animation_tags WHERE animation_id = ?1"));
+      s.Bind(1, id);
+      GALLOP_RETURN_IF_ERROR(s.Run());
+    }
+    GALLOP_RETURN_IF_ERROR(WriteTags(c, id, *tags));
+  }
+  GALLOP_ASSIGN_OR_RETURN(AnimationRecord record, ReadAnimation(c, id));
+  GALLOP_RETURN_IF_ERROR(txn.Commit());
+  return record;
 }
 
 template <typename Connection>

@@ -144,6 +144,14 @@ struct InsertedAnimation {
   bool already_existed = false;
 };
 
+// What UpdateAnimation changes; a field left nullopt keeps its stored value. The name, when
+// set, must be non-empty; the tags, when set, replace the stored ones (empty removes them all;
+// each non-empty, duplicates dropped, stored sorted).
+struct AnimationUpdate {
+  std::optional<std::string> name;
+  std::optional<std::vector<std::string>> tags;
+};
+
 struct ListRequest {
   // Rows wanted, in [1, 10000].
   int page_size = 100;
@@ -245,6 +253,11 @@ class Store {
   // Removes the animation and everything that refers to it (frames, tags, analysis, segments,
   // key frames, label sequences of every model). NOT_FOUND for an unknown id.
   virtual absl::Status DeleteAnimation(int64_t id) = 0;
+
+  // Applies `update` to animation `id` in one transaction and returns the record as it is then.
+  // NOT_FOUND for an unknown id, INVALID_ARGUMENT for an empty name or tag.
+  virtual absl::StatusOr<AnimationRecord> UpdateAnimation(int64_t id,
+                                                          const AnimationUpdate& update) = 0;
 
   virtual absl::StatusOr<int64_t> CountAnimations() = 0;
 

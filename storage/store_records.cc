@@ -96,11 +96,26 @@ absl::Status ValidateLabelValues(absl::Span<const int32_t> labels, double self_s
   return absl::OkStatus();
 }
 
+namespace {
+
+absl::Status ValidateTags(absl::Span<const std::string> tags) {
+  for (size_t i = 0; i < tags.size(); ++i) {
+    if (tags[i].empty()) return Invalid("tag ", i, " is empty");
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::Status ValidateAnimationUpdate(const AnimationUpdate& update) {
+  if (update.name.has_value() && update.name->empty()) return Invalid("name is empty");
+  if (update.tags.has_value()) return ValidateTags(*update.tags);
+  return absl::OkStatus();
+}
+
 absl::Status ValidateNewAnimation(const NewAnimation& a) {
   if (a.name.empty()) return Invalid("name is empty");
-  for (size_t i = 0; i < a.tags.size(); ++i) {
-    if (a.tags[i].empty()) return Invalid("tag ", i, " is empty");
-  }
+  GALLOP_RETURN_IF_ERROR(ValidateTags(a.tags));
   if (!std::isfinite(a.frame_rate) || a.frame_rate <= 0) {
     return Invalid("frame_rate ", a.frame_rate, " is not a finite number > 0");
   }

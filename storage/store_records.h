@@ -56,6 +56,8 @@ std::vector<std::string> SortedUnique(std::vector<std::string> values);
 absl::Status ValidateLabelValues(absl::Span<const int32_t> labels, double self_score,
                                  absl::string_view what);
 absl::Status ValidateNewAnimation(const NewAnimation& a);
+// The name and tag rules of NewAnimation for the fields `update` sets.
+absl::Status ValidateAnimationUpdate(const AnimationUpdate& update);
 // The analysis and evolving graph of an animation of `num_frames` frames over `num_triangles`
 // triangles (the rules NewAnimation lists).
 absl::Status ValidateAnalysisParts(int num_frames, int num_triangles,

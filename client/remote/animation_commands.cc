@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <system_error>
 
@@ -153,6 +154,33 @@ CLI::App* AddListCommand(CLI::App& app, ListFlags& flags) {
       ->type_name("TAG")
       ->allow_extra_args(false);
   cmd->add_flag("--json", flags.json, "Print {\"animations\": [...], \"total_count\": N} as JSON");
+  cmd->add_option("--view", flags.view,
+                  "basic: four analysis counts of the summary read 0 (fast); full: every field, "
+                  "as `gallop show` has it (reads each analysis)")
+      ->transform(CLI::CheckedTransformer(
+          std::map<std::string, v1::AnimationView>{{"basic", v1::ANIMATION_VIEW_BASIC},
+                                                   {"full", v1::ANIMATION_VIEW_FULL}},
+          CLI::ignore_case))
+      ->type_name("basic|full")
+      ->default_str("basic");
+  AddRemoteFlags(cmd, flags.remote);
+  return cmd;
+}
+
+CLI::App* AddUpdateCommand(CLI::App& app, UpdateFlags& flags) {
+  CLI::App* cmd = app.add_subcommand("update", "Change the name or the tags of a stored animation");
+  cmd->add_option("id", flags.id, "Animation id")
+      ->required()
+      ->check(CLI::PositiveNumber)
+      ->type_name("ID");
+  cmd->add_option("--name", flags.name, "New name (1 to 256 bytes)")->type_name("NAME");
+  CLI::Option* tag = cmd->add_option("--tag", flags.tags,
+                                     "New tag (repeatable; the tags given replace every stored "
+                                     "one)")
+                         ->type_name("TAG")
+                         ->allow_extra_args(false);
+  cmd->add_flag("--clear-tags", flags.clear_tags, "Remove every tag")->excludes(tag);
+  cmd->add_flag("--json", flags.json, "Print the updated animation as JSON");
   AddRemoteFlags(cmd, flags.remote);
   return cmd;
 }
@@ -202,6 +230,7 @@ absl::Status RunList(const ListFlags& flags, std::ostream& out) {
   int64_t total = 0;
   v1::ListAnimationsRequest request;
   request.set_page_size(1000);
+  request.set_view(flags.view);
   for (const std::string& tag : flags.tags) request.add_required_tags(tag);
   do {
     grpc::ClientContext context;
@@ -275,6 +304,43 @@ absl::Status RunShow(const ShowFlags& flags, std::ostream& out) {
         << "\n";
   } else {
     PrintShowText(animation, analysis, out);
+  }
+  out.flush();
+  return absl::OkStatus();
+}
+
+absl::Status RunUpdate(const UpdateFlags& flags, std::ostream& out) {
+  v1::UpdateAnimationRequest request;
+  request.mutable_animation()->set_id(flags.id);
+  if (flags.name.has_value()) {
+    request.mutable_animation()->set_name(*flags.name);
+    request.mutable_update_mask()->add_paths("name");
+  }
+  if (!flags.tags.empty() && flags.clear_tags) {
+    return absl::InvalidArgumentError("update: --tag and --clear-tags exclude each other");
+  }
+  if (!flags.tags.empty() || flags.clear_tags) {
+    for (const std::string& tag : flags.tags) request.mutable_animation()->add_tags(tag);
+    request.mutable_update_mask()->add_paths("tags");
+  }
+  if (request.update_mask().paths().empty()) {
+    return absl::InvalidArgumentError(
+        "update: nothing to change; give --name, --tag or --clear-tags");
+  }
+  absl::StatusOr<std::unique_ptr<v1::Motion::Stub>> stub = Connect(flags.remote);
+  if (!stub.ok()) return stub.status();
+  grpc::ClientContext context;
+  SetDeadline(context, flags.remote, kMetadataDeadlineSeconds);
+  v1::Animation animation;
+  const grpc::Status status = (*stub)->UpdateAnimation(&context, request, &animation);
+  if (!status.ok()) {
+    return FromGrpcStatus(status, flags.remote, absl::StrCat("update ", flags.id));
+  }
+  if (flags.json) {
+    out << AnimationToJson(animation).dump(2) << "\n";
+  } else {
+    out << absl::StrFormat("animation %d: %s\n  tags          %s\n", animation.id(),
+                           animation.name(), JoinTags(animation.tags()));
   }
   out.flush();
   return absl::OkStatus();

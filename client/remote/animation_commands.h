@@ -1,17 +1,19 @@
 // The stored-animation commands: `gallop list` (ListAnimations, every page), `gallop show ID`
-// (GetAnimation + GetAnalysis), `gallop delete ID...` (DeleteAnimation) and `gallop export ID
-// DIR` (ExportAnimation into DIR/frame_0000.drc ...).
+// (GetAnimation + GetAnalysis), `gallop update ID` (UpdateAnimation), `gallop delete ID...`
+// (DeleteAnimation) and `gallop export ID DIR` (ExportAnimation into DIR/frame_0000.drc ...).
 #ifndef GALLOP_CLIENT_REMOTE_ANIMATION_COMMANDS_H_
 #define GALLOP_CLIENT_REMOTE_ANIMATION_COMMANDS_H_
 
 #include <CLI/App.hpp>
 #include <cstdint>
+#include <optional>
 #include <ostream>
 #include <string>
 #include <vector>
 
 #include "absl/status/status.h"
 #include "client/remote/connection.h"
+#include "gallop/v1/gallop.pb.h"
 
 namespace gallop::client {
 
@@ -20,6 +22,20 @@ struct ListFlags {
   // Only animations carrying every one of these tags.
   std::vector<std::string> tags;
   // {"animations": [...], "total_count": N} (proto_json.h AnimationToJson per animation).
+  bool json = false;
+  // ListAnimationsRequest.view: BASIC leaves four summary counts 0, FULL fills every field.
+  v1::AnimationView view = v1::ANIMATION_VIEW_BASIC;
+};
+
+struct UpdateFlags {
+  RemoteFlags remote;
+  int64_t id = 0;
+  // The new name; nullopt keeps the stored one.
+  std::optional<std::string> name;
+  // The new tags, replacing the stored ones, when non-empty or clear_tags.
+  std::vector<std::string> tags;
+  bool clear_tags = false;
+  // The updated animation as JSON (AnimationToJson).
   bool json = false;
 };
 
@@ -46,6 +62,7 @@ struct ExportFlags {
 // Each registers its subcommand on `app`, bound to `flags` (which must outlive parsing).
 CLI::App* AddListCommand(CLI::App& app, ListFlags& flags);
 CLI::App* AddShowCommand(CLI::App& app, ShowFlags& flags);
+CLI::App* AddUpdateCommand(CLI::App& app, UpdateFlags& flags);
 CLI::App* AddDeleteCommand(CLI::App& app, DeleteFlags& flags);
 CLI::App* AddExportCommand(CLI::App& app, ExportFlags& flags);
 
@@ -56,6 +73,10 @@ absl::Status RunList(const ListFlags& flags, std::ostream& out);
 // (one line per key frame: frames, label, nodes, edges) of one animation. NOT_FOUND for an
 // unknown id.
 absl::Status RunShow(const ShowFlags& flags, std::ostream& out);
+// Sends one UpdateAnimation with the fields the flags set in its mask (name with --name, tags
+// with --tag or --clear-tags) and prints the animation as it is now. INVALID_ARGUMENT before
+// any call when no flag names a field or --tag meets --clear-tags.
+absl::Status RunUpdate(const UpdateFlags& flags, std::ostream& out);
 // Deletes each id in order, printing one line per deletion; stops at the first error.
 absl::Status RunDelete(const DeleteFlags& flags, std::ostream& out);
 // Writes the stored Draco frames, byte for byte, to DIR/frame_<4 digits>.drc; `gallop ingest

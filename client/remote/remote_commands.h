@@ -1,6 +1,7 @@
-// The subcommands of `gallop` that only talk to gallopd (ingest, query, list, show, delete,
-// export, health), registered and dispatched together so main.cc needs two calls. The remote
-// halves of the shared subcommands compare and train are remote_compare.h and remote_train.h.
+// The subcommands of `gallop` that only talk to gallopd (ingest, query, list, show, update,
+// delete, export, health), registered and dispatched together so main.cc needs two calls. The
+// remote halves of the shared subcommands compare and train are remote_compare.h and
+// remote_train.h.
 #ifndef GALLOP_CLIENT_REMOTE_REMOTE_COMMANDS_H_
 #define GALLOP_CLIENT_REMOTE_REMOTE_COMMANDS_H_
 
@@ -21,6 +22,7 @@ struct RemoteCommands {
   QueryFlags query;
   ListFlags list;
   ShowFlags show;
+  UpdateFlags update;
   DeleteFlags remove;
   ExportFlags exporter;
   HealthFlags health;
@@ -28,6 +30,7 @@ struct RemoteCommands {
   CLI::App* query_cmd = nullptr;
   CLI::App* list_cmd = nullptr;
   CLI::App* show_cmd = nullptr;
+  CLI::App* update_cmd = nullptr;
   CLI::App* delete_cmd = nullptr;
   CLI::App* export_cmd = nullptr;
   CLI::App* health_cmd = nullptr;

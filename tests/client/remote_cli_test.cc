@@ -483,6 +483,52 @@ TEST_F(RemoteCliTest, DeletedAnimationIsNotFoundAfterwards) {
   EXPECT_EQ(ParseJson(list)["total_count"], 1);
 }
 
+TEST_F(RemoteCliTest, UpdateRenamesAndRetagsAndListFullShowsWhatShowShows) {
+  StartServer();
+  const RunResult ingest = Remote({"ingest", "--json", "--tag", "pony", SynthPath("pony", "walk")});
+  ASSERT_EQ(ingest.exit_code, 0) << ingest.err;
+  const std::string id = std::to_string(ParseJson(ingest)["animations"][0]["id"].get<int64_t>());
+
+  const RunResult renamed =
+      Remote({"update", id, "--name", "pony at a walk", "--tag", "gait", "--tag", "pony"});
+  ASSERT_EQ(renamed.exit_code, 0) << renamed.err;
+  EXPECT_THAT(renamed.out, HasSubstr("animation " + id + ": pony at a walk"));
+  EXPECT_THAT(renamed.out, HasSubstr("gait,pony"));
+
+  const RunResult gait = Remote({"list", "--json", "--tag", "gait", "--view", "full"});
+  ASSERT_EQ(gait.exit_code, 0) << gait.err;
+  const json listed = ParseJson(gait)["animations"];
+  ASSERT_EQ(listed.size(), 1u);
+  EXPECT_EQ(listed[0]["name"], "pony at a walk");
+  const RunResult show = Remote({"show", id, "--json"});
+  ASSERT_EQ(show.exit_code, 0) << show.err;
+  EXPECT_EQ(listed[0], ParseJson(show)["animation"]);
+  EXPECT_GT(listed[0]["summary"]["deformed_voxels"].get<int64_t>(), 0);
+  const RunResult basic = Remote({"list", "--json", "--view", "basic"});
+  ASSERT_EQ(basic.exit_code, 0) << basic.err;
+  EXPECT_EQ(ParseJson(basic)["animations"][0]["summary"]["deformed_voxels"], 0);
+
+  // Only the name changes; the tags stay.
+  const RunResult name_only = Remote({"update", id, "--name", "walk", "--json"});
+  ASSERT_EQ(name_only.exit_code, 0) << name_only.err;
+  EXPECT_EQ(ParseJson(name_only)["tags"], json({"gait", "pony"}));
+  const RunResult cleared = Remote({"update", id, "--clear-tags", "--json"});
+  ASSERT_EQ(cleared.exit_code, 0) << cleared.err;
+  EXPECT_EQ(ParseJson(cleared)["tags"], json::array());
+  EXPECT_EQ(ParseJson(cleared)["name"], "walk");
+
+  const RunResult missing = Remote({"update", "999", "--name", "x"});
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_THAT(missing.err, HasSubstr("NOT_FOUND"));
+  EXPECT_THAT(missing.err, HasSubstr("update 999"));
+  const RunResult blank = Remote({"update", id, "--name", " "});
+  EXPECT_EQ(blank.exit_code, 1);
+  EXPECT_THAT(blank.err, HasSubstr("animation.name"));
+  const RunResult nothing = Remote({"update", id});
+  EXPECT_NE(nothing.exit_code, 0);
+  EXPECT_THAT(nothing.err, HasSubstr("nothing to change"));
+}
+
 TEST_F(RemoteCliTest, GltfClipIngestsAsTheSameAnimationAsItsObjPc2) {
   StartServer();
   absl::StatusOr<DeformingMesh> walk = ReadObjPc2(SynthPath("pony", "walk"));
@@ -571,6 +617,9 @@ TEST_F(RemoteCliTest, UsageErrorsExitWithTwoBeforeAnyCall) {
       {"query", "--id", "3", "--aligner", "fast"},
       {"ingest", "--name", "x", path, path},
       {"show", "0"},
+      {"update", "0", "--name", "x"},
+      {"update", "3", "--tag", "a", "--clear-tags"},
+      {"list", "--view", "everything"},
       {"export", "3"},
       {"compare", path, "3"},
       {"compare", "3", "4", "--model", "m.bin"},

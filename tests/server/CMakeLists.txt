@@ -11,6 +11,7 @@ gallop_add_test(metrics_test SOURCES metrics_test.cc LIBS gallop_server)
 gallop_add_test(logging_test SOURCES logging_test.cc LIBS gallop_server nlohmann_json::nlohmann_json)
 gallop_add_test(proto_convert_test SOURCES proto_convert_test.cc LIBS gallop_server
   nlohmann_json::nlohmann_json)
+gallop_add_test(page_token_test SOURCES page_token_test.cc LIBS gallop_server)
 gallop_add_test(server_options_test SOURCES server_options_test.cc
   LIBS gallop_server CLI11::CLI11)
 gallop_add_test(auth_test SOURCES auth_test.cc LIBS gallop_server CLI11::CLI11)

@@ -31,11 +31,12 @@ TEST(AuthTest, RoleNamesRoundTripAndUnknownNamesAreRefused) {
 
 TEST(AuthTest, RoleTableGivesEachRpcItsRole) {
   const std::pair<const char*, Role> expected[] = {
-      {"Query", Role::kReader},          {"Compare", Role::kReader},
-      {"GetAnimation", Role::kReader},   {"ListAnimations", Role::kReader},
-      {"GetAnalysis", Role::kReader},    {"ExportAnimation", Role::kReader},
-      {"GetModel", Role::kReader},       {"Ingest", Role::kWriter},
-      {"DeleteAnimation", Role::kAdmin}, {"TrainModel", Role::kAdmin},
+      {"Query", Role::kReader},           {"Compare", Role::kReader},
+      {"GetAnimation", Role::kReader},    {"ListAnimations", Role::kReader},
+      {"GetAnalysis", Role::kReader},     {"ExportAnimation", Role::kReader},
+      {"GetModel", Role::kReader},        {"Ingest", Role::kWriter},
+      {"UpdateAnimation", Role::kWriter}, {"DeleteAnimation", Role::kAdmin},
+      {"TrainModel", Role::kAdmin},
   };
   for (const auto& [rpc, role] : expected) {
     ASSERT_TRUE(RequiredRole(rpc).ok()) << rpc;
@@ -48,7 +49,7 @@ TEST(AuthTest, EveryRpcOfTheServiceHasARole) {
   const google::protobuf::ServiceDescriptor* service =
       v1::IngestRequest::descriptor()->file()->FindServiceByName("Motion");
   ASSERT_NE(service, nullptr);
-  ASSERT_EQ(service->method_count(), 10);
+  ASSERT_EQ(service->method_count(), 11);
   for (int m = 0; m < service->method_count(); ++m) {
     EXPECT_TRUE(RequiredRole(service->method(m)->name()).ok()) << service->method(m)->name();
   }

@@ -50,6 +50,17 @@ grpc::Status DeleteAnimation(v1::Motion::Stub& stub, int64_t id) {
   return stub.DeleteAnimation(&context, request, &response);
 }
 
+grpc::Status RenameAnimation(v1::Motion::Stub& stub, int64_t id, const std::string& name) {
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+  v1::UpdateAnimationRequest request;
+  request.mutable_animation()->set_id(id);
+  request.mutable_animation()->set_name(name);
+  request.mutable_update_mask()->add_paths("name");
+  v1::Animation response;
+  return stub.UpdateAnimation(&context, request, &response);
+}
+
 // TrainModel to its end, again while an automatic training holds it (ABORTED).
 grpc::Status TrainModel(v1::Motion::Stub& stub) {
   v1::TrainModelRequest request;
@@ -178,6 +189,12 @@ TEST_F(GallopdAuthTest, EachRoleMayCallItsRpcsAndIsDeniedTheOthersByName) {
   std::vector<int64_t> ids(3);
   for (int i = 0; i < 3; ++i) ASSERT_TRUE(Ingest(*writer, i, &ids[i]).ok());
   EXPECT_TRUE(ListAnimations(*reader).ok());
+  const grpc::Status reader_update = RenameAnimation(*reader, ids[1], "renamed");
+  EXPECT_EQ(reader_update.error_code(), grpc::PERMISSION_DENIED);
+  EXPECT_NE(reader_update.error_message().find("UpdateAnimation (needs writer)"), std::string::npos)
+      << reader_update.error_message();
+  const grpc::Status writer_update = RenameAnimation(*writer, ids[1], "renamed");
+  EXPECT_TRUE(writer_update.ok()) << writer_update.error_message();
   const grpc::Status writer_delete = DeleteAnimation(*writer, ids[0]);
   EXPECT_EQ(writer_delete.error_code(), grpc::PERMISSION_DENIED);
   EXPECT_NE(writer_delete.error_message().find("'wes' has role writer"), std::string::npos);

@@ -64,6 +64,11 @@ TEST(GallopdMetrics, ScrapeCountsRpcsByRpcAndCodeAndServesNothingElse) {
   missing.set_id(999999);
   v1::Animation animation;
   ASSERT_EQ(stub->GetAnimation(&context, missing, &animation).error_code(), grpc::NOT_FOUND);
+  grpc::ClientContext update_context;
+  v1::UpdateAnimationRequest update;
+  update.mutable_animation()->set_id(ids[0]);
+  update.mutable_update_mask()->add_paths("tags");
+  ASSERT_TRUE(stub->UpdateAnimation(&update_context, update, &animation).ok());
 
   absl::StatusOr<HttpResponse> scrape = HttpGetLoopback(port, "/metrics");
   ASSERT_TRUE(scrape.ok()) << scrape.status();
@@ -72,6 +77,7 @@ TEST(GallopdMetrics, ScrapeCountsRpcsByRpcAndCodeAndServesNothingElse) {
   EXPECT_EQ(Sample(text, "gallop_rpc_requests_total{code=\"OK\",rpc=\"Ingest\"}"), 2) << text;
   EXPECT_EQ(Sample(text, "gallop_rpc_requests_total{code=\"OK\",rpc=\"Query\"}"), 1);
   EXPECT_EQ(Sample(text, "gallop_rpc_requests_total{code=\"NOT_FOUND\",rpc=\"GetAnimation\"}"), 1);
+  EXPECT_EQ(Sample(text, "gallop_rpc_requests_total{code=\"OK\",rpc=\"UpdateAnimation\"}"), 1);
   EXPECT_EQ(Sample(text, "gallop_rpc_duration_seconds_count{rpc=\"Ingest\"}"), 2);
   EXPECT_EQ(Sample(text, "gallop_rpc_duration_seconds_bucket{rpc=\"Ingest\",le=\"+Inf\"}"), 2);
   // Each new ingest waits for a compute slot once and records its stages.

@@ -656,7 +656,25 @@ TEST_F(GallopdTest, EveryBadInputGetsItsStatusAndChangesNothing) {
     v1::ListAnimationsRequest list;
     list.set_page_token("not-a-token");
     v1::ListAnimationsResponse listed;
-    EXPECT_EQ(stub_->ListAnimations(&c2, list, &listed).error_code(), grpc::INVALID_ARGUMENT);
+    const grpc::Status bad_token = stub_->ListAnimations(&c2, list, &listed);
+    EXPECT_EQ(bad_token.error_code(), grpc::INVALID_ARGUMENT);
+    EXPECT_THAT(BadRequestFieldsOf(bad_token), ::testing::ElementsAre("page_token"));
+  }
+  {
+    // An update naming a field it cannot change, or of an unknown id, changes nothing.
+    grpc::ClientContext c1, c2;
+    v1::UpdateAnimationRequest update;
+    update.mutable_animation()->set_id(stored.animation_id());
+    update.mutable_animation()->set_frame_rate(1);
+    update.mutable_update_mask()->add_paths("frame_rate");
+    v1::Animation updated;
+    const grpc::Status unknown_path = stub_->UpdateAnimation(&c1, update, &updated);
+    EXPECT_EQ(unknown_path.error_code(), grpc::INVALID_ARGUMENT);
+    EXPECT_THAT(BadRequestFieldsOf(unknown_path), ::testing::ElementsAre("update_mask.paths[0]"));
+    update.mutable_animation()->set_id(unknown);
+    update.mutable_update_mask()->set_paths(0, "name");
+    update.mutable_animation()->set_name("x");
+    EXPECT_EQ(stub_->UpdateAnimation(&c2, update, &updated).error_code(), grpc::NOT_FOUND);
   }
   EXPECT_EQ(Rows(), before);
 

@@ -223,6 +223,34 @@ TEST(LabelIndexTest, UpdatesAreCopyOnWrite) {
   EXPECT_THAT((*replaced)->labels(*(*replaced)->Find(2)), ElementsAre(0, 0));
 }
 
+TEST(LabelIndexTest, NewMetadataChangesOneRowsNameAndTagsInACopyAndTheTagFilterFollows) {
+  const ScoringScheme scoring = RandomScoring(3, 8);
+  auto index =
+      LabelIndex::Build(2, {Entry(1, {0, 1}, scoring, {"old"}), Entry(2, {2}, scoring, {"old"})});
+  ASSERT_TRUE(index.ok());
+  const std::shared_ptr<const LabelIndex> old = *index;
+  const std::shared_ptr<const LabelIndex> renamed = old->WithMetadata(1, "renamed", {"new"});
+  const size_t row = *renamed->Find(1);
+  EXPECT_EQ(row, *old->Find(1));
+  EXPECT_EQ(renamed->name(row), "renamed");
+  EXPECT_THAT(renamed->tags(row), ElementsAre("new"));
+  EXPECT_THAT(renamed->labels(row), ElementsAre(0, 1));
+  EXPECT_EQ(renamed->self_score(row), old->self_score(row));
+  EXPECT_EQ(old->name(row), "anim1");  // the snapshot readers hold is unchanged
+  EXPECT_THAT(old->tags(row), ElementsAre("old"));
+  EXPECT_EQ(renamed->name(*renamed->Find(2)), "anim2");
+
+  SearchOptions options;
+  options.required_tags = {"new"};
+  const std::vector<int> query = {0, 1};
+  const SearchResult hits = renamed->Search(query, old->self_score(row), scoring, options);
+  EXPECT_EQ(hits.candidates, 1);
+  ASSERT_EQ(hits.hits.size(), 1u);
+  EXPECT_EQ(hits.hits[0].animation_id, 1);
+  EXPECT_EQ(old->Search(query, old->self_score(row), scoring, options).candidates, 0);
+  EXPECT_EQ(renamed->WithMetadata(99, "absent", {})->size(), 2u);
+}
+
 // Random per-frame histograms of 4 bins for `a` (rows sum to 1), stored row-major.
 void AddHistograms(storage::IndexedAnimation* a, std::mt19937& rng) {
   std::uniform_real_distribution<double> u(0, 1);

@@ -109,6 +109,24 @@ class MotionServiceTest : public ::testing::Test {
     return messages;
   }
 
+  // A Query with `header` (a stored target: nothing follows it).
+  absl::Status QueryStored(const v1::QueryHeader& header, v1::QueryResponse* response) {
+    grpc::ClientContext context;
+    SetDeadline(context);
+    std::unique_ptr<grpc::ClientWriter<v1::QueryRequest>> writer = stub_->Query(&context, response);
+    v1::QueryRequest request;
+    *request.mutable_header() = header;
+    writer->Write(request);
+    writer->WritesDone();
+    return FromGrpc(writer->Finish());
+  }
+
+  // Ingests the bend (tagged "tube", named "bend") and then the two bends ("two-bends").
+  void IngestBothTubes(v1::IngestResponse* bend, v1::IngestResponse* two_bends) {
+    ASSERT_THAT(Ingest(Upload("bend", BendFrames()), bend), IsOk());
+    ASSERT_THAT(Ingest(Upload("two-bends", TwoBendFrames()), two_bends), IsOk());
+  }
+
   std::vector<int64_t> ListedIds() {
     grpc::ClientContext context;
     SetDeadline(context);
@@ -160,18 +178,12 @@ TEST_F(MotionServiceTest, IngestListQueryDeleteRoundTrip) {
   EXPECT_THAT(ListedIds(), ElementsAre(bend.animation_id(), two_bends.animation_id()));
 
   {
-    grpc::ClientContext context;
-    SetDeadline(context);
+    v1::QueryHeader header;
+    header.set_animation_id(bend.animation_id());
+    header.set_top_k(10);
+    header.set_exclude_target(true);
     v1::QueryResponse response;
-    std::unique_ptr<grpc::ClientWriter<v1::QueryRequest>> writer =
-        stub_->Query(&context, &response);
-    v1::QueryRequest request;
-    request.mutable_header()->set_animation_id(bend.animation_id());
-    request.mutable_header()->set_top_k(10);
-    request.mutable_header()->set_exclude_target(true);
-    ASSERT_TRUE(writer->Write(request));
-    writer->WritesDone();
-    ASSERT_THAT(FromGrpc(writer->Finish()), IsOk());
+    ASSERT_THAT(QueryStored(header, &response), IsOk());
     EXPECT_GE(response.model_version(), 1);
     EXPECT_EQ(response.aligner(), v1::ALIGNER_SMITH_WATERMAN);
     ASSERT_EQ(response.results_size(), 1);
@@ -192,6 +204,161 @@ TEST_F(MotionServiceTest, IngestListQueryDeleteRoundTrip) {
     v1::Animation response;
     EXPECT_THAT(FromGrpc(stub_->GetAnimation(&context, request, &response)),
                 StatusIs(absl::StatusCode::kNotFound));
+  }
+}
+
+TEST_F(MotionServiceTest, UpdatedNameAndTagsAreWhatListingsAndQueriesSeeAtOnce) {
+  v1::IngestResponse bend, two_bends;
+  ASSERT_NO_FATAL_FAILURE(IngestBothTubes(&bend, &two_bends));
+
+  v1::UpdateAnimationRequest update;
+  update.mutable_animation()->set_id(bend.animation_id());
+  update.mutable_animation()->set_name("bend, renamed");
+  update.mutable_animation()->add_tags("renamed");
+  update.mutable_animation()->add_tags("elbow");
+  update.mutable_update_mask()->add_paths("name");
+  update.mutable_update_mask()->add_paths("tags");
+  v1::Animation updated;
+  {
+    grpc::ClientContext context;
+    SetDeadline(context);
+    ASSERT_THAT(FromGrpc(stub_->UpdateAnimation(&context, update, &updated)), IsOk());
+  }
+  EXPECT_EQ(updated.name(), "bend, renamed");
+  EXPECT_THAT(updated.tags(), ElementsAre("elbow", "renamed"));
+  EXPECT_EQ(updated.content_hash(), bend.content_hash());
+  EXPECT_EQ(updated.summary().deformed_voxels(), bend.summary().deformed_voxels());
+  {
+    grpc::ClientContext context;
+    SetDeadline(context);
+    v1::GetAnimationRequest request;
+    request.set_id(bend.animation_id());
+    v1::Animation got;
+    ASSERT_THAT(FromGrpc(stub_->GetAnimation(&context, request, &got)), IsOk());
+    EXPECT_EQ(got.SerializeAsString(), updated.SerializeAsString());
+  }
+
+  // Queries filter by the new tags and report the new name (the label index follows).
+  {
+    v1::QueryHeader header;
+    header.set_animation_id(two_bends.animation_id());
+    header.add_required_tags("renamed");
+    v1::QueryResponse response;
+    ASSERT_THAT(QueryStored(header, &response), IsOk());
+    EXPECT_EQ(response.candidates(), 1);
+    ASSERT_EQ(response.results_size(), 1);
+    EXPECT_EQ(response.results(0).animation_id(), bend.animation_id());
+    EXPECT_EQ(response.results(0).name(), "bend, renamed");
+    EXPECT_THAT(response.results(0).tags(), ElementsAre("elbow", "renamed"));
+  }
+
+  // Only the masked field changes: clearing the tags keeps the name.
+  update.mutable_update_mask()->Clear();
+  update.mutable_update_mask()->add_paths("tags");
+  update.mutable_animation()->set_name("ignored");
+  update.mutable_animation()->clear_tags();
+  {
+    grpc::ClientContext context;
+    SetDeadline(context);
+    ASSERT_THAT(FromGrpc(stub_->UpdateAnimation(&context, update, &updated)), IsOk());
+  }
+  EXPECT_EQ(updated.name(), "bend, renamed");
+  EXPECT_TRUE(updated.tags().empty());
+
+  const auto update_status = [&](const v1::UpdateAnimationRequest& request) {
+    grpc::ClientContext context;
+    SetDeadline(context);
+    v1::Animation ignored;
+    return FromGrpc(stub_->UpdateAnimation(&context, request, &ignored));
+  };
+  v1::UpdateAnimationRequest missing = update;
+  missing.mutable_animation()->set_id(two_bends.animation_id() + 100);
+  EXPECT_THAT(update_status(missing), StatusIs(absl::StatusCode::kNotFound));
+  v1::UpdateAnimationRequest unknown_path = update;
+  unknown_path.mutable_update_mask()->add_paths("frame_rate");
+  EXPECT_THAT(update_status(unknown_path),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("update_mask.paths[1]")));
+  v1::UpdateAnimationRequest empty_mask = update;
+  empty_mask.clear_update_mask();
+  EXPECT_THAT(update_status(empty_mask),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("update_mask")));
+}
+
+TEST_F(MotionServiceTest, FullListingsGiveWhatGetAnimationGivesAndBasicOnesLeaveFourCountsZero) {
+  v1::IngestResponse bend;
+  ASSERT_THAT(Ingest(Upload("bend", BendFrames()), &bend), IsOk());
+  ASSERT_GT(bend.summary().deformed_voxels(), 0);
+  v1::Animation got;
+  {
+    grpc::ClientContext context;
+    SetDeadline(context);
+    v1::GetAnimationRequest request;
+    request.set_id(bend.animation_id());
+    ASSERT_THAT(FromGrpc(stub_->GetAnimation(&context, request, &got)), IsOk());
+  }
+  const auto list = [&](v1::AnimationView view) {
+    grpc::ClientContext context;
+    SetDeadline(context);
+    v1::ListAnimationsRequest request;
+    request.set_view(view);
+    v1::ListAnimationsResponse response;
+    EXPECT_THAT(FromGrpc(stub_->ListAnimations(&context, request, &response)), IsOk());
+    EXPECT_EQ(response.animations_size(), 1);
+    return response.animations_size() == 1 ? response.animations(0) : v1::Animation();
+  };
+  EXPECT_EQ(list(v1::ANIMATION_VIEW_FULL).SerializeAsString(), got.SerializeAsString());
+  v1::Animation expected_basic = got;
+  expected_basic.mutable_summary()->clear_deformed_voxels();
+  expected_basic.mutable_summary()->clear_dropped_components();
+  expected_basic.mutable_summary()->clear_dropped_voxels();
+  expected_basic.mutable_summary()->clear_degenerate_triangles();
+  EXPECT_EQ(list(v1::ANIMATION_VIEW_BASIC).SerializeAsString(), expected_basic.SerializeAsString());
+  EXPECT_EQ(list(v1::ANIMATION_VIEW_UNSPECIFIED).SerializeAsString(),
+            expected_basic.SerializeAsString());
+
+  grpc::ClientContext context;
+  SetDeadline(context);
+  v1::ListAnimationsRequest request;
+  request.set_view(static_cast<v1::AnimationView>(9));
+  v1::ListAnimationsResponse response;
+  EXPECT_THAT(FromGrpc(stub_->ListAnimations(&context, request, &response)),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("view")));
+}
+
+TEST_F(MotionServiceTest, PageTokensContinueOnlyTheListingTheyCameFrom) {
+  v1::IngestResponse bend, two_bends;
+  ASSERT_NO_FATAL_FAILURE(IngestBothTubes(&bend, &two_bends));
+  v1::ListAnimationsRequest request;
+  request.set_page_size(1);
+  request.add_required_tags("tube");
+  v1::ListAnimationsResponse first;
+  {
+    grpc::ClientContext context;
+    SetDeadline(context);
+    ASSERT_THAT(FromGrpc(stub_->ListAnimations(&context, request, &first)), IsOk());
+  }
+  ASSERT_FALSE(first.next_page_token().empty());
+  request.set_page_token(first.next_page_token());
+  v1::ListAnimationsResponse second;
+  {
+    grpc::ClientContext context;
+    SetDeadline(context);
+    ASSERT_THAT(FromGrpc(stub_->ListAnimations(&context, request, &second)), IsOk());
+  }
+  ASSERT_EQ(second.animations_size(), 1);
+  EXPECT_EQ(second.animations(0).id(), two_bends.animation_id());
+  EXPECT_TRUE(second.next_page_token().empty());
+
+  for (const std::string& tag : {std::string(), std::string("other")}) {
+    v1::ListAnimationsRequest other = request;
+    other.clear_required_tags();
+    if (!tag.empty()) other.add_required_tags(tag);
+    grpc::ClientContext context;
+    SetDeadline(context);
+    v1::ListAnimationsResponse refused;
+    EXPECT_THAT(FromGrpc(stub_->ListAnimations(&context, other, &refused)),
+                StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("page_token")))
+        << tag;
   }
 }
 

@@ -7,6 +7,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "core/method.h"
+#include "core/status_util.h"
 #include "core/strain_histograms.h"
 
 namespace gallop::server {
@@ -120,18 +121,63 @@ TEST(ProtoConvertTest, StoredOptionsNameTheHistogramRowFormatOnlyWhenThereAreHis
                                   // method, described
 }
 
-TEST(ProtoConvertTest, PageTokensRoundTripAndForeignOnesAreRejected) {
-  for (int64_t id : {int64_t{1}, int64_t{35}, int64_t{36}, int64_t{123456789},
-                     std::numeric_limits<int64_t>::max()}) {
-    absl::StatusOr<int64_t> back = AfterIdFromPageToken(PageTokenFor(id));
-    ASSERT_TRUE(back.ok()) << id;
-    EXPECT_EQ(*back, id);
-  }
-  EXPECT_EQ(*AfterIdFromPageToken(""), 0);
-  for (const char* bad :
-       {"a", "b12", "a0", "a01", "a-1", "aZZ", "azzzzzzzzzzzzz", "a1y2p0ij32e8e8"}) {
-    EXPECT_EQ(AfterIdFromPageToken(bad).status().code(), absl::StatusCode::kInvalidArgument) << bad;
-  }
+TEST(ProtoConvertTest, UpdateRequestsChangeOnlyTheMaskedFieldsWithinTheUploadLimits) {
+  v1::UpdateAnimationRequest request;
+  request.mutable_animation()->set_id(7);
+  request.mutable_animation()->set_name("renamed");
+  request.mutable_animation()->add_tags("walk");
+  request.mutable_animation()->add_tags("horse");
+  request.mutable_animation()->add_tags("walk");
+  request.mutable_update_mask()->add_paths("tags");
+  absl::StatusOr<UpdateAnimationCall> call = UpdateFromProto(request);
+  ASSERT_TRUE(call.ok()) << call.status();
+  EXPECT_EQ(call->id, 7);
+  EXPECT_FALSE(call->update.name.has_value());  // not in the mask: the name stays
+  EXPECT_EQ(call->update.tags, (std::vector<std::string>{"horse", "walk"}));
+
+  request.mutable_update_mask()->add_paths("name");
+  call = UpdateFromProto(request);
+  ASSERT_TRUE(call.ok()) << call.status();
+  EXPECT_EQ(call->update.name, "renamed");
+
+  // "tags" with no tags clears them.
+  request.mutable_animation()->clear_tags();
+  call = UpdateFromProto(request);
+  ASSERT_TRUE(call.ok()) << call.status();
+  EXPECT_EQ(call->update.tags, std::vector<std::string>{});
+}
+
+TEST(ProtoConvertTest, UpdateRequestsWithABadMaskIdNameOrTagsNameTheFieldAtFault) {
+  const auto field_of = [](const v1::UpdateAnimationRequest& request) {
+    const absl::Status status = UpdateFromProto(request).status();
+    EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument) << status;
+    return StatusFields(status);
+  };
+  v1::UpdateAnimationRequest good;
+  good.mutable_animation()->set_id(3);
+  good.mutable_animation()->set_name("ok");
+  good.mutable_update_mask()->add_paths("name");
+
+  v1::UpdateAnimationRequest empty_mask = good;
+  empty_mask.clear_update_mask();
+  EXPECT_THAT(field_of(empty_mask), ::testing::ElementsAre("update_mask"));
+  v1::UpdateAnimationRequest unknown = good;
+  unknown.mutable_update_mask()->add_paths("frame_rate");
+  EXPECT_THAT(field_of(unknown), ::testing::ElementsAre("update_mask.paths[1]"));
+  v1::UpdateAnimationRequest no_id = good;
+  no_id.mutable_animation()->set_id(0);
+  EXPECT_THAT(field_of(no_id), ::testing::ElementsAre("animation.id"));
+  v1::UpdateAnimationRequest blank = good;
+  blank.mutable_animation()->set_name(" ");
+  EXPECT_THAT(field_of(blank), ::testing::ElementsAre("animation.name"));
+  v1::UpdateAnimationRequest many = good;
+  many.mutable_update_mask()->set_paths(0, "tags");
+  for (int i = 0; i < 33; ++i) many.mutable_animation()->add_tags(absl::StrCat("t", i));
+  EXPECT_THAT(field_of(many), ::testing::ElementsAre("animation.tags"));
+  v1::UpdateAnimationRequest long_tag = good;
+  long_tag.mutable_update_mask()->set_paths(0, "tags");
+  long_tag.mutable_animation()->add_tags(std::string(65, 'x'));
+  EXPECT_THAT(field_of(long_tag), ::testing::ElementsAre("animation.tags"));
 }
 
 TEST(ProtoConvertTest, TrainParamsTakeTheServerMethodsValuesWhereUnsetAndCheckRanges) {

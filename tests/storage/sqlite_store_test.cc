@@ -415,6 +415,77 @@ TEST_P(SqliteStoreTest, ListRejectsPageSizesOutOfRange) {
   EXPECT_THAT(store_->ListAnimations(negative), StatusIs(absl::StatusCode::kInvalidArgument));
 }
 
+TEST_P(SqliteStoreTest, UpdateReplacesOnlyTheFieldsItSetsAndListingsSeeTheNewTags) {
+  const int64_t a = Insert(MakeAnimation(1, {"horse", "walk"}));
+  const int64_t b = Insert(MakeAnimation(2, {"horse", "walk"}));
+  auto before = store_->GetAnimation(a);
+  ASSERT_THAT(before, IsOk());
+
+  AnimationUpdate rename;
+  rename.name = "renamed";
+  auto renamed = store_->UpdateAnimation(a, rename);
+  ASSERT_THAT(renamed, IsOk());
+  AnimationRecord expected = *before;
+  expected.name = "renamed";
+  EXPECT_EQ(*renamed, expected);
+
+  AnimationUpdate retag;
+  retag.tags = std::vector<std::string>{"gallop", "camel", "gallop"};
+  auto retagged = store_->UpdateAnimation(a, retag);
+  ASSERT_THAT(retagged, IsOk());
+  expected.tags = {"camel", "gallop"};
+  EXPECT_EQ(*retagged, expected);
+  auto read = store_->GetAnimation(a);
+  ASSERT_THAT(read, IsOk());
+  EXPECT_EQ(*read, expected);
+
+  ListRequest gallop;
+  gallop.required_tags = {"gallop"};
+  auto page = store_->ListAnimations(gallop);
+  ASSERT_THAT(page, IsOk());
+  ASSERT_EQ(page->animations.size(), 1u);
+  EXPECT_EQ(page->animations[0], expected);
+  ListRequest horse;
+  horse.required_tags = {"horse"};
+  page = store_->ListAnimations(horse);
+  ASSERT_THAT(page, IsOk());
+  ASSERT_EQ(page->animations.size(), 1u);
+  EXPECT_EQ(page->animations[0].id, b);
+
+  AnimationUpdate untag;
+  untag.tags = std::vector<std::string>{};
+  auto untagged = store_->UpdateAnimation(a, untag);
+  ASSERT_THAT(untagged, IsOk());
+  EXPECT_TRUE(untagged->tags.empty());
+  EXPECT_EQ(untagged->name, "renamed");
+  auto other = store_->GetAnimation(b);
+  ASSERT_THAT(other, IsOk());
+  EXPECT_EQ(other->tags, (std::vector<std::string>{"horse", "walk"}));
+}
+
+TEST_P(SqliteStoreTest, UpdateOfAnUnknownIdOrWithAnEmptyNameOrTagChangesNothing) {
+  const int64_t id = Insert(MakeAnimation(1, {"horse"}));
+  const std::map<std::string, int64_t> rows = Rows();
+  AnimationUpdate rename;
+  rename.name = "x";
+  EXPECT_THAT(store_->UpdateAnimation(id + 100, rename), StatusIs(absl::StatusCode::kNotFound));
+  AnimationUpdate empty_name;
+  empty_name.name = "";
+  EXPECT_THAT(store_->UpdateAnimation(id, empty_name),
+              StatusIs(absl::StatusCode::kInvalidArgument));
+  AnimationUpdate empty_tag;
+  empty_tag.name = "y";
+  empty_tag.tags = std::vector<std::string>{"ok", ""};
+  const absl::Status refused = store_->UpdateAnimation(id, empty_tag).status();
+  EXPECT_THAT(refused, StatusIs(absl::StatusCode::kInvalidArgument));
+  EXPECT_NE(refused.message().find("tag 1"), absl::string_view::npos) << refused;
+  auto read = store_->GetAnimation(id);
+  ASSERT_THAT(read, IsOk());
+  EXPECT_EQ(read->name, MakeAnimation(1).name);
+  EXPECT_EQ(read->tags, (std::vector<std::string>{"horse"}));
+  EXPECT_EQ(Rows(), rows);
+}
+
 TEST_P(SqliteStoreTest, SameFramesReturnTheExistingIdAndWriteNothing) {
   const NewAnimation a = MakeAnimation(1);
   const int64_t id = Insert(a);

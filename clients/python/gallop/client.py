@@ -220,28 +220,64 @@ class Client:
         return self._call(self._stub.Query, _stream(pb.QueryRequest, header, frames))
 
     def list(
-        self, page_size: int = 0, page_token: str = "", required_tags: Iterable[str] = ()
+        self,
+        page_size: int = 0,
+        page_token: str = "",
+        required_tags: Iterable[str] = (),
+        view: int = 0,
     ) -> "pb.ListAnimationsResponse":
         """One page of stored animations in ascending id order (rpc ListAnimations).
-        page_size 0 means the server's 100; pass the previous page's next_page_token to get
-        the next page (empty on the last page)."""
+        page_size 0 means the server's 100; pass the previous page's next_page_token (with the
+        same required_tags) to get the next page (empty on the last page).
+        view: a gallop_pb2.AnimationView value; the default (BASIC) leaves four analysis counts
+        of each summary 0, ANIMATION_VIEW_FULL fills every field as get() does."""
         request = pb.ListAnimationsRequest(
-            page_size=page_size, page_token=page_token, required_tags=list(required_tags)
+            page_size=page_size,
+            page_token=page_token,
+            required_tags=list(required_tags),
+            view=view,
         )
         return self._call(self._stub.ListAnimations, request)
 
     def animations(
-        self, page_size: int = 0, required_tags: Iterable[str] = ()
+        self, page_size: int = 0, required_tags: Iterable[str] = (), view: int = 0
     ) -> Iterator["pb.Animation"]:
-        """Every stored animation (carrying all `required_tags`), page after page."""
+        """Every stored animation (carrying all `required_tags`), page after page; view as for
+        list()."""
         tags = list(required_tags)
         token = ""
         while True:
-            page = self.list(page_size, token, tags)
+            page = self.list(page_size, token, tags, view)
             yield from page.animations
             token = page.next_page_token
             if not token:
                 return
+
+    def update(
+        self,
+        animation_id: int,
+        name: Optional[str] = None,
+        tags: Optional[Iterable[str]] = None,
+    ) -> "pb.Animation":
+        """Replaces the name and/or the tags of a stored animation (rpc UpdateAnimation; needs
+        the writer role) and returns it as get() would. A field left None keeps its stored
+        value; tags=[] removes every tag. Raises GallopError (INVALID_ARGUMENT) before any call
+        when both are None."""
+        animation = pb.Animation(id=animation_id)
+        paths = []
+        if name is not None:
+            animation.name = name
+            paths.append("name")
+        if tags is not None:
+            if isinstance(tags, str):
+                raise invalid_input("tags is one string; pass a list of tags")
+            animation.tags.extend(tags)
+            paths.append("tags")
+        if not paths:
+            raise invalid_input("update: nothing to change; pass name or tags")
+        request = pb.UpdateAnimationRequest(animation=animation)
+        request.update_mask.paths.extend(paths)
+        return self._call(self._stub.UpdateAnimation, request)
 
     def get(self, animation_id: int) -> "pb.Animation":
         """Metadata and analysis summary of one stored animation (rpc GetAnimation)."""
