@@ -57,7 +57,10 @@ EXPOSE 50051
 ENV GALLOP_LISTEN=0.0.0.0:50051 \
     GALLOP_DB=/var/lib/gallop/gallop.db \
     GALLOP_INSECURE=true
-# On the port of GALLOP_LISTEN, whatever it is set to.
+# On the port of GALLOP_LISTEN, whatever it is set to. The shell expands ${GALLOP_LISTEN##*:} when
+# the check runs (Docker substitutes no variables in HEALTHCHECK); dockerfile-utils reads it as
+# a build-time substitution with a modifier Docker would not know, hence the ignore comment.
+# dockerfile-utils: ignore
 HEALTHCHECK --interval=30s --timeout=10s --start-period=30s --retries=3 \
   CMD gallop health --server "127.0.0.1:${GALLOP_LISTEN##*:}" --quiet
 # SIGTERM makes gallopd drain in-flight requests for --shutdown-grace (10 s) and close the

@@ -6,23 +6,12 @@
 
 services:
   gallopd:
+    image: gallop:latest
     build:
       context: ..
       dockerfile: deploy/Dockerfile
-    image: gallop:latest
-    restart: unless-stopped
-    # tini as PID 1: forwards SIGTERM to gallopd and reaps children.
-    init: true
-    # Published on the host's loopback only: the image runs gallopd with --insecure (plaintext,
-    # no tokens; see deploy/Dockerfile). Before publishing on other interfaces, configure TLS and
-    # a token file (docs/api.md#authentication) and set GALLOP_INSECURE: "false"; with TLS the
-    # health check below needs --tls-ca too.
-    ports:
-      - "127.0.0.1:50051:50051"
-      # Prometheus metrics (with the two GALLOP_METRICS_ variables below): scrape
-      # 127.0.0.1:9464/metrics from the host. Inside the container gallopd must bind 0.0.0.0 for
-      # the published port to reach it, hence --metrics-allow-remote.
-      # - "127.0.0.1:9464:9464"
+    volumes:
+      - gallop-data:/var/lib/gallop
     environment:
       GALLOP_LOG_LEVEL: info
       # GALLOP_TLS_CERT: /run/secrets/gallop-cert.pem
@@ -32,8 +21,17 @@ services:
       # GALLOP_RETRAIN_FACTOR: "2"
       # GALLOP_METRICS_LISTEN: 0.0.0.0:9464
       # GALLOP_METRICS_ALLOW_REMOTE: "true"
-    volumes:
-      - gallop-data:/var/lib/gallop
+    # Published on the host's loopback only: the image runs gallopd with --insecure (plaintext,
+    # no tokens; see deploy/Dockerfile). Before publishing on other interfaces, configure TLS and
+    # a token file (docs/api.md#authentication) and set GALLOP_INSECURE: "false"; with TLS the
+    # health check below needs --tls-ca too.
+    ports:
+      - "127.0.0.1:50051:50051"
+      # Prometheus metrics (with the two GALLOP_METRICS_ variables above): scrape
+      # 127.0.0.1:9464/metrics from the host. Inside the container gallopd must bind 0.0.0.0 for
+      # the published port to reach it, hence --metrics-allow-remote.
+      # - "127.0.0.1:9464:9464"
+    restart: unless-stopped
     # Through the standard gRPC health service (grpc.health.v1), as load balancers ask it.
     healthcheck:
       test: ["CMD-SHELL", "gallop health --server \"127.0.0.1:$${GALLOP_LISTEN##*:}\" --quiet"]
@@ -41,6 +39,8 @@ services:
       timeout: 10s
       start_period: 30s
       retries: 3
+    # tini as PID 1: forwards SIGTERM to gallopd and reaps children.
+    init: true
     # gallopd's --shutdown-grace is 10 s; this leaves room to close the database cleanly.
     stop_grace_period: 30s
 

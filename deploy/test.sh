@@ -3,8 +3,9 @@
 #   1. Release build, all tests (unit + integration; the PostgreSQL variants of the store tests
 #      and gallopd_postgres_test start their own PostgreSQL server from the postgresql package,
 #      as the user postgres when run as root);
-#   2. the Debian package of that build, installed and used (deploy/package-test.sh), and the
-#      compose file checked by Debian's docker-compose (deploy/check-compose.sh);
+#   2. the Debian package of that build, installed and used (deploy/package-test.sh), the
+#      compose file checked by Debian's docker-compose (deploy/check-compose.sh), and the
+#      Dockerfile and compose file linted (deploy/lint-docker.sh, npm dockerfile-utils and dclint);
 #   3. ASan + UBSan build, the unit tests;
 #   4. clang libFuzzer build, every fuzz target for 8 s from its seed corpus (fails on a finding).
 set -euo pipefail
@@ -15,6 +16,7 @@ bash deploy/build.sh build/release
 (cd build/release && ctest --output-on-failure -j "$(nproc)" --timeout 900)
 bash deploy/package-test.sh build/release
 bash deploy/check-compose.sh
+bash deploy/lint-docker.sh
 
 # -O1 -g1 (line tables) instead of RelWithDebInfo's -O2 -g -DNDEBUG: sanitizer reports keep
 # their file and line, the tree compiles in about half the time, and without NDEBUG the asserts
