@@ -2,7 +2,7 @@
 # Installs every build, test and benchmark dependency from Debian 12 packages.
 # Idempotent: packages already present are left alone; safe to run on every CI run.
 # --build-only: what building needs, without the programs only tests run (Blender, Chromium,
-# the fuzzing toolchain, docker-compose, pytest, the PostgreSQL server); the Docker image's
+# the fuzzing toolchain, docker-compose, mmdebstrap, pytest, the PostgreSQL server); the Docker image's
 # build stage uses it.
 set -euo pipefail
 
@@ -19,6 +19,7 @@ test_packages=(
   python3-networkx docker-compose clang libclang-rt-14-dev python3-pytest blender chromium
   libparasail-dev  # alignment_bench's comparison kernels only (optional in CMake)
   postgresql
+  mmdebstrap  # deploy/replay-runtime.sh: the container's runtime stage without an engine
 )
 [[ ${1:-} == --build-only ]] || packages+=("${test_packages[@]}")
 # Node.js and npm install the match viewer's npm packages (client/viewer/package-lock.json) and

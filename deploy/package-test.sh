@@ -5,6 +5,7 @@
 # against the installed CMake package. Removes the package again on exit. Needs root or sudo.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+source deploy/await-gallopd.sh
 build_dir=${1:-build/release}
 sudo_cmd=()
 [[ $(id -u) -ne 0 ]] && sudo_cmd=(sudo)
@@ -53,23 +54,10 @@ grep -q 'window.THREE' "$work/view/three.js" || grep -q 'var THREE' "$work/view/
 gallopd --listen 127.0.0.1:0 --db "$work/gallop.db" --metrics-listen 127.0.0.1:0 \
   >"$work/gallopd.out" 2>"$work/gallopd.err" &
 server_pid=$!
-address=
-for _ in $(seq 300); do
-  address=$(sed -n 's/^gallopd listening on //p' "$work/gallopd.out")
-  [[ -n $address ]] && break
-  kill -0 "$server_pid" 2>/dev/null || break
-  sleep 0.1
-done
-[[ -n $address ]] || {
+address=$(await_gallopd "$work/gallopd.out" "$server_pid" gallop) || {
   cat "$work/gallopd.err"
-  fail "the installed gallopd did not start"
+  fail "the installed gallopd did not start or answer gallop health"
 }
-# The port is open at once; health turns SERVING when the database and the model are loaded.
-for _ in $(seq 300); do
-  gallop health --server "$address" -q && break
-  sleep 0.1
-done
-gallop health --server "$address" -q || fail "gallop health"
 gallop ingest --server "$address" "$work/anim/horse-gallop-syn.obj" >/dev/null || fail "ingest"
 gallop list --server "$address" | grep -q horse-gallop-syn || fail "list does not show the ingest"
 # The Prometheus endpoint (prometheus-cpp's shared libraries from the package's dependencies)

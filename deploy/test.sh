@@ -6,6 +6,10 @@
 #   2. the Debian package of that build, installed and used (deploy/package-test.sh), the
 #      compose file checked by Debian's docker-compose (deploy/check-compose.sh), and the
 #      Dockerfile and compose file linted (deploy/lint-docker.sh, npm dockerfile-utils and dclint);
+#   2b. the container's runtime stage replayed without an engine (deploy/replay-runtime.sh:
+#      mmdebstrap tree of the runtime packages, gallopd in it as uid 10001, health + ingest), a
+#      step of its own as it downloads about 40 packages from the Debian mirror (2 to 5 min here);
+#      GALLOP_SKIP_RUNTIME_REPLAY=1 leaves it out;
 #   3. ASan + UBSan build, the unit tests;
 #   4. clang libFuzzer build, every fuzz target for 8 s from its seed corpus (fails on a finding).
 set -euo pipefail
@@ -17,6 +21,7 @@ bash deploy/build.sh build/release
 bash deploy/package-test.sh build/release
 bash deploy/check-compose.sh
 bash deploy/lint-docker.sh
+[[ ${GALLOP_SKIP_RUNTIME_REPLAY:-0} == 1 ]] || bash deploy/replay-runtime.sh build/release
 
 # -O1 -g1 (line tables) instead of RelWithDebInfo's -O2 -g -DNDEBUG: sanitizer reports keep
 # their file and line, the tree compiles in about half the time, and without NDEBUG the asserts
