@@ -31,9 +31,9 @@ absl::string_view RoleName(Role role);
 absl::StatusOr<Role> ParseRole(absl::string_view name);
 
 // The least role that may call `rpc` (a gallop.v1.Motion method name such as "Ingest"):
-// reader for the reading rpcs, writer for Ingest and UpdateAnimation, admin for DeleteAnimation and
-// TrainModel. NOT_FOUND for a name that is not an rpc of the service (callers then refuse the
-// call).
+// reader for the reading rpcs, writer for Ingest and UpdateAnimation, admin for
+// DeleteAnimation and TrainModel. NOT_FOUND for a name that is not an rpc of the service
+// (callers then refuse the call).
 absl::StatusOr<Role> RequiredRole(absl::string_view rpc);
 
 using TokenHash = std::array<uint8_t, 32>;
