@@ -5,6 +5,7 @@ add_library(gallop_server
   auth_authenticator.cc
   auth_flags.cc
   auth_service.cc
+  change_follower.cc
   motion_decorator.cc
   compute_slots.cc
   cpu_budget.cc

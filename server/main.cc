@@ -42,6 +42,7 @@
 #include "core/status_macros.h"
 #include "server/auth_flags.h"
 #include "server/auth_service.h"
+#include "server/change_follower.h"
 #include "server/cpu_budget.h"
 #include "server/logging.h"
 #include "server/metrics.h"
@@ -54,6 +55,7 @@
 #include "spdlog/sinks/stdout_color_sinks.h"
 #include "spdlog/spdlog.h"
 #include "storage/open_store.h"
+#include "storage/postgres_store.h"
 
 namespace {
 
@@ -317,6 +319,7 @@ void StartShutdownWatchdog(double grace_seconds) {
 // After `signal_number`: health NOT_SERVING, no new calls, in-flight ones get the grace; then
 // background training stops and the database is closed (its WAL checkpointed).
 void ShutDown(int signal_number, const ServerOptions& o, grpc::Server& server,
+              std::unique_ptr<gallop::server::ChangeFollower>& follower,
               std::unique_ptr<gallop::server::ModelManager>& models,
               std::unique_ptr<gallop::storage::Store>& store) {
   spdlog::info("{} received: shutting down (grace {} s)",
@@ -327,6 +330,8 @@ void ShutDown(int signal_number, const ServerOptions& o, grpc::Server& server,
                   std::chrono::milliseconds(static_cast<int64_t>(o.shutdown_grace_seconds * 1000)));
   server.Wait();
   spdlog::debug("no more calls in flight");
+  if (follower != nullptr) follower->Stop();
+  follower.reset();
   models->Stop();
   models.reset();
   if (absl::Status closed = store->Close(); !closed.ok()) spdlog::warn("{}", closed.ToString());
@@ -361,6 +366,7 @@ int RunServer(const ServerOptions& options) {
   std::optional<gallop::server::AuthorizingService> authorized;
   std::unique_ptr<gallop::storage::Store> store;
   std::unique_ptr<gallop::server::ModelManager> models;
+  std::unique_ptr<gallop::server::ChangeFollower> follower;
   int port = 0;
   absl::StatusOr<std::unique_ptr<grpc::Server>> server =
       BuildServer(options, *credentials, &gate, &port);
@@ -381,6 +387,13 @@ int RunServer(const ServerOptions& options) {
       StartModels(store.get(), options, *method, !reanalysis->reanalysed.empty());
   if (!started.ok()) return Fail(started.status());
   models = std::move(*started);
+  if (gallop::storage::IsPostgresUri(options.db)) {
+    // Other replicas may share the database: follow what they commit.
+    absl::StatusOr<std::unique_ptr<gallop::server::ChangeFollower>> following =
+        gallop::server::ChangeFollower::Start(models.get(), {.uri = options.db});
+    if (!following.ok()) return Fail(following.status());
+    follower = std::move(*following);
+  }
 
   gallop::server::ServiceOptions service_options = ServiceOptionsFor(options, *method);
   service_options.metrics = metrics.get();
@@ -403,7 +416,7 @@ int RunServer(const ServerOptions& options) {
   const int signal_number = ServeUntilSignal(options, **authenticator);
   // The gauges read the service and the models, which ShutDown ends.
   metrics->SetServingGauges(nullptr);
-  ShutDown(signal_number, options, **server, models, store);
+  ShutDown(signal_number, options, **server, follower, models, store);
   return 0;
 }
 

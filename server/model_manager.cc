@@ -20,6 +20,8 @@ namespace {
 constexpr int kListPageSize = 10000;
 // Label sequences written per PutLabelSequences call while catching up.
 constexpr size_t kStragglerBatch = 1000;
+// Change-log entries read per ChangesSince call while catching up.
+constexpr int kChangeBatch = 1000;
 
 double SecondsSince(absl::Time start) { return absl::ToDoubleSeconds(absl::Now() - start); }
 
@@ -331,16 +333,26 @@ absl::StatusOr<std::unique_ptr<ModelManager>> ModelManager::Create(
 }
 
 absl::Status ModelManager::Load() {
+  // Read before anything else: a change committed meanwhile is then applied again by CatchUp
+  // (harmless) rather than missed.
+  GALLOP_ASSIGN_OR_RETURN(const int64_t seq, store_->LatestChange());
   GALLOP_ASSIGN_OR_RETURN(const int64_t count, store_->CountAnimations());
   corpus_ = count;
+  GALLOP_ASSIGN_OR_RETURN(std::shared_ptr<ServingState> state, LoadActiveState());
+  {
+    absl::MutexLock follow(&follow_mu_);
+    applied_seq_ = seq;
+  }
+  absl::MutexLock lock(&mu_);
+  state_ = std::move(state);
+  return absl::OkStatus();
+}
+
+absl::StatusOr<std::shared_ptr<ServingState>> ModelManager::LoadActiveState() {
   auto state = std::make_shared<ServingState>();
   GALLOP_ASSIGN_OR_RETURN(state->index, LabelIndex::Build(0, {}));
   absl::StatusOr<storage::ModelRecord> active = store_->GetActiveModel();
-  if (absl::IsNotFound(active.status())) {
-    absl::MutexLock lock(&mu_);
-    state_ = std::move(state);
-    return absl::OkStatus();
-  }
+  if (absl::IsNotFound(active.status())) return state;
   GALLOP_RETURN_IF_ERROR(active.status());
   absl::StatusOr<MotionModel> model = MotionModel::Deserialize(active->blob);
   if (!model.ok()) {
@@ -356,9 +368,130 @@ absl::Status ModelManager::Load() {
   GALLOP_ASSIGN_OR_RETURN(std::vector<storage::IndexedAnimation> sequences,
                           store_->LoadLabelSequences(state->version));
   GALLOP_ASSIGN_OR_RETURN(state->index, LabelIndex::Build(state->version, std::move(sequences)));
-  absl::MutexLock lock(&mu_);
-  state_ = std::move(state);
+  return state;
+}
+
+int64_t ModelManager::applied_change() const {
+  absl::MutexLock follow(&follow_mu_);
+  return applied_seq_;
+}
+
+absl::Status ModelManager::CatchUp() {
+  absl::MutexLock follow(&follow_mu_);
+  bool applied = false;
+  while (true) {
+    GALLOP_ASSIGN_OR_RETURN(const std::vector<storage::Change> changes,
+                            store_->ChangesSince(applied_seq_, kChangeBatch));
+    for (const storage::Change& change : changes) {
+      GALLOP_RETURN_IF_ERROR(
+          Annotate(ApplyChange(change), absl::StrCat("applying change ", change.seq)));
+      applied_seq_ = change.seq;
+      applied = true;
+    }
+    if (changes.size() < static_cast<size_t>(kChangeBatch)) break;
+  }
+  if (applied) {
+    GALLOP_ASSIGN_OR_RETURN(const int64_t count, store_->CountAnimations());
+    corpus_ = count;
+    MaybeRequestTraining();
+  }
   return absl::OkStatus();
+}
+
+absl::Status ModelManager::ApplyChange(const storage::Change& change) {
+  switch (change.kind) {
+    case storage::ChangeKind::kInsert:
+      return ApplyStoredAnimation(change.subject, /*reanalysed=*/false);
+    case storage::ChangeKind::kAnalysis:
+      return ApplyStoredAnimation(change.subject, /*reanalysed=*/true);
+    case storage::ChangeKind::kDelete: {
+      absl::ReaderMutexLock switch_lock(&switch_mu_);
+      RemoveFromIndex(change.subject);
+      return absl::OkStatus();
+    }
+    case storage::ChangeKind::kModel:
+      return ReloadActiveModel();
+  }
+  return absl::OkStatus();
+}
+
+absl::Status ModelManager::ApplyStoredAnimation(int64_t id, bool reanalysed) {
+  absl::ReaderMutexLock switch_lock(&switch_mu_);
+  const std::shared_ptr<const ServingState> current = state();
+  if (current->model == nullptr) return absl::OkStatus();
+  if (!reanalysed && current->index->Find(id).has_value()) return absl::OkStatus();
+  absl::StatusOr<std::optional<storage::IndexedAnimation>> entry =
+      store_->LoadLabelSequence(current->version, id);
+  // The served version was pruned: a newer one is active and its change follows.
+  if (absl::IsNotFound(entry.status())) return absl::OkStatus();
+  GALLOP_RETURN_IF_ERROR(entry.status());
+  if (!entry->has_value()) {
+    // Written under an older version (its replica had not switched yet), or re-analysed: label
+    // it with the served one. Every replica that gets here writes the same labels.
+    absl::StatusOr<EvolvingGraph> graph = store_->GetEvolvingGraph(id, storage::Detail::kSummary);
+    if (absl::IsNotFound(graph.status())) {
+      RemoveFromIndex(id);  // deleted since; its own change follows
+      return absl::OkStatus();
+    }
+    GALLOP_RETURN_IF_ERROR(graph.status());
+    SequenceLabels labels =
+        LabelKeyFrames(*current->model, LabellingCache(*current), graph->key_frames);
+    const storage::AnimationLabels sequence{id, std::move(labels.labels), labels.self_score};
+    GALLOP_RETURN_IF_ERROR(store_->PutLabelSequences(current->version, {&sequence, 1}).status());
+    GALLOP_ASSIGN_OR_RETURN(entry, store_->LoadLabelSequence(current->version, id));
+    if (!entry->has_value()) {
+      RemoveFromIndex(id);
+      return absl::OkStatus();
+    }
+  }
+  absl::MutexLock index_lock(&index_mu_);
+  const std::shared_ptr<const ServingState> latest = state();
+  GALLOP_ASSIGN_OR_RETURN(std::shared_ptr<const LabelIndex> index,
+                          latest->index->WithAnimation(**entry));
+  auto next = std::make_shared<ServingState>(*latest);
+  next->index = std::move(index);
+  absl::MutexLock lock(&mu_);
+  PublishLocked(std::move(next));
+  return absl::OkStatus();
+}
+
+void ModelManager::RemoveFromIndex(int64_t id) {
+  absl::MutexLock index_lock(&index_mu_);
+  const std::shared_ptr<const ServingState> latest = state();
+  if (!latest->index->Find(id).has_value()) return;
+  auto next = std::make_shared<ServingState>(*latest);
+  next->index = latest->index->WithoutAnimation(id);
+  absl::MutexLock lock(&mu_);
+  PublishLocked(std::move(next));
+}
+
+absl::Status ModelManager::ReloadActiveModel() {
+  absl::WriterMutexLock switch_lock(&switch_mu_);
+  absl::StatusOr<storage::ModelRecord> active = store_->GetActiveModel();
+  if (absl::IsNotFound(active.status())) return absl::OkStatus();
+  GALLOP_RETURN_IF_ERROR(active.status());
+  // This process's own switch, or one already loaded.
+  if (active->version == state()->version) return absl::OkStatus();
+  const absl::Time start = absl::Now();
+  GALLOP_ASSIGN_OR_RETURN(std::shared_ptr<ServingState> next, LoadActiveState());
+  spdlog::info(
+      "model: switched to version {} (committed by another replica; {} animations "
+      "indexed) in {:.2f} s",
+      next->version, next->index->size(), SecondsSince(start));
+  absl::MutexLock lock(&mu_);
+  PublishLocked(std::move(next));
+  stale_model_ = false;
+  failed_at_corpus_.reset();
+  last_auto_error_ = absl::OkStatus();
+  return absl::OkStatus();
+}
+
+absl::StatusOr<std::unique_ptr<storage::TrainingLock>> ModelManager::LockTraining() {
+  GALLOP_ASSIGN_OR_RETURN(std::unique_ptr<storage::TrainingLock> lock, store_->TryLockTraining());
+  if (absl::Status caught_up = CatchUp(); !caught_up.ok()) {
+    spdlog::warn("model: catching up before the training: {}", caught_up.ToString());
+  }
+  return lock;
 }
 
 std::shared_ptr<const ServingState> ModelManager::state() const {
@@ -431,7 +564,10 @@ absl::StatusOr<std::shared_ptr<const ServingState>> ModelManager::AwaitModel(
   while (true) {
     if (state_->model != nullptr) return state_;
     if (stop_) return absl::UnavailableError("the server is shutting down");
-    if (!training_ && !requested_ && !TrainingDueLocked()) return NoModelErrorLocked();
+    // ABORTED: another replica holds the training lock; its model arrives through CatchUp.
+    if (!training_ && !requested_ && !TrainingDueLocked() && !absl::IsAborted(last_auto_error_)) {
+      return NoModelErrorLocked();
+    }
     if (cancelled && cancelled()) {
       return absl::CancelledError("cancelled while waiting for the first model");
     }
@@ -493,14 +629,7 @@ absl::Status ModelManager::DeleteAnimation(int64_t id) {
     absl::ReaderMutexLock switch_lock(&switch_mu_);
     GALLOP_RETURN_IF_ERROR(store_->DeleteAnimation(id));
     --corpus_;
-    absl::MutexLock index_lock(&index_mu_);
-    const std::shared_ptr<const ServingState> latest = state();
-    if (latest->index->Find(id).has_value()) {
-      auto next = std::make_shared<ServingState>(*latest);
-      next->index = latest->index->WithoutAnimation(id);
-      absl::MutexLock lock(&mu_);
-      PublishLocked(std::move(next));
-    }
+    RemoveFromIndex(id);
   }
   MaybeRequestTraining();
   return absl::OkStatus();
@@ -539,7 +668,13 @@ absl::StatusOr<ModelInfo> ModelManager::Train(const TrainParams& params,
     training_ = true;
     changed_.SignalAll();
   }
+  absl::StatusOr<std::unique_ptr<storage::TrainingLock>> lock = LockTraining();
+  if (!lock.ok()) {
+    EndTraining(false);
+    return lock.status();
+  }
   absl::StatusOr<ModelInfo> result = RunTraining(params, progress, cancelled);
+  lock->reset();
   EndTraining(result.ok());
   return result;
 }
@@ -573,10 +708,34 @@ void ModelManager::BackgroundLoop() {
       training_ = true;
       changed_.SignalAll();
     }
+    // Another replica may be training, or have trained what was due while this one waited.
+    absl::StatusOr<std::unique_ptr<storage::TrainingLock>> lock = LockTraining();
+    if (!lock.ok()) {
+      spdlog::info("model: automatic training on {} animations not started: {}", corpus,
+                   std::string(lock.status().message()));
+      {
+        absl::MutexLock guard(&mu_);
+        failed_at_corpus_ = corpus_.load();
+        last_auto_error_ = lock.status();
+      }
+      EndTraining(false);
+      continue;
+    }
+    bool still_due = false;
+    {
+      absl::MutexLock guard(&mu_);
+      still_due = TrainingDueLocked();
+    }
+    if (!still_due) {
+      lock->reset();
+      EndTraining(false);
+      continue;
+    }
     const absl::Time start = absl::Now();
     spdlog::info("model: automatic training on {} stored animations started", corpus);
     absl::StatusOr<ModelInfo> trained =
         RunTraining(params, nullptr, [this] { return stopping_.load(); });
+    lock->reset();
     if (trained.ok()) {
       spdlog::info(
           "model: version {} active, trained on {} animations ({} distinct graphs, K = {}) in "

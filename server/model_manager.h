@@ -13,6 +13,11 @@
 //   min_train_animations, and a new one once the corpus has grown by retrain_factor since the
 //   active model was trained, both on a background thread.
 // Readers take a std::shared_ptr<const ServingState> snapshot and never wait for training.
+//
+// Replicas on one database (docs/design.md#replicas): CatchUp() applies what other processes
+// committed, read from the store's change log after the last change applied (ingests and deletes
+// to the index; a new active version is loaded and swapped in as after a local training), and a
+// training holds the store's training lock, so one replica trains at a time.
 #ifndef GALLOP_SERVER_MODEL_MANAGER_H_
 #define GALLOP_SERVER_MODEL_MANAGER_H_
 
@@ -195,8 +200,20 @@ class ModelManager {
   // Deletes from the store, then from the index. NOT_FOUND for an unknown id.
   absl::Status DeleteAnimation(int64_t id);
 
+  // Applies every change committed to the store since the last one applied (at first: since
+  // Create read the store), by this process or another: a stored animation is added to the
+  // index with its labels under the active version (labelled here and written when the writer
+  // used an older version), a deleted one removed, a newly active version loaded (its
+  // stragglers labelled) and swapped in under the exclusive side of the switch lock. Applying a
+  // change twice is harmless. One call at a time (others wait). Errors: the store's; the changes
+  // after the failed one stay for the next call.
+  absl::Status CatchUp();
+  // The seq of the last change CatchUp applied (or Create's starting point).
+  int64_t applied_change() const;
+
   // Trains a new version on the stored corpus and switches to it (see the file comment), on the
-  // calling thread. Errors: ABORTED while another training runs, FAILED_PRECONDITION when the
+  // calling thread. Errors: ABORTED while another training runs (in this process, or in another
+  // replica: the store's training lock), FAILED_PRECONDITION when the
   // corpus holds fewer than min_train_animations, INVALID_ARGUMENT for params, CANCELLED, and
   // the store's.
   absl::StatusOr<ModelInfo> Train(const TrainParams& params, const ProgressSink& progress,
@@ -222,6 +239,20 @@ class ModelManager {
  private:
   ModelManager(storage::Store* store, const ModelManagerOptions& options);
   absl::Status Load();
+  // The serving state of the store's active model (labelling its stragglers first), or the
+  // empty state when none is active.
+  absl::StatusOr<std::shared_ptr<ServingState>> LoadActiveState();
+  absl::Status ApplyChange(const storage::Change& change);
+  // Adds stored animation `id` to the index (replacing its entry when `reanalysed`), or drops it
+  // when it is gone.
+  absl::Status ApplyStoredAnimation(int64_t id, bool reanalysed);
+  // Swaps in the store's active model when it is not the one served.
+  absl::Status ReloadActiveModel();
+  // Publishes the index without `id` when it holds it; the caller holds switch_mu_ (shared).
+  void RemoveFromIndex(int64_t id);
+  // The store's training lock, then CatchUp (logged when it fails), so a training starts from
+  // what other replicas committed.
+  absl::StatusOr<std::unique_ptr<storage::TrainingLock>> LockTraining();
   void BackgroundLoop();
   // Requests an automatic training when the corpus calls for one.
   void MaybeRequestTraining();
@@ -259,6 +290,10 @@ class ModelManager {
   // Serialises the copy-on-write index updates of concurrent commits and deletes (each builds
   // the next index from the current one); readers never take it.
   absl::Mutex index_mu_;
+
+  // Held by CatchUp; the change-log position it has applied.
+  mutable absl::Mutex follow_mu_;
+  int64_t applied_seq_ ABSL_GUARDED_BY(follow_mu_) = 0;
 
   mutable absl::Mutex mu_;
   std::shared_ptr<const ServingState> state_ ABSL_GUARDED_BY(mu_);

@@ -8,6 +8,7 @@ add_library(gallop_storage
   migrations.cc
   open_store.cc
   pg_connection.cc
+  pg_listener.cc
   pg_status.cc
   postgres_store.cc
   sqlite_connection.cc

@@ -128,6 +128,16 @@ CREATE TABLE strain_histograms (
   histograms BLOB NOT NULL
 );
 )sql"},
+      // Version 3: the change log (Store::ChangesSince) replicas on one database follow. One
+      // row per committed write, appended in the write's transaction; seq orders them because
+      // writes are serial (SQLite's one writer, PostgreSQL's advisory write lock).
+      {3, "change log", R"sql(
+CREATE TABLE changes (
+  seq INTEGER PRIMARY KEY AUTOINCREMENT,
+  kind TEXT NOT NULL CHECK (kind IN ('insert', 'delete', 'analysis', 'model')),
+  subject INTEGER NOT NULL
+);
+)sql"},
   };
   return *kMigrations;
 }

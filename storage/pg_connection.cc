@@ -236,6 +236,10 @@ absl::StatusOr<std::string> Connection::QueryText(absl::string_view sql) {
   return s.ColumnText(0);
 }
 
+absl::Status NotifyChange(Connection& c, int64_t seq) {
+  return c.Exec(absl::StrCat("SELECT pg_notify('", kChangeChannel, "', '", seq, "')"));
+}
+
 // ---- Transaction ---------------------------------------------------------------------------
 
 absl::StatusOr<Transaction> Transaction::Begin(Connection& connection, Mode mode) {

@@ -139,6 +139,15 @@ std::string RedactedUri(const std::string& uri);
 
 // The key of the advisory lock every write transaction and every migration holds ("GALP").
 inline constexpr int64_t kWriteLockKey = 0x47414C50;
+// The key of the session advisory lock a training holds (PostgresStore::TryLockTraining):
+// "GALP" in the high word, 'T' in the low.
+inline constexpr int64_t kTrainingLockKey = (int64_t{0x47414C50} << 32) | 0x54;
+// The channel every committed change is announced on; the payload is its seq in decimal.
+inline constexpr char kChangeChannel[] = "gallop_changes";
+
+// NOTIFY kChangeChannel with `seq`, inside the caller's write transaction: PostgreSQL delivers
+// it to every listener when (and only when) the transaction commits.
+absl::Status NotifyChange(Connection& c, int64_t seq);
 
 inline absl::StatusOr<Transaction> BeginRead(Connection& c) {
   return Transaction::Begin(c, Transaction::Mode::kRead);

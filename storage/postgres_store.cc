@@ -68,6 +68,7 @@ absl::StatusOr<std::unique_ptr<PostgresStore>> PostgresStore::Open(
         absl::StrCat("connections ", options.connections, " is not >= 1"));
   }
   std::unique_ptr<PostgresStore> store(new PostgresStore());
+  store->uri_ = uri;
   for (int i = 0; i < options.connections; ++i) {
     GALLOP_ASSIGN_OR_RETURN(std::unique_ptr<Connection> c, Connection::Open(uri));
     store->connections_.push_back(std::move(c));
@@ -104,6 +105,25 @@ PostgresStore::Lease PostgresStore::Writer() {
     absl::MutexLock lock(&pool_mu_);
     idle_.push_back(connection);
   });
+}
+
+absl::StatusOr<std::unique_ptr<TrainingLock>> PostgresStore::LockTrainingAcrossProcesses() {
+  class Held final : public TrainingLock {
+   public:
+    explicit Held(std::unique_ptr<Connection> c) : connection_(std::move(c)) {}
+
+   private:
+    std::unique_ptr<Connection> connection_;
+  };
+  GALLOP_ASSIGN_OR_RETURN(std::unique_ptr<Connection> c, Connection::Open(uri_));
+  GALLOP_ASSIGN_OR_RETURN(const int64_t locked,
+                          c->QueryInt64(absl::StrCat("SELECT pg_try_advisory_lock(",
+                                                     internal::pg::kTrainingLockKey, ")")));
+  if (locked == 0) {
+    return absl::AbortedError(
+        "a training is in progress on another replica; retry when it has finished");
+  }
+  return std::make_unique<Held>(std::move(c));
 }
 
 // The SQL itself, shared with SqliteStore.

@@ -10,6 +10,10 @@
 // hash still guards a writer that does not take the lock; its unique-violation returns the
 // existing id. A connection the server dropped (restart) is reset when it is lent next; the
 // call that met the loss fails with UNAVAILABLE.
+//
+// Replicas: every write NOTIFYs its change-log seq on internal::pg::kChangeChannel
+// (ChangeListener in storage/pg_listener.h receives them), and a training holds a session
+// advisory lock, so one replica trains at a time.
 #ifndef GALLOP_STORAGE_POSTGRES_STORE_H_
 #define GALLOP_STORAGE_POSTGRES_STORE_H_
 
@@ -60,7 +64,11 @@ class PostgresStore final : public SqlStore<internal::pg::Connection> {
   // An idle pooled connection, waiting for one if all are lent.
   Lease Writer() override;
   Lease Reader() override { return Writer(); }
+  // pg_try_advisory_lock(kTrainingLockKey) on a connection of its own, held by the returned
+  // lock: closing that connection (or the death of the process) releases it.
+  absl::StatusOr<std::unique_ptr<TrainingLock>> LockTrainingAcrossProcesses() override;
 
+  std::string uri_;
   int schema_version_ = 0;
   std::vector<std::unique_ptr<internal::pg::Connection>> connections_;
   absl::Mutex pool_mu_;

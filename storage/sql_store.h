@@ -51,9 +51,22 @@ class SqlStore : public Store {
                                             absl::Span<const AnimationLabels> labels) override;
   absl::StatusOr<std::vector<IndexedAnimation>> LoadLabelSequences(int64_t version) override;
   absl::StatusOr<std::vector<int64_t>> ListUnlabelled(int64_t version) override;
+  absl::StatusOr<std::vector<Change>> ChangesSince(int64_t after_seq, int limit) override;
+  absl::StatusOr<int64_t> LatestChange() override;
+  absl::StatusOr<std::optional<IndexedAnimation>> LoadLabelSequence(int64_t version,
+                                                                    int64_t id) override;
   absl::StatusOr<std::map<std::string, int64_t>> CountRows() override;
+  // One holder per store object, and per database when the backend's
+  // LockTrainingAcrossProcesses() gives a lock.
+  absl::StatusOr<std::unique_ptr<TrainingLock>> TryLockTraining() override;
 
  protected:
+  // The backend's part of TryLockTraining: a lock other processes on the same database respect
+  // (ABORTED when one of them holds it), or null when the backend has none.
+  virtual absl::StatusOr<std::unique_ptr<TrainingLock>> LockTrainingAcrossProcesses() {
+    return nullptr;
+  }
+
   // A connection lent to one call; `release` runs when the lease ends (unlocks a mutex or
   // returns the connection to a pool).
   class Lease {
@@ -88,6 +101,8 @@ class SqlStore : public Store {
   // The fault FailNextInsertBeforeTableForTesting asked for before writing `table`, once.
   absl::Status InjectedFault(absl::string_view table);
 
+  absl::Mutex training_mu_;
+  bool training_locked_ ABSL_GUARDED_BY(training_mu_) = false;
   absl::Mutex fault_mu_;
   std::string fail_before_table_ ABSL_GUARDED_BY(fault_mu_);
 };

@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <functional>
+#include <limits>
 #include <optional>
 #include <utility>
 
@@ -275,6 +276,109 @@ absl::Status WriteAnalysisRows(auto& c, int64_t id, int num_frames, const Analys
   return absl::OkStatus();
 }
 
+// Appends `kind` of `subject` to the change log inside the caller's write transaction, and has
+// the backend announce its seq once the transaction commits (NotifyChange, found by
+// argument-dependent lookup: PostgreSQL's NOTIFY, nothing on SQLite).
+absl::Status RecordChange(auto& c, ChangeKind kind, int64_t subject) {
+  int64_t seq = 0;
+  {
+    GALLOP_ASSIGN_OR_RETURN(
+        auto s, c.Prepare("INSERT INTO changes (kind, subject) VALUES (?1, ?2) RETURNING seq"));
+    s.BindText(1, ChangeKindName(kind)).Bind(2, subject);
+    GALLOP_ASSIGN_OR_RETURN(bool row, s.Step());
+    if (!row) return absl::InternalError("INSERT INTO changes returned no seq");
+    seq = s.ColumnInt64(0);
+  }
+  return NotifyChange(c, seq);
+}
+
+// The index entries of the animations with ids in [first_id, last_id] labelled under
+// `version`, ascending id, inside the caller's read transaction.
+absl::StatusOr<std::vector<IndexedAnimation>> ReadIndexed(auto& c, int64_t version,
+                                                          int64_t first_id, int64_t last_id) {
+  GALLOP_RETURN_IF_ERROR(RequireModel(c, version));
+  std::vector<IndexedAnimation> out;
+  std::vector<int64_t> expected_key_frames;
+  {
+    GALLOP_ASSIGN_OR_RETURN(
+        auto s, c.Prepare("SELECT a.id, a.name, a.num_frames, a.num_key_frames, l.labels, "
+                          "l.self_score FROM label_sequences l JOIN animations a ON "
+                          "a.id = l.animation_id WHERE l.model_version = ?1 "
+                          "AND l.animation_id BETWEEN ?2 AND ?3 ORDER BY l.animation_id"));
+    s.Bind(1, version).Bind(2, first_id).Bind(3, last_id);
+    for (;;) {
+      GALLOP_ASSIGN_OR_RETURN(bool row, s.Step());
+      if (!row) break;
+      IndexedAnimation r;
+      r.animation_id = s.ColumnInt64(0);
+      r.name = s.ColumnText(1);
+      r.num_frames = static_cast<int>(s.ColumnInt64(2));
+      expected_key_frames.push_back(s.ColumnInt64(3));
+      GALLOP_ASSIGN_OR_RETURN(
+          r.labels,
+          DecodeIntList(s.ColumnBlob(4), absl::StrCat("labels of animation ", r.animation_id,
+                                                      " under model ", version)));
+      r.self_score = s.ColumnDouble(5);
+      out.push_back(std::move(r));
+    }
+  }
+  // Tags and key-frame starts of the same animations, each in one ordered scan merged by id.
+  // Ordering by l.animation_id (not the joined table's column) lets SQLite walk the primary
+  // keys in order instead of sorting every row in a temporary B-tree.
+  auto merge = [&](absl::string_view sql, auto&& add) -> absl::Status {
+    GALLOP_ASSIGN_OR_RETURN(auto s, c.Prepare(sql));
+    s.Bind(1, version).Bind(2, first_id).Bind(3, last_id);
+    size_t cursor = 0;
+    for (;;) {
+      GALLOP_ASSIGN_OR_RETURN(bool row, s.Step());
+      if (!row) break;
+      const int64_t id = s.ColumnInt64(0);
+      while (cursor < out.size() && out[cursor].animation_id < id) ++cursor;
+      if (cursor < out.size() && out[cursor].animation_id == id) add(out[cursor], s);
+    }
+    return absl::OkStatus();
+  };
+  GALLOP_RETURN_IF_ERROR(
+      merge("SELECT t.animation_id, t.tag FROM label_sequences l JOIN animation_tags t ON "
+            "t.animation_id = l.animation_id WHERE l.model_version = ?1 AND "
+            "l.animation_id BETWEEN ?2 AND ?3 ORDER BY l.animation_id, t.tag",
+            [](IndexedAnimation& r, const auto& s) { r.tags.push_back(s.ColumnText(1)); }));
+  GALLOP_RETURN_IF_ERROR(
+      merge("SELECT k.animation_id, k.first_frame FROM label_sequences l JOIN key_frames k ON "
+            "k.animation_id = l.animation_id WHERE l.model_version = ?1 "
+            "AND l.animation_id BETWEEN ?2 AND ?3 ORDER BY l.animation_id, k.key_frame_index",
+            [](IndexedAnimation& r, const auto& s) {
+              r.key_frame_starts.push_back(static_cast<int32_t>(s.ColumnInt64(1)));
+            }));
+  absl::Status histograms_ok;
+  GALLOP_RETURN_IF_ERROR(
+      merge("SELECT h.animation_id, h.bins, h.histograms FROM label_sequences l JOIN "
+            "strain_histograms h ON h.animation_id = l.animation_id WHERE l.model_version = ?1 "
+            "AND l.animation_id BETWEEN ?2 AND ?3 ORDER BY l.animation_id",
+            [&histograms_ok](IndexedAnimation& r, const auto& s) {
+              absl::StatusOr<std::vector<double>> h =
+                  DecodeHistograms(s, 1, r.animation_id, r.num_frames);
+              if (!h.ok()) {
+                histograms_ok.Update(h.status());
+                return;
+              }
+              r.histograms = *std::move(h);
+              r.histogram_bins = static_cast<int>(s.ColumnInt64(1));
+            }));
+  GALLOP_RETURN_IF_ERROR(histograms_ok);
+  for (size_t i = 0; i < out.size(); ++i) {
+    const IndexedAnimation& r = out[i];
+    if (static_cast<int64_t>(r.key_frame_starts.size()) != expected_key_frames[i] ||
+        r.labels.size() != r.key_frame_starts.size()) {
+      return absl::DataLossError(absl::StrCat("animation ", r.animation_id, ": ", r.labels.size(),
+                                              " labels under model ", version, ", ",
+                                              r.key_frame_starts.size(), " key frames stored, ",
+                                              expected_key_frames[i], " recorded"));
+    }
+  }
+  return out;
+}
+
 // Runs, inside the caller's write transaction on `c`, every step of `steps` newer than the
 // stored `version`, then `set_version_sql` followed by the latest version number. Returns the
 // latest version. INTERNAL when `steps` are not numbered 1, 2, ...; FAILED_PRECONDITION (nothing
@@ -412,6 +516,7 @@ absl::StatusOr<InsertedAnimation> SqlStore<Connection>::InsertAnimation(const Ne
           Annotate(s.Run(), absl::StrCat("labels under model version ", a.model_version)));
     }
 
+    GALLOP_RETURN_IF_ERROR(RecordChange(c, ChangeKind::kInsert, id));
     if (a.abandoned && a.abandoned()) {
       return absl::CancelledError("the upload was abandoned before its commit; nothing stored");
     }
@@ -529,6 +634,7 @@ absl::Status SqlStore<Connection>::DeleteAnimation(int64_t id) {
     GALLOP_RETURN_IF_ERROR(s.Run());
   }
   if (c.changes() == 0) return AnimationNotFound(id);
+  GALLOP_RETURN_IF_ERROR(RecordChange(c, ChangeKind::kDelete, id));
   return txn.Commit();
 }
 
@@ -563,6 +669,7 @@ absl::Status SqlStore<Connection>::ReplaceAnalysis(int64_t id, const AnalysisRec
       s.Bind(4, static_cast<int64_t>(analysis.spatiotemporal.segments.size()));
       GALLOP_RETURN_IF_ERROR(s.Run());
     }
+    GALLOP_RETURN_IF_ERROR(RecordChange(c, ChangeKind::kAnalysis, id));
     return txn.Commit();
   };
   return Annotate(replace(), absl::StrCat("replace the analysis of animation ", id));
@@ -797,6 +904,7 @@ absl::StatusOr<InsertedModel> SqlStore<Connection>::InsertModel(
   }
   GALLOP_ASSIGN_OR_RETURN(inserted.labelled_animations,
                           WriteLabelSequences(c, inserted.version, labels));
+  if (activate) GALLOP_RETURN_IF_ERROR(RecordChange(c, ChangeKind::kModel, inserted.version));
   GALLOP_RETURN_IF_ERROR(txn.Commit());
   return inserted;
 }
@@ -808,6 +916,7 @@ absl::Status SqlStore<Connection>::ActivateModel(int64_t version) {
   GALLOP_ASSIGN_OR_RETURN(auto txn, BeginWrite(c));
   GALLOP_RETURN_IF_ERROR(RequireModel(c, version));
   GALLOP_RETURN_IF_ERROR(SetActiveModel(c, version));
+  GALLOP_RETURN_IF_ERROR(RecordChange(c, ChangeKind::kModel, version));
   return txn.Commit();
 }
 
@@ -839,88 +948,84 @@ absl::StatusOr<std::vector<IndexedAnimation>> SqlStore<Connection>::LoadLabelSeq
     int64_t version) {
   return WithReader([&](auto& c) -> absl::StatusOr<std::vector<IndexedAnimation>> {
     GALLOP_ASSIGN_OR_RETURN(auto txn, BeginRead(c));
-    GALLOP_RETURN_IF_ERROR(RequireModel(c, version));
-    std::vector<IndexedAnimation> out;
-    std::vector<int64_t> expected_key_frames;
-    {
-      GALLOP_ASSIGN_OR_RETURN(
-          auto s, c.Prepare("SELECT a.id, a.name, a.num_frames, a.num_key_frames, l.labels, "
-                            "l.self_score FROM label_sequences l JOIN animations a ON "
-                            "a.id = l.animation_id WHERE l.model_version = ?1 "
-                            "ORDER BY l.animation_id"));
-      s.Bind(1, version);
-      for (;;) {
-        GALLOP_ASSIGN_OR_RETURN(bool row, s.Step());
-        if (!row) break;
-        IndexedAnimation r;
-        r.animation_id = s.ColumnInt64(0);
-        r.name = s.ColumnText(1);
-        r.num_frames = static_cast<int>(s.ColumnInt64(2));
-        expected_key_frames.push_back(s.ColumnInt64(3));
-        GALLOP_ASSIGN_OR_RETURN(
-            r.labels,
-            DecodeIntList(s.ColumnBlob(4), absl::StrCat("labels of animation ", r.animation_id,
-                                                        " under model ", version)));
-        r.self_score = s.ColumnDouble(5);
-        out.push_back(std::move(r));
-      }
-    }
-    // Tags and key-frame starts of the same animations, each in one ordered scan merged by id.
-    // Ordering by l.animation_id (not the joined table's column) lets SQLite walk the primary
-    // keys in order instead of sorting every row in a temporary B-tree.
-    auto merge = [&](absl::string_view sql, auto&& add) -> absl::Status {
-      GALLOP_ASSIGN_OR_RETURN(auto s, c.Prepare(sql));
-      s.Bind(1, version);
-      size_t cursor = 0;
-      for (;;) {
-        GALLOP_ASSIGN_OR_RETURN(bool row, s.Step());
-        if (!row) break;
-        const int64_t id = s.ColumnInt64(0);
-        while (cursor < out.size() && out[cursor].animation_id < id) ++cursor;
-        if (cursor < out.size() && out[cursor].animation_id == id) add(out[cursor], s);
-      }
-      return absl::OkStatus();
-    };
-    GALLOP_RETURN_IF_ERROR(merge(
-        "SELECT t.animation_id, t.tag FROM label_sequences l JOIN animation_tags t ON "
-        "t.animation_id = l.animation_id WHERE l.model_version = ?1 ORDER BY l.animation_id, t.tag",
-        [](IndexedAnimation& r, const auto& s) { r.tags.push_back(s.ColumnText(1)); }));
-    GALLOP_RETURN_IF_ERROR(
-        merge("SELECT k.animation_id, k.first_frame FROM label_sequences l JOIN key_frames k ON "
-              "k.animation_id = l.animation_id WHERE l.model_version = ?1 "
-              "ORDER BY l.animation_id, k.key_frame_index",
-              [](IndexedAnimation& r, const auto& s) {
-                r.key_frame_starts.push_back(static_cast<int32_t>(s.ColumnInt64(1)));
-              }));
-    absl::Status histograms_ok;
-    GALLOP_RETURN_IF_ERROR(
-        merge("SELECT h.animation_id, h.bins, h.histograms FROM label_sequences l JOIN "
-              "strain_histograms h ON h.animation_id = l.animation_id WHERE l.model_version = ?1 "
-              "ORDER BY l.animation_id",
-              [&histograms_ok](IndexedAnimation& r, const auto& s) {
-                absl::StatusOr<std::vector<double>> h =
-                    DecodeHistograms(s, 1, r.animation_id, r.num_frames);
-                if (!h.ok()) {
-                  histograms_ok.Update(h.status());
-                  return;
-                }
-                r.histograms = *std::move(h);
-                r.histogram_bins = static_cast<int>(s.ColumnInt64(1));
-              }));
-    GALLOP_RETURN_IF_ERROR(histograms_ok);
-    for (size_t i = 0; i < out.size(); ++i) {
-      const IndexedAnimation& r = out[i];
-      if (static_cast<int64_t>(r.key_frame_starts.size()) != expected_key_frames[i] ||
-          r.labels.size() != r.key_frame_starts.size()) {
-        return absl::DataLossError(absl::StrCat("animation ", r.animation_id, ": ", r.labels.size(),
-                                                " labels under model ", version, ", ",
-                                                r.key_frame_starts.size(), " key frames stored, ",
-                                                expected_key_frames[i], " recorded"));
-      }
-    }
+    GALLOP_ASSIGN_OR_RETURN(std::vector<IndexedAnimation> out,
+                            ReadIndexed(c, version, 1, std::numeric_limits<int64_t>::max()));
     GALLOP_RETURN_IF_ERROR(txn.Commit());
     return out;
   });
+}
+
+template <typename Connection>
+absl::StatusOr<std::optional<IndexedAnimation>> SqlStore<Connection>::LoadLabelSequence(
+    int64_t version, int64_t id) {
+  return WithReader([&](auto& c) -> absl::StatusOr<std::optional<IndexedAnimation>> {
+    GALLOP_ASSIGN_OR_RETURN(auto txn, BeginRead(c));
+    GALLOP_ASSIGN_OR_RETURN(std::vector<IndexedAnimation> out, ReadIndexed(c, version, id, id));
+    GALLOP_RETURN_IF_ERROR(txn.Commit());
+    if (out.empty()) return std::nullopt;
+    return std::move(out.front());
+  });
+}
+
+template <typename Connection>
+absl::StatusOr<std::vector<Change>> SqlStore<Connection>::ChangesSince(int64_t after_seq,
+                                                                       int limit) {
+  if (after_seq < 0) return Invalid("after_seq ", after_seq, " is negative");
+  if (limit < 1 || limit > kMaxPageSize) {
+    return Invalid("limit ", limit, " is outside [1, ", kMaxPageSize, "]");
+  }
+  return WithReader([&](auto& c) -> absl::StatusOr<std::vector<Change>> {
+    GALLOP_ASSIGN_OR_RETURN(auto s, c.Prepare("SELECT seq, kind, subject FROM changes WHERE "
+                                              "seq > ?1 ORDER BY seq LIMIT ?2"));
+    s.Bind(1, after_seq).Bind(2, limit);
+    std::vector<Change> changes;
+    for (;;) {
+      GALLOP_ASSIGN_OR_RETURN(bool row, s.Step());
+      if (!row) break;
+      GALLOP_ASSIGN_OR_RETURN(const ChangeKind kind, ParseChangeKind(s.ColumnText(1)));
+      changes.push_back({s.ColumnInt64(0), kind, s.ColumnInt64(2)});
+    }
+    return changes;
+  });
+}
+
+template <typename Connection>
+absl::StatusOr<std::unique_ptr<TrainingLock>> SqlStore<Connection>::TryLockTraining() {
+  // Releases the in-process flag after the backend's lock (declared first, destroyed last).
+  class Held final : public TrainingLock {
+   public:
+    Held(SqlStore* store, std::unique_ptr<TrainingLock> across)
+        : store_(store), across_(std::move(across)) {}
+    ~Held() override {
+      across_.reset();
+      absl::MutexLock lock(&store_->training_mu_);
+      store_->training_locked_ = false;
+    }
+
+   private:
+    SqlStore* store_;
+    std::unique_ptr<TrainingLock> across_;
+  };
+  {
+    absl::MutexLock lock(&training_mu_);
+    if (training_locked_) {
+      return absl::AbortedError("a training is in progress in this process");
+    }
+    training_locked_ = true;
+  }
+  absl::StatusOr<std::unique_ptr<TrainingLock>> across = LockTrainingAcrossProcesses();
+  if (!across.ok()) {
+    absl::MutexLock lock(&training_mu_);
+    training_locked_ = false;
+    return across.status();
+  }
+  return std::make_unique<Held>(this, *std::move(across));
+}
+
+template <typename Connection>
+absl::StatusOr<int64_t> SqlStore<Connection>::LatestChange() {
+  return WithReader(
+      [](auto& c) { return c.QueryInt64("SELECT COALESCE(MAX(seq), 0) FROM changes"); });
 }
 
 template <typename Connection>

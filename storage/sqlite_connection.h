@@ -137,6 +137,10 @@ inline absl::StatusOr<Transaction> BeginWrite(Connection& c) {
   return Transaction::Begin(c, Transaction::Mode::kWrite);
 }
 
+// What SqlStore calls once a write has recorded change `seq`: SQLite has no one to tell (its
+// processes poll the change log).
+inline absl::Status NotifyChange(Connection&, int64_t /*seq*/) { return absl::OkStatus(); }
+
 }  // namespace gallop::storage::internal
 
 #endif  // GALLOP_STORAGE_SQLITE_CONNECTION_H_

@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -219,6 +220,30 @@ struct IndexedAnimation {
   bool operator==(const IndexedAnimation&) const = default;
 };
 
+// What one committed write changed, in the change log every write appends to in its own
+// transaction (so a change is visible exactly when its effect is). Sequence numbers are
+// positive, increase in commit order (writes are serial on every backend) and are never
+// reused; replicas sharing a database follow the log to keep their in-memory state current.
+enum class ChangeKind {
+  kInsert,    // animation `subject` was stored
+  kDelete,    // animation `subject` was deleted
+  kAnalysis,  // animation `subject` was re-analysed (its label sequences were dropped)
+  kModel,     // model version `subject` became the active one
+};
+
+struct Change {
+  int64_t seq = 0;
+  ChangeKind kind = ChangeKind::kInsert;
+  int64_t subject = 0;
+  bool operator==(const Change&) const = default;
+};
+
+// Held while this process trains a model; released on destruction (or when the process dies).
+class TrainingLock {
+ public:
+  virtual ~TrainingLock() = default;
+};
+
 class Store {
  public:
   virtual ~Store() = default;
@@ -299,6 +324,21 @@ class Store {
   // Ids of the stored animations without a label sequence under `version`, ascending.
   // NOT_FOUND for an unknown version.
   virtual absl::StatusOr<std::vector<int64_t>> ListUnlabelled(int64_t version) = 0;
+
+  // The changes committed after `after_seq` (>= 0), ascending seq, at most `limit` (in [1,
+  // 10000]). INVALID_ARGUMENT for arguments out of range.
+  virtual absl::StatusOr<std::vector<Change>> ChangesSince(int64_t after_seq, int limit) = 0;
+  // The seq of the newest committed change, 0 when none.
+  virtual absl::StatusOr<int64_t> LatestChange() = 0;
+  // The index entry of animation `id` under `version` (as LoadLabelSequences gives it), or
+  // nullopt when the animation is gone or has no label sequence under that version. NOT_FOUND
+  // for an unknown version.
+  virtual absl::StatusOr<std::optional<IndexedAnimation>> LoadLabelSequence(int64_t version,
+                                                                            int64_t id) = 0;
+  // The right to train: a lock no other holder, in this process or (on PostgreSQL) any other
+  // process on the database, holds at the same time. ABORTED "a training is in progress on
+  // another replica" when it is taken; never waits.
+  virtual absl::StatusOr<std::unique_ptr<TrainingLock>> TryLockTraining() = 0;
 
   // Rows per table, by table name, for tests and diagnostics (e.g. "nothing changed").
   virtual absl::StatusOr<std::map<std::string, int64_t>> CountRows() = 0;

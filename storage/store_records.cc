@@ -9,6 +9,29 @@
 #include "storage/blob_codec.h"
 
 namespace gallop::storage::internal {
+
+const char* ChangeKindName(ChangeKind kind) {
+  switch (kind) {
+    case ChangeKind::kInsert:
+      return "insert";
+    case ChangeKind::kDelete:
+      return "delete";
+    case ChangeKind::kAnalysis:
+      return "analysis";
+    case ChangeKind::kModel:
+      return "model";
+  }
+  return "insert";
+}
+
+absl::StatusOr<ChangeKind> ParseChangeKind(absl::string_view name) {
+  for (ChangeKind kind :
+       {ChangeKind::kInsert, ChangeKind::kDelete, ChangeKind::kAnalysis, ChangeKind::kModel}) {
+    if (name == ChangeKindName(kind)) return kind;
+  }
+  return absl::DataLossError(absl::StrCat("change log: unknown kind '", name, "'"));
+}
+
 absl::Status AnimationNotFound(int64_t id) {
   return absl::NotFoundError(absl::StrCat("animation ", id, " not found"));
 }

@@ -32,13 +32,18 @@ inline constexpr char kAnimationColumns[] =
 inline constexpr const char* kTables[] = {
     "animations",        "animation_tags",          "frames",     "analyses",
     "temporal_segments", "spatiotemporal_segments", "key_frames", "models",
-    "label_sequences",   "strain_histograms",
+    "label_sequences",   "strain_histograms",       "changes",
 };
 
 template <typename... Parts>
 absl::Status Invalid(const Parts&... parts) {
   return absl::InvalidArgumentError(absl::StrCat(parts...));
 }
+// The `kind` column of the change log: "insert", "delete", "analysis", "model".
+const char* ChangeKindName(ChangeKind kind);
+// DATA_LOSS for a stored kind this build does not know.
+absl::StatusOr<ChangeKind> ParseChangeKind(absl::string_view name);
+
 absl::Status AnimationNotFound(int64_t id);
 absl::Status ModelNotFound(int64_t version);
 

@@ -25,7 +25,7 @@ if(GALLOP_BUILD_SERVER)
   add_library(gallop_postgres_server postgres_server.cc)
   target_include_directories(gallop_postgres_server PUBLIC ${PROJECT_SOURCE_DIR})
   target_link_libraries(gallop_postgres_server PUBLIC absl::status absl::statusor absl::strings
-                        PRIVATE PostgreSQL::PostgreSQL)
+                        PRIVATE gallop_test_support PostgreSQL::PostgreSQL)
 endif()
 
 gallop_add_test(test_support_test SOURCES test_support_test.cc)
@@ -41,6 +41,12 @@ if(GALLOP_BUILD_INTEGRATION_TESTS)
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/install_test.sh ${PROJECT_SOURCE_DIR}
             ${PROJECT_BINARY_DIR} ${PROJECT_VERSION})
   set_tests_properties(install_test PROPERTIES LABELS integration)
+
+  # The scaled topology (deploy/scale-local.sh): PostgreSQL, two gallopd replicas and nginx on
+  # loopback, ingest and query through nginx. Skipped (exit 77) without PostgreSQL or nginx.
+  add_test(NAME scale_topology_test
+    COMMAND bash ${PROJECT_SOURCE_DIR}/deploy/scale-local.sh ${PROJECT_BINARY_DIR} 2)
+  set_tests_properties(scale_topology_test PROPERTIES LABELS integration SKIP_RETURN_CODE 77)
 
   # The Blender export script in a real headless Blender (deploy/install-deps.sh installs it).
   find_program(GALLOP_BLENDER blender)

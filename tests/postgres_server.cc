@@ -11,25 +11,10 @@
 #include <memory>
 
 #include "absl/strings/str_cat.h"
+#include "tests/test_support.h"
 
 namespace gallop::testing {
 namespace {
-
-// A loopback port that was free a moment ago.
-int FreePort() {
-  const int fd = socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in addr{};
-  addr.sin_family = AF_INET;
-  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  socklen_t len = sizeof addr;
-  int port = 0;
-  if (bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0 &&
-      getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len) == 0) {
-    port = ntohs(addr.sin_port);
-  }
-  close(fd);
-  return port;
-}
 
 std::string Quote(const std::string& s) { return absl::StrCat("'", s, "'"); }
 
@@ -92,7 +77,7 @@ absl::Status PostgresServer::Start() {
     return absl::InternalError(absl::StrCat("initdb failed; see ", log));
   }
   for (int attempt = 0; attempt < 5; ++attempt) {
-    port_ = FreePort();
+    port_ = FreeLoopbackPort();
     const std::string start = absl::StrCat(
         run_as_, Quote(bin_ + "/pg_ctl"), " -D ", Quote(data_dir_), " -l ", Quote(server_log),
         " -w -t 60 -o ",

@@ -27,6 +27,10 @@ std::optional<std::filesystem::path> SharedDataDir();
 // source directory this library was built from.
 std::filesystem::path TestDataPath(const std::string& name);
 
+// A loopback TCP port that was free a moment ago (bound to port 0 and released), for servers a
+// test starts on a port it must know beforehand.
+int FreeLoopbackPort();
+
 // A fresh, empty directory under the system temp dir, removed when the object dies.
 class TempDir {
  public:

@@ -5,9 +5,12 @@
 
 #include <gtest/gtest.h>
 #include <libpq-fe.h>
+#include <sys/eventfd.h>
+#include <unistd.h>
 
 #include "absl/strings/str_cat.h"
 #include "storage/migrations.h"
+#include "storage/pg_listener.h"
 #include "storage/pg_status.h"
 #include "tests/postgres_server.h"
 #include "tests/test_support.h"
@@ -104,6 +107,52 @@ TEST_F(PostgresStoreTest, AMissingDatabaseIsFailedPreconditionAndNoServerIsUnava
   // Port 1 on loopback: nothing listens there.
   EXPECT_THAT(PostgresStore::Open("postgresql://gallop@127.0.0.1:1/gallop"),
               StatusIs(absl::StatusCode::kUnavailable));
+}
+
+TEST_F(PostgresStoreTest, TheTrainingLockExcludesEveryOtherProcessOnTheDatabase) {
+  auto one = PostgresStore::Open(uri_);
+  auto other = PostgresStore::Open(uri_);
+  ASSERT_THAT(one, IsOk());
+  ASSERT_THAT(other, IsOk());
+  auto held = (*one)->TryLockTraining();
+  ASSERT_THAT(held, IsOk());
+  auto refused = (*other)->TryLockTraining();
+  EXPECT_THAT(refused, StatusIs(absl::StatusCode::kAborted));
+  EXPECT_NE(refused.status().message().find("another replica"), absl::string_view::npos)
+      << refused.status();
+  held->reset();
+  EXPECT_THAT((*other)->TryLockTraining(), IsOk());
+}
+
+TEST_F(PostgresStoreTest, AListenerIsNotifiedOfEachCommittedChangeOnly) {
+  auto store = PostgresStore::Open(uri_);
+  ASSERT_THAT(store, IsOk());
+  auto listener = ChangeListener::Open(uri_);
+  ASSERT_THAT(listener, IsOk());
+  const int wake = eventfd(0, EFD_CLOEXEC);
+  ASSERT_GE(wake, 0);
+  // Nothing committed yet: the wait times out.
+  EXPECT_EQ(*(*listener)->Wait(absl::Milliseconds(50), wake), 0);
+
+  NewModel model;
+  model.blob = "blob";
+  ASSERT_THAT((*store)->InsertModel(model, {}, /*activate=*/false), IsOk());  // no change
+  auto activated = (*store)->InsertModel(model, {}, /*activate=*/true);
+  ASSERT_THAT(activated, IsOk());
+  auto notified = (*listener)->Wait(absl::Seconds(30), wake);
+  ASSERT_THAT(notified, IsOk());
+  EXPECT_EQ(*notified, *(*store)->LatestChange());
+  EXPECT_EQ(*(*listener)->Wait(absl::Milliseconds(50), wake), 0);
+
+  // A write that fails (an unknown version) records and announces nothing.
+  EXPECT_FALSE((*store)->ActivateModel(activated->version + 10).ok());
+  EXPECT_EQ(*(*listener)->Wait(absl::Milliseconds(200), wake), 0);
+
+  // The wake descriptor ends a wait at once.
+  const uint64_t one = 1;
+  ASSERT_EQ(write(wake, &one, sizeof one), static_cast<ssize_t>(sizeof one));
+  EXPECT_EQ(*(*listener)->Wait(absl::Seconds(30), wake), 0);
+  close(wake);
 }
 
 }  // namespace

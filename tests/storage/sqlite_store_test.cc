@@ -923,6 +923,68 @@ TEST_P(SqliteStoreTest, AnimationsIngestedAfterTrainingAreListedUnlabelledUntilP
             absl::StatusCode::kInvalidArgument);
 }
 
+TEST_P(SqliteStoreTest, EveryCommittedWriteAppendsOneChangeInCommitOrder) {
+  EXPECT_EQ(*store_->LatestChange(), 0);
+  const int64_t a = Insert(MakeAnimation(1));
+  const int64_t b = Insert(MakeAnimation(2));
+  // Writes that commit nothing record nothing: a repeated upload, a failed one, an unknown id.
+  ASSERT_TRUE(store_->InsertAnimation(MakeAnimation(1))->already_existed);
+  FailNextInsertBeforeTable("frames");
+  EXPECT_FALSE(store_->InsertAnimation(MakeAnimation(3)).ok());
+  EXPECT_THAT(store_->DeleteAnimation(999), StatusIs(absl::StatusCode::kNotFound));
+  const int64_t inactive = TrainModel({a, b}, 0, /*activate=*/false);
+  const int64_t active = TrainModel({a, b}, 1, /*activate=*/true);
+  ASSERT_THAT(store_->DeleteAnimation(a), IsOk());
+  ASSERT_THAT(store_->ActivateModel(inactive), IsOk());
+
+  auto changes = store_->ChangesSince(0, 100);
+  ASSERT_THAT(changes, IsOk());
+  const std::vector<std::pair<ChangeKind, int64_t>> expected = {{ChangeKind::kInsert, a},
+                                                                {ChangeKind::kInsert, b},
+                                                                {ChangeKind::kModel, active},
+                                                                {ChangeKind::kDelete, a},
+                                                                {ChangeKind::kModel, inactive}};
+  ASSERT_EQ(changes->size(), expected.size());
+  for (size_t i = 0; i < expected.size(); ++i) {
+    EXPECT_EQ((*changes)[i].kind, expected[i].first) << i;
+    EXPECT_EQ((*changes)[i].subject, expected[i].second) << i;
+    if (i > 0) EXPECT_GT((*changes)[i].seq, (*changes)[i - 1].seq);
+  }
+  EXPECT_EQ(*store_->LatestChange(), changes->back().seq);
+
+  // A follower resumes after the last seq it applied, a page at a time.
+  auto rest = store_->ChangesSince((*changes)[1].seq, 2);
+  ASSERT_THAT(rest, IsOk());
+  EXPECT_EQ(*rest, (std::vector<Change>{(*changes)[2], (*changes)[3]}));
+  EXPECT_TRUE(store_->ChangesSince(changes->back().seq, 100)->empty());
+  EXPECT_THAT(store_->ChangesSince(-1, 10), StatusIs(absl::StatusCode::kInvalidArgument));
+  EXPECT_THAT(store_->ChangesSince(0, 0), StatusIs(absl::StatusCode::kInvalidArgument));
+}
+
+TEST_P(SqliteStoreTest, LoadLabelSequenceGivesOneAnimationsIndexEntry) {
+  const int64_t a = Insert(MakeAnimation(1));
+  const int64_t b = Insert(MakeAnimation(2));
+  const int64_t v = TrainModel({a}, 0, /*activate=*/true);
+  auto all = store_->LoadLabelSequences(v);
+  ASSERT_THAT(all, IsOk());
+  ASSERT_EQ(all->size(), 1u);
+  auto one = store_->LoadLabelSequence(v, a);
+  ASSERT_THAT(one, IsOk());
+  ASSERT_TRUE(one->has_value());
+  EXPECT_EQ(**one, all->front());
+  EXPECT_FALSE(store_->LoadLabelSequence(v, b)->has_value());    // not labelled under v
+  EXPECT_FALSE(store_->LoadLabelSequence(v, 999)->has_value());  // no such animation
+  EXPECT_THAT(store_->LoadLabelSequence(v + 1, a), StatusIs(absl::StatusCode::kNotFound));
+}
+
+TEST_P(SqliteStoreTest, TheTrainingLockHasOneHolderAtATime) {
+  auto first = store_->TryLockTraining();
+  ASSERT_THAT(first, IsOk());
+  EXPECT_THAT(store_->TryLockTraining(), StatusIs(absl::StatusCode::kAborted));
+  first->reset();
+  EXPECT_THAT(store_->TryLockTraining(), IsOk());
+}
+
 TEST_P(SqliteStoreTest, ConcurrentInsertsOfTheSameFramesStoreOneAnimation) {
   constexpr int kThreads = 4;
   std::vector<absl::StatusOr<InsertedAnimation>> results(kThreads);
