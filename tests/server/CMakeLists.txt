@@ -71,6 +71,10 @@ if(GALLOP_BUILD_INTEGRATION_TESTS)
     LIBS gallop_gallopd_harness gallop_postgres_server LABEL integration)
   target_compile_definitions(gallopd_postgres_test PRIVATE GALLOPD_PATH="$<TARGET_FILE:gallopd>")
   add_dependencies(gallopd_postgres_test gallopd)
+  gallop_add_test(gallopd_replicas_test SOURCES gallopd_replicas_test.cc
+    LIBS gallop_gallopd_harness gallop_postgres_server gallop_storage LABEL integration)
+  target_compile_definitions(gallopd_replicas_test PRIVATE GALLOPD_PATH="$<TARGET_FILE:gallopd>")
+  add_dependencies(gallopd_replicas_test gallopd)
 
   gallop_add_test(gallopd_auth_test SOURCES gallopd_auth_test.cc
     LIBS gallop_gallopd_harness LABEL integration)

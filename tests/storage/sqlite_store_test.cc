@@ -948,7 +948,9 @@ TEST_P(SqliteStoreTest, EveryCommittedWriteAppendsOneChangeInCommitOrder) {
   for (size_t i = 0; i < expected.size(); ++i) {
     EXPECT_EQ((*changes)[i].kind, expected[i].first) << i;
     EXPECT_EQ((*changes)[i].subject, expected[i].second) << i;
-    if (i > 0) EXPECT_GT((*changes)[i].seq, (*changes)[i - 1].seq);
+    if (i > 0) {
+      EXPECT_GT((*changes)[i].seq, (*changes)[i - 1].seq);
+    }
   }
   EXPECT_EQ(*store_->LatestChange(), changes->back().seq);
 
