@@ -19,6 +19,7 @@ test_packages=(
   python3-networkx docker-compose clang libclang-rt-14-dev python3-pytest blender chromium
   libparasail-dev  # alignment_bench's comparison kernels only (optional in CMake)
   postgresql
+  nginx-light  # the gRPC load balancer of the scaled topology (deploy/scale-local.sh)
 )
 [[ ${1:-} == --build-only ]] || packages+=("${test_packages[@]}")
 # Node.js and npm install the match viewer's npm packages (client/viewer/package-lock.json) and
