@@ -10,7 +10,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-build=${1:?usage: deploy/scale-local.sh BUILD_DIR [REPLICAS]}
+build=$(realpath "${1:?usage: deploy/scale-local.sh BUILD_DIR [REPLICAS]}")
 replicas=${2:-2}
 ((replicas >= 2)) || { echo "scale-local: REPLICAS must be >= 2" >&2; exit 2; }
 gallop=$build/client/gallop
@@ -74,7 +74,7 @@ for i in $(seq "$replicas"); do
     sleep 0.1
   done
   [[ -n $address ]] || { echo "gallopd $i printed no address" >&2; exit 1; }
-  for _ in $(seq 600); do "$gallop" health --server "$address" --quiet && break; sleep 0.1; done
+  for _ in $(seq 600); do "$gallop" health --server "$address" --quiet 2>/dev/null && break; sleep 0.1; done
   addresses+=("$address")
   echo "replica $i (pid ${pids[-1]}) on $address"
 done
@@ -96,7 +96,7 @@ printf 'pid %s;\n' "$work/nginx/nginx.pid" >>"$work/nginx/nginx.conf"
 "$nginx_bin" -p "$work/nginx" -c "$work/nginx/nginx.conf" 2>"$work/nginx/error.log" &
 pids+=($!)
 balancer=127.0.0.1:$balancer_port
-for _ in $(seq 100); do "$gallop" health --server "$balancer" --quiet && break; sleep 0.1; done
+for _ in $(seq 100); do "$gallop" health --server "$balancer" --quiet 2>/dev/null && break; sleep 0.1; done
 "$gallop" health --server "$balancer"
 
 echo "== ingest and query through nginx"
