@@ -52,6 +52,15 @@ target_link_libraries(service_bench PRIVATE gallop_gallopd_harness gallop_storag
 target_compile_definitions(service_bench PRIVATE GALLOPD_PATH="$<TARGET_FILE:gallopd>")
 add_dependencies(service_bench gallopd)
 
+# Replicas on one PostgreSQL: ingest throughput with 1-3 replicas, query latency through nginx,
+# visibility delay between replicas. A program, not a test.
+add_executable(replicas_bench replicas_bench.cc)
+target_link_libraries(replicas_bench PRIVATE gallop_gallopd_harness gallop_postgres_server
+  gallop_synthetic absl::strings)
+target_compile_definitions(replicas_bench PRIVATE GALLOPD_PATH="$<TARGET_FILE:gallopd>"
+  GALLOP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(replicas_bench gallopd)
+
 # gallopd load and soak over loopback: mixed ingest / delete / query / list / get from N clients
 # for a set time; status codes, p50/p99 per call kind, server RSS, threads and descriptors over
 # time. A program, not a test.

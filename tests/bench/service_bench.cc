@@ -29,21 +29,18 @@
 #include "core/method.h"
 #include "core/motion_model.h"
 #include "storage/open_store.h"
+#include "tests/bench/bench_stats.h"
 #include "tests/server/gallopd_harness.h"
 #include "tests/test_support.h"
 
 namespace gallop {
 namespace {
 
+using bench::Percentile;
+
 using Clock = std::chrono::steady_clock;
 
 double Ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
-
-double Percentile(std::vector<double> v, double q) {
-  std::sort(v.begin(), v.end());
-  const size_t i = std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5));
-  return v[i];
-}
 
 std::unique_ptr<testing::GallopdProcess> Start(const std::string& db,
                                                std::vector<std::string> args = {}) {
