@@ -613,9 +613,12 @@ TEST_P(SqliteStoreTest, InvalidRecordsAreRejectedNamingTheField) {
 }
 
 TEST_P(SqliteStoreTest, DeleteCascadesToEveryTableAndKeepsOtherAnimations) {
-  const auto empty = Rows();
+  // The change log keeps a row per write, deletes included: it is compared by its own test.
+  auto empty = Rows();
+  empty.erase("changes");
   const int64_t keep = Insert(MakeAnimation(1));
-  const auto one = Rows();
+  auto one = Rows();
+  one.erase("changes");
   const int64_t gone = Insert(MakeAnimation(2));
   const int64_t v1 = TrainModel({keep, gone}, 0, /*activate=*/false);
   const int64_t v2 = TrainModel({keep, gone}, 3, /*activate=*/true);
@@ -626,6 +629,7 @@ TEST_P(SqliteStoreTest, DeleteCascadesToEveryTableAndKeepsOtherAnimations) {
   EXPECT_EQ(rows["label_sequences"], 2) << "labels of the deleted animation, under both models";
   rows["label_sequences"] = 0;
   rows["models"] = 0;
+  rows.erase("changes");
   EXPECT_EQ(rows, one) << "every other table is back to one animation's rows";
   EXPECT_THAT(store_->GetAnimation(gone), StatusIs(absl::StatusCode::kNotFound));
   for (int64_t v : {v1, v2}) {
@@ -639,6 +643,7 @@ TEST_P(SqliteStoreTest, DeleteCascadesToEveryTableAndKeepsOtherAnimations) {
   rows = Rows();
   EXPECT_EQ(rows["label_sequences"], 0);
   rows["models"] = 0;
+  rows.erase("changes");
   EXPECT_EQ(rows, empty);
 }
 
