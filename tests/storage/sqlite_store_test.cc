@@ -1229,15 +1229,19 @@ TEST_F(SqliteStoreFileTest, AVersion1DatabaseGainsTheHistogramTableAndKeepsItsAn
     v1.migrations = {SchemaMigrations().front()};
     auto store = SqliteStore::Open(DbPath().string(), v1);
     ASSERT_THAT(store, IsOk());
+    // This build's writes append to the change log (version 3): it exists while the animation
+    // is written and is dropped again, leaving a true version 1 file.
+    RawExec(DbPath(), SchemaMigrations()[2].sql);
     NewAnimation a = MakeAnimation(1);
     a.analysis.histograms.clear();  // version 1 has nowhere to put them
     a.analysis.histogram_bins = 0;
     id = (*store)->InsertAnimation(a)->id;
   }
+  RawExec(DbPath(), "DROP TABLE changes");
   ASSERT_EQ(RawQueryInt(DbPath(), "PRAGMA user_version"), 1);
   auto store = SqliteStore::Open(DbPath().string());
   ASSERT_THAT(store, IsOk());
-  EXPECT_EQ((*store)->schema_version(), 2);
+  EXPECT_EQ((*store)->schema_version(), SchemaMigrations().back().version);
   auto old = (*store)->GetAnalysis(id);
   ASSERT_THAT(old, IsOk());
   EXPECT_TRUE(old->histograms.empty());
