@@ -20,6 +20,7 @@ test_packages=(
   libparasail-dev  # alignment_bench's comparison kernels only (optional in CMake)
   postgresql
   mmdebstrap  # deploy/replay-runtime.sh: the container's runtime stage without an engine
+  nginx-light  # the gRPC load balancer of the scaled topology (deploy/scale-local.sh)
 )
 [[ ${1:-} == --build-only ]] || packages+=("${test_packages[@]}")
 # Node.js and npm install the match viewer's npm packages (client/viewer/package-lock.json) and

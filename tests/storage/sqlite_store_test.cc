@@ -684,9 +684,12 @@ TEST_P(SqliteStoreTest, InvalidRecordsAreRejectedNamingTheField) {
 }
 
 TEST_P(SqliteStoreTest, DeleteCascadesToEveryTableAndKeepsOtherAnimations) {
-  const auto empty = Rows();
+  // The change log keeps a row per write, deletes included: it is compared by its own test.
+  auto empty = Rows();
+  empty.erase("changes");
   const int64_t keep = Insert(MakeAnimation(1));
-  const auto one = Rows();
+  auto one = Rows();
+  one.erase("changes");
   const int64_t gone = Insert(MakeAnimation(2));
   const int64_t v1 = TrainModel({keep, gone}, 0, /*activate=*/false);
   const int64_t v2 = TrainModel({keep, gone}, 3, /*activate=*/true);
@@ -697,6 +700,7 @@ TEST_P(SqliteStoreTest, DeleteCascadesToEveryTableAndKeepsOtherAnimations) {
   EXPECT_EQ(rows["label_sequences"], 2) << "labels of the deleted animation, under both models";
   rows["label_sequences"] = 0;
   rows["models"] = 0;
+  rows.erase("changes");
   EXPECT_EQ(rows, one) << "every other table is back to one animation's rows";
   EXPECT_THAT(store_->GetAnimation(gone), StatusIs(absl::StatusCode::kNotFound));
   for (int64_t v : {v1, v2}) {
@@ -710,6 +714,7 @@ TEST_P(SqliteStoreTest, DeleteCascadesToEveryTableAndKeepsOtherAnimations) {
   rows = Rows();
   EXPECT_EQ(rows["label_sequences"], 0);
   rows["models"] = 0;
+  rows.erase("changes");
   EXPECT_EQ(rows, empty);
 }
 
@@ -994,6 +999,70 @@ TEST_P(SqliteStoreTest, AnimationsIngestedAfterTrainingAreListedUnlabelledUntilP
             absl::StatusCode::kInvalidArgument);
 }
 
+TEST_P(SqliteStoreTest, EveryCommittedWriteAppendsOneChangeInCommitOrder) {
+  EXPECT_EQ(*store_->LatestChange(), 0);
+  const int64_t a = Insert(MakeAnimation(1));
+  const int64_t b = Insert(MakeAnimation(2));
+  // Writes that commit nothing record nothing: a repeated upload, a failed one, an unknown id.
+  ASSERT_TRUE(store_->InsertAnimation(MakeAnimation(1))->already_existed);
+  FailNextInsertBeforeTable("frames");
+  EXPECT_FALSE(store_->InsertAnimation(MakeAnimation(3)).ok());
+  EXPECT_THAT(store_->DeleteAnimation(999), StatusIs(absl::StatusCode::kNotFound));
+  const int64_t inactive = TrainModel({a, b}, 0, /*activate=*/false);
+  const int64_t active = TrainModel({a, b}, 1, /*activate=*/true);
+  ASSERT_THAT(store_->DeleteAnimation(a), IsOk());
+  ASSERT_THAT(store_->ActivateModel(inactive), IsOk());
+
+  auto changes = store_->ChangesSince(0, 100);
+  ASSERT_THAT(changes, IsOk());
+  const std::vector<std::pair<ChangeKind, int64_t>> expected = {{ChangeKind::kInsert, a},
+                                                                {ChangeKind::kInsert, b},
+                                                                {ChangeKind::kModel, active},
+                                                                {ChangeKind::kDelete, a},
+                                                                {ChangeKind::kModel, inactive}};
+  ASSERT_EQ(changes->size(), expected.size());
+  for (size_t i = 0; i < expected.size(); ++i) {
+    EXPECT_EQ((*changes)[i].kind, expected[i].first) << i;
+    EXPECT_EQ((*changes)[i].subject, expected[i].second) << i;
+    if (i > 0) {
+      EXPECT_GT((*changes)[i].seq, (*changes)[i - 1].seq);
+    }
+  }
+  EXPECT_EQ(*store_->LatestChange(), changes->back().seq);
+
+  // A follower resumes after the last seq it applied, a page at a time.
+  auto rest = store_->ChangesSince((*changes)[1].seq, 2);
+  ASSERT_THAT(rest, IsOk());
+  EXPECT_EQ(*rest, (std::vector<Change>{(*changes)[2], (*changes)[3]}));
+  EXPECT_TRUE(store_->ChangesSince(changes->back().seq, 100)->empty());
+  EXPECT_THAT(store_->ChangesSince(-1, 10), StatusIs(absl::StatusCode::kInvalidArgument));
+  EXPECT_THAT(store_->ChangesSince(0, 0), StatusIs(absl::StatusCode::kInvalidArgument));
+}
+
+TEST_P(SqliteStoreTest, LoadLabelSequenceGivesOneAnimationsIndexEntry) {
+  const int64_t a = Insert(MakeAnimation(1));
+  const int64_t b = Insert(MakeAnimation(2));
+  const int64_t v = TrainModel({a}, 0, /*activate=*/true);
+  auto all = store_->LoadLabelSequences(v);
+  ASSERT_THAT(all, IsOk());
+  ASSERT_EQ(all->size(), 1u);
+  auto one = store_->LoadLabelSequence(v, a);
+  ASSERT_THAT(one, IsOk());
+  ASSERT_TRUE(one->has_value());
+  EXPECT_EQ(**one, all->front());
+  EXPECT_FALSE(store_->LoadLabelSequence(v, b)->has_value());    // not labelled under v
+  EXPECT_FALSE(store_->LoadLabelSequence(v, 999)->has_value());  // no such animation
+  EXPECT_THAT(store_->LoadLabelSequence(v + 1, a), StatusIs(absl::StatusCode::kNotFound));
+}
+
+TEST_P(SqliteStoreTest, TheTrainingLockHasOneHolderAtATime) {
+  auto first = store_->TryLockTraining();
+  ASSERT_THAT(first, IsOk());
+  EXPECT_THAT(store_->TryLockTraining(), StatusIs(absl::StatusCode::kAborted));
+  first->reset();
+  EXPECT_THAT(store_->TryLockTraining(), IsOk());
+}
+
 TEST_P(SqliteStoreTest, ConcurrentInsertsOfTheSameFramesStoreOneAnimation) {
   constexpr int kThreads = 4;
   std::vector<absl::StatusOr<InsertedAnimation>> results(kThreads);
@@ -1231,15 +1300,19 @@ TEST_F(SqliteStoreFileTest, AVersion1DatabaseGainsTheHistogramTableAndKeepsItsAn
     v1.migrations = {SchemaMigrations().front()};
     auto store = SqliteStore::Open(DbPath().string(), v1);
     ASSERT_THAT(store, IsOk());
+    // This build's writes append to the change log (version 3): it exists while the animation
+    // is written and is dropped again, leaving a true version 1 file.
+    RawExec(DbPath(), SchemaMigrations()[2].sql);
     NewAnimation a = MakeAnimation(1);
     a.analysis.histograms.clear();  // version 1 has nowhere to put them
     a.analysis.histogram_bins = 0;
     id = (*store)->InsertAnimation(a)->id;
   }
+  RawExec(DbPath(), "DROP TABLE changes");
   ASSERT_EQ(RawQueryInt(DbPath(), "PRAGMA user_version"), 1);
   auto store = SqliteStore::Open(DbPath().string());
   ASSERT_THAT(store, IsOk());
-  EXPECT_EQ((*store)->schema_version(), 2);
+  EXPECT_EQ((*store)->schema_version(), SchemaMigrations().back().version);
   auto old = (*store)->GetAnalysis(id);
   ASSERT_THAT(old, IsOk());
   EXPECT_TRUE(old->histograms.empty());
