@@ -409,6 +409,8 @@ absl::Status ModelManager::ApplyChange(const storage::Change& change) {
       RemoveFromIndex(change.subject);
       return absl::OkStatus();
     }
+    case storage::ChangeKind::kMetadata:
+      return ApplyMetadata(change.subject);
     case storage::ChangeKind::kModel:
       return ReloadActiveModel();
   }
@@ -641,6 +643,21 @@ absl::StatusOr<storage::AnimationRecord> ModelManager::UpdateAnimation(
   // the update in the store or runs after the index below was updated.
   absl::ReaderMutexLock switch_lock(&switch_mu_);
   GALLOP_ASSIGN_OR_RETURN(storage::AnimationRecord record, store_->UpdateAnimation(id, update));
+  PublishMetadata(record);
+  return record;
+}
+
+absl::Status ModelManager::ApplyMetadata(int64_t id) {
+  absl::ReaderMutexLock switch_lock(&switch_mu_);
+  absl::StatusOr<storage::AnimationRecord> record = store_->GetAnimation(id);
+  if (absl::IsNotFound(record.status())) return absl::OkStatus();  // deleted since
+  GALLOP_RETURN_IF_ERROR(record.status());
+  PublishMetadata(*record);
+  return absl::OkStatus();
+}
+
+void ModelManager::PublishMetadata(const storage::AnimationRecord& record) {
+  const int64_t id = record.id;
   absl::MutexLock index_lock(&index_mu_);
   const std::shared_ptr<const ServingState> latest = state();
   if (latest->index->Find(id).has_value()) {
@@ -649,7 +666,6 @@ absl::StatusOr<storage::AnimationRecord> ModelManager::UpdateAnimation(
     absl::MutexLock lock(&mu_);
     PublishLocked(std::move(next));
   }
-  return record;
 }
 
 absl::Status ModelManager::LabelStragglers(int64_t version, const MotionModel& model,

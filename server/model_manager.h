@@ -254,6 +254,11 @@ class ModelManager {
   absl::Status ReloadActiveModel();
   // Publishes the index without `id` when it holds it; the caller holds switch_mu_ (shared).
   void RemoveFromIndex(int64_t id);
+  // Publishes the index with `record`'s name and tags for its animation when it holds it; the
+  // caller holds switch_mu_ (shared).
+  void PublishMetadata(const storage::AnimationRecord& record);
+  // A name or tag change another replica committed: the stored record's, published.
+  absl::Status ApplyMetadata(int64_t id);
   // The store's training lock, then CatchUp (logged when it fails), so a training starts from
   // what other replicas committed.
   absl::StatusOr<std::unique_ptr<storage::TrainingLock>> LockTraining();

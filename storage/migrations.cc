@@ -134,7 +134,7 @@ CREATE TABLE strain_histograms (
       {3, "change log", R"sql(
 CREATE TABLE changes (
   seq INTEGER PRIMARY KEY AUTOINCREMENT,
-  kind TEXT NOT NULL CHECK (kind IN ('insert', 'delete', 'analysis', 'model')),
+  kind TEXT NOT NULL CHECK (kind IN ('insert', 'delete', 'analysis', 'metadata', 'model')),
   subject INTEGER NOT NULL
 );
 )sql"},

@@ -668,6 +668,7 @@ absl::StatusOr<AnimationRecord> SqlStore<Connection>::UpdateAnimation(
     GALLOP_RETURN_IF_ERROR(WriteTags(c, id, *tags));
   }
   GALLOP_ASSIGN_OR_RETURN(AnimationRecord record, ReadAnimation(c, id));
+  GALLOP_RETURN_IF_ERROR(RecordChange(c, ChangeKind::kMetadata, id));
   GALLOP_RETURN_IF_ERROR(txn.Commit());
   return record;
 }

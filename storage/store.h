@@ -236,6 +236,7 @@ enum class ChangeKind {
   kInsert,    // animation `subject` was stored
   kDelete,    // animation `subject` was deleted
   kAnalysis,  // animation `subject` was re-analysed (its label sequences were dropped)
+  kMetadata,  // animation `subject` got another name or other tags (UpdateAnimation)
   kModel,     // model version `subject` became the active one
 };
 

@@ -18,6 +18,8 @@ const char* ChangeKindName(ChangeKind kind) {
       return "delete";
     case ChangeKind::kAnalysis:
       return "analysis";
+    case ChangeKind::kMetadata:
+      return "metadata";
     case ChangeKind::kModel:
       return "model";
   }
@@ -25,8 +27,8 @@ const char* ChangeKindName(ChangeKind kind) {
 }
 
 absl::StatusOr<ChangeKind> ParseChangeKind(absl::string_view name) {
-  for (ChangeKind kind :
-       {ChangeKind::kInsert, ChangeKind::kDelete, ChangeKind::kAnalysis, ChangeKind::kModel}) {
+  for (ChangeKind kind : {ChangeKind::kInsert, ChangeKind::kDelete, ChangeKind::kAnalysis,
+                          ChangeKind::kMetadata, ChangeKind::kModel}) {
     if (name == ChangeKindName(kind)) return kind;
   }
   return absl::DataLossError(absl::StrCat("change log: unknown kind '", name, "'"));

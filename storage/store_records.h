@@ -39,7 +39,7 @@ template <typename... Parts>
 absl::Status Invalid(const Parts&... parts) {
   return absl::InvalidArgumentError(absl::StrCat(parts...));
 }
-// The `kind` column of the change log: "insert", "delete", "analysis", "model".
+// The `kind` column of the change log: "insert", "delete", "analysis", "metadata", "model".
 const char* ChangeKindName(ChangeKind kind);
 // DATA_LOSS for a stored kind this build does not know.
 absl::StatusOr<ChangeKind> ParseChangeKind(absl::string_view name);

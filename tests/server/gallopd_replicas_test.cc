@@ -1,9 +1,10 @@
 // Integration test of two gallopd replicas on one real PostgreSQL database
-// (tests/postgres_server.h): what one replica commits (ingest, delete, a new model) reaches the
-// other's in-memory index through the change log and its notifications; identical uploads to
-// both give one animation; a replica killed mid-ingest leaves nothing half-written, the other
-// keeps serving, and the restarted one catches up. Visibility is polled with a generous deadline:
-// the tests assert that it happens, not how fast (that is in the benchmark).
+// (tests/postgres_server.h): what one replica commits (ingest, delete, rename and retag, a new
+// model) reaches the other's in-memory index through the change log and its notifications;
+// identical uploads to both give one animation; a replica killed mid-ingest leaves nothing
+// half-written, the other keeps serving, and the restarted one catches up. Visibility is polled
+// with a generous deadline: the tests assert that it happens, not how fast (that is in the
+// benchmark).
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 
@@ -145,6 +146,37 @@ TEST_F(GallopdReplicasTest, ADeleteOnOneReplicaIsGoneFromTheOther) {
   ids.pop_back();
   EXPECT_TRUE(Eventually([&] { return RankedIds(a_, ids[0], nullptr) == ids; }))
       << a_.process->Log();
+}
+
+TEST_F(GallopdReplicasTest, ARenameAndRetagOnOneReplicaIsWhatTheOtherRanks) {
+  ASSERT_NO_FATAL_FAILURE(Start(a_));
+  ASSERT_NO_FATAL_FAILURE(Start(b_));
+  const std::vector<int64_t> ids = IngestCorpus(a_);
+  ASSERT_TRUE(Eventually([&] { return RankedIds(b_, ids[0], nullptr) == ids; }));
+
+  {
+    grpc::ClientContext context;
+    v1::UpdateAnimationRequest request;
+    request.mutable_animation()->set_id(ids[1]);
+    request.mutable_animation()->set_name("renamed");
+    request.mutable_animation()->add_tags("retagged");
+    request.mutable_update_mask()->add_paths("name");
+    request.mutable_update_mask()->add_paths("tags");
+    v1::Animation response;
+    const grpc::Status status = a_.stub->UpdateAnimation(&context, request, &response);
+    ASSERT_TRUE(status.ok()) << status.error_message();
+  }
+  // B's in-memory index gets the new name and tags from the change log.
+  const auto b_shows_the_update = [&] {
+    v1::QueryResponse response;
+    if (!QueryById(*b_.stub, ids[0], 50, &response).ok()) return false;
+    for (const v1::QueryResult& result : response.results()) {
+      if (result.animation_id() != ids[1]) continue;
+      return result.name() == "renamed" && result.tags_size() == 1 && result.tags(0) == "retagged";
+    }
+    return false;
+  };
+  EXPECT_TRUE(Eventually(b_shows_the_update)) << b_.process->Log();
 }
 
 TEST_F(GallopdReplicasTest, ATrainingOnOneReplicaSwitchesTheOtherWhileItServes) {

@@ -1010,16 +1010,17 @@ TEST_P(SqliteStoreTest, EveryCommittedWriteAppendsOneChangeInCommitOrder) {
   EXPECT_THAT(store_->DeleteAnimation(999), StatusIs(absl::StatusCode::kNotFound));
   const int64_t inactive = TrainModel({a, b}, 0, /*activate=*/false);
   const int64_t active = TrainModel({a, b}, 1, /*activate=*/true);
+  AnimationUpdate rename;
+  rename.name = "renamed";
+  ASSERT_THAT(store_->UpdateAnimation(b, rename).status(), IsOk());
   ASSERT_THAT(store_->DeleteAnimation(a), IsOk());
   ASSERT_THAT(store_->ActivateModel(inactive), IsOk());
 
   auto changes = store_->ChangesSince(0, 100);
   ASSERT_THAT(changes, IsOk());
-  const std::vector<std::pair<ChangeKind, int64_t>> expected = {{ChangeKind::kInsert, a},
-                                                                {ChangeKind::kInsert, b},
-                                                                {ChangeKind::kModel, active},
-                                                                {ChangeKind::kDelete, a},
-                                                                {ChangeKind::kModel, inactive}};
+  const std::vector<std::pair<ChangeKind, int64_t>> expected = {
+      {ChangeKind::kInsert, a},   {ChangeKind::kInsert, b}, {ChangeKind::kModel, active},
+      {ChangeKind::kMetadata, b}, {ChangeKind::kDelete, a}, {ChangeKind::kModel, inactive}};
   ASSERT_EQ(changes->size(), expected.size());
   for (size_t i = 0; i < expected.size(); ++i) {
     EXPECT_EQ((*changes)[i].kind, expected[i].first) << i;
