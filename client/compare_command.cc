@@ -11,6 +11,7 @@
 #include "absl/strings/str_cat.h"
 #include "client/command_status.h"
 #include "client/heatmap_png.h"
+#include "core/histogram_channel.h"
 #include "core/io/file_util.h"
 #include "core/status_macros.h"
 #include "core/status_util.h"
@@ -57,6 +58,8 @@ absl::StatusOr<Comparison> Compare(const AnalyzedAnimation& a, const AnalyzedAni
   GedCache cache(model ? model->options().ged : method.model.ged);
   auto start = Clock::now();
   ScoringScheme scoring;
+  // The model whose frame codebook, if any, scores the histogram channel.
+  std::shared_ptr<const MotionModel> pair_model;
   if (model) {
     r.labels_a = model->Label(a.graphs, &cache);
     r.labels_b = model->Label(b.graphs, &cache);
@@ -64,7 +67,9 @@ absl::StatusOr<Comparison> Compare(const AnalyzedAnimation& a, const AnalyzedAni
     r.num_clusters = model->num_clusters();
   } else {
     GALLOP_ASSIGN_OR_RETURN(PairwiseLabels labels,
-                            LabelPair(a.graphs, b.graphs, method.model, &cache));
+                            LabelPair(a.graphs, b.graphs, method.model, &cache,
+                                      std::vector<Eigen::MatrixXd>{a.histograms, b.histograms}));
+    pair_model = std::move(labels.model);
     r.labels_a = std::move(labels.a);
     r.labels_b = std::move(labels.b);
     scoring = std::move(labels.scoring);
@@ -81,7 +86,8 @@ absl::StatusOr<Comparison> Compare(const AnalyzedAnimation& a, const AnalyzedAni
   c.sw_pairs = s.alignment.pairs;
   r.score = r.rho;
   if (method.histogram_weight > 0) {
-    r.histogram_affinity = HistogramAffinity(a.histograms, b.histograms);
+    r.histogram_affinity = HistogramChannelAffinity(a.histograms, a.frame_rate, b.histograms,
+                                                    b.frame_rate, model ? model : pair_model.get());
     r.score = MotionScore(method, r.rho, *r.histogram_affinity);
   }
   r.timings_ms.emplace_back("smith_waterman", MillisecondsSince(start));

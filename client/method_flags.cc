@@ -143,6 +143,7 @@ absl::StatusOr<AnalyzedAnimation> ReadAndAnalyze(const std::string& path,
   out.graphs = KeyFrameGraphs(analysis.graph);
   out.ranges = KeyFrameRanges(analysis.graph);
   out.histograms = analysis.histograms;
+  out.frame_rate = options.frame_rate;
   if (keep_key_frames) out.key_frames = analysis.graph.key_frames;
   return out;
 }

@@ -71,6 +71,8 @@ struct AnalyzedAnimation {
   std::vector<FrameRange> ranges;  // frame span of each key frame
   // Analysis::histograms: empty unless the method computes them.
   Eigen::MatrixXd histograms;
+  // The frame rate the analysis used (AnalysisOptions::frame_rate), frames per second.
+  double frame_rate = 0;
   // The evolving graph's key frames (with node_of_triangle, for colouring); only when
   // ReadAndAnalyze() was asked to keep them, else empty.
   std::vector<KeyFrame> key_frames;

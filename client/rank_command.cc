@@ -11,6 +11,7 @@
 #include "client/command_status.h"
 #include "client/match_viewer.h"
 #include "client/train_command.h"
+#include "core/histogram_channel.h"
 #include "core/io/file_util.h"
 #include "core/io/read_any.h"
 #include "core/status_macros.h"
@@ -58,6 +59,7 @@ RankReport RankCorpus(const AnalyzedAnimation& query, const std::vector<Analyzed
   report.query_key_frames = static_cast<int>(query.graphs.size());
   report.num_clusters = model.num_clusters();
   const std::vector<int> query_labels = model.Label(query.graphs, &cache);
+  HistogramChannel channel(query.histograms, query.frame_rate, &model);
   for (const AnalyzedAnimation& entry : corpus) {
     const std::vector<int> labels = model.Label(entry.graphs, &cache);
     const Similarity s = ComputeSimilarity(query_labels, labels, model.scoring());
@@ -70,7 +72,7 @@ RankReport RankCorpus(const AnalyzedAnimation& query, const std::vector<Analyzed
     r.delta_bb = s.delta_bb;
     r.score = r.rho;
     if (method.histogram_weight > 0) {
-      r.histogram_affinity = HistogramAffinity(query.histograms, entry.histograms);
+      r.histogram_affinity = channel.Affinity(entry.histograms, entry.frame_rate).value();
       r.score = MotionScore(method, r.rho, *r.histogram_affinity);
     }
     r.matched_frames = MatchedFrameRanges(query.ranges, entry.ranges, s.alignment.pairs);

@@ -36,11 +36,13 @@ CLI::App* AddTrainCommand(CLI::App& app, TrainFlags& flags) {
 absl::StatusOr<MotionModel> TrainOnAnimations(const std::vector<AnalyzedAnimation>& corpus,
                                               const MethodOptions& method) {
   std::vector<Graph> graphs;
+  std::vector<Eigen::MatrixXd> histograms;
   for (const AnalyzedAnimation& a : corpus) {
     graphs.insert(graphs.end(), a.graphs.begin(), a.graphs.end());
+    if (method.model.frame_codes > 0) histograms.push_back(a.histograms);
   }
   GedCache cache(method.model.ged);
-  return MotionModel::Train(graphs, method.model, &cache);
+  return MotionModel::Train(graphs, histograms, method.model, &cache);
 }
 
 absl::Status RunTrain(const TrainFlags& flags, std::ostream& out, std::ostream& log) {

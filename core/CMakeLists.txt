@@ -95,6 +95,7 @@ endif()
 add_library(gallop_pipeline analysis_pipeline.cc)
 target_link_libraries(gallop_pipeline PUBLIC gallop_analysis)
 
-# Named method presets (docs/method.md#presets: thesis, graphs, fused) over pipeline + model.
-add_library(gallop_method method.cc)
+# Named method presets (docs/method.md#presets: thesis, graphs, fused, motion) over pipeline +
+# model, and the histogram channel of their score.
+add_library(gallop_method method.cc histogram_channel.cc)
 target_link_libraries(gallop_method PUBLIC gallop_pipeline gallop_similarity absl::strings)

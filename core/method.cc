@@ -217,6 +217,17 @@ const std::vector<Field>& Fields() {
           "gap_beta", [](auto& m) -> auto& { return m.model.gap_beta; }),
       ValueField(
           "distinct_prototypes", [](auto& m) -> auto& { return m.model.distinct_prototypes; }),
+      Undescribed(ValueField(
+                      "frame_codes", [](auto& m) -> auto& { return m.model.frame_codes; }),
+                  "0"),
+      Undescribed(
+          ValueField(
+              "frame_code_gap_beta", [](auto& m) -> auto& { return m.model.frame_code_gap_beta; }),
+          "0.08"),
+      Undescribed(ValueField(
+                      "frame_code_step_seconds",
+                      [](auto& m) -> auto& { return m.model.frame_code_step_seconds; }),
+                  "0"),
       // Graph edit distance (GedOptions).
       EnumField(
           "ged_mode", [](auto& m) -> auto& { return m.model.ged.mode; },
@@ -303,19 +314,39 @@ MethodOptions FusedMethod() {
   return method;
 }
 
+MethodOptions MotionMethod() {
+  MethodOptions method = FusedMethod();
+  method.name = "motion";
+  // The histogram channel by Smith-Waterman over frame codes instead of subsequence DTW
+  // (docs/method.md#frame-codes): one local aligner for both channels, so a clip matches the
+  // part of the candidate it was cut from on either; settings chosen on the retrieval
+  // benchmark's tuning part (docs/benchmarks.md#frame-codes).
+  // - 32 codes: 16 and 64 rank the tuning part no better.
+  // - One code per 1/30 s rather than per frame: a clip played at another rate (its rate known)
+  //   then gives its source's sequence, which Smith-Waterman, unlike DTW, cannot stretch to.
+  // - The gap of the graph labels' alignment; half or twice it rank the tuning part no better.
+  method.model.frame_codes = 32;
+  method.model.frame_code_gap_beta = 0.08;
+  method.model.frame_code_step_seconds = 1.0 / 30;
+  return method;
+}
+
 absl::StatusOr<MethodOptions> MethodByName(std::string_view name) {
   const std::string lower = absl::AsciiStrToLower(Sv(name));
   if (lower == "thesis") return ThesisMethod();
   if (lower == "default") return DefaultMethod();
   if (lower == "graphs") return GraphsMethod();
   if (lower == "fused") return FusedMethod();
+  if (lower == "motion") return MotionMethod();
   return absl::InvalidArgumentError(absl::StrCat(
       "unknown method '", Sv(name), "'; known methods: ", absl::StrJoin(MethodNames(), ", ")));
 }
 
 MethodOptions DefaultMethod() { return FusedMethod(); }
 
-std::vector<std::string> MethodNames() { return {"default", "fused", "graphs", "thesis"}; }
+std::vector<std::string> MethodNames() {
+  return {"default", "fused", "graphs", "motion", "thesis"};
+}
 
 absl::Status ValidateMethodScore(const MethodOptions& method) {
   const double w = method.histogram_weight;
@@ -325,6 +356,11 @@ absl::Status ValidateMethodScore(const MethodOptions& method) {
   if (w > 0 && !method.analysis.compute_histograms) {
     return absl::InvalidArgumentError(absl::StrCat(
         "histogram_weight = ", w, " needs histograms=true (the method computes no histograms)"));
+  }
+  if (method.model.frame_codes > 0 && !method.analysis.compute_histograms) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("frame_codes = ", method.model.frame_codes,
+                     " needs histograms=true (the codebook is trained on histogram rows)"));
   }
   return absl::OkStatus();
 }

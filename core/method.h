@@ -24,7 +24,7 @@
 namespace gallop {
 
 struct MethodOptions {
-  // "thesis", "graphs", "fused", or "custom" once a caller changed a field.
+  // "thesis", "graphs", "fused", "motion", or "custom" once a caller changed a field.
   std::string name = "thesis";
   // Strain, temporal and spatio-temporal segmentation (the evolving graph has no options).
   AnalysisOptions analysis;
@@ -50,11 +50,16 @@ MethodOptions GraphsMethod();
 // candidate at query time).
 MethodOptions FusedMethod();
 
+// FusedMethod() with the histogram channel aligned by Smith-Waterman over a frame codebook
+// (MotionModelOptions::frame_codes) instead of subsequence DTW: every channel of the score is
+// then a local alignment of label sequences (docs/method.md#frame-codes).
+MethodOptions MotionMethod();
+
 // What `gallop compare/train/rank` and the server use when no method is named: FusedMethod().
 MethodOptions DefaultMethod();
 
 // "thesis" -> ThesisMethod(), "graphs" -> GraphsMethod(), "fused" and "default" ->
-// FusedMethod() (ASCII case ignored).
+// FusedMethod(), "motion" -> MotionMethod() (ASCII case ignored).
 // INVALID_ARGUMENT naming the unknown name and the known ones otherwise.
 absl::StatusOr<MethodOptions> MethodByName(std::string_view name);
 
@@ -77,7 +82,8 @@ absl::Status SetMethodOption(std::string_view key, std::string_view value, Metho
 absl::Status SetMethodOption(std::string_view key_equals_value, MethodOptions* method);
 
 // What neither ValidateAnalysisOptions nor MotionModel::Train checks: histogram_weight in [0, 1]
-// and, when > 0, analysis.compute_histograms. INVALID_ARGUMENT naming the key otherwise.
+// and, when it or model.frame_codes is > 0, analysis.compute_histograms. INVALID_ARGUMENT naming
+// the key otherwise.
 absl::Status ValidateMethodScore(const MethodOptions& method);
 
 // The score a ranking sorts by: rho when method.histogram_weight is 0, else

@@ -53,6 +53,17 @@ std::string OptionsError(const MotionModelOptions& options) {
   if (!std::isfinite(options.gap_beta) || options.gap_beta < 0) {
     return absl::StrCat("gap_beta = ", options.gap_beta, ", expected finite >= 0");
   }
+  if (options.frame_codes < 0) {
+    return absl::StrCat("frame_codes = ", options.frame_codes, ", expected >= 0");
+  }
+  if (!std::isfinite(options.frame_code_gap_beta) || options.frame_code_gap_beta < 0) {
+    return absl::StrCat("frame_code_gap_beta = ", options.frame_code_gap_beta,
+                        ", expected finite >= 0");
+  }
+  if (!std::isfinite(options.frame_code_step_seconds) || options.frame_code_step_seconds < 0) {
+    return absl::StrCat("frame_code_step_seconds = ", options.frame_code_step_seconds,
+                        ", expected finite >= 0");
+  }
   return "";
 }
 
@@ -233,7 +244,8 @@ class BlobReader {
 };
 
 // Order of the blob: magic, version, options, prototypes, PCA, centres, scoring, training labels,
-// stats, CRC-32 of everything before it. Matrices are written in the order named beside them.
+// stats, (version >= 2) the frame codebook, CRC-32 of everything before it. Matrices are written
+// in the order named beside them.
 void WriteOptions(const MotionModelOptions& o, BlobWriter& w) {
   w.I32(o.num_clusters);
   w.F64(o.pca_variance);
@@ -372,6 +384,119 @@ absl::Status ReadStats(BlobReader& r, TrainingStats* s) {
   return absl::OkStatus();
 }
 
+// The scoring of centres (k x dim, one per row) whose pairwise distances are `distance`:
+// substitution mean(D) - D, gap beta * mean(D). Returns mean(D).
+double AffinityScoring(const Eigen::MatrixXd& distance, double beta, ScoringScheme* scoring) {
+  const Eigen::Index k = distance.rows();
+  double sum = 0;
+  for (Eigen::Index a = 0; a < k; ++a) {
+    for (Eigen::Index b = 0; b < k; ++b) sum += distance(a, b);
+  }
+  const double mean = sum / (static_cast<double>(k) * static_cast<double>(k));
+  scoring->substitution = (Eigen::MatrixXd::Constant(k, k, mean) - distance).eval();
+  scoring->gap = beta * mean;
+  return mean;
+}
+
+// Every row of `histograms` stacked, after checking what MotionModel::Train promises.
+absl::StatusOr<Eigen::MatrixXd> StackRows(absl::Span<const Eigen::MatrixXd> histograms) {
+  Eigen::Index rows = 0;
+  Eigen::Index bins = -1;
+  for (size_t a = 0; a < histograms.size(); ++a) {
+    const Eigen::MatrixXd& h = histograms[a];
+    if (h.rows() == 0) continue;
+    if (bins >= 0 && h.cols() != bins) {
+      return absl::InvalidArgumentError(absl::StrCat("frame codebook: training animation ", a,
+                                                     " has histograms of ", h.cols(),
+                                                     " bins, earlier ones ", bins));
+    }
+    if (!h.allFinite()) {
+      return absl::InvalidArgumentError(absl::StrCat("frame codebook: training animation ", a,
+                                                     " has a histogram entry that is not finite"));
+    }
+    bins = h.cols();
+    rows += h.rows();
+  }
+  if (rows == 0 || bins <= 0) {
+    return absl::InvalidArgumentError(
+        "frame codebook: frame_codes > 0 but no training animation has a histogram row");
+  }
+  Eigen::MatrixXd points(rows, bins);
+  Eigen::Index at = 0;
+  for (const Eigen::MatrixXd& h : histograms) {
+    if (h.rows() == 0) continue;
+    points.middleRows(at, h.rows()) = h;
+    at += h.rows();
+  }
+  return points;
+}
+
+// Codebook section of the blob (version >= 2): code count, bins, centres row-major, gap.
+// The substitution matrix is recomputed from the centres on reading.
+void WriteFrameCodebook(const Eigen::MatrixXd& centres, const ScoringScheme& scoring,
+                        BlobWriter& w) {
+  w.Count(centres.rows());
+  w.Count(centres.cols());
+  for (Eigen::Index c = 0; c < centres.rows(); ++c) {
+    for (Eigen::Index b = 0; b < centres.cols(); ++b) w.F64(centres(c, b));
+  }
+  w.F64(scoring.gap);
+}
+
+// L1 distance between every two centres (rows), the histograms' own metric.
+Eigen::MatrixXd FrameCodeDistances(const Eigen::MatrixXd& centres) {
+  const Eigen::Index k = centres.rows();
+  Eigen::MatrixXd distance = Eigen::MatrixXd::Zero(k, k);
+  for (Eigen::Index a = 0; a < k; ++a) {
+    for (Eigen::Index b = a + 1; b < k; ++b) {
+      distance(a, b) = distance(b, a) = (centres.row(a) - centres.row(b)).lpNorm<1>();
+    }
+  }
+  return distance;
+}
+
+// Reads what WriteFrameCodebook wrote, preceded by the two frame-code options, into `o`,
+// `centres` and `scoring`.
+absl::Status ReadFrameCodebook(BlobReader& r, MotionModelOptions* o, Eigen::MatrixXd* centres,
+                               ScoringScheme* scoring) {
+  GALLOP_RETURN_IF_ERROR(r.I32("options.frame_codes", &o->frame_codes));
+  GALLOP_RETURN_IF_ERROR(r.F64("options.frame_code_gap_beta", &o->frame_code_gap_beta));
+  GALLOP_RETURN_IF_ERROR(r.F64("options.frame_code_step_seconds", &o->frame_code_step_seconds));
+  if (const std::string error = OptionsError(*o); !error.empty()) {
+    return r.Invalid("options", error);
+  }
+  size_t k = 0;
+  size_t bins = 0;
+  GALLOP_RETURN_IF_ERROR(r.Count("frame_codes", 0, &k));
+  // Each code takes 8 bytes per bin; bins >= 1 when there are codes.
+  GALLOP_RETURN_IF_ERROR(r.Count("frame_codes.bins", 0, &bins));
+  if (k > static_cast<size_t>(o->frame_codes)) {
+    return r.Invalid("frame_codes", absl::StrCat(k, " codes, expected at most ", o->frame_codes));
+  }
+  if ((k == 0) != (bins == 0) || (o->frame_codes > 0 && k == 0)) {
+    return r.Invalid("frame_codes", absl::StrCat(k, " codes of ", bins,
+                                                 " bins for frame_codes = ", o->frame_codes));
+  }
+  if (k > 0 && bins > r.remaining() / 8 / k) {
+    return r.Invalid("frame_codes", absl::StrCat(k, " x ", bins, " centres need more than the ",
+                                                 r.remaining(), " bytes left"));
+  }
+  centres->resize(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(bins));
+  for (size_t c = 0; c < k; ++c) {
+    for (size_t b = 0; b < bins; ++b) {
+      GALLOP_RETURN_IF_ERROR(r.Finite("frame_codes.centres", &(*centres)(c, b)));
+    }
+  }
+  double gap = 0;
+  GALLOP_RETURN_IF_ERROR(r.Finite("frame_codes.gap", &gap));
+  if (gap < 0) return r.Invalid("frame_codes.gap", "negative gap cost");
+  if (k > 0) {
+    AffinityScoring(FrameCodeDistances(*centres), o->frame_code_gap_beta, scoring);
+    scoring->gap = gap;
+  }
+  return absl::OkStatus();
+}
+
 }  // namespace
 
 void MotionModel::ComputeScoring() {
@@ -388,17 +513,61 @@ void MotionModel::ComputeScoring() {
       distance(a, b) = distance(b, a) = std::sqrt(d2);
     }
   }
-  double sum = 0;
-  for (int a = 0; a < k; ++a) {
-    for (int b = 0; b < k; ++b) sum += distance(a, b);
+  stats_.mean_cluster_distance = AffinityScoring(distance, options_.gap_beta, &scoring_);
+}
+
+absl::Status MotionModel::TrainFrameCodebook(absl::Span<const Eigen::MatrixXd> histograms) {
+  GALLOP_ASSIGN_OR_RETURN(const Eigen::MatrixXd points, StackRows(histograms));
+  GALLOP_ASSIGN_OR_RETURN(KMeansResult codes,
+                          KMeans(points, {},
+                                 {options_.frame_codes, options_.kmeans_restarts,
+                                  options_.kmeans_max_iterations, options_.seed}));
+  // Number codes by first appearance among the rows, as the graph clusters are numbered.
+  const Eigen::Index k = codes.centres.rows();
+  std::vector<int> new_index(k, -1);
+  int numbered = 0;
+  for (int label : codes.labels) {
+    if (new_index[label] < 0) new_index[label] = numbered++;
   }
-  const double mean = sum / (static_cast<double>(k) * k);
-  scoring_.substitution = (Eigen::MatrixXd::Constant(k, k, mean) - distance).eval();
-  scoring_.gap = options_.gap_beta * mean;
-  stats_.mean_cluster_distance = mean;
+  frame_centres_.resize(k, points.cols());
+  for (Eigen::Index c = 0; c < k; ++c) frame_centres_.row(new_index[c]) = codes.centres.row(c);
+  AffinityScoring(FrameCodeDistances(frame_centres_), options_.frame_code_gap_beta,
+                  &frame_scoring_);
+  return absl::OkStatus();
+}
+
+std::vector<int> MotionModel::FrameCodes(const Eigen::MatrixXd& histograms,
+                                         double frame_rate) const {
+  std::vector<int> codes;
+  if (!has_frame_codes() || histograms.cols() != frame_centres_.cols()) return codes;
+  const double step = options_.frame_code_step_seconds;
+  if (step == 0) {
+    codes.resize(histograms.rows());
+    for (Eigen::Index r = 0; r < histograms.rows(); ++r) {
+      codes[r] = NearestCentre(frame_centres_, histograms.row(r).transpose());
+    }
+    return codes;
+  }
+  if (!(frame_rate > 0) || !std::isfinite(frame_rate)) return codes;
+  // Rows per code; below one row a row is repeated, at most 16 times (which bounds the sequence
+  // whatever the step and rate). The position accumulates in rows, so the sampling of a clip at
+  // twice the rate meets the same instants as its source's.
+  const double rows_per_code = std::max(step * frame_rate, 1.0 / 16);
+  const double rows = static_cast<double>(histograms.rows());
+  for (double f = 0; f < rows; f += rows_per_code) {
+    const Eigen::Index r = static_cast<Eigen::Index>(f);
+    codes.push_back(NearestCentre(frame_centres_, histograms.row(r).transpose()));
+  }
+  return codes;
 }
 
 absl::StatusOr<MotionModel> MotionModel::Train(absl::Span<const Graph> graphs,
+                                               const MotionModelOptions& options, GedCache* cache) {
+  return Train(graphs, {}, options, cache);
+}
+
+absl::StatusOr<MotionModel> MotionModel::Train(absl::Span<const Graph> graphs,
+                                               absl::Span<const Eigen::MatrixXd> histograms,
                                                const MotionModelOptions& options, GedCache* cache) {
   if (graphs.empty()) {
     return absl::InvalidArgumentError("motion model training set is empty: need >= 1 graph");
@@ -533,6 +702,7 @@ absl::StatusOr<MotionModel> MotionModel::Train(absl::Span<const Graph> graphs,
   stats.restart_inertia = std::move(clusters.restart_inertia);
   stats.iterations = std::move(clusters.iterations);
   model.ComputeScoring();
+  if (options.frame_codes > 0) GALLOP_RETURN_IF_ERROR(model.TrainFrameCodebook(histograms));
   return model;
 }
 
@@ -598,6 +768,10 @@ std::string MotionModel::Serialize() const {
   w.Count(training_labels_.size());
   for (int label : training_labels_) w.I32(label);
   WriteStats(stats_, w);
+  w.I32(options_.frame_codes);
+  w.F64(options_.frame_code_gap_beta);
+  w.F64(options_.frame_code_step_seconds);
+  WriteFrameCodebook(frame_centres_, frame_scoring_, w);
   w.U32(Crc32(w.data()));
   return w.Take();
 }
@@ -701,6 +875,10 @@ absl::StatusOr<MotionModel> MotionModel::Deserialize(std::string_view blob) {
                               ", clusters ", stats.num_clusters, ") disagree with the model (", n,
                               ", ", num_prototypes, ", ", rank, ", ", k, ")"));
   }
+  if (version >= 2) {
+    GALLOP_RETURN_IF_ERROR(
+        ReadFrameCodebook(r, &model.options_, &model.frame_centres_, &model.frame_scoring_));
+  }
 
   const size_t checked = r.offset();
   uint32_t stored_crc = 0;
@@ -718,19 +896,22 @@ absl::StatusOr<MotionModel> MotionModel::Deserialize(std::string_view blob) {
 }
 
 absl::StatusOr<PairwiseLabels> LabelPair(absl::Span<const Graph> a, absl::Span<const Graph> b,
-                                         const MotionModelOptions& options, GedCache* cache) {
+                                         const MotionModelOptions& options, GedCache* cache,
+                                         absl::Span<const Eigen::MatrixXd> histograms) {
   std::vector<Graph> both(a.begin(), a.end());
   both.insert(both.end(), b.begin(), b.end());
   if (both.empty()) return absl::InvalidArgumentError("LabelPair got two empty graph sequences");
   MotionModelOptions pair_options = options;
   pair_options.max_prototypes = std::max(options.max_prototypes, static_cast<int>(both.size()));
-  GALLOP_ASSIGN_OR_RETURN(const MotionModel model, MotionModel::Train(both, pair_options, cache));
+  GALLOP_ASSIGN_OR_RETURN(MotionModel model,
+                          MotionModel::Train(both, histograms, pair_options, cache));
   // Training labels are what Label() returns for these graphs, without recomputing distances.
   const std::vector<int>& labels = model.training_labels();
   PairwiseLabels result;
   result.a.assign(labels.begin(), labels.begin() + a.size());
   result.b.assign(labels.begin() + a.size(), labels.end());
   result.scoring = model.scoring();
+  result.model = std::make_shared<const MotionModel>(std::move(model));
   return result;
 }
 

@@ -9,6 +9,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -54,6 +55,18 @@ struct MotionModelOptions {
   // Graph edit distance used for the embedding (costs, exact/beam). Node kinds count in the
   // isomorphism test exactly when ged.node_kind_cost is set.
   GedOptions ged;
+  // Size >= 0 of the frame codebook (docs/method.md#frame-codes): K-means centres (same seed,
+  // restarts and iterations as the graph clusters) over the per-frame strain-histogram rows of
+  // the training animations, so each animation's frames become a code sequence aligned by
+  // Smith-Waterman. 0 (default) = no codebook, the thesis' model. Clamped to the distinct rows.
+  int frame_codes = 0;
+  // Gap cost factor >= 0 of the frame-code alignment: each unmatched code costs this times the
+  // mean centre distance. Default 0.08, as GraphsMethod's gap_beta.
+  double frame_code_gap_beta = 0.08;
+  // Seconds >= 0 between two codes of a sequence: the codes of rows 0, s r, 2 s r, ... (rounded
+  // down; s = this, r = the animation's frame rate), so a clip played at another rate, with its
+  // rate known, gives the sequence of its source. 0 (default) = one code per row.
+  double frame_code_step_seconds = 0;
 
   bool operator==(const MotionModelOptions&) const = default;
 };
@@ -94,7 +107,8 @@ struct TrainingStats {
 class MotionModel {
  public:
   // Version written by Serialize; Deserialize reads versions 1..kFormatVersion.
-  static constexpr uint32_t kFormatVersion = 1;
+  // Version 2 appended the frame codebook; a version-1 blob reads as a model without one.
+  static constexpr uint32_t kFormatVersion = 2;
 
   // Fits P, the PCA and K-means on `graphs` (key-frame graphs, any order; duplicates weigh as
   // often as they occur). Clusters are numbered by first appearance: label 0 is the cluster of
@@ -106,6 +120,15 @@ class MotionModel {
   // cache built with other GED options.
   static absl::StatusOr<MotionModel> Train(absl::Span<const Graph> graphs,
                                            const MotionModelOptions& options = {},
+                                           GedCache* cache = nullptr);
+  // The same, and when options.frame_codes > 0 the frame codebook over every row of
+  // `histograms` (one matrix per training animation, frames x bins, as
+  // ComputeStrainHistograms returns; animations without rows may be 0 x 0). Additional errors:
+  // INVALID_ARGUMENT when frame_codes > 0 and there is no row, the matrices' bin counts differ,
+  // or an entry is not finite (naming the animation).
+  static absl::StatusOr<MotionModel> Train(absl::Span<const Graph> graphs,
+                                           absl::Span<const Eigen::MatrixXd> histograms,
+                                           const MotionModelOptions& options,
                                            GedCache* cache = nullptr);
 
   // Label in [0, num_clusters()) of a well-formed graph: embed against P, project, nearest centre
@@ -139,6 +162,24 @@ class MotionModel {
   const MotionModelOptions& options() const { return options_; }
   const TrainingStats& stats() const { return stats_; }
 
+  // Whether the model has a frame codebook (trained with frame_codes > 0).
+  bool has_frame_codes() const { return frame_centres_.rows() > 0; }
+  // The code sequence of `histograms` (frames x bins) of an animation at `frame_rate` (> 0, in
+  // frames per second): the nearest codebook centre (Euclidean, ties to the lowest index) of
+  // each row, or of the row at every frame_code_step_seconds (a row is repeated at most 16
+  // times when the step is shorter than a frame). Empty without a codebook, when the
+  // bin count is not the codebook's, or (with a step) for a frame rate that is not > 0.
+  // O(rows x codes x bins).
+  std::vector<int> FrameCodes(const Eigen::MatrixXd& histograms, double frame_rate) const;
+  // Codes x bins, one centre per row (0 x 0 without a codebook); code c is the centre of the
+  // c-th distinct training row to fall in a new cluster (numbered by first appearance).
+  const Eigen::MatrixXd& frame_centres() const { return frame_centres_; }
+  // Substitution mean(D) - D_kl over the centres' L1 distances D and gap
+  // frame_code_gap_beta * mean(D), as scoring() is for the graph clusters: the diagonal is each
+  // row's maximum, so rho over codes has the properties it has over graph labels, and the mean
+  // entry is 0, so unrelated frames score below 0 on average and the alignment stays local.
+  const ScoringScheme& frame_scoring() const { return frame_scoring_; }
+
   // A platform-independent blob of everything above (format version kFormatVersion): explicit
   // little-endian integers and IEEE-754 doubles, ending in a CRC-32. Deserialize(Serialize())
   // gives a model whose Serialize() is byte-identical and whose labels are equal.
@@ -152,6 +193,8 @@ class MotionModel {
   MotionModel() = default;
   // Cluster distance matrix -> theta and gap; fills stats_.mean_cluster_distance.
   void ComputeScoring();
+  // K-means over every histogram row -> frame_centres_ and frame_scoring_ (Train's errors).
+  absl::Status TrainFrameCodebook(absl::Span<const Eigen::MatrixXd> histograms);
 
   MotionModelOptions options_;
   std::vector<Graph> prototypes_;
@@ -160,6 +203,8 @@ class MotionModel {
   ScoringScheme scoring_;
   std::vector<int> training_labels_;
   TrainingStats stats_;
+  Eigen::MatrixXd frame_centres_;
+  ScoringScheme frame_scoring_;
 };
 
 // Labels of two graph sequences under the thesis' pairwise protocol: a model trained on a and b
@@ -168,12 +213,17 @@ class MotionModel {
 struct PairwiseLabels {
   std::vector<int> a, b;
   ScoringScheme scoring;
+  // The model of the pair, for its frame codebook (HistogramChannel).
+  std::shared_ptr<const MotionModel> model;
 };
 
-// Errors: as MotionModel::Train (INVALID_ARGUMENT when a and b are both empty).
+// With options.frame_codes > 0 the pair's frame codebook is trained on `histograms` (the two
+// animations' strain histograms). Errors: as MotionModel::Train (INVALID_ARGUMENT when a and b
+// are both empty).
 absl::StatusOr<PairwiseLabels> LabelPair(absl::Span<const Graph> a, absl::Span<const Graph> b,
                                          const MotionModelOptions& options = {},
-                                         GedCache* cache = nullptr);
+                                         GedCache* cache = nullptr,
+                                         absl::Span<const Eigen::MatrixXd> histograms = {});
 
 }  // namespace gallop
 

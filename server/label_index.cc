@@ -126,6 +126,7 @@ absl::Status LabelIndex::Append(const storage::IndexedAnimation& animation, Labe
   entry->name = animation.name;
   entry->tags = SortedUnique(animation.tags);
   entry->num_frames = animation.num_frames;
+  entry->frame_rate = animation.frame_rate;
   entry->key_frames = KeyFrameRangesFromStarts(animation.key_frame_starts, animation.num_frames);
   index->entries_.push_back(std::move(entry));
   return absl::OkStatus();
@@ -224,8 +225,10 @@ SearchResult LabelIndex::Search(absl::Span<const int> query, double query_self_s
     // index at one byte per label without an allocation per candidate.
     std::vector<int> candidate(longest);
     TopK& top = partial[t];
-    std::optional<HistogramMatcher> matcher;
-    if (fused) matcher.emplace(*options.query_histograms);
+    std::optional<HistogramChannel> matcher;
+    if (fused) {
+      matcher.emplace(*options.query_histograms, options.query_frame_rate, options.model);
+    }
     // The exact Smith-Waterman score and rho of row r, as the brute force and the cascade share it.
     const auto exact = [&](size_t r) {
       const uint32_t first = offsets_[r];
@@ -255,7 +258,7 @@ SearchResult LabelIndex::Search(absl::Span<const int> query, double query_self_s
       // rounding, so that a candidate given up on scores strictly below it.
       const double at_least = top.full() ? (top.worst_score() - (1 - w) * hit.rho) / w - 1e-9 : 0;
       const std::optional<double> affinity =
-          matcher->Affinity(entries_[hit.row]->histograms, at_least);
+          matcher->Affinity(entries_[hit.row]->histograms, entries_[hit.row]->frame_rate, at_least);
       if (affinity.has_value()) {
         hit.histogram_affinity = *affinity;
         hit.score = MotionScore(w, hit.rho, *affinity);
@@ -350,7 +353,7 @@ SearchResult LabelIndex::Search(absl::Span<const int> query, double query_self_s
 
 double LabelIndex::FullScore(size_t row, absl::Span<const int> query, double query_self_score,
                              const ScoringScheme& scoring, const SearchOptions& options,
-                             HistogramMatcher* matcher, std::vector<int>* buffer) const {
+                             HistogramChannel* matcher, std::vector<int>* buffer) const {
   const uint32_t first = offsets_[row];
   const uint32_t len = offsets_[row + 1] - first;
   buffer->resize(len);
@@ -361,7 +364,8 @@ double LabelIndex::FullScore(size_t row, absl::Span<const int> query, double que
     rho = delta_ab / std::sqrt(query_self_score * self_scores_[row]);
   }
   if (matcher == nullptr) return rho;
-  return MotionScore(options.histogram_weight, rho, *matcher->Affinity(entries_[row]->histograms));
+  return MotionScore(options.histogram_weight, rho,
+                     *matcher->Affinity(entries_[row]->histograms, entries_[row]->frame_rate));
 }
 
 void LabelIndex::AddSignificance(absl::Span<const int> query, double query_self_score,
@@ -383,8 +387,10 @@ void LabelIndex::AddSignificance(absl::Span<const int> query, double query_self_
   const int threads = sample.size() >= 64 && fused ? std::max(1, options.threads) : 1;
 #pragma omp parallel num_threads(threads) if (threads > 1)
   {
-    std::optional<HistogramMatcher> matcher;
-    if (fused) matcher.emplace(*options.query_histograms);
+    std::optional<HistogramChannel> matcher;
+    if (fused) {
+      matcher.emplace(*options.query_histograms, options.query_frame_rate, options.model);
+    }
     std::vector<int> buffer;
 #pragma omp for schedule(dynamic)
     for (size_t i = 0; i < sample.size(); ++i) {

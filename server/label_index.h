@@ -23,6 +23,8 @@
 #include "absl/status/statusor.h"
 #include "absl/types/span.h"
 #include "core/alignment.h"
+#include "core/histogram_channel.h"
+#include "core/motion_model.h"
 #include "core/significance.h"
 #include "core/strain_histograms.h"
 #include "storage/store.h"
@@ -43,6 +45,12 @@ struct SearchOptions {
   // Analysis::histograms, which must outlive the call) are searched within each candidate's.
   double histogram_weight = 0;
   const Eigen::MatrixXd* query_histograms = nullptr;
+  // The query's frame rate, frames per second (for the frame codes).
+  double query_frame_rate = 0;
+  // The serving model, or null: when it has a frame codebook the histogram channel is the
+  // Smith-Waterman rho of the frame codes rather than the subsequence DTW (HistogramChannel).
+  // Must outlive the call.
+  const MotionModel* model = nullptr;
   // Threads of the scan (>= 1) once the index holds at least `parallel_threshold` sequences;
   // below it the scan runs on the calling thread (a thread team costs more than it saves).
   int threads = 2;
@@ -128,6 +136,8 @@ class LabelIndex {
   const std::vector<FrameRange>& key_frames(size_t row) const { return entries_[row]->key_frames; }
   // The row's strain histograms (up to frames - 1 rows of bins), 0 x 0 when none were stored.
   const Eigen::MatrixXd& histograms(size_t row) const { return entries_[row]->histograms; }
+  // The row's frame rate, frames per second (IndexedAnimation::frame_rate).
+  double frame_rate(size_t row) const { return entries_[row]->frame_rate; }
 
   // Ranks every candidate by its Smith-Waterman similarity to `query` (labels in [0, K) with K
   // the size of scoring.substitution) whose self-score is `query_self_score`
@@ -147,13 +157,14 @@ class LabelIndex {
     int num_frames = 0;
     std::vector<FrameRange> key_frames;
     Eigen::MatrixXd histograms;
+    double frame_rate = 0;
   };
 
   LabelIndex() = default;
   // The score the scan would give row `row` with nothing abandoned early.
   double FullScore(size_t row, absl::Span<const int> query, double query_self_score,
                    const ScoringScheme& scoring, const SearchOptions& options,
-                   HistogramMatcher* matcher, std::vector<int>* buffer) const;
+                   HistogramChannel* matcher, std::vector<int>* buffer) const;
   // SearchResult::chance and every hit's E-value (SearchOptions::significance).
   void AddSignificance(absl::Span<const int> query, double query_self_score,
                        const ScoringScheme& scoring, const SearchOptions& options,

@@ -137,12 +137,16 @@ struct TrainingCorpus {
   };
   std::vector<Sequence> sequences;
   std::vector<Graph> graphs;
+  // Per sequence, its stored strain histograms (frames x bins), when the frame codebook is
+  // trained; empty otherwise.
+  std::vector<Eigen::MatrixXd> histograms;
 };
 
 // Reads the evolving graph of each of `ids`, skipping animations deleted since they were
 // listed. Reports progress up to 0.1 about twenty times and checks for cancellation as often.
+// With `histograms`, each animation's stored strain histograms too (for the frame codebook).
 absl::StatusOr<TrainingCorpus> LoadTrainingCorpus(storage::Store& store,
-                                                  const std::vector<int64_t>& ids,
+                                                  const std::vector<int64_t>& ids, bool histograms,
                                                   const ProgressSink& progress,
                                                   const CancelCheck& cancelled) {
   TrainingCorpus corpus;
@@ -151,6 +155,21 @@ absl::StatusOr<TrainingCorpus> LoadTrainingCorpus(storage::Store& store,
     absl::StatusOr<EvolvingGraph> graph = store.GetEvolvingGraph(ids[i], storage::Detail::kSummary);
     if (absl::IsNotFound(graph.status())) continue;
     GALLOP_RETURN_IF_ERROR(graph.status());
+    if (histograms) {
+      absl::StatusOr<storage::AnalysisRecord> analysis = store.GetAnalysis(ids[i]);
+      if (absl::IsNotFound(analysis.status())) continue;
+      GALLOP_RETURN_IF_ERROR(analysis.status());
+      const int bins = analysis->histogram_bins;
+      const size_t size = analysis->histograms.size();
+      if (bins < 1 || size % static_cast<size_t>(bins) != 0) {
+        return absl::FailedPreconditionError(absl::StrCat(
+            "animation ", ids[i], " has ", size, " stored histogram values in rows of ", bins,
+            " bins; the frame codebook needs its histograms"));
+      }
+      corpus.histograms.push_back(
+          Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+              analysis->histograms.data(), static_cast<Eigen::Index>(size / bins), bins));
+    }
     corpus.sequences.push_back({ids[i], corpus.graphs.size(), graph->key_frames.size()});
     for (KeyFrame& k : graph->key_frames) corpus.graphs.push_back(std::move(k.graph));
     if ((i + 1) % step == 0 || i + 1 == ids.size()) {
@@ -198,8 +217,8 @@ absl::StatusOr<MotionModel> TrainClusterModel(const TrainingCorpus& corpus, size
                  absl::StrCat("embedding ", distinct, " distinct graphs against ",
                               std::min<size_t>(distinct, params.max_prototypes),
                               " prototypes (graph edit distances)"));
-  GALLOP_ASSIGN_OR_RETURN(MotionModel trained,
-                          MotionModel::Train(corpus.graphs, model_options, cache));
+  GALLOP_ASSIGN_OR_RETURN(MotionModel trained, MotionModel::Train(corpus.graphs, corpus.histograms,
+                                                                  model_options, cache));
   GALLOP_RETURN_IF_ERROR(CheckNotCancelled(cancelled));
   const TrainingStats& stats = trained.stats();
   ReportProgress(progress, TrainStage::kPca, 0.75,
@@ -299,6 +318,7 @@ storage::IndexedAnimation IndexEntryFor(int64_t id, const storage::NewAnimation&
   entry.self_score = labels.self_score;
   entry.histogram_bins = animation.analysis.histogram_bins;
   entry.histograms = animation.analysis.histograms;
+  entry.frame_rate = animation.frame_rate;
   return entry;
 }
 
@@ -614,14 +634,15 @@ absl::StatusOr<ModelInfo> ModelManager::RunTraining(const TrainParams& params,
   if (static_cast<int64_t>(ids.size()) < options_.min_train_animations) {
     return NeedAnimations(options_.min_train_animations, static_cast<int64_t>(ids.size()));
   }
-  GALLOP_ASSIGN_OR_RETURN(const TrainingCorpus corpus,
-                          LoadTrainingCorpus(*store_, ids, progress, cancelled));
+  const MotionModelOptions model_options = ModelOptionsFor(options_.model_base, params);
+  GALLOP_ASSIGN_OR_RETURN(
+      const TrainingCorpus corpus,
+      LoadTrainingCorpus(*store_, ids, model_options.frame_codes > 0, progress, cancelled));
   const int64_t trained_on = static_cast<int64_t>(corpus.sequences.size());
   if (trained_on < options_.min_train_animations) {
     return NeedAnimations(options_.min_train_animations, trained_on);
   }
 
-  const MotionModelOptions model_options = ModelOptionsFor(options_.model_base, params);
   const GraphForms forms = DistinctGraphs(corpus.graphs, model_options.ged.node_kind_cost);
   auto cache = std::make_shared<GedCache>(model_options.ged);
   GALLOP_ASSIGN_OR_RETURN(MotionModel trained,

@@ -12,6 +12,7 @@
 #include "absl/strings/str_format.h"
 #include "core/alignment.h"
 #include "core/analysis_pipeline.h"
+#include "core/histogram_channel.h"
 #include "core/io/draco_frames.h"
 #include "core/method.h"
 #include "core/status_macros.h"
@@ -449,8 +450,10 @@ absl::Status MotionServiceImpl::DoQuery(grpc::ServerContext* context,
   response->set_aligner(query.aligner);
   const absl::Time rank_start = absl::Now();
   if (sw) {
+    SearchOptions search = query.search;
+    search.model = state.model.get();
     RankBySmithWaterman(resolved.target, *state.index, state.model->scoring(), state.version,
-                        query.search, options_.method.histogram_weight, response);
+                        search, options_.method.histogram_weight, response);
     resolved.timings.push_back({"search", SecondsSince(rank_start)});
   } else {
     const DtwRankingOptions dtw{.mdtw = query.aligner == v1::ALIGNER_MDTW,
@@ -526,6 +529,7 @@ absl::StatusOr<MotionServiceImpl::ResolvedTarget> MotionServiceImpl::ResolveStor
   target.self_score = index.self_score(*row);
   target.frames = index.key_frames(*row);
   target.histograms = index.histograms(*row);
+  target.frame_rate = index.frame_rate(*row);
   if (!sw) {
     GALLOP_ASSIGN_OR_RETURN(target.graph, store_->GetEvolvingGraph(id, storage::Detail::kSummary));
   }
@@ -562,6 +566,7 @@ absl::StatusOr<MotionServiceImpl::ResolvedTarget> MotionServiceImpl::ResolveUplo
   target.graph = std::move(analysed->analysis.graph);
   target.frames = KeyFrameRanges(target.graph);
   target.histograms = std::move(analysed->analysis.histograms);
+  target.frame_rate = upload_header.options.frame_rate;
   if (sw) {
     const absl::Time start = absl::Now();
     const ServingState& state = *resolved.state;
@@ -629,7 +634,9 @@ absl::Status MotionServiceImpl::DoCompare(grpc::ServerContext* context,
   response->set_delta_bb(s.delta_bb);
   response->set_score(s.rho);
   if (options_.method.histogram_weight > 0) {
-    const double affinity = HistogramAffinity(index.histograms(*a), index.histograms(*b));
+    const double affinity =
+        HistogramChannelAffinity(index.histograms(*a), index.frame_rate(*a), index.histograms(*b),
+                                 index.frame_rate(*b), state->model.get());
     response->set_histogram_affinity(affinity);
     response->set_score(MotionScore(options_.method, s.rho, affinity));
   }

@@ -134,6 +134,7 @@ void RankBySmithWaterman(const QueryTarget& target, const LabelIndex& index,
                          double histogram_weight, v1::QueryResponse* response) {
   search.histogram_weight = histogram_weight;
   search.query_histograms = &target.histograms;
+  search.query_frame_rate = target.frame_rate;
   const SearchResult found = index.Search(target.labels, target.self_score, scoring, search);
   response->set_model_version(model_version);
   response->set_candidates(found.candidates);

@@ -43,9 +43,10 @@ struct QueryTarget {
   double self_score = 0;
   // DTW/mDTW: its evolving graph (summary detail).
   EvolvingGraph graph;
-  // The frames each key frame stands for, and the strain histograms.
+  // The frames each key frame stands for, the strain histograms and the frame rate.
   std::vector<FrameRange> frames;
   Eigen::MatrixXd histograms;
+  double frame_rate = 0;
 };
 
 // Smith-Waterman ranking: the index's scan under `search` (with `histogram_weight` and the

@@ -844,10 +844,11 @@ absl::StatusOr<std::vector<IndexedAnimation>> SqlStore<Connection>::LoadLabelSeq
     std::vector<int64_t> expected_key_frames;
     {
       GALLOP_ASSIGN_OR_RETURN(
-          auto s, c.Prepare("SELECT a.id, a.name, a.num_frames, a.num_key_frames, l.labels, "
-                            "l.self_score FROM label_sequences l JOIN animations a ON "
-                            "a.id = l.animation_id WHERE l.model_version = ?1 "
-                            "ORDER BY l.animation_id"));
+          auto s,
+          c.Prepare("SELECT a.id, a.name, a.num_frames, a.num_key_frames, l.labels, "
+                    "l.self_score, a.frame_rate FROM label_sequences l JOIN animations a ON "
+                    "a.id = l.animation_id WHERE l.model_version = ?1 "
+                    "ORDER BY l.animation_id"));
       s.Bind(1, version);
       for (;;) {
         GALLOP_ASSIGN_OR_RETURN(bool row, s.Step());
@@ -862,6 +863,7 @@ absl::StatusOr<std::vector<IndexedAnimation>> SqlStore<Connection>::LoadLabelSeq
             DecodeIntList(s.ColumnBlob(4), absl::StrCat("labels of animation ", r.animation_id,
                                                         " under model ", version)));
         r.self_score = s.ColumnDouble(5);
+        r.frame_rate = s.ColumnDouble(6);
         out.push_back(std::move(r));
       }
     }

@@ -216,6 +216,8 @@ struct IndexedAnimation {
   // The analysis' strain histograms (AnalysisRecord::histograms), empty when none were stored.
   int histogram_bins = 0;
   std::vector<double> histograms;
+  // The animation's frame rate (frames per second), which times the frame codes.
+  double frame_rate = 0;
   bool operator==(const IndexedAnimation&) const = default;
 };
 

@@ -38,6 +38,7 @@
 #include "core/alignment.h"
 #include "core/analysis_pipeline.h"
 #include "core/graph_edit_distance.h"
+#include "core/histogram_channel.h"
 #include "core/kmeans.h"
 #include "core/method.h"
 #include "core/motion_model.h"
@@ -292,10 +293,15 @@ class Labeller {
   void Train(const std::vector<const Item*>& training) {
     if (method_.codes > 0) TrainCodebook(training);
     std::vector<Graph> graphs;
+    std::vector<Eigen::MatrixXd> histograms;
     for (const Item* it : training) {
       graphs.insert(graphs.end(), it->graphs[config_].begin(), it->graphs[config_].end());
+      if (method_.options.model.frame_codes > 0) {
+        histograms.push_back(it->histograms[histogram_config_]);
+      }
     }
-    absl::StatusOr<MotionModel> model = MotionModel::Train(graphs, method_.options.model, cache_);
+    absl::StatusOr<MotionModel> model =
+        MotionModel::Train(graphs, histograms, method_.options.model, cache_);
     if (!model.ok()) {
       std::fprintf(stderr, "retrieval_bench: %s: %s\n", method_.label.c_str(),
                    std::string(model.status().message()).c_str());
@@ -412,9 +418,10 @@ ScoreMatrix Score(const MethodSpec& method, int histogram_config,
 #pragma omp parallel for schedule(dynamic)
   for (int q = 0; q < nq; ++q) {
     const double self = SmithWatermanScore(query_labels[q], query_labels[q], scoring);
-    std::optional<HistogramMatcher> matcher;
+    std::optional<HistogramChannel> matcher;
     if (histogram_config >= 0 && !codes) {
-      matcher.emplace(queries[q]->histograms[histogram_config]);
+      matcher.emplace(queries[q]->histograms[histogram_config], queries[q]->frame_rate,
+                      &labeller->model());
     }
     const double code_self =
         codes ? SmithWatermanScore(query_codes[q], query_codes[q], labeller->code_scoring()) : 0;
@@ -436,7 +443,8 @@ ScoreMatrix Score(const MethodSpec& method, int histogram_config,
       }
       if (matcher) {
         score = MotionScore(method.options, score,
-                            *matcher->Affinity(candidates[c]->histograms[histogram_config]));
+                            *matcher->Affinity(candidates[c]->histograms[histogram_config],
+                                               candidates[c]->frame_rate));
       } else if (codes) {
         const double cd =
             SmithWatermanScore(query_codes[q], candidate_codes[c], labeller->code_scoring());

@@ -407,6 +407,12 @@ TEST_F(RemoteCliTest, UnderTheFusedMethodServerScoresAndHistogramAffinitiesEqual
   ExpectServerEqualsOffline("fused");
 }
 
+TEST_F(RemoteCliTest, UnderTheMotionMethodServerFrameCodeAffinitiesEqualTheOfflineOnes) {
+  // The server trains the frame codebook on the stored histograms, the offline train on the
+  // files' own: the same rows in the same order give the same codes and scores.
+  ExpectServerEqualsOffline("motion");
+}
+
 TEST_F(RemoteCliTest, RemoteTrainMakesANewModelVersionOnTheWholeCorpus) {
   StartServer();
   const std::map<std::string, int64_t> ids = IngestLibrary();

@@ -25,6 +25,8 @@ gallop_add_test(graph_canonical_test SOURCES graph_canonical_test.cc LIBS gallop
 gallop_add_test(linear_assignment_test SOURCES linear_assignment_test.cc LIBS gallop_similarity)
 add_subdirectory(io)
 gallop_add_test(method_test SOURCES method_test.cc LIBS gallop_method gallop_synthetic)
+gallop_add_test(frame_codes_test SOURCES frame_codes_test.cc LIBS gallop_method)
+target_compile_definitions(frame_codes_test PRIVATE GALLOP_TESTDATA_DIR="${PROJECT_SOURCE_DIR}/tests/testdata")
 gallop_add_test(extreme_coordinates_test SOURCES extreme_coordinates_test.cc LIBS gallop_pipeline gallop_method)
 
 # nauty is the oracle of graph_canonical_nauty_test and linked into nothing else; without it

@@ -6,6 +6,7 @@
 
 #include <string>
 
+#include "absl/strings/str_cat.h"
 #include "core/synthetic/tube.h"
 
 namespace gallop {
@@ -22,7 +23,7 @@ TEST(MethodTest, WithoutANameTheBenchmarksBestIsUsed) {
   EXPECT_EQ(DescribeMethod(DefaultMethod()), DescribeMethod(FusedMethod()));
   EXPECT_EQ(MethodByName("GRAPHS")->name, "graphs");
   EXPECT_THAT(MethodByName("best").status().message(),
-              HasSubstr("known methods: default, fused, graphs, thesis"));
+              HasSubstr("known methods: default, fused, graphs, motion, thesis"));
 }
 
 TEST(MethodTest, OnlyTheFusedPresetWeighsInHistograms) {
@@ -81,6 +82,34 @@ TEST(MethodTest, TheHistogramWidthIsDescribedOnlyWhereItIsSet) {
     if (key == "histogram_sigma") listed = value == "0";
   }
   EXPECT_TRUE(listed);
+}
+
+TEST(MethodTest, TheMotionPresetIsFusedWithAFrameCodebook) {
+  const MethodOptions motion = *MethodByName("MOTION");
+  EXPECT_EQ(motion.name, "motion");
+  EXPECT_GT(motion.model.frame_codes, 0);
+  EXPECT_TRUE(ValidateMethodScore(motion).ok());
+  MethodOptions stripped = motion;
+  stripped.name = "fused";
+  stripped.model.frame_codes = 0;
+  stripped.model.frame_code_gap_beta = FusedMethod().model.frame_code_gap_beta;
+  EXPECT_EQ(stripped, FusedMethod());
+  // The other presets have no codebook, and their stored description does not change.
+  for (const MethodOptions& m : {ThesisMethod(), GraphsMethod(), FusedMethod()}) {
+    EXPECT_EQ(m.model.frame_codes, 0) << m.name;
+    EXPECT_THAT(DescribeMethod(m), Not(HasSubstr("frame_code"))) << m.name;
+  }
+  EXPECT_THAT(DescribeMethod(motion),
+              HasSubstr(absl::StrCat("frame_codes=", motion.model.frame_codes)));
+}
+
+TEST(MethodTest, AFrameCodebookNeedsHistograms) {
+  MethodOptions m = GraphsMethod();
+  ASSERT_TRUE(SetMethodOption("frame_codes=16", &m).ok());
+  EXPECT_EQ(m.model.frame_codes, 16);
+  EXPECT_THAT(ValidateMethodScore(m).message(), HasSubstr("frame_codes = 16 needs histograms"));
+  m.analysis.compute_histograms = true;
+  EXPECT_TRUE(ValidateMethodScore(m).ok());
 }
 
 TEST(MethodTest, AHistogramWeightNeedsHistogramsAndAUnitRange) {

@@ -449,7 +449,7 @@ TEST(MotionModelTest, BlobStartsWithMagicAndLittleEndianVersion) {
   const std::string blob = TrainFamilies().Serialize();
   ASSERT_GT(blob.size(), 12u);
   EXPECT_EQ(blob.substr(0, 8), "GLPMODEL");
-  EXPECT_EQ(blob.substr(8, 4), std::string("\x01\x00\x00\x00", 4));
+  EXPECT_EQ(blob.substr(8, 4), std::string("\x02\x00\x00\x00", 4));
 }
 
 TEST(MotionModelTest, EveryTruncationIsDataLoss) {
@@ -492,7 +492,7 @@ TEST(MotionModelTest, ChecksumMismatchIsNamed) {
 
 TEST(MotionModelTest, UnknownVersionIsDataLossNamingTheVersion) {
   const std::string blob = TrainFamilies().Serialize();
-  for (const uint32_t version : {0u, 2u, 0x01000000u}) {
+  for (const uint32_t version : {0u, 3u, 0x01000000u}) {
     std::string future = blob;
     for (int b = 0; b < 4; ++b) future[8 + b] = static_cast<char>((version >> (8 * b)) & 0xFF);
     auto model = MotionModel::Deserialize(future);
