@@ -321,10 +321,13 @@ MethodOptions MotionMethod() {
   // (docs/method.md#frame-codes): one local aligner for both channels, so a clip matches the
   // part of the candidate it was cut from on either; settings chosen on the retrieval
   // benchmark's tuning part (docs/benchmarks.md#frame-codes).
-  // - 32 codes: 16 and 64 rank the tuning part no better.
   // - One code per 1/30 s rather than per frame: a clip played at another rate (its rate known)
-  //   then gives its source's sequence, which Smith-Waterman, unlike DTW, cannot stretch to.
-  // - The gap of the graph labels' alignment; half or twice it rank the tuning part no better.
+  //   then gives its source's sequence, which Smith-Waterman, unlike DTW, cannot stretch to
+  //   (per frame, twice the rate and cropped ranks 0.72 of its sources first, per 1/30 s all).
+  //   1/20 s ranks as well and tells bodies apart slightly worse; one code per run of equal
+  //   codes as well, and worse.
+  // - 32 codes and the graph labels' gap: 16 and 64 codes, half and twice the gap ranked no
+  //   better per frame (not tried with the time step).
   method.model.frame_codes = 32;
   method.model.frame_code_gap_beta = 0.08;
   method.model.frame_code_step_seconds = 1.0 / 30;

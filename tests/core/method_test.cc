@@ -93,6 +93,7 @@ TEST(MethodTest, TheMotionPresetIsFusedWithAFrameCodebook) {
   stripped.name = "fused";
   stripped.model.frame_codes = 0;
   stripped.model.frame_code_gap_beta = FusedMethod().model.frame_code_gap_beta;
+  stripped.model.frame_code_step_seconds = 0;
   EXPECT_EQ(stripped, FusedMethod());
   // The other presets have no codebook, and their stored description does not change.
   for (const MethodOptions& m : {ThesisMethod(), GraphsMethod(), FusedMethod()}) {

@@ -7,7 +7,9 @@
 #include <random>
 
 #include "core/alignment.h"
+#include "core/histogram_channel.h"
 #include "core/method.h"
+#include "core/motion_model.h"
 #include "core/strain_histograms.h"
 #include "tests/scoring_support.h"
 
@@ -288,6 +290,63 @@ TEST(LabelIndexTest, AHistogramWeightRanksByTheMixedScoreOfEveryCandidate) {
     for (const SearchHit& hit : by_rho.hits) {
       EXPECT_EQ(hit.score, hit.rho);
       EXPECT_FALSE(hit.histogram_affinity.has_value());
+    }
+  }
+}
+
+TEST(LabelIndexTest, WithAFrameCodebookTheScanRanksByTheCodeAffinityOfEveryCandidate) {
+  const ScoringScheme scoring = RandomScoring(6, 21);
+  std::vector<storage::IndexedAnimation> corpus = RandomCorpus(200, 6, scoring, 22);
+  std::mt19937 rng(23);
+  std::vector<Eigen::MatrixXd> training;
+  for (size_t i = 0; i < corpus.size(); ++i) {
+    AddHistograms(&corpus[i], rng);
+    // Two frame rates, so the codes' time step samples rows differently.
+    corpus[i].frame_rate = i % 3 ? 30 : 15;
+    training.push_back(HistogramMatrix(corpus[i]));
+  }
+  Graph g;
+  g.kinds = {NodeKind::kDeformed};
+  g.sizes = {1};
+  MotionModelOptions options;
+  options.num_clusters = 1;
+  options.frame_codes = 8;
+  options.frame_code_step_seconds = 1.0 / 30;
+  absl::StatusOr<MotionModel> model = MotionModel::Train({g}, training, options);
+  ASSERT_TRUE(model.ok()) << model.status();
+  ASSERT_TRUE(model->has_frame_codes());
+  auto index = LabelIndex::Build(3, corpus);
+  ASSERT_TRUE(index.ok()) << index.status();
+  const double w = 0.85;
+  for (int q = 0; q < 6; ++q) {
+    const std::vector<int> query = (*index)->LabelsAsInts(q);
+    const Eigen::MatrixXd query_histograms = HistogramMatrix(corpus[q]);
+    EXPECT_EQ((*index)->frame_rate(q), corpus[q].frame_rate);
+    std::vector<std::pair<double, int64_t>> expected;
+    for (const storage::IndexedAnimation& a : corpus) {
+      const std::vector<int> labels(a.labels.begin(), a.labels.end());
+      const double rho = ComputeSimilarity(query, labels, scoring).rho;
+      const double affinity = HistogramChannelAffinity(query_histograms, corpus[q].frame_rate,
+                                                       HistogramMatrix(a), a.frame_rate, &*model);
+      expected.push_back({MotionScore(w, rho, affinity), a.animation_id});
+    }
+    std::sort(expected.begin(), expected.end(), [](const auto& a, const auto& b) {
+      return a.first != b.first ? a.first > b.first : a.second < b.second;
+    });
+    for (bool cascade : {true, false}) {
+      SearchOptions search;
+      search.top_k = 10;
+      search.histogram_weight = w;
+      search.query_histograms = &query_histograms;
+      search.query_frame_rate = corpus[q].frame_rate;
+      search.model = &*model;
+      search.cascade = cascade;
+      const SearchResult result = (*index)->Search(query, (*index)->self_score(q), scoring, search);
+      ASSERT_EQ(result.hits.size(), 10u);
+      for (size_t i = 0; i < result.hits.size(); ++i) {
+        EXPECT_EQ(result.hits[i].animation_id, expected[i].second) << "query " << q << " #" << i;
+        EXPECT_EQ(result.hits[i].score, expected[i].first);  // bit for bit
+      }
     }
   }
 }

@@ -791,9 +791,18 @@ TEST_P(SqliteStoreTest, InsertModelWithActivateSwitchesVersionAndLabelsTogether)
                                 {2, 3, 2},
                                 5.0,
                                 4,
-                                MakeAnimation(1).analysis.histograms};
-  const IndexedAnimation want_b{
-      b, "animation 2", {}, 8, {0, 3, 6}, {2, 3, 2}, 5.0, 4, MakeAnimation(2).analysis.histograms};
+                                MakeAnimation(1).analysis.histograms,
+                                MakeAnimation(1).frame_rate};
+  const IndexedAnimation want_b{b,
+                                "animation 2",
+                                {},
+                                8,
+                                {0, 3, 6},
+                                {2, 3, 2},
+                                5.0,
+                                4,
+                                MakeAnimation(2).analysis.histograms,
+                                MakeAnimation(2).frame_rate};
   EXPECT_EQ((*index3)[0], want_a);
   EXPECT_EQ((*index3)[1], want_b);
   ASSERT_EQ(index1->size(), 2u);
@@ -887,6 +896,8 @@ TEST_P(SqliteStoreTest, LabelsOfAnimationsDeletedDuringTrainingAreSkipped) {
   ASSERT_TRUE(index.ok());
   ASSERT_EQ(index->size(), 1u);
   EXPECT_EQ((*index)[0].animation_id, a);
+  // The frame rate comes with the labels: the frame codes are timed by it.
+  EXPECT_EQ((*index)[0].frame_rate, MakeAnimation(1).frame_rate);
 }
 
 TEST_P(SqliteStoreTest, AnimationsIngestedAfterTrainingAreListedUnlabelledUntilPut) {
