@@ -68,11 +68,12 @@ struct MethodSpec {
   // Benchmark-only experiment, 0 = off (one label per key frame): each key frame's label repeated
   // once per this many seconds it lasts (at least once).
   double label_step_seconds = 0;
-  // Benchmark-only experiment, 0 = off: the histogram channel scored by a Smith-Waterman
-  // alignment of per-frame codes (a K-means codebook of `codes` centres over the training
-  // corpus's histogram rows) instead of the subsequence DTW. The sequence holds one code per
-  // frame, or per codes_step seconds, or one per run of equal codes (codes_rle); rows are
-  // compared as cumulative histograms with codes_cdf; the gap costs codes_beta x the mean
+  // Benchmark-only experiment, 0 = off (the model's own frame codebook, MotionModelOptions::
+  // frame_codes as in the `motion` preset, is the chosen form of it): the histogram channel
+  // scored by a Smith-Waterman alignment of per-frame codes (a K-means codebook of `codes` centres
+  // over the training corpus's histogram rows) instead of the subsequence DTW. The sequence holds
+  // one code per frame, or per codes_step seconds, or one per run of equal codes (codes_rle); rows
+  // are compared as cumulative histograms with codes_cdf; the gap costs codes_beta x the mean
   // centre distance; codes_norm as `score`.
   int codes = 0;
   double codes_beta = 0.08;
