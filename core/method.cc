@@ -80,19 +80,42 @@ MethodOptions FusedMethod() {
   return method;
 }
 
+MethodOptions MotionMethod() {
+  MethodOptions method = FusedMethod();
+  method.name = "motion";
+  // The histogram channel by Smith-Waterman over frame codes instead of subsequence DTW
+  // (docs/method.md#frame-codes): one local aligner for both channels, so a clip matches the
+  // part of the candidate it was cut from on either; settings chosen on the retrieval
+  // benchmark's tuning part (docs/benchmarks.md#frame-codes).
+  // - One code per 1/30 s rather than per frame: a clip played at another rate (its rate known)
+  //   then gives its source's sequence, which Smith-Waterman, unlike DTW, cannot stretch to
+  //   (per frame, twice the rate and cropped ranks 0.72 of its sources first, per 1/30 s all).
+  //   1/20 s ranks as well and tells bodies apart slightly worse; one code per run of equal
+  //   codes as well, and worse.
+  // - 32 codes and the graph labels' gap: 16 and 64 codes, half and twice the gap ranked no
+  //   better per frame (not tried with the time step).
+  method.model.frame_codes = 32;
+  method.model.frame_code_gap_beta = 0.08;
+  method.model.frame_code_step_seconds = 1.0 / 30;
+  return method;
+}
+
 absl::StatusOr<MethodOptions> MethodByName(std::string_view name) {
   const std::string lower = absl::AsciiStrToLower(Sv(name));
   if (lower == "thesis") return ThesisMethod();
   if (lower == "default") return DefaultMethod();
   if (lower == "graphs") return GraphsMethod();
   if (lower == "fused") return FusedMethod();
+  if (lower == "motion") return MotionMethod();
   return absl::InvalidArgumentError(absl::StrCat(
       "unknown method '", Sv(name), "'; known methods: ", absl::StrJoin(MethodNames(), ", ")));
 }
 
 MethodOptions DefaultMethod() { return FusedMethod(); }
 
-std::vector<std::string> MethodNames() { return {"default", "fused", "graphs", "thesis"}; }
+std::vector<std::string> MethodNames() {
+  return {"default", "fused", "graphs", "motion", "thesis"};
+}
 
 absl::Status ValidateMethodScore(const MethodOptions& method) {
   if (const std::string error = OptionGroupError(method, OptionGroup::kScore); !error.empty()) {
@@ -102,6 +125,11 @@ absl::Status ValidateMethodScore(const MethodOptions& method) {
   if (w > 0 && !method.analysis.compute_histograms) {
     return absl::InvalidArgumentError(absl::StrCat(
         "histogram_weight = ", w, " needs histograms=true (the method computes no histograms)"));
+  }
+  if (method.model.frame_codes > 0 && !method.analysis.compute_histograms) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("frame_codes = ", method.model.frame_codes,
+                     " needs histograms=true (the codebook is trained on histogram rows)"));
   }
   return absl::OkStatus();
 }

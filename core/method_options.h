@@ -11,7 +11,7 @@
 namespace gallop {
 
 struct MethodOptions {
-  // "thesis", "graphs", "fused", or "custom" once a caller changed a field.
+  // "thesis", "graphs", "fused", "motion", or "custom" once a caller changed a field.
   std::string name = "thesis";
   // Strain, temporal and spatio-temporal segmentation (the evolving graph has no options).
   AnalysisOptions analysis;

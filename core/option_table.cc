@@ -337,6 +337,20 @@ std::vector<OptionSpec> BuildTable() {
   entries.push_back(Bool("distinct_prototypes", GALLOP_MEMBER(model.distinct_prototypes),
                          "Prototypes are distinct graphs")
                         .Group(kModel));
+  entries.push_back(Value("frame_codes", GALLOP_MEMBER(model.frame_codes), AtLeast(0),
+                          "Frame codebook size: K-means centres over histogram rows (0 = none)")
+                        .Group(kModel)
+                        .Undescribed("0"));
+  entries.push_back(Value("frame_code_gap_beta", GALLOP_MEMBER(model.frame_code_gap_beta),
+                          AtLeast(0),
+                          "Frame-code alignment gap cost, times the mean centre distance")
+                        .Group(kModel)
+                        .Undescribed("0.08"));
+  entries.push_back(Value("frame_code_step_seconds", GALLOP_MEMBER(model.frame_code_step_seconds),
+                          AtLeast(0),
+                          "Seconds between two frame codes (0 = one code per histogram row)")
+                        .Group(kModel)
+                        .Undescribed("0"));
   // Graph edit distance (GedOptions).
   entries.push_back(
       Enum("ged_mode", GALLOP_MEMBER(model.ged.mode),

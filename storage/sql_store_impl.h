@@ -314,7 +314,7 @@ absl::StatusOr<std::vector<IndexedAnimation>> ReadIndexed(auto& c, int64_t versi
   {
     GALLOP_ASSIGN_OR_RETURN(
         auto s, c.Prepare("SELECT a.id, a.name, a.num_frames, a.num_key_frames, l.labels, "
-                          "l.self_score FROM label_sequences l JOIN animations a ON "
+                          "l.self_score, a.frame_rate FROM label_sequences l JOIN animations a ON "
                           "a.id = l.animation_id WHERE l.model_version = ?1 "
                           "AND l.animation_id BETWEEN ?2 AND ?3 ORDER BY l.animation_id"));
     s.Bind(1, version).Bind(2, first_id).Bind(3, last_id);
@@ -331,6 +331,7 @@ absl::StatusOr<std::vector<IndexedAnimation>> ReadIndexed(auto& c, int64_t versi
           DecodeIntList(s.ColumnBlob(4), absl::StrCat("labels of animation ", r.animation_id,
                                                       " under model ", version)));
       r.self_score = s.ColumnDouble(5);
+      r.frame_rate = s.ColumnDouble(6);
       out.push_back(std::move(r));
     }
   }
