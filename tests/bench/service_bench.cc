@@ -29,9 +29,9 @@
 #include "core/method.h"
 #include "core/motion_model.h"
 #include "storage/open_store.h"
+#include "tests/bench/bench_stats.h"
 #include "tests/bench/corpus_seed.h"
 #include "tests/bench/synthetic_corpus.h"
-#include "tests/bench/bench_stats.h"
 #include "tests/server/gallopd_harness.h"
 #include "tests/test_support.h"
 
@@ -173,9 +173,9 @@ std::string PrepareDatabase(const std::string& prepared, const std::string& db_a
     std::fprintf(stderr, "seed: %s\n", s.ToString().c_str());
     return "";
   }
-  storage::OpenStoreOptions options;
-  options.durable_commits = false;
-  absl::StatusOr<storage::OpenedStore> opened = storage::OpenStore(db, options);
+  // Durable commits, as a server's: the time per insert printed below is a backend figure
+  // (docs/benchmarks.md#storage-backends). bulk_corpus writes larger corpora without them.
+  absl::StatusOr<storage::OpenedStore> opened = storage::OpenStore(db);
   if (!opened.ok()) return "";
   absl::StatusOr<bench::CorpusStatistics> stats = bench::FitCorpusStatistics(*opened->store);
   absl::StatusOr<int64_t> stored = opened->store->CountAnimations();
@@ -186,7 +186,9 @@ std::string PrepareDatabase(const std::string& prepared, const std::string& db_a
     std::fprintf(stderr, "could not synthesise the corpus: %s\n", s.ToString().c_str());
     return "";
   }
-  std::printf("synthesised %d animations in %.1f s\n", corpus, Ms(Clock::now() - t0) / 1000);
+  const double seconds = Ms(Clock::now() - t0) / 1000;
+  std::printf("synthesised %d animations in %.1f s (%.2f ms each)\n", corpus, seconds,
+              corpus > 0 ? 1000 * seconds / corpus : 0.0);
   return db;
 }
 
