@@ -40,9 +40,9 @@ run_target() {
   # quarantine (ASan's default is 256 MB) still catches a use after free within one input, and
   # lets freed memory be reused: Draco allocates MBs per frame, and mapping fresh pages for each
   # made the Draco targets 2.5 times slower.
-  # Leaks inside libassimp are suppressed (tests/fuzz/lsan_suppressions.txt says why).
+  # Leaks inside libassimp are suppressed (tests/lsan_suppressions.txt says why).
   OMP_NUM_THREADS=1 ASAN_OPTIONS=detect_leaks=1:quarantine_size_mb=16 \
-    LSAN_OPTIONS=suppressions=tests/fuzz/lsan_suppressions.txt:print_suppressions=0 \
+    LSAN_OPTIONS=suppressions=tests/lsan_suppressions.txt:print_suppressions=0 \
     UBSAN_OPTIONS=print_stacktrace=1 \
     "$build_dir/tests/fuzz/$target" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
     -print_final_stats=1 -artifact_prefix="$findings/" "$corpus" "tests/fuzz/corpus/$target" \
