@@ -30,7 +30,10 @@ bash deploy/lint-docker.sh
 bash deploy/build.sh build/asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGALLOP_SANITIZE=ON \
   -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1" \
   -DGALLOP_BUILD_BENCHMARKS=OFF -DGALLOP_BUILD_INTEGRATION_TESTS=OFF
+# Leaks inside libassimp are suppressed (tests/lsan_suppressions.txt says why).
+lsan_suppressions="$PWD/tests/lsan_suppressions.txt"
 (cd build/asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+  LSAN_OPTIONS="suppressions=$lsan_suppressions:print_suppressions=0" \
   ctest --output-on-failure -j "$(nproc)" -L unit --timeout 900)
 
 # The fuzz tree builds only the libraries the targets read with (core io, model, storage codecs,

@@ -9,15 +9,9 @@ function(gallop_add_test name)
   endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} gallop_test_support GTest::gtest GTest::gtest_main GTest::gmock)
-  set(environment "GALLOP_SOURCE_DIR=${PROJECT_SOURCE_DIR};GALLOP_BINARY_DIR=${PROJECT_BINARY_DIR}")
-  if(GALLOP_SANITIZE)
-    # Leaks inside Debian libraries Gallop cannot free (the file says which and why).
-    string(APPEND environment
-      ";LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tests/lsan_suppressions.txt:print_suppressions=0")
-  endif()
   gtest_discover_tests(${name}
     PROPERTIES LABELS ${ARG_LABEL}
-    ENVIRONMENT "${environment}"
+    ENVIRONMENT "GALLOP_SOURCE_DIR=${PROJECT_SOURCE_DIR};GALLOP_BINARY_DIR=${PROJECT_BINARY_DIR}"
     DISCOVERY_TIMEOUT 60)
 endfunction()
 
