@@ -12,8 +12,7 @@ namespace gallop::bench {
 // median, 1 the maximum.
 inline double Percentile(std::vector<double> values, double q) {
   std::sort(values.begin(), values.end());
-  const size_t i =
-      std::min(values.size() - 1, static_cast<size_t>(q * (values.size() - 1) + 0.5));
+  const size_t i = std::min(values.size() - 1, static_cast<size_t>(q * (values.size() - 1) + 0.5));
   return values[i];
 }
 
