@@ -80,14 +80,29 @@ TriangleMatrix GridTriangles(int side);
 // has one letter per node, 'd' deformed and anything else rigid; nodes past its end are rigid.
 Graph MakeGraph(int n, std::vector<std::pair<int32_t, int32_t>> edges, std::string_view kinds = "");
 
-// The status of an absl::Status or absl::StatusOr<T>, for the matchers below.
-inline const absl::Status& StatusOf(const absl::Status& status) { return status; }
+// How the matchers below read the status of a `T`: Read(const T&) returns the absl::Status (or
+// something that binds to a const absl::Status&). Defined here for absl::Status and
+// absl::StatusOr<T>; a header that brings in another status type specialises it for that type
+// (tests/server/grpc_status_matchers.h: grpc::Status). Using a matcher on a type with no
+// specialisation does not compile.
 template <typename T>
-const absl::Status& StatusOf(const absl::StatusOr<T>& status_or) {
-  return status_or.status();
+struct StatusReader;
+template <>
+struct StatusReader<absl::Status> {
+  static const absl::Status& Read(const absl::Status& status) { return status; }
+};
+template <typename T>
+struct StatusReader<absl::StatusOr<T>> {
+  static const absl::Status& Read(const absl::StatusOr<T>& status_or) { return status_or.status(); }
+};
+
+// The status of `value`, for the matchers below.
+template <typename T>
+decltype(auto) StatusOf(const T& value) {
+  return StatusReader<T>::Read(value);
 }
 
-// Matches an OK absl::Status or absl::StatusOr; a failure prints the status.
+// Matches an OK status (any type StatusReader reads); a failure prints the status.
 //   ASSERT_THAT(store->DeleteAnimation(id), IsOk());
 MATCHER(IsOk, negation ? "is not OK" : "is OK") {
   const absl::Status& status = ::gallop::testing::StatusOf(arg);
@@ -95,8 +110,8 @@ MATCHER(IsOk, negation ? "is not OK" : "is OK") {
   return status.ok();
 }
 
-// Matches an absl::Status or absl::StatusOr whose code is `code` and, in the two-argument form,
-// whose message matches `message_matcher` (a string or a matcher of std::string).
+// Matches a status (any type StatusReader reads) whose code is `code` and, in the two-argument
+// form, whose message matches `message_matcher` (a string or a matcher of std::string).
 //   EXPECT_THAT(Decode(blob), StatusIs(absl::StatusCode::kDataLoss, HasSubstr("truncated")));
 MATCHER_P(StatusIs, code,
           std::string(negation ? "has a code other than " : "has code ") +

@@ -105,7 +105,7 @@ TEST_F(SyntheticCorpusTest, AServerOnTheWrittenCorpusRanksItAll) {
   ASSERT_NE(server, nullptr) << error;
   auto stub = server->NewStub();
   v1::QueryResponse response;
-  ASSERT_TRUE(testing::QueryById(*stub, expected, 5, &response).ok());
+  ASSERT_THAT(testing::QueryById(*stub, expected, 5, &response), IsOk());
   EXPECT_EQ(response.candidates(), expected);
   EXPECT_EQ(response.results_size(), 5);
   stub.reset();

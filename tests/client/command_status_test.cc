@@ -2,8 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/test_support.h"
+
 namespace gallop::client {
 namespace {
+
+using ::gallop::testing::IsOk;
+using ::gallop::testing::StatusIs;
 
 TEST(CommandStatusTest, OkExitsZero) { EXPECT_EQ(ExitCodeFor(absl::OkStatus()), kExitOk); }
 
@@ -15,16 +20,18 @@ TEST(CommandStatusTest, InputErrorsExitOne) {
 
 TEST(CommandStatusTest, MarkedUsageErrorsExitTwoAndKeepCodeAndMessage) {
   const absl::Status usage = UsageError("bad flag");
-  EXPECT_EQ(usage.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(usage, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_EQ(usage.message(), "bad flag");
   EXPECT_EQ(ExitCodeFor(usage), kExitUsageError);
   const absl::Status marked = AsUsageError(absl::OutOfRangeError("rest_frame = 99"));
-  EXPECT_EQ(marked.code(), absl::StatusCode::kOutOfRange);
+  EXPECT_THAT(marked, StatusIs(absl::StatusCode::kOutOfRange));
   EXPECT_EQ(marked.message(), "rest_frame = 99");
   EXPECT_EQ(ExitCodeFor(marked), kExitUsageError);
 }
 
-TEST(CommandStatusTest, MarkingOkLeavesItOk) { EXPECT_TRUE(AsUsageError(absl::OkStatus()).ok()); }
+TEST(CommandStatusTest, MarkingOkLeavesItOk) {
+  EXPECT_THAT(AsUsageError(absl::OkStatus()), IsOk());
+}
 
 }  // namespace
 }  // namespace gallop::client

@@ -34,6 +34,7 @@ using ::testing::AllOf;
 using ::testing::HasSubstr;
 
 using RunResult = testing::CommandResult;
+using ::gallop::testing::IsOk;
 
 std::string ReadText(const fs::path& path) { return testing::ReadTextFile(path); }
 
@@ -82,9 +83,9 @@ TEST_F(GallopCliTest, EveryInputFormGivesTheSameKeyFrames) {
   const fs::path pc2 = dir_.path() / "tube.pc2";
   const fs::path objdir = dir_.path() / "objdir";
   const fs::path drcdir = dir_.path() / "drcdir";
-  ASSERT_TRUE(WriteObjPc2(tube(), pc2).ok());
-  ASSERT_TRUE(WriteObjFolder(tube(), objdir).ok());
-  ASSERT_TRUE(WriteDracoFolder(tube(), drcdir).ok());
+  ASSERT_THAT(WriteObjPc2(tube(), pc2), IsOk());
+  ASSERT_THAT(WriteObjFolder(tube(), objdir), IsOk());
+  ASSERT_THAT(WriteDracoFolder(tube(), drcdir), IsOk());
 
   const RunResult from_pc2 =
       RunGallop(dir_.path(), {"analyze", "--method", "thesis", "--json", pc2.string()});
@@ -104,15 +105,15 @@ TEST_F(GallopCliTest, EveryInputFormGivesTheSameKeyFrames) {
   // The MDD point cache and the PLY frames keep the triangle order too.
   const fs::path mdd = dir_.path() / "cache" / "tube.mdd";
   fs::create_directories(mdd.parent_path());
-  ASSERT_TRUE(WriteObjMdd(tube(), mdd).ok());
+  ASSERT_THAT(WriteObjMdd(tube(), mdd), IsOk());
   const fs::path plydir = dir_.path() / "plydir";
   fs::create_directories(plydir);
   const std::vector<std::array<uint8_t, 3>> grey(tube().num_triangles(), {{9, 9, 9}});
   for (int p = 0; p < tube().num_frames(); ++p) {
     const PositionMatrix frame = tube().frame(p);
-    ASSERT_TRUE(WritePlyWithFaceColors(plydir / ("frame_" + std::to_string(p) + ".ply"), frame,
-                                       tube().triangles(), grey)
-                    .ok());
+    ASSERT_THAT(WritePlyWithFaceColors(plydir / ("frame_" + std::to_string(p) + ".ply"), frame,
+                                       tube().triangles(), grey),
+                IsOk());
   }
   for (const fs::path& input : {mdd, plydir}) {
     const RunResult r =
@@ -141,7 +142,7 @@ TEST_F(GallopCliTest, EveryInputFormGivesTheSameKeyFrames) {
 TEST_F(GallopCliTest, GltfInputGivesTheKeyFramesOfItsObjPc2AndNeedsAnAnimationWhenSeveral) {
   const DeformingMesh tube = testing::RoundedTo4096ths(GallopCliTest::tube());
   const fs::path pc2 = dir_.path() / "tube.pc2";
-  ASSERT_TRUE(WriteObjPc2(tube, pc2).ok());
+  ASSERT_THAT(WriteObjPc2(tube, pc2), IsOk());
   testing::GltfBuilder one = testing::MorphTargetFile(tube, 30, "bend");
   ASSERT_TRUE(one.Write(dir_.path() / "tube.glb", true));
   // The same clip, second of two in a .gltf with its buffer in tube2.bin.
@@ -187,9 +188,9 @@ TEST_F(GallopCliTest, FbxInputGivesTheKeyFramesOfTheGltfItWasExportedFrom) {
   model.model().nodes[2].translation.clear();
   ASSERT_TRUE(model.Write(dir_.path() / "wave.glb", true));
   const absl::StatusOr<std::string> fbx = testing::FbxBytes(model);
-  ASSERT_TRUE(fbx.ok()) << fbx.status();
+  ASSERT_THAT(fbx, IsOk());
   const fs::path file = dir_.path() / "wave.fbx";
-  ASSERT_TRUE(WriteStringToFile(file, *fbx).ok());
+  ASSERT_THAT(WriteStringToFile(file, *fbx), IsOk());
 
   const RunResult glb = RunGallop(dir_.path(), {"analyze", "--method", "thesis", "--json",
                                                 (dir_.path() / "wave.glb").string()});
@@ -210,7 +211,7 @@ TEST_F(GallopCliTest, FbxInputGivesTheKeyFramesOfTheGltfItWasExportedFrom) {
 
 TEST_F(GallopCliTest, TextSummaryListsTheEvolvingGraph) {
   const fs::path pc2 = dir_.path() / "tube.pc2";
-  ASSERT_TRUE(WriteObjPc2(tube(), pc2).ok());
+  ASSERT_THAT(WriteObjPc2(tube(), pc2), IsOk());
   const RunResult r = RunGallop(dir_.path(), {"analyze", "--method", "thesis", "-v", pc2.string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("Evolving graph: 5 key frames"));
@@ -224,7 +225,7 @@ TEST_F(GallopCliTest, TextSummaryListsTheEvolvingGraph) {
 // --method-option or analysis flag overrides one setting of it.
 TEST_F(GallopCliTest, AnalyzeRunsTheDefaultMethodUnlessTold) {
   const fs::path pc2 = dir_.path() / "tube.pc2";
-  ASSERT_TRUE(WriteObjPc2(tube(), pc2).ok());
+  ASSERT_THAT(WriteObjPc2(tube(), pc2), IsOk());
   const RunResult r = RunGallop(dir_.path(), {"analyze", "--json", pc2.string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json options = nlohmann::json::parse(r.out)["options"];
@@ -254,7 +255,7 @@ TEST_F(GallopCliTest, MissingInputExitsWithOneNamingThePath) {
 
 TEST_F(GallopCliTest, CorruptPc2ExitsWithOneNamingTheFile) {
   const fs::path pc2 = dir_.path() / "broken.pc2";
-  ASSERT_TRUE(WriteObjPc2(tube(), pc2).ok());
+  ASSERT_THAT(WriteObjPc2(tube(), pc2), IsOk());
   fs::resize_file(pc2, fs::file_size(pc2) - 7);  // truncated mid-frame
   const RunResult r = RunGallop(dir_.path(), {"analyze", "--json", pc2.string()});
   EXPECT_EQ(r.exit_code, 1);
@@ -264,7 +265,7 @@ TEST_F(GallopCliTest, CorruptPc2ExitsWithOneNamingTheFile) {
 
 TEST_F(GallopCliTest, UsageErrorsExitWithTwo) {
   const fs::path pc2 = dir_.path() / "tube.pc2";
-  ASSERT_TRUE(WriteObjPc2(tube(), pc2).ok());
+  ASSERT_THAT(WriteObjPc2(tube(), pc2), IsOk());
   EXPECT_EQ(RunGallop(dir_.path(), {"analyze", "--theta1", "1.5", pc2.string()}).exit_code, 2);
   EXPECT_EQ(RunGallop(dir_.path(), {"analyze", "--normalization", "cubic", pc2.string()}).exit_code,
             2);
@@ -287,7 +288,7 @@ TEST_F(GallopCliTest, VersionPrintsTheProjectVersion) {
 TEST_F(GallopCliTest, PlyOutWritesOneColouredPlyPerKeyFrame) {
   const fs::path pc2 = dir_.path() / "tube.pc2";
   const fs::path plys = dir_.path() / "plys";
-  ASSERT_TRUE(WriteObjPc2(tube(), pc2).ok());
+  ASSERT_THAT(WriteObjPc2(tube(), pc2), IsOk());
   const RunResult r =
       RunGallop(dir_.path(), {"analyze", "--json", "--ply-out", plys.string(), pc2.string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -337,7 +338,7 @@ TEST_F(GallopCliTest, CompletionScriptCompletesSubcommandsTheirFlagsAndGallopdsF
 TEST_F(GallopCliTest, PngOutWritesTheDissimilarityPicture) {
   const fs::path pc2 = dir_.path() / "tube.pc2";
   const fs::path png = dir_.path() / "ds.png";
-  ASSERT_TRUE(WriteObjPc2(tube(), pc2).ok());
+  ASSERT_THAT(WriteObjPc2(tube(), pc2), IsOk());
   const RunResult r = RunGallop(dir_.path(), {"analyze", "--png-out", png.string(), pc2.string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string bytes = ReadText(png);
@@ -389,7 +390,7 @@ TEST_F(GallopCliTest, SynthRejectsUnknownNamesWithTwo) {
 
 TEST_F(GallopCliTest, BriefPrintsOneRowNamedAfterTheFile) {
   const fs::path pc2 = dir_.path() / "tube520.pc2";
-  ASSERT_TRUE(WriteObjPc2(tube(), pc2).ok());
+  ASSERT_THAT(WriteObjPc2(tube(), pc2), IsOk());
   const RunResult r =
       RunGallop(dir_.path(), {"analyze", "--brief", "--brief-header", pc2.string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;

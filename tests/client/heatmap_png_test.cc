@@ -10,6 +10,8 @@
 namespace gallop::client {
 namespace {
 
+using ::gallop::testing::IsOk;
+using ::gallop::testing::StatusIs;
 using ::testing::HasSubstr;
 
 Eigen::MatrixXd Ramp(int rows, int cols) {
@@ -26,10 +28,10 @@ TEST(HeatmapPngTest, WrittenFileReadsBackWithTheExpectedSizeAndPixels) {
   HeatmapOptions options;
   options.cell_pixels = 5;
   const auto path = dir.path() / "ramp.png";
-  ASSERT_TRUE(WriteHeatmapPng(path, values, options).ok());
+  ASSERT_THAT(WriteHeatmapPng(path, values, options), IsOk());
 
   const absl::StatusOr<RgbImage> image = ReadPng(path);
-  ASSERT_TRUE(image.ok()) << image.status();
+  ASSERT_THAT(image, IsOk());
   EXPECT_EQ(image->width, 9 * 5);
   EXPECT_EQ(image->height, 6 * 5);
   // The minimum and maximum cells take the two ends of the colormap.
@@ -101,19 +103,19 @@ TEST(HeatmapPngTest, ViridisRunsFromDarkToBright) {
 TEST(HeatmapPngTest, EmptyMatrixIsRejectedWithTheFileName) {
   testing::TempDir dir;
   const absl::Status status = WriteHeatmapPng(dir.path() / "empty.png", Eigen::MatrixXd(0, 0));
-  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(status.message(), HasSubstr("empty.png"));
 }
 
 TEST(HeatmapPngTest, ReadingAMissingOrCorruptFileNamesIt) {
   testing::TempDir dir;
-  EXPECT_EQ(ReadPng(dir.path() / "missing.png").status().code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(ReadPng(dir.path() / "missing.png"), StatusIs(absl::StatusCode::kNotFound));
   const auto bad = dir.path() / "bad.png";
   std::FILE* f = std::fopen(bad.c_str(), "wb");
   std::fputs("not a png at all", f);
   std::fclose(f);
   const auto status = ReadPng(bad).status();
-  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(status.message(), HasSubstr("bad.png"));
 }
 

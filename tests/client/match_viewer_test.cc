@@ -23,6 +23,8 @@
 namespace gallop::client {
 namespace {
 
+using ::gallop::testing::IsOk;
+using ::gallop::testing::StatusIs;
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
 
@@ -49,7 +51,7 @@ TEST(MatchViewerTest, LargeMeshesShipFewerFramesButAlwaysOne) {
 // window.GALLOP_MATCHES of a written matches.js.
 nlohmann::json ReadPageData(const std::filesystem::path& dir) {
   absl::StatusOr<std::string> text = ReadFileToString(dir / "matches.js");
-  EXPECT_TRUE(text.ok()) << text.status();
+  EXPECT_THAT(text, IsOk());
   const std::string prefix = "window.GALLOP_MATCHES = ";
   EXPECT_EQ(text->rfind(prefix, 0), 0u);
   const size_t end = text->rfind(';');
@@ -66,7 +68,7 @@ std::string Unbase64(const nlohmann::json& field) {
 void ExpectAnimationMatchesMesh(const nlohmann::json& a, const std::string& path) {
   SCOPED_TRACE(path);
   absl::StatusOr<DeformingMesh> mesh = ReadDeformingMesh(path);
-  ASSERT_TRUE(mesh.ok()) << mesh.status();
+  ASSERT_THAT(mesh, IsOk());
   EXPECT_EQ(a["name"], path);
   EXPECT_EQ(a["frames"], mesh->num_frames());
   EXPECT_EQ(a["vertices"], mesh->num_vertices());
@@ -103,14 +105,14 @@ TEST(MatchViewerTest, RankHtmlOutWritesThePageWithTheRankingsFramesAndRanges) {
   flags.json = true;
   flags.html_out = (out.path() / "view").string();
   std::ostringstream json_out, log;
-  ASSERT_TRUE(RunRank(flags, json_out, log).ok()) << log.str();
+  ASSERT_THAT(RunRank(flags, json_out, log), IsOk()) << log.str();
   const nlohmann::json ranking = nlohmann::json::parse(json_out.str());
 
   for (const char* file : {"index.html", "match_viewer.js", "three.js", "matches.js"}) {
     EXPECT_TRUE(std::filesystem::is_regular_file(out.path() / "view" / file)) << file;
   }
   absl::StatusOr<std::string> html = ReadFileToString(out.path() / "view" / "index.html");
-  ASSERT_TRUE(html.ok());
+  ASSERT_THAT(html, IsOk());
   EXPECT_THAT(*html, HasSubstr("<script src=\"matches.js\"></script>"));
 
   const nlohmann::json page = ReadPageData(out.path() / "view");
@@ -137,7 +139,7 @@ TEST(MatchViewerTest, RankHtmlOutWritesThePageWithTheRankingsFramesAndRanges) {
 
 TEST(MatchViewerTest, AMatchedRangeOutsideTheAnimationIsAnErrorNamingIt) {
   absl::StatusOr<DeformingMesh> mesh = ReadDeformingMesh(Files::Get().Path("pony-head-nod-syn"));
-  ASSERT_TRUE(mesh.ok()) << mesh.status();
+  ASSERT_THAT(mesh, IsOk());
   MatchViewerPage page;
   page.query = {"query.obj", &*mesh, {}};
   ViewerMatch m;
@@ -146,22 +148,21 @@ TEST(MatchViewerTest, AMatchedRangeOutsideTheAnimationIsAnErrorNamingIt) {
   m.animation = {"head-nod.obj", &*mesh, {}};
   page.matches.push_back(m);
   EXPECT_THAT(MatchViewerData(page).status(),
-              testing::StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("head-nod.obj")));
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("head-nod.obj")));
 }
 
 TEST(MatchViewerTest, KeyFrameColoursThatDoNotFitTheMeshAreAnError) {
   absl::StatusOr<DeformingMesh> mesh = ReadDeformingMesh(Files::Get().Path("pony-head-nod-syn"));
-  ASSERT_TRUE(mesh.ok()) << mesh.status();
+  ASSERT_THAT(mesh, IsOk());
   MatchViewerPage page;
   page.query = {"query.obj", &*mesh, {ViewerKeyFrame{{0, 15}, std::vector<FaceColor>(3)}}};
-  EXPECT_THAT(
-      MatchViewerData(page).status(),
-      testing::StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("query.obj: key frame 0")));
+  EXPECT_THAT(MatchViewerData(page).status(),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("query.obj: key frame 0")));
 }
 
 TEST(MatchViewerTest, OnlyTheFirstTwelveMatchesGetPanels) {
   absl::StatusOr<DeformingMesh> mesh = ReadDeformingMesh(Files::Get().Path("pony-head-nod-syn"));
-  ASSERT_TRUE(mesh.ok()) << mesh.status();
+  ASSERT_THAT(mesh, IsOk());
   MatchViewerPage page;
   page.query = {"query.obj", &*mesh, {}};
   for (int i = 0; i < kMaxMatchPanels + 3; ++i) {
@@ -171,7 +172,7 @@ TEST(MatchViewerTest, OnlyTheFirstTwelveMatchesGetPanels) {
     page.matches.push_back(m);
   }
   absl::StatusOr<nlohmann::ordered_json> data = MatchViewerData(page);
-  ASSERT_TRUE(data.ok()) << data.status();
+  ASSERT_THAT(data, IsOk());
   EXPECT_EQ((*data)["matches"].size(), static_cast<size_t>(kMaxMatchPanels));
   // Nothing matched: every frame of the query is shown, in grey (no key frames).
   EXPECT_EQ((*data)["query"]["shown_frames"].size(), 16u);

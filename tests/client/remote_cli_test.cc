@@ -30,6 +30,7 @@ using ::testing::HasSubstr;
 using ::testing::Not;
 
 using RunResult = testing::CommandResult;
+using ::gallop::testing::IsOk;
 
 // Runs `gallop args...` with GALLOP_SERVER unset (every call names its server), stdout through
 // the pipe and stderr through a file in `scratch`.
@@ -538,10 +539,10 @@ TEST_F(RemoteCliTest, UpdateRenamesAndRetagsAndListFullShowsWhatShowShows) {
 TEST_F(RemoteCliTest, GltfClipIngestsAsTheSameAnimationAsItsObjPc2) {
   StartServer();
   absl::StatusOr<DeformingMesh> walk = ReadObjPc2(SynthPath("pony", "walk"));
-  ASSERT_TRUE(walk.ok()) << walk.status();
+  ASSERT_THAT(walk, IsOk());
   const DeformingMesh rounded = testing::RoundedTo4096ths(*walk);
   const fs::path pc2 = dir_.path() / "walk.obj";
-  ASSERT_TRUE(WriteObjPc2(rounded, pc2).ok());
+  ASSERT_THAT(WriteObjPc2(rounded, pc2), IsOk());
   testing::GltfBuilder gltf = testing::MorphTargetFile(rounded, 30, "walk");
   gltf.AddChannel(1, "idle", 0, "translation", {0, 1}, {0, 0, 0, 0, 0, 0});
   const fs::path file = dir_.path() / "pony.glb";

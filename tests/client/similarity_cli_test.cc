@@ -29,6 +29,8 @@
 namespace gallop::client {
 namespace {
 
+using ::gallop::testing::IsOk;
+using ::gallop::testing::StatusIs;
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
 
@@ -39,7 +41,7 @@ const AnalyzedAnimation& Analyzed(const std::string& name) {
     std::ostringstream log;
     absl::StatusOr<AnalyzedAnimation> a =
         ReadAndAnalyze(Files::Get().Path(name), {}, GraphsMethod().analysis, log, false);
-    EXPECT_TRUE(a.ok()) << a.status();
+    EXPECT_THAT(a, IsOk());
     it = cache->emplace(name, *std::move(a)).first;
   }
   return it->second;
@@ -76,7 +78,7 @@ TEST(SimilarityCliTest, AnAnimationComparedWithItselfHasRhoOneAndMatchesEveryFra
   const AnalyzedAnimation& tube = Analyzed(kTube522Name);
   absl::StatusOr<CompareReport> r =
       CompareAnimations(tube, tube, GraphsMethod(), nullptr, Aligner::kSmithWaterman);
-  ASSERT_TRUE(r.ok()) << r.status();
+  ASSERT_THAT(r, IsOk());
   EXPECT_DOUBLE_EQ(r->rho, 1.0);
   EXPECT_DOUBLE_EQ(r->delta_ab, r->delta_aa);
   EXPECT_EQ(r->mode, "pairwise");
@@ -91,12 +93,13 @@ TEST(SimilarityCliTest, ModelModeRhoIsSymmetricAndWithinZeroOne) {
   const AnalyzedAnimation& a = Analyzed(kTube520Name);
   const AnalyzedAnimation& b = Analyzed(kTube522Name);
   absl::StatusOr<MotionModel> model = TrainOnAnimations({a, b}, GraphsMethod());
-  ASSERT_TRUE(model.ok()) << model.status();
+  ASSERT_THAT(model, IsOk());
   absl::StatusOr<CompareReport> ab =
       CompareAnimations(a, b, GraphsMethod(), &*model, Aligner::kSmithWaterman);
   absl::StatusOr<CompareReport> ba =
       CompareAnimations(b, a, GraphsMethod(), &*model, Aligner::kSmithWaterman);
-  ASSERT_TRUE(ab.ok() && ba.ok());
+  ASSERT_THAT(ab, IsOk());
+  ASSERT_THAT(ba, IsOk());
   EXPECT_EQ(ab->mode, "model");
   EXPECT_DOUBLE_EQ(ab->rho, ba->rho);
   EXPECT_GE(ab->rho, 0.0);
@@ -109,7 +112,7 @@ TEST(SimilarityCliTest, MdtwMatchesRunFromFirstToLastFramesAndDtwGivesADistance)
   const AnalyzedAnimation& b = Analyzed("pony-walk-syn");
   for (Aligner aligner : {Aligner::kDtw, Aligner::kMdtw}) {
     absl::StatusOr<CompareReport> r = CompareAnimations(a, b, GraphsMethod(), nullptr, aligner);
-    ASSERT_TRUE(r.ok()) << r.status();
+    ASSERT_THAT(r, IsOk());
     EXPECT_EQ(r->aligner, AlignerName(aligner));
     ASSERT_TRUE(r->dtw_distance.has_value());
     EXPECT_GE(*r->dtw_distance, 0.0);
@@ -135,7 +138,7 @@ TEST(SimilarityCliTest, RankCorpusPutsTheQueryFirstAndOrdersByRho) {
   std::vector<AnalyzedAnimation> corpus = {Analyzed(kTube520Name), Analyzed("pony-walk-syn"),
                                            Analyzed(kTube522Name), Analyzed("pony-head-nod-syn")};
   absl::StatusOr<MotionModel> model = TrainOnAnimations(corpus, GraphsMethod());
-  ASSERT_TRUE(model.ok()) << model.status();
+  ASSERT_THAT(model, IsOk());
   const RankReport report = RankCorpus(Analyzed("pony-walk-syn"), corpus, *model, GraphsMethod());
   ASSERT_EQ(report.results.size(), 4u);
   EXPECT_EQ(report.results[0].path, Files::Get().Path("pony-walk-syn"));
@@ -155,7 +158,7 @@ TEST(SimilarityCliTest, TheFusedMethodRanksByTheMixOfRhoAndHistogramAffinity) {
     std::ostringstream log;
     absl::StatusOr<AnalyzedAnimation> a =
         ReadAndAnalyze(Files::Get().Path(name), {}, fused.analysis, log, false);
-    EXPECT_TRUE(a.ok()) << a.status();
+    EXPECT_THAT(a, IsOk());
     return *std::move(a);
   };
   std::vector<AnalyzedAnimation> corpus = {analyzed(kTube520Name), analyzed("pony-walk-syn"),
@@ -168,7 +171,7 @@ TEST(SimilarityCliTest, TheFusedMethodRanksByTheMixOfRhoAndHistogramAffinity) {
     EXPECT_EQ(a.histograms.cols(), 16) << a.path;
   }
   absl::StatusOr<MotionModel> model = TrainOnAnimations(corpus, fused);
-  ASSERT_TRUE(model.ok()) << model.status();
+  ASSERT_THAT(model, IsOk());
   const RankReport report = RankCorpus(corpus[1], corpus, *model, fused);
   ASSERT_EQ(report.results.size(), 4u);
   EXPECT_EQ(report.results[0].path, corpus[1].path);
@@ -200,7 +203,7 @@ TEST(SimilarityCliTest, FusedRankJsonCarriesScoreAndHistogramAffinity) {
   const absl::Status s = RunCli({"rank", Files::Get().Path("pony-walk-syn"), Files::Get().dir(),
                                  "--json", "-q", "--method", "fused"},
                                 &out);
-  ASSERT_TRUE(s.ok()) << s;
+  ASSERT_THAT(s, IsOk());
   const nlohmann::json j = nlohmann::json::parse(out);
   EXPECT_EQ(j["method"], "fused");
   ASSERT_EQ(j["results"].size(), 4u);
@@ -232,7 +235,7 @@ TEST(SimilarityCliTest, CompareJsonHasRhoDeltasMatchedFramesTimingsAndWritesTheP
   const std::string b = Files::Get().Path("pony-walk-syn");
   std::string out;
   const absl::Status s = RunCli({"compare", a, b, "--json", "-q", "--png-out", png}, &out);
-  ASSERT_TRUE(s.ok()) << s;
+  ASSERT_THAT(s, IsOk());
   const nlohmann::json j = nlohmann::json::parse(out);
   EXPECT_EQ(j["a"], a);
   EXPECT_EQ(j["mode"], "pairwise");
@@ -252,7 +255,7 @@ TEST(SimilarityCliTest, CompareJsonHasRhoDeltasMatchedFramesTimingsAndWritesTheP
   EXPECT_TRUE(j["timings_ms"].contains("png"));
   // Rows are A's 60 frames, columns B's 16, framed by axes, a colour bar and a legend.
   absl::StatusOr<RgbImage> image = ReadPng(png);
-  ASSERT_TRUE(image.ok()) << image.status();
+  ASSERT_THAT(image, IsOk());
   const int cell = HeatmapCellPixels(60, 16, HeatmapOptions());
   EXPECT_GT(image->width, 16 * cell);
   EXPECT_GT(image->height, 60 * cell);
@@ -264,7 +267,7 @@ TEST(SimilarityCliTest, CompareTextNamesRhoAndTheMatchedFrames) {
   std::string out;
   const std::string a = Files::Get().Path(kTube522Name);
   const absl::Status s = RunCli({"compare", a, a, "-q", "--aligner", "mdtw"}, &out);
-  ASSERT_TRUE(s.ok()) << s;
+  ASSERT_THAT(s, IsOk());
   EXPECT_THAT(out, HasSubstr("rho = 1.0000"));
   EXPECT_THAT(out, HasSubstr("mdtw distance = 0.0000"));
   EXPECT_THAT(out, HasSubstr("A frames    0-59   <-> B frames    0-59"));
@@ -275,7 +278,7 @@ TEST(SimilarityCliTest, TrainWritesAModelThatRankUsesQueryFirst) {
   const std::string model = (tmp.path() / "model.bin").string();
   std::string out;
   absl::Status s = RunCli({"train", Files::Get().dir(), "--out", model, "--json", "-q"}, &out);
-  ASSERT_TRUE(s.ok()) << s;
+  ASSERT_THAT(s, IsOk());
   const nlohmann::json train = nlohmann::json::parse(out);
   ASSERT_EQ(train["animations"].size(), 4u);
   int key_frames = 0;
@@ -285,11 +288,11 @@ TEST(SimilarityCliTest, TrainWritesAModelThatRankUsesQueryFirst) {
   std::ifstream in(model, std::ios::binary);
   const std::string blob((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   EXPECT_EQ(static_cast<int64_t>(blob.size()), train["bytes"].get<int64_t>());
-  ASSERT_TRUE(MotionModel::Deserialize(blob).ok());
+  ASSERT_THAT(MotionModel::Deserialize(blob), IsOk());
 
   const std::string query = Files::Get().Path("pony-head-nod-syn");
   s = RunCli({"rank", query, Files::Get().dir(), "--model", model, "--json", "-q"}, &out);
-  ASSERT_TRUE(s.ok()) << s;
+  ASSERT_THAT(s, IsOk());
   const nlohmann::json rank = nlohmann::json::parse(out);
   EXPECT_EQ(rank["model"], model);
   const auto& results = rank["results"];
@@ -307,7 +310,7 @@ TEST(SimilarityCliTest, RankWithoutAModelTrainsOneOnTheCorpusAndHonoursTop) {
   const std::string query = Files::Get().Path(kTube520Name);
   const absl::Status s =
       RunCli({"rank", query, Files::Get().dir(), "--top", "2", "--json", "-q"}, &out);
-  ASSERT_TRUE(s.ok()) << s;
+  ASSERT_THAT(s, IsOk());
   const nlohmann::json j = nlohmann::json::parse(out);
   EXPECT_EQ(j["model"], "");
   ASSERT_EQ(j["results"].size(), 2u);
@@ -323,7 +326,7 @@ TEST(SimilarityCliTest, ThesisMethodIsTheSpecAndGivenFlagsOverrideThePreset) {
                         "--tau-s", "0.3", "--method-option", "num_clusters=3"};
   app.parse(8, argv);
   absl::StatusOr<MethodOptions> method = ResolveMethod(flags);
-  ASSERT_TRUE(method.ok()) << method.status();
+  ASSERT_THAT(method, IsOk());
   MethodOptions expected = ThesisMethod();
   expected.analysis.spatiotemporal.tau_s = 0.3;
   expected.model.num_clusters = 3;
@@ -336,7 +339,7 @@ TEST(SimilarityCliTest, ThesisMethodIsTheSpecAndGivenFlagsOverrideThePreset) {
   const char* plain_argv[] = {"gallop", "x", "--method", "thesis"};
   plain_app.parse(4, plain_argv);
   method = ResolveMethod(plain);
-  ASSERT_TRUE(method.ok());
+  ASSERT_THAT(method, IsOk());
   EXPECT_EQ(DescribeMethod(*method), DescribeMethod(ThesisMethod()));
   EXPECT_EQ(method->name, "thesis");
 }
@@ -353,14 +356,14 @@ TEST(SimilarityCliTest, BadMethodInputOrModelFailWithTheRightCodeAndName) {
 
   const std::string missing = Files::Get().dir() + "/missing.obj";
   s = RunCli({"compare", a, missing, "-q"}, &out);
-  EXPECT_EQ(s.code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(s, StatusIs(absl::StatusCode::kNotFound));
   EXPECT_THAT(s.message(), HasSubstr(missing));
 
   testing::TempDir tmp;
   const std::string model = (tmp.path() / "corrupt.bin").string();
   std::ofstream(model) << "not a model";
   s = RunCli({"compare", a, a, "--model", model, "-q"}, &out);
-  EXPECT_EQ(s.code(), absl::StatusCode::kDataLoss);
+  EXPECT_THAT(s, StatusIs(absl::StatusCode::kDataLoss));
   EXPECT_THAT(s.message(), HasSubstr(model));
   EXPECT_EQ(ExitCodeFor(s), kExitInputError);
 }
@@ -368,13 +371,13 @@ TEST(SimilarityCliTest, BadMethodInputOrModelFailWithTheRightCodeAndName) {
 TEST(SimilarityCliTest, FolderWithPc2FilesExpandsToItsAnimationsInNameOrder) {
   absl::StatusOr<std::vector<std::string>> paths =
       ExpandAnimationPaths({Files::Get().dir(), Files::Get().Path(kTube520Name)});
-  ASSERT_TRUE(paths.ok()) << paths.status();
+  ASSERT_THAT(paths, IsOk());
   EXPECT_THAT(*paths,
               ElementsAre(Files::Get().Path("pony-head-nod-syn"),
                           Files::Get().Path("pony-walk-syn"), Files::Get().Path(kTube520Name),
                           Files::Get().Path(kTube522Name), Files::Get().Path(kTube520Name)));
-  EXPECT_EQ(ExpandAnimationPaths({Files::Get().dir() + "/nothing"}).status().code(),
-            absl::StatusCode::kNotFound);
+  EXPECT_THAT(ExpandAnimationPaths({Files::Get().dir() + "/nothing"}),
+              StatusIs(absl::StatusCode::kNotFound));
   EXPECT_EQ(ExitCodeFor(ExpandAnimationPaths({}).status()), kExitUsageError);
 }
 

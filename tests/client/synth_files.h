@@ -32,7 +32,7 @@ class Files {
     flags.motions = {"walk", "head-nod"};
     std::ostringstream ignored;
     const absl::Status s = RunSynth(flags, ignored);
-    EXPECT_TRUE(s.ok()) << s;
+    EXPECT_THAT(s, ::gallop::testing::IsOk());
   }
   testing::TempDir dir_;
 };

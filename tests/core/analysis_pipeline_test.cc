@@ -225,10 +225,10 @@ TEST(AnalysisPipelineTest, ValidationRejectsEachOutOfRangeOption) {
     EXPECT_THAT(status, StatusIs(absl::StatusCode::kOutOfRange)) << c.name;
     EXPECT_THAT(status.message(), HasSubstr(c.message)) << c.name;
   }
-  EXPECT_TRUE(ValidateAnalysisOptions({}, 10).ok());
+  EXPECT_THAT(ValidateAnalysisOptions({}, 10), IsOk());
   AnalysisOptions last;
   last.strain.rest_frame = 9;
-  EXPECT_TRUE(ValidateAnalysisOptions(last, 10).ok());
+  EXPECT_THAT(ValidateAnalysisOptions(last, 10), IsOk());
 }
 
 }  // namespace

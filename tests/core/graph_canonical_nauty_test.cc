@@ -32,6 +32,7 @@
 namespace gallop {
 namespace {
 
+using ::gallop::testing::IsOk;
 using testing::NautyCanonicalForm;
 
 struct Sample {
@@ -196,7 +197,7 @@ TEST(GraphCanonicalNautyTest, RealAnimationKeyFramesAgree) {
   std::vector<Sample> samples;
   for (const auto& obj : objs) {
     absl::StatusOr<DeformingMesh> mesh = ReadObjPc2(obj);
-    ASSERT_TRUE(mesh.ok()) << obj << ": " << mesh.status();
+    ASSERT_THAT(mesh, IsOk()) << obj;
     AddKeyFrames(obj.stem().string(), *mesh, rng, samples);
   }
   ASSERT_FALSE(samples.empty());

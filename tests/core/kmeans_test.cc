@@ -67,7 +67,8 @@ TEST(KMeansTest, RecoversBlobsInTenDimensionsDeterministicallyWithParallelRestar
   const KMeansOptions options{.k = 4, .restarts = 6};
   auto first = KMeans(x, {}, options);
   auto second = KMeans(x, {}, options);
-  ASSERT_TRUE(first.ok() && second.ok());
+  ASSERT_THAT(first, IsOk());
+  ASSERT_THAT(second, IsOk());
   std::set<int> blob_labels;
   for (int b = 0; b < 4; ++b) {
     for (int p = 0; p < per_blob; ++p) {
@@ -86,7 +87,8 @@ TEST(KMeansTest, SameSeedGivesIdenticalResults) {
   const KMeansOptions options{.k = 3, .restarts = 4, .seed = 77};
   auto first = KMeans(x, {}, options);
   auto second = KMeans(x, {}, options);
-  ASSERT_TRUE(first.ok() && second.ok());
+  ASSERT_THAT(first, IsOk());
+  ASSERT_THAT(second, IsOk());
   EXPECT_EQ(first->labels, second->labels);
   EXPECT_EQ(first->centres, second->centres);  // bit-equal
   EXPECT_EQ(first->inertia, second->inertia);
@@ -99,7 +101,8 @@ TEST(KMeansTest, DifferentSeedsSeedDifferently) {
   const Eigen::MatrixXd x = Blobs(SquareCorners(), 20, 6.0, 5);
   auto a = KMeans(x, {}, {.k = 5, .restarts = 1, .seed = 1});
   auto b = KMeans(x, {}, {.k = 5, .restarts = 1, .seed = 2});
-  ASSERT_TRUE(a.ok() && b.ok());
+  ASSERT_THAT(a, IsOk());
+  ASSERT_THAT(b, IsOk());
   EXPECT_NE(a->iterations.front().inertia, b->iterations.front().inertia);
 }
 
@@ -130,7 +133,8 @@ TEST(KMeansTest, WeightsEqualRepeatedPoints) {
   const KMeansOptions options{.k = 3, .restarts = 3};
   auto weighted = KMeans(x, weights, options);
   auto plain = KMeans(repeated, {}, options);
-  ASSERT_TRUE(weighted.ok() && plain.ok());
+  ASSERT_THAT(weighted, IsOk());
+  ASSERT_THAT(plain, IsOk());
   // Both reduce to the same weighted distinct points, hence the same runs bit for bit.
   EXPECT_EQ(weighted->centres, plain->centres);
   EXPECT_EQ(weighted->inertia, plain->inertia);

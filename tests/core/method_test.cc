@@ -8,10 +8,13 @@
 
 #include "absl/strings/str_cat.h"
 #include "core/synthetic/tube.h"
+#include "tests/test_support.h"
 
 namespace gallop {
 namespace {
 
+using ::gallop::testing::IsOk;
+using ::gallop::testing::StatusIs;
 using ::testing::HasSubstr;
 using ::testing::Not;
 
@@ -35,7 +38,7 @@ TEST(MethodTest, OnlyTheFusedPresetWeighsInHistograms) {
   EXPECT_EQ(fused.name, "fused");
   EXPECT_TRUE(fused.analysis.compute_histograms);
   EXPECT_GT(fused.histogram_weight, 0);
-  EXPECT_TRUE(ValidateMethodScore(fused).ok());
+  EXPECT_THAT(ValidateMethodScore(fused), IsOk());
   // Everything else is the graphs method's, so the two share graphs and models.
   MethodOptions stripped = fused;
   stripped.name = "graphs";
@@ -47,12 +50,12 @@ TEST(MethodTest, OnlyTheFusedPresetWeighsInHistograms) {
 
 TEST(MethodTest, HistogramKeysAreSetByNameAndDescribed) {
   MethodOptions m = GraphsMethod();
-  ASSERT_TRUE(SetMethodOption("histograms=true", &m).ok());
-  ASSERT_TRUE(SetMethodOption("histogram_bins=8", &m).ok());
-  ASSERT_TRUE(SetMethodOption("histogram_smoothing=240", &m).ok());
-  ASSERT_TRUE(SetMethodOption("histogram_noise_sigma_factor=1.5", &m).ok());
-  ASSERT_TRUE(SetMethodOption("histogram_lag_seconds=0.25", &m).ok());
-  ASSERT_TRUE(SetMethodOption("histogram_weight=0.5", &m).ok());
+  ASSERT_THAT(SetMethodOption("histograms=true", &m), IsOk());
+  ASSERT_THAT(SetMethodOption("histogram_bins=8", &m), IsOk());
+  ASSERT_THAT(SetMethodOption("histogram_smoothing=240", &m), IsOk());
+  ASSERT_THAT(SetMethodOption("histogram_noise_sigma_factor=1.5", &m), IsOk());
+  ASSERT_THAT(SetMethodOption("histogram_lag_seconds=0.25", &m), IsOk());
+  ASSERT_THAT(SetMethodOption("histogram_weight=0.5", &m), IsOk());
   EXPECT_EQ(m.name, "custom");
   EXPECT_TRUE(m.analysis.compute_histograms);
   EXPECT_EQ(m.analysis.histograms.bins, 8);
@@ -72,7 +75,7 @@ TEST(MethodTest, TheHistogramWidthIsDescribedOnlyWhereItIsSet) {
   EXPECT_THAT(DescribeMethod(ThesisMethod()), Not(HasSubstr("histogram_sigma")));
   EXPECT_THAT(DescribeMethod(FusedMethod()), HasSubstr("histogram_sigma=1.5"));
   MethodOptions m = GraphsMethod();
-  ASSERT_TRUE(SetMethodOption("histogram_sigma=0.45", &m).ok());
+  ASSERT_THAT(SetMethodOption("histogram_sigma=0.45", &m), IsOk());
   EXPECT_EQ(m.analysis.histograms.sigma, 0.45);
   EXPECT_THAT(DescribeMethod(m), HasSubstr("histogram_sigma=0.45"));
   EXPECT_FALSE(SetMethodOption("histogram_sigma=wide", &m).ok());
@@ -88,7 +91,7 @@ TEST(MethodTest, TheMotionPresetIsFusedWithAFrameCodebook) {
   const MethodOptions motion = *MethodByName("MOTION");
   EXPECT_EQ(motion.name, "motion");
   EXPECT_GT(motion.model.frame_codes, 0);
-  EXPECT_TRUE(ValidateMethodScore(motion).ok());
+  EXPECT_THAT(ValidateMethodScore(motion), IsOk());
   MethodOptions stripped = motion;
   stripped.name = "fused";
   stripped.model.frame_codes = 0;
@@ -106,11 +109,11 @@ TEST(MethodTest, TheMotionPresetIsFusedWithAFrameCodebook) {
 
 TEST(MethodTest, AFrameCodebookNeedsHistograms) {
   MethodOptions m = GraphsMethod();
-  ASSERT_TRUE(SetMethodOption("frame_codes=16", &m).ok());
+  ASSERT_THAT(SetMethodOption("frame_codes=16", &m), IsOk());
   EXPECT_EQ(m.model.frame_codes, 16);
   EXPECT_THAT(ValidateMethodScore(m).message(), HasSubstr("frame_codes = 16 needs histograms"));
   m.analysis.compute_histograms = true;
-  EXPECT_TRUE(ValidateMethodScore(m).ok());
+  EXPECT_THAT(ValidateMethodScore(m), IsOk());
 }
 
 TEST(MethodTest, AHistogramWeightNeedsHistogramsAndAUnitRange) {
@@ -118,11 +121,11 @@ TEST(MethodTest, AHistogramWeightNeedsHistogramsAndAUnitRange) {
   m.histogram_weight = 0.5;
   EXPECT_THAT(ValidateMethodScore(m).message(), HasSubstr("needs histograms=true"));
   m.analysis.compute_histograms = true;
-  EXPECT_TRUE(ValidateMethodScore(m).ok());
+  EXPECT_THAT(ValidateMethodScore(m), IsOk());
   m.histogram_weight = 1.5;
   EXPECT_THAT(ValidateMethodScore(m).message(), HasSubstr("histogram_weight = 1.5"));
   m.histogram_weight = -0.1;
-  EXPECT_EQ(ValidateMethodScore(m).code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(ValidateMethodScore(m), StatusIs(absl::StatusCode::kInvalidArgument));
 }
 
 TEST(MethodTest, TheScoreIsRhoUnlessHistogramsAreWeighedIn) {
@@ -157,10 +160,10 @@ TEST(MethodTest, HistogramOptionsOutOfRangeAreNamedByTheAnalysisCheck) {
   AnalysisOptions o = FusedMethod().analysis;
   o.histograms.bins = 0;
   const absl::Status s = ValidateAnalysisOptions(o, 10);
-  EXPECT_EQ(s.code(), absl::StatusCode::kOutOfRange);
+  EXPECT_THAT(s, StatusIs(absl::StatusCode::kOutOfRange));
   EXPECT_THAT(s.message(), HasSubstr("histogram bins = 0"));
   o.compute_histograms = false;  // not computed: not checked
-  EXPECT_TRUE(ValidateAnalysisOptions(o, 10).ok());
+  EXPECT_THAT(ValidateAnalysisOptions(o, 10), IsOk());
 }
 
 }  // namespace

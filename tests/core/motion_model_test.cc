@@ -476,7 +476,7 @@ TEST(MotionModelTest, EveryCorruptByteIsDataLoss) {
       std::string corrupt = blob;
       corrupt[i] = static_cast<char>(corrupt[i] ^ flip);
       auto model = MotionModel::Deserialize(corrupt);
-      ASSERT_EQ(model.status().code(), absl::StatusCode::kDataLoss)
+      ASSERT_THAT(model, StatusIs(absl::StatusCode::kDataLoss))
           << "byte " << i << " xor " << int{flip};
     }
   }

@@ -118,7 +118,8 @@ TEST(PcaTest, WeightsActAsRepeatedPoints) {
   }
   auto weighted = FitPca(x, weights, {.variance = 1.0});
   auto plain = FitPca(repeated, {}, {.variance = 1.0});
-  ASSERT_TRUE(weighted.ok() && plain.ok());
+  ASSERT_THAT(weighted, IsOk());
+  ASSERT_THAT(plain, IsOk());
   EXPECT_TRUE(weighted->mean.isApprox(plain->mean, 1e-12));
   EXPECT_TRUE(weighted->eigenvalues.isApprox(plain->eigenvalues, 1e-10));
   ASSERT_EQ(weighted->components(), plain->components());

@@ -12,6 +12,8 @@ namespace gallop {
 namespace {
 
 using ::gallop::testing::IsOk;
+using ::gallop::testing::StatusIs;
+using ::testing::HasSubstr;
 
 // n draws of a Gumbel of maxima by the inverse of its distribution function.
 std::vector<double> GumbelDraws(double location, double scale, int n, uint64_t seed) {
@@ -40,7 +42,8 @@ TEST(SignificanceTest, FitIsInvariantToShiftAndScaleOfTheScores) {
   const absl::StatusOr<GumbelFit> a = FitGumbel(x);
   for (double& v : x) v = 100 + 10 * v;
   const absl::StatusOr<GumbelFit> b = FitGumbel(x);
-  ASSERT_TRUE(a.ok() && b.ok());
+  ASSERT_THAT(a, IsOk());
+  ASSERT_THAT(b, IsOk());
   EXPECT_NEAR(b->location, 100 + 10 * a->location, 1e-6);
   EXPECT_NEAR(b->scale, 10 * a->scale, 1e-6);
 }
@@ -73,15 +76,13 @@ TEST(SignificanceTest, HitsAmongChanceScoresGetSmallEValuesAndChanceDoesNot) {
 TEST(SignificanceTest, RefusesCorporaTooSmallOrTooUniformToTellChanceFromAHit) {
   const std::vector<double> few = GumbelDraws(0.5, 0.04, kMinNullScores - 1, 4);
   const absl::StatusOr<SearchSignificance> small = SearchEValues(few);
-  EXPECT_EQ(small.status().code(), absl::StatusCode::kFailedPrecondition);
-  EXPECT_NE(small.status().message().find("at least 20"), std::string::npos)
-      << small.status().message();
+  EXPECT_THAT(small, StatusIs(absl::StatusCode::kFailedPrecondition, HasSubstr("at least 20")));
   const std::vector<double> flat(50, 0.7);
-  EXPECT_EQ(SearchEValues(flat).status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(SearchEValues(flat), StatusIs(absl::StatusCode::kFailedPrecondition));
   const std::vector<double> two = {0.1, 0.2};
-  EXPECT_EQ(FitGumbel(two).status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(FitGumbel(two), StatusIs(absl::StatusCode::kFailedPrecondition));
   const std::vector<double> bad = {0.1, 0.2, NAN};
-  EXPECT_EQ(FitGumbel(bad).status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(FitGumbel(bad), StatusIs(absl::StatusCode::kInvalidArgument));
 }
 
 TEST(SignificanceTest, ChanceScaleRisesWithTheScoreAndStaysFiniteAtOne) {

@@ -7,10 +7,11 @@
 namespace gallop {
 namespace {
 
+using ::gallop::testing::IsOk;
 using ::gallop::testing::StatusIs;
 
 TEST(StatusUtilTest, AnnotateKeepsTheCodeAndOk) {
-  EXPECT_TRUE(Annotate(absl::OkStatus(), "ctx").ok());
+  EXPECT_THAT(Annotate(absl::OkStatus(), "ctx"), IsOk());
   const absl::Status s = Annotate(absl::NotFoundError("animation 3 not found"), "export");
   EXPECT_THAT(s, StatusIs(absl::StatusCode::kNotFound));
   EXPECT_EQ(s.message(), "export: animation 3 not found");
@@ -45,7 +46,7 @@ TEST(StatusUtilTest, DetailsRideAlongAndSurviveAnnotation) {
 }
 
 TEST(StatusUtilTest, OkStatusesAndPlainErrorsCarryNoDetails) {
-  EXPECT_TRUE(WithReason(absl::OkStatus(), "X").ok());
+  EXPECT_THAT(WithReason(absl::OkStatus(), "X"), IsOk());
   EXPECT_EQ(StatusReason(WithReason(absl::OkStatus(), "X")), std::nullopt);
   EXPECT_EQ(StatusReason(absl::NotFoundError("gone")), std::nullopt);
   EXPECT_TRUE(StatusFields(absl::NotFoundError("gone")).empty());

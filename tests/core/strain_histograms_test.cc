@@ -10,9 +10,13 @@
 
 #include "core/alignment.h"
 #include "core/synthetic/tube.h"
+#include "tests/test_support.h"
 
 namespace gallop {
 namespace {
+
+using ::gallop::testing::IsOk;
+using ::gallop::testing::StatusIs;
 
 // Every frame of `mesh` put through x -> rotation * (scale * x) + offset.
 DeformingMesh Transformed(const DeformingMesh& mesh, double scale) {
@@ -54,7 +58,7 @@ TEST(StrainHistogramsTest, OneRowPerFrameAfterTheFirstEachAShareOfTheTriangles) 
   StrainHistogramOptions options;
   options.bins = 8;
   const absl::StatusOr<Eigen::MatrixXd> h = ComputeStrainHistograms(tube, 30, options);
-  ASSERT_TRUE(h.ok()) << h.status();
+  ASSERT_THAT(h, IsOk());
   ASSERT_EQ(h->rows(), tube.num_frames() - 1);
   ASSERT_EQ(h->cols(), 8);
   for (Eigen::Index r = 0; r < h->rows(); ++r) EXPECT_NEAR(h->row(r).sum(), 1, 1e-9) << r;
@@ -233,7 +237,7 @@ TEST(StrainHistogramsTest, OptionsOutOfRangeAreNamed) {
   const DeformingMesh tube = synthetic::Figure522Tube();
   const auto error = [&](StrainHistogramOptions o, double fps = 30) {
     const absl::StatusOr<Eigen::MatrixXd> h = ComputeStrainHistograms(tube, fps, o);
-    EXPECT_EQ(h.status().code(), absl::StatusCode::kInvalidArgument);
+    EXPECT_THAT(h, StatusIs(absl::StatusCode::kInvalidArgument));
     return std::string(h.status().message());
   };
   StrainHistogramOptions o;

@@ -528,7 +528,7 @@ TEST(StrainTest, SurfaceSmoothingIsTaubinsFilterOnEveryFrame) {
     smoothed.surface_smoothing_iterations = iterations;
     absl::StatusOr<DeformingMesh> reference = DeformingMesh::Create(
         mesh.triangles(), mesh.num_vertices(), TaubinReference(mesh, iterations), "reference");
-    ASSERT_TRUE(reference.ok());
+    ASSERT_THAT(reference, IsOk());
     const StrainField got = ComputeStrain(mesh, smoothed);
     const StrainField want = ComputeStrain(*reference, StrainOptions{});
     ASSERT_EQ(got.raw.rows(), want.raw.rows());
@@ -562,7 +562,7 @@ TEST(StrainTest, SurfaceSmoothingRemovesVertexNoiseAndKeepsInvariance) {
   }
   absl::StatusOr<DeformingMesh> moved_mesh =
       DeformingMesh::Create(noisy.triangles(), noisy.num_vertices(), std::move(moved), "moved");
-  ASSERT_TRUE(moved_mesh.ok());
+  ASSERT_THAT(moved_mesh, IsOk());
   const StrainField a = ComputeStrain(noisy, smoothed);
   const StrainField b = ComputeStrain(*moved_mesh, smoothed);
   EXPECT_LT((a.normalized - b.normalized).cwiseAbs().maxCoeff(), 1e-3);

@@ -14,6 +14,7 @@ namespace {
 using ::gallop::testing::IsOk;
 using ::gallop::testing::StatusIs;
 
+using ::testing::AllOf;
 using ::testing::HasSubstr;
 
 TriangleMatrix OneTriangle(int a, int b, int c) {
@@ -60,10 +61,9 @@ TEST(DeformingMeshTest, RejectsEachInvalidInputNamingTheFault) {
   };
   for (const auto& c : cases) {
     auto mesh = DeformingMesh::Create(c.triangles, c.vertices, c.positions, "bad.obj");
-    ASSERT_FALSE(mesh.ok()) << c.name;
-    EXPECT_THAT(mesh, StatusIs(absl::StatusCode::kInvalidArgument)) << c.name;
-    EXPECT_THAT(std::string(mesh.status().message()), HasSubstr(c.message)) << c.name;
-    EXPECT_THAT(std::string(mesh.status().message()), HasSubstr("bad.obj")) << c.name;
+    EXPECT_THAT(mesh, StatusIs(absl::StatusCode::kInvalidArgument,
+                               AllOf(HasSubstr(c.message), HasSubstr("bad.obj"))))
+        << c.name;
   }
 }
 

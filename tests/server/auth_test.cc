@@ -10,10 +10,13 @@
 
 #include "gallop/v1/gallop.pb.h"
 #include "server/auth_flags.h"
+#include "tests/test_support.h"
 
 namespace gallop::server {
 namespace {
 
+using ::gallop::testing::IsOk;
+using ::gallop::testing::StatusIs;
 using ::testing::HasSubstr;
 
 // SHA-256("abc") from FIPS 180-2, appendix B.1.
@@ -25,8 +28,8 @@ TEST(AuthTest, RoleNamesRoundTripAndUnknownNamesAreRefused) {
   for (Role role : {Role::kReader, Role::kWriter, Role::kAdmin}) {
     EXPECT_EQ(ParseRole(RoleName(role)).value(), role);
   }
-  EXPECT_EQ(ParseRole("Admin").status().code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_EQ(ParseRole("").status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(ParseRole("Admin"), StatusIs(absl::StatusCode::kInvalidArgument));
+  EXPECT_THAT(ParseRole(""), StatusIs(absl::StatusCode::kInvalidArgument));
 }
 
 TEST(AuthTest, RoleTableGivesEachRpcItsRole) {
@@ -39,10 +42,10 @@ TEST(AuthTest, RoleTableGivesEachRpcItsRole) {
       {"TrainModel", Role::kAdmin},
   };
   for (const auto& [rpc, role] : expected) {
-    ASSERT_TRUE(RequiredRole(rpc).ok()) << rpc;
+    ASSERT_THAT(RequiredRole(rpc), IsOk()) << rpc;
     EXPECT_EQ(*RequiredRole(rpc), role) << rpc;
   }
-  EXPECT_EQ(RequiredRole("Shutdown").status().code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(RequiredRole("Shutdown"), StatusIs(absl::StatusCode::kNotFound));
 }
 
 TEST(AuthTest, EveryRpcOfTheServiceHasARole) {
@@ -51,7 +54,7 @@ TEST(AuthTest, EveryRpcOfTheServiceHasARole) {
   ASSERT_NE(service, nullptr);
   ASSERT_EQ(service->method_count(), 11);
   for (int m = 0; m < service->method_count(); ++m) {
-    EXPECT_TRUE(RequiredRole(service->method(m)->name()).ok()) << service->method(m)->name();
+    EXPECT_THAT(RequiredRole(service->method(m)->name()), IsOk()) << service->method(m)->name();
   }
 }
 
@@ -60,9 +63,9 @@ TEST(AuthTest, TokenLineHoldsTheSha256OfTheToken) {
               HasSubstr("token has 3 characters, expected 16..4096"));
   const std::string token = "abcdefghijklmnopqrstuvwxyz";
   const absl::StatusOr<std::string> line = TokenLine(token, "alice", Role::kWriter);
-  ASSERT_TRUE(line.ok()) << line.status();
+  ASSERT_THAT(line, IsOk());
   const absl::StatusOr<std::vector<TokenEntry>> entries = ParseTokenFile(*line, "t");
-  ASSERT_TRUE(entries.ok()) << entries.status();
+  ASSERT_THAT(entries, IsOk());
   EXPECT_EQ(entries->at(0).hash, HashToken(token));
   EXPECT_EQ(entries->at(0).name, "alice");
   EXPECT_EQ(entries->at(0).role, Role::kWriter);
@@ -76,7 +79,7 @@ TEST(AuthTest, TokenFileSkipsCommentsAndBlankLinesAndAcceptsUppercaseHex) {
   const std::string file = "# callers\n\n  \t\n" + Hash('a') + " alice reader\n" + "\t" +
                            Hash('B') + "\tbob\tadmin  \r\n# end\n";
   const absl::StatusOr<std::vector<TokenEntry>> entries = ParseTokenFile(file, "tokens");
-  ASSERT_TRUE(entries.ok()) << entries.status();
+  ASSERT_THAT(entries, IsOk());
   ASSERT_EQ(entries->size(), 2u);
   EXPECT_EQ((*entries)[0].name, "alice");
   EXPECT_EQ((*entries)[0].hash[0], 0xaa);
@@ -104,10 +107,10 @@ TEST(AuthTest, MalformedTokenLinesNameFileLineAndField) {
   };
   for (const auto& c : cases) {
     const absl::Status status = ParseTokenFile(c.contents, "f").status();
-    EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument) << c.contents;
+    EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument)) << c.contents;
     EXPECT_THAT(status.message(), HasSubstr(c.message)) << c.contents;
   }
-  EXPECT_EQ(ReadTokenFile("/nonexistent/tokens").status().code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(ReadTokenFile("/nonexistent/tokens"), StatusIs(absl::StatusCode::kNotFound));
 }
 
 TEST(AuthTest, FindTokenMatchesOnlyTheExactToken) {
@@ -142,15 +145,15 @@ TEST(AuthTest, ListenExposureNamesTheMissingFlags) {
   o.tls_key = "k.pem";
   EXPECT_THAT(CheckListenExposure(o).message(), HasSubstr("add --token-file or --tls-client-ca"));
   o.token_file = "tokens";
-  EXPECT_TRUE(CheckListenExposure(o).ok());
+  EXPECT_THAT(CheckListenExposure(o), IsOk());
   o.token_file.clear();
   o.tls_client_ca = "ca.pem";
-  EXPECT_TRUE(CheckListenExposure(o).ok());
+  EXPECT_THAT(CheckListenExposure(o), IsOk());
   ServerOptions insecure;
   insecure.listen = "0.0.0.0:50051";
   insecure.insecure = true;
-  EXPECT_TRUE(CheckListenExposure(insecure).ok());
-  EXPECT_TRUE(CheckListenExposure(ServerOptions()).ok());  // the default listens on loopback
+  EXPECT_THAT(CheckListenExposure(insecure), IsOk());
+  EXPECT_THAT(CheckListenExposure(ServerOptions()), IsOk());  // the default listens on loopback
 }
 
 TEST(AuthTest, AuthFlagsAreValidatedByName) {
@@ -162,7 +165,7 @@ TEST(AuthTest, AuthFlagsAreValidatedByName) {
   o.tls_client_role = "root";
   EXPECT_THAT(ValidateAuthFlags(o).message(), HasSubstr("--tls-client-role is 'root'"));
   o.tls_client_role = "writer";
-  ASSERT_TRUE(ValidateAuthFlags(o).ok());
+  ASSERT_THAT(ValidateAuthFlags(o), IsOk());
   const AuthOptions auth = AuthOptionsFromFlags(o);
   EXPECT_TRUE(auth.client_certificates);
   EXPECT_EQ(auth.client_certificate_role, Role::kWriter);

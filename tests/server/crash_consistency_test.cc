@@ -254,7 +254,7 @@ class CrashConsistencyTest : public ::testing::Test {
   // The single column of `sql` on the file as it is now.
   std::vector<std::string> Column(const std::string& sql) const {
     absl::StatusOr<std::vector<std::string>> column = QueryColumnReadOnly(db_path(), sql);
-    EXPECT_TRUE(column.ok()) << column.status();
+    EXPECT_THAT(column, IsOk());
     return column.ok() ? *column : std::vector<std::string>{};
   }
 
@@ -296,7 +296,7 @@ class CrashConsistencyTest : public ::testing::Test {
       if (message.has_frame()) frames.push_back(message.frame());
     }
     const grpc::Status status = reader->Finish();
-    EXPECT_TRUE(status.ok()) << "export " << id << ": " << status.error_message();
+    EXPECT_THAT(status, IsOk()) << "export " << id;
     return status.ok() ? frames : std::vector<std::string>{};
   }
 
@@ -310,8 +310,7 @@ class CrashConsistencyTest : public ::testing::Test {
       request.set_id(id);
       v1::Animation animation;
       const grpc::Status status = stub.GetAnimation(&context, request, &animation);
-      ASSERT_TRUE(status.ok()) << v.name << " (id " << id << ") acknowledged but "
-                               << status.error_message();
+      ASSERT_THAT(status, IsOk()) << v.name << " (id " << id << ") was acknowledged";
       EXPECT_EQ(animation.summary().frames(), static_cast<int>(v.frames.size())) << v.name;
       EXPECT_EQ(animation.content_hash(), v.content_hash) << v.name;
       const std::vector<std::string> exported = Export(stub, id);
@@ -336,7 +335,7 @@ class CrashConsistencyTest : public ::testing::Test {
       request.set_page_token(token);
       v1::ListAnimationsResponse page;
       const grpc::Status status = stub.ListAnimations(&context, request, &page);
-      EXPECT_TRUE(status.ok()) << status.error_message();
+      EXPECT_THAT(status, IsOk());
       if (!status.ok()) return animations;
       for (const v1::Animation& a : page.animations()) {
         ++animations;
@@ -370,13 +369,13 @@ class CrashConsistencyTest : public ::testing::Test {
     context.set_deadline(Deadline(60));
     v1::Model model;
     const grpc::Status status = stub.GetModel(&context, v1::GetModelRequest(), &model);
-    ASSERT_TRUE(status.ok()) << status.error_message();
+    ASSERT_THAT(status, IsOk());
     EXPECT_EQ(absl::StrCat(model.version()), active[0]);
     EXPECT_EQ(Column("SELECT count(*) FROM label_sequences WHERE model_version = " + active[0]),
               std::vector<std::string>{absl::StrCat(animations)});
     v1::QueryResponse response;
     const grpc::Status query = QueryById(stub, ledger_.acknowledged.begin()->second, 1, &response);
-    ASSERT_TRUE(query.ok()) << query.error_message();
+    ASSERT_THAT(query, IsOk());
     EXPECT_EQ(response.model_version(), model.version());
     EXPECT_EQ(response.candidates(), animations);
   }
@@ -394,7 +393,7 @@ class CrashConsistencyTest : public ::testing::Test {
     v1::QueryResponse response;
     const grpc::Status status =
         QueryById(*stub, ledger_.acknowledged.begin()->second, 1, &response);
-    ASSERT_TRUE(status.ok()) << status.error_message();
+    ASSERT_THAT(status, IsOk());
   }
 
   // Clients on a running server, a kill at `k`, then the clients' end.

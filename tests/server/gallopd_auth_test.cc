@@ -165,7 +165,7 @@ TEST_F(GallopdAuthTest, CallsWithoutAValidTokenAreUnauthenticatedAndHealthStaysO
 
   EXPECT_EQ(server_->Health(ClientIdentity{}), 1);
   EXPECT_FALSE(server_->ReflectedServices().empty());
-  EXPECT_TRUE(ListAnimations(*server_->NewStub(Token(kReaderToken))).ok());
+  EXPECT_THAT(ListAnimations(*server_->NewStub(Token(kReaderToken))), IsOk());
   // The refusal is logged with the peer, as no caller is known.
   EXPECT_NE(server_->Log().find("ListAnimations UNAUTHENTICATED caller=? peer="),
             std::string::npos);
@@ -187,14 +187,14 @@ TEST_F(GallopdAuthTest, EachRoleMayCallItsRpcsAndIsDeniedTheOthersByName) {
   EXPECT_EQ(CountRowsReadOnly(dir_.path() / "gallop.db")["animations"], 0);
 
   std::vector<int64_t> ids(3);
-  for (int i = 0; i < 3; ++i) ASSERT_TRUE(Ingest(*writer, i, &ids[i]).ok());
-  EXPECT_TRUE(ListAnimations(*reader).ok());
+  for (int i = 0; i < 3; ++i) ASSERT_THAT(Ingest(*writer, i, &ids[i]), IsOk());
+  EXPECT_THAT(ListAnimations(*reader), IsOk());
   const grpc::Status reader_update = RenameAnimation(*reader, ids[1], "renamed");
   EXPECT_EQ(reader_update.error_code(), grpc::PERMISSION_DENIED);
   EXPECT_NE(reader_update.error_message().find("UpdateAnimation (needs writer)"), std::string::npos)
       << reader_update.error_message();
   const grpc::Status writer_update = RenameAnimation(*writer, ids[1], "renamed");
-  EXPECT_TRUE(writer_update.ok()) << writer_update.error_message();
+  EXPECT_THAT(writer_update, IsOk());
   const grpc::Status writer_delete = DeleteAnimation(*writer, ids[0]);
   EXPECT_EQ(writer_delete.error_code(), grpc::PERMISSION_DENIED);
   EXPECT_NE(writer_delete.error_message().find("'wes' has role writer"), std::string::npos);
@@ -204,16 +204,16 @@ TEST_F(GallopdAuthTest, EachRoleMayCallItsRpcsAndIsDeniedTheOthersByName) {
   EXPECT_EQ(CountRowsReadOnly(dir_.path() / "gallop.db")["animations"], 3);
 
   const grpc::Status admin_train = TrainModel(*admin);
-  EXPECT_TRUE(admin_train.ok()) << admin_train.error_message();
-  EXPECT_TRUE(DeleteAnimation(*admin, ids[0]).ok());
+  EXPECT_THAT(admin_train, IsOk());
+  EXPECT_THAT(DeleteAnimation(*admin, ids[0]), IsOk());
   EXPECT_EQ(CountRowsReadOnly(dir_.path() / "gallop.db")["animations"], 2);
 }
 
 TEST_F(GallopdAuthTest, RequestLogNamesTheCaller) {
   WriteDefaultTokens();
   StartWithTokens();
-  ASSERT_TRUE(ListAnimations(*server_->NewStub(Token(kReaderToken))).ok());
-  ASSERT_TRUE(Ingest(*server_->NewStub(Token(kWriterToken)), 0).ok());
+  ASSERT_THAT(ListAnimations(*server_->NewStub(Token(kReaderToken))), IsOk());
+  ASSERT_THAT(Ingest(*server_->NewStub(Token(kWriterToken)), 0), IsOk());
   EXPECT_TRUE(
       std::regex_search(server_->Log(), std::regex("ListAnimations OK [0-9.]+ ms caller=alice")))
       << server_->Log();
@@ -224,7 +224,7 @@ TEST_F(GallopdAuthTest, RequestLogNamesTheCaller) {
   // Without authentication the caller is "-".
   server_.reset();
   Start(GallopdOptions());
-  ASSERT_TRUE(ListAnimations(*server_->NewStub()).ok());
+  ASSERT_THAT(ListAnimations(*server_->NewStub()), IsOk());
   EXPECT_TRUE(
       std::regex_search(server_->Log(), std::regex("ListAnimations OK [0-9.]+ ms caller=-")))
       << server_->Log();
@@ -233,7 +233,7 @@ TEST_F(GallopdAuthTest, RequestLogNamesTheCaller) {
 TEST_F(GallopdAuthTest, SighupReloadAddsAndRemovesTokensAndABadFileKeepsTheOldOnes) {
   WriteTokens(Line(kReaderToken, "alice", "reader"));
   StartWithTokens();
-  ASSERT_TRUE(ListAnimations(*server_->NewStub(Token(kReaderToken))).ok());
+  ASSERT_THAT(ListAnimations(*server_->NewStub(Token(kReaderToken))), IsOk());
   ASSERT_EQ(ListAnimations(*server_->NewStub(Token(kWriterToken))).error_code(),
             grpc::UNAUTHENTICATED);
 
@@ -242,13 +242,13 @@ TEST_F(GallopdAuthTest, SighupReloadAddsAndRemovesTokensAndABadFileKeepsTheOldOn
   ASSERT_TRUE(WaitForLog("reloaded (1 tokens)")) << server_->Log();
   EXPECT_EQ(ListAnimations(*server_->NewStub(Token(kReaderToken))).error_code(),
             grpc::UNAUTHENTICATED);
-  EXPECT_TRUE(ListAnimations(*server_->NewStub(Token(kWriterToken))).ok());
+  EXPECT_THAT(ListAnimations(*server_->NewStub(Token(kWriterToken))), IsOk());
 
   WriteTokens(Line(kReaderToken, "alice", "reader") + "0123 bob writer\n");
   ASSERT_EQ(kill(server_->pid(), SIGHUP), 0);
   ASSERT_TRUE(WaitForLog("the 1 tokens loaded before stay in force")) << server_->Log();
   EXPECT_NE(server_->Log().find("tokens.txt:4: HASH has 4 characters"), std::string::npos);
-  EXPECT_TRUE(ListAnimations(*server_->NewStub(Token(kWriterToken))).ok());
+  EXPECT_THAT(ListAnimations(*server_->NewStub(Token(kWriterToken))), IsOk());
   EXPECT_EQ(ListAnimations(*server_->NewStub(Token(kReaderToken))).error_code(),
             grpc::UNAUTHENTICATED);
 }
@@ -295,7 +295,7 @@ TEST_F(GallopdAuthTest, MutualTlsAdmitsOnlyClientsWithACertificateOfTheGivenCa) 
   options.identity = ClientIdentity{"", carol.cert_pem, carol.key_pem};
   Start(options);
 
-  EXPECT_TRUE(ListAnimations(*server_->NewStub()).ok());
+  EXPECT_THAT(ListAnimations(*server_->NewStub()), IsOk());
   // Known by certificate only: the default role, reader.
   const grpc::Status ingest = Ingest(*server_->NewStub(), 0);
   EXPECT_EQ(ingest.error_code(), grpc::PERMISSION_DENIED);
@@ -317,7 +317,7 @@ TEST_F(GallopdAuthTest, MutualTlsAdmitsOnlyClientsWithACertificateOfTheGivenCa) 
   options.args.insert(options.args.end(), {"--token-file", token_file().string()});
   options.identity.bearer_token = kWriterToken;
   Start(options);
-  EXPECT_TRUE(Ingest(*server_->NewStub(), 0).ok());
+  EXPECT_THAT(Ingest(*server_->NewStub(), 0), IsOk());
   EXPECT_TRUE(std::regex_search(server_->Log(), std::regex("Ingest OK [0-9.]+ ms caller=wes")));
   ClientIdentity certificate_only = options.identity;
   certificate_only.bearer_token.clear();
@@ -349,7 +349,7 @@ TEST_F(GallopdAuthTest, NonLoopbackListenNeedsTlsAndCallerCredentialsOrInsecure)
   options.args = {"--insecure"};
   Start(options);
   EXPECT_EQ(server_->address().rfind("127.0.0.1:", 0), 0u) << server_->address();
-  EXPECT_TRUE(ListAnimations(*server_->NewStub()).ok());
+  EXPECT_THAT(ListAnimations(*server_->NewStub()), IsOk());
 }
 
 }  // namespace

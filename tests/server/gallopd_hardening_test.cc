@@ -158,7 +158,7 @@ TEST_F(HardenedGallopdTest, ACancelledUploadStoresNothing) {
   EXPECT_EQ(StoredAnimations(), 0);
   // The same frames uploaded whole are stored: nothing of the first attempt is in the way.
   v1::IngestResponse whole;
-  ASSERT_TRUE(IngestFrames(*stub_, "whole", {}, frames, &whole).ok());
+  ASSERT_THAT(IngestFrames(*stub_, "whole", {}, frames, &whole), IsOk());
   EXPECT_FALSE(whole.already_existed());
   EXPECT_EQ(whole.summary().frames(), static_cast<int>(frames.size()));
 }
@@ -282,7 +282,7 @@ TEST_F(HardenedGallopdTest, UploadsPastTheConcurrencyLimitAreRefusedAtOnce) {
   // With the places free again the same upload goes through.
   ASSERT_TRUE(LogEventually("Ingest CANCELLED"));
   absl::SleepFor(absl::Milliseconds(200));
-  EXPECT_TRUE(IngestFrames(*stub_, "third", {}, SmallLibrary()[0].frames, &third).ok());
+  EXPECT_THAT(IngestFrames(*stub_, "third", {}, SmallLibrary()[0].frames, &third), IsOk());
 }
 
 TEST_F(HardenedGallopdTest, AnIdleUploadIsCancelledAndStoresNothing) {
@@ -318,9 +318,9 @@ TEST_F(HardenedGallopdTest, BufferedBytesAcrossUploadsAreBounded) {
   EXPECT_NE(refused.error_message().find("--max-buffered-bytes"), std::string::npos)
       << refused.error_message();
   holder->WritesDone();
-  EXPECT_TRUE(holder->Finish().ok());
+  EXPECT_THAT(holder->Finish(), IsOk());
   // The holder's bytes are given back once it is done.
-  EXPECT_TRUE(IngestFrames(*stub_, "second", {}, SmallLibrary()[1].frames, &second).ok());
+  EXPECT_THAT(IngestFrames(*stub_, "second", {}, SmallLibrary()[1].frames, &second), IsOk());
 }
 
 TEST_F(HardenedGallopdTest, IdleStreamsCannotMultiplyThreads) {
@@ -349,7 +349,7 @@ TEST_F(HardenedGallopdTest, IdleStreamsCannotMultiplyThreads) {
   // The calls that waited for a thread end with the others; the server serves on.
   EXPECT_EQ(server_->Health(), 1);
   v1::IngestResponse response;
-  EXPECT_TRUE(IngestFrames(*stub_, "after", {}, SmallLibrary()[0].frames, &response).ok());
+  EXPECT_THAT(IngestFrames(*stub_, "after", {}, SmallLibrary()[0].frames, &response), IsOk());
 }
 
 TEST_F(HardenedGallopdTest, AClientThatPingsTooOftenIsDisconnected) {
@@ -401,8 +401,8 @@ TEST_F(HardenedGallopdTest, NamesAndTagsMustBeDisplayableText) {
   EXPECT_NE(tag.error_message().find("header.tags[1]"), std::string::npos) << tag.error_message();
   EXPECT_EQ(StoredAnimations(), 0);
   // Ordinary non-ASCII names are fine.
-  EXPECT_TRUE(
-      IngestFrames(*stub_, "galop \xC3\xA0 cheval", {"\xE9\xA6\xAC"}, frames, &response).ok());
+  EXPECT_THAT(IngestFrames(*stub_, "galop \xC3\xA0 cheval", {"\xE9\xA6\xAC"}, frames, &response),
+              IsOk());
 }
 
 TEST_F(HardenedGallopdTest, QueryAndListTakeTheSameRequiredTagLimit) {

@@ -4,7 +4,8 @@
 // it started, by pid), or kill it with SIGKILL to simulate a crash. Also: the synthetic upload
 // set the tests ingest, read-only views of a server's SQLite file (row counts, to check that a
 // failed request changed nothing; any query, e.g. PRAGMA integrity_check), and test
-// certificates made with the openssl command line.
+// certificates made with the openssl command line. Includes the matchers for grpc::Status
+// (tests/server/grpc_status_matchers.h) that the RPCs below return.
 #ifndef GALLOP_TESTS_SERVER_GALLOPD_HARNESS_H_
 #define GALLOP_TESTS_SERVER_GALLOPD_HARNESS_H_
 
@@ -21,6 +22,7 @@
 #include "core/synthetic/library.h"
 #include "gallop/v1/gallop.grpc.pb.h"
 #include "google/rpc/error_details.pb.h"
+#include "tests/server/grpc_status_matchers.h"
 #include "tests/test_support.h"
 
 namespace gallop::testing {

@@ -52,13 +52,13 @@ TEST(GallopdMetrics, ScrapeCountsRpcsByRpcAndCodeAndServesNothingElse) {
     const SyntheticUpload& u = SmallLibrary()[i];
     v1::IngestResponse response;
     const grpc::Status status = IngestFrames(*stub, u.name, {u.body}, u.frames, &response);
-    ASSERT_TRUE(status.ok()) << status.error_message();
+    ASSERT_THAT(status, IsOk());
     ids.push_back(response.animation_id());
   }
   v1::QueryResponse query;
   // Waits for the first model, trained in the background once two animations are stored.
   const grpc::Status queried = QueryById(*stub, ids[0], 5, &query);
-  ASSERT_TRUE(queried.ok()) << queried.error_message();
+  ASSERT_THAT(queried, IsOk());
   grpc::ClientContext context;
   v1::GetAnimationRequest missing;
   missing.set_id(999999);
@@ -68,10 +68,10 @@ TEST(GallopdMetrics, ScrapeCountsRpcsByRpcAndCodeAndServesNothingElse) {
   v1::UpdateAnimationRequest update;
   update.mutable_animation()->set_id(ids[0]);
   update.mutable_update_mask()->add_paths("tags");
-  ASSERT_TRUE(stub->UpdateAnimation(&update_context, update, &animation).ok());
+  ASSERT_THAT(stub->UpdateAnimation(&update_context, update, &animation), IsOk());
 
   absl::StatusOr<HttpResponse> scrape = HttpGetLoopback(port, "/metrics");
-  ASSERT_TRUE(scrape.ok()) << scrape.status();
+  ASSERT_THAT(scrape, IsOk());
   ASSERT_EQ(scrape->status, 200);
   const std::string& text = scrape->body;
   EXPECT_EQ(Sample(text, "gallop_rpc_requests_total{code=\"OK\",rpc=\"Ingest\"}"), 2) << text;
@@ -91,7 +91,7 @@ TEST(GallopdMetrics, ScrapeCountsRpcsByRpcAndCodeAndServesNothingElse) {
   EXPECT_GT(Sample(text, "process_start_time_seconds"), 1.6e9);
 
   absl::StatusOr<HttpResponse> other = HttpGetLoopback(port, "/");
-  ASSERT_TRUE(other.ok()) << other.status();
+  ASSERT_THAT(other, IsOk());
   EXPECT_EQ(other->status, 404);
   EXPECT_EQ(server->Stop(), 0);
 }
@@ -135,7 +135,7 @@ TEST(GallopdMetrics, AllowRemoteFromTheConfigFileServesOnAWildcardAddress) {
   ASSERT_GT(port, 0) << server->Log();
   // Only loopback is ever dialled; the wildcard address includes it.
   absl::StatusOr<HttpResponse> scrape = HttpGetLoopback(port, "/metrics");
-  ASSERT_TRUE(scrape.ok()) << scrape.status();
+  ASSERT_THAT(scrape, IsOk());
   EXPECT_EQ(scrape->status, 200);
   EXPECT_THAT(scrape->body, HasSubstr("gallop_model_version 0\n"));
   EXPECT_EQ(server->Stop(), 0);

@@ -47,7 +47,7 @@ class GallopdPostgresTest : public ::testing::Test {
   std::vector<int64_t> ListedIds() {
     grpc::ClientContext context;
     v1::ListAnimationsResponse listed;
-    EXPECT_TRUE(stub_->ListAnimations(&context, v1::ListAnimationsRequest(), &listed).ok());
+    EXPECT_THAT(stub_->ListAnimations(&context, v1::ListAnimationsRequest(), &listed), IsOk());
     std::vector<int64_t> ids;
     for (const auto& a : listed.animations()) ids.push_back(a.id());
     return ids;
@@ -73,20 +73,20 @@ TEST_F(GallopdPostgresTest, IngestQueryListDeleteAndRestartKeepTheData) {
     const SyntheticUpload& u = SmallLibrary()[i];
     v1::IngestResponse response;
     const grpc::Status status = IngestFrames(*stub_, u.name, {u.body}, u.frames, &response);
-    ASSERT_TRUE(status.ok()) << u.name << ": " << status.error_message();
+    ASSERT_THAT(status, IsOk()) << u.name;
     ids.push_back(response.animation_id());
   }
   // The same frames again: the stored id, nothing new.
   {
     const SyntheticUpload& u = SmallLibrary()[0];
     v1::IngestResponse again;
-    ASSERT_TRUE(IngestFrames(*stub_, "again", {}, u.frames, &again).ok());
+    ASSERT_THAT(IngestFrames(*stub_, "again", {}, u.frames, &again), IsOk());
     EXPECT_EQ(again.animation_id(), ids[0]);
   }
   const grpc::Status trained = TrainModelToEnd(*stub_);
-  ASSERT_TRUE(trained.ok()) << trained.error_message();
+  ASSERT_THAT(trained, IsOk());
   v1::QueryResponse before;
-  ASSERT_TRUE(QueryById(*stub_, ids[0], 10, &before).ok());
+  ASSERT_THAT(QueryById(*stub_, ids[0], 10, &before), IsOk());
   EXPECT_EQ(ResultIds(before), ids);  // every stored animation, the target included
   EXPECT_EQ(ListedIds(), ids);
 
@@ -95,7 +95,7 @@ TEST_F(GallopdPostgresTest, IngestQueryListDeleteAndRestartKeepTheData) {
     v1::DeleteAnimationRequest del;
     del.set_id(ids[3]);
     v1::DeleteAnimationResponse deleted;
-    ASSERT_TRUE(stub_->DeleteAnimation(&context, del, &deleted).ok());
+    ASSERT_THAT(stub_->DeleteAnimation(&context, del, &deleted), IsOk());
   }
   ids.pop_back();
   EXPECT_EQ(ListedIds(), ids);
@@ -104,7 +104,7 @@ TEST_F(GallopdPostgresTest, IngestQueryListDeleteAndRestartKeepTheData) {
   ASSERT_NO_FATAL_FAILURE(StartServer());
   EXPECT_EQ(ListedIds(), ids);
   v1::QueryResponse after;
-  ASSERT_TRUE(QueryById(*stub_, ids[0], 10, &after).ok());
+  ASSERT_THAT(QueryById(*stub_, ids[0], 10, &after), IsOk());
   EXPECT_EQ(ResultIds(after), ids);
 }
 

@@ -79,7 +79,7 @@ class GallopdReplicasTest : public ::testing::Test {
     const SyntheticUpload& u = SmallLibrary()[library_index];
     v1::IngestResponse response;
     const grpc::Status status = IngestFrames(*r.stub, u.name, {u.body}, u.frames, &response);
-    EXPECT_TRUE(status.ok()) << u.name << ": " << status.error_message();
+    EXPECT_THAT(status, IsOk()) << u.name;
     return response.animation_id();
   }
 
@@ -141,7 +141,7 @@ TEST_F(GallopdReplicasTest, ADeleteOnOneReplicaIsGoneFromTheOther) {
     v1::DeleteAnimationRequest request;
     request.set_id(ids[4]);
     v1::DeleteAnimationResponse response;
-    ASSERT_TRUE(b_.stub->DeleteAnimation(&context, request, &response).ok());
+    ASSERT_THAT(b_.stub->DeleteAnimation(&context, request, &response), IsOk());
   }
   ids.pop_back();
   EXPECT_TRUE(Eventually([&] { return RankedIds(a_, ids[0], nullptr) == ids; }))
@@ -164,7 +164,7 @@ TEST_F(GallopdReplicasTest, ARenameAndRetagOnOneReplicaIsWhatTheOtherRanks) {
     request.mutable_update_mask()->add_paths("tags");
     v1::Animation response;
     const grpc::Status status = a_.stub->UpdateAnimation(&context, request, &response);
-    ASSERT_TRUE(status.ok()) << status.error_message();
+    ASSERT_THAT(status, IsOk());
   }
   // B's in-memory index gets the new name and tags from the change log.
   const auto b_shows_the_update = [&] {
@@ -202,7 +202,7 @@ TEST_F(GallopdReplicasTest, ATrainingOnOneReplicaSwitchesTheOtherWhileItServes) 
     (RankedIds(b_, ids[1], nullptr) == ids ? answered : failed)++;
   }
   trainer.join();
-  ASSERT_TRUE(trained.ok()) << trained.error_message();
+  ASSERT_THAT(trained, IsOk());
   EXPECT_GT(answered, 0);
   EXPECT_EQ(failed, 0);
 
@@ -230,8 +230,8 @@ TEST_F(GallopdReplicasTest, TheSameFramesUploadedToBothAtOnceGiveOneAnimation) {
     std::thread to_b([&] { status_b = IngestFrames(*b_.stub, "b", {}, u.frames, &on_b); });
     to_a.join();
     to_b.join();
-    ASSERT_TRUE(status_a.ok()) << status_a.error_message();
-    ASSERT_TRUE(status_b.ok()) << status_b.error_message();
+    ASSERT_THAT(status_a, IsOk());
+    ASSERT_THAT(status_b, IsOk());
     EXPECT_EQ(on_a.animation_id(), on_b.animation_id()) << u.name;
   }
   std::unique_ptr<storage::PostgresStore> direct = OpenDirect(uri_);

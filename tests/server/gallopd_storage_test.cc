@@ -41,7 +41,7 @@ class GallopdStorageTest : public ::testing::Test {
       const SyntheticUpload& u = SmallLibrary()[i];
       v1::IngestResponse response;
       const grpc::Status status = IngestFrames(*stub_, u.name, {u.body}, u.frames, &response);
-      EXPECT_TRUE(status.ok()) << u.name << ": " << status.error_message();
+      EXPECT_THAT(status, IsOk()) << u.name;
       if (status.ok()) ++stored;
     }
     return stored;
@@ -83,7 +83,7 @@ TEST_F(GallopdStorageTest, IngestPastTheFileSizeLimitFailsAsAFullDiskAndTheServe
   // Reads go on; the failed ingest left nothing behind.
   grpc::ClientContext context;
   v1::ListAnimationsResponse list;
-  ASSERT_TRUE(stub_->ListAnimations(&context, v1::ListAnimationsRequest(), &list).ok());
+  ASSERT_THAT(stub_->ListAnimations(&context, v1::ListAnimationsRequest(), &list), IsOk());
   EXPECT_EQ(list.animations_size(), stored);
 }
 
@@ -140,7 +140,7 @@ TEST_F(GallopdStorageTest, ShutdownWarnsWhenTheDiskHasNoRoomForTheCheckpointAndL
   StartServer(options);
   grpc::ClientContext context;
   v1::ListAnimationsResponse list;
-  ASSERT_TRUE(stub_->ListAnimations(&context, v1::ListAnimationsRequest(), &list).ok());
+  ASSERT_THAT(stub_->ListAnimations(&context, v1::ListAnimationsRequest(), &list), IsOk());
   EXPECT_EQ(list.animations_size(), 5);
 }
 
@@ -150,10 +150,10 @@ TEST_F(GallopdStorageTest, KeepModelsKeepsTheNewestVersionsWithTheirLabels) {
   StartServer(options);
   constexpr int kAnimations = 4;
   ASSERT_EQ(Ingest(0, kAnimations), kAnimations);
-  for (int i = 0; i < 3; ++i) ASSERT_TRUE(TrainModelToEnd(*stub_).ok());
+  for (int i = 0; i < 3; ++i) ASSERT_THAT(TrainModelToEnd(*stub_), IsOk());
   grpc::ClientContext context;
   v1::Model active;
-  ASSERT_TRUE(stub_->GetModel(&context, v1::GetModelRequest(), &active).ok());
+  ASSERT_THAT(stub_->GetModel(&context, v1::GetModelRequest(), &active), IsOk());
   EXPECT_GE(active.version(), 3);
   const std::map<std::string, int64_t> rows = CountRowsReadOnly(db_path());
   EXPECT_EQ(rows.at("models"), 2);

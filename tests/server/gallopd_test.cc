@@ -74,7 +74,7 @@ class GallopdTest : public ::testing::Test {
       v1::IngestResponse response;
       const grpc::Status status =
           IngestFrames(*stub_, u.name, {u.body, u.motion}, u.frames, &response);
-      EXPECT_TRUE(status.ok()) << u.name << ": " << status.error_message();
+      EXPECT_THAT(status, IsOk()) << u.name;
       ids.push_back(response.animation_id());
     }
     return ids;
@@ -175,9 +175,9 @@ TEST_F(GallopdTest, AConfigFileSetsFlagsAndTheCommandLineWins) {
   EXPECT_EQ(too_long.error_code(), grpc::RESOURCE_EXHAUSTED);
   EXPECT_THAT(too_long.error_message(), ::testing::HasSubstr("--max-frames"));
   // ... and the command line's --max-vertices overrides the file's.
-  EXPECT_TRUE(IngestFrames(*stub_, "eight", {},
-                           std::vector<std::string>(frames.begin(), frames.begin() + 8), &response)
-                  .ok());
+  EXPECT_THAT(IngestFrames(*stub_, "eight", {},
+                           std::vector<std::string>(frames.begin(), frames.begin() + 8), &response),
+              IsOk());
 }
 
 // Every line of `log` that is not empty, parsed as JSON; fails the test on one that is not.
@@ -241,7 +241,7 @@ TEST_F(GallopdTest, ServesOverTlsWithTheGivenCertificate) {
   ASSERT_NE(server_, nullptr) << error;
   stub_ = server_->NewStub();
   v1::IngestResponse response;
-  ASSERT_TRUE(IngestFrames(*stub_, "over tls", {}, SmallLibrary()[0].frames, &response).ok());
+  ASSERT_THAT(IngestFrames(*stub_, "over tls", {}, SmallLibrary()[0].frames, &response), IsOk());
   // A plaintext client gets nowhere.
   auto plain = v1::Motion::NewStub(
       grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials()));
@@ -264,7 +264,7 @@ TEST_F(GallopdTest, FreshServerAnswersQueriesWithTheAutomaticallyTrainedModel) {
   for (size_t q = 0; q < ids.size(); ++q) {
     v1::QueryResponse response;
     const grpc::Status status = QueryById(*stub_, ids[q], static_cast<int>(ids.size()), &response);
-    ASSERT_TRUE(status.ok()) << status.error_message();
+    ASSERT_THAT(status, IsOk());
     EXPECT_EQ(response.model_version(), 1);
     EXPECT_EQ(response.candidates(), static_cast<int64_t>(ids.size()));
     EXPECT_EQ(response.results_size(), static_cast<int>(ids.size()));
@@ -305,7 +305,7 @@ TEST_F(GallopdTest, FreshServerAnswersQueriesWithTheAutomaticallyTrainedModel) {
 
   v1::Model model;
   grpc::ClientContext context;
-  ASSERT_TRUE(stub_->GetModel(&context, v1::GetModelRequest(), &model).ok());
+  ASSERT_THAT(stub_->GetModel(&context, v1::GetModelRequest(), &model), IsOk());
   EXPECT_EQ(model.version(), 1);
   EXPECT_EQ(model.trained_on_animations(), static_cast<int64_t>(ids.size()));
   EXPECT_EQ(model.corpus_animations(), static_cast<int64_t>(ids.size()));
@@ -316,11 +316,11 @@ TEST_F(GallopdTest, UploadedQueryIsAnalysedAndStoresNothing) {
   StartServer({LibrarySizeFlag()});
   const std::vector<int64_t> ids = IngestLibrary();
   v1::QueryResponse response;
-  ASSERT_TRUE(QueryById(*stub_, ids[0], 1, &response).ok());  // the first model is in place
+  ASSERT_THAT(QueryById(*stub_, ids[0], 1, &response), IsOk());  // the first model is in place
   const std::map<std::string, int64_t> before = Rows();
   // A stored animation sent again as a query upload finds itself with rho 1.
   const grpc::Status status = QueryUpload(*stub_, SmallLibrary()[4].frames, 5, &response);
-  ASSERT_TRUE(status.ok()) << status.error_message();
+  ASSERT_THAT(status, IsOk());
   ExpectTargetFirstWithRhoOne(response, ids[4]);
   EXPECT_EQ(response.target_summary().frames(), 16);
   EXPECT_GT(response.timings_size(), 0);
@@ -331,7 +331,7 @@ TEST_F(GallopdTest, IngestIsIdempotentByContent) {
   StartServer();
   const SyntheticUpload& u = SmallLibrary()[0];
   v1::IngestResponse first;
-  ASSERT_TRUE(IngestFrames(*stub_, u.name, {"a"}, u.frames, &first).ok());
+  ASSERT_THAT(IngestFrames(*stub_, u.name, {"a"}, u.frames, &first), IsOk());
   EXPECT_FALSE(first.already_existed());
   EXPECT_EQ(first.summary().frames(), 16);
   EXPECT_EQ(first.content_hash().size(), 64u);
@@ -339,7 +339,7 @@ TEST_F(GallopdTest, IngestIsIdempotentByContent) {
   EXPECT_EQ(rows.at("animations"), 1);
 
   v1::IngestResponse again;
-  ASSERT_TRUE(IngestFrames(*stub_, "another name", {"b"}, u.frames, &again).ok());
+  ASSERT_THAT(IngestFrames(*stub_, "another name", {"b"}, u.frames, &again), IsOk());
   EXPECT_TRUE(again.already_existed());
   EXPECT_EQ(again.animation_id(), first.animation_id());
   EXPECT_EQ(again.content_hash(), first.content_hash());
@@ -350,7 +350,7 @@ TEST_F(GallopdTest, IngestIsIdempotentByContent) {
   grpc::ClientContext context;
   v1::GetAnimationRequest get;
   get.set_id(first.animation_id());
-  ASSERT_TRUE(stub_->GetAnimation(&context, get, &stored).ok());
+  ASSERT_THAT(stub_->GetAnimation(&context, get, &stored), IsOk());
   EXPECT_EQ(stored.name(), u.name);  // the second header was ignored
 }
 
@@ -361,7 +361,7 @@ TEST_F(GallopdTest, RestartOnTheSameDatabaseGivesIdenticalAnswers) {
     std::vector<v1::QueryResponse> out;
     for (int64_t id : ids) {
       v1::QueryResponse r;
-      EXPECT_TRUE(QueryById(*stub_, id, 5, &r).ok());
+      EXPECT_THAT(QueryById(*stub_, id, 5, &r), IsOk());
       r.clear_timings();
       out.push_back(r);
     }
@@ -370,7 +370,7 @@ TEST_F(GallopdTest, RestartOnTheSameDatabaseGivesIdenticalAnswers) {
     compare.set_second_id(ids[5]);
     v1::CompareResponse compared;
     grpc::ClientContext context;
-    EXPECT_TRUE(stub_->Compare(&context, compare, &compared).ok());
+    EXPECT_THAT(stub_->Compare(&context, compare, &compared), IsOk());
     v1::QueryResponse as_query;
     as_query.set_model_version(compared.model_version());
     v1::QueryResult* r = as_query.add_results();
@@ -436,7 +436,7 @@ TEST_F(GallopdTest, ThePortOpensAtOnceAndServesOnceStoredAnalysesAreRedone) {
   EXPECT_EQ(server_->ServiceHealth("gallop.v1.Motion"), 1);
   EXPECT_EQ(server_->ServiceHealth(""), 1);
   grpc::ClientContext later;
-  EXPECT_TRUE(stub_->ListAnimations(&later, v1::ListAnimationsRequest(), &listed).ok());
+  EXPECT_THAT(stub_->ListAnimations(&later, v1::ListAnimationsRequest(), &listed), IsOk());
   EXPECT_EQ(listed.animations_size(), static_cast<int>(SmallLibrary().size()));
 }
 
@@ -449,7 +449,7 @@ TEST_F(GallopdTest, MethodChangeReanalysesStoredAnimationsAndRetrainsTheModel) {
   const auto key_frames = [&] {
     v1::Analysis analysis;
     grpc::ClientContext context;
-    EXPECT_TRUE(stub_->GetAnalysis(&context, request, &analysis).ok());
+    EXPECT_THAT(stub_->GetAnalysis(&context, request, &analysis), IsOk());
     return analysis.key_frames_size();
   };
   const int default_key_frames = key_frames();
@@ -468,7 +468,7 @@ TEST_F(GallopdTest, MethodChangeReanalysesStoredAnimationsAndRetrainsTheModel) {
   EXPECT_EQ(Rows()["frames"], rows.at("frames"));
   for (int64_t id : {ids[0], ids[5]}) {
     v1::QueryResponse response;
-    ASSERT_TRUE(QueryById(*stub_, id, 5, &response).ok());
+    ASSERT_THAT(QueryById(*stub_, id, 5, &response), IsOk());
     EXPECT_EQ(response.model_version(), 2);
     ExpectTargetFirstWithRhoOne(response, id);
   }
@@ -547,7 +547,7 @@ TEST_F(GallopdTest, EveryBadInputGetsItsStatusAndChangesNothing) {
   const std::vector<std::string>& other_body = SmallLibrary()[4].frames;
   // One animation stored first, so "nothing changed" is checked against a non-empty database.
   v1::IngestResponse stored;
-  ASSERT_TRUE(IngestFrames(*stub_, "kept", {}, SmallLibrary()[1].frames, &stored).ok());
+  ASSERT_THAT(IngestFrames(*stub_, "kept", {}, SmallLibrary()[1].frames, &stored), IsOk());
 
   std::vector<std::string> garbage_at_3(good.begin(), good.begin() + 6);
   garbage_at_3[3] = "this is not a Draco bitstream";
@@ -681,7 +681,7 @@ TEST_F(GallopdTest, EveryBadInputGetsItsStatusAndChangesNothing) {
   // The server kept serving: a good upload goes through, and then (two animations) queries
   // find an unknown id NOT_FOUND.
   v1::IngestResponse ok;
-  ASSERT_TRUE(IngestFrames(*stub_, "good", {}, good, &ok).ok());
+  ASSERT_THAT(IngestFrames(*stub_, "good", {}, good, &ok), IsOk());
   EXPECT_EQ(Rows().at("animations"), before.at("animations") + 1);
   v1::QueryResponse response;
   EXPECT_EQ(QueryById(*stub_, unknown, 3, &response).error_code(), grpc::NOT_FOUND);
@@ -691,7 +691,7 @@ TEST_F(GallopdTest, EveryBadInputGetsItsStatusAndChangesNothing) {
 TEST_F(GallopdTest, QueryBeforeAModelCanExistSaysWhatIsNeeded) {
   StartServer();
   v1::IngestResponse stored;
-  ASSERT_TRUE(IngestFrames(*stub_, "only", {}, SmallLibrary()[0].frames, &stored).ok());
+  ASSERT_THAT(IngestFrames(*stub_, "only", {}, SmallLibrary()[0].frames, &stored), IsOk());
   const std::map<std::string, int64_t> before = Rows();
   v1::QueryResponse response;
   const grpc::Status query = QueryById(*stub_, stored.animation_id(), 3, &response);
@@ -727,7 +727,7 @@ TEST_F(GallopdTest, QueryBeforeAModelCanExistSaysWhatIsNeeded) {
   // DTW needs no model.
   grpc::ClientContext c4;
   compare.set_aligner(v1::ALIGNER_DTW);
-  ASSERT_TRUE(stub_->Compare(&c4, compare, &compared).ok());
+  ASSERT_THAT(stub_->Compare(&c4, compare, &compared), IsOk());
   EXPECT_EQ(compared.distance(), 0);
 }
 
@@ -740,9 +740,9 @@ TEST_F(GallopdTest, OversizedUploadsAreResourceExhaustedAndChangeNothing) {
   }
   StartServer();
   v1::IngestResponse stored;
-  ASSERT_TRUE(IngestFrames(*stub_, "small", {},
-                           std::vector<std::string>(frames.begin(), frames.begin() + 4), &stored)
-                  .ok());
+  ASSERT_THAT(IngestFrames(*stub_, "small", {},
+                           std::vector<std::string>(frames.begin(), frames.begin() + 4), &stored),
+              IsOk());
   const std::map<std::string, int64_t> before = Rows();
   // Each limit on its own server, so no other limit is crossed first.
   struct Case {
@@ -780,9 +780,9 @@ TEST_F(GallopdTest, OversizedUploadsAreResourceExhaustedAndChangeNothing) {
     EXPECT_EQ(server_->Health(), 1);
   }
   v1::IngestResponse ok;
-  EXPECT_TRUE(IngestFrames(*stub_, "within the limits", {},
-                           std::vector<std::string>(frames.begin(), frames.begin() + 2), &ok)
-                  .ok());
+  EXPECT_THAT(IngestFrames(*stub_, "within the limits", {},
+                           std::vector<std::string>(frames.begin(), frames.begin() + 2), &ok),
+              IsOk());
 }
 
 TEST_F(GallopdTest, EightConcurrentClientsIngestAndQueryConsistently) {
@@ -792,8 +792,8 @@ TEST_F(GallopdTest, EightConcurrentClientsIngestAndQueryConsistently) {
   std::vector<int64_t> seed_ids;
   for (size_t i = 0; i < seeded; ++i) {
     v1::IngestResponse r;
-    ASSERT_TRUE(
-        IngestFrames(*stub_, library[i].name, {library[i].motion}, library[i].frames, &r).ok());
+    ASSERT_THAT(IngestFrames(*stub_, library[i].name, {library[i].motion}, library[i].frames, &r),
+                IsOk());
     seed_ids.push_back(r.animation_id());
   }
   // Each client ingests its share of the rest (every animation twice, by two clients, to race
@@ -851,14 +851,14 @@ TEST_F(GallopdTest, EightConcurrentClientsIngestAndQueryConsistently) {
   for (const auto& [name, ids] : ids_of) EXPECT_EQ(ids.size(), 1u) << name;
   v1::ListAnimationsResponse listed;
   grpc::ClientContext context;
-  ASSERT_TRUE(stub_->ListAnimations(&context, v1::ListAnimationsRequest(), &listed).ok());
+  ASSERT_THAT(stub_->ListAnimations(&context, v1::ListAnimationsRequest(), &listed), IsOk());
   EXPECT_EQ(listed.total_count(), static_cast<int64_t>(library.size()));
   EXPECT_EQ(listed.animations_size(), static_cast<int>(library.size()));
 
   // Quiescent again: the same query twice gives the same answer.
   v1::QueryResponse a, b;
-  ASSERT_TRUE(QueryById(*stub_, seed_ids[0], 20, &a).ok());
-  ASSERT_TRUE(QueryById(*stub_, seed_ids[0], 20, &b).ok());
+  ASSERT_THAT(QueryById(*stub_, seed_ids[0], 20, &a), IsOk());
+  ASSERT_THAT(QueryById(*stub_, seed_ids[0], 20, &b), IsOk());
   a.clear_timings();
   b.clear_timings();
   EXPECT_TRUE(MessageDifferencer::Equals(a, b));
@@ -869,7 +869,7 @@ TEST_F(GallopdTest, TrainModelStreamsProgressAndSwitchesVersion) {
   StartServer({LibrarySizeFlag()});
   const std::vector<int64_t> ids = IngestLibrary();
   v1::QueryResponse before;
-  ASSERT_TRUE(QueryById(*stub_, ids[0], 3, &before).ok());  // waits for the automatic model
+  ASSERT_THAT(QueryById(*stub_, ids[0], 3, &before), IsOk());  // waits for the automatic model
   const int64_t old_version = before.model_version();
   ASSERT_GT(old_version, 0);
 
@@ -888,7 +888,7 @@ TEST_F(GallopdTest, TrainModelStreamsProgressAndSwitchesVersion) {
     if (status.error_code() != grpc::ABORTED) break;  // an automatic training was running
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
   }
-  ASSERT_TRUE(status.ok()) << status.error_message();
+  ASSERT_THAT(status, IsOk());
   ASSERT_FALSE(progress.empty());
   std::set<int> stages;
   for (size_t i = 0; i < progress.size(); ++i) {
@@ -912,10 +912,10 @@ TEST_F(GallopdTest, TrainModelStreamsProgressAndSwitchesVersion) {
 
   v1::Model model;
   grpc::ClientContext context;
-  ASSERT_TRUE(stub_->GetModel(&context, v1::GetModelRequest(), &model).ok());
+  ASSERT_THAT(stub_->GetModel(&context, v1::GetModelRequest(), &model), IsOk());
   EXPECT_EQ(model.version(), done.model().version());
   v1::QueryResponse after;
-  ASSERT_TRUE(QueryById(*stub_, ids[0], 3, &after).ok());
+  ASSERT_THAT(QueryById(*stub_, ids[0], 3, &after), IsOk());
   EXPECT_EQ(after.model_version(), done.model().version());
   ExpectTargetFirstWithRhoOne(after, ids[0]);
   // Every animation was relabelled: the label rows of the new version cover the corpus.
@@ -937,7 +937,7 @@ TEST_F(GallopdTest, StoredAnimationsCanBeReadComparedExportedAndDeleted) {
       request.set_second_id(id);
       request.set_aligner(aligner);
       v1::CompareResponse response;
-      ASSERT_TRUE(stub_->Compare(&context, request, &response).ok());
+      ASSERT_THAT(stub_->Compare(&context, request, &response), IsOk());
       if (aligner == v1::ALIGNER_SMITH_WATERMAN) {
         EXPECT_EQ(response.rho(), 1.0);
         EXPECT_GT(response.model_version(), 0);
@@ -954,7 +954,7 @@ TEST_F(GallopdTest, StoredAnimationsCanBeReadComparedExportedAndDeleted) {
     request.set_id(id);
     request.set_include_node_of_triangle(true);
     v1::Analysis analysis;
-    ASSERT_TRUE(stub_->GetAnalysis(&context, request, &analysis).ok());
+    ASSERT_THAT(stub_->GetAnalysis(&context, request, &analysis), IsOk());
     EXPECT_EQ(analysis.summary().frames(), 16);
     ASSERT_EQ(analysis.key_frames_size(), analysis.summary().key_frames());
     EXPECT_EQ(analysis.key_frames(0).frames().first(), 0);
@@ -976,7 +976,7 @@ TEST_F(GallopdTest, StoredAnimationsCanBeReadComparedExportedAndDeleted) {
     ASSERT_TRUE(reader->Read(&message));
     EXPECT_EQ(message.animation().name(), u.name);
     while (reader->Read(&message)) frames.push_back(message.frame());
-    ASSERT_TRUE(reader->Finish().ok());
+    ASSERT_THAT(reader->Finish(), IsOk());
     EXPECT_EQ(frames, u.frames);
   }
   {  // Paged listing covers every id once, ascending.
@@ -988,7 +988,7 @@ TEST_F(GallopdTest, StoredAnimationsCanBeReadComparedExportedAndDeleted) {
       request.set_page_size(5);
       request.set_page_token(token);
       v1::ListAnimationsResponse page;
-      ASSERT_TRUE(stub_->ListAnimations(&context, request, &page).ok());
+      ASSERT_THAT(stub_->ListAnimations(&context, request, &page), IsOk());
       EXPECT_LE(page.animations_size(), 5);
       for (const v1::Animation& a : page.animations()) listed.push_back(a.id());
       token = page.next_page_token();
@@ -1000,9 +1000,9 @@ TEST_F(GallopdTest, StoredAnimationsCanBeReadComparedExportedAndDeleted) {
     v1::DeleteAnimationRequest request;
     request.set_id(id);
     v1::DeleteAnimationResponse response;
-    ASSERT_TRUE(stub_->DeleteAnimation(&context, request, &response).ok());
+    ASSERT_THAT(stub_->DeleteAnimation(&context, request, &response), IsOk());
     v1::QueryResponse query;
-    ASSERT_TRUE(QueryById(*stub_, ids[0], 20, &query).ok());
+    ASSERT_THAT(QueryById(*stub_, ids[0], 20, &query), IsOk());
     EXPECT_EQ(query.candidates(), static_cast<int64_t>(ids.size()) - 1);
     for (const v1::QueryResult& r : query.results()) EXPECT_NE(r.animation_id(), id);
     grpc::ClientContext again;
@@ -1042,7 +1042,7 @@ TEST_F(GallopdTest, SigtermLetsAnInFlightIngestFinishAndExitsZero) {
   }
   writer->WritesDone();
   const grpc::Status status = writer->Finish();
-  ASSERT_TRUE(status.ok()) << status.error_message();
+  ASSERT_THAT(status, IsOk());
   EXPECT_EQ(server_->Stop(), 0) << server_->Log();  // already signalled; waits for the exit
   server_.reset();
   // Acknowledged means stored.
@@ -1052,7 +1052,7 @@ TEST_F(GallopdTest, SigtermLetsAnInFlightIngestFinishAndExitsZero) {
   v1::GetAnimationRequest get;
   get.set_id(response.animation_id());
   v1::Animation animation;
-  ASSERT_TRUE(stub_->GetAnimation(&get_context, get, &animation).ok());
+  ASSERT_THAT(stub_->GetAnimation(&get_context, get, &animation), IsOk());
   EXPECT_EQ(animation.summary().frames(), static_cast<int>(u.frames.size()));
 }
 
@@ -1064,13 +1064,13 @@ TEST_F(GallopdTest, RealAnimationsAreIngestedAndQueried) {
   for (const std::string& name : names) {
     const absl::Time read_start = absl::Now();
     absl::StatusOr<DeformingMesh> mesh = ReadDeformingMesh(data / (name + ".obj"));
-    ASSERT_TRUE(mesh.ok()) << mesh.status();
+    ASSERT_THAT(mesh, IsOk());
     absl::StatusOr<std::vector<std::string>> frames = EncodeDracoFrames(*mesh);
-    ASSERT_TRUE(frames.ok()) << frames.status();
+    ASSERT_THAT(frames, IsOk());
     const absl::Time ingest_start = absl::Now();
     v1::IngestResponse response;
     const grpc::Status status = IngestFrames(*stub_, name, {"real"}, *frames, &response);
-    ASSERT_TRUE(status.ok()) << name << ": " << status.error_message();
+    ASSERT_THAT(status, IsOk()) << name;
     EXPECT_EQ(response.summary().frames(), mesh->num_frames());
     EXPECT_EQ(response.summary().triangles(), mesh->num_triangles());
     double total = 0;
@@ -1087,7 +1087,7 @@ TEST_F(GallopdTest, RealAnimationsAreIngestedAndQueried) {
     const absl::Time query_start = absl::Now();
     v1::QueryResponse response;
     const grpc::Status status = QueryById(*stub_, ids[q], 3, &response);
-    ASSERT_TRUE(status.ok()) << status.error_message();
+    ASSERT_THAT(status, IsOk());
     ExpectTargetFirstWithRhoOne(response, ids[q]);
     std::cout << "[ query ] " << names[q] << " ("
               << absl::ToDoubleSeconds(absl::Now() - query_start) << " s):";

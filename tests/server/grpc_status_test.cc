@@ -1,15 +1,23 @@
 #include "server/grpc_status.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "core/status_util.h"
 #include "google/rpc/error_details.pb.h"
 #include "google/rpc/status.pb.h"
+#include "tests/server/grpc_status_matchers.h"
+#include "tests/test_support.h"
 
 namespace gallop::server {
 namespace {
 
-TEST(GrpcStatusTest, OkStaysOk) { EXPECT_TRUE(ToGrpcStatus(absl::OkStatus()).ok()); }
+using ::gallop::testing::IsOk;
+using ::gallop::testing::StatusIs;
+using ::testing::HasSubstr;
+using ::testing::Not;
+
+TEST(GrpcStatusTest, OkStaysOk) { EXPECT_THAT(ToGrpcStatus(absl::OkStatus()), IsOk()); }
 
 TEST(GrpcStatusTest, EveryCanonicalCodeKeepsItsNumberAndMessage) {
   for (int code = 1; code <= 16; ++code) {
@@ -50,6 +58,18 @@ TEST(GrpcStatusTest, ReasonAndFieldsBecomeErrorInfoAndBadRequest) {
   ASSERT_EQ(bad_request.field_violations_size(), 1);
   EXPECT_EQ(bad_request.field_violations(0).field(), "top_k");
   EXPECT_EQ(bad_request.field_violations(0).description(), "top_k = 0 is outside [1, 10000]");
+}
+
+TEST(GrpcStatusMatchersTest, IsOkAndStatusIsReadTheCodeAndMessageOfAGrpcStatus) {
+  EXPECT_THAT(grpc::Status::OK, IsOk());
+  const grpc::Status denied(grpc::StatusCode::PERMISSION_DENIED, "'carol' has role reader");
+  EXPECT_THAT(denied, Not(IsOk()));
+  EXPECT_THAT(denied, StatusIs(absl::StatusCode::kPermissionDenied, HasSubstr("carol")));
+  EXPECT_THAT(denied, Not(StatusIs(absl::StatusCode::kUnauthenticated)));
+  // A failed ASSERT_THAT(status, IsOk()) names the code and the message.
+  ::testing::StringMatchResultListener listener;
+  EXPECT_FALSE(::testing::ExplainMatchResult(IsOk(), denied, &listener));
+  EXPECT_THAT(listener.str(), HasSubstr("PERMISSION_DENIED: 'carol' has role reader"));
 }
 
 }  // namespace

@@ -5,10 +5,13 @@
 
 #include "core/io/draco_frames.h"
 #include "storage/content_hash.h"
+#include "tests/test_support.h"
 
 namespace gallop::server {
 namespace {
 
+using ::gallop::testing::IsOk;
+using ::gallop::testing::StatusIs;
 using ::testing::HasSubstr;
 
 // A square of two triangles (4 vertices) over `frames` frames, the corner moving.
@@ -22,9 +25,9 @@ std::vector<std::string> SquareFrames(int frames) {
     positions.insert(positions.end(), std::begin(square), std::end(square));
   }
   absl::StatusOr<DeformingMesh> mesh = DeformingMesh::Create(triangles, 4, positions);
-  EXPECT_TRUE(mesh.ok()) << mesh.status();
+  EXPECT_THAT(mesh, IsOk());
   absl::StatusOr<std::vector<std::string>> encoded = EncodeDracoFrames(*mesh);
-  EXPECT_TRUE(encoded.ok()) << encoded.status();
+  EXPECT_THAT(encoded, IsOk());
   return *encoded;
 }
 
@@ -32,10 +35,10 @@ TEST(UploadAssemblerTest, HeaderThenFramesGivesTheUploadAndItsContentHash) {
   const std::vector<std::string> frames = SquareFrames(5);
   UploadLimits limits;
   UploadAssembler upload(limits);
-  ASSERT_TRUE(upload.AddHeader("upload 'square'").ok());
-  for (const std::string& f : frames) ASSERT_TRUE(upload.AddFrame(f).ok());
+  ASSERT_THAT(upload.AddHeader("upload 'square'"), IsOk());
+  for (const std::string& f : frames) ASSERT_THAT(upload.AddFrame(f), IsOk());
   absl::StatusOr<Upload> done = std::move(upload).Finish();
-  ASSERT_TRUE(done.ok()) << done.status();
+  ASSERT_THAT(done, IsOk());
   EXPECT_EQ(done->frames, frames);
   EXPECT_EQ(done->content_hash, storage::ContentHash(frames));
   EXPECT_EQ(done->num_vertices, 4);
@@ -51,20 +54,20 @@ TEST(UploadAssemblerTest, FramingErrorsNameTheMessage) {
   {
     UploadAssembler upload(limits);
     const absl::Status s = upload.AddFrame(frames[0]);
-    EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
+    EXPECT_THAT(s, StatusIs(absl::StatusCode::kInvalidArgument));
     EXPECT_THAT(s.message(), HasSubstr("header missing or out of order: message 0 is a frame"));
   }
   {
     UploadAssembler upload(limits);
-    ASSERT_TRUE(upload.AddHeader("x").ok());
-    ASSERT_TRUE(upload.AddFrame(frames[0]).ok());
+    ASSERT_THAT(upload.AddHeader("x"), IsOk());
+    ASSERT_THAT(upload.AddFrame(frames[0]), IsOk());
     const absl::Status s = upload.AddHeader("x");
-    EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
+    EXPECT_THAT(s, StatusIs(absl::StatusCode::kInvalidArgument));
     EXPECT_THAT(s.message(), HasSubstr("message 2 is a header"));
   }
   {
     UploadAssembler upload(limits);
-    ASSERT_TRUE(upload.AddHeader("x").ok());
+    ASSERT_THAT(upload.AddHeader("x"), IsOk());
     EXPECT_THAT(upload.EmptyMessage().message(), HasSubstr("message 1 carries neither"));
   }
   {
@@ -73,10 +76,10 @@ TEST(UploadAssemblerTest, FramingErrorsNameTheMessage) {
   }
   {
     UploadAssembler upload(limits);
-    ASSERT_TRUE(upload.AddHeader("x").ok());
-    ASSERT_TRUE(upload.AddFrame(frames[0]).ok());
+    ASSERT_THAT(upload.AddHeader("x"), IsOk());
+    ASSERT_THAT(upload.AddFrame(frames[0]), IsOk());
     const absl::Status s = std::move(upload).Finish().status();
-    EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
+    EXPECT_THAT(s, StatusIs(absl::StatusCode::kInvalidArgument));
     EXPECT_THAT(s.message(), HasSubstr("1 frame(s)"));
   }
 }
@@ -84,9 +87,9 @@ TEST(UploadAssemblerTest, FramingErrorsNameTheMessage) {
 TEST(UploadAssemblerTest, UndecodableFrameZeroIsRefusedOnArrival) {
   UploadLimits limits;
   UploadAssembler upload(limits);
-  ASSERT_TRUE(upload.AddHeader("upload 'junk'").ok());
+  ASSERT_THAT(upload.AddHeader("upload 'junk'"), IsOk());
   const absl::Status s = upload.AddFrame("not draco");
-  EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(s, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(s.message(), HasSubstr("upload 'junk': frame 0"));
 }
 
@@ -116,13 +119,13 @@ TEST(UploadAssemblerTest, EachLimitIsResourceExhaustedAtTheFrameThatCrossesIt) {
   };
   for (const auto& c : cases) {
     UploadAssembler upload(c.limits);
-    ASSERT_TRUE(upload.AddHeader("x").ok());
+    ASSERT_THAT(upload.AddHeader("x"), IsOk());
     absl::Status status;
     for (const std::string& f : frames) {
       status = upload.AddFrame(f);
       if (!status.ok()) break;
     }
-    EXPECT_EQ(status.code(), absl::StatusCode::kResourceExhausted) << c.flag;
+    EXPECT_THAT(status, StatusIs(absl::StatusCode::kResourceExhausted)) << c.flag;
     EXPECT_THAT(status.message(), HasSubstr(c.flag));
     EXPECT_THAT(status.message(), HasSubstr(c.frame));
   }
@@ -132,17 +135,17 @@ TEST(UploadAssemblerTest, EveryFrameIsDecodedOnArrivalAndTheUploadHoldsTheMesh) 
   const std::vector<std::string> frames = SquareFrames(5);
   UploadLimits limits;
   UploadAssembler upload(limits);
-  ASSERT_TRUE(upload.AddHeader("upload 'late fault'").ok());
-  for (int p = 0; p < 3; ++p) ASSERT_TRUE(upload.AddFrame(frames[p]).ok());
+  ASSERT_THAT(upload.AddHeader("upload 'late fault'"), IsOk());
+  for (int p = 0; p < 3; ++p) ASSERT_THAT(upload.AddFrame(frames[p]), IsOk());
   const absl::Status s = upload.AddFrame("not draco either");
-  EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(s, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(s.message(), HasSubstr("upload 'late fault': frame 3"));
 
   UploadAssembler whole(limits);
-  ASSERT_TRUE(whole.AddHeader("w").ok());
-  for (const std::string& f : frames) ASSERT_TRUE(whole.AddFrame(f).ok());
+  ASSERT_THAT(whole.AddHeader("w"), IsOk());
+  for (const std::string& f : frames) ASSERT_THAT(whole.AddFrame(f), IsOk());
   absl::StatusOr<Upload> done = std::move(whole).Finish();
-  ASSERT_TRUE(done.ok()) << done.status();
+  ASSERT_THAT(done, IsOk());
   ASSERT_TRUE(done->mesh.has_value());
   EXPECT_EQ(done->mesh->positions(), DecodeDracoFrames(frames)->positions());
 }
@@ -155,17 +158,17 @@ TEST(UploadAssemblerTest, TheSharedBudgetIsTakenPerFrameAndGivenBackAtTheEnd) {
   UploadBudget budget(all + all / 2);
   {
     UploadAssembler first(limits, &budget);
-    ASSERT_TRUE(first.AddHeader("first").ok());
-    for (const std::string& f : frames) ASSERT_TRUE(first.AddFrame(f).ok());
+    ASSERT_THAT(first.AddHeader("first"), IsOk());
+    for (const std::string& f : frames) ASSERT_THAT(first.AddFrame(f), IsOk());
     EXPECT_EQ(budget.used(), all);
     UploadAssembler second(limits, &budget);
-    ASSERT_TRUE(second.AddHeader("second").ok());
+    ASSERT_THAT(second.AddHeader("second"), IsOk());
     absl::Status status;
     for (const std::string& f : frames) {
       status = second.AddFrame(f);
       if (!status.ok()) break;
     }
-    EXPECT_EQ(status.code(), absl::StatusCode::kResourceExhausted);
+    EXPECT_THAT(status, StatusIs(absl::StatusCode::kResourceExhausted));
     EXPECT_THAT(status.message(), HasSubstr("--max-buffered-bytes"));
   }
   EXPECT_EQ(budget.used(), 0);

@@ -12,10 +12,13 @@
 #include "core/motion_model.h"
 #include "core/strain_histograms.h"
 #include "tests/scoring_support.h"
+#include "tests/test_support.h"
 
 namespace gallop::server {
 namespace {
 
+using ::gallop::testing::IsOk;
+using ::gallop::testing::StatusIs;
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
 
@@ -75,7 +78,7 @@ TEST(LabelIndexTest, SearchEqualsBruteForceSimilarityRanking) {
   const ScoringScheme scoring = RandomScoring(6, 1);
   const std::vector<storage::IndexedAnimation> corpus = RandomCorpus(300, 6, scoring, 2);
   auto index = LabelIndex::Build(3, corpus);
-  ASSERT_TRUE(index.ok()) << index.status();
+  ASSERT_THAT(index, IsOk());
   for (int q = 0; q < 20; ++q) {
     const std::vector<int> query((*index)->LabelsAsInts(q));
     SearchOptions options;
@@ -94,7 +97,7 @@ TEST(LabelIndexTest, SearchEqualsBruteForceSimilarityRanking) {
 TEST(LabelIndexTest, ParallelScanGivesTheSerialResult) {
   const ScoringScheme scoring = RandomScoring(5, 3);
   auto index = LabelIndex::Build(1, RandomCorpus(500, 5, scoring, 4));
-  ASSERT_TRUE(index.ok());
+  ASSERT_THAT(index, IsOk());
   const std::vector<int> query = (*index)->LabelsAsInts(7);
   SearchOptions serial;
   serial.top_k = 50;
@@ -118,7 +121,7 @@ TEST(LabelIndexTest, CopiesOfTheQueryGetSmallEValuesAndChanceMatchesDoNot) {
   const std::vector<int32_t> motion = {0, 3, 3, 5, 1, 7, 2, 6, 4, 0, 5, 2, 7, 1, 3, 6, 2, 4};
   for (int64_t id : {5001, 5002, 5003}) corpus.push_back(Entry(id, motion, scoring));
   auto index = LabelIndex::Build(1, corpus);
-  ASSERT_TRUE(index.ok()) << index.status();
+  ASSERT_THAT(index, IsOk());
   const std::vector<int> query(motion.begin(), motion.end());
   const double self = SmithWatermanScore(query, query, scoring);
   SearchOptions options;
@@ -152,7 +155,7 @@ TEST(LabelIndexTest, CopiesOfTheQueryGetSmallEValuesAndChanceMatchesDoNot) {
 TEST(LabelIndexTest, ACorpusTooSmallToFitGivesNoEValues) {
   const ScoringScheme scoring = RandomScoring(6, 7);
   auto index = LabelIndex::Build(1, RandomCorpus(kMinNullScores - 1, 6, scoring, 8));
-  ASSERT_TRUE(index.ok());
+  ASSERT_THAT(index, IsOk());
   const std::vector<int> query = (*index)->LabelsAsInts(0);
   const SearchResult result =
       (*index)->Search(query, (*index)->self_score(0), scoring, SearchOptions{});
@@ -164,7 +167,7 @@ TEST(LabelIndexTest, EqualSequencesTieAndTheSmallerIdRanksFirst) {
   const ScoringScheme scoring = RandomScoring(4, 5);
   auto index = LabelIndex::Build(
       1, {Entry(9, {0, 1, 2}, scoring), Entry(4, {0, 1, 2}, scoring), Entry(6, {3}, scoring)});
-  ASSERT_TRUE(index.ok());
+  ASSERT_THAT(index, IsOk());
   const std::vector<int> query = {0, 1, 2};
   SearchOptions options;
   options.top_k = 2;
@@ -181,7 +184,7 @@ TEST(LabelIndexTest, TagsExclusionAndMinRhoFilterCandidates) {
   const ScoringScheme scoring = RandomScoring(6, 6);
   const std::vector<storage::IndexedAnimation> corpus = RandomCorpus(100, 6, scoring, 7);
   auto index = LabelIndex::Build(1, corpus);
-  ASSERT_TRUE(index.ok());
+  ASSERT_THAT(index, IsOk());
   const std::vector<int> query = (*index)->LabelsAsInts(0);
   SearchOptions options;
   options.top_k = 100;
@@ -202,10 +205,10 @@ TEST(LabelIndexTest, TagsExclusionAndMinRhoFilterCandidates) {
 TEST(LabelIndexTest, UpdatesAreCopyOnWrite) {
   const ScoringScheme scoring = RandomScoring(3, 8);
   auto index = LabelIndex::Build(2, {Entry(1, {0, 1}, scoring), Entry(2, {2}, scoring)});
-  ASSERT_TRUE(index.ok());
+  ASSERT_THAT(index, IsOk());
   const std::shared_ptr<const LabelIndex> old = *index;
   auto added = old->WithAnimation(Entry(3, {1, 1, 2}, scoring, {"new"}));
-  ASSERT_TRUE(added.ok());
+  ASSERT_THAT(added, IsOk());
   EXPECT_EQ(old->size(), 2u);
   EXPECT_EQ((*added)->size(), 3u);
   EXPECT_EQ((*added)->model_version(), 2);
@@ -220,7 +223,7 @@ TEST(LabelIndexTest, UpdatesAreCopyOnWrite) {
   EXPECT_EQ(removed->label_bytes(), 4u);
   // Replacing an id keeps one entry.
   auto replaced = removed->WithAnimation(Entry(2, {0, 0}, scoring));
-  ASSERT_TRUE(replaced.ok());
+  ASSERT_THAT(replaced, IsOk());
   EXPECT_EQ((*replaced)->size(), 2u);
   EXPECT_THAT((*replaced)->labels(*(*replaced)->Find(2)), ElementsAre(0, 0));
 }
@@ -229,7 +232,7 @@ TEST(LabelIndexTest, NewMetadataChangesOneRowsNameAndTagsInACopyAndTheTagFilterF
   const ScoringScheme scoring = RandomScoring(3, 8);
   auto index =
       LabelIndex::Build(2, {Entry(1, {0, 1}, scoring, {"old"}), Entry(2, {2}, scoring, {"old"})});
-  ASSERT_TRUE(index.ok());
+  ASSERT_THAT(index, IsOk());
   const std::shared_ptr<const LabelIndex> old = *index;
   const std::shared_ptr<const LabelIndex> renamed = old->WithMetadata(1, "renamed", {"new"});
   const size_t row = *renamed->Find(1);
@@ -277,7 +280,7 @@ TEST(LabelIndexTest, AHistogramWeightRanksByTheMixedScoreOfEveryCandidate) {
   std::mt19937 rng(13);
   for (storage::IndexedAnimation& a : corpus) AddHistograms(&a, rng);
   auto index = LabelIndex::Build(3, corpus);
-  ASSERT_TRUE(index.ok()) << index.status();
+  ASSERT_THAT(index, IsOk());
   const double w = 0.75;
   for (int q = 0; q < 10; ++q) {
     const std::vector<int> query = (*index)->LabelsAsInts(q);
@@ -341,10 +344,10 @@ TEST(LabelIndexTest, WithAFrameCodebookTheScanRanksByTheCodeAffinityOfEveryCandi
   options.frame_codes = 8;
   options.frame_code_step_seconds = 1.0 / 30;
   absl::StatusOr<MotionModel> model = MotionModel::Train({g}, training, options);
-  ASSERT_TRUE(model.ok()) << model.status();
+  ASSERT_THAT(model, IsOk());
   ASSERT_TRUE(model->has_frame_codes());
   auto index = LabelIndex::Build(3, corpus);
-  ASSERT_TRUE(index.ok()) << index.status();
+  ASSERT_THAT(index, IsOk());
   const double w = 0.85;
   for (int q = 0; q < 6; ++q) {
     const std::vector<int> query = (*index)->LabelsAsInts(q);
@@ -402,7 +405,7 @@ TEST(LabelIndexTest, BuildRejectsEntriesThatBreakTheLayout) {
   };
   for (const auto& c : cases) {
     auto index = LabelIndex::Build(1, c.entries);
-    EXPECT_EQ(index.status().code(), absl::StatusCode::kInvalidArgument);
+    EXPECT_THAT(index, StatusIs(absl::StatusCode::kInvalidArgument));
     EXPECT_THAT(index.status().message(), HasSubstr(c.message));
   }
 }
@@ -475,7 +478,7 @@ TEST(LabelIndexTest, TheCascadeReturnsTheBruteForceResultsBitForBit) {
         corpus.end());
     std::shuffle(corpus.begin(), corpus.end(), rng);
     auto index = LabelIndex::Build(1, corpus);
-    ASSERT_TRUE(index.ok()) << index.status();
+    ASSERT_THAT(index, IsOk());
     // Queries of length 0 and 1, random ones and copies of stored sequences.
     std::vector<int> query;
     if (trial % 4 == 0) {

@@ -14,6 +14,8 @@
 namespace gallop::server {
 namespace {
 
+using ::gallop::testing::IsOk;
+using ::gallop::testing::StatusIs;
 using ::testing::HasSubstr;
 
 // Analysed synthetic animations ready to commit (frames are stand-in bytes: the manager never
@@ -58,20 +60,20 @@ class ModelManagerTest : public ::testing::Test {
  protected:
   void SetUp() override {
     auto store = storage::SqliteStore::Open(":memory:");
-    ASSERT_TRUE(store.ok()) << store.status();
+    ASSERT_THAT(store, IsOk());
     store_ = *std::move(store);
   }
 
   std::unique_ptr<ModelManager> Manager(ModelManagerOptions options) {
     options.default_params.num_clusters = 4;
     auto manager = ModelManager::Create(store_.get(), options);
-    EXPECT_TRUE(manager.ok()) << manager.status();
+    EXPECT_THAT(manager, IsOk());
     return manager.ok() ? *std::move(manager) : nullptr;
   }
 
   int64_t Commit(ModelManager& m, size_t i) {
     absl::StatusOr<CommitResult> r = m.CommitAnimation(Animations()[i]);
-    EXPECT_TRUE(r.ok()) << r.status();
+    EXPECT_THAT(r, IsOk());
     return r.ok() ? r->inserted.id : 0;
   }
 
@@ -87,12 +89,12 @@ TEST_F(ModelManagerTest, FirstModelTrainsOnItsOwnOnceTheCorpusAllows) {
   Commit(*m, 0);
   Commit(*m, 1);
   absl::StatusOr<std::shared_ptr<const ServingState>> none = m->AwaitModel(Soon(), nullptr);
-  EXPECT_EQ(none.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(none, StatusIs(absl::StatusCode::kFailedPrecondition));
   EXPECT_EQ(none.status().message(),
             "need at least 3 stored animations to train the cluster model, have 2");
   Commit(*m, 2);
   absl::StatusOr<std::shared_ptr<const ServingState>> state = m->AwaitModel(Soon(), nullptr);
-  ASSERT_TRUE(state.ok()) << state.status();
+  ASSERT_THAT(state, IsOk());
   EXPECT_EQ((*state)->version, 1);
   EXPECT_EQ((*state)->index->size(), 3u);
   EXPECT_EQ((*state)->info.trained_on_animations, 3);
@@ -132,7 +134,7 @@ TEST_F(ModelManagerTest, TrainReportsEveryStageRelabelsAndSwitches) {
   std::vector<TrainProgress> progress;
   absl::StatusOr<ModelInfo> info = m->Train(
       ThreeClusters(), [&](const TrainProgress& p) { progress.push_back(p); }, nullptr);
-  ASSERT_TRUE(info.ok()) << info.status();
+  ASSERT_THAT(info, IsOk());
   EXPECT_EQ(info->version, 1);
   EXPECT_LE(info->num_clusters, 3);
   EXPECT_EQ(info->cluster_graphs.size(), static_cast<size_t>(info->num_clusters));
@@ -148,7 +150,7 @@ TEST_F(ModelManagerTest, TrainReportsEveryStageRelabelsAndSwitches) {
   // The in-memory index is the stored label set of the new version.
   const std::shared_ptr<const ServingState> state = m->state();
   absl::StatusOr<std::vector<storage::IndexedAnimation>> stored = store_->LoadLabelSequences(1);
-  ASSERT_TRUE(stored.ok());
+  ASSERT_THAT(stored, IsOk());
   ASSERT_EQ(state->index->size(), stored->size());
   for (const storage::IndexedAnimation& a : *stored) {
     const std::optional<size_t> row = state->index->Find(a.animation_id);
@@ -156,7 +158,7 @@ TEST_F(ModelManagerTest, TrainReportsEveryStageRelabelsAndSwitches) {
     EXPECT_EQ(state->index->LabelsAsInts(*row), std::vector<int>(a.labels.begin(), a.labels.end()));
     EXPECT_EQ(state->index->self_score(*row), a.self_score);
   }
-  EXPECT_TRUE(store_->GetActiveModel().ok());
+  EXPECT_THAT(store_->GetActiveModel(), IsOk());
 }
 
 TEST_F(ModelManagerTest, AnimationsIngestedDuringTrainingAreLabelledBeforeTheSwitch) {
@@ -176,9 +178,9 @@ TEST_F(ModelManagerTest, AnimationsIngestedDuringTrainingAreLabelledBeforeTheSwi
         }
       },
       nullptr);
-  ASSERT_TRUE(info.ok()) << info.status();
+  ASSERT_THAT(info, IsOk());
   EXPECT_EQ(info->trained_on_animations, 4);
-  EXPECT_EQ(second_training.code(), absl::StatusCode::kAborted);
+  EXPECT_THAT(second_training, StatusIs(absl::StatusCode::kAborted));
   ASSERT_NE(late, 0);
   EXPECT_TRUE(m->state()->index->Find(late).has_value());
   EXPECT_EQ(m->state()->index->size(), 5u);
@@ -196,7 +198,7 @@ TEST_F(ModelManagerTest, CancelledTrainingKeepsTheActiveModel) {
   absl::StatusOr<ModelInfo> cancelled = m->Train(
       ThreeClusters(), [&](const TrainProgress& p) { cancel = p.stage == TrainStage::kLabelling; },
       [&] { return cancel; });
-  EXPECT_EQ(cancelled.status().code(), absl::StatusCode::kCancelled);
+  EXPECT_THAT(cancelled, StatusIs(absl::StatusCode::kCancelled));
   EXPECT_EQ(m->state()->version, 1);
   EXPECT_EQ(store_->GetActiveModel()->version, 1);
 }
@@ -208,12 +210,12 @@ TEST_F(ModelManagerTest, ReopeningLoadsTheModelAndLabelsWhatWasLeftUnlabelled) {
   {
     auto m = Manager(options);
     for (size_t i = 0; i < 3; ++i) Commit(*m, i);
-    ASSERT_TRUE(m->Train(ThreeClusters(), nullptr, nullptr).ok());
+    ASSERT_THAT(m->Train(ThreeClusters(), nullptr, nullptr), IsOk());
   }
   // Written behind the manager's back, without labels (as a crash between insert and
   // relabelling would leave it).
   absl::StatusOr<storage::InsertedAnimation> raw = store_->InsertAnimation(Animations()[3]);
-  ASSERT_TRUE(raw.ok());
+  ASSERT_THAT(raw, IsOk());
   auto m = Manager(options);
   EXPECT_EQ(m->state()->version, 1);
   EXPECT_EQ(m->corpus_size(), 4);
@@ -253,11 +255,11 @@ TEST_F(ModelManagerTest, DeleteRemovesTheAnimationFromTheIndex) {
   auto m = Manager(options);
   const int64_t a = Commit(*m, 0);
   Commit(*m, 1);
-  ASSERT_TRUE(m->AwaitModel(Soon(), nullptr).ok());
-  ASSERT_TRUE(m->DeleteAnimation(a).ok());
+  ASSERT_THAT(m->AwaitModel(Soon(), nullptr), IsOk());
+  ASSERT_THAT(m->DeleteAnimation(a), IsOk());
   EXPECT_FALSE(m->state()->index->Find(a).has_value());
   EXPECT_EQ(m->corpus_size(), 1);
-  EXPECT_EQ(m->DeleteAnimation(a).code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(m->DeleteAnimation(a), StatusIs(absl::StatusCode::kNotFound));
 }
 
 TEST_F(ModelManagerTest, TrainingKeepsTheLastKeepModelsVersionsAndOnlyTheirLabels) {
@@ -270,18 +272,18 @@ TEST_F(ModelManagerTest, TrainingKeepsTheLastKeepModelsVersionsAndOnlyTheirLabel
   constexpr int kAnimations = 4;
   {
     auto store = storage::SqliteStore::Open(path);
-    ASSERT_TRUE(store.ok()) << store.status();
+    ASSERT_THAT(store, IsOk());
     auto m = ModelManager::Create(store->get(), options);
-    ASSERT_TRUE(m.ok()) << m.status();
+    ASSERT_THAT(m, IsOk());
     for (size_t i = 0; i < kAnimations; ++i)
-      ASSERT_TRUE((*m)->CommitAnimation(Animations()[i]).ok());
-    for (int i = 0; i < 5; ++i) ASSERT_TRUE((*m)->Train(ThreeClusters(), nullptr, nullptr).ok());
+      ASSERT_THAT((*m)->CommitAnimation(Animations()[i]), IsOk());
+    for (int i = 0; i < 5; ++i) ASSERT_THAT((*m)->Train(ThreeClusters(), nullptr, nullptr), IsOk());
     EXPECT_EQ((*m)->state()->version, 5);
     const std::map<std::string, int64_t> rows = *(*store)->CountRows();
     EXPECT_EQ(rows.at("models"), 3);
     EXPECT_EQ(rows.at("label_sequences"), 3 * kAnimations);
     for (int64_t v : {1, 2}) {
-      EXPECT_EQ((*store)->GetModel(v).status().code(), absl::StatusCode::kNotFound) << v;
+      EXPECT_THAT((*store)->GetModel(v), StatusIs(absl::StatusCode::kNotFound)) << v;
     }
     for (int64_t v : {3, 4, 5}) {
       EXPECT_EQ((*store)->LoadLabelSequences(v)->size(), size_t{kAnimations}) << v;
@@ -289,9 +291,9 @@ TEST_F(ModelManagerTest, TrainingKeepsTheLastKeepModelsVersionsAndOnlyTheirLabel
     EXPECT_EQ((*store)->GetActiveModel()->version, 5);
   }
   auto store = storage::SqliteStore::Open(path);
-  ASSERT_TRUE(store.ok()) << store.status();
+  ASSERT_THAT(store, IsOk());
   auto m = ModelManager::Create(store->get(), options);
-  ASSERT_TRUE(m.ok()) << m.status();
+  ASSERT_THAT(m, IsOk());
   EXPECT_EQ((*m)->state()->version, 5);
   EXPECT_EQ((*m)->state()->index->size(), size_t{kAnimations});
 }

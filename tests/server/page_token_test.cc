@@ -9,11 +9,15 @@
 #include <vector>
 
 #include "core/status_util.h"
+#include "tests/test_support.h"
 
 namespace gallop::server {
 namespace {
 
+using ::gallop::testing::IsOk;
+using ::gallop::testing::StatusIs;
 using ::testing::ElementsAre;
+using ::testing::HasSubstr;
 
 const std::vector<std::string> kNoTags;
 
@@ -24,7 +28,7 @@ TEST(PageTokenTest, TokensRoundTripTheLastIdOfThePage) {
     for (const std::vector<std::string>* filter : {&kNoTags, &tags}) {
       const std::string token = PageTokenFor(id, *filter);
       absl::StatusOr<int64_t> back = AfterIdFromPageToken(token, *filter);
-      ASSERT_TRUE(back.ok()) << id << " " << back.status();
+      ASSERT_THAT(back, IsOk()) << id;
       EXPECT_EQ(*back, id);
       // URL- and file-name-safe, no padding.
       EXPECT_EQ(token.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"
@@ -41,9 +45,10 @@ TEST(PageTokenTest, ATokenOfAnotherFilterIsRefusedNamingPageToken) {
   for (const std::vector<std::string>& other : std::vector<std::vector<std::string>>{
            {}, {"camel"}, {"horse", "walk"}, {"hors"}, {"h", "orse"}}) {
     const absl::Status status = AfterIdFromPageToken(token, other).status();
-    EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument) << other.size();
+    EXPECT_THAT(status,
+                StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("other required_tags")))
+        << other.size();
     EXPECT_THAT(StatusFields(status), ElementsAre("page_token"));
-    EXPECT_NE(status.message().find("other required_tags"), std::string::npos) << status;
   }
 }
 
@@ -56,7 +61,7 @@ TEST(PageTokenTest, GarbageAndOldStyleTokensAreRefusedNamingPageToken) {
         flipped_version, std::string(good.size(), '_'), std::string(good.size(), 'A'),
         std::string(4096, 'x'), std::string("AQAAAAAAAAAA\xff\x00", 14)}) {
     const absl::Status status = AfterIdFromPageToken(bad, kNoTags).status();
-    EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument) << bad;
+    EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument)) << bad;
     EXPECT_THAT(StatusFields(status), ElementsAre("page_token")) << bad;
   }
 }

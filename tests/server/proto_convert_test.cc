@@ -9,10 +9,13 @@
 #include "core/method.h"
 #include "core/status_util.h"
 #include "core/strain_histograms.h"
+#include "tests/test_support.h"
 
 namespace gallop::server {
 namespace {
 
+using ::gallop::testing::IsOk;
+using ::gallop::testing::StatusIs;
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
 
@@ -30,7 +33,7 @@ TEST(ProtoConvertTest, HeaderIsNormalisedAndDefaultsFilledIn) {
   v1::AnimationHeader h = GoodHeader();
   h.mutable_options()->set_tau_s(0.25);
   absl::StatusOr<UploadHeader> header = UploadHeaderFromProto(h, true);
-  ASSERT_TRUE(header.ok()) << header.status();
+  ASSERT_THAT(header, IsOk());
   EXPECT_EQ(header->name, "horse");
   EXPECT_THAT(header->tags, ElementsAre("gallop", "horse"));
   EXPECT_EQ(header->frame_rate, 24);
@@ -74,22 +77,22 @@ TEST(ProtoConvertTest, EveryInvalidHeaderFieldIsNamed) {
   };
   for (const auto& c : cases) {
     const absl::Status s = UploadHeaderFromProto(c.header, true).status();
-    EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument) << c.field;
+    EXPECT_THAT(s, StatusIs(absl::StatusCode::kInvalidArgument)) << c.field;
     EXPECT_THAT(s.message(), HasSubstr(c.field));
   }
   v1::AnimationHeader nameless = GoodHeader();
   nameless.clear_name();
-  EXPECT_TRUE(UploadHeaderFromProto(nameless, /*require_name=*/false).ok());
+  EXPECT_THAT(UploadHeaderFromProto(nameless, /*require_name=*/false), IsOk());
 }
 
 TEST(ProtoConvertTest, RestFrameIsCheckedAgainstTheFrameCount) {
   AnalysisOptions options;
   options.strain.rest_frame = 10;
   const absl::Status s = ValidateAnalysisOptionsForFrames(options, 10);
-  EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(s, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(s.message(), HasSubstr("[0, 10)"));
   options.strain.rest_frame = 9;
-  EXPECT_TRUE(ValidateAnalysisOptionsForFrames(options, 10).ok());
+  EXPECT_THAT(ValidateAnalysisOptionsForFrames(options, 10), IsOk());
 }
 
 TEST(ProtoConvertTest, StoredOptionsJsonEchoesTheEffectiveOptions) {
@@ -98,12 +101,13 @@ TEST(ProtoConvertTest, StoredOptionsJsonEchoesTheEffectiveOptions) {
   options.spatiotemporal.min_segment_voxels = 7;
   options.strain.rest_frame = 3;
   v1::AnalysisOptions echoed;
-  ASSERT_TRUE(
-      AnalysisOptionsJsonToProto(AnalysisOptionsToJson(options, GraphsMethod()), 1, &echoed).ok());
+  ASSERT_THAT(
+      AnalysisOptionsJsonToProto(AnalysisOptionsToJson(options, GraphsMethod()), 1, &echoed),
+      IsOk());
   v1::AnalysisOptions expected;
   AnalysisOptionsToProto(options, &expected);
   EXPECT_EQ(echoed.SerializeAsString(), expected.SerializeAsString());
-  EXPECT_EQ(AnalysisOptionsJsonToProto("[1]", 5, &echoed).code(), absl::StatusCode::kDataLoss);
+  EXPECT_THAT(AnalysisOptionsJsonToProto("[1]", 5, &echoed), StatusIs(absl::StatusCode::kDataLoss));
 }
 
 TEST(ProtoConvertTest, StoredOptionsNameTheHistogramRowFormatOnlyWhenThereAreHistograms) {
@@ -130,27 +134,27 @@ TEST(ProtoConvertTest, UpdateRequestsChangeOnlyTheMaskedFieldsWithinTheUploadLim
   request.mutable_animation()->add_tags("walk");
   request.mutable_update_mask()->add_paths("tags");
   absl::StatusOr<UpdateAnimationCall> call = UpdateFromProto(request);
-  ASSERT_TRUE(call.ok()) << call.status();
+  ASSERT_THAT(call, IsOk());
   EXPECT_EQ(call->id, 7);
   EXPECT_FALSE(call->update.name.has_value());  // not in the mask: the name stays
   EXPECT_EQ(call->update.tags, (std::vector<std::string>{"horse", "walk"}));
 
   request.mutable_update_mask()->add_paths("name");
   call = UpdateFromProto(request);
-  ASSERT_TRUE(call.ok()) << call.status();
+  ASSERT_THAT(call, IsOk());
   EXPECT_EQ(call->update.name, "renamed");
 
   // "tags" with no tags clears them.
   request.mutable_animation()->clear_tags();
   call = UpdateFromProto(request);
-  ASSERT_TRUE(call.ok()) << call.status();
+  ASSERT_THAT(call, IsOk());
   EXPECT_EQ(call->update.tags, std::vector<std::string>{});
 }
 
 TEST(ProtoConvertTest, UpdateRequestsWithABadMaskIdNameOrTagsNameTheFieldAtFault) {
   const auto field_of = [](const v1::UpdateAnimationRequest& request) {
     const absl::Status status = UpdateFromProto(request).status();
-    EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument) << status;
+    EXPECT_THAT(status, StatusIs(absl::StatusCode::kInvalidArgument));
     return StatusFields(status);
   };
   v1::UpdateAnimationRequest good;
@@ -187,7 +191,7 @@ TEST(ProtoConvertTest, TrainParamsTakeTheServerMethodsValuesWhereUnsetAndCheckRa
   method.max_prototypes = 200;
   method.seed = 7;
   absl::StatusOr<TrainParams> unset = TrainParamsFromProto(v1::TrainModelRequest(), method);
-  ASSERT_TRUE(unset.ok());
+  ASSERT_THAT(unset, IsOk());
   EXPECT_EQ(unset->num_clusters, 48);
   EXPECT_EQ(unset->pca_variance, 0.9);
   EXPECT_EQ(unset->max_prototypes, 200);
@@ -198,7 +202,7 @@ TEST(ProtoConvertTest, TrainParamsTakeTheServerMethodsValuesWhereUnsetAndCheckRa
   set.set_max_prototypes(30);
   set.set_seed(9);
   absl::StatusOr<TrainParams> given = TrainParamsFromProto(set, method);
-  ASSERT_TRUE(given.ok());
+  ASSERT_THAT(given, IsOk());
   EXPECT_EQ(given->num_clusters, 5);
   EXPECT_EQ(given->pca_variance, 0.5);
   EXPECT_EQ(given->max_prototypes, 30);

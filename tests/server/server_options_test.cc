@@ -7,10 +7,13 @@
 #include <CLI/CLI.hpp>
 
 #include "tests/cli_parse.h"
+#include "tests/test_support.h"
 
 namespace gallop::server {
 namespace {
 
+using ::gallop::testing::IsOk;
+using ::gallop::testing::StatusIs;
 using ::testing::HasSubstr;
 
 absl::Status Parse(std::vector<std::string> args, ServerOptions* options) {
@@ -23,7 +26,7 @@ absl::Status Parse(std::vector<std::string> args, ServerOptions* options) {
 
 TEST(ServerOptionsTest, DefaultsAreTheDocumentedOnes) {
   ServerOptions o;
-  ASSERT_TRUE(Parse({}, &o).ok());
+  ASSERT_THAT(Parse({}, &o), IsOk());
   EXPECT_EQ(o.listen, "127.0.0.1:50051");
   EXPECT_EQ(o.db, "./var/gallop.db");
   EXPECT_EQ(o.retrain_factor, 2);
@@ -39,7 +42,7 @@ TEST(ServerOptionsTest, FlagsWinOverEnvironmentWhichWinsOverDefaults) {
   setenv("GALLOP_DB", "/tmp/from-env.db", 1);
   setenv("GALLOP_LISTEN", "0.0.0.0:7000", 1);
   ServerOptions o;
-  ASSERT_TRUE(Parse({"--listen", "127.0.0.1:0", "--max-frames=50"}, &o).ok());
+  ASSERT_THAT(Parse({"--listen", "127.0.0.1:0", "--max-frames=50"}, &o), IsOk());
   unsetenv("GALLOP_DB");
   unsetenv("GALLOP_LISTEN");
   EXPECT_EQ(o.db, "/tmp/from-env.db");
@@ -76,21 +79,21 @@ TEST(ServerOptionsTest, OutOfRangeValuesNameTheFlag) {
   for (const auto& c : cases) {
     ServerOptions o;
     const absl::Status s = Parse(c.args, &o);
-    EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument) << c.flag;
+    EXPECT_THAT(s, StatusIs(absl::StatusCode::kInvalidArgument)) << c.flag;
     EXPECT_THAT(s.message(), HasSubstr(c.flag));
   }
   ServerOptions off;
-  EXPECT_TRUE(Parse({"--retrain-factor=0"}, &off).ok());
+  EXPECT_THAT(Parse({"--retrain-factor=0"}, &off), IsOk());
 }
 
 TEST(ServerOptionsTest, MethodOptionsOverrideThePreset) {
   ServerOptions o;
-  ASSERT_TRUE(
+  ASSERT_THAT(
       Parse({"--method=thesis", "--method-option", "tau_s=0.25", "--method-option=num_clusters=5"},
-            &o)
-          .ok());
+            &o),
+      IsOk());
   absl::StatusOr<MethodOptions> method = ResolveMethod(o);
-  ASSERT_TRUE(method.ok()) << method.status();
+  ASSERT_THAT(method, IsOk());
   EXPECT_EQ(method->name, "custom");
   EXPECT_EQ(method->analysis.spatiotemporal.tau_s, 0.25);
   EXPECT_EQ(method->model.num_clusters, 5);

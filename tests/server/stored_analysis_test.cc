@@ -10,13 +10,18 @@
 #include "nlohmann/json.hpp"
 #include "server/proto_convert.h"
 #include "storage/sqlite_store.h"
+#include "tests/test_support.h"
 
 namespace gallop::server {
 namespace {
 
+using ::gallop::testing::IsOk;
+using ::gallop::testing::StatusIs;
+using ::testing::HasSubstr;
+
 std::vector<std::string> Encode(const DeformingMesh& mesh) {
   absl::StatusOr<std::vector<std::string>> encoded = EncodeDracoFrames(mesh);
-  EXPECT_TRUE(encoded.ok()) << encoded.status();
+  EXPECT_THAT(encoded, IsOk());
   return encoded.ok() ? *encoded : std::vector<std::string>{};
 }
 
@@ -34,7 +39,7 @@ class StoredAnalysisTest : public ::testing::Test {
  protected:
   void SetUp() override {
     auto store = storage::SqliteStore::Open(":memory:");
-    ASSERT_TRUE(store.ok()) << store.status();
+    ASSERT_THAT(store, IsOk());
     store_ = *std::move(store);
     ASSERT_FALSE(TubeFrames().empty());
     ASSERT_FALSE(OtherTubeFrames().empty());
@@ -48,7 +53,7 @@ class StoredAnalysisTest : public ::testing::Test {
     options.spatiotemporal.tau_s = tau_s;
     options.frame_rate = 24;
     absl::StatusOr<AnalysedFrames> analysed = AnalyseFrames(frames, options, name);
-    EXPECT_TRUE(analysed.ok()) << analysed.status();
+    EXPECT_THAT(analysed, IsOk());
     storage::NewAnimation a;
     a.name = name;
     a.frame_rate = 24;
@@ -59,7 +64,7 @@ class StoredAnalysisTest : public ::testing::Test {
     if (!options_json.empty()) a.analysis.options_json = options_json;
     a.evolving_graph = analysed->analysis.graph;
     absl::StatusOr<storage::InsertedAnimation> inserted = store_->InsertAnimation(a);
-    EXPECT_TRUE(inserted.ok()) << inserted.status();
+    EXPECT_THAT(inserted, IsOk());
     return inserted.ok() ? inserted->id : 0;
   }
 
@@ -67,12 +72,11 @@ class StoredAnalysisTest : public ::testing::Test {
   // animation listed as DATA_LOSS with a message containing `naming`.
   void ExpectRedoneExceptOne(int64_t good_id, const std::string& naming) {
     absl::StatusOr<ReanalysisReport> report = ReanalyseStale(store_.get(), GraphsMethod());
-    ASSERT_TRUE(report.ok()) << report.status();
+    ASSERT_THAT(report, IsOk());
     EXPECT_EQ(report->checked, 2);
     EXPECT_EQ(report->reanalysed, std::vector<int64_t>{good_id});
     ASSERT_EQ(report->failed.size(), 1u);
-    EXPECT_EQ(report->failed[0].code(), absl::StatusCode::kDataLoss);
-    EXPECT_NE(report->failed[0].message().find(naming), std::string::npos) << report->failed[0];
+    EXPECT_THAT(report->failed[0], StatusIs(absl::StatusCode::kDataLoss, HasSubstr(naming)));
   }
 
   std::unique_ptr<storage::SqliteStore> store_;
@@ -90,7 +94,7 @@ TEST_F(StoredAnalysisTest, AnalysesOfAnotherMethodAreRedoneKeepingTheUploadOptio
         EXPECT_EQ(total, 2);
         last_done = done;
       });
-  ASSERT_TRUE(report.ok()) << report.status();
+  ASSERT_THAT(report, IsOk());
   EXPECT_EQ(report->checked, 2);
   EXPECT_EQ(report->reanalysed, std::vector<int64_t>{old_id});
   EXPECT_EQ(last_done, 2);
@@ -103,9 +107,9 @@ TEST_F(StoredAnalysisTest, AnalysesOfAnotherMethodAreRedoneKeepingTheUploadOptio
   want.spatiotemporal.tau_s = 0.45;
   want.frame_rate = 24;
   absl::StatusOr<AnalysedFrames> fresh = AnalyseFrames(TubeFrames(), want, "oracle");
-  ASSERT_TRUE(fresh.ok());
+  ASSERT_THAT(fresh, IsOk());
   absl::StatusOr<EvolvingGraph> graph = store_->GetEvolvingGraph(old_id, storage::Detail::kFull);
-  ASSERT_TRUE(graph.ok());
+  ASSERT_THAT(graph, IsOk());
   ASSERT_EQ(graph->key_frames.size(), fresh->analysis.graph.key_frames.size());
   for (size_t k = 0; k < graph->key_frames.size(); ++k) {
     EXPECT_EQ(graph->key_frames[k].graph, fresh->analysis.graph.key_frames[k].graph) << k;
@@ -116,10 +120,10 @@ TEST_F(StoredAnalysisTest, AnalysesOfAnotherMethodAreRedoneKeepingTheUploadOptio
 
   // A second start finds nothing to do; a start under the thesis method redoes both.
   report = ReanalyseStale(store_.get(), GraphsMethod());
-  ASSERT_TRUE(report.ok());
+  ASSERT_THAT(report, IsOk());
   EXPECT_TRUE(report->reanalysed.empty());
   report = ReanalyseStale(store_.get(), ThesisMethod());
-  ASSERT_TRUE(report.ok());
+  ASSERT_THAT(report, IsOk());
   EXPECT_EQ(report->reanalysed.size(), 2u);
 }
 
@@ -131,7 +135,7 @@ TEST_F(StoredAnalysisTest, APresetRenamedWithTheSameOptionsRedoesNothing) {
   const std::string stored = store_->GetAnalysis(id)->options_json;
   ASSERT_NE(stored.find("\"method\":\"default\""), std::string::npos);
   absl::StatusOr<ReanalysisReport> report = ReanalyseStale(store_.get(), GraphsMethod());
-  ASSERT_TRUE(report.ok()) << report.status();
+  ASSERT_THAT(report, IsOk());
   EXPECT_EQ(report->checked, 1);
   EXPECT_TRUE(report->reanalysed.empty());
   EXPECT_EQ(store_->GetAnalysis(id)->options_json, stored);
@@ -140,7 +144,7 @@ TEST_F(StoredAnalysisTest, APresetRenamedWithTheSameOptionsRedoesNothing) {
   changed.name = "default";
   changed.analysis.spatiotemporal.fill_holes_fraction = 0.02;
   report = ReanalyseStale(store_.get(), changed);
-  ASSERT_TRUE(report.ok()) << report.status();
+  ASSERT_THAT(report, IsOk());
   EXPECT_EQ(report->reanalysed, std::vector<int64_t>{id});
 }
 
@@ -160,12 +164,12 @@ TEST_F(StoredAnalysisTest, UndecodableStoredFramesAreReportedAsDataLossAndTheRes
   k.graph.sizes = {1};
   a.evolving_graph.key_frames = {k};
   absl::StatusOr<storage::InsertedAnimation> inserted = store_->InsertAnimation(a);
-  ASSERT_TRUE(inserted.ok()) << inserted.status();
+  ASSERT_THAT(inserted, IsOk());
   const int64_t good_id = Ingest(TubeFrames(), ThesisMethod(), "under thesis", 0.5);
   const auto broken_before = store_->GetAnalysis(inserted->id);
-  ASSERT_TRUE(broken_before.ok());
+  ASSERT_THAT(broken_before, IsOk());
   const auto broken_graph = store_->GetEvolvingGraph(inserted->id, storage::Detail::kFull);
-  ASSERT_TRUE(broken_graph.ok());
+  ASSERT_THAT(broken_graph, IsOk());
 
   ExpectRedoneExceptOne(good_id, absl::StrCat("stored animation ", inserted->id));
   // The broken animation keeps its rows as they were.

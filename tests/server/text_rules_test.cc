@@ -5,15 +5,19 @@
 
 #include <string>
 
+#include "tests/test_support.h"
+
 namespace gallop::server {
 namespace {
 
+using ::gallop::testing::IsOk;
+using ::gallop::testing::StatusIs;
 using ::testing::HasSubstr;
 
 TEST(TextRulesTest, OrdinaryTextInAnyScriptPasses) {
   for (const char* text :
        {"horse-gallop", "galop \xC3\xA0 cheval", "\xE9\xA6\xAC", "emoji \xF0\x9F\x90\x8E", "a b"}) {
-    EXPECT_TRUE(CheckDisplayText("name", text, 256).ok()) << text;
+    EXPECT_THAT(CheckDisplayText("name", text, 256), IsOk()) << text;
   }
 }
 
@@ -40,7 +44,7 @@ TEST(TextRulesTest, EachRuleNamesTheFieldAndTheOffset) {
   };
   for (const Case& c : cases) {
     const absl::Status s = CheckDisplayText("name", c.text, 8);
-    EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument) << c.message;
+    EXPECT_THAT(s, StatusIs(absl::StatusCode::kInvalidArgument)) << c.message;
     EXPECT_THAT(s.message(), HasSubstr(c.message));
   }
 }

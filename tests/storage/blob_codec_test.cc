@@ -13,6 +13,7 @@ namespace {
 
 using ::gallop::testing::IsOk;
 using ::gallop::testing::StatusIs;
+using ::testing::HasSubstr;
 
 TEST(BlobCodecTest, IntListRoundTripsIncludingExtremes) {
   const std::vector<int32_t> values = {
@@ -22,7 +23,7 @@ TEST(BlobCodecTest, IntListRoundTripsIncludingExtremes) {
   EXPECT_EQ(*decoded, values);
 
   auto empty = DecodeIntList(EncodeIntList({}), "test");
-  ASSERT_TRUE(empty.ok());
+  ASSERT_THAT(empty, IsOk());
   EXPECT_TRUE(empty->empty());
 }
 
@@ -84,10 +85,9 @@ TEST(BlobCodecTest, EveryTruncationIsDataLossNamingTheBlob) {
   const std::string list_blob = EncodeIntList({1, 1000, 100000});
   for (size_t n = 0; n < graph_blob.size(); ++n) {
     auto decoded = DecodeGraph(graph_blob.substr(0, n), "animation 7 key frame 2 graph");
-    ASSERT_FALSE(decoded.ok()) << "prefix " << n;
-    EXPECT_THAT(decoded, StatusIs(absl::StatusCode::kDataLoss));
-    EXPECT_NE(decoded.status().message().find("animation 7 key frame 2 graph"),
-              absl::string_view::npos);
+    EXPECT_THAT(decoded,
+                StatusIs(absl::StatusCode::kDataLoss, HasSubstr("animation 7 key frame 2 graph")))
+        << "prefix " << n;
   }
   for (size_t n = 0; n < list_blob.size(); ++n) {
     EXPECT_EQ(DecodeIntList(list_blob.substr(0, n), "x").status().code(),
@@ -130,18 +130,14 @@ TEST(BlobCodecTest, VarintsBeyondTheirRangeAreDataLossNamingTheProblem) {
   const std::string wrapping_gap =
       std::string("\x01\x02\x05", 3) + std::string(9, '\xff') + std::string("\x01", 1);
   auto list = DecodeAscendingList(wrapping_gap, "footprint");
-  ASSERT_THAT(list, StatusIs(absl::StatusCode::kDataLoss));
-  EXPECT_NE(list.status().message().find("footprint: gap 18446744073709551615 out of int32 range"),
-            std::string::npos)
-      << list.status();
+  ASSERT_THAT(list, StatusIs(absl::StatusCode::kDataLoss,
+                             HasSubstr("footprint: gap 18446744073709551615 out of int32 range")));
 
   const std::string overlong =
       std::string("\x01\x01", 2) + std::string(9, '\x80') + std::string("\x02", 1);
   auto ints = DecodeIntList(overlong, "node map");
-  ASSERT_THAT(ints, StatusIs(absl::StatusCode::kDataLoss));
-  EXPECT_NE(ints.status().message().find("node map: varint longer than 64 bits at byte 12"),
-            std::string::npos)
-      << ints.status();
+  ASSERT_THAT(ints, StatusIs(absl::StatusCode::kDataLoss,
+                             HasSubstr("node map: varint longer than 64 bits at byte 12")));
 }
 
 }  // namespace

@@ -21,6 +21,7 @@ namespace {
 using ::gallop::testing::IsOk;
 using ::gallop::testing::PostgresServer;
 using ::gallop::testing::StatusIs;
+using ::testing::HasSubstr;
 
 TEST(PgStatusTest, SqlStatesMapToTheCodesOfTheSqliteBackend) {
   EXPECT_EQ(PgSqlStateToStatusCode("23505"), absl::StatusCode::kAlreadyExists);
@@ -95,9 +96,7 @@ TEST_F(PostgresStoreTest, ANewerSchemaVersionIsRefused) {
   { ASSERT_THAT(PostgresStore::Open(uri_), IsOk()); }
   Exec("UPDATE gallop_schema SET version = 999");
   auto store = PostgresStore::Open(uri_);
-  EXPECT_THAT(store, StatusIs(absl::StatusCode::kFailedPrecondition));
-  ASSERT_FALSE(store.ok());
-  EXPECT_NE(store.status().message().find("999"), absl::string_view::npos) << store.status();
+  EXPECT_THAT(store, StatusIs(absl::StatusCode::kFailedPrecondition, HasSubstr("999")));
 }
 
 TEST_F(PostgresStoreTest, AMissingDatabaseIsFailedPreconditionAndNoServerIsUnavailable) {
@@ -117,9 +116,7 @@ TEST_F(PostgresStoreTest, TheTrainingLockExcludesEveryOtherProcessOnTheDatabase)
   auto held = (*one)->TryLockTraining();
   ASSERT_THAT(held, IsOk());
   auto refused = (*other)->TryLockTraining();
-  EXPECT_THAT(refused, StatusIs(absl::StatusCode::kAborted));
-  EXPECT_NE(refused.status().message().find("another replica"), absl::string_view::npos)
-      << refused.status();
+  EXPECT_THAT(refused, StatusIs(absl::StatusCode::kAborted, HasSubstr("another replica")));
   held->reset();
   EXPECT_THAT((*other)->TryLockTraining(), IsOk());
 }

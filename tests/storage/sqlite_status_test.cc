@@ -9,6 +9,7 @@ namespace gallop::storage {
 namespace {
 
 using ::gallop::testing::StatusIs;
+using ::testing::HasSubstr;
 
 TEST(SqliteStatusTest, ResultCodesMapToCanonicalCodes) {
   struct Case {
@@ -57,10 +58,8 @@ TEST(SqliteStatusTest, ErrorNamesTheContextAndTheConnectionMessage) {
   const absl::Status status = SqliteError(sqlite3_extended_errcode(db), db, "insert into t");
   sqlite3_close(db);
   EXPECT_EQ(rc, SQLITE_CONSTRAINT_PRIMARYKEY);
-  EXPECT_THAT(status, StatusIs(absl::StatusCode::kAlreadyExists));
-  EXPECT_NE(status.message().find("insert into t: UNIQUE constraint failed: t.x"),
-            absl::string_view::npos)
-      << status;
+  EXPECT_THAT(status, StatusIs(absl::StatusCode::kAlreadyExists,
+                               HasSubstr("insert into t: UNIQUE constraint failed: t.x")));
 }
 
 }  // namespace

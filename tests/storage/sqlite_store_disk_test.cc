@@ -22,6 +22,7 @@ namespace {
 using ::gallop::testing::IsOk;
 using ::gallop::testing::StatusIs;
 
+using ::testing::AllOf;
 using ::testing::HasSubstr;
 using ::testing::Not;
 
@@ -150,13 +151,14 @@ TEST_F(SqliteStoreDiskTest, FullDatabaseIsResourceExhaustedNamingTheVolumeAndNoU
   auto store = OpenStore(options);
   ASSERT_NE(store, nullptr);
   const auto [inserted, status] = InsertBulky(*store, 0, 100, 16 << 10);
-  ASSERT_FALSE(status.ok()) << "100 x 64 KB fit in 400 KB";
+  ASSERT_THAT(status,
+              StatusIs(absl::StatusCode::kResourceExhausted,
+                       AllOf(HasSubstr(absl::StrCat(
+                                 "database or disk is full: free space on the volume holding '",
+                                 DbPath().string(), "'")),
+                             Not(HasSubstr("--max")))))
+      << "100 x 64 KB fit in 400 KB";
   EXPECT_GT(inserted, 0);
-  EXPECT_THAT(status, StatusIs(absl::StatusCode::kResourceExhausted));
-  EXPECT_THAT(status.message(),
-              HasSubstr(absl::StrCat("database or disk is full: free space on the volume holding '",
-                                     DbPath().string(), "'")));
-  EXPECT_THAT(status.message(), Not(HasSubstr("--max")));
   // The failed insert left nothing behind, and what was acknowledged stays readable.
   EXPECT_EQ(*store->CountAnimations(), inserted);
   EXPECT_EQ(store->Close(), absl::OkStatus());
@@ -175,10 +177,11 @@ TEST_F(SqliteStoreDiskTest, WriteThatPassesTheFileSizeLimitIsReportedAsAFullDisk
     result = InsertBulky(*store, 0, 100, 16 << 10);
   }
   const auto& [inserted, status] = result;
-  ASSERT_FALSE(status.ok()) << "100 x 64 KB fit in a log of 256 KB";
-  EXPECT_THAT(status, StatusIs(absl::StatusCode::kResourceExhausted));
-  EXPECT_THAT(status.message(), HasSubstr("database or disk is full: free space on the volume"));
-  EXPECT_THAT(status.message(), HasSubstr("ulimit -f"));
+  ASSERT_THAT(status,
+              StatusIs(absl::StatusCode::kResourceExhausted,
+                       AllOf(HasSubstr("database or disk is full: free space on the volume"),
+                             HasSubstr("ulimit -f"))))
+      << "100 x 64 KB fit in a log of 256 KB";
   // Without the limit the store goes on.
   EXPECT_EQ(*store->CountAnimations(), inserted);
   EXPECT_EQ(InsertBulky(*store, 1000, 1, 16 << 10).second, absl::OkStatus());

@@ -335,11 +335,10 @@ TEST_P(SqliteStoreTest, UnknownIdsAreNotFound) {
   EXPECT_THAT(store_->GetFrame(id, 8), StatusIs(absl::StatusCode::kNotFound));
   EXPECT_THAT(store_->GetFrame(id, -1), StatusIs(absl::StatusCode::kNotFound));
   EXPECT_THAT(store_->GetAnalysis(missing), StatusIs(absl::StatusCode::kNotFound));
-  EXPECT_EQ(store_->GetEvolvingGraph(missing, Detail::kFull).status().code(),
-            absl::StatusCode::kNotFound);
+  EXPECT_THAT(store_->GetEvolvingGraph(missing, Detail::kFull),
+              StatusIs(absl::StatusCode::kNotFound));
   const absl::Status deleted = store_->DeleteAnimation(missing);
-  EXPECT_THAT(deleted, StatusIs(absl::StatusCode::kNotFound));
-  EXPECT_NE(deleted.message().find(std::to_string(missing)), absl::string_view::npos) << deleted;
+  EXPECT_THAT(deleted, StatusIs(absl::StatusCode::kNotFound, HasSubstr(std::to_string(missing))));
   auto found = store_->FindByContentHash(ContentHash({"nothing"}));
   ASSERT_THAT(found, IsOk());
   EXPECT_FALSE(found->has_value());
@@ -368,14 +367,14 @@ TEST_P(SqliteStoreTest, ListPagesInIdOrderUntilTheLastPage) {
   EXPECT_EQ(seen, ids);
   EXPECT_EQ(pages, 3);
   auto count = store_->CountAnimations();
-  ASSERT_TRUE(count.ok());
+  ASSERT_THAT(count, IsOk());
   EXPECT_EQ(*count, 7);
 
   // Exactly one full page: no empty page after it.
   request = ListRequest{};
   request.page_size = 7;
   auto page = store_->ListAnimations(request);
-  ASSERT_TRUE(page.ok());
+  ASSERT_THAT(page, IsOk());
   EXPECT_EQ(page->animations.size(), 7u);
   EXPECT_EQ(page->next_after_id, 0);
 }
@@ -407,7 +406,7 @@ TEST_P(SqliteStoreTest, ListRejectsPageSizesOutOfRange) {
   for (int size : {0, -1, 10001}) {
     ListRequest request;
     request.page_size = size;
-    EXPECT_EQ(store_->ListAnimations(request).status().code(), absl::StatusCode::kInvalidArgument)
+    EXPECT_THAT(store_->ListAnimations(request), StatusIs(absl::StatusCode::kInvalidArgument))
         << size;
   }
   ListRequest negative;
@@ -477,8 +476,7 @@ TEST_P(SqliteStoreTest, UpdateOfAnUnknownIdOrWithAnEmptyNameOrTagChangesNothing)
   empty_tag.name = "y";
   empty_tag.tags = std::vector<std::string>{"ok", ""};
   const absl::Status refused = store_->UpdateAnimation(id, empty_tag).status();
-  EXPECT_THAT(refused, StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_NE(refused.message().find("tag 1"), absl::string_view::npos) << refused;
+  EXPECT_THAT(refused, StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("tag 1")));
   auto read = store_->GetAnimation(id);
   ASSERT_THAT(read, IsOk());
   EXPECT_EQ(read->name, MakeAnimation(1).name);
@@ -499,7 +497,7 @@ TEST_P(SqliteStoreTest, SameFramesReturnTheExistingIdAndWriteNothing) {
   EXPECT_EQ(second->id, id);
   EXPECT_EQ(Rows(), rows);
   auto record = store_->GetAnimation(id);
-  ASSERT_TRUE(record.ok());
+  ASSERT_THAT(record, IsOk());
   EXPECT_EQ(record->name, a.name) << "the first upload's metadata is kept";
 
   auto found = store_->FindByContentHash(ContentHash(a.frames));
@@ -536,12 +534,10 @@ TEST_P(SqliteStoreTest, FailureBeforeAnyTableOfTheIngestLeavesNothingBehind) {
         "spatiotemporal_segments", "key_frames", "label_sequences"}) {
     FailNextInsertBeforeTable(table);
     auto inserted = store_->InsertAnimation(a);
-    EXPECT_THAT(inserted, StatusIs(absl::StatusCode::kInternal)) << table;
-    EXPECT_NE(inserted.status().message().find(table), absl::string_view::npos)
-        << inserted.status();
+    EXPECT_THAT(inserted, StatusIs(absl::StatusCode::kInternal, HasSubstr(table))) << table;
     EXPECT_EQ(Rows(), rows) << "after a fault before " << table;
     auto found = store_->FindByContentHash(ContentHash(a.frames));
-    ASSERT_TRUE(found.ok());
+    ASSERT_THAT(found, IsOk());
     EXPECT_FALSE(found->has_value()) << table;
   }
   // The hook is one-shot and the store still works.
@@ -558,9 +554,8 @@ TEST_P(SqliteStoreTest, ConstraintViolationInTheLastInsertRollsBackTheWholeInges
   a.model_version = 42;  // no such model: the label_sequences foreign key fails, last of all
   a.labels = Labels(0, {1, 2, 1}, 4.5);
   auto inserted = store_->InsertAnimation(a);
-  EXPECT_THAT(inserted, StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_NE(inserted.status().message().find("model version 42"), absl::string_view::npos)
-      << inserted.status();
+  EXPECT_THAT(inserted,
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("model version 42")));
   // SQLite says "FOREIGN KEY constraint failed", PostgreSQL "violates foreign key constraint".
   EXPECT_TRUE(absl::StrContains(absl::AsciiStrToLower(inserted.status().message()), "foreign key"))
       << inserted.status();
@@ -676,9 +671,8 @@ TEST_P(SqliteStoreTest, InvalidRecordsAreRejectedNamingTheField) {
     NewAnimation a = MakeAnimation(1);
     c.mutate(a);
     auto inserted = store_->InsertAnimation(a);
-    EXPECT_THAT(inserted, StatusIs(absl::StatusCode::kInvalidArgument)) << c.name;
-    EXPECT_NE(inserted.status().message().find(c.message), absl::string_view::npos)
-        << c.name << ": " << inserted.status();
+    EXPECT_THAT(inserted, StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(c.message)))
+        << c.name;
   }
   EXPECT_EQ(Rows(), rows);
 }
@@ -695,7 +689,7 @@ TEST_P(SqliteStoreTest, DeleteCascadesToEveryTableAndKeepsOtherAnimations) {
   const int64_t v2 = TrainModel({keep, gone}, 3, /*activate=*/true);
   EXPECT_EQ(Rows()["label_sequences"], 4);
 
-  ASSERT_TRUE(store_->DeleteAnimation(gone).ok());
+  ASSERT_THAT(store_->DeleteAnimation(gone), IsOk());
   auto rows = Rows();
   EXPECT_EQ(rows["label_sequences"], 2) << "labels of the deleted animation, under both models";
   rows["label_sequences"] = 0;
@@ -709,8 +703,8 @@ TEST_P(SqliteStoreTest, DeleteCascadesToEveryTableAndKeepsOtherAnimations) {
     ASSERT_EQ(index->size(), 1u);
     EXPECT_EQ((*index)[0].animation_id, keep);
   }
-  ASSERT_TRUE(store_->GetFrames(keep).ok());
-  ASSERT_TRUE(store_->DeleteAnimation(keep).ok());
+  ASSERT_THAT(store_->GetFrames(keep), IsOk());
+  ASSERT_THAT(store_->DeleteAnimation(keep), IsOk());
   rows = Rows();
   EXPECT_EQ(rows["label_sequences"], 0);
   rows["models"] = 0;
@@ -723,7 +717,7 @@ TEST_P(SqliteStoreTest, ReplaceAnalysisSwapsAnalysisAndGraphAndDropsOnlyThatAnim
   const int64_t b = Insert(MakeAnimation(2));
   const int64_t v = TrainModel({a, b}, 0, /*activate=*/true);
   const auto frames_before = store_->GetFrames(a);
-  ASSERT_TRUE(frames_before.ok());
+  ASSERT_THAT(frames_before, IsOk());
 
   // The replacement: two key frames, one segment, other options (another method).
   NewAnimation re = MakeAnimation(7);
@@ -733,7 +727,7 @@ TEST_P(SqliteStoreTest, ReplaceAnalysisSwapsAnalysisAndGraphAndDropsOnlyThatAnim
   re.analysis.options_json = R"({"method":"other"})";
   re.evolving_graph.key_frames[1].last_frame = 7;
   re.evolving_graph.key_frames.resize(2);
-  ASSERT_TRUE(store_->ReplaceAnalysis(a, re.analysis, re.evolving_graph).ok());
+  ASSERT_THAT(store_->ReplaceAnalysis(a, re.analysis, re.evolving_graph), IsOk());
 
   auto analysis = store_->GetAnalysis(a);
   ASSERT_THAT(analysis, IsOk());
@@ -742,7 +736,7 @@ TEST_P(SqliteStoreTest, ReplaceAnalysisSwapsAnalysisAndGraphAndDropsOnlyThatAnim
   ASSERT_THAT(graph, IsOk());
   ExpectSameGraph(*graph, re.evolving_graph, /*with_node_map=*/true);
   auto record = store_->GetAnimation(a);
-  ASSERT_TRUE(record.ok());
+  ASSERT_THAT(record, IsOk());
   EXPECT_EQ(record->num_key_frames, 2);
   EXPECT_EQ(record->num_temporal_segments, 1);
   EXPECT_EQ(record->num_spatiotemporal_segments, 1);
@@ -751,17 +745,17 @@ TEST_P(SqliteStoreTest, ReplaceAnalysisSwapsAnalysisAndGraphAndDropsOnlyThatAnim
 
   // Its labels described the old key frames; the other animation keeps its own.
   auto unlabelled = store_->ListUnlabelled(v);
-  ASSERT_TRUE(unlabelled.ok());
+  ASSERT_THAT(unlabelled, IsOk());
   EXPECT_EQ(*unlabelled, std::vector<int64_t>{a});
   auto other = store_->GetEvolvingGraph(b, Detail::kFull);
-  ASSERT_TRUE(other.ok());
+  ASSERT_THAT(other, IsOk());
   ExpectSameGraph(*other, MakeAnimation(2).evolving_graph, /*with_node_map=*/true);
 
   // A method without histograms replaces them with none.
   const int64_t histogram_rows = Rows()["strain_histograms"];
   re.analysis.histograms.clear();
   re.analysis.histogram_bins = 0;
-  ASSERT_TRUE(store_->ReplaceAnalysis(a, re.analysis, re.evolving_graph).ok());
+  ASSERT_THAT(store_->ReplaceAnalysis(a, re.analysis, re.evolving_graph), IsOk());
   EXPECT_TRUE(store_->GetAnalysis(a)->histograms.empty());
   EXPECT_EQ(Rows()["strain_histograms"], histogram_rows - 1);
 }
@@ -776,9 +770,9 @@ TEST_P(SqliteStoreTest, ListAnalysisOptionsGivesEachAnimationsRateAndOptionsInId
   ASSERT_THAT(rows, IsOk());
   EXPECT_EQ(*rows, (std::vector<StoredAnalysisOptions>{{a, 25, first.analysis.options_json},
                                                        {b, 26, "{}"}}));
-  ASSERT_TRUE(store_->DeleteAnimation(a).ok());
+  ASSERT_THAT(store_->DeleteAnimation(a), IsOk());
   rows = store_->ListAnalysisOptions();
-  ASSERT_TRUE(rows.ok());
+  ASSERT_THAT(rows, IsOk());
   ASSERT_EQ(rows->size(), 1u);
   EXPECT_EQ((*rows)[0].animation_id, b);
 }
@@ -802,15 +796,15 @@ TEST_P(SqliteStoreTest, FailedReplaceAnalysisLeavesTheOldAnalysisAndLabels) {
   bad.evolving_graph.key_frames.back().last_frame = 9;  // past the 8 stored frames
   const absl::Status invalid = store_->ReplaceAnalysis(a, bad.analysis, bad.evolving_graph);
   EXPECT_THAT(invalid, StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("key frame 2")));
-  EXPECT_EQ(store_->ReplaceAnalysis(a + 100, re.analysis, re.evolving_graph).code(),
-            absl::StatusCode::kNotFound);
+  EXPECT_THAT(store_->ReplaceAnalysis(a + 100, re.analysis, re.evolving_graph),
+              StatusIs(absl::StatusCode::kNotFound));
   EXPECT_EQ(Rows(), rows);
 }
 
 TEST_P(SqliteStoreTest, IdsAreNotReusedAfterDelete) {
   const int64_t first = Insert(MakeAnimation(1));
   const int64_t second = Insert(MakeAnimation(2));
-  ASSERT_TRUE(store_->DeleteAnimation(second).ok());
+  ASSERT_THAT(store_->DeleteAnimation(second), IsOk());
   const int64_t third = Insert(MakeAnimation(3));
   EXPECT_GT(third, second);
   EXPECT_GT(second, first);
@@ -841,12 +835,12 @@ TEST_P(SqliteStoreTest, InsertModelWithActivateSwitchesVersionAndLabelsTogether)
   // An inactive insert does not switch.
   const int64_t v2 = TrainModel({a, b}, 5, /*activate=*/false);
   EXPECT_GT(v2, v1);
-  ASSERT_TRUE(store_->GetActiveModel().ok());
+  ASSERT_THAT(store_->GetActiveModel(), IsOk());
   EXPECT_EQ(store_->GetActiveModel()->version, v1);
 
   const int64_t v3 = TrainModel({a, b}, 2, /*activate=*/true);
   active = store_->GetActiveModel();
-  ASSERT_TRUE(active.ok());
+  ASSERT_THAT(active, IsOk());
   EXPECT_EQ(active->version, v3);
   for (int64_t v : {v1, v2}) {
     auto m = store_->GetModel(v);
@@ -857,7 +851,8 @@ TEST_P(SqliteStoreTest, InsertModelWithActivateSwitchesVersionAndLabelsTogether)
   // Each version keeps its own labels.
   auto index1 = store_->LoadLabelSequences(v1);
   auto index3 = store_->LoadLabelSequences(v3);
-  ASSERT_TRUE(index1.ok() && index3.ok());
+  ASSERT_THAT(index1, IsOk());
+  ASSERT_THAT(index3, IsOk());
   ASSERT_EQ(index3->size(), 2u);
   const IndexedAnimation want_a{a,
                                 "animation 1",
@@ -886,7 +881,7 @@ TEST_P(SqliteStoreTest, InsertModelWithActivateSwitchesVersionAndLabelsTogether)
   EXPECT_EQ((*index1)[0].self_score, 3.0);
 
   // Rolling back to an old version is one call.
-  ASSERT_TRUE(store_->ActivateModel(v1).ok());
+  ASSERT_THAT(store_->ActivateModel(v1), IsOk());
   EXPECT_EQ(store_->GetActiveModel()->version, v1);
   EXPECT_THAT(store_->ActivateModel(v3 + 10), StatusIs(absl::StatusCode::kNotFound));
   EXPECT_EQ(store_->GetActiveModel()->version, v1) << "a failed activation changes nothing";
@@ -909,8 +904,8 @@ TEST_P(SqliteStoreTest, InvalidLabelsAbortTheModelInsertAndKeepTheActiveModel) {
     EXPECT_EQ(Rows(), rows) << "case " << i;
     EXPECT_EQ(store_->GetActiveModel()->version, v1) << "case " << i;
   }
-  EXPECT_EQ(store_->InsertModel(NewModel{"blob", 2, "[1]"}, {}, true).status().code(),
-            absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(store_->InsertModel(NewModel{"blob", 2, "[1]"}, {}, true),
+              StatusIs(absl::StatusCode::kInvalidArgument));
 }
 
 // The versions stored, ascending.
@@ -935,7 +930,7 @@ TEST_P(SqliteStoreTest, ModelInsertKeepsTheNewestVersionsAndTheActiveOneWithThei
   EXPECT_EQ(store_->LoadLabelSequences(3)->size(), 2u);
 
   // An older active version outlives the newest ones; an inactive insert prunes past it.
-  ASSERT_TRUE(store_->ActivateModel(3).ok());
+  ASSERT_THAT(store_->ActivateModel(3), IsOk());
   auto inserted = store_->InsertModel(NewModel{"blob", 2, "", 2}, {Labels(a, {0, 0, 0}, 1)},
                                       /*activate=*/false);
   ASSERT_THAT(inserted, IsOk());
@@ -956,20 +951,20 @@ TEST_P(SqliteStoreTest, FailedModelInsertPrunesNothing) {
   EXPECT_EQ(Rows(), rows);
   EXPECT_EQ(StoredVersions(*store_, 4), (std::vector<int64_t>{1, 2, 3}));
   EXPECT_EQ(store_->GetActiveModel()->version, 3);
-  EXPECT_EQ(store_->InsertModel(NewModel{"blob", 1, "", -1}, {}, true).status().code(),
-            absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(store_->InsertModel(NewModel{"blob", 1, "", -1}, {}, true),
+              StatusIs(absl::StatusCode::kInvalidArgument));
 }
 
 TEST_P(SqliteStoreTest, LabelsOfAnimationsDeletedDuringTrainingAreSkipped) {
   const int64_t a = Insert(MakeAnimation(1));
   const int64_t b = Insert(MakeAnimation(2));
-  ASSERT_TRUE(store_->DeleteAnimation(b).ok());
+  ASSERT_THAT(store_->DeleteAnimation(b), IsOk());
   auto model = store_->InsertModel(NewModel{"blob", 2, ""},
                                    {Labels(a, {0, 1, 2}, 2), Labels(b, {0, 1, 2}, 2)}, true);
   ASSERT_THAT(model, IsOk());
   EXPECT_EQ(model->labelled_animations, 1);
   auto index = store_->LoadLabelSequences(model->version);
-  ASSERT_TRUE(index.ok());
+  ASSERT_THAT(index, IsOk());
   ASSERT_EQ(index->size(), 1u);
   EXPECT_EQ((*index)[0].animation_id, a);
   // The frame rate comes with the labels: the frame codes are timed by it.
@@ -995,7 +990,7 @@ TEST_P(SqliteStoreTest, AnimationsIngestedAfterTrainingAreListedUnlabelledUntilP
   EXPECT_TRUE(store_->ListUnlabelled(v)->empty());
 
   // Put replaces an existing sequence rather than adding a second one.
-  ASSERT_TRUE(store_->PutLabelSequences(v, {Labels(late, {3, 3, 3}, 9)}).ok());
+  ASSERT_THAT(store_->PutLabelSequences(v, {Labels(late, {3, 3, 3}, 9)}), IsOk());
   auto index = store_->LoadLabelSequences(v);
   ASSERT_THAT(index, IsOk());
   ASSERT_EQ(index->size(), 3u);
@@ -1006,8 +1001,8 @@ TEST_P(SqliteStoreTest, AnimationsIngestedAfterTrainingAreListedUnlabelledUntilP
   EXPECT_EQ((*index)[2].animation_id, with_labels);
   EXPECT_EQ((*index)[2].labels, (std::vector<int32_t>{4, 4, 1}));
   EXPECT_EQ(Rows()["label_sequences"], 3);
-  EXPECT_EQ(store_->PutLabelSequences(v, {Labels(late, {1}, 1)}).status().code(),
-            absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(store_->PutLabelSequences(v, {Labels(late, {1}, 1)}),
+              StatusIs(absl::StatusCode::kInvalidArgument));
 }
 
 TEST_P(SqliteStoreTest, EveryCommittedWriteAppendsOneChangeInCommitOrder) {
@@ -1161,25 +1156,25 @@ TEST_F(SqliteStoreFileTest, ReopeningKeepsEverythingThatWasAcknowledged) {
   EXPECT_EQ((*store)->schema_version(), SchemaMigrations().back().version);
   EXPECT_EQ(*(*store)->CountRows(), rows);
   auto frames = (*store)->GetFrames(id);
-  ASSERT_TRUE(frames.ok());
+  ASSERT_THAT(frames, IsOk());
   EXPECT_EQ(*frames, a.frames);
   auto analysis = (*store)->GetAnalysis(id);
-  ASSERT_TRUE(analysis.ok());
+  ASSERT_THAT(analysis, IsOk());
   ExpectSameAnalysis(*analysis, a.analysis);
   auto graph = (*store)->GetEvolvingGraph(id, Detail::kFull);
-  ASSERT_TRUE(graph.ok());
+  ASSERT_THAT(graph, IsOk());
   ExpectSameGraph(*graph, a.evolving_graph, true);
   auto model = (*store)->GetActiveModel();
   ASSERT_THAT(model, IsOk());
   EXPECT_EQ(model->version, version);
   EXPECT_EQ(model->blob, std::string("bl\0b", 4));
   auto index = (*store)->LoadLabelSequences(version);
-  ASSERT_TRUE(index.ok());
+  ASSERT_THAT(index, IsOk());
   ASSERT_EQ(index->size(), 1u);
   EXPECT_EQ((*index)[0].labels, (std::vector<int32_t>{1, 0, 1}));
   // The duplicate check works across restarts.
   auto again = (*store)->InsertAnimation(a);
-  ASSERT_TRUE(again.ok());
+  ASSERT_THAT(again, IsOk());
   EXPECT_TRUE(again->already_existed);
   EXPECT_EQ(again->id, id);
 }
@@ -1192,7 +1187,7 @@ TEST_F(SqliteStoreFileTest, PrunedModelsStayPrunedAfterReopening) {
     id = (*store)->InsertAnimation(MakeAnimation(1))->id;
     for (int i = 0; i < 5; ++i) {
       NewModel model{"blob " + std::to_string(i), 1, "", 3};
-      ASSERT_TRUE((*store)->InsertModel(model, {Labels(id, {i, i, i}, 1)}, true).ok());
+      ASSERT_THAT((*store)->InsertModel(model, {Labels(id, {i, i, i}, 1)}, true), IsOk());
     }
   }
   EXPECT_EQ(RawQueryInt(DbPath(), "SELECT COUNT(*) FROM models"), 3);
@@ -1223,13 +1218,11 @@ TEST_F(SqliteStoreFileTest, FileDatabasesUseTheWriteAheadLog) {
 }
 
 TEST_F(SqliteStoreFileTest, NewerSchemaVersionFailsWithoutChangingTheFile) {
-  { ASSERT_TRUE(SqliteStore::Open(DbPath().string()).ok()); }
+  { ASSERT_THAT(SqliteStore::Open(DbPath().string()), IsOk()); }
   RawExec(DbPath(), "PRAGMA user_version = 7");
   auto store = SqliteStore::Open(DbPath().string());
-  ASSERT_FALSE(store.ok());
-  EXPECT_THAT(store, StatusIs(absl::StatusCode::kFailedPrecondition));
-  EXPECT_NE(store.status().message().find("schema version 7"), absl::string_view::npos)
-      << store.status();
+  EXPECT_THAT(store,
+              StatusIs(absl::StatusCode::kFailedPrecondition, HasSubstr("schema version 7")));
   EXPECT_EQ(RawQueryInt(DbPath(), "PRAGMA user_version"), 7);
 }
 
@@ -1237,7 +1230,6 @@ TEST_F(SqliteStoreFileTest, ForeignSqliteDatabaseIsRefused) {
   std::filesystem::create_directories(DbPath().parent_path());
   RawExec(DbPath(), "CREATE TABLE accounts (id INTEGER PRIMARY KEY)");
   auto store = SqliteStore::Open(DbPath().string());
-  ASSERT_FALSE(store.ok());
   EXPECT_THAT(store, StatusIs(absl::StatusCode::kFailedPrecondition));
   EXPECT_EQ(RawQueryInt(DbPath(), "SELECT COUNT(*) FROM sqlite_schema"), 1);
 }
@@ -1246,7 +1238,6 @@ TEST_F(SqliteStoreFileTest, FileThatIsNotADatabaseIsDataLoss) {
   std::filesystem::create_directories(DbPath().parent_path());
   std::ofstream(DbPath()) << std::string(4096, 'z');
   auto store = SqliteStore::Open(DbPath().string());
-  ASSERT_FALSE(store.ok());
   EXPECT_THAT(store, StatusIs(absl::StatusCode::kDataLoss));
 }
 
@@ -1254,7 +1245,6 @@ TEST_F(SqliteStoreFileTest, UnwritableDirectoryIsFailedPrecondition) {
   std::filesystem::create_directories(dir_.path());
   std::ofstream(dir_.path() / "plain-file") << "x";
   auto store = SqliteStore::Open((dir_.path() / "plain-file" / "gallop.db").string());
-  ASSERT_FALSE(store.ok());
   EXPECT_THAT(store, StatusIs(absl::StatusCode::kFailedPrecondition));
 }
 
@@ -1273,7 +1263,7 @@ TEST_F(SqliteStoreFileTest, PendingMigrationsRunInOrderOnTheNextOpen) {
   auto store = SqliteStore::Open(DbPath().string(), options);
   ASSERT_THAT(store, IsOk());
   EXPECT_EQ((*store)->schema_version(), next + 1);
-  EXPECT_TRUE((*store)->GetAnimation(id).ok());
+  EXPECT_THAT((*store)->GetAnimation(id), IsOk());
   store->reset();
   EXPECT_EQ(RawQueryInt(DbPath(), "PRAGMA user_version"), next + 1);
   EXPECT_EQ(RawQueryInt(DbPath(), "SELECT COUNT(*) FROM notes"), 1);
@@ -1292,17 +1282,16 @@ TEST_F(SqliteStoreFileTest, FailedMigrationLeavesThePreviousVersionIntact) {
   options.migrations.push_back({current + 1, "notes table", "CREATE TABLE notes (body TEXT);"});
   options.migrations.push_back({current + 2, "broken", "ALTER TABLE no_such_table ADD COLUMN x;"});
   auto failed = SqliteStore::Open(DbPath().string(), options);
-  ASSERT_FALSE(failed.ok());
-  EXPECT_NE(
-      failed.status().message().find(absl::StrCat("schema migration ", current + 2, " (broken)")),
-      absl::string_view::npos)
-      << failed.status();
+  // The failed step's own SQLite error (no such table) is SQLITE_ERROR, hence INTERNAL.
+  EXPECT_THAT(failed,
+              StatusIs(absl::StatusCode::kInternal,
+                       HasSubstr(absl::StrCat("schema migration ", current + 2, " (broken)"))));
   EXPECT_EQ(RawQueryInt(DbPath(), "PRAGMA user_version"), current);
   EXPECT_EQ(RawQueryInt(DbPath(), "SELECT COUNT(*) FROM sqlite_schema WHERE name = 'notes'"), 0)
       << "step 2 was rolled back with step 3";
   auto store = SqliteStore::Open(DbPath().string());
   ASSERT_THAT(store, IsOk());
-  EXPECT_TRUE((*store)->GetAnimation(id).ok());
+  EXPECT_THAT((*store)->GetAnimation(id), IsOk());
 }
 
 TEST_F(SqliteStoreFileTest, AVersion1DatabaseGainsTheHistogramTableAndKeepsItsAnimations) {

@@ -26,7 +26,7 @@ TEST(DracoFrameDecoderTest, FrameByFrameGivesTheBatchDecodeBitForBit) {
   const DeformingMesh mesh = WavyGrid(6, 5, 7);
   const std::vector<std::string> frames = *EncodeDracoFrames(mesh);
   DracoFrameDecoder decoder("upload");
-  for (const std::string& f : frames) ASSERT_TRUE(decoder.Add(f).ok());
+  for (const std::string& f : frames) ASSERT_THAT(decoder.Add(f), IsOk());
   EXPECT_EQ(decoder.frames(), 7);
   EXPECT_EQ(decoder.num_vertices(), mesh.num_vertices());
   EXPECT_EQ(decoder.num_triangles(), mesh.num_triangles());
@@ -43,8 +43,8 @@ TEST(DracoFrameDecoderTest, AFaultIsReportedAtItsFrameAndStopsTheDecoder) {
   const std::vector<std::string> frames = *EncodeDracoFrames(WavyGrid(6, 5, 4));
   const std::vector<std::string> other = *EncodeDracoFrames(WavyGrid(5, 5, 2));
   DracoFrameDecoder decoder("upload 'u'");
-  ASSERT_TRUE(decoder.Add(frames[0]).ok());
-  ASSERT_TRUE(decoder.Add(frames[1]).ok());
+  ASSERT_THAT(decoder.Add(frames[0]), IsOk());
+  ASSERT_THAT(decoder.Add(frames[1]), IsOk());
   const absl::Status wrong_mesh = decoder.Add(other[0]);
   EXPECT_THAT(wrong_mesh, StatusIs(absl::StatusCode::kInvalidArgument));
   EXPECT_THAT(wrong_mesh.message(), HasSubstr("upload 'u': frame 2"));
@@ -68,7 +68,7 @@ TEST(DracoFrameDecoderTest, TheVertexLimitIsCheckedAtFrameZero) {
 
 TEST(DracoFrameDecoderTest, OneFrameIsNotAnAnimation) {
   DracoFrameDecoder decoder("u");
-  ASSERT_TRUE(decoder.Add(EncodeDracoFrames(WavyGrid())->front()).ok());
+  ASSERT_THAT(decoder.Add(EncodeDracoFrames(WavyGrid())->front()), IsOk());
   EXPECT_THAT(decoder.Finish(), StatusIs(absl::StatusCode::kInvalidArgument));
   DracoFrameDecoder empty("e");
   EXPECT_THAT(empty.Finish().status().message(), HasSubstr("e: no frames"));

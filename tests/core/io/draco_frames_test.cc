@@ -135,8 +135,7 @@ TEST(DracoFramesTest, EveryCompressionLevelDecodesInOneConsistentOrder) {
       ASSERT_THAT(frames, IsOk());
       // Decoding fails unless every frame came out in frame 0's vertex and face order.
       auto decoded = DecodeDracoFrames(*frames);
-      ASSERT_TRUE(decoded.ok()) << "bits " << bits << " level " << level << ": "
-                                << decoded.status();
+      ASSERT_THAT(decoded, IsOk()) << "bits " << bits << " level " << level;
       if (bits == 0) {
         EXPECT_EQ(decoded->positions(), mesh.positions()) << "level " << level;
       } else {
@@ -171,10 +170,8 @@ TEST(DracoFramesTest, UnusedVertexIsRejectedByEdgebreakerAndKeptBySequential) {
   ASSERT_THAT(mesh, IsOk());
 
   auto edgebreaker = EncodeDracoFrames(*mesh);
-  ASSERT_FALSE(edgebreaker.ok());
-  EXPECT_THAT(edgebreaker, StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(std::string(edgebreaker.status().message()),
-              HasSubstr("lonely: vertex 12 is used by no triangle"));
+  EXPECT_THAT(edgebreaker, StatusIs(absl::StatusCode::kInvalidArgument,
+                                    HasSubstr("lonely: vertex 12 is used by no triangle")));
 
   DracoEncodeOptions options;
   options.method = DracoMethod::kSequential;
@@ -239,9 +236,8 @@ TEST(DracoFramesTest, RejectsEachInvalidFrameSetNamingTheFrame) {
   };
   for (const BadFrames& c : cases) {
     auto decoded = DecodeDracoFrames(c.frames, "s");
-    ASSERT_FALSE(decoded.ok()) << c.name;
-    EXPECT_THAT(decoded, StatusIs(absl::StatusCode::kInvalidArgument)) << c.name;
-    EXPECT_THAT(std::string(decoded.status().message()), HasSubstr(c.message)) << c.name;
+    EXPECT_THAT(decoded, StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(c.message)))
+        << c.name;
   }
 }
 
@@ -260,7 +256,7 @@ TEST(DracoFramesTest, RejectsOptionsOutOfRange) {
 TEST(DracoFramesTest, FolderRoundTripAndFileErrorsNameTheFile) {
   const DeformingMesh mesh = testing::WavyGrid();
   testing::TempDir dir;
-  ASSERT_TRUE(WriteDracoFolder(mesh, dir.path() / "anim").ok());
+  ASSERT_THAT(WriteDracoFolder(mesh, dir.path() / "anim"), IsOk());
   auto read = ReadDracoFolder(dir.path() / "anim");
   ASSERT_THAT(read, IsOk());
   EXPECT_EQ(read->source(), (dir.path() / "anim").string());
@@ -274,12 +270,10 @@ TEST(DracoFramesTest, FolderRoundTripAndFileErrorsNameTheFile) {
   ASSERT_THAT(two, IsOk());
   EXPECT_EQ(two->num_frames(), 2);
 
-  ASSERT_TRUE(WriteStringToFile(dir.path() / "anim" / "frame_0003.drc", "junk").ok());
+  ASSERT_THAT(WriteStringToFile(dir.path() / "anim" / "frame_0003.drc", "junk"), IsOk());
   auto bad = ReadDracoFolder(dir.path() / "anim");
-  ASSERT_FALSE(bad.ok());
-  EXPECT_THAT(bad, StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(std::string(bad.status().message()),
-              HasSubstr("frame_0003.drc: frame 3: not a Draco mesh"));
+  EXPECT_THAT(bad, StatusIs(absl::StatusCode::kInvalidArgument,
+                            HasSubstr("frame_0003.drc: frame 3: not a Draco mesh")));
 
   const std::vector<std::filesystem::path> missing = {files[0], dir.path() / "nope.drc"};
   EXPECT_THAT(ReadDracoFrames(missing), StatusIs(absl::StatusCode::kNotFound));
@@ -300,11 +294,12 @@ TEST(DracoFramesTest, CheckedInFixturesDecodeToTheGridTheyWereMadeFrom) {
   quantized.method = DracoMethod::kSequential;
   quantized.compression_level = 3;
   if (const char* out = std::getenv("GALLOP_WRITE_DRACO_FIXTURES"); out != nullptr) {
-    ASSERT_TRUE(
-        WriteDracoFolder(mesh, std::filesystem::path(out) / "draco_grid_lossless", lossless).ok());
-    ASSERT_TRUE(
-        WriteDracoFolder(mesh, std::filesystem::path(out) / "draco_grid_q12_sequential", quantized)
-            .ok());
+    ASSERT_THAT(
+        WriteDracoFolder(mesh, std::filesystem::path(out) / "draco_grid_lossless", lossless),
+        IsOk());
+    ASSERT_THAT(
+        WriteDracoFolder(mesh, std::filesystem::path(out) / "draco_grid_q12_sequential", quantized),
+        IsOk());
   }
   auto exact = ReadDracoFolder(testing::TestDataPath("draco_grid_lossless"));
   ASSERT_THAT(exact, IsOk());

@@ -26,7 +26,7 @@ TEST(FileUtilTest, LastNumberInNameIsTheFrameNumber) {
 TEST(FileUtilTest, ListsFramesNumericallyAndIgnoresOtherExtensions) {
   testing::TempDir dir;
   for (const char* name : {"f_10.drc", "f_9.DRC", "f_100.drc", "f_1.obj", "readme.md"}) {
-    ASSERT_TRUE(WriteStringToFile(dir.path() / name, "x").ok());
+    ASSERT_THAT(WriteStringToFile(dir.path() / name, "x"), IsOk());
   }
   std::filesystem::create_directories(dir.path() / "f_0.drc");  // a folder, not a frame
   auto files = ListFramesByNumber(dir.path(), ".drc");

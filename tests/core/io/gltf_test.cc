@@ -45,7 +45,7 @@ DeformingMesh RoundedTube() {
     for (synthetic::BendKey& key : joint.schedule) key.frame = key.frame * 24 / 60;
   }
   absl::StatusOr<DeformingMesh> tube = synthetic::MakeTube(options);
-  EXPECT_TRUE(tube.ok()) << tube.status();
+  EXPECT_THAT(tube, IsOk());
   return testing::RoundedTo4096ths(*tube);
 }
 

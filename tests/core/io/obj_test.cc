@@ -16,10 +16,11 @@ namespace {
 using ::gallop::testing::IsOk;
 using ::gallop::testing::StatusIs;
 
+using ::testing::AllOf;
 using ::testing::HasSubstr;
 
 void WriteText(const std::filesystem::path& file, const std::string& text) {
-  ASSERT_TRUE(WriteStringToFile(file, text).ok()) << file;
+  ASSERT_THAT(WriteStringToFile(file, text), IsOk()) << file;
 }
 
 TEST(ObjTest, ParsesEveryFaceCornerFormAndNegativeIndices) {
@@ -86,9 +87,7 @@ TEST(ObjTest, RejectsEachMalformedInputNamingFileAndLine) {
   };
   for (const BadObj& c : cases) {
     auto mesh = ParseObj(c.text, "bad.obj");
-    ASSERT_FALSE(mesh.ok()) << c.name;
-    EXPECT_THAT(mesh, StatusIs(absl::StatusCode::kInvalidArgument)) << c.name;
-    EXPECT_THAT(std::string(mesh.status().message()), HasSubstr(c.message)) << c.name;
+    EXPECT_THAT(mesh, StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(c.message))) << c.name;
   }
 }
 
@@ -105,16 +104,14 @@ TEST(ObjTest, RejectsTheLargestIndicesNamingThemAsWritten) {
   };
   for (const BadObj& c : cases) {
     auto mesh = ParseObj(c.text, "big.obj");
-    ASSERT_FALSE(mesh.ok()) << c.name;
-    EXPECT_THAT(mesh, StatusIs(absl::StatusCode::kInvalidArgument)) << c.name;
-    EXPECT_THAT(std::string(mesh.status().message()), HasSubstr(c.message)) << c.name;
+    EXPECT_THAT(mesh, StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(c.message))) << c.name;
   }
 }
 
 TEST(ObjTest, FolderRoundTripIsBitExact) {
   const DeformingMesh mesh = testing::WavyGrid();
   testing::TempDir dir;
-  ASSERT_TRUE(WriteObjFolder(mesh, dir.path() / "anim").ok());
+  ASSERT_THAT(WriteObjFolder(mesh, dir.path() / "anim"), IsOk());
   auto read = ReadObjFolder(dir.path() / "anim");
   ASSERT_THAT(read, IsOk());
   EXPECT_EQ(read->num_frames(), mesh.num_frames());
@@ -154,11 +151,9 @@ TEST(ObjTest, FolderRejectsAFrameWithOtherConnectivityNamingFileAndFace) {
       dir.path() / "frame_1.obj",
       FormatObj(absl::MakeConstSpan(mesh.positions().data() + frame_floats, frame_floats), other));
   auto read = ReadObjFolder(dir.path());
-  ASSERT_FALSE(read.ok());
-  EXPECT_THAT(read, StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(std::string(read.status().message()), HasSubstr("frame_1.obj:"));
-  EXPECT_THAT(std::string(read.status().message()), HasSubstr("face 5 is"));
-  EXPECT_THAT(std::string(read.status().message()), HasSubstr("as in frame_0.obj"));
+  EXPECT_THAT(read, StatusIs(absl::StatusCode::kInvalidArgument,
+                             AllOf(HasSubstr("frame_1.obj:"), HasSubstr("face 5 is"),
+                                   HasSubstr("as in frame_0.obj"))));
 }
 
 struct BadFolder {
@@ -186,9 +181,7 @@ TEST(ObjTest, FolderRejectsEachInvalidLayout) {
     testing::TempDir dir;
     for (const auto& [name, text] : c.files) WriteText(dir.path() / name, text);
     auto read = ReadObjFolder(dir.path());
-    ASSERT_FALSE(read.ok()) << c.name;
-    EXPECT_THAT(read, StatusIs(absl::StatusCode::kInvalidArgument)) << c.name;
-    EXPECT_THAT(std::string(read.status().message()), HasSubstr(c.message)) << c.name;
+    EXPECT_THAT(read, StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(c.message))) << c.name;
   }
 }
 
@@ -200,7 +193,7 @@ TEST(ObjTest, MissingFolderIsNotFound) {
 TEST(ObjTest, WriteRefusesAFolderThatAlreadyHoldsFrames) {
   const DeformingMesh mesh = testing::WavyGrid(3, 3, 2);
   testing::TempDir dir;
-  ASSERT_TRUE(WriteObjFolder(mesh, dir.path()).ok());
+  ASSERT_THAT(WriteObjFolder(mesh, dir.path()), IsOk());
   EXPECT_THAT(WriteObjFolder(mesh, dir.path()), StatusIs(absl::StatusCode::kFailedPrecondition));
 }
 

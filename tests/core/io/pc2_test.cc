@@ -18,12 +18,13 @@ namespace {
 using ::gallop::testing::IsOk;
 using ::gallop::testing::StatusIs;
 
+using ::testing::AllOf;
 using ::testing::HasSubstr;
 
 TEST(Pc2Test, RoundTripIsBitExactFromEitherFileName) {
   const DeformingMesh mesh = testing::WavyGrid();
   testing::TempDir dir;
-  ASSERT_TRUE(WriteObjPc2(mesh, dir.path() / "wave.pc2").ok());
+  ASSERT_THAT(WriteObjPc2(mesh, dir.path() / "wave.pc2"), IsOk());
   EXPECT_TRUE(std::filesystem::exists(dir.path() / "wave.obj"));
   for (const char* name : {"wave.obj", "wave.pc2"}) {
     auto read = ReadObjPc2(dir.path() / name);
@@ -38,9 +39,9 @@ TEST(Pc2Test, RoundTripIsBitExactFromEitherFileName) {
 TEST(Pc2Test, WritesTheDocumentedHeader) {
   const DeformingMesh mesh = testing::WavyGrid(3, 3, 2);
   testing::TempDir dir;
-  ASSERT_TRUE(WriteObjPc2(mesh, dir.path() / "h.obj").ok());
+  ASSERT_THAT(WriteObjPc2(mesh, dir.path() / "h.obj"), IsOk());
   auto data = ReadFileToString(dir.path() / "h.pc2");
-  ASSERT_TRUE(data.ok());
+  ASSERT_THAT(data, IsOk());
   ASSERT_EQ(data->size(), 32u + 2 * 9 * 12);
   EXPECT_EQ(std::memcmp(data->data(), "POINTCACHE2\0", 12), 0);
   int32_t ints[2];
@@ -78,38 +79,36 @@ TEST(Pc2Test, RejectsEachBadHeaderFieldNamingIt) {
   };
   for (const BadPc2& c : cases) {
     testing::TempDir dir;
-    ASSERT_TRUE(WriteObjPc2(mesh, dir.path() / "m.obj").ok());
+    ASSERT_THAT(WriteObjPc2(mesh, dir.path() / "m.obj"), IsOk());
     auto data = ReadFileToString(dir.path() / "m.pc2");
-    ASSERT_TRUE(data.ok());
+    ASSERT_THAT(data, IsOk());
     c.corrupt(&*data);
-    ASSERT_TRUE(WriteStringToFile(dir.path() / "m.pc2", *data).ok());
+    ASSERT_THAT(WriteStringToFile(dir.path() / "m.pc2", *data), IsOk());
     auto read = ReadObjPc2(dir.path() / "m.obj");
-    ASSERT_FALSE(read.ok()) << c.name;
-    EXPECT_THAT(read, StatusIs(absl::StatusCode::kInvalidArgument)) << c.name;
-    EXPECT_THAT(std::string(read.status().message()), HasSubstr("m.pc2")) << c.name;
-    EXPECT_THAT(std::string(read.status().message()), HasSubstr(c.message)) << c.name;
+    EXPECT_THAT(read, StatusIs(absl::StatusCode::kInvalidArgument,
+                               AllOf(HasSubstr("m.pc2"), HasSubstr(c.message))))
+        << c.name;
   }
 }
 
 TEST(Pc2Test, OneSampleIsRejectedAsTooFewFrames) {
   const DeformingMesh mesh = testing::WavyGrid(3, 3, 2);
   testing::TempDir dir;
-  ASSERT_TRUE(WriteObjPc2(mesh, dir.path() / "m.obj").ok());
+  ASSERT_THAT(WriteObjPc2(mesh, dir.path() / "m.obj"), IsOk());
   auto data = ReadFileToString(dir.path() / "m.pc2");
-  ASSERT_TRUE(data.ok());
+  ASSERT_THAT(data, IsOk());
   const int32_t one = 1;
   std::memcpy(data->data() + 28, &one, 4);
   data->resize(32 + 9 * 12);
-  ASSERT_TRUE(WriteStringToFile(dir.path() / "m.pc2", *data).ok());
+  ASSERT_THAT(WriteStringToFile(dir.path() / "m.pc2", *data), IsOk());
   auto read = ReadObjPc2(dir.path() / "m.pc2");
-  ASSERT_FALSE(read.ok());
-  EXPECT_THAT(std::string(read.status().message()), HasSubstr("1 frame(s)"));
+  EXPECT_THAT(read, StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("1 frame(s)")));
 }
 
 TEST(Pc2Test, MissingPartnerIsNotFoundAndOtherExtensionsAreInvalid) {
   const DeformingMesh mesh = testing::WavyGrid(3, 3, 2);
   testing::TempDir dir;
-  ASSERT_TRUE(WriteObjPc2(mesh, dir.path() / "m.obj").ok());
+  ASSERT_THAT(WriteObjPc2(mesh, dir.path() / "m.obj"), IsOk());
   std::filesystem::remove(dir.path() / "m.pc2");
   auto read = ReadObjPc2(dir.path() / "m.obj");
   EXPECT_THAT(read, StatusIs(absl::StatusCode::kNotFound));
@@ -122,10 +121,11 @@ TEST(Pc2Test, MissingPartnerIsNotFoundAndOtherExtensionsAreInvalid) {
 TEST(Pc2Test, ParsesFromMemoryAsFromFilesNamingBothInputs) {
   const DeformingMesh mesh = testing::WavyGrid(3, 3, 2);
   testing::TempDir dir;
-  ASSERT_TRUE(WriteObjPc2(mesh, dir.path() / "m.obj").ok());
+  ASSERT_THAT(WriteObjPc2(mesh, dir.path() / "m.obj"), IsOk());
   auto obj = ReadObjFile(dir.path() / "m.obj");
   auto data = ReadFileToString(dir.path() / "m.pc2");
-  ASSERT_TRUE(obj.ok() && data.ok());
+  ASSERT_THAT(obj, IsOk());
+  ASSERT_THAT(data, IsOk());
   auto parsed = ParsePc2(*data, "memory.pc2", *obj, "memory.obj");
   ASSERT_THAT(parsed, IsOk());
   EXPECT_EQ(parsed->positions(), mesh.positions());
@@ -159,7 +159,7 @@ TEST(Pc2Test, ReadsHorseGallop) {
   EXPECT_EQ(mesh->num_triangles(), 16843);
   // The OBJ prints frame 0 with 7 significant digits; the PC2 holds it as float32.
   auto obj = ReadObjFile(data / "horse-gallop.obj");
-  ASSERT_TRUE(obj.ok());
+  ASSERT_THAT(obj, IsOk());
   for (size_t i = 0; i < obj->positions.size(); ++i) {
     ASSERT_NEAR(obj->positions[i], mesh->positions()[i], 1e-6 * (1 + std::abs(obj->positions[i])))
         << i;

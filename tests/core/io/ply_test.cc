@@ -13,6 +13,7 @@
 namespace gallop {
 namespace {
 
+using ::gallop::testing::IsOk;
 using ::gallop::testing::StatusIs;
 
 using ::testing::HasSubstr;
@@ -25,10 +26,10 @@ TEST(PlyTest, WritesBinaryLittleEndianWithOneColourPerFace) {
   const std::vector<std::array<uint8_t, 3>> colours = {{{255, 0, 10}}, {{1, 2, 3}}};
   testing::TempDir dir;
   const auto file = dir.path() / "seg.ply";
-  ASSERT_TRUE(WritePlyWithFaceColors(file, vertices, triangles, colours).ok());
+  ASSERT_THAT(WritePlyWithFaceColors(file, vertices, triangles, colours), IsOk());
 
   auto data = ReadFileToString(file);
-  ASSERT_TRUE(data.ok());
+  ASSERT_THAT(data, IsOk());
   const std::string end = "end_header\n";
   const size_t body = data->find(end);
   ASSERT_NE(body, std::string::npos);

@@ -24,15 +24,15 @@ using ::testing::HasSubstr;
 TEST(ReadAnyTest, ReadsEveryInputForm) {
   const DeformingMesh mesh = testing::WavyGrid();
   testing::TempDir dir;
-  ASSERT_TRUE(WriteObjFolder(mesh, dir.path() / "objs").ok());
-  ASSERT_TRUE(WriteObjPc2(mesh, dir.path() / "pair.obj").ok());
+  ASSERT_THAT(WriteObjFolder(mesh, dir.path() / "objs"), IsOk());
+  ASSERT_THAT(WriteObjPc2(mesh, dir.path() / "pair.obj"), IsOk());
   DracoEncodeOptions lossless;
   lossless.position_quantization_bits = 0;
-  ASSERT_TRUE(WriteDracoFolder(mesh, dir.path() / "drcs", lossless).ok());
+  ASSERT_THAT(WriteDracoFolder(mesh, dir.path() / "drcs", lossless), IsOk());
 
   for (const char* form : {"objs", "pair.obj", "pair.pc2", "drcs"}) {
     auto read = ReadDeformingMesh(dir.path() / form);
-    ASSERT_TRUE(read.ok()) << form << ": " << read.status();
+    ASSERT_THAT(read, IsOk()) << form;
     EXPECT_EQ(read->positions(), mesh.positions()) << form;
     EXPECT_EQ(testing::TriangleSet(read->triangles()), testing::TriangleSet(mesh.triangles()))
         << form;
@@ -57,11 +57,11 @@ TEST(ReadAnyTest, MissingPathsAreNotFound) {
 TEST(ReadAnyTest, UnrecognisedFormsAreInvalidArguments) {
   const DeformingMesh mesh = testing::WavyGrid(3, 3, 2);
   testing::TempDir dir;
-  ASSERT_TRUE(WriteStringToFile(dir.path() / "notes.txt", "hello").ok());
+  ASSERT_THAT(WriteStringToFile(dir.path() / "notes.txt", "hello"), IsOk());
   std::filesystem::create_directories(dir.path() / "empty");
-  ASSERT_TRUE(WriteObjFolder(mesh, dir.path() / "mixed").ok());
-  ASSERT_TRUE(WriteDracoFolder(mesh, dir.path() / "mixed").ok());
-  ASSERT_TRUE(WriteDracoFolder(mesh, dir.path() / "drcs").ok());
+  ASSERT_THAT(WriteObjFolder(mesh, dir.path() / "mixed"), IsOk());
+  ASSERT_THAT(WriteDracoFolder(mesh, dir.path() / "mixed"), IsOk());
+  ASSERT_THAT(WriteDracoFolder(mesh, dir.path() / "drcs"), IsOk());
 
   const std::pair<std::filesystem::path, const char*> cases[] = {
       {dir.path() / "notes.txt", "not a deforming mesh"},
@@ -71,9 +71,7 @@ TEST(ReadAnyTest, UnrecognisedFormsAreInvalidArguments) {
   };
   for (const auto& [path, message] : cases) {
     auto read = ReadDeformingMesh(path);
-    ASSERT_FALSE(read.ok()) << path;
-    EXPECT_THAT(read, StatusIs(absl::StatusCode::kInvalidArgument)) << path;
-    EXPECT_THAT(std::string(read.status().message()), HasSubstr(message)) << path;
+    EXPECT_THAT(read, StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(message))) << path;
   }
   const std::vector<std::filesystem::path> not_drc = {dir.path() / "drcs" / "frame_0000.drc",
                                                       dir.path() / "notes.txt"};

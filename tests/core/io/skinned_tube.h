@@ -15,6 +15,7 @@
 #include "core/analysis_pipeline.h"
 #include "core/types.h"
 #include "tests/core/io/gltf_builder.h"
+#include "tests/test_support.h"
 
 namespace gallop::testing {
 
@@ -164,7 +165,7 @@ inline DeformingMesh ExpectedSkinnedTube(const SkinnedTube& tube,
   for (size_t k = 0; k < tube.indices.size(); ++k) triangles(k / 3, k % 3) = tube.indices[k];
   absl::StatusOr<DeformingMesh> mesh = DeformingMesh::Create(
       std::move(triangles), static_cast<int>(tube.positions.size() / 3), positions, "expected");
-  EXPECT_TRUE(mesh.ok()) << mesh.status();
+  EXPECT_THAT(mesh, IsOk());
   return *std::move(mesh);
 }
 

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/types.h"
+#include "tests/test_support.h"
 
 namespace gallop::testing {
 
@@ -40,7 +41,7 @@ inline DeformingMesh WavyGrid(int cols = 6, int rows = 5, int frames = 4) {
   }
   auto mesh =
       DeformingMesh::Create(std::move(triangles), cols * rows, std::move(positions), "grid");
-  EXPECT_TRUE(mesh.ok()) << mesh.status();
+  EXPECT_THAT(mesh, IsOk());
   return *std::move(mesh);
 }
 
@@ -48,7 +49,7 @@ inline DeformingMesh WavyGrid(int cols = 6, int rows = 5, int frames = 4) {
 inline DeformingMesh WithTriangles(const DeformingMesh& mesh, TriangleMatrix triangles) {
   auto out = DeformingMesh::Create(std::move(triangles), mesh.num_vertices(), mesh.positions(),
                                    mesh.source());
-  EXPECT_TRUE(out.ok()) << out.status();
+  EXPECT_THAT(out, IsOk());
   return *std::move(out);
 }
 

@@ -22,12 +22,14 @@ namespace {
 
 using ::gallop::testing::IsOk;
 using ::gallop::testing::StatusIs;
+using ::testing::AllOf;
+using ::testing::HasSubstr;
 
 std::vector<QuadrupedRig> StandardRigs() {
   std::vector<QuadrupedRig> rigs;
   for (const BodyShape& body : StandardBodies()) {
     absl::StatusOr<QuadrupedRig> rig = BuildQuadrupedRig(body);
-    EXPECT_TRUE(rig.ok()) << body.name << ": " << rig.status();
+    EXPECT_THAT(rig, IsOk()) << body.name;
     if (rig.ok()) rigs.push_back(*std::move(rig));
   }
   return rigs;
@@ -464,7 +466,8 @@ TEST(QuadrupedTest, PhaseOptionShiftsTheClip) {
   const absl::StatusOr<DeformingMesh> base = AnimateQuadruped(*rig, Motion::kTrot, options);
   options.phase = 0.5;
   const absl::StatusOr<DeformingMesh> shifted = AnimateQuadruped(*rig, Motion::kTrot, options);
-  ASSERT_TRUE(base.ok() && shifted.ok());
+  ASSERT_THAT(base, IsOk());
+  ASSERT_THAT(shifted, IsOk());
   EXPECT_TRUE(SameFrame(*shifted, 0, *base, 15));
   EXPECT_FALSE(SameFrame(*shifted, 0, *base, 0));
 }
@@ -477,7 +480,8 @@ TEST(QuadrupedTest, TravelTranslatesTheWholeBody) {
   const absl::StatusOr<DeformingMesh> still = AnimateQuadruped(*rig, Motion::kGallop, options);
   options.travel = 1.5;
   const absl::StatusOr<DeformingMesh> moving = AnimateQuadruped(*rig, Motion::kGallop, options);
-  ASSERT_TRUE(still.ok() && moving.ok());
+  ASSERT_THAT(still, IsOk());
+  ASSERT_THAT(moving, IsOk());
   for (int f = 0; f < options.frames; ++f) {
     const double dx = rig->leg_length * 1.5 * FramePhase(Motion::kGallop, options, f);
     for (int v = 0; v < still->num_vertices(); v += 7) {
@@ -535,10 +539,9 @@ TEST(QuadrupedTest, RejectsInvalidBodies) {
     BodyShape body;
     c.mutate(body);
     const absl::StatusOr<QuadrupedRig> rig = BuildQuadrupedRig(body);
-    ASSERT_FALSE(rig.ok()) << c.field;
-    EXPECT_THAT(rig, StatusIs(absl::StatusCode::kInvalidArgument)) << c.field;
-    EXPECT_NE(rig.status().message().find(c.field), absl::string_view::npos) << rig.status();
-    EXPECT_NE(rig.status().message().find("horse"), absl::string_view::npos) << rig.status();
+    EXPECT_THAT(rig, StatusIs(absl::StatusCode::kInvalidArgument,
+                              AllOf(HasSubstr(c.field), HasSubstr("horse"))))
+        << c.field;
   }
 }
 
@@ -560,9 +563,7 @@ TEST(QuadrupedTest, RejectsInvalidOptions) {
     QuadrupedOptions options;
     c.mutate(options);
     const absl::StatusOr<DeformingMesh> mesh = AnimateQuadruped(*rig, Motion::kWalk, options);
-    ASSERT_FALSE(mesh.ok()) << c.field;
-    EXPECT_THAT(mesh, StatusIs(absl::StatusCode::kInvalidArgument)) << c.field;
-    EXPECT_NE(mesh.status().message().find(c.field), absl::string_view::npos) << mesh.status();
+    EXPECT_THAT(mesh, StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(c.field))) << c.field;
   }
 }
 

@@ -52,7 +52,7 @@ TEST(VariantsTest, NormalOffsetMovesEveryVertexByTheFractionOfTheDiagonalOutward
     EXPECT_GT(Volume(*thick, f), Volume(horse, f) * 1.05) << "frame " << f;
   }
   const absl::StatusOr<DeformingMesh> thin = NormalOffset(horse, -0.005);
-  ASSERT_TRUE(thin.ok());
+  ASSERT_THAT(thin, IsOk());
   EXPECT_LT(Volume(*thin, 0), Volume(horse, 0));
 }
 
@@ -93,7 +93,7 @@ TEST(VariantsTest, SubdivisionQuadruplesTrianglesAndKeepsTheSurfaceAndItsStrains
     }
   }
   const absl::StatusOr<DeformingMesh> same = SubdivideUntil(horse, horse.num_triangles());
-  ASSERT_TRUE(same.ok());
+  ASSERT_THAT(same, IsOk());
   EXPECT_EQ(same->num_triangles(), horse.num_triangles());
 }
 
@@ -101,16 +101,16 @@ TEST(VariantsTest, RateAndCropVariantsKeepTheFramesTheyName) {
   const DeformingMesh& horse = Horse();
   const size_t stride = static_cast<size_t>(horse.num_vertices()) * 3;
   const absl::StatusOr<DeformingMesh> every2 = Subsample(horse, 2);
-  ASSERT_TRUE(every2.ok());
+  ASSERT_THAT(every2, IsOk());
   ASSERT_EQ(every2->num_frames(), 6);
   EXPECT_EQ(every2->frame(3), horse.frame(6));
   const absl::StatusOr<DeformingMesh> faster = Resample(horse, 1.5);
-  ASSERT_TRUE(faster.ok());
+  ASSERT_THAT(faster, IsOk());
   EXPECT_EQ(faster->num_frames(), 18);  // round(11 x 1.5) + 1
   EXPECT_EQ(faster->frame(0), horse.frame(0));
   EXPECT_EQ(faster->frame(17), horse.frame(11));
   const absl::StatusOr<DeformingMesh> middle = CropMiddle(horse, 0.4);
-  ASSERT_TRUE(middle.ok());
+  ASSERT_THAT(middle, IsOk());
   ASSERT_EQ(middle->num_frames(), 5);  // round(0.4 x 12) frames from round(0.3 x 12) = 4 on
   EXPECT_EQ(middle->frame(0), horse.frame(4));
   EXPECT_EQ(middle->positions().size(), 5 * stride);
@@ -124,11 +124,13 @@ TEST(VariantsTest, NoiseAndRigidMotionAreDeterministicPerSeed) {
   const absl::StatusOr<DeformingMesh> a = Noise(horse, 0.001, 7);
   const absl::StatusOr<DeformingMesh> b = Noise(horse, 0.001, 7);
   const absl::StatusOr<DeformingMesh> c = Noise(horse, 0.001, 8);
-  ASSERT_TRUE(a.ok() && b.ok() && c.ok());
+  ASSERT_THAT(a, IsOk());
+  ASSERT_THAT(b, IsOk());
+  ASSERT_THAT(c, IsOk());
   EXPECT_EQ(a->positions(), b->positions());
   EXPECT_NE(a->positions(), c->positions());
   const absl::StatusOr<DeformingMesh> moved = RigidScale(horse, 3);
-  ASSERT_TRUE(moved.ok());
+  ASSERT_THAT(moved, IsOk());
   EXPECT_NEAR(BoundingBoxDiagonal(*moved) / BoundingBoxDiagonal(horse), 3.7, 0.6);
 }
 
