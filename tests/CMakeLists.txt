@@ -24,8 +24,9 @@ target_compile_definitions(gallop_test_support PRIVATE GALLOP_SOURCE_DIR="${PROJ
 if(GALLOP_BUILD_SERVER)
   add_library(gallop_postgres_server postgres_server.cc)
   target_include_directories(gallop_postgres_server PUBLIC ${PROJECT_SOURCE_DIR})
-  target_link_libraries(gallop_postgres_server PUBLIC absl::status absl::statusor absl::strings
-                        PRIVATE gallop_test_support PostgreSQL::PostgreSQL)
+  target_link_libraries(gallop_postgres_server
+                        PUBLIC gallop_test_support absl::status absl::statusor absl::strings
+                        PRIVATE PostgreSQL::PostgreSQL)
 endif()
 
 gallop_add_test(test_support_test SOURCES test_support_test.cc)

@@ -119,4 +119,10 @@ absl::StatusOr<std::string> PostgresServer::CreateDatabase() {
   return absl::StrCat("postgresql://gallop@127.0.0.1:", port_, "/", name);
 }
 
+absl::StatusOr<std::string> CreateSharedDatabase() {
+  absl::StatusOr<PostgresServer*> server = PostgresServer::Shared();
+  if (!server.ok()) return server.status();
+  return (*server)->CreateDatabase();
+}
+
 }  // namespace gallop::testing

@@ -1,13 +1,16 @@
 // A real PostgreSQL server for the tests of one process: initdb in a fresh temporary directory,
 // started with pg_ctl on a free loopback port (unix socket in the same directory), stopped by
 // pg_ctl at exit. As root it runs as the unprivileged user `postgres` (runuser), which owns the
-// directory. Binaries: $GALLOP_PG_BIN, else /usr/lib/postgresql/{17,16,15}/bin.
+// directory. Binaries: $GALLOP_PG_BIN, else /usr/lib/postgresql/{17,16,15}/bin. A test's SetUp
+// takes a fresh database of it with GALLOP_REQUIRE_POSTGRES_DATABASE (below).
 #ifndef GALLOP_TESTS_POSTGRES_SERVER_H_
 #define GALLOP_TESTS_POSTGRES_SERVER_H_
 
 #include <string>
 
+#include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "tests/test_support.h"
 
 namespace gallop::testing {
 
@@ -38,6 +41,20 @@ class PostgresServer {
   int databases_ = 0;
 };
 
+// PostgresServer::Shared()->CreateDatabase(): a new empty database of the process's server, or
+// the error that kept the server from starting (FAILED_PRECONDITION: nothing to run on).
+absl::StatusOr<std::string> CreateSharedDatabase();
+
 }  // namespace gallop::testing
+
+// For a test's SetUp (or body): `var` becomes the postgresql:// URI of a new empty database of
+// the process's server. The test skips, with the reason, when there is no server to start (no
+// binaries, or root without a user postgres), and fails when the server or the database would
+// not come up.
+#define GALLOP_REQUIRE_POSTGRES_DATABASE(var)                                                     \
+  const absl::StatusOr<std::string> var##_or = ::gallop::testing::CreateSharedDatabase();         \
+  if (absl::IsFailedPrecondition(var##_or.status())) GTEST_SKIP() << var##_or.status().message(); \
+  ASSERT_THAT(var##_or, ::gallop::testing::IsOk());                                               \
+  const std::string var = *var##_or
 
 #endif  // GALLOP_TESTS_POSTGRES_SERVER_H_

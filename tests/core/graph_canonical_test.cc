@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/graph_edit_distance.h"
+#include "tests/core/graph_oracles.h"
 #include "tests/test_support.h"
 
 namespace gallop {
@@ -18,46 +19,10 @@ namespace {
 
 using Edges = std::vector<std::pair<int32_t, int32_t>>;
 
+using testing::BruteCanonical;
+using testing::LabelledGraph;
 using testing::MakeGraph;
-
-Graph Relabel(std::mt19937& rng, const Graph& g) {
-  std::vector<int32_t> order(g.num_nodes());
-  std::iota(order.begin(), order.end(), 0);
-  std::shuffle(order.begin(), order.end(), rng);
-  return PermuteGraph(g, order);
-}
-
-// Labelled graph number `mask` on n nodes (one bit per pair u < v), kinds from `kind_mask`.
-Graph LabelledGraph(int n, uint32_t mask, uint32_t kind_mask) {
-  Edges edges;
-  int k = 0;
-  for (int u = 0; u < n; ++u) {
-    for (int v = u + 1; v < n; ++v, ++k) {
-      if (mask >> k & 1) edges.emplace_back(u, v);
-    }
-  }
-  std::string kinds;
-  for (int i = 0; i < n; ++i) kinds += (kind_mask >> i & 1) ? 'd' : 'r';
-  return MakeGraph(n, edges, kinds);
-}
-
-// Isomorphism class key by exhaustion: the least (kinds, edge list) text over all relabellings.
-std::string BruteCanonical(const Graph& g, bool with_kinds) {
-  std::vector<int32_t> order(g.num_nodes());
-  std::iota(order.begin(), order.end(), 0);
-  std::string best;
-  bool first = true;
-  do {
-    const Graph p = PermuteGraph(g, order);
-    std::string code;
-    for (NodeKind kind : p.kinds) code += with_kinds && kind == NodeKind::kDeformed ? 'd' : 'r';
-    code += '/';
-    for (const auto& [u, v] : p.edges) code += std::to_string(u) + "-" + std::to_string(v) + ",";
-    if (first || code < best) best = code;
-    first = false;
-  } while (std::next_permutation(order.begin(), order.end()));
-  return best;
-}
+using testing::RandomRelabelling;
 
 // Forms and brute-force keys must be in one-to-one correspondence over `graphs`.
 void ExpectFormsSeparateExactlyTheClasses(const std::vector<Graph>& graphs, bool with_kinds) {
@@ -168,7 +133,7 @@ TEST(GraphCanonicalTest, LargeSymmetricGraphsKeepTheirFormUnderRelabelling) {
     const CanonicalLabelling c = CanonicalizeGraph(g, false);
     EXPECT_TRUE(c.canonical) << c.form;
     for (int copy = 0; copy < 3; ++copy) {
-      const Graph h = Relabel(rng, g);
+      const Graph h = RandomRelabelling(rng, g);
       const CanonicalLabelling d = CanonicalizeGraph(h, false);
       EXPECT_EQ(d.form, c.form);
       // The canonical relabellings are the same labelled graph.
@@ -201,7 +166,7 @@ TEST(GraphCanonicalTest, RandomKindedGraphsKeepTheirFormUnderRelabelling) {
     std::string kinds;
     for (int i = 0; i < n; ++i) kinds += deformed(rng) ? 'd' : 'r';
     const Graph g = MakeGraph(n, edges, kinds);
-    const Graph h = Relabel(rng, g);
+    const Graph h = RandomRelabelling(rng, g);
     EXPECT_EQ(CanonicalForm(g, true), CanonicalForm(h, true)) << "trial " << trial;
     EXPECT_EQ(CanonicalForm(g, false), CanonicalForm(h, false)) << "trial " << trial;
     Graph flipped = g;

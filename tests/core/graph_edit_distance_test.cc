@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "core/graph_canonical.h"
+#include "tests/core/graph_oracles.h"
 #include "tests/test_support.h"
 
 namespace gallop {
@@ -21,7 +22,10 @@ namespace {
 
 using Edges = std::vector<std::pair<int32_t, int32_t>>;
 
+using testing::BruteCanonical;
+using testing::LabelledGraph;
 using testing::MakeGraph;
+using testing::RandomRelabelling;
 
 Graph RandomGraph(std::mt19937& rng, int n, double p, bool random_kinds) {
   std::bernoulli_distribution edge(p), deformed(0.5);
@@ -34,13 +38,6 @@ Graph RandomGraph(std::mt19937& rng, int n, double p, bool random_kinds) {
   std::string kinds;
   for (int i = 0; i < n && random_kinds; ++i) kinds += deformed(rng) ? 'd' : 'r';
   return MakeGraph(n, edges, kinds);
-}
-
-Graph RandomRelabelling(std::mt19937& rng, const Graph& g) {
-  std::vector<int32_t> order(g.num_nodes());
-  std::iota(order.begin(), order.end(), 0);
-  std::shuffle(order.begin(), order.end(), rng);
-  return PermuteGraph(g, order);
 }
 
 // The oracle: the cheapest edit path over every partial injection of a's nodes into b's,
@@ -116,35 +113,11 @@ class BruteForce {
 
 // Every labelled graph on n nodes (all rigid), as edge subsets.
 std::vector<Graph> AllLabelledGraphs(int n) {
-  Edges pairs;
-  for (int u = 0; u < n; ++u) {
-    for (int v = u + 1; v < n; ++v) pairs.emplace_back(u, v);
-  }
   std::vector<Graph> out;
-  for (uint32_t mask = 0; mask < (1u << pairs.size()); ++mask) {
-    Edges edges;
-    for (size_t k = 0; k < pairs.size(); ++k) {
-      if (mask >> k & 1) edges.push_back(pairs[k]);
-    }
-    out.push_back(MakeGraph(n, edges));
+  for (uint32_t mask = 0; mask < (1u << (n * (n - 1) / 2)); ++mask) {
+    out.push_back(LabelledGraph(n, mask, 0));
   }
   return out;
-}
-
-// The least edge-subset code over all relabellings: an isomorphism class key by exhaustion.
-std::string BruteCanonical(const Graph& g) {
-  std::vector<int32_t> order(g.num_nodes());
-  std::iota(order.begin(), order.end(), 0);
-  std::string best;
-  bool first = true;
-  do {
-    const Graph p = PermuteGraph(g, order);
-    std::string code;
-    for (const auto& [u, v] : p.edges) code += std::to_string(u) + "-" + std::to_string(v) + ",";
-    if (first || code < best) best = code;
-    first = false;
-  } while (std::next_permutation(order.begin(), order.end()));
-  return std::to_string(g.num_nodes()) + "/" + best;
 }
 
 // One representative per isomorphism class of graphs with at most max_nodes nodes.
@@ -153,7 +126,7 @@ std::vector<Graph> NonIsomorphicGraphs(int max_nodes) {
   for (int n = 0; n <= max_nodes; ++n) {
     std::set<std::string> seen;
     for (const Graph& g : AllLabelledGraphs(n)) {
-      if (seen.insert(BruteCanonical(g)).second) out.push_back(g);
+      if (seen.insert(BruteCanonical(g, /*with_kinds=*/false)).second) out.push_back(g);
     }
   }
   return out;

@@ -16,12 +16,8 @@ namespace {
 class GallopdPostgresTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    absl::StatusOr<PostgresServer*> server = PostgresServer::Shared();
-    if (absl::IsFailedPrecondition(server.status())) GTEST_SKIP() << server.status().message();
-    ASSERT_THAT(server, IsOk());
-    absl::StatusOr<std::string> uri = (*server)->CreateDatabase();
-    ASSERT_THAT(uri, IsOk());
-    uri_ = *uri;
+    GALLOP_REQUIRE_POSTGRES_DATABASE(uri);
+    uri_ = uri;
   }
 
   void TearDown() override { StopServer(); }

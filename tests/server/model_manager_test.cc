@@ -56,6 +56,15 @@ TrainParams ThreeClusters() {
   return params;
 }
 
+// Options under which a manager trains only when Train() is called: no first automatic
+// training and no retraining as the corpus grows.
+ModelManagerOptions TrainOnlyWhenTold() {
+  ModelManagerOptions options;
+  options.auto_train = false;
+  options.retrain_factor = 0;
+  return options;
+}
+
 class ModelManagerTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -125,9 +134,7 @@ TEST_F(ModelManagerTest, RetrainsInTheBackgroundOnceTheCorpusDoubled) {
 }
 
 TEST_F(ModelManagerTest, TrainReportsEveryStageRelabelsAndSwitches) {
-  ModelManagerOptions options;
-  options.auto_train = false;
-  options.retrain_factor = 0;
+  ModelManagerOptions options = TrainOnlyWhenTold();
   auto m = Manager(options);
   for (size_t i = 0; i < Animations().size(); ++i) Commit(*m, i);
   EXPECT_EQ(m->state()->version, 0);
@@ -162,9 +169,7 @@ TEST_F(ModelManagerTest, TrainReportsEveryStageRelabelsAndSwitches) {
 }
 
 TEST_F(ModelManagerTest, AnimationsIngestedDuringTrainingAreLabelledBeforeTheSwitch) {
-  ModelManagerOptions options;
-  options.auto_train = false;
-  options.retrain_factor = 0;
+  ModelManagerOptions options = TrainOnlyWhenTold();
   auto m = Manager(options);
   for (size_t i = 0; i < 4; ++i) Commit(*m, i);
   int64_t late = 0;
@@ -188,12 +193,10 @@ TEST_F(ModelManagerTest, AnimationsIngestedDuringTrainingAreLabelledBeforeTheSwi
 }
 
 TEST_F(ModelManagerTest, CancelledTrainingKeepsTheActiveModel) {
-  ModelManagerOptions options;
-  options.auto_train = false;
-  options.retrain_factor = 0;
+  ModelManagerOptions options = TrainOnlyWhenTold();
   auto m = Manager(options);
   for (size_t i = 0; i < 4; ++i) Commit(*m, i);
-  ASSERT_TRUE(m->Train(ThreeClusters(), nullptr, nullptr).ok());
+  ASSERT_THAT(m->Train(ThreeClusters(), nullptr, nullptr), IsOk());
   bool cancel = false;
   absl::StatusOr<ModelInfo> cancelled = m->Train(
       ThreeClusters(), [&](const TrainProgress& p) { cancel = p.stage == TrainStage::kLabelling; },
@@ -204,9 +207,7 @@ TEST_F(ModelManagerTest, CancelledTrainingKeepsTheActiveModel) {
 }
 
 TEST_F(ModelManagerTest, ReopeningLoadsTheModelAndLabelsWhatWasLeftUnlabelled) {
-  ModelManagerOptions options;
-  options.auto_train = false;
-  options.retrain_factor = 0;
+  ModelManagerOptions options = TrainOnlyWhenTold();
   {
     auto m = Manager(options);
     for (size_t i = 0; i < 3; ++i) Commit(*m, i);
@@ -265,9 +266,7 @@ TEST_F(ModelManagerTest, DeleteRemovesTheAnimationFromTheIndex) {
 TEST_F(ModelManagerTest, TrainingKeepsTheLastKeepModelsVersionsAndOnlyTheirLabels) {
   testing::TempDir dir;
   const std::string path = (dir.path() / "gallop.db").string();
-  ModelManagerOptions options;
-  options.auto_train = false;
-  options.retrain_factor = 0;
+  ModelManagerOptions options = TrainOnlyWhenTold();
   options.keep_models = 3;
   constexpr int kAnimations = 4;
   {

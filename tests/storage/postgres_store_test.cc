@@ -48,13 +48,9 @@ TEST(PgStatusTest, UriArgumentsChooseTheBackend) {
 class PostgresStoreTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    absl::StatusOr<PostgresServer*> server = PostgresServer::Shared();
-    if (absl::IsFailedPrecondition(server.status())) GTEST_SKIP() << server.status().message();
-    ASSERT_THAT(server, IsOk());
-    server_ = *server;
-    absl::StatusOr<std::string> uri = server_->CreateDatabase();
-    ASSERT_THAT(uri, IsOk());
-    uri_ = *uri;
+    GALLOP_REQUIRE_POSTGRES_DATABASE(uri);
+    uri_ = uri;
+    server_ = *PostgresServer::Shared();  // started by the line above
   }
 
   // Runs `sql` on the test's database outside any store.

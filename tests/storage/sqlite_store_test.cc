@@ -180,15 +180,8 @@ class SqliteStoreTest : public ::testing::TestWithParam<Backing> {
  protected:
   void SetUp() override {
     if (GetParam() == Backing::kPostgres) {
-      absl::StatusOr<gallop::testing::PostgresServer*> server =
-          gallop::testing::PostgresServer::Shared();
-      if (absl::IsFailedPrecondition(server.status())) {
-        GTEST_SKIP() << server.status().message();
-      }
-      ASSERT_THAT(server, IsOk());
-      absl::StatusOr<std::string> uri = (*server)->CreateDatabase();
-      ASSERT_THAT(uri, IsOk());
-      auto store = PostgresStore::Open(*uri);
+      GALLOP_REQUIRE_POSTGRES_DATABASE(uri);
+      auto store = PostgresStore::Open(uri);
       ASSERT_THAT(store, IsOk());
       fail_next_ = [s = store->get()](std::string table) {
         s->FailNextInsertBeforeTableForTesting(std::move(table));
@@ -1129,6 +1122,18 @@ TEST_P(SqliteStoreTest, ConcurrentReadersSeeConsistentStateWhileOneThreadWrites)
 class SqliteStoreFileTest : public ::testing::Test {
  protected:
   std::filesystem::path DbPath() const { return dir_.path() / "nested" / "dir" / "gallop.db"; }
+
+  // Creates the database at DbPath() with this build's schema and MakeAnimation(1) in it, then
+  // closes it; the animation's id (0, with a failure, when that did not work).
+  int64_t CreateWithOneAnimation() {
+    auto store = SqliteStore::Open(DbPath().string());
+    EXPECT_THAT(store, IsOk());
+    if (!store.ok()) return 0;
+    auto inserted = (*store)->InsertAnimation(MakeAnimation(1));
+    EXPECT_THAT(inserted, IsOk());
+    return inserted.ok() ? inserted->id : 0;
+  }
+
   gallop::testing::TempDir dir_;
 };
 
@@ -1249,12 +1254,8 @@ TEST_F(SqliteStoreFileTest, UnwritableDirectoryIsFailedPrecondition) {
 }
 
 TEST_F(SqliteStoreFileTest, PendingMigrationsRunInOrderOnTheNextOpen) {
-  int64_t id = 0;
-  {
-    auto store = SqliteStore::Open(DbPath().string());
-    ASSERT_TRUE(store.ok());
-    id = (*store)->InsertAnimation(MakeAnimation(1))->id;
-  }
+  const int64_t id = CreateWithOneAnimation();
+  ASSERT_GT(id, 0);
   SqliteStoreOptions options;
   options.migrations = SchemaMigrations();
   const int next = options.migrations.back().version + 1;
@@ -1270,12 +1271,8 @@ TEST_F(SqliteStoreFileTest, PendingMigrationsRunInOrderOnTheNextOpen) {
 }
 
 TEST_F(SqliteStoreFileTest, FailedMigrationLeavesThePreviousVersionIntact) {
-  int64_t id = 0;
-  {
-    auto store = SqliteStore::Open(DbPath().string());
-    ASSERT_TRUE(store.ok());
-    id = (*store)->InsertAnimation(MakeAnimation(1))->id;
-  }
+  const int64_t id = CreateWithOneAnimation();
+  ASSERT_GT(id, 0);
   SqliteStoreOptions options;
   options.migrations = SchemaMigrations();
   const int current = options.migrations.back().version;
