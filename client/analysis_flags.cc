@@ -65,12 +65,29 @@ bool AnalysisFlagSet::AnyGiven() const {
   return false;
 }
 
+std::vector<std::pair<const OptionSpec*, OptionValue>> AnalysisFlagSet::Given() const {
+  AnalysisOptions given;
+  ApplyGiven(&given);
+  MethodOptions method;
+  method.analysis = given;
+  std::vector<std::pair<const OptionSpec*, OptionValue>> out;
+  for (const Binding& b : bindings_) {
+    if (b.option->count() > 0) out.emplace_back(b.spec, b.spec->get(method));
+  }
+  return out;
+}
+
 AnalysisFlagSet AddAnalysisFlags(CLI::App* cmd, const AnalysisOptions& defaults) {
+  return AddAnalysisFlags(cmd, defaults, [](const OptionSpec&) { return true; });
+}
+
+AnalysisFlagSet AddAnalysisFlags(CLI::App* cmd, const std::optional<AnalysisOptions>& defaults,
+                                 const std::function<bool(const OptionSpec&)>& include) {
   MethodOptions shown;
-  shown.analysis = defaults;
+  if (defaults) shown.analysis = *defaults;
   AnalysisFlagSet set;
   for (const OptionSpec& spec : OptionTable()) {
-    if (spec.flag.empty()) continue;
+    if (spec.flag.empty() || !include(spec)) continue;
     AnalysisFlagSet::Binding b{&spec, nullptr, nullptr, nullptr};
     if (spec.type == OptionType::kBool) {
       b.on = std::make_shared<bool>(std::get<bool>(spec.get(shown)));
@@ -80,8 +97,8 @@ AnalysisFlagSet AddAnalysisFlags(CLI::App* cmd, const AnalysisOptions& defaults)
       b.text = std::make_shared<std::string>(FormatOptionValue(spec.get(shown)));
       b.option = cmd->add_option(absl::StrCat("--", spec.flag), *b.text, spec.help)
                      ->check(RangeValidator(spec))
-                     ->type_name(TypeName(spec))
-                     ->default_str(*b.text);
+                     ->type_name(TypeName(spec));
+      if (defaults) b.option->default_str(*b.text);
     }
     set.bindings_.push_back(std::move(b));
   }

@@ -5,8 +5,11 @@
 #define GALLOP_CLIENT_ANALYSIS_FLAGS_H_
 
 #include <CLI/App.hpp>
+#include <functional>
 #include <memory>
+#include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/analysis_pipeline.h"
@@ -23,9 +26,12 @@ class AnalysisFlagSet {
   void ApplyGiven(AnalysisOptions* target) const;
   // Whether any analysis flag was given.
   bool AnyGiven() const;
+  // The options whose flag was given, with the value given, in the order of OptionTable().
+  std::vector<std::pair<const OptionSpec*, OptionValue>> Given() const;
 
  private:
-  friend AnalysisFlagSet AddAnalysisFlags(CLI::App* cmd, const AnalysisOptions& defaults);
+  friend AnalysisFlagSet AddAnalysisFlags(CLI::App* cmd, const std::optional<AnalysisOptions>&,
+                                          const std::function<bool(const OptionSpec&)>&);
 
   struct Binding {
     const OptionSpec* spec;
@@ -41,6 +47,12 @@ class AnalysisFlagSet {
 // OptionTable(), in its order), each checked against its range or names while parsing, with its
 // value in `defaults` shown as the default.
 AnalysisFlagSet AddAnalysisFlags(CLI::App* cmd, const AnalysisOptions& defaults);
+
+// The same for the entries `include` accepts only. With `defaults` nullopt no default is shown:
+// for a command whose options left unset take someone else's defaults (an upload's, the
+// server's).
+AnalysisFlagSet AddAnalysisFlags(CLI::App* cmd, const std::optional<AnalysisOptions>& defaults,
+                                 const std::function<bool(const OptionSpec&)>& include);
 
 }  // namespace gallop::client
 

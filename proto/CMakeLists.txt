@@ -29,3 +29,9 @@ add_library(gallop_rpc_status_proto)
 gallop_external_grpc_protos(gallop_rpc_status_proto ROOT ${PROJECT_SOURCE_DIR}/third_party/googleapis
                             PROTOS google/rpc/status.proto google/rpc/error_details.proto)
 target_link_libraries(gallop_rpc_status_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
+
+# The option table's entries that gallop.v1.AnalysisOptions has a field for, and their reads and
+# writes by reflection: shared by the server's conversions and the remote client.
+add_library(gallop_proto_options analysis_option_fields.cc)
+target_include_directories(gallop_proto_options PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(gallop_proto_options PUBLIC gallop_proto gallop_options)

@@ -28,7 +28,7 @@ add_library(gallop_server
 )
 target_include_directories(gallop_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gallop_server
-  PUBLIC gallop_proto gallop_rpc_status_proto gallop_io gallop_storage gallop_method gallop_similarity gallop_pipeline gRPC::grpc++
+  PUBLIC gallop_proto gallop_proto_options gallop_rpc_status_proto gallop_io gallop_storage gallop_method gallop_similarity gallop_pipeline gRPC::grpc++
          absl::status absl::statusor absl::synchronization absl::time absl::flat_hash_map
          prometheus-cpp::core
   PRIVATE CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX

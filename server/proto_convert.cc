@@ -13,6 +13,7 @@
 #include "core/status_util.h"
 #include "core/strain_histograms.h"
 #include "nlohmann/json.hpp"
+#include "proto/analysis_option_fields.h"
 #include "server/text_rules.h"
 
 namespace gallop::server {
@@ -23,75 +24,6 @@ constexpr size_t kMaxTagBytes = 64;
 constexpr size_t kMaxTags = 32;
 // Tags a Query or ListAnimations may require (the store's own limit on a listing).
 constexpr size_t kMaxRequiredTags = 64;
-
-// The option table's entries gallop.v1.AnalysisOptions has a field of the same name for, with
-// that field: the proto's options, converted by looping over them.
-struct ProtoOption {
-  const OptionSpec* spec;
-  const google::protobuf::FieldDescriptor* field;
-};
-
-const std::vector<ProtoOption>& ProtoOptions() {
-  static const std::vector<ProtoOption>* options = [] {
-    auto* out = new std::vector<ProtoOption>;
-    const google::protobuf::Descriptor* descriptor = v1::AnalysisOptions::descriptor();
-    for (const OptionSpec& spec : OptionTable()) {
-      if (const auto* field = descriptor->FindFieldByName(spec.key)) out->push_back({&spec, field});
-    }
-    return out;
-  }();
-  return *options;
-}
-
-// The value of a set proto field: the number types gallop.proto uses for options.
-OptionValue ProtoValue(const v1::AnalysisOptions& options,
-                       const google::protobuf::FieldDescriptor* field) {
-  const google::protobuf::Reflection* r = options.GetReflection();
-  switch (field->cpp_type()) {
-    case google::protobuf::FieldDescriptor::CPPTYPE_DOUBLE:
-      return r->GetDouble(options, field);
-    case google::protobuf::FieldDescriptor::CPPTYPE_INT64:
-      return r->GetInt64(options, field);
-    case google::protobuf::FieldDescriptor::CPPTYPE_INT32:
-      return int64_t{r->GetInt32(options, field)};
-    case google::protobuf::FieldDescriptor::CPPTYPE_BOOL:
-      return r->GetBool(options, field);
-    default:
-      return std::string(r->GetString(options, field));
-  }
-}
-
-// Sets `field` from `value`, converted to the field's type.
-void SetProtoValue(const OptionValue& value, const google::protobuf::FieldDescriptor* field,
-                   v1::AnalysisOptions* out) {
-  const google::protobuf::Reflection* r = out->GetReflection();
-  const auto number = [&value]() -> double {
-    if (const int64_t* i = std::get_if<int64_t>(&value)) return static_cast<double>(*i);
-    if (const double* d = std::get_if<double>(&value)) return *d;
-    return 0;
-  };
-  const auto integer = [&value]() -> int64_t {
-    if (const int64_t* i = std::get_if<int64_t>(&value)) return *i;
-    return 0;
-  };
-  switch (field->cpp_type()) {
-    case google::protobuf::FieldDescriptor::CPPTYPE_DOUBLE:
-      r->SetDouble(out, field, number());
-      break;
-    case google::protobuf::FieldDescriptor::CPPTYPE_INT64:
-      r->SetInt64(out, field, integer());
-      break;
-    case google::protobuf::FieldDescriptor::CPPTYPE_INT32:
-      r->SetInt32(out, field, static_cast<int32_t>(integer()));
-      break;
-    case google::protobuf::FieldDescriptor::CPPTYPE_BOOL:
-      if (const bool* b = std::get_if<bool>(&value)) r->SetBool(out, field, *b);
-      break;
-    default:
-      if (const std::string* t = std::get_if<std::string>(&value)) r->SetString(out, field, *t);
-      break;
-  }
-}
 
 // At most `max_count` distinct display texts of 1..kMaxTagBytes bytes, sorted and without
 // duplicates. INVALID_ARGUMENT naming `field` (and the index at fault).
@@ -137,9 +69,9 @@ absl::StatusOr<AnalysisOptions> AnalysisOptionsFromProto(const v1::AnalysisOptio
   MethodOptions method;
   method.analysis = base;
   const google::protobuf::Reflection* reflection = options.GetReflection();
-  for (const auto& [spec, field] : ProtoOptions()) {
+  for (const auto& [spec, field] : AnalysisOptionFields()) {
     if (!reflection->HasField(options, field)) continue;
-    const OptionValue value = ProtoValue(options, field);
+    const OptionValue value = GetAnalysisOptionField(options, field);
     const std::string name = absl::StrCat("options.", spec->key);
     if (!OptionInRange(*spec, value)) {
       return InvalidField(name, absl::StrCat("is ", FormatOptionValue(value), ", expected ",
@@ -189,14 +121,15 @@ absl::StatusOr<UploadHeader> UploadHeaderFromProto(const v1::AnimationHeader& he
 void AnalysisOptionsToProto(const AnalysisOptions& options, v1::AnalysisOptions* out) {
   MethodOptions method;
   method.analysis = options;
-  for (const auto& [spec, field] : ProtoOptions()) SetProtoValue(spec->get(method), field, out);
+  for (const auto& [spec, field] : AnalysisOptionFields())
+    SetAnalysisOptionField(spec->get(method), field, out);
 }
 
 std::string AnalysisOptionsToJson(const AnalysisOptions& options, const MethodOptions& method) {
   nlohmann::ordered_json j;
   MethodOptions effective = method;
   effective.analysis = options;
-  for (const auto& [spec, field] : ProtoOptions()) {
+  for (const auto& [spec, field] : AnalysisOptionFields()) {
     std::visit([&](const auto& value) { j[spec->key] = value; }, spec->get(effective));
   }
   j["method"] = method.name;
@@ -214,13 +147,13 @@ absl::Status AnalysisOptionsJsonToProto(std::string_view json, int64_t id,
   if (j.is_discarded() || !j.is_object()) {
     return absl::DataLossError(absl::StrCat("animation ", id, ": stored options are malformed"));
   }
-  for (const auto& [spec, field] : ProtoOptions()) {
+  for (const auto& [spec, field] : AnalysisOptionFields()) {
     const auto it = j.find(spec->key);
     if (it == j.end() || !it->is_number()) continue;
     if (it->is_number_integer()) {
-      SetProtoValue(it->get<int64_t>(), field, out);
+      SetAnalysisOptionField(it->get<int64_t>(), field, out);
     } else {
-      SetProtoValue(it->get<double>(), field, out);
+      SetAnalysisOptionField(it->get<double>(), field, out);
     }
   }
   return absl::OkStatus();

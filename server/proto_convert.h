@@ -49,8 +49,8 @@ absl::StatusOr<UploadHeader> UploadHeaderFromProto(const v1::AnimationHeader& he
 
 // `base` with every set field of `options` applied; INVALID_ARGUMENT naming the field for a
 // value outside its range. The proto's options are the entries of the option table
-// (core/option_table.h) whose key is the name of a gallop.v1.AnalysisOptions field; this and the
-// three conversions below loop over them.
+// (core/option_table.h) whose key is the name of a gallop.v1.AnalysisOptions field
+// (proto/analysis_option_fields.h); this and the three conversions below loop over them.
 absl::StatusOr<AnalysisOptions> AnalysisOptionsFromProto(const v1::AnalysisOptions& options,
                                                          const AnalysisOptions& base = {});
 // ValidateAnalysisOptions(options, frames) with its OUT_OF_RANGE reported as INVALID_ARGUMENT

@@ -18,6 +18,6 @@ add_library(gallop_remote
 )
 target_include_directories(gallop_remote PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gallop_remote
-  PUBLIC gallop_client gallop_proto gallop_health_proto gRPC::grpc++ CLI11::CLI11 nlohmann_json::nlohmann_json
+  PUBLIC gallop_client gallop_proto gallop_proto_options gallop_health_proto gRPC::grpc++ CLI11::CLI11 nlohmann_json::nlohmann_json
          absl::status absl::statusor absl::strings absl::str_format absl::time
   PRIVATE gallop_io)

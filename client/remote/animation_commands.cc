@@ -18,6 +18,7 @@
 #include "core/io/file_util.h"
 #include "core/status_util.h"
 #include "gallop/v1/gallop.grpc.pb.h"
+#include "proto/analysis_option_fields.h"
 
 namespace gallop::client {
 namespace {
@@ -81,10 +82,12 @@ void PrintShowText(const v1::Animation& a, const v1::Analysis& analysis, std::os
                          FormatTimestamp(a.created_at()), FormatBytes(a.draco_bytes()));
   out << absl::StrFormat("  content hash  %s\n", a.content_hash());
 
-  const v1::AnalysisOptions& o = analysis.options();
-  out << absl::StrFormat(
-      "analysis (theta1 %g, theta2 %g, tau_s %g, min segment voxels %d, rest frame %d)\n",
-      o.theta1(), o.theta2(), o.tau_s(), o.min_segment_voxels(), o.rest_frame());
+  std::vector<std::string> options;
+  for (const auto& [spec, field] : AnalysisOptionFields()) {
+    options.push_back(absl::StrCat(
+        spec->key, " ", FormatOptionValue(GetAnalysisOptionField(analysis.options(), field))));
+  }
+  out << "analysis (" << absl::StrJoin(options, ", ") << ")\n";
   out << absl::StrFormat("  temporal segments: %d (threshold %.4g)\n",
                          analysis.temporal_segments_size(), analysis.temporal_threshold());
   for (const v1::TemporalSegment& t : analysis.temporal_segments()) {

@@ -1,6 +1,9 @@
 #include "client/remote/proto_json.h"
 
+#include <variant>
+
 #include "absl/time/time.h"
+#include "proto/analysis_option_fields.h"
 
 namespace gallop::client {
 
@@ -60,12 +63,11 @@ json AnimationToJson(const v1::Animation& a) {
 }
 
 json AnalysisToJson(const v1::Analysis& a) {
-  const v1::AnalysisOptions& o = a.options();
-  json options{{"theta1", o.theta1()},
-               {"theta2", o.theta2()},
-               {"tau_s", o.tau_s()},
-               {"min_segment_voxels", o.min_segment_voxels()},
-               {"rest_frame", o.rest_frame()}};
+  json options = json::object();
+  for (const auto& [spec, field] : AnalysisOptionFields()) {
+    std::visit([&options, &spec](const auto& v) { options[spec->key] = v; },
+               GetAnalysisOptionField(a.options(), field));
+  }
   json temporal = json::array();
   for (const v1::TemporalSegment& s : a.temporal_segments()) {
     temporal.push_back(json{{"frames", FrameRangeToJson(s.frames())}, {"ds", s.ds()}});

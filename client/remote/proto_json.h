@@ -24,9 +24,10 @@ nlohmann::ordered_json TimingsToJson(
     const google::protobuf::RepeatedPtrField<v1::StageTiming>& timings);
 // id, name, tags, frame_rate, content_hash, created_at (RFC 3339, UTC), draco_bytes, summary.
 nlohmann::ordered_json AnimationToJson(const v1::Animation& animation);
-// options, summary, timings_ms, temporal_threshold, temporal_segments, spatiotemporal_segments,
-// key_frames (frames, active_segments, label, nodes [{kind, triangles}], edges [[u, v]]),
-// model_version.
+// options (every option gallop.v1.AnalysisOptions has a field for, by key, in the option
+// table's order: proto/analysis_option_fields.h), summary, timings_ms, temporal_threshold,
+// temporal_segments, spatiotemporal_segments, key_frames (frames, active_segments, label, nodes
+// [{kind, triangles}], edges [[u, v]]), model_version.
 nlohmann::ordered_json AnalysisToJson(const v1::Analysis& analysis);
 // id, name, tags, rho, delta_ab, delta_aa, delta_bb, distance, query_span, target_span (null
 // when unset), matched_frames (MatchedRangeToJson per aligned pair).

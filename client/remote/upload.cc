@@ -2,6 +2,7 @@
 
 #include <CLI/CLI.hpp>
 #include <filesystem>
+#include <optional>
 #include <system_error>
 
 #include "absl/strings/match.h"
@@ -10,6 +11,7 @@
 #include "core/io/file_util.h"
 #include "core/io/read_any.h"
 #include "core/status_util.h"
+#include "proto/analysis_option_fields.h"
 
 namespace gallop::client {
 namespace {
@@ -90,26 +92,9 @@ void AddUploadFlags(CLI::App* cmd, UploadFlags& flags) {
   cmd->add_option("--frame-rate", flags.frame_rate, "Playback rate of the input, frames per second")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  cmd->add_option_function<double>(
-         "--theta1", [&flags](const double& v) { flags.theta1 = v; },
-         "Temporal threshold factor (server default 0.6)")
-      ->check(CLI::Range(0.0, 1.0));
-  cmd->add_option_function<double>(
-         "--theta2", [&flags](const double& v) { flags.theta2 = v; },
-         "Shortest temporal segment as a fraction of the frames (server default 0.02)")
-      ->check(CLI::Range(0.0, 1.0));
-  cmd->add_option_function<double>(
-         "--tau-s", [&flags](const double& v) { flags.tau_s = v; },
-         "Deformed-voxel strain threshold (server default 0.5)")
-      ->check(CLI::Range(0.0, 1.0));
-  cmd->add_option_function<int64_t>(
-         "--min-segment-voxels", [&flags](const int64_t& v) { flags.min_segment_voxels = v; },
-         "Drop deformed components smaller than this (server default 0)")
-      ->check(CLI::NonNegativeNumber);
-  cmd->add_option_function<int>(
-         "--rest-frame", [&flags](const int& v) { flags.rest_frame = v; },
-         "Reference frame of the rest-pose strains (server default 0)")
-      ->check(CLI::NonNegativeNumber);
+  flags.analysis = AddAnalysisFlags(cmd, std::nullopt, [](const OptionSpec& spec) {
+    return FindAnalysisOptionField(spec.key) != nullptr;
+  });
   cmd->add_option("--draco-bits", flags.draco_bits,
                   "Position quantization of the frames the client encodes (0: lossless)")
       ->check(CLI::Range(0, 30))
@@ -121,12 +106,12 @@ void AddUploadFlags(CLI::App* cmd, UploadFlags& flags) {
 v1::AnimationHeader MakeUploadHeader(const UploadFlags& flags) {
   v1::AnimationHeader header;
   header.set_frame_rate(flags.frame_rate);
-  v1::AnalysisOptions& o = *header.mutable_options();
-  if (flags.theta1) o.set_theta1(*flags.theta1);
-  if (flags.theta2) o.set_theta2(*flags.theta2);
-  if (flags.tau_s) o.set_tau_s(*flags.tau_s);
-  if (flags.min_segment_voxels) o.set_min_segment_voxels(*flags.min_segment_voxels);
-  if (flags.rest_frame) o.set_rest_frame(*flags.rest_frame);
+  for (const auto& [spec, value] : flags.analysis.Given()) {
+    // AddUploadFlags registered the options with a field only.
+    if (const AnalysisOptionField* f = FindAnalysisOptionField(spec->key)) {
+      SetAnalysisOptionField(value, f->field, header.mutable_options());
+    }
+  }
   return header;
 }
 

@@ -8,12 +8,12 @@
 #include <grpcpp/support/sync_stream.h>
 
 #include <cstdint>
-#include <optional>
 #include <string>
 #include <vector>
 
 #include "absl/status/statusor.h"
 #include "absl/strings/str_cat.h"
+#include "client/analysis_flags.h"
 #include "client/remote/progress.h"
 #include "core/io/read_options.h"
 #include "gallop/v1/gallop.pb.h"
@@ -27,12 +27,9 @@ namespace gallop::client {
 struct UploadFlags {
   // AnimationHeader.frame_rate, frames per second, > 0.
   double frame_rate = 30;
-  // AnalysisOptions of the header; unset fields take the server's defaults.
-  std::optional<double> theta1;
-  std::optional<double> theta2;
-  std::optional<double> tau_s;
-  std::optional<int64_t> min_segment_voxels;
-  std::optional<int> rest_frame;
+  // The flags of the options the header's AnalysisOptions carries (proto/analysis_option_fields.h);
+  // the fields of the options not given stay unset and take the server's defaults.
+  AnalysisFlagSet analysis;
   // DracoEncodeOptions::position_quantization_bits for inputs the client encodes (0: lossless).
   int draco_bits = 0;
   // --animation and --sample-rate (input_flags.h): how a glTF input becomes frames.
@@ -41,12 +38,13 @@ struct UploadFlags {
   bool quiet = false;
 };
 
-// Registers --frame-rate, the analysis options (--theta1, --theta2, --tau-s,
-// --min-segment-voxels, --rest-frame), --draco-bits, the input flags (--animation,
-// --sample-rate) and -q/--quiet on `cmd`, bound to `flags`.
+// Registers --frame-rate, the flag of every option gallop.v1.AnalysisOptions has a field for
+// (--theta1, --theta2, --tau-s, --min-segment-voxels, --rest-frame; the option table's help and
+// range, no default shown), --draco-bits, the input flags (--animation, --sample-rate) and
+// -q/--quiet on `cmd`, bound to `flags`.
 void AddUploadFlags(CLI::App* cmd, UploadFlags& flags);
 
-// AnimationHeader with flags' frame rate and options (name and tags left empty).
+// AnimationHeader with flags' frame rate and the options given (name and tags left empty).
 v1::AnimationHeader MakeUploadHeader(const UploadFlags& flags);
 
 struct UploadSource {

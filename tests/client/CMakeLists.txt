@@ -15,7 +15,8 @@ if(GALLOP_BUILD_INTEGRATION_TESTS)
 
   # Starts the real gallopd and drives it with the real gallop binary: integration.
   gallop_add_test(remote_cli_test SOURCES remote_cli_test.cc
-    LIBS gallop_gallopd_harness gallop_method gallop_io nlohmann_json::nlohmann_json absl::strings LABEL integration)
+    LIBS gallop_gallopd_harness gallop_method gallop_io gallop_proto_options nlohmann_json::nlohmann_json
+    absl::strings LABEL integration)
   target_compile_definitions(remote_cli_test PRIVATE GALLOP_CLI_BINARY="$<TARGET_FILE:gallop>"
     GALLOPD_PATH="$<TARGET_FILE:gallopd>")
   add_dependencies(remote_cli_test gallop gallopd)

@@ -7,17 +7,23 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 #include <string>
 #include <thread>
+#include <variant>
 #include <vector>
 
 #include "absl/strings/str_split.h"
 #include "core/io/pc2.h"
 #include "core/method.h"
+#include "core/option_table.h"
+#include "proto/analysis_option_fields.h"
 #include "tests/core/io/gltf_builder.h"
+#include "tests/option_values.h"
 #include "tests/server/gallopd_harness.h"
 #include "tests/test_support.h"
 
@@ -600,6 +606,56 @@ TEST_F(RemoteCliTest, UploadOverTheServerLimitIsRefusedNamingTheFileAndTheCode) 
   const RunResult list = Remote({"list", "--json"});
   ASSERT_EQ(list.exit_code, 0) << list.err;
   EXPECT_EQ(ParseJson(list)["total_count"], 0);
+}
+
+// The analysis flags of an upload are the option table's entries the proto carries: each one
+// given to `gallop ingest` is the option the server analysed with, as `gallop show` reports it.
+TEST_F(RemoteCliTest, EveryAnalysisOptionGivenToIngestIsTheOneTheServerAnalysedWith) {
+  StartServer();
+  // A server started without --method runs the default preset: each value differs from it.
+  const absl::StatusOr<MethodOptions> preset = MethodByName("default");
+  ASSERT_THAT(preset, IsOk());
+  std::vector<std::string> args = {"ingest", "--json", SynthPath("pony", "walk")};
+  std::map<std::string, OptionValue> given;
+  for (const AnalysisOptionField& f : AnalysisOptionFields()) {
+    const OptionValue value = testing::NonDefaultValue(*f.spec, f.spec->get(*preset));
+    ASSERT_NE(value, f.spec->get(*preset)) << f.spec->key;
+    args.insert(args.end(), {"--" + f.spec->flag, FormatOptionValue(value)});
+    given[f.spec->key] = value;
+  }
+  ASSERT_FALSE(given.empty());
+  const RunResult ingest = Remote(args);
+  ASSERT_EQ(ingest.exit_code, 0) << ingest.err;
+  const std::string id = ParseJson(ingest)["animations"][0]["id"].dump();
+
+  const RunResult show = Remote({"show", id, "--json"});
+  ASSERT_EQ(show.exit_code, 0) << show.err;
+  const json options = ParseJson(show)["analysis"]["options"];
+  ASSERT_EQ(options.size(), given.size()) << options.dump();
+  const RunResult text = Remote({"show", id});
+  ASSERT_EQ(text.exit_code, 0) << text.err;
+  for (const auto& [key, value] : given) {
+    SCOPED_TRACE(key);
+    ASSERT_TRUE(options.contains(key)) << options.dump();
+    std::visit([&options, &key](const auto& v) { EXPECT_EQ(options[key], json(v)); }, value);
+    EXPECT_THAT(text.out, HasSubstr(key + " " + FormatOptionValue(value)));
+  }
+}
+
+TEST_F(RemoteCliTest, IngestRefusesAnAnalysisOptionOutsideItsRangeBeforeAnyCall) {
+  int refused = 0;
+  for (const AnalysisOptionField& f : AnalysisOptionFields()) {
+    const std::optional<OptionValue> outside = testing::OutOfRangeValue(*f.spec);
+    if (!outside) continue;
+    ++refused;
+    const RunResult r =
+        RunGallop(dir_.path(), {"ingest", SynthPath("pony", "walk"),
+                                "--" + f.spec->flag + "=" + FormatOptionValue(*outside), "--server",
+                                "127.0.0.1:1"});
+    EXPECT_EQ(r.exit_code, 2) << f.spec->key << "\n" << r.err;
+    EXPECT_THAT(r.err, HasSubstr(f.spec->key));
+  }
+  EXPECT_GT(refused, 0);
 }
 
 TEST_F(RemoteCliTest, UnreachableServerIsAnErrorSayingWhere) {

@@ -15,6 +15,7 @@
 #include "core/method.h"
 #include "core/option_table.h"
 #include "core/status_macros.h"
+#include "proto/analysis_option_fields.h"
 #include "server/proto_convert.h"
 #include "tests/cli_parse.h"
 #include "tests/option_values.h"
@@ -57,9 +58,7 @@ bool IsAnalysisOption(const OptionSpec& spec) {
   return spec.group == OptionGroup::kAnalysis || spec.group == OptionGroup::kHistograms;
 }
 
-bool HasProtoField(const OptionSpec& spec) {
-  return v1::AnalysisOptions::descriptor()->FindFieldByName(spec.key) != nullptr;
-}
+bool HasProtoField(const OptionSpec& spec) { return FindAnalysisOptionField(spec.key) != nullptr; }
 
 TEST(OptionRoundTripTest, EveryOptionSurvivesFlagsProtoAndJson) {
   int flags = 0, proto = 0;
@@ -178,16 +177,7 @@ TEST(OptionRoundTripTest, AnOutOfRangeValueIsRefusedNamingTheKeyEverywhere) {
     }
     if (HasProtoField(spec)) {
       v1::AnalysisOptions message;
-      const google::protobuf::FieldDescriptor* field =
-          v1::AnalysisOptions::descriptor()->FindFieldByName(spec.key);
-      const google::protobuf::Reflection* r = message.GetReflection();
-      if (field->cpp_type() == google::protobuf::FieldDescriptor::CPPTYPE_DOUBLE) {
-        r->SetDouble(&message, field, std::get<double>(*outside));
-      } else if (field->cpp_type() == google::protobuf::FieldDescriptor::CPPTYPE_INT64) {
-        r->SetInt64(&message, field, std::get<int64_t>(*outside));
-      } else {
-        r->SetInt32(&message, field, static_cast<int32_t>(std::get<int64_t>(*outside)));
-      }
+      SetAnalysisOptionField(*outside, FindAnalysisOptionField(spec.key)->field, &message);
       EXPECT_THAT(server::AnalysisOptionsFromProto(message),
                   StatusIs(absl::StatusCode::kInvalidArgument,
                            HasSubstr(absl::StrCat("options.", spec.key, " is ", text))));
