@@ -11,11 +11,11 @@
 #include "absl/strings/str_cat.h"
 #include "client/command_status.h"
 #include "client/heatmap_png.h"
+#include "core/analysis/strain_histograms.h"
 #include "core/histogram_channel.h"
 #include "core/io/file_util.h"
 #include "core/status_macros.h"
 #include "core/status_util.h"
-#include "core/strain_histograms.h"
 #include "core/timing.h"
 
 namespace gallop::client {

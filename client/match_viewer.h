@@ -21,7 +21,7 @@
 #include "absl/status/statusor.h"
 #include "client/segmentation_ply.h"
 #include "client/similarity_report.h"
-#include "core/evolving_graph.h"
+#include "core/analysis/evolving_graph.h"
 #include "core/types.h"
 
 namespace gallop::client {

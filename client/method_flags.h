@@ -12,11 +12,11 @@
 
 #include "absl/status/statusor.h"
 #include "client/analysis_flags.h"
-#include "core/alignment.h"
 #include "core/analysis_pipeline.h"
 #include "core/graph.h"
 #include "core/io/read_options.h"
 #include "core/method.h"
+#include "core/similarity/alignment.h"
 
 namespace gallop::client {
 

@@ -11,12 +11,12 @@
 #include "client/command_status.h"
 #include "client/match_viewer.h"
 #include "client/train_command.h"
+#include "core/analysis/strain_histograms.h"
 #include "core/histogram_channel.h"
 #include "core/io/file_util.h"
 #include "core/io/read_any.h"
 #include "core/status_macros.h"
 #include "core/status_util.h"
-#include "core/strain_histograms.h"
 #include "core/timing.h"
 
 namespace gallop::client {

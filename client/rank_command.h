@@ -14,7 +14,7 @@
 
 #include "client/method_flags.h"
 #include "client/similarity_report.h"
-#include "core/motion_model.h"
+#include "core/similarity/motion_model.h"
 
 namespace gallop::client {
 

@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
-#include "core/evolving_graph.h"
+#include "core/analysis/evolving_graph.h"
 #include "core/types.h"
 
 namespace gallop::client {

@@ -11,8 +11,8 @@
 #include <utility>
 #include <vector>
 
-#include "core/alignment.h"
-#include "core/motion_model.h"
+#include "core/similarity/alignment.h"
+#include "core/similarity/motion_model.h"
 
 namespace gallop::client {
 

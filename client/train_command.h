@@ -15,7 +15,7 @@
 #include "absl/status/statusor.h"
 #include "client/method_flags.h"
 #include "client/similarity_report.h"
-#include "core/motion_model.h"
+#include "core/similarity/motion_model.h"
 
 namespace gallop::client {
 

@@ -42,17 +42,17 @@ target_include_directories(gallop_io PRIVATE ${DRACO_INCLUDE_DIRS} ${TINYGLTF_IN
 
 # The analysis (docs/method.md): strain, temporal and spatio-temporal segmentation, evolving graph.
 add_library(gallop_analysis
-  strain.cc
-  strain_histograms.cc
-  temporal_segmentation.cc
-  spatiotemporal_segmentation.cc
-  evolving_graph.cc
+  analysis/strain.cc
+  analysis/strain_histograms.cc
+  analysis/temporal_segmentation.cc
+  analysis/spatiotemporal_segmentation.cc
+  analysis/evolving_graph.cc
 )
 # The per-frame evolving graph compares consecutive graphs by canonical form (graph_canonical.h).
 target_link_libraries(gallop_analysis PUBLIC gallop_types PRIVATE gallop_similarity gallop_options OpenMP::OpenMP_CXX)
-# strain.cc's Taubin filter has AVX2/AVX-512 clones next to the baseline one; without FMA
+# analysis/strain.cc's Taubin filter has AVX2/AVX-512 clones next to the baseline one; without FMA
 # contraction all of them round alike, so an analysis does not depend on the server's CPU.
-set_source_files_properties(strain.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+set_source_files_properties(analysis/strain.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 
 # Deterministic synthetic animations: jointed tube and skinned quadruped.
 add_library(gallop_synthetic
@@ -69,29 +69,29 @@ target_link_libraries(gallop_synthetic PUBLIC gallop_types PRIVATE OpenMP::OpenM
 
 # Similarity (docs/method.md): graph edit distance, cluster model, alignment and similarity.
 add_library(gallop_similarity
-  graph_edit_distance.cc
-  graph_canonical.cc
-  linear_assignment.cc
-  alignment.cc
-  alignment_bound.cc
-  significance.cc
-  motion_model.cc
-  kmeans.cc
-  pca.cc
+  similarity/graph_edit_distance.cc
+  similarity/graph_canonical.cc
+  similarity/linear_assignment.cc
+  similarity/alignment.cc
+  similarity/alignment_bound.cc
+  similarity/significance.cc
+  similarity/motion_model.cc
+  similarity/kmeans.cc
+  similarity/pca.cc
 )
 # The bound scan's kernels: each instruction set in its own file with its own flag, chosen at run
-# time (core/alignment_bound.h), so the rest of the build stays at the baseline ISA. Elsewhere the
+# time (core/similarity/alignment_bound.h), so the rest of the build stays at the baseline ISA. Elsewhere the
 # scan has no kernel and every bound is +infinity.
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
-  target_sources(gallop_similarity PRIVATE alignment_bound_avx2.cc alignment_bound_sse41.cc)
-  set_source_files_properties(alignment_bound_avx2.cc PROPERTIES COMPILE_OPTIONS -mavx2)
-  set_source_files_properties(alignment_bound_sse41.cc PROPERTIES COMPILE_OPTIONS -msse4.1)
+  target_sources(gallop_similarity PRIVATE similarity/alignment_bound_avx2.cc similarity/alignment_bound_sse41.cc)
+  set_source_files_properties(similarity/alignment_bound_avx2.cc PROPERTIES COMPILE_OPTIONS -mavx2)
+  set_source_files_properties(similarity/alignment_bound_sse41.cc PROPERTIES COMPILE_OPTIONS -msse4.1)
 endif()
 target_link_libraries(gallop_similarity PUBLIC gallop_types absl::synchronization absl::flat_hash_map PRIVATE gallop_options OpenMP::OpenMP_CXX)
 # The edit distance searches count bits in their inner loops; without -mpopcnt std::popcount is a
 # libgcc call. Every x86-64 CPU since 2008 (Nehalem, Barcelona) has the instruction.
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
-  set_source_files_properties(graph_edit_distance.cc PROPERTIES COMPILE_OPTIONS "-mpopcnt")
+  set_source_files_properties(similarity/graph_edit_distance.cc PROPERTIES COMPILE_OPTIONS "-mpopcnt")
 endif()
 
 # The option table (core/option_table.h): every option of a method with its key, range and help.

@@ -10,11 +10,11 @@
 #include <string_view>
 
 #include "absl/status/status.h"
-#include "core/evolving_graph.h"
-#include "core/spatiotemporal_segmentation.h"
-#include "core/strain.h"
-#include "core/strain_histograms.h"
-#include "core/temporal_segmentation.h"
+#include "core/analysis/evolving_graph.h"
+#include "core/analysis/spatiotemporal_segmentation.h"
+#include "core/analysis/strain.h"
+#include "core/analysis/strain_histograms.h"
+#include "core/analysis/temporal_segmentation.h"
 #include "core/types.h"
 
 namespace gallop {
@@ -48,8 +48,8 @@ struct AnalysisOptions {
   TemporalOptions temporal;
   SpatioTemporalOptions spatiotemporal;
   EvolvingGraphOptions graph;
-  // Extension, off by default: per-frame strain histograms (core/strain_histograms.h) under
-  // `histograms`, kept in Analysis::histograms for a method whose score weighs them in
+  // Extension, off by default: per-frame strain histograms (core/analysis/strain_histograms.h)
+  // under `histograms`, kept in Analysis::histograms for a method whose score weighs them in
   // (MethodOptions::histogram_weight). One more strain pass; independent of the stages above.
   bool compute_histograms = false;
   StrainHistogramOptions histograms;

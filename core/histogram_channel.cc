@@ -3,7 +3,7 @@
 
 #include <cmath>
 
-#include "core/alignment.h"
+#include "core/similarity/alignment.h"
 
 namespace gallop {
 

@@ -12,8 +12,8 @@
 #include <optional>
 #include <vector>
 
-#include "core/motion_model.h"
-#include "core/strain_histograms.h"
+#include "core/analysis/strain_histograms.h"
+#include "core/similarity/motion_model.h"
 
 namespace gallop {
 

@@ -15,12 +15,12 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
-#include "core/alignment.h"
+#include "core/analysis/evolving_graph.h"
 #include "core/analysis_pipeline.h"
-#include "core/evolving_graph.h"
 #include "core/graph.h"
 #include "core/method_options.h"
-#include "core/motion_model.h"
+#include "core/similarity/alignment.h"
+#include "core/similarity/motion_model.h"
 
 namespace gallop {
 

@@ -6,7 +6,7 @@
 #include <string>
 
 #include "core/analysis_pipeline.h"
-#include "core/motion_model.h"
+#include "core/similarity/motion_model.h"
 
 namespace gallop {
 

@@ -3,9 +3,9 @@
 // docs/formats.md). Prints rho, the fused score and the matched frame ranges.
 #include <iostream>
 
+#include "core/analysis/strain_histograms.h"
 #include "core/io/read_any.h"
 #include "core/method.h"
-#include "core/strain_histograms.h"
 
 using namespace gallop;
 

@@ -9,10 +9,10 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
-#include "core/alignment_bound.h"
+#include "core/analysis/strain_histograms.h"
 #include "core/method.h"
+#include "core/similarity/alignment_bound.h"
 #include "core/status_macros.h"
-#include "core/strain_histograms.h"
 
 namespace gallop::server {
 namespace {

@@ -22,11 +22,11 @@
 #include "absl/container/flat_hash_map.h"
 #include "absl/status/statusor.h"
 #include "absl/types/span.h"
-#include "core/alignment.h"
+#include "core/analysis/strain_histograms.h"
 #include "core/histogram_channel.h"
-#include "core/motion_model.h"
-#include "core/significance.h"
-#include "core/strain_histograms.h"
+#include "core/similarity/alignment.h"
+#include "core/similarity/motion_model.h"
+#include "core/similarity/significance.h"
 #include "storage/store.h"
 
 namespace gallop::server {
@@ -83,8 +83,8 @@ struct SearchHit {
   std::optional<double> histogram_affinity;
   // The expected number of candidates unrelated to the query that score at least `score` by
   // chance: candidates x P(S >= score) under a Gumbel distribution fitted to the scores of a
-  // sample of the candidates (core/significance.h). Unset when the search was asked for none
-  // or the sample, less its hits, holds fewer than kMinNullScores scores or no spread.
+  // sample of the candidates (core/similarity/significance.h). Unset when the search was asked for
+  // none or the sample, less its hits, holds fewer than kMinNullScores scores or no spread.
   std::optional<double> e_value;
 };
 

@@ -8,7 +8,7 @@
 #include "absl/container/flat_hash_set.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "core/alignment.h"
+#include "core/similarity/alignment.h"
 #include "core/status_macros.h"
 #include "core/status_util.h"
 #include "nlohmann/json.hpp"

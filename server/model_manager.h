@@ -35,9 +35,9 @@
 #include "absl/status/statusor.h"
 #include "absl/synchronization/mutex.h"
 #include "absl/time/time.h"
-#include "core/evolving_graph.h"
-#include "core/graph_edit_distance.h"
-#include "core/motion_model.h"
+#include "core/analysis/evolving_graph.h"
+#include "core/similarity/graph_edit_distance.h"
+#include "core/similarity/motion_model.h"
 #include "server/label_index.h"
 #include "storage/store.h"
 

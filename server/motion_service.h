@@ -13,8 +13,8 @@
 
 #include "absl/status/status.h"
 #include "absl/time/time.h"
-#include "core/graph_edit_distance.h"
 #include "core/method.h"
+#include "core/similarity/graph_edit_distance.h"
 #include "gallop/v1/gallop.grpc.pb.h"
 #include "server/compute_slots.h"
 #include "server/idle_watchdog.h"

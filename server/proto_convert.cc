@@ -8,10 +8,10 @@
 
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "core/analysis/strain_histograms.h"
 #include "core/option_table.h"
 #include "core/status_macros.h"
 #include "core/status_util.h"
-#include "core/strain_histograms.h"
 #include "nlohmann/json.hpp"
 #include "server/text_rules.h"
 

@@ -13,9 +13,9 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
-#include "core/alignment.h"
-#include "core/evolving_graph.h"
-#include "core/graph_edit_distance.h"
+#include "core/analysis/evolving_graph.h"
+#include "core/similarity/alignment.h"
+#include "core/similarity/graph_edit_distance.h"
 #include "gallop/v1/gallop.pb.h"
 #include "server/label_index.h"
 #include "storage/store.h"

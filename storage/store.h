@@ -23,9 +23,9 @@
 #include "absl/status/statusor.h"
 #include "absl/time/time.h"
 #include "absl/types/span.h"
-#include "core/evolving_graph.h"
-#include "core/spatiotemporal_segmentation.h"
-#include "core/temporal_segmentation.h"
+#include "core/analysis/evolving_graph.h"
+#include "core/analysis/spatiotemporal_segmentation.h"
+#include "core/analysis/temporal_segmentation.h"
 
 namespace gallop::storage {
 

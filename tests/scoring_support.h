@@ -6,7 +6,7 @@
 #include <random>
 #include <vector>
 
-#include "core/alignment.h"
+#include "core/similarity/alignment.h"
 
 namespace gallop {
 

@@ -6,11 +6,11 @@
 // query's strain histograms (40 frames x 16 bins) against 2000 candidates of 30-60 frames (random
 // shares, fixed seed), one thread, without early stops (the worst case).
 // BM_BoundScan: the same scan as the integer SIMD upper bound of the exact cascade
-// (core/alignment_bound.h) on the SSE4.1 and the AVX2 kernel; BM_ParasailScan: parasail's 16-bit
-// Smith-Waterman kernels (one query profile reused, linear gap as open = extend) on the same
-// sequences with the same quantised integer scores, built only when parasail is installed; its
-// counter `mismatches` counts the first 1000 sequences whose parasail score differs from the bound
-// scan's integer score (which equals parasail's unvectorised parasail_sw on them).
+// (core/similarity/alignment_bound.h) on the SSE4.1 and the AVX2 kernel; BM_ParasailScan:
+// parasail's 16-bit Smith-Waterman kernels (one query profile reused, linear gap as open = extend)
+// on the same sequences with the same quantised integer scores, built only when parasail is
+// installed; its counter `mismatches` counts the first 1000 sequences whose parasail score differs
+// from the bound scan's integer score (which equals parasail's unvectorised parasail_sw on them).
 #include <benchmark/benchmark.h>
 #include <omp.h>
 
@@ -21,9 +21,9 @@
 #include <random>
 #include <vector>
 
-#include "core/alignment.h"
-#include "core/alignment_bound.h"
-#include "core/strain_histograms.h"
+#include "core/analysis/strain_histograms.h"
+#include "core/similarity/alignment.h"
+#include "core/similarity/alignment_bound.h"
 #include "tests/scoring_support.h"
 
 #ifdef GALLOP_HAVE_PARASAIL

@@ -11,12 +11,12 @@
 #include <random>
 #include <string>
 
-#include "core/evolving_graph.h"
+#include "core/analysis/evolving_graph.h"
+#include "core/analysis/spatiotemporal_segmentation.h"
+#include "core/analysis/strain.h"
+#include "core/analysis/temporal_segmentation.h"
 #include "core/io/read_any.h"
 #include "core/mesh_topology.h"
-#include "core/spatiotemporal_segmentation.h"
-#include "core/strain.h"
-#include "core/temporal_segmentation.h"
 #include "tests/test_support.h"
 
 namespace gallop {

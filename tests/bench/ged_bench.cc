@@ -34,10 +34,10 @@
 #include <vector>
 
 #include "core/analysis_pipeline.h"
-#include "core/graph_canonical.h"
-#include "core/graph_edit_distance.h"
 #include "core/io/read_any.h"
 #include "core/method.h"
+#include "core/similarity/graph_canonical.h"
+#include "core/similarity/graph_edit_distance.h"
 #include "core/synthetic/library.h"
 
 namespace gallop {

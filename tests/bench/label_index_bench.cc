@@ -14,7 +14,7 @@
 #include <random>
 #include <vector>
 
-#include "core/alignment.h"
+#include "core/similarity/alignment.h"
 #include "server/label_index.h"
 #include "tests/scoring_support.h"
 

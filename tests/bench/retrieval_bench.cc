@@ -35,16 +35,16 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
-#include "core/alignment.h"
+#include "core/analysis/strain.h"
+#include "core/analysis/strain_histograms.h"
 #include "core/analysis_pipeline.h"
-#include "core/graph_edit_distance.h"
 #include "core/histogram_channel.h"
-#include "core/kmeans.h"
 #include "core/method.h"
-#include "core/motion_model.h"
-#include "core/significance.h"
-#include "core/strain.h"
-#include "core/strain_histograms.h"
+#include "core/similarity/alignment.h"
+#include "core/similarity/graph_edit_distance.h"
+#include "core/similarity/kmeans.h"
+#include "core/similarity/motion_model.h"
+#include "core/similarity/significance.h"
 #include "tests/bench/retrieval_parts.h"
 
 namespace gallop::bench {
@@ -731,7 +731,7 @@ class PartRun {
     std::vector<double> edges;
     for (const DeformingMesh& mesh : part_.meshes) edges.push_back(RelativeMeanEdge(mesh));
     std::sort(edges.begin(), edges.end());
-    std::printf("[%s] relative mean edge (core/strain.h) min %.5f median %.5f max %.5f\n",
+    std::printf("[%s] relative mean edge (core/analysis/strain.h) min %.5f median %.5f max %.5f\n",
                 part_.name.c_str(), edges.front(), edges[edges.size() / 2], edges.back());
     start = Clock::now();
     for (size_t s = 0; s < part_.meshes.size(); ++s) {

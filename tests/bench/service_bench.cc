@@ -23,11 +23,11 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
-#include "core/alignment.h"
 #include "core/io/draco_frames.h"
 #include "core/io/pc2.h"
 #include "core/method.h"
-#include "core/motion_model.h"
+#include "core/similarity/alignment.h"
+#include "core/similarity/motion_model.h"
 #include "storage/open_store.h"
 #include "tests/bench/bench_stats.h"
 #include "tests/bench/corpus_seed.h"

@@ -7,7 +7,7 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
-#include "core/motion_model.h"
+#include "core/similarity/motion_model.h"
 #include "core/status_macros.h"
 #include "core/status_util.h"
 

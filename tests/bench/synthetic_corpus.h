@@ -14,7 +14,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
-#include "core/alignment.h"
+#include "core/similarity/alignment.h"
 #include "storage/store.h"
 
 namespace gallop::bench {

@@ -20,9 +20,9 @@
 #include "client/similarity_report.h"
 #include "client/synth_command.h"
 #include "client/train_command.h"
+#include "core/analysis/strain_histograms.h"
 #include "core/method.h"
-#include "core/motion_model.h"
-#include "core/strain_histograms.h"
+#include "core/similarity/motion_model.h"
 #include "tests/client/synth_files.h"
 #include "tests/test_support.h"
 

@@ -8,10 +8,10 @@
 #include <random>
 #include <vector>
 
+#include "core/analysis/strain.h"
+#include "core/analysis/strain_histograms.h"
 #include "core/analysis_pipeline.h"
 #include "core/method.h"
-#include "core/strain.h"
-#include "core/strain_histograms.h"
 #include "tests/test_support.h"
 
 namespace gallop {

@@ -12,10 +12,10 @@
 #include <utility>
 #include <vector>
 
+#include "core/analysis/strain_histograms.h"
 #include "core/histogram_channel.h"
-#include "core/kmeans.h"
-#include "core/motion_model.h"
-#include "core/strain_histograms.h"
+#include "core/similarity/kmeans.h"
+#include "core/similarity/motion_model.h"
 #include "tests/test_support.h"
 
 namespace gallop {

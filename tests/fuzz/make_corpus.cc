@@ -17,7 +17,7 @@
 #include "core/io/draco_frames.h"
 #include "core/io/file_util.h"
 #include "core/io/obj.h"
-#include "core/motion_model.h"
+#include "core/similarity/motion_model.h"
 #include "storage/blob_codec.h"
 #include "tests/core/io/fbx_writer.h"
 #include "tests/core/io/gltf_builder.h"

@@ -8,7 +8,7 @@
 #include <string_view>
 
 #include "core/coding.h"
-#include "core/motion_model.h"
+#include "core/similarity/motion_model.h"
 #include "tests/fuzz/fuzz_input.h"
 
 namespace gallop::fuzz {

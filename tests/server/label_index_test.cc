@@ -6,11 +6,11 @@
 #include <algorithm>
 #include <random>
 
-#include "core/alignment.h"
+#include "core/analysis/strain_histograms.h"
 #include "core/histogram_channel.h"
 #include "core/method.h"
-#include "core/motion_model.h"
-#include "core/strain_histograms.h"
+#include "core/similarity/alignment.h"
+#include "core/similarity/motion_model.h"
 #include "tests/scoring_support.h"
 
 namespace gallop::server {

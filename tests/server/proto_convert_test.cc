@@ -6,9 +6,9 @@
 #include <nlohmann/json.hpp>
 
 #include "absl/strings/str_cat.h"
+#include "core/analysis/strain_histograms.h"
 #include "core/method.h"
 #include "core/status_util.h"
-#include "core/strain_histograms.h"
 
 namespace gallop::server {
 namespace {

@@ -13,8 +13,8 @@
 #include <utility>
 #include <vector>
 
+#include "core/analysis/strain.h"
 #include "core/mesh_topology.h"
-#include "core/strain.h"
 #include "tests/test_support.h"
 
 namespace gallop::synthetic {

@@ -6,7 +6,7 @@
 #include <set>
 #include <vector>
 
-#include "core/strain.h"
+#include "core/analysis/strain.h"
 #include "core/synthetic/quadruped.h"
 #include "tests/test_support.h"
 
