@@ -128,3 +128,6 @@ endif()
 add_subdirectory(clients/python)
 
 include(cmake/install.cmake)
+# The target graph for the layering check (tests/layering/layering_check.py), written once every
+# target is defined.
+include(cmake/layering.cmake)

@@ -20,11 +20,11 @@ endforeach()
 set_target_properties(gallop_all PROPERTIES EXPORT_NAME gallop)
 list(TRANSFORM gallop_core_libraries PREPEND gallop_ OUTPUT_VARIABLE gallop_core_targets)
 
+# Each library installs its own headers (gallop_headers in core/CMakeLists.txt).
 install(TARGETS ${gallop_core_targets} gallop_all EXPORT GallopTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  FILE_SET HEADERS DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/gallop
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/gallop)
-install(DIRECTORY ${PROJECT_SOURCE_DIR}/core DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/gallop
-  FILES_MATCHING PATTERN "*.h")
 install(EXPORT GallopTargets NAMESPACE gallop:: DESTINATION ${GALLOP_INSTALL_CMAKEDIR})
 configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/GallopConfig.cmake.in
   ${PROJECT_BINARY_DIR}/GallopConfig.cmake INSTALL_DESTINATION ${GALLOP_INSTALL_CMAKEDIR})

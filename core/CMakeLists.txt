@@ -1,4 +1,19 @@
 # core/: pure computation. Links Eigen, absl and (in io/ only) Draco; never gRPC, protobuf or SQLite.
+# A folder of core/ is one target (io/, analysis/, similarity/, synthetic/); the flat core/ holds
+# the small targets types, options, pipeline and method.
+
+# Declares TARGET's headers, the ones installed with it under include/gallop/ at their path in
+# this tree (code includes "core/analysis/strain.h"): FILES, or with FOLDER every header in that
+# folder. The layering check (tests/layering/) reads them as the target's own.
+function(gallop_headers target)
+  cmake_parse_arguments(ARG "" "FOLDER" "FILES" ${ARGN})
+  set(files ${ARG_FILES})
+  if(ARG_FOLDER)
+    file(GLOB folder_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${ARG_FOLDER}/*.h)
+    list(APPEND files ${folder_files})
+  endif()
+  target_sources(${target} PUBLIC FILE_SET HEADERS BASE_DIRS ${PROJECT_SOURCE_DIR} FILES ${files})
+endfunction()
 
 add_library(gallop_types
   types.cc
@@ -10,6 +25,9 @@ target_include_directories(gallop_types PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURC
                                                 $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/gallop>)
 target_link_libraries(gallop_types PUBLIC Eigen3::Eigen absl::status absl::statusor absl::strings absl::cord
                                           absl::span)
+# The header-only pieces shared by every stage live with the types.
+gallop_headers(gallop_types FILES types.h mesh_topology.h crc32.h status_util.h graph.h coding.h
+                                  status_macros.h timing.h)
 
 # File and bitstream formats <-> DeformingMesh. The only library that includes Draco, assimp and tinygltf
 # (compiled here, in io/tinygltf_impl.cc, from Debian's header-only libtinygltf-dev).
@@ -39,6 +57,7 @@ target_link_libraries(gallop_io PUBLIC gallop_types PRIVATE draco::draco assimp:
 # installed gallop::io asks nothing of them (a static library exports its private targets).
 target_include_directories(gallop_io PRIVATE ${DRACO_INCLUDE_DIRS} ${TINYGLTF_INCLUDE_DIR}
   $<TARGET_PROPERTY:nlohmann_json::nlohmann_json,INTERFACE_INCLUDE_DIRECTORIES>)
+gallop_headers(gallop_io FOLDER io)
 
 # The analysis (docs/method.md): strain, temporal and spatio-temporal segmentation, evolving graph.
 add_library(gallop_analysis
@@ -50,6 +69,7 @@ add_library(gallop_analysis
 )
 # The per-frame evolving graph compares consecutive graphs by canonical form (graph_canonical.h).
 target_link_libraries(gallop_analysis PUBLIC gallop_types PRIVATE gallop_similarity gallop_options OpenMP::OpenMP_CXX)
+gallop_headers(gallop_analysis FOLDER analysis)
 # analysis/strain.cc's Taubin filter has AVX2/AVX-512 clones next to the baseline one; without FMA
 # contraction all of them round alike, so an analysis does not depend on the server's CPU.
 set_source_files_properties(analysis/strain.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
@@ -66,6 +86,7 @@ add_library(gallop_synthetic
   synthetic/variants.cc
 )
 target_link_libraries(gallop_synthetic PUBLIC gallop_types PRIVATE OpenMP::OpenMP_CXX)
+gallop_headers(gallop_synthetic FOLDER synthetic)
 
 # Similarity (docs/method.md): graph edit distance, cluster model, alignment and similarity.
 add_library(gallop_similarity
@@ -88,6 +109,7 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   set_source_files_properties(similarity/alignment_bound_sse41.cc PROPERTIES COMPILE_OPTIONS -msse4.1)
 endif()
 target_link_libraries(gallop_similarity PUBLIC gallop_types absl::synchronization absl::flat_hash_map PRIVATE gallop_options OpenMP::OpenMP_CXX)
+gallop_headers(gallop_similarity FOLDER similarity)
 # The edit distance searches count bits in their inner loops; without -mpopcnt std::popcount is a
 # libgcc call. Every x86-64 CPU since 2008 (Nehalem, Barcelona) has the instruction.
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
@@ -98,12 +120,15 @@ endif()
 # Reads the option structs' definitions only, so the stages' checks can loop over it.
 add_library(gallop_options option_table.cc)
 target_link_libraries(gallop_options PUBLIC gallop_types absl::strings)
+gallop_headers(gallop_options FILES option_table.h method_options.h)
 
 # The analysis stages chained in one call, shared by the command line and the server.
 add_library(gallop_pipeline analysis_pipeline.cc)
 target_link_libraries(gallop_pipeline PUBLIC gallop_analysis PRIVATE gallop_options)
+gallop_headers(gallop_pipeline FILES analysis_pipeline.h)
 
 # Named method presets (docs/method.md#presets: thesis, graphs, fused, motion) over pipeline +
 # model, and the histogram channel of their score.
 add_library(gallop_method method.cc histogram_channel.cc)
 target_link_libraries(gallop_method PUBLIC gallop_pipeline gallop_similarity gallop_options absl::strings)
+gallop_headers(gallop_method FILES method.h histogram_channel.h)

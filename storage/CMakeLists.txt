@@ -1,6 +1,8 @@
 # storage/: persistence behind the Store interface (store.h), implemented on SQLite and on
 # PostgreSQL (libpq). Depends on
-# core/ value types only; no protobuf or gRPC. sqlite3.h and libpq-fe.h stay inside the .cc files.
+# core/ value types and the analysis results it stores (store.h: segmentations, evolving graph,
+# so it links gallop_analysis); no protobuf or gRPC. sqlite3.h and libpq-fe.h stay inside the .cc
+# files.
 add_library(gallop_storage
   blob_codec.cc
   content_hash.cc
@@ -18,6 +20,6 @@ add_library(gallop_storage
 )
 target_include_directories(gallop_storage PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gallop_storage
-  PUBLIC gallop_types absl::status absl::statusor absl::synchronization absl::time absl::span
+  PUBLIC gallop_types gallop_analysis absl::status absl::statusor absl::synchronization absl::time absl::span
   PRIVATE SQLite::SQLite3 PostgreSQL::PostgreSQL OpenSSL::Crypto absl::flat_hash_map absl::flat_hash_set absl::strings
           nlohmann_json::nlohmann_json)

@@ -30,6 +30,17 @@ endif()
 
 gallop_add_test(test_support_test SOURCES test_support_test.cc)
 
+# Every #include of a library follows the target graph: layering/layering_check.py reads the
+# layering.json cmake/layering.cmake writes at configure time; core/'s headers each belong to one
+# target's FILE_SET HEADERS (what it installs). layering_check_test runs the check on small trees.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME layering_check
+  COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/layering/layering_check.py
+          ${PROJECT_BINARY_DIR}/layering.json --skip tests --header-sets-cover core)
+add_test(NAME layering_check_test
+  COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/layering/layering_check_test.py)
+set_tests_properties(layering_check layering_check_test PROPERTIES LABELS unit)
+
 add_subdirectory(core)
 add_subdirectory(client)
 add_subdirectory(storage)

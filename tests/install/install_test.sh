@@ -27,6 +27,12 @@ for program in gallop gallopd; do
 done
 [[ -f $prefix/include/gallop/core/method.h ]] || fail "headers not under include/gallop/core"
 [[ -f $prefix/include/gallop/core/io/read_any.h ]] || fail "core/io headers not installed"
+# The libraries' header sets together are every header of core/, each at its path in the tree.
+diff <(cd "$src" && find core -name '*.h' | sort) \
+  <(cd "$prefix/include/gallop" && find core -name '*.h' | sort) >"$work/headers.diff" || {
+  cat "$work/headers.diff"
+  fail "the installed headers are not those of core/"
+}
 config=$(find "$prefix" -name GallopConfig.cmake)
 [[ -n $config ]] || fail "no GallopConfig.cmake"
 pc_dir=$(dirname "$(find "$prefix" -name gallop.pc)")
