@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "core/graph.h"
-#include "core/graph_canonical.h"
+#include "core/similarity/graph_canonical.h"
 #include "tests/test_support.h"
 
 namespace gallop::testing {
