@@ -33,4 +33,4 @@ add_subdirectory(remote)
 
 add_executable(gallop main.cc)
 target_compile_definitions(gallop PRIVATE GALLOP_VERSION="${PROJECT_VERSION}")
-target_link_libraries(gallop PRIVATE gallop_client gallop_remote)
+target_link_libraries(gallop PRIVATE gallop_client gallop_remote gallop_types)

@@ -14,8 +14,11 @@
 #include "client/remote/remote_train.h"
 #include "client/synth_command.h"
 #include "client/train_command.h"
+#include "core/openmp_wait_policy.h"
 
 int main(int argc, char** argv) {
+  // Before anything else: it may re-execute the binary (core/openmp_wait_policy.h).
+  gallop::UsePassiveOpenMpWaitPolicy(argv);
   CLI::App app{"Gallop: finds deforming-mesh animations that move alike.", "gallop"};
   app.set_version_flag("--version", "gallop " GALLOP_VERSION);
   app.require_subcommand(1);

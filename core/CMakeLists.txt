@@ -5,6 +5,7 @@ add_library(gallop_types
   mesh_topology.cc
   crc32.cc
   status_util.cc
+  openmp_wait_policy.cc
 )
 target_include_directories(gallop_types PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
                                                 $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/gallop>)

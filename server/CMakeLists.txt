@@ -38,5 +38,5 @@ add_executable(gallopd main.cc)
 target_compile_definitions(gallopd PRIVATE GALLOP_VERSION="${PROJECT_VERSION}")
 # The health proto's descriptors, linked whole although no code refers to them, are what lets
 # server reflection describe grpc.health.v1.Health.
-target_link_libraries(gallopd PRIVATE gallop_server gRPC::grpc++_reflection CLI11::CLI11
+target_link_libraries(gallopd PRIVATE gallop_server gallop_types gRPC::grpc++_reflection CLI11::CLI11
                                       spdlog::spdlog "$<LINK_LIBRARY:WHOLE_ARCHIVE,gallop_health_proto>")

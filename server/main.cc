@@ -39,6 +39,7 @@
 #include "absl/time/clock.h"
 #include "absl/time/time.h"
 #include "core/io/file_util.h"
+#include "core/openmp_wait_policy.h"
 #include "core/status_macros.h"
 #include "server/auth_flags.h"
 #include "server/auth_service.h"
@@ -423,6 +424,8 @@ int RunServer(const ServerOptions& options) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Before anything else: it may re-execute the binary (core/openmp_wait_policy.h).
+  gallop::UsePassiveOpenMpWaitPolicy(argv);
   // Termination signals are blocked in every thread (threads inherit the mask, so this comes
   // first) and taken synchronously by sigwait in ServeUntilSignal, outside any signal handler.
   const sigset_t signals = ControlSignals();

@@ -284,6 +284,33 @@ TEST_F(GallopCliTest, VersionPrintsTheProjectVersion) {
   EXPECT_EQ(r.out, "gallop " GALLOP_PROJECT_VERSION "\n");
 }
 
+// The GOMP_SPINCOUNT libgomp settled on in the last image that ran (OMP_DISPLAY_ENV=verbose
+// prints one block per image that loads libgomp).
+std::string LastSpinCount(const std::string& err) {
+  const std::string key = "GOMP_SPINCOUNT = '";
+  const size_t at = err.rfind(key);
+  if (at == std::string::npos) return "none";
+  const size_t begin = at + key.size();
+  return err.substr(begin, err.find('\'', begin) - begin);
+}
+
+TEST_F(GallopCliTest, BothBinariesWaitPassivelyForOpenMpWorkUnlessTheCallerChoseAPolicy) {
+  for (const std::string binary : {GALLOP_CLI_BINARY, GALLOPD_PATH}) {
+    const RunResult by_default =
+        testing::RunCommand(binary, {"--version"}, dir_.path(),
+                            "env -u OMP_WAIT_POLICY -u GOMP_SPINCOUNT OMP_DISPLAY_ENV=verbose");
+    EXPECT_EQ(by_default.exit_code, 0) << binary << ": " << by_default.err;
+    EXPECT_EQ(LastSpinCount(by_default.err), "0") << binary << ": " << by_default.err;
+    EXPECT_THAT(by_default.out, HasSubstr(GALLOP_PROJECT_VERSION)) << binary;
+
+    const RunResult chosen =
+        testing::RunCommand(binary, {"--version"}, dir_.path(),
+                            "env -u GOMP_SPINCOUNT OMP_WAIT_POLICY=active OMP_DISPLAY_ENV=verbose");
+    EXPECT_EQ(chosen.exit_code, 0) << binary << ": " << chosen.err;
+    EXPECT_NE(LastSpinCount(chosen.err), "0") << binary << ": " << chosen.err;
+  }
+}
+
 TEST_F(GallopCliTest, PlyOutWritesOneColouredPlyPerKeyFrame) {
   const fs::path pc2 = dir_.path() / "tube.pc2";
   const fs::path plys = dir_.path() / "plys";
