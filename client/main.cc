@@ -17,8 +17,6 @@
 #include "core/openmp_wait_policy.h"
 
 int main(int argc, char** argv) {
-  // Before anything else: it may re-execute the binary (core/openmp_wait_policy.h).
-  gallop::UsePassiveOpenMpWaitPolicy(argv);
   CLI::App app{"Gallop: finds deforming-mesh animations that move alike.", "gallop"};
   app.set_version_flag("--version", "gallop " GALLOP_VERSION);
   app.require_subcommand(1);
@@ -49,6 +47,12 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : gallop::client::kExitUsageError;
   }
 
+  // The commands that may analyse meshes in this process re-execute with a passive OpenMP wait
+  // (core/openmp_wait_policy.h); the others would only pay for a second start-up.
+  if (analyze->parsed() || synth->parsed() || compare->parsed() || train->parsed() ||
+      rank->parsed()) {
+    gallop::UsePassiveOpenMpWaitPolicy(argv);
+  }
   absl::Status status;
   if (completion->parsed()) {
     gallop::client::WriteBashCompletion(app, std::cout);

@@ -284,31 +284,53 @@ TEST_F(GallopCliTest, VersionPrintsTheProjectVersion) {
   EXPECT_EQ(r.out, "gallop " GALLOP_PROJECT_VERSION "\n");
 }
 
-// The GOMP_SPINCOUNT libgomp settled on in the last image that ran (OMP_DISPLAY_ENV=verbose
-// prints one block per image that loads libgomp).
-std::string LastSpinCount(const std::string& err) {
+// The GOMP_SPINCOUNT values libgomp settled on, one per image that loaded it, in order
+// (OMP_DISPLAY_ENV=verbose prints one block per image).
+std::vector<std::string> SpinCounts(const std::string& err) {
   const std::string key = "GOMP_SPINCOUNT = '";
-  const size_t at = err.rfind(key);
-  if (at == std::string::npos) return "none";
-  const size_t begin = at + key.size();
-  return err.substr(begin, err.find('\'', begin) - begin);
+  std::vector<std::string> counts;
+  for (size_t at = err.find(key); at != std::string::npos; at = err.find(key, at + 1)) {
+    const size_t begin = at + key.size();
+    counts.push_back(err.substr(begin, err.find('\'', begin) - begin));
+  }
+  return counts;
 }
 
-TEST_F(GallopCliTest, BothBinariesWaitPassivelyForOpenMpWorkUnlessTheCallerChoseAPolicy) {
-  for (const std::string binary : {GALLOP_CLI_BINARY, GALLOPD_PATH}) {
-    const RunResult by_default =
-        testing::RunCommand(binary, {"--version"}, dir_.path(),
-                            "env -u OMP_WAIT_POLICY -u GOMP_SPINCOUNT OMP_DISPLAY_ENV=verbose");
-    EXPECT_EQ(by_default.exit_code, 0) << binary << ": " << by_default.err;
-    EXPECT_EQ(LastSpinCount(by_default.err), "0") << binary << ": " << by_default.err;
-    EXPECT_THAT(by_default.out, HasSubstr(GALLOP_PROJECT_VERSION)) << binary;
+TEST_F(GallopCliTest, AnalysingCommandsAndTheServerWaitPassivelyForOpenMpWorkByDefault) {
+  const fs::path pc2 = dir_.path() / "tube.pc2";
+  ASSERT_TRUE(WriteObjPc2(tube(), pc2).ok());
+  const std::string unset = "env -u OMP_WAIT_POLICY -u GOMP_SPINCOUNT OMP_DISPLAY_ENV=verbose";
+  const RunResult analyze = testing::RunCommand(
+      GALLOP_CLI_BINARY, {"analyze", "--method", "thesis", "--json", pc2.string()}, dir_.path(),
+      unset);
+  ASSERT_EQ(analyze.exit_code, 0) << analyze.err;
+  EXPECT_THAT(SpinCounts(analyze.err), ::testing::ElementsAre(::testing::Ne("0"), "0"));
+  EXPECT_NO_THROW(nlohmann::json::parse(analyze.out));
 
-    const RunResult chosen =
-        testing::RunCommand(binary, {"--version"}, dir_.path(),
-                            "env -u GOMP_SPINCOUNT OMP_WAIT_POLICY=active OMP_DISPLAY_ENV=verbose");
-    EXPECT_EQ(chosen.exit_code, 0) << binary << ": " << chosen.err;
-    EXPECT_NE(LastSpinCount(chosen.err), "0") << binary << ": " << chosen.err;
-  }
+  const RunResult server = testing::RunCommand(GALLOPD_PATH, {"--version"}, dir_.path(), unset);
+  EXPECT_EQ(server.exit_code, 0) << server.err;
+  EXPECT_THAT(SpinCounts(server.err), ::testing::ElementsAre(::testing::Ne("0"), "0"));
+  EXPECT_EQ(server.out, "gallopd " GALLOP_PROJECT_VERSION "\n");
+
+  // A command that analyses nothing starts once.
+  const RunResult version =
+      testing::RunCommand(GALLOP_CLI_BINARY, {"--version"}, dir_.path(), unset);
+  EXPECT_EQ(version.exit_code, 0) << version.err;
+  EXPECT_THAT(SpinCounts(version.err), ::testing::ElementsAre(::testing::Ne("0")));
+}
+
+TEST_F(GallopCliTest, AnOpenMpWaitPolicyTheCallerChoseIsKept) {
+  const fs::path pc2 = dir_.path() / "tube.pc2";
+  ASSERT_TRUE(WriteObjPc2(tube(), pc2).ok());
+  const std::string active = "env -u GOMP_SPINCOUNT OMP_WAIT_POLICY=active OMP_DISPLAY_ENV=verbose";
+  const RunResult analyze = testing::RunCommand(
+      GALLOP_CLI_BINARY, {"analyze", "--method", "thesis", "--json", pc2.string()}, dir_.path(),
+      active);
+  ASSERT_EQ(analyze.exit_code, 0) << analyze.err;
+  EXPECT_THAT(SpinCounts(analyze.err), ::testing::ElementsAre(::testing::Ne("0")));
+  const RunResult server = testing::RunCommand(GALLOPD_PATH, {"--version"}, dir_.path(), active);
+  EXPECT_EQ(server.exit_code, 0) << server.err;
+  EXPECT_THAT(SpinCounts(server.err), ::testing::ElementsAre(::testing::Ne("0")));
 }
 
 TEST_F(GallopCliTest, PlyOutWritesOneColouredPlyPerKeyFrame) {
