@@ -12,10 +12,9 @@ namespace gallop {
 // Call in main() before any thread starts and before anything the re-execution would repeat at
 // a cost (gallopd: first; gallop: after parsing, for the commands that analyse). When neither
 // OMP_WAIT_POLICY nor GOMP_SPINCOUNT is set, sets OMP_WAIT_POLICY=passive and re-executes the
-// running binary
-// (/proc/self/exe) with the same `argv` (null-terminated, as main() receives it), so that the
-// process id, arguments and every other variable stay the same. Returns when a variable was
-// already set (the caller's choice is kept) or when the re-execution failed (no /proc: the
+// running binary (/proc/self/exe) with the same `argv` (null-terminated, as main() receives it), so
+// that the process id, arguments and every other variable stay the same. Returns when a variable
+// was already set (the caller's choice is kept) or when the re-execution failed (no /proc: the
 // process then runs on with libgomp's default policy).
 void UsePassiveOpenMpWaitPolicy(char** argv);
 

@@ -296,41 +296,43 @@ std::vector<std::string> SpinCounts(const std::string& err) {
   return counts;
 }
 
-TEST_F(GallopCliTest, AnalysingCommandsAndTheServerWaitPassivelyForOpenMpWorkByDefault) {
-  const fs::path pc2 = dir_.path() / "tube.pc2";
-  ASSERT_TRUE(WriteObjPc2(tube(), pc2).ok());
-  const std::string unset = "env -u OMP_WAIT_POLICY -u GOMP_SPINCOUNT OMP_DISPLAY_ENV=verbose";
+// The spin counts of `gallop analyze` of the tube and of `gallopd --version` run under the
+// environment `prefix` sets.
+struct OpenMpStarts {
+  std::vector<std::string> analyze, server;
+};
+OpenMpStarts RunUnder(const std::string& prefix, const DeformingMesh& tube, const fs::path& dir) {
+  const fs::path pc2 = dir / "tube.pc2";
+  EXPECT_TRUE(WriteObjPc2(tube, pc2).ok());
+  const std::string verbose = prefix + " OMP_DISPLAY_ENV=verbose";
   const RunResult analyze = testing::RunCommand(
-      GALLOP_CLI_BINARY, {"analyze", "--method", "thesis", "--json", pc2.string()}, dir_.path(),
-      unset);
-  ASSERT_EQ(analyze.exit_code, 0) << analyze.err;
-  EXPECT_THAT(SpinCounts(analyze.err), ::testing::ElementsAre(::testing::Ne("0"), "0"));
+      GALLOP_CLI_BINARY, {"analyze", "--method", "thesis", "--json", pc2.string()}, dir, verbose);
+  EXPECT_EQ(analyze.exit_code, 0) << analyze.err;
   EXPECT_NO_THROW(nlohmann::json::parse(analyze.out));
-
-  const RunResult server = testing::RunCommand(GALLOPD_PATH, {"--version"}, dir_.path(), unset);
+  const RunResult server = testing::RunCommand(GALLOPD_PATH, {"--version"}, dir, verbose);
   EXPECT_EQ(server.exit_code, 0) << server.err;
-  EXPECT_THAT(SpinCounts(server.err), ::testing::ElementsAre(::testing::Ne("0"), "0"));
   EXPECT_EQ(server.out, "gallopd " GALLOP_PROJECT_VERSION "\n");
+  return {SpinCounts(analyze.err), SpinCounts(server.err)};
+}
 
+TEST_F(GallopCliTest, AnalysingCommandsAndTheServerWaitPassivelyForOpenMpWorkByDefault) {
+  const std::string unset = "env -u OMP_WAIT_POLICY -u GOMP_SPINCOUNT";
+  const OpenMpStarts starts = RunUnder(unset, tube(), dir_.path());
+  // libgomp's default in the first image, passive (no spinning) in the re-executed one.
+  EXPECT_THAT(starts.analyze, ::testing::ElementsAre(::testing::Ne("0"), "0"));
+  EXPECT_THAT(starts.server, ::testing::ElementsAre(::testing::Ne("0"), "0"));
   // A command that analyses nothing starts once.
-  const RunResult version =
-      testing::RunCommand(GALLOP_CLI_BINARY, {"--version"}, dir_.path(), unset);
+  const RunResult version = testing::RunCommand(GALLOP_CLI_BINARY, {"--version"}, dir_.path(),
+                                                unset + " OMP_DISPLAY_ENV=verbose");
   EXPECT_EQ(version.exit_code, 0) << version.err;
   EXPECT_THAT(SpinCounts(version.err), ::testing::ElementsAre(::testing::Ne("0")));
 }
 
 TEST_F(GallopCliTest, AnOpenMpWaitPolicyTheCallerChoseIsKept) {
-  const fs::path pc2 = dir_.path() / "tube.pc2";
-  ASSERT_TRUE(WriteObjPc2(tube(), pc2).ok());
-  const std::string active = "env -u GOMP_SPINCOUNT OMP_WAIT_POLICY=active OMP_DISPLAY_ENV=verbose";
-  const RunResult analyze = testing::RunCommand(
-      GALLOP_CLI_BINARY, {"analyze", "--method", "thesis", "--json", pc2.string()}, dir_.path(),
-      active);
-  ASSERT_EQ(analyze.exit_code, 0) << analyze.err;
-  EXPECT_THAT(SpinCounts(analyze.err), ::testing::ElementsAre(::testing::Ne("0")));
-  const RunResult server = testing::RunCommand(GALLOPD_PATH, {"--version"}, dir_.path(), active);
-  EXPECT_EQ(server.exit_code, 0) << server.err;
-  EXPECT_THAT(SpinCounts(server.err), ::testing::ElementsAre(::testing::Ne("0")));
+  const OpenMpStarts starts =
+      RunUnder("env -u GOMP_SPINCOUNT OMP_WAIT_POLICY=active", tube(), dir_.path());
+  EXPECT_THAT(starts.analyze, ::testing::ElementsAre(::testing::Ne("0")));
+  EXPECT_THAT(starts.server, ::testing::ElementsAre(::testing::Ne("0")));
 }
 
 TEST_F(GallopCliTest, PlyOutWritesOneColouredPlyPerKeyFrame) {
