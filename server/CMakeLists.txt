@@ -1,6 +1,7 @@
 # server/: gallopd, the gRPC service over storage/ and core/. The library holds everything but
 # main() so the tests can link the service pieces.
 add_library(gallop_server
+  allocator_reuse.cc
   auth.cc
   auth_authenticator.cc
   auth_flags.cc

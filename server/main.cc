@@ -41,6 +41,7 @@
 #include "core/io/file_util.h"
 #include "core/openmp_wait_policy.h"
 #include "core/status_macros.h"
+#include "server/allocator_reuse.h"
 #include "server/auth_flags.h"
 #include "server/auth_service.h"
 #include "server/change_follower.h"
@@ -426,6 +427,7 @@ int RunServer(const ServerOptions& options) {
 int main(int argc, char** argv) {
   // Before anything else: it may re-execute the binary (core/openmp_wait_policy.h).
   gallop::UsePassiveOpenMpWaitPolicy(argv);
+  gallop::server::ReuseFreedAnalysisBuffers(gallop::server::AvailableCores());
   // Termination signals are blocked in every thread (threads inherit the mask, so this comes
   // first) and taken synchronously by sigwait in ServeUntilSignal, outside any signal handler.
   const sigset_t signals = ControlSignals();

@@ -7,6 +7,7 @@ gallop_add_test(idle_watchdog_test SOURCES idle_watchdog_test.cc LIBS gallop_ser
 gallop_add_test(label_index_test SOURCES label_index_test.cc LIBS gallop_server)
 gallop_add_test(ingest_stream_test SOURCES ingest_stream_test.cc LIBS gallop_server gallop_io)
 gallop_add_test(cpu_budget_test SOURCES cpu_budget_test.cc LIBS gallop_server)
+gallop_add_test(allocator_reuse_test SOURCES allocator_reuse_test.cc LIBS gallop_server)
 gallop_add_test(metrics_test SOURCES metrics_test.cc LIBS gallop_server)
 gallop_add_test(logging_test SOURCES logging_test.cc LIBS gallop_server nlohmann_json::nlohmann_json)
 gallop_add_test(proto_convert_test SOURCES proto_convert_test.cc LIBS gallop_server
