@@ -21,6 +21,7 @@ test_packages=(
   postgresql
   mmdebstrap  # deploy/replay-runtime.sh: the container's runtime stage without an engine
   nginx-light  # the gRPC load balancer of the scaled topology (deploy/scale-local.sh)
+  linux-perf  # the ingest CPU profile of docs/benchmarks.md#service
 )
 [[ ${1:-} == --build-only ]] || packages+=("${test_packages[@]}")
 # Node.js and npm install the match viewer's npm packages (client/viewer/package-lock.json) and
