@@ -14,6 +14,7 @@
 #include "client/remote/remote_train.h"
 #include "client/synth_command.h"
 #include "client/train_command.h"
+#include "core/openmp_wait_policy.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"Gallop: finds deforming-mesh animations that move alike.", "gallop"};
@@ -46,6 +47,12 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : gallop::client::kExitUsageError;
   }
 
+  // The commands that may analyse meshes in this process re-execute with a passive OpenMP wait
+  // (core/openmp_wait_policy.h); the others would only pay for a second start-up.
+  if (analyze->parsed() || synth->parsed() || compare->parsed() || train->parsed() ||
+      rank->parsed()) {
+    gallop::UsePassiveOpenMpWaitPolicy(argv);
+  }
   absl::Status status;
   if (completion->parsed()) {
     gallop::client::WriteBashCompletion(app, std::cout);

@@ -285,6 +285,57 @@ TEST_F(GallopCliTest, VersionPrintsTheProjectVersion) {
   EXPECT_EQ(r.out, "gallop " GALLOP_PROJECT_VERSION "\n");
 }
 
+// The GOMP_SPINCOUNT values libgomp settled on, one per image that loaded it, in order
+// (OMP_DISPLAY_ENV=verbose prints one block per image).
+std::vector<std::string> SpinCounts(const std::string& err) {
+  const std::string key = "GOMP_SPINCOUNT = '";
+  std::vector<std::string> counts;
+  for (size_t at = err.find(key); at != std::string::npos; at = err.find(key, at + 1)) {
+    const size_t begin = at + key.size();
+    counts.push_back(err.substr(begin, err.find('\'', begin) - begin));
+  }
+  return counts;
+}
+
+// The spin counts of `gallop analyze` of the tube and of `gallopd --version` run under the
+// environment `prefix` sets.
+struct OpenMpStarts {
+  std::vector<std::string> analyze, server;
+};
+OpenMpStarts RunUnder(const std::string& prefix, const DeformingMesh& tube, const fs::path& dir) {
+  const fs::path pc2 = dir / "tube.pc2";
+  EXPECT_TRUE(WriteObjPc2(tube, pc2).ok());
+  const std::string verbose = prefix + " OMP_DISPLAY_ENV=verbose";
+  const RunResult analyze = testing::RunCommand(
+      GALLOP_CLI_BINARY, {"analyze", "--method", "thesis", "--json", pc2.string()}, dir, verbose);
+  EXPECT_EQ(analyze.exit_code, 0) << analyze.err;
+  EXPECT_NO_THROW(nlohmann::json::parse(analyze.out));
+  const RunResult server = testing::RunCommand(GALLOPD_PATH, {"--version"}, dir, verbose);
+  EXPECT_EQ(server.exit_code, 0) << server.err;
+  EXPECT_EQ(server.out, "gallopd " GALLOP_PROJECT_VERSION "\n");
+  return {SpinCounts(analyze.err), SpinCounts(server.err)};
+}
+
+TEST_F(GallopCliTest, AnalysingCommandsAndTheServerWaitPassivelyForOpenMpWorkByDefault) {
+  const std::string unset = "env -u OMP_WAIT_POLICY -u GOMP_SPINCOUNT";
+  const OpenMpStarts starts = RunUnder(unset, tube(), dir_.path());
+  // libgomp's default in the first image, passive (no spinning) in the re-executed one.
+  EXPECT_THAT(starts.analyze, ::testing::ElementsAre(::testing::Ne("0"), "0"));
+  EXPECT_THAT(starts.server, ::testing::ElementsAre(::testing::Ne("0"), "0"));
+  // A command that analyses nothing starts once.
+  const RunResult version = testing::RunCommand(GALLOP_CLI_BINARY, {"--version"}, dir_.path(),
+                                                unset + " OMP_DISPLAY_ENV=verbose");
+  EXPECT_EQ(version.exit_code, 0) << version.err;
+  EXPECT_THAT(SpinCounts(version.err), ::testing::ElementsAre(::testing::Ne("0")));
+}
+
+TEST_F(GallopCliTest, AnOpenMpWaitPolicyTheCallerChoseIsKept) {
+  const OpenMpStarts starts =
+      RunUnder("env -u GOMP_SPINCOUNT OMP_WAIT_POLICY=active", tube(), dir_.path());
+  EXPECT_THAT(starts.analyze, ::testing::ElementsAre(::testing::Ne("0")));
+  EXPECT_THAT(starts.server, ::testing::ElementsAre(::testing::Ne("0")));
+}
+
 TEST_F(GallopCliTest, PlyOutWritesOneColouredPlyPerKeyFrame) {
   const fs::path pc2 = dir_.path() / "tube.pc2";
   const fs::path plys = dir_.path() / "plys";
