@@ -44,6 +44,7 @@ target_include_directories(gallop_io PRIVATE ${DRACO_INCLUDE_DIRS} ${TINYGLTF_IN
 add_library(gallop_analysis
   strain.cc
   strain_histograms.cc
+  histogram_envelope.cc
   temporal_segmentation.cc
   spatiotemporal_segmentation.cc
   evolving_graph.cc

@@ -19,14 +19,19 @@ HistogramChannel::HistogramChannel(const Eigen::MatrixXd& query, double frame_ra
 }
 
 std::optional<double> HistogramChannel::Affinity(const Eigen::MatrixXd& candidate,
-                                                 double frame_rate, double at_least) {
-  if (!codes_) return matcher_->Affinity(candidate, at_least);
+                                                 double frame_rate, double at_least,
+                                                 const HistogramEnvelope* envelope) {
+  if (!codes_) return matcher_->Affinity(candidate, at_least, envelope);
   const std::vector<int> codes = model_->FrameCodes(candidate, frame_rate);
   const ScoringScheme& scoring = model_->frame_scoring();
   const double self = SmithWatermanScore(codes, codes, scoring);
   if (!(query_self_ > 0 && self > 0)) return 0.0;
   // The expression of ComputeSimilarity's rho.
   return SmithWatermanScore(query_codes_, codes, scoring) / std::sqrt(query_self_ * self);
+}
+
+double HistogramChannel::AffinityBound(const HistogramEnvelope& envelope) {
+  return codes_ ? 1.0 : matcher_->AffinityBound(envelope);
 }
 
 double HistogramChannelAffinity(const Eigen::MatrixXd& q, double q_rate, const Eigen::MatrixXd& c,

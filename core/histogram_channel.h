@@ -32,9 +32,14 @@ class HistogramChannel {
   // codes: delta_qc / sqrt(delta_qq delta_cc) of the code sequences' Smith-Waterman scores under
   // MotionModel::frame_scoring() (0 when a self-score is 0, e.g. an empty sequence); DTW:
   // HistogramAffinity, and with at_least > 0 it may give up early (nullopt) as
-  // HistogramMatcher::Affinity says. The codes always return a value.
+  // HistogramMatcher::Affinity says (`envelope`, ComputeHistogramEnvelope(candidate) or null,
+  // lets it stop sooner). The codes always return a value and ignore the envelope.
   std::optional<double> Affinity(const Eigen::MatrixXd& candidate, double frame_rate,
-                                 double at_least = 0);
+                                 double at_least = 0, const HistogramEnvelope* envelope = nullptr);
+
+  // An upper bound of Affinity(candidate, ...) from the candidate's envelope alone: DTW,
+  // HistogramMatcher::AffinityBound; codes: 1 (not bounded).
+  double AffinityBound(const HistogramEnvelope& envelope);
 
  private:
   const MotionModel* model_;

@@ -73,11 +73,65 @@ HistogramMatcher::HistogramMatcher(const Eigen::MatrixXd& query)
       query_.data(), rows_, bins_) = query;
 }
 
-std::optional<double> HistogramMatcher::MeanCost(const Eigen::MatrixXd& c, double at_least) {
+// Why AffinityBound and the envelope's early stop are admissible. Let P be the path the DTW
+// reports, with query rows i = 0 .. n - 1 and candidate rows j = 0 .. m - 1. P starts in row 0 and
+// ends in row n - 1, and each step goes to the next row, the next column or both, so P holds one
+// cell entering each row (n cells) plus one per horizontal step, h <= m - 1 of them (every
+// horizontal step takes a column): L = n + h cells. A cell (i, j) costs |q_i - c_j|_1 >= e_i =
+// EnvelopeDistance(q_i), since c_j lies inside the envelope, so P's total cost is at least
+// S + h e_min (S = sum_i e_i, e_min = min_i e_i) and its mean at least (S + h e_min) / (n + h);
+// that moves from S / n towards e_min <= S / n as h grows, so it is smallest at h = m - 1:
+// mean >= (S + (m - 1) e_min) / (n + m - 1), and the affinity 1 - mean / 2 is at most one minus
+// half of it. During the DTW, at the end of row i P's prefix ends in a cell of row i whose
+// accumulated cost is at least that row's minimum r_i, and its cells below row i are at least one
+// per row, so its total is at least r_i + sum_{i' > i} e_i' and its mean at least that over the
+// longest path n + m - 1. The two sides round differently (the DTW adds along the path, the bound
+// per row), so the bound gives up a relative 1e-9, far above either's rounding and far below any
+// difference that matters.
+constexpr double kBoundMargin = 1 - 1e-9;
+
+void HistogramMatcher::FillFloors(const HistogramEnvelope& envelope) {
+  floor_.resize(static_cast<size_t>(rows_));
+  for (Eigen::Index i = 0; i < rows_; ++i) {
+    floor_[static_cast<size_t>(i)] = EnvelopeDistance(query_.data() + i * bins_, envelope);
+  }
+}
+
+double HistogramMatcher::AffinityBound(const HistogramEnvelope& envelope) {
+  const Eigen::Index n = rows_;
+  const Eigen::Index m = envelope.rows;
+  if (n == 0 || m == 0 || envelope.bins != bins_) return 0;  // MeanCost's 2: affinity 0
+  FillFloors(envelope);
+  double sum = 0;
+  double least = std::numeric_limits<double>::infinity();
+  for (const double e : floor_) {
+    sum += e;
+    least = std::min(least, e);
+  }
+  const double mean =
+      (sum + static_cast<double>(m - 1) * least) / static_cast<double>(n + m - 1) * kBoundMargin;
+  if (!(mean >= 0)) return 1;  // a NaN somewhere: no bound
+  return std::clamp(1 - mean / 2, 0.0, 1.0);
+}
+
+std::optional<double> HistogramMatcher::MeanCost(const Eigen::MatrixXd& c, double at_least,
+                                                 const HistogramEnvelope* envelope) {
   const Eigen::Index n = rows_;
   const Eigen::Index m = c.rows();
   if (n == 0 || m == 0 || c.cols() != bins_) return 2.0;
   constexpr double kInf = std::numeric_limits<double>::infinity();
+  // rest[i]: a lower bound of the cost P adds below row i (see above); null without an envelope.
+  const double* rest = nullptr;
+  if (at_least > 0 && envelope != nullptr && envelope->rows == m && envelope->bins == bins_) {
+    FillFloors(*envelope);
+    double below = 0;
+    for (Eigen::Index i = n - 1; i >= 0; --i) {
+      const double e = floor_[static_cast<size_t>(i)];
+      floor_[static_cast<size_t>(i)] = below * kBoundMargin;
+      below += e;
+    }
+    if (below >= 0) rest = floor_.data();  // not when a NaN got in
+  }
   for (int r = 0; r < 2; ++r) {
     cost_[r].resize(static_cast<size_t>(m));
     length_[r].resize(static_cast<size_t>(m));
@@ -138,7 +192,8 @@ std::optional<double> HistogramMatcher::MeanCost(const Eigen::MatrixXd& c, doubl
       }
     }
     // Every path crosses each row and costs only grow: the cheapest cell bounds the final cost.
-    if (at_least > 0 && 1 + -(row_min / longest_path) / 2 < at_least) return std::nullopt;
+    const double reached = rest != nullptr ? row_min + rest[i] : row_min;
+    if (at_least > 0 && 1 + -(reached / longest_path) / 2 < at_least) return std::nullopt;
   }
   // The first minimum of the last row, as minCoeff picks it.
   const double* last = cost_[(n - 1) % 2].data();
@@ -149,10 +204,11 @@ std::optional<double> HistogramMatcher::MeanCost(const Eigen::MatrixXd& c, doubl
   return last[end] / static_cast<double>(length_[(n - 1) % 2][end]);
 }
 
-double HistogramMatcher::Similarity(const Eigen::MatrixXd& c) { return -*MeanCost(c, 0); }
+double HistogramMatcher::Similarity(const Eigen::MatrixXd& c) { return -*MeanCost(c, 0, nullptr); }
 
-std::optional<double> HistogramMatcher::Affinity(const Eigen::MatrixXd& c, double at_least) {
-  const std::optional<double> cost = MeanCost(c, at_least);
+std::optional<double> HistogramMatcher::Affinity(const Eigen::MatrixXd& c, double at_least,
+                                                 const HistogramEnvelope* envelope) {
+  const std::optional<double> cost = MeanCost(c, at_least, envelope);
   if (!cost) return std::nullopt;
   return 1 + -*cost / 2;
 }

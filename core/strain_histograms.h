@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "core/histogram_envelope.h"
 #include "core/types.h"
 
 namespace gallop {
@@ -88,18 +89,31 @@ class HistogramMatcher {
 
   // HistogramAffinity(query, c). With at_least > 0: nullopt as soon as the affinity is proven
   // below at_least (every path crosses each query row and costs only grow, so the cheapest cell
-  // of a row bounds the final mean cost from below).
-  std::optional<double> Affinity(const Eigen::MatrixXd& c, double at_least = 0);
+  // of a row bounds the final mean cost from below). `envelope`, when given, must be
+  // ComputeHistogramEnvelope(c): it bounds the rows not yet reached too, so the DTW stops
+  // sooner; the value returned is the same.
+  std::optional<double> Affinity(const Eigen::MatrixXd& c, double at_least = 0,
+                                 const HistogramEnvelope* envelope = nullptr);
+
+  // An upper bound in [0, 1] of Affinity(c) for every c whose envelope is `envelope`
+  // (ComputeHistogramEnvelope(c)), from the envelope alone: O(query rows x bins) instead of the
+  // DTW's O(query rows x c's rows x bins). 0 (exactly the affinity) when either side is empty or
+  // the bin counts differ; 1 when the envelope or the query holds a NaN.
+  double AffinityBound(const HistogramEnvelope& envelope);
 
  private:
   // The mean L1 cost along the path; 2 when either side is empty or the bin counts differ;
   // nullopt as Affinity says.
-  std::optional<double> MeanCost(const Eigen::MatrixXd& c, double at_least);
+  std::optional<double> MeanCost(const Eigen::MatrixXd& c, double at_least,
+                                 const HistogramEnvelope* envelope);
+  // floor_[i] = EnvelopeDistance(query row i, envelope), i < rows_.
+  void FillFloors(const HistogramEnvelope& envelope);
 
   Eigen::Index rows_;
   Eigen::Index bins_;
   std::vector<double> query_;  // row-major: each query row's bins side by side
   std::vector<double> distance_;
+  std::vector<double> floor_;  // per query row, as FillFloors says
   std::vector<double> cost_[2];
   std::vector<int> length_[2];
 };

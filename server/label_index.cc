@@ -53,6 +53,7 @@ class TopK {
 // A candidate of the cascade with an upper bound of its ranking score.
 struct PendingCandidate {
   double bound;
+  double affinity;  // an upper bound of the histogram affinity (1 when not bounded)
   int64_t id;
   size_t row;
 };
@@ -123,6 +124,7 @@ absl::Status LabelIndex::Append(const storage::IndexedAnimation& animation, Labe
         Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
             animation.histograms.data(), rows, bins);
   }
+  entry->envelope = ComputeHistogramEnvelope(entry->histograms);
   entry->name = animation.name;
   entry->tags = SortedUnique(animation.tags);
   entry->num_frames = animation.num_frames;
@@ -228,6 +230,7 @@ SearchResult LabelIndex::Search(absl::Span<const int> query, double query_self_s
   const double w = options.histogram_weight;
   std::vector<TopK> partial(threads, TopK(static_cast<size_t>(options.top_k)));
   std::vector<int64_t> counts(threads, 0);
+  std::vector<int64_t> alignments(threads, 0);
 #pragma omp parallel num_threads(threads) if (threads > 1)
   {
     const int t = omp_get_thread_num();
@@ -264,14 +267,19 @@ SearchResult LabelIndex::Search(absl::Span<const int> query, double query_self_s
     // Smith-Waterman score; since it is at most 1, a candidate whose score could not reach the k-th
     // best even with affinity 1 is never aligned (false), and one that could is aligned with an
     // early stop. Skipping them changes nothing: each is below this thread's k-th best, so below
-    // the global one too.
-    const auto offer_fused = [&](SearchHit& hit) {
-      if (!top.MightTake(MotionScore(w, hit.rho, 1.0))) return false;
+    // the global one too. The cascade passes a tighter bound than 1 (`affinity_bound`, from the
+    // candidate's envelope) and the envelope, which lets the DTW stop sooner; the brute force
+    // passes 1 and null.
+    int64_t aligned = 0;
+    const auto offer_fused = [&](SearchHit& hit, double affinity_bound,
+                                 const HistogramEnvelope* envelope) {
+      if (!top.MightTake(MotionScore(w, hit.rho, affinity_bound))) return false;
       // The affinity this candidate needs to reach the k-th best score, less a margin far above
       // rounding, so that a candidate given up on scores strictly below it.
       const double at_least = top.full() ? (top.worst_score() - (1 - w) * hit.rho) / w - 1e-9 : 0;
-      const std::optional<double> affinity =
-          matcher->Affinity(entries_[hit.row]->histograms, entries_[hit.row]->frame_rate, at_least);
+      ++aligned;
+      const std::optional<double> affinity = matcher->Affinity(
+          entries_[hit.row]->histograms, entries_[hit.row]->frame_rate, at_least, envelope);
       if (affinity.has_value()) {
         hit.histogram_affinity = *affinity;
         hit.score = MotionScore(w, hit.rho, *affinity);
@@ -282,7 +290,9 @@ SearchResult LabelIndex::Search(absl::Span<const int> query, double query_self_s
     int64_t count = 0;
     if (options.cascade) {
       // Stage 1, for every candidate: the integer SIMD upper bound of delta_ab, turned into one of
-      // the ranking score (rho is monotone in delta_ab, the score in rho and the affinity <= 1).
+      // the ranking score (rho is monotone in delta_ab, the score in rho and in the affinity,
+      // which is at most its envelope bound: HistogramMatcher::AffinityBound, O(query frames x
+      // bins), against the DTW's O(query frames x candidate frames x bins)).
       std::vector<size_t> rows;
       std::vector<absl::Span<const uint8_t>> sequences;
       rows.reserve(end - begin);
@@ -306,9 +316,10 @@ SearchResult LabelIndex::Search(absl::Span<const int> query, double query_self_s
           rho_bound = bounds[c] / std::sqrt(query_self_score * self_scores_[r]);
         }
         if (options.min_rho.has_value() && rho_bound < *options.min_rho) continue;
+        const double affinity = fused ? matcher->AffinityBound(entries_[r]->envelope) : 1.0;
         const double bound =
-            fused && std::isfinite(rho_bound) ? MotionScore(w, rho_bound, 1.0) : rho_bound;
-        pending.push_back({bound, ids_[r], r});
+            fused && std::isfinite(rho_bound) ? MotionScore(w, rho_bound, affinity) : rho_bound;
+        pending.push_back({bound, affinity, ids_[r], r});
       }
       // Stage 2, exact: candidates in descending bound (ties by ascending id) until the bound of
       // the next cannot reach the k-th best exact score; the rest are never aligned.
@@ -321,7 +332,7 @@ SearchResult LabelIndex::Search(absl::Span<const int> query, double query_self_s
         SearchHit hit = exact(next.row);
         if (options.min_rho.has_value() && hit.rho < *options.min_rho) continue;
         if (fused) {
-          offer_fused(hit);
+          offer_fused(hit, next.affinity, &entries_[next.row]->envelope);
         } else {
           top.Offer(hit);
         }
@@ -347,15 +358,17 @@ SearchResult LabelIndex::Search(absl::Span<const int> query, double query_self_s
         return a.rho != b.rho ? a.rho > b.rho : a.animation_id < b.animation_id;
       });
       for (SearchHit& hit : by_rho) {
-        if (!offer_fused(hit)) break;
+        if (!offer_fused(hit, 1.0, nullptr)) break;
       }
     }
     counts[t] = count;
+    alignments[t] = aligned;
   }
 
   SearchResult result;
   for (int t = 0; t < threads; ++t) {
     result.candidates += counts[t];
+    result.histogram_alignments += alignments[t];
     result.hits.insert(result.hits.end(), partial[t].hits().begin(), partial[t].hits().end());
   }
   std::sort(result.hits.begin(), result.hits.end(), RanksBefore);

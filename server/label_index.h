@@ -2,12 +2,14 @@
 // sequence in one contiguous byte array (labels < 256; K <= 64) with offsets, self-scores and
 // ids in parallel arrays, plus the metadata a result needs (name, tags, key-frame frame ranges).
 // A query is a Smith-Waterman score scan over all candidates (docs/method.md#smith-waterman): an
-// integer SIMD upper bound of every candidate's score, then the exact double score of the few whose
-// bound can still reach the top k (the exact cascade), with no allocation per candidate, split over
-// two threads for large corpora, top-k by rho kept in a bounded heap; only the k winners are
-// aligned again with a traceback by the caller. The index is immutable: an ingest or delete builds
-// a new one (copy-on-write, O(n) memcpy and pointer copies; the per-animation metadata is shared
-// between versions), so readers hold a std::shared_ptr<const LabelIndex> snapshot and never lock.
+// integer SIMD upper bound of every candidate's score (with histograms weighed in, also a bound of
+// the histogram affinity from each candidate's per-bin envelope), then the exact double score of
+// the few whose bound can still reach the top k (the exact cascade), with no allocation per
+// candidate, split over two threads for large corpora, top-k by rho kept in a bounded heap; only
+// the k winners are aligned again with a traceback by the caller. The index is immutable: an ingest
+// or delete builds a new one (copy-on-write, O(n) memcpy and pointer copies; the per-animation
+// metadata is shared between versions), so readers hold a std::shared_ptr<const LabelIndex>
+// snapshot and never lock.
 #ifndef GALLOP_SERVER_LABEL_INDEX_H_
 #define GALLOP_SERVER_LABEL_INDEX_H_
 
@@ -24,6 +26,7 @@
 #include "absl/types/span.h"
 #include "core/alignment.h"
 #include "core/histogram_channel.h"
+#include "core/histogram_envelope.h"
 #include "core/motion_model.h"
 #include "core/significance.h"
 #include "core/strain_histograms.h"
@@ -93,6 +96,10 @@ struct SearchResult {
   std::vector<SearchHit> hits;
   // Animations that passed the tag filter and the exclusion.
   int64_t candidates = 0;
+  // Histogram-channel alignments the scan started (subsequence DTWs or frame-code alignments,
+  // abandoned ones included; not those of the E-value sample): what the cascade's bounds left to
+  // align, for diagnostics. 0 without a histogram weight.
+  int64_t histogram_alignments = 0;
   // The chance distribution behind the hits' E-values, when they have them.
   std::optional<GumbelFit> chance;
 };
@@ -140,6 +147,9 @@ class LabelIndex {
   const std::vector<FrameRange>& key_frames(size_t row) const { return entries_[row]->key_frames; }
   // The row's strain histograms (up to frames - 1 rows of bins), 0 x 0 when none were stored.
   const Eigen::MatrixXd& histograms(size_t row) const { return entries_[row]->histograms; }
+  // The per-bin envelope of the row's histograms (ComputeHistogramEnvelope), which bounds the
+  // histogram affinity of any query within them (the cascade's histogram stage).
+  const HistogramEnvelope& histogram_envelope(size_t row) const { return entries_[row]->envelope; }
   // The row's frame rate, frames per second (IndexedAnimation::frame_rate).
   double frame_rate(size_t row) const { return entries_[row]->frame_rate; }
 
@@ -161,6 +171,7 @@ class LabelIndex {
     int num_frames = 0;
     std::vector<FrameRange> key_frames;
     Eigen::MatrixXd histograms;
+    HistogramEnvelope envelope;  // of `histograms`: 8 x bins bytes
     double frame_rate = 0;
   };
 

@@ -265,6 +265,20 @@ void AddHistograms(storage::IndexedAnimation* a, std::mt19937& rng) {
   }
 }
 
+// Histograms of 4 bins for `a` with most of each row's share near one bin, drawn per animation:
+// animations with different peaks have envelopes apart, so that the cascade's histogram bound can
+// rule some out. Shares are ratios of small integers, so that equal rows and DTW costs recur.
+void AddPeakedHistograms(storage::IndexedAnimation* a, std::mt19937& rng) {
+  const int peak = static_cast<int>(rng() % 4);
+  a->histogram_bins = 4;
+  a->histograms.clear();
+  for (int p = 1; p < a->num_frames; ++p) {
+    double row[4], sum = 0;
+    for (int b = 0; b < 4; ++b) sum += (row[b] = b == peak ? 4 + rng() % 4 : rng() % 2);
+    for (double v : row) a->histograms.push_back(v / sum);
+  }
+}
+
 Eigen::MatrixXd HistogramMatrix(const storage::IndexedAnimation& a) {
   return Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
       a.histograms.data(), static_cast<Eigen::Index>(a.histograms.size()) / a.histogram_bins,
@@ -446,6 +460,8 @@ void ExpectSameResult(const SearchResult& cascade, const SearchResult& brute,
 TEST(LabelIndexTest, TheCascadeReturnsTheBruteForceResultsBitForBit) {
   std::mt19937 rng(21);
   const std::vector<std::string> tag_pool = {"a", "b", "c"};
+  // Histogram alignments (DTWs) the cascade and the brute force started over the fused trials.
+  int64_t cascade_alignments = 0, brute_alignments = 0;
   for (int trial = 0; trial < 80; ++trial) {
     const int k = std::vector<int>{1, 2, 5, 8, 16, 17, 40, 64}[trial % 8];
     const ScoringScheme scoring = RandomScoring(k, 100 + trial);
@@ -457,15 +473,26 @@ TEST(LabelIndexTest, TheCascadeReturnsTheBruteForceResultsBitForBit) {
     for (int i = 0; i < n; ++i) {
       std::vector<int32_t> labels(length(rng));
       for (int32_t& l : labels) l = label(rng);
-      // Repeated sequences: ties in every score, broken by id.
-      if (i > 0 && rng() % 5 == 0) labels = corpus[rng() % corpus.size()].labels;
+      // Repeated sequences (with their histograms): ties in every score, broken by id.
+      const storage::IndexedAnimation* copied = nullptr;
+      if (i > 0 && rng() % 5 == 0) {
+        copied = &corpus[rng() % corpus.size()];
+        labels = copied->labels;
+      }
       std::vector<std::string> tags;
       for (const std::string& t : tag_pool) {
         if (rng() % 2) tags.push_back(t);
       }
       corpus.push_back(
           Entry(5000 - 3 * i + static_cast<int64_t>(rng() % 3), labels, scoring, tags));
-      if (fused) AddHistograms(&corpus.back(), rng);
+      if (fused && copied != nullptr) {
+        corpus.back().histogram_bins = copied->histogram_bins;
+        corpus.back().histograms = copied->histograms;
+      } else if (fused && trial % 2 == 0) {
+        AddPeakedHistograms(&corpus.back(), rng);
+      } else if (fused) {
+        AddHistograms(&corpus.back(), rng);
+      }
     }
     std::sort(corpus.begin(), corpus.end(),
               [](const auto& a, const auto& b) { return a.animation_id < b.animation_id; });
@@ -500,10 +527,15 @@ TEST(LabelIndexTest, TheCascadeReturnsTheBruteForceResultsBitForBit) {
     brute.cascade = false;
     const double self = SmithWatermanScore(query, query, scoring);
     const std::string what = "trial " + std::to_string(trial);
-    ExpectSameResult((*index)->Search(query, self, scoring, options),
-                     (*index)->Search(query, self, scoring, brute), what);
+    const SearchResult by_cascade = (*index)->Search(query, self, scoring, options);
+    const SearchResult by_brute_force = (*index)->Search(query, self, scoring, brute);
+    ExpectSameResult(by_cascade, by_brute_force, what);
     if (::testing::Test::HasFailure()) return;
+    cascade_alignments += by_cascade.histogram_alignments;
+    brute_alignments += by_brute_force.histogram_alignments;
   }
+  // The histogram bound rules candidates out that the brute force aligns.
+  EXPECT_LT(cascade_alignments, brute_alignments);
 }
 
 }  // namespace
