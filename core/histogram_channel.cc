@@ -34,6 +34,10 @@ double HistogramChannel::AffinityBound(const HistogramEnvelope& envelope) {
   return codes_ ? 1.0 : matcher_->AffinityBound(envelope);
 }
 
+double HistogramChannel::CoarseAffinityBound(const HistogramEnvelope& envelope) const {
+  return codes_ ? 1.0 : matcher_->CoarseAffinityBound(envelope);
+}
+
 double HistogramChannelAffinity(const Eigen::MatrixXd& q, double q_rate, const Eigen::MatrixXd& c,
                                 double c_rate, const MotionModel* model) {
   return *HistogramChannel(q, q_rate, model).Affinity(c, c_rate);

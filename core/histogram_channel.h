@@ -40,6 +40,8 @@ class HistogramChannel {
   // An upper bound of Affinity(candidate, ...) from the candidate's envelope alone: DTW,
   // HistogramMatcher::AffinityBound; codes: 1 (not bounded).
   double AffinityBound(const HistogramEnvelope& envelope);
+  // The same from HistogramMatcher::CoarseAffinityBound, O(bins); codes: 1.
+  double CoarseAffinityBound(const HistogramEnvelope& envelope) const;
 
  private:
   const MotionModel* model_;

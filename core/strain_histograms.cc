@@ -71,6 +71,14 @@ HistogramMatcher::HistogramMatcher(const Eigen::MatrixXd& query)
     : rows_(query.rows()), bins_(query.cols()), query_(static_cast<size_t>(query.size())) {
   Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
       query_.data(), rows_, bins_) = query;
+  if (rows_ > 0) {
+    query_lower_.resize(static_cast<size_t>(bins_));
+    query_upper_.resize(static_cast<size_t>(bins_));
+    for (Eigen::Index b = 0; b < bins_; ++b) {
+      query_lower_[static_cast<size_t>(b)] = query.col(b).minCoeff();
+      query_upper_[static_cast<size_t>(b)] = query.col(b).maxCoeff();
+    }
+  }
 }
 
 // Why AffinityBound and the envelope's early stop are admissible. Let P be the path the DTW
@@ -110,6 +118,26 @@ double HistogramMatcher::AffinityBound(const HistogramEnvelope& envelope) {
   }
   const double mean =
       (sum + static_cast<double>(m - 1) * least) / static_cast<double>(n + m - 1) * kBoundMargin;
+  if (!(mean >= 0)) return 1;  // a NaN somewhere: no bound
+  return std::clamp(1 - mean / 2, 0.0, 1.0);
+}
+
+double HistogramMatcher::CoarseAffinityBound(const HistogramEnvelope& envelope) const {
+  const Eigen::Index n = rows_;
+  const Eigen::Index m = envelope.rows;
+  if (n == 0 || m == 0 || envelope.bins != bins_) return 0;
+  // Each term is at most the same bin's term of EnvelopeDistance for every query row (the row's
+  // share lies in the query's range), added in the same order: g <= e_i for every i, so the mean
+  // bound above is at least g.
+  double g = 0;
+  for (Eigen::Index b = 0; b < bins_; ++b) {
+    const double lower = envelope.lower(b);
+    const double upper = envelope.upper(b);
+    const double q_lower = query_lower_[static_cast<size_t>(b)];
+    const double q_upper = query_upper_[static_cast<size_t>(b)];
+    g += q_upper < lower ? lower - q_upper : (q_lower > upper ? q_lower - upper : 0.0);
+  }
+  const double mean = g * kBoundMargin;
   if (!(mean >= 0)) return 1;  // a NaN somewhere: no bound
   return std::clamp(1 - mean / 2, 0.0, 1.0);
 }

@@ -100,6 +100,9 @@ class HistogramMatcher {
   // DTW's O(query rows x c's rows x bins). 0 (exactly the affinity) when either side is empty or
   // the bin counts differ; 1 when the envelope or the query holds a NaN.
   double AffinityBound(const HistogramEnvelope& envelope);
+  // A coarser upper bound in O(bins), with the same contract: every query row's distance to the
+  // envelope is at least the distance between the query's own per-bin range and the envelope's.
+  double CoarseAffinityBound(const HistogramEnvelope& envelope) const;
 
  private:
   // The mean L1 cost along the path; 2 when either side is empty or the bin counts differ;
@@ -111,7 +114,8 @@ class HistogramMatcher {
 
   Eigen::Index rows_;
   Eigen::Index bins_;
-  std::vector<double> query_;  // row-major: each query row's bins side by side
+  std::vector<double> query_;                      // row-major: each query row's bins side by side
+  std::vector<double> query_lower_, query_upper_;  // per bin, over the query's rows
   std::vector<double> distance_;
   std::vector<double> floor_;  // per query row, as FillFloors says
   std::vector<double> cost_[2];

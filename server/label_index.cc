@@ -53,7 +53,6 @@ class TopK {
 // A candidate of the cascade with an upper bound of its ranking score.
 struct PendingCandidate {
   double bound;
-  double affinity;  // an upper bound of the histogram affinity (1 when not bounded)
   int64_t id;
   size_t row;
 };
@@ -267,13 +266,18 @@ SearchResult LabelIndex::Search(absl::Span<const int> query, double query_self_s
     // Smith-Waterman score; since it is at most 1, a candidate whose score could not reach the k-th
     // best even with affinity 1 is never aligned (false), and one that could is aligned with an
     // early stop. Skipping them changes nothing: each is below this thread's k-th best, so below
-    // the global one too. The cascade passes a tighter bound than 1 (`affinity_bound`, from the
-    // candidate's envelope) and the envelope, which lets the DTW stop sooner; the brute force
-    // passes 1 and null.
+    // the global one too. The cascade passes the candidate's envelope: two upper bounds of the
+    // affinity from it, in order of cost (O(bins), then O(query frames x bins), against the DTW's
+    // O(query frames x candidate frames x bins)), skip candidates the same way before the DTW,
+    // and the DTW stops sooner with it. The brute force passes null.
     int64_t aligned = 0;
-    const auto offer_fused = [&](SearchHit& hit, double affinity_bound,
-                                 const HistogramEnvelope* envelope) {
-      if (!top.MightTake(MotionScore(w, hit.rho, affinity_bound))) return false;
+    const auto offer_fused = [&](SearchHit& hit, const HistogramEnvelope* envelope) {
+      if (!top.MightTake(MotionScore(w, hit.rho, 1.0))) return false;
+      if (envelope != nullptr && top.full() &&
+          (!top.MightTake(MotionScore(w, hit.rho, matcher->CoarseAffinityBound(*envelope))) ||
+           !top.MightTake(MotionScore(w, hit.rho, matcher->AffinityBound(*envelope))))) {
+        return true;
+      }
       // The affinity this candidate needs to reach the k-th best score, less a margin far above
       // rounding, so that a candidate given up on scores strictly below it.
       const double at_least = top.full() ? (top.worst_score() - (1 - w) * hit.rho) / w - 1e-9 : 0;
@@ -290,9 +294,9 @@ SearchResult LabelIndex::Search(absl::Span<const int> query, double query_self_s
     int64_t count = 0;
     if (options.cascade) {
       // Stage 1, for every candidate: the integer SIMD upper bound of delta_ab, turned into one of
-      // the ranking score (rho is monotone in delta_ab, the score in rho and in the affinity,
-      // which is at most its envelope bound: HistogramMatcher::AffinityBound, O(query frames x
-      // bins), against the DTW's O(query frames x candidate frames x bins)).
+      // the ranking score (rho is monotone in delta_ab, the score in rho and the affinity <= 1).
+      // The envelope bounds of the affinity wait for stage 2: for every candidate they would cost
+      // more than the DTWs they save.
       std::vector<size_t> rows;
       std::vector<absl::Span<const uint8_t>> sequences;
       rows.reserve(end - begin);
@@ -316,10 +320,9 @@ SearchResult LabelIndex::Search(absl::Span<const int> query, double query_self_s
           rho_bound = bounds[c] / std::sqrt(query_self_score * self_scores_[r]);
         }
         if (options.min_rho.has_value() && rho_bound < *options.min_rho) continue;
-        const double affinity = fused ? matcher->AffinityBound(entries_[r]->envelope) : 1.0;
         const double bound =
-            fused && std::isfinite(rho_bound) ? MotionScore(w, rho_bound, affinity) : rho_bound;
-        pending.push_back({bound, affinity, ids_[r], r});
+            fused && std::isfinite(rho_bound) ? MotionScore(w, rho_bound, 1.0) : rho_bound;
+        pending.push_back({bound, ids_[r], r});
       }
       // Stage 2, exact: candidates in descending bound (ties by ascending id) until the bound of
       // the next cannot reach the k-th best exact score; the rest are never aligned.
@@ -332,7 +335,7 @@ SearchResult LabelIndex::Search(absl::Span<const int> query, double query_self_s
         SearchHit hit = exact(next.row);
         if (options.min_rho.has_value() && hit.rho < *options.min_rho) continue;
         if (fused) {
-          offer_fused(hit, next.affinity, &entries_[next.row]->envelope);
+          offer_fused(hit, &entries_[next.row]->envelope);
         } else {
           top.Offer(hit);
         }
@@ -358,7 +361,7 @@ SearchResult LabelIndex::Search(absl::Span<const int> query, double query_self_s
         return a.rho != b.rho ? a.rho > b.rho : a.animation_id < b.animation_id;
       });
       for (SearchHit& hit : by_rho) {
-        if (!offer_fused(hit, 1.0, nullptr)) break;
+        if (!offer_fused(hit, nullptr)) break;
       }
     }
     counts[t] = count;

@@ -2,14 +2,14 @@
 // sequence in one contiguous byte array (labels < 256; K <= 64) with offsets, self-scores and
 // ids in parallel arrays, plus the metadata a result needs (name, tags, key-frame frame ranges).
 // A query is a Smith-Waterman score scan over all candidates (docs/method.md#smith-waterman): an
-// integer SIMD upper bound of every candidate's score (with histograms weighed in, also a bound of
-// the histogram affinity from each candidate's per-bin envelope), then the exact double score of
-// the few whose bound can still reach the top k (the exact cascade), with no allocation per
-// candidate, split over two threads for large corpora, top-k by rho kept in a bounded heap; only
-// the k winners are aligned again with a traceback by the caller. The index is immutable: an ingest
-// or delete builds a new one (copy-on-write, O(n) memcpy and pointer copies; the per-animation
-// metadata is shared between versions), so readers hold a std::shared_ptr<const LabelIndex>
-// snapshot and never lock.
+// integer SIMD upper bound of every candidate's score, then the exact double score of the few
+// whose bound can still reach the top k (the exact cascade; with histograms weighed in, their DTW
+// only where bounds from the candidate's per-bin histogram envelope can still reach it), with no
+// allocation per candidate, split over two threads for large corpora, top-k by rho kept in a
+// bounded heap; only the k winners are aligned again with a traceback by the caller. The index is
+// immutable: an ingest or delete builds a new one (copy-on-write, O(n) memcpy and pointer copies;
+// the per-animation metadata is shared between versions), so readers hold a std::shared_ptr<const
+// LabelIndex> snapshot and never lock.
 #ifndef GALLOP_SERVER_LABEL_INDEX_H_
 #define GALLOP_SERVER_LABEL_INDEX_H_
 

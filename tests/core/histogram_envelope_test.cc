@@ -70,7 +70,7 @@ TEST(HistogramEnvelopeTest, TheEnvelopeEnclosesEveryRowInFloats) {
 TEST(HistogramEnvelopeTest, TheAffinityBoundNeverFallsBelowTheAffinityAndRulesOutDistantClips) {
   std::mt19937 rng(11);
   std::uniform_int_distribution<int> rows(1, 40);
-  int ruled_out = 0, stopped_sooner = 0, pairs = 0;
+  int ruled_out = 0, coarse_ruled_out = 0, stopped = 0, pairs = 0;
   for (int trial = 0; trial < 200; ++trial) {
     const int bins = trial % 2 ? 16 : 5;
     const Eigen::MatrixXd q = ShapedHistograms(rows(rng), bins, rng);
@@ -83,11 +83,14 @@ TEST(HistogramEnvelopeTest, TheAffinityBoundNeverFallsBelowTheAffinityAndRulesOu
       const double bound = matcher.AffinityBound(envelope);
       ++pairs;
       EXPECT_GE(bound, affinity) << "trial " << trial << " candidate " << k;
+      const double coarse = matcher.CoarseAffinityBound(envelope);
+      EXPECT_GE(coarse, bound - 1e-12) << "trial " << trial;  // never tighter (up to rounding)
+      if (coarse < 0.95) ++coarse_ruled_out;
       EXPECT_LE(bound, 1);
       if (k % 3 == 0) EXPECT_EQ(bound, 1);
       if (bound < 0.9) ++ruled_out;
-      // With the envelope the DTW stops at least where it would without it, on the same side of
-      // the bar, and returns the same value when it finishes.
+      // With the envelope the DTW stops only below the bar (it may stop rows sooner than without
+      // it, never on the other side), and returns the same value when it finishes.
       for (double bar : {affinity - 0.02, affinity, affinity + 1e-6, affinity + 0.05}) {
         const std::optional<double> plain = matcher.Affinity(c, bar);
         const std::optional<double> sooner = matcher.Affinity(c, bar, &envelope);
@@ -96,14 +99,15 @@ TEST(HistogramEnvelopeTest, TheAffinityBoundNeverFallsBelowTheAffinityAndRulesOu
           EXPECT_TRUE(plain.has_value()) << "trial " << trial;
         } else {
           EXPECT_LT(affinity, bar) << "trial " << trial;
-          if (plain.has_value()) ++stopped_sooner;
+          ++stopped;
         }
       }
     }
   }
-  // The bound is of use: it rules out some clips, and the envelope stops some DTWs sooner.
+  // The bound is of use: it rules out some clips without a DTW.
   EXPECT_GT(ruled_out, pairs / 10);
-  EXPECT_GT(stopped_sooner, 0);
+  EXPECT_GT(coarse_ruled_out, 0);
+  EXPECT_GT(stopped, 0);
 }
 
 TEST(HistogramEnvelopeTest, EmptyAndMismatchedHistogramsAreBoundedByTheirAffinityOfZero) {
@@ -113,12 +117,14 @@ TEST(HistogramEnvelopeTest, EmptyAndMismatchedHistogramsAreBoundedByTheirAffinit
   const Eigen::MatrixXd other_bins = ShapedHistograms(10, 4, rng);
   EXPECT_EQ(*matcher.Affinity(other_bins), 0);
   EXPECT_EQ(matcher.AffinityBound(ComputeHistogramEnvelope(other_bins)), 0);
+  EXPECT_EQ(matcher.CoarseAffinityBound(ComputeHistogramEnvelope(other_bins)), 0);
   EXPECT_EQ(matcher.AffinityBound(ComputeHistogramEnvelope(Eigen::MatrixXd(0, 8))), 0);
   EXPECT_EQ(HistogramMatcher(Eigen::MatrixXd(0, 8)).AffinityBound(ComputeHistogramEnvelope(q)), 0);
   // A NaN bounds nothing.
   Eigen::MatrixXd nan_query = q;
   nan_query(2, 2) = std::numeric_limits<double>::quiet_NaN();
   EXPECT_EQ(HistogramMatcher(nan_query).AffinityBound(ComputeHistogramEnvelope(q)), 1);
+  EXPECT_EQ(HistogramMatcher(nan_query).CoarseAffinityBound(ComputeHistogramEnvelope(q)), 1);
 }
 
 }  // namespace
