@@ -64,6 +64,7 @@ gallop_headers(gallop_io FOLDER io)
 add_library(gallop_analysis
   analysis/strain.cc
   analysis/strain_histograms.cc
+  analysis/histogram_envelope.cc
   analysis/temporal_segmentation.cc
   analysis/spatiotemporal_segmentation.cc
   analysis/evolving_graph.cc

@@ -2,12 +2,14 @@
 // sequence in one contiguous byte array (labels < 256; K <= 64) with offsets, self-scores and
 // ids in parallel arrays, plus the metadata a result needs (name, tags, key-frame frame ranges).
 // A query is a Smith-Waterman score scan over all candidates (docs/method.md#smith-waterman): an
-// integer SIMD upper bound of every candidate's score, then the exact double score of the few whose
-// bound can still reach the top k (the exact cascade), with no allocation per candidate, split over
-// two threads for large corpora, top-k by rho kept in a bounded heap; only the k winners are
-// aligned again with a traceback by the caller. The index is immutable: an ingest or delete builds
-// a new one (copy-on-write, O(n) memcpy and pointer copies; the per-animation metadata is shared
-// between versions), so readers hold a std::shared_ptr<const LabelIndex> snapshot and never lock.
+// integer SIMD upper bound of every candidate's score, then the exact double score of the few
+// whose bound can still reach the top k (the exact cascade; with histograms weighed in, their DTW
+// only where bounds from the candidate's per-bin histogram envelope can still reach it), with no
+// allocation per candidate, split over two threads for large corpora, top-k by rho kept in a
+// bounded heap; only the k winners are aligned again with a traceback by the caller. The index is
+// immutable: an ingest or delete builds a new one (copy-on-write, O(n) memcpy and pointer copies;
+// the per-animation metadata is shared between versions), so readers hold a std::shared_ptr<const
+// LabelIndex> snapshot and never lock.
 #ifndef GALLOP_SERVER_LABEL_INDEX_H_
 #define GALLOP_SERVER_LABEL_INDEX_H_
 
@@ -22,6 +24,7 @@
 #include "absl/container/flat_hash_map.h"
 #include "absl/status/statusor.h"
 #include "absl/types/span.h"
+#include "core/analysis/histogram_envelope.h"
 #include "core/analysis/strain_histograms.h"
 #include "core/histogram_channel.h"
 #include "core/similarity/alignment.h"
@@ -55,9 +58,9 @@ struct SearchOptions {
   // below it the scan runs on the calling thread (a thread team costs more than it saves).
   int threads = 2;
   size_t parallel_threshold = 2048;
-  // Rank through the exact cascade (docs/method.md#the-exact-cascade): an integer SIMD upper bound
-  // of every candidate's score, then the exact score only of those whose bound can still reach
-  // the k best. false scores every candidate exactly (the brute force the cascade is tested
+  // Rank through the exact cascade (docs/method.md#the-exact-cascade): an integer SIMD upper
+  // bound of every candidate's score, then the exact score only of those whose bound can still
+  // reach the k best. false scores every candidate exactly (the brute force the cascade is tested
   // against). The results are the same bit for bit either way.
   bool cascade = true;
   // Give each hit an E-value (SearchHit::e_value). Costs the full score of up to
@@ -83,8 +86,8 @@ struct SearchHit {
   std::optional<double> histogram_affinity;
   // The expected number of candidates unrelated to the query that score at least `score` by
   // chance: candidates x P(S >= score) under a Gumbel distribution fitted to the scores of a
-  // sample of the candidates (core/similarity/significance.h). Unset when the search was asked for
-  // none or the sample, less its hits, holds fewer than kMinNullScores scores or no spread.
+  // sample of the candidates (core/similarity/significance.h). Unset when the search was asked
+  // for none or the sample, less its hits, holds fewer than kMinNullScores scores or no spread.
   std::optional<double> e_value;
 };
 
@@ -93,6 +96,10 @@ struct SearchResult {
   std::vector<SearchHit> hits;
   // Animations that passed the tag filter and the exclusion.
   int64_t candidates = 0;
+  // Histogram-channel alignments the scan started (subsequence DTWs or frame-code alignments,
+  // abandoned ones included; not those of the E-value sample): what the cascade's bounds left to
+  // align, for diagnostics. 0 without a histogram weight.
+  int64_t histogram_alignments = 0;
   // The chance distribution behind the hits' E-values, when they have them.
   std::optional<GumbelFit> chance;
 };
@@ -140,6 +147,9 @@ class LabelIndex {
   const std::vector<FrameRange>& key_frames(size_t row) const { return entries_[row]->key_frames; }
   // The row's strain histograms (up to frames - 1 rows of bins), 0 x 0 when none were stored.
   const Eigen::MatrixXd& histograms(size_t row) const { return entries_[row]->histograms; }
+  // The per-bin envelope of the row's histograms (ComputeHistogramEnvelope), which bounds the
+  // histogram affinity of any query within them (the cascade's histogram stage).
+  const HistogramEnvelope& histogram_envelope(size_t row) const { return entries_[row]->envelope; }
   // The row's frame rate, frames per second (IndexedAnimation::frame_rate).
   double frame_rate(size_t row) const { return entries_[row]->frame_rate; }
 
@@ -161,6 +171,7 @@ class LabelIndex {
     int num_frames = 0;
     std::vector<FrameRange> key_frames;
     Eigen::MatrixXd histograms;
+    HistogramEnvelope envelope;  // of `histograms`: 8 x bins bytes
     double frame_rate = 0;
   };
 
