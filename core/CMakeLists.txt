@@ -28,7 +28,7 @@ target_link_libraries(gallop_types PUBLIC Eigen3::Eigen absl::status absl::statu
                                           absl::span)
 # The header-only pieces shared by every stage live with the types.
 gallop_headers(gallop_types FILES types.h mesh_topology.h crc32.h status_util.h graph.h coding.h
-                                  status_macros.h timing.h)
+                                  status_macros.h timing.h openmp_wait_policy.h)
 
 # File and bitstream formats <-> DeformingMesh. The only library that includes Draco, assimp and tinygltf
 # (compiled here, in io/tinygltf_impl.cc, from Debian's header-only libtinygltf-dev).

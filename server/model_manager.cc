@@ -22,6 +22,8 @@ constexpr int kListPageSize = 10000;
 constexpr size_t kStragglerBatch = 1000;
 // Change-log entries read per ChangesSince call while catching up.
 constexpr int kChangeBatch = 1000;
+// How often a replica retries the training lock another replica holds (NoteLockRefused).
+constexpr absl::Duration kLockRetryInterval = absl::Seconds(1);
 
 double SecondsSince(absl::Time start) { return absl::ToDoubleSeconds(absl::Now() - start); }
 
@@ -742,6 +744,25 @@ void ModelManager::EndTraining(bool trained) {
   MaybeRequestTraining();
 }
 
+// A lock held elsewhere (ABORTED) is retried every kLockRetryInterval until this replica either
+// gets it or switches to the model the holder commits: the holder may also end without a model
+// (stopped, failed), and a replica that gave up would then wait for one for ever. Any other
+// refusal is final for this corpus size, as a failed training is.
+void ModelManager::NoteLockRefused(int64_t corpus, const absl::Status& refused) {
+  absl::MutexLock guard(&mu_);
+  const bool elsewhere = absl::IsAborted(refused);
+  if (!elsewhere || !absl::IsAborted(last_auto_error_)) {
+    spdlog::info("model: automatic training on {} animations not started: {}", corpus,
+                 std::string(refused.message()));
+  }
+  last_auto_error_ = refused;
+  if (!elsewhere) {
+    failed_at_corpus_ = corpus_.load();
+    return;
+  }
+  mu_.AwaitWithTimeout(absl::Condition(&stop_), kLockRetryInterval);
+}
+
 void ModelManager::BackgroundLoop() {
   while (true) {
     TrainParams params;
@@ -764,13 +785,7 @@ void ModelManager::BackgroundLoop() {
     // Another replica may be training, or have trained what was due while this one waited.
     absl::StatusOr<std::unique_ptr<storage::TrainingLock>> lock = LockTraining();
     if (!lock.ok()) {
-      spdlog::info("model: automatic training on {} animations not started: {}", corpus,
-                   std::string(lock.status().message()));
-      {
-        absl::MutexLock guard(&mu_);
-        failed_at_corpus_ = corpus_.load();
-        last_auto_error_ = lock.status();
-      }
+      NoteLockRefused(corpus, lock.status());
       EndTraining(false);
       continue;
     }

@@ -263,6 +263,8 @@ class ModelManager {
   // what other replicas committed.
   absl::StatusOr<std::unique_ptr<storage::TrainingLock>> LockTraining();
   void BackgroundLoop();
+  // The background loop's answer to a refused training lock (in the .cc file).
+  void NoteLockRefused(int64_t corpus, const absl::Status& refused) ABSL_LOCKS_EXCLUDED(mu_);
   // Requests an automatic training when the corpus calls for one.
   void MaybeRequestTraining();
   bool TrainingDueLocked() const ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);

@@ -2,9 +2,10 @@
 // (tests/postgres_server.h): what one replica commits (ingest, delete, rename and retag, a new
 // model) reaches the other's in-memory index through the change log and its notifications;
 // identical uploads to both give one animation; a replica killed mid-ingest leaves nothing
-// half-written, the other keeps serving, and the restarted one catches up. Visibility is polled
-// with a generous deadline: the tests assert that it happens, not how fast (that is in the
-// benchmark).
+// half-written, the other keeps serving, and the restarted one catches up; a replica that found
+// the training lock taken trains by itself once the holder lets go without a model. Visibility
+// is polled with a generous deadline: the tests assert that it happens, not how fast (that is
+// in the benchmark).
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 
@@ -211,6 +212,26 @@ TEST_F(GallopdReplicasTest, ATrainingOnOneReplicaSwitchesTheOtherWhileItServes) 
   })) << "B serves version "
       << b_version << ", A " << a_version << "\n"
       << b_.process->Log();
+}
+
+// The replica holding the training lock may end without committing a model (stopped, or its
+// training failed); a replica that found the lock taken must then train by itself rather than
+// wait for a model that never comes.
+TEST_F(GallopdReplicasTest, AReplicaTrainsItselfWhenTheLockHolderEndsWithoutAModel) {
+  absl::StatusOr<std::unique_ptr<storage::PostgresStore>> holder =
+      storage::PostgresStore::Open(uri_);
+  ASSERT_THAT(holder, IsOk());
+  absl::StatusOr<std::unique_ptr<storage::TrainingLock>> lock = (*holder)->TryLockTraining();
+  ASSERT_THAT(lock, IsOk());
+  ASSERT_NO_FATAL_FAILURE(Start(a_));
+  const std::vector<int64_t> ids = IngestCorpus(a_);
+  ASSERT_TRUE(Eventually([&] {
+    return a_.process->Log().find("in progress on another replica") != std::string::npos;
+  })) << a_.process->Log();
+
+  lock->reset();
+  EXPECT_TRUE(Eventually([&] { return RankedIds(a_, ids[0], nullptr) == ids; }))
+      << a_.process->Log();
 }
 
 TEST_F(GallopdReplicasTest, TheSameFramesUploadedToBothAtOnceGiveOneAnimation) {

@@ -87,7 +87,9 @@ TEST(HistogramEnvelopeTest, TheAffinityBoundNeverFallsBelowTheAffinityAndRulesOu
       EXPECT_GE(coarse, bound - 1e-12) << "trial " << trial;  // never tighter (up to rounding)
       if (coarse < 0.95) ++coarse_ruled_out;
       EXPECT_LE(bound, 1);
-      if (k % 3 == 0) EXPECT_EQ(bound, 1);
+      if (k % 3 == 0) {
+        EXPECT_EQ(bound, 1);
+      }
       if (bound < 0.9) ++ruled_out;
       // With the envelope the DTW stops only below the bar (it may stop rows sooner than without
       // it, never on the other side), and returns the same value when it finishes.
