@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <numbers>
 #include <vector>
 
 #include "core/analysis_pipeline.h"
@@ -19,7 +20,7 @@
 
 namespace gallop::testing {
 
-inline constexpr double kPi = 3.14159265358979323846;
+inline constexpr double kPi = std::numbers::pi;
 
 // What the analysis pipeline outputs for a mesh, compared field by field.
 inline void ExpectSameAnalysis(const DeformingMesh& a, const DeformingMesh& b) {
