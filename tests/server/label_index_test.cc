@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <optional>
 #include <random>
 
 #include "core/analysis/strain_histograms.h"
@@ -477,10 +478,11 @@ TEST(LabelIndexTest, TheCascadeReturnsTheBruteForceResultsBitForBit) {
       std::vector<int32_t> labels(length(rng));
       for (int32_t& l : labels) l = label(rng);
       // Repeated sequences (with their histograms): ties in every score, broken by id.
-      const storage::IndexedAnimation* copied = nullptr;
+      // An index, not a pointer: the push_back below may move the corpus.
+      std::optional<size_t> copied;
       if (i > 0 && rng() % 5 == 0) {
-        copied = &corpus[rng() % corpus.size()];
-        labels = copied->labels;
+        copied = rng() % corpus.size();
+        labels = corpus[*copied].labels;
       }
       std::vector<std::string> tags;
       for (const std::string& t : tag_pool) {
@@ -488,9 +490,9 @@ TEST(LabelIndexTest, TheCascadeReturnsTheBruteForceResultsBitForBit) {
       }
       corpus.push_back(
           Entry(5000 - 3 * i + static_cast<int64_t>(rng() % 3), labels, scoring, tags));
-      if (fused && copied != nullptr) {
-        corpus.back().histogram_bins = copied->histogram_bins;
-        corpus.back().histograms = copied->histograms;
+      if (fused && copied.has_value()) {
+        corpus.back().histogram_bins = corpus[*copied].histogram_bins;
+        corpus.back().histograms = corpus[*copied].histograms;
       } else if (fused && trial % 2 == 0) {
         AddPeakedHistograms(&corpus.back(), rng);
       } else if (fused) {
