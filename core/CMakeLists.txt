@@ -65,6 +65,7 @@ add_library(gallop_analysis
   analysis/strain.cc
   analysis/strain_histograms.cc
   analysis/histogram_envelope.cc
+  analysis/mesh_coarsening.cc
   analysis/temporal_segmentation.cc
   analysis/spatiotemporal_segmentation.cc
   analysis/evolving_graph.cc

@@ -69,6 +69,11 @@ MethodOptions FusedMethod() {
   //   clip's own strains would not; the noise floor still widens it on noisy clips. Narrower
   //   widths rank the synthetic library better but let a body's build outweigh its motion on the
   //   real clips.
+  // - A mesh at least twice as fine as the tuning part's finest (a relative mean edge of 0.0135)
+  //   has its histograms taken on a copy coarsened to that resolution: the surface filter's reach
+  //   is counted in edges, so on a finer mesh it leaves more of the same vertex noise
+  //   (docs/method.md#coarsening). No mesh of the tuning part is that fine, so the setting is
+  //   judged on the held-out part alone (docs/benchmarks.md#coarsening).
   // - More weight on the histograms ranks better and tells bodies apart worse: 0.85 balances them.
   method.analysis.compute_histograms = true;
   method.analysis.histograms.bins = 16;
@@ -76,6 +81,7 @@ MethodOptions FusedMethod() {
   method.analysis.histograms.noise_sigma_factor = 2.25;
   method.analysis.histograms.lag_seconds = 0.3;
   method.analysis.histograms.sigma = 1.5;
+  method.analysis.histograms.coarsen_edge = 0.0135;
   method.histogram_weight = 0.85;
   return method;
 }

@@ -298,6 +298,11 @@ std::vector<OptionSpec> BuildTable() {
                           "The histograms' Taubin filter edge length (0 = automatic)")
                         .Group(kHist)
                         .Undescribed("0"));
+  entries.push_back(Value("histogram_coarsen_edge", GALLOP_MEMBER(analysis.histograms.coarsen_edge),
+                          AtLeast(0),
+                          "Histograms of a finer mesh on one coarsened to this edge (0 = off)")
+                        .Group(kHist)
+                        .Undescribed("0"));
   entries.push_back(Value("histogram_noise_sigma_factor",
                           GALLOP_MEMBER(analysis.histograms.noise_sigma_factor), AtLeast(0),
                           "The histograms' width is at least this times the noise strain")

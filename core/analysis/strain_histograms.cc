@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "absl/strings/str_cat.h"
+#include "core/analysis/mesh_coarsening.h"
 #include "core/analysis/strain.h"
 #include "core/method_options.h"
 #include "core/option_table.h"
@@ -52,7 +54,8 @@ absl::StatusOr<Eigen::MatrixXd> ComputeStrainHistograms(const DeformingMesh& mes
   strain.fixed_sigma = options.sigma;
   if (options.lag_seconds > 0)
     strain.previous_lag = std::max(1.0, options.lag_seconds * frame_rate);
-  const StrainField field = ComputeStrain(mesh, strain);
+  const std::optional<DeformingMesh> coarse = CoarsenedMesh(mesh, options.coarsen_edge);
+  const StrainField field = ComputeStrain(coarse ? *coarse : mesh, strain);
   const int m = static_cast<int>(field.normalized.rows());
   const int n = static_cast<int>(field.normalized.cols());
   const int bins = options.bins;

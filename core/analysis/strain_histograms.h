@@ -26,6 +26,11 @@ struct StrainHistogramOptions {
   double noise_sigma_factor = 0;
   // As StrainOptions::surface_smoothing_edge (finite, >= 0). Default 0: iterations fixed.
   double surface_smoothing_edge = 0;
+  // When > 0, a mesh at least twice as fine as this (relative mean edge, a fraction of the
+  // bounding-box diagonal) has its histograms taken on CoarsenedMesh(mesh, coarsen_edge), so
+  // that vertex noise of one size relative to the body gives the same histograms at every
+  // resolution. Finite, >= 0. Default 0: every mesh as it is.
+  double coarsen_edge = 0;
   // Each frame's strain is taken against the pose this many seconds earlier (at least one
   // frame; between frames the metrics are interpolated). 0 = one frame back. >= 0.
   double lag_seconds = 0;
@@ -124,7 +129,8 @@ class HistogramMatcher {
 
 // The ranges ComputeStrainHistograms checks, without a mesh (the histogram entries of the option
 // table, core/option_table.h): bins in [1, 256], surface_smoothing_iterations >= 0,
-// noise_sigma_factor, surface_smoothing_edge, lag_seconds and sigma finite and >= 0.
+// noise_sigma_factor, surface_smoothing_edge, coarsen_edge, lag_seconds and sigma finite and
+// >= 0.
 // INVALID_ARGUMENT naming the option otherwise.
 absl::Status ValidateStrainHistogramOptions(const StrainHistogramOptions& options);
 
