@@ -18,7 +18,8 @@
 // A method is a preset name optionally followed by ':key=value' overrides (core/method.h keys),
 // e.g. --methods=graphs:tau_s=0.6:num_clusters=12, and may be labelled, LABEL=preset:....
 // Two benchmark-only experiments: ':score=query|min|blendW' normalises delta_AB otherwise than
-// rho, ':step=SECONDS' repeats each key frame's label once per SECONDS it lasts before aligning.
+// rho, ':step=SECONDS' repeats each key frame's label once per SECONDS it lasts before aligning;
+// ':hub=K[:hub_alpha=A]' lowers each candidate's score by A x its hub level (MethodSpec::hub).
 // The histogram baseline takes ':surface_smoothing=N:noise_sigma_factor=F:lag_seconds=S:sigma=W'.
 #include <algorithm>
 #include <chrono>
@@ -26,6 +27,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -76,6 +78,11 @@ struct MethodSpec {
   // are compared as cumulative histograms with codes_cdf; the gap costs codes_beta x the mean
   // centre distance; codes_norm as `score`.
   int codes = 0;
+  // Benchmark-only experiment, 0 = off: hubness correction in the manner of CSLS. Each
+  // candidate's score is lowered by hub_alpha x its hub level, the mean of the hub best scores
+  // the other corpus members get against it as queries.
+  int hub = 0;
+  double hub_alpha = 0.5;
   double codes_beta = 0.08;
   double codes_step = 0;
   bool codes_rle = false;
@@ -135,6 +142,10 @@ MethodSpec ParseMethod(const std::string& text) {
       spec.codes_beta = std::atof(parts[i].c_str() + 11);
     } else if (parts[i].rfind("codes_step=", 0) == 0) {
       spec.codes_step = std::atof(parts[i].c_str() + 11);
+    } else if (parts[i].rfind("hub=", 0) == 0) {
+      spec.hub = std::atoi(parts[i].c_str() + 4);
+    } else if (parts[i].rfind("hub_alpha=", 0) == 0) {
+      spec.hub_alpha = std::atof(parts[i].c_str() + 10);
     } else if (parts[i] == "codes_rle") {
       spec.codes_rle = true;
     } else if (parts[i] == "codes_cdf") {
@@ -792,8 +803,23 @@ class PartRun {
         }
         labeller->Train(training);
       }
-      const ScoreMatrix fold_scores = Score(method, configs_.histograms_of[mi], fold_queries,
-                                            candidates, labeller ? &*labeller : nullptr);
+      ScoreMatrix fold_scores = Score(method, configs_.histograms_of[mi], fold_queries, candidates,
+                                      labeller ? &*labeller : nullptr);
+      if (method.hub > 0) {
+        const ScoreMatrix among = Score(method, configs_.histograms_of[mi], candidates, candidates,
+                                        labeller ? &*labeller : nullptr);
+        for (int c = 0; c < nc; ++c) {
+          std::vector<double> column;
+          for (int x = 0; x < nc; ++x) {
+            if (x != c) column.push_back(among(x, c));
+          }
+          const size_t k = std::min<size_t>(method.hub, column.size());
+          std::partial_sort(column.begin(), column.begin() + k, column.end(), std::greater<>());
+          double level = 0;
+          for (size_t i = 0; i < k; ++i) level += column[i] / k;
+          fold_scores.col(c).array() -= method.hub_alpha * level;
+        }
+      }
       for (size_t r = 0; r < rows.size(); ++r) scores.row(rows[r]) = fold_scores.row(r);
       if (fold > 0) {
         Robustness(method, mi, excluded[fold], candidates, labeller ? &*labeller : nullptr,
