@@ -74,6 +74,10 @@ MethodOptions FusedMethod() {
   //   is counted in edges, so on a finer mesh it leaves more of the same vertex noise
   //   (docs/method.md#coarsening). No mesh of the tuning part is that fine, so the setting is
   //   judged on the held-out part alone (docs/benchmarks.md#coarsening).
+  // - Each triangle counts by its share of the frame's surface area, not as one in N: a body
+  //   triangulated finely in places (a head, hooves) then weighs by its surface, not its
+  //   triangle count. On the tuning part it ranks better and tells bodies apart better
+  //   (docs/benchmarks.md#area-weighted).
   // - More weight on the histograms ranks better and tells bodies apart worse: 0.85 balances them.
   method.analysis.compute_histograms = true;
   method.analysis.histograms.bins = 16;
@@ -82,6 +86,7 @@ MethodOptions FusedMethod() {
   method.analysis.histograms.lag_seconds = 0.3;
   method.analysis.histograms.sigma = 1.5;
   method.analysis.histograms.coarsen_edge = 0.0135;
+  method.analysis.histograms.area_weighted = true;
   method.histogram_weight = 0.85;
   return method;
 }

@@ -303,6 +303,11 @@ std::vector<OptionSpec> BuildTable() {
                           "Histograms of a finer mesh on one coarsened to this edge (0 = off)")
                         .Group(kHist)
                         .Undescribed("0"));
+  entries.push_back(Bool("histogram_area_weighted",
+                         GALLOP_MEMBER(analysis.histograms.area_weighted),
+                         "Histogram rows as shares of the surface area, not of the triangles")
+                        .Group(kHist)
+                        .Undescribed("false"));
   entries.push_back(Value("histogram_noise_sigma_factor",
                           GALLOP_MEMBER(analysis.histograms.noise_sigma_factor), AtLeast(0),
                           "The histograms' width is at least this times the noise strain")

@@ -1,9 +1,11 @@
 #include "core/analysis/strain_histograms.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <optional>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "core/analysis/mesh_coarsening.h"
@@ -39,6 +41,29 @@ int FirstHistogramFrame(int num_frames, double lag_frames) {
   return static_cast<int>(std::min(first, static_cast<double>(std::max(1, num_frames - 1))));
 }
 
+namespace {
+
+// Each triangle's share of frame p's surface area; every triangle 1/N when the frame has no area.
+void AreaShares(const DeformingMesh& mesh, int p, std::vector<double>* share) {
+  const Eigen::Map<const PositionMatrix> x = mesh.frame(p);
+  const TriangleMatrix& t = mesh.triangles();
+  double total = 0;
+  for (Eigen::Index i = 0; i < t.rows(); ++i) {
+    const Eigen::Vector3d a = x.row(t(i, 0)).cast<double>().transpose();
+    const Eigen::Vector3d ab = x.row(t(i, 1)).cast<double>().transpose() - a;
+    const Eigen::Vector3d ac = x.row(t(i, 2)).cast<double>().transpose() - a;
+    (*share)[i] = ab.cross(ac).norm();
+    total += (*share)[i];
+  }
+  if (!(total > 0) || !std::isfinite(total)) {
+    std::fill(share->begin(), share->end(), 1.0 / static_cast<double>(t.rows()));
+    return;
+  }
+  for (double& s : *share) s /= total;
+}
+
+}  // namespace
+
 absl::StatusOr<Eigen::MatrixXd> ComputeStrainHistograms(const DeformingMesh& mesh,
                                                         double frame_rate,
                                                         const StrainHistogramOptions& options) {
@@ -55,17 +80,19 @@ absl::StatusOr<Eigen::MatrixXd> ComputeStrainHistograms(const DeformingMesh& mes
   if (options.lag_seconds > 0)
     strain.previous_lag = std::max(1.0, options.lag_seconds * frame_rate);
   const std::optional<DeformingMesh> coarse = CoarsenedMesh(mesh, options.coarsen_edge);
-  const StrainField field = ComputeStrain(coarse ? *coarse : mesh, strain);
+  const DeformingMesh& analysed = coarse ? *coarse : mesh;
+  const StrainField field = ComputeStrain(analysed, strain);
   const int m = static_cast<int>(field.normalized.rows());
   const int n = static_cast<int>(field.normalized.cols());
   const int bins = options.bins;
   const int first = FirstHistogramFrame(m, strain.previous_lag);
   Eigen::MatrixXd h = Eigen::MatrixXd::Zero(std::max(0, m - first), bins);
   if (n == 0) return h;
-  const double share = 1.0 / n;
+  std::vector<double> share(static_cast<size_t>(n), 1.0 / n);
   for (int p = first; p < m; ++p) {
+    if (options.area_weighted) AreaShares(analysed, p, &share);
     const float* row = field.normalized.data() + static_cast<Eigen::Index>(p) * n;
-    for (int i = 0; i < n; ++i) h(p - first, HistogramBin(row[i], bins)) += share;
+    for (int i = 0; i < n; ++i) h(p - first, HistogramBin(row[i], bins)) += share[i];
   }
   return h;
 }

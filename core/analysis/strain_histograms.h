@@ -31,6 +31,12 @@ struct StrainHistogramOptions {
   // that vertex noise of one size relative to the body gives the same histograms at every
   // resolution. Finite, >= 0. Default 0: every mesh as it is.
   double coarsen_edge = 0;
+  // Each triangle counts by its share of the surface area in the row's frame rather than as one
+  // triangle in N: the rows then describe the surface, whatever its triangulation, where a mesh
+  // with finer triangles on its head would otherwise let the head outweigh the body. Each row
+  // still depends on its frame and the one a lag back only. Default false: every triangle 1/N
+  // (the baseline).
+  bool area_weighted = false;
   // Each frame's strain is taken against the pose this many seconds earlier (at least one
   // frame; between frames the metrics are interpolated). 0 = one frame back. >= 0.
   double lag_seconds = 0;
@@ -44,11 +50,11 @@ struct StrainHistogramOptions {
 
 // Row p - f (p = f .. M - 1, f = FirstHistogramFrame(M, lag in frames)) holds the histogram of
 // frame p's normalised previous-pose strains over the triangles, as fractions of the triangles
-// (each row sums to 1). Frames before f have no pose a whole lag back and get no row, so a clip
-// cut from a longer one has the longer one's rows (up to the clip's own normalisation) rather
-// than warm-up rows of its own. Invariant to rigid motion and uniform scale of the whole
-// animation. Errors: INVALID_ARGUMENT naming the option out of range, or a frame_rate that is not
-// > 0.
+// or, with area_weighted, of frame p's surface area (each row sums to 1). Frames before f have no
+// pose a whole lag back and get no row, so a clip cut from a longer one has the longer one's rows
+// (up to the clip's own normalisation) rather than warm-up rows of its own. Invariant to rigid
+// motion and uniform scale of the whole animation. Errors: INVALID_ARGUMENT naming the option out
+// of range, or a frame_rate that is not > 0.
 absl::StatusOr<Eigen::MatrixXd> ComputeStrainHistograms(const DeformingMesh& mesh,
                                                         double frame_rate,
                                                         const StrainHistogramOptions& options = {});

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <array>
 #include <cmath>
 #include <optional>
 #include <random>
@@ -39,6 +40,42 @@ DeformingMesh Frames(const DeformingMesh& mesh, int first, int count) {
   std::vector<float> positions(mesh.positions().begin() + first * per_frame,
                                mesh.positions().begin() + (first + count) * per_frame);
   return *DeformingMesh::Create(mesh.triangles(), mesh.num_vertices(), std::move(positions));
+}
+
+// `mesh` with its first `count` triangles split into four at their edges' midpoints (in every
+// frame); the edges shared with unsplit triangles get a vertex the neighbour does not use.
+DeformingMesh SplitFirstTriangles(const DeformingMesh& mesh, int count) {
+  const int v = mesh.num_vertices();
+  TriangleMatrix triangles(mesh.num_triangles() + 3 * count, 3);
+  std::vector<std::array<int32_t, 2>> midpoints;
+  int row = 0;
+  for (int t = 0; t < mesh.num_triangles(); ++t) {
+    const int32_t a = mesh.triangles()(t, 0), b = mesh.triangles()(t, 1),
+                  c = mesh.triangles()(t, 2);
+    if (t >= count) {
+      triangles.row(row++) << a, b, c;
+      continue;
+    }
+    const int32_t ab = v + static_cast<int32_t>(midpoints.size());
+    midpoints.push_back({a, b});
+    const int32_t bc = ab + 1, ca = ab + 2;
+    midpoints.push_back({b, c});
+    midpoints.push_back({c, a});
+    triangles.row(row++) << a, ab, ca;
+    triangles.row(row++) << ab, b, bc;
+    triangles.row(row++) << ca, bc, c;
+    triangles.row(row++) << ab, bc, ca;
+  }
+  const int total = v + static_cast<int>(midpoints.size());
+  std::vector<float> positions;
+  for (int p = 0; p < mesh.num_frames(); ++p) {
+    const float* frame = mesh.positions().data() + static_cast<size_t>(p) * v * 3;
+    positions.insert(positions.end(), frame, frame + static_cast<size_t>(v) * 3);
+    for (const auto& [a, b] : midpoints) {
+      for (int k = 0; k < 3; ++k) positions.push_back(0.5f * (frame[a * 3 + k] + frame[b * 3 + k]));
+    }
+  }
+  return *DeformingMesh::Create(std::move(triangles), total, std::move(positions));
 }
 
 // HistogramSimilarity as its definition states it: the full L1 distance matrix and the
@@ -160,6 +197,37 @@ TEST(StrainHistogramsTest, UnderOneWidthForEveryClipACutHasItsSourcesRowsExactly
   }
   EXPECT_TRUE((low_wider.array() >= low.array() - 1e-12).all());
   EXPECT_GT(low_wider.sum(), low.sum() + 1e-3);
+  // Rows by area weigh each row by its own frame's areas: still the whole's rows.
+  options.sigma = 0.6;
+  options.area_weighted = true;
+  EXPECT_EQ(*ComputeStrainHistograms(Frames(tube, 15, 30), 30, options),
+            ComputeStrainHistograms(tube, 30, options)->middleRows(15, 30 - 6));
+}
+
+TEST(StrainHistogramsTest, AreaWeightedRowsDoNotDependOnTheTriangulation) {
+  // A split triangle's four parts deform as it does; without a surface filter (which sees the
+  // new vertices) their strains are its strain. Counted by area the rows stay; counted by
+  // triangle the split part weighs four times as much.
+  const DeformingMesh tube = synthetic::Figure522Tube();
+  const DeformingMesh split = SplitFirstTriangles(tube, tube.num_triangles() / 3);
+  StrainHistogramOptions options;
+  options.lag_seconds = 0.2;
+  options.sigma = 0.6;
+  options.area_weighted = true;
+  const Eigen::MatrixXd by_area = *ComputeStrainHistograms(tube, 30, options);
+  const Eigen::MatrixXd split_by_area = *ComputeStrainHistograms(split, 30, options);
+  ASSERT_EQ(split_by_area.rows(), by_area.rows());
+  EXPECT_LT((split_by_area - by_area).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_LT((by_area.rowwise().sum().array() - 1).abs().maxCoeff(), 1e-12);
+  // Rigid motion and scale move a strain across a bin edge at most by rounding, as by triangle.
+  const Eigen::MatrixXd moved = *ComputeStrainHistograms(Transformed(tube, 2.5), 30, options);
+  EXPECT_LT((moved - by_area).cwiseAbs().maxCoeff(), 5e-3);
+  options.area_weighted = false;
+  EXPECT_GT(
+      (*ComputeStrainHistograms(split, 30, options) - *ComputeStrainHistograms(tube, 30, options))
+          .cwiseAbs()
+          .maxCoeff(),
+      0.02);
 }
 
 TEST(StrainHistogramsTest, AContiguousPartIsFoundInsideTheWholeButNotTheOtherWayRound) {
