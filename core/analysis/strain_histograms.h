@@ -26,9 +26,9 @@ struct StrainHistogramOptions {
   double noise_sigma_factor = 0;
   // As StrainOptions::surface_smoothing_edge (finite, >= 0). Default 0: iterations fixed.
   double surface_smoothing_edge = 0;
-  // When > 0, a mesh at least twice as fine as this (relative mean edge, a fraction of the
-  // bounding-box diagonal) has its histograms taken on CoarsenedMesh(mesh, coarsen_edge), so
-  // that vertex noise of one size relative to the body gives the same histograms at every
+  // When > 0, a mesh at least twice as fine as this (a mean edge as a fraction of the body's
+  // size, as CoarsenedMesh measures it) has its histograms taken on CoarsenedMesh(mesh,
+  // coarsen_edge), so that vertex noise of one size relative to the body weighs alike at every
   // resolution. Finite, >= 0. Default 0: every mesh as it is.
   double coarsen_edge = 0;
   // Each triangle counts by its share of the surface area in the row's frame rather than as one
